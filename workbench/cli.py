@@ -1,0 +1,252 @@
+"""Command-line interface: ``workbench <command>`` (also ``python -m workbench``).
+
+Conventions: ``--json`` prints exactly one JSON object on stdout; progress, warnings and logs go
+to stderr. Bad input exits with status 2 and one line naming the parameter; a numerical failure
+exits with status 3. No traceback reaches the user unless ``WORKBENCH_DEBUG=1`` is set.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import warnings
+from typing import Sequence
+
+from workbench.errors import InputError, NumericalError, require_int, require_positive
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        self.exit(2, f"workbench: error: {message} (see '{self.prog} --help')\n")
+
+
+def _format_warning(message, category, filename, lineno, line=None) -> str:
+    return f"workbench: warning: {message}\n"
+
+
+def _json_default(value):
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _finite_json(obj):
+    """Replace non-finite floats by None so that stdout is strict JSON."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_json(v) for v in obj]
+    return obj
+
+
+def emit_json(obj: dict) -> None:
+    sys.stdout.write(json.dumps(_finite_json(obj), default=_json_default, allow_nan=False) + "\n")
+
+
+# -- option parsing --------------------------------------------------------------------------
+
+def _design(args):
+    from workbench.vehicle import Design
+    return Design.parse(args.design) if args.design is not None else Design.reference()
+
+
+def _vehicle(args):
+    from workbench.vehicle import Vehicle
+    if args.vehicle is None:
+        return Vehicle()
+    values = {}
+    for item in args.vehicle.split(","):
+        name, sep, raw = item.partition("=")
+        name, raw = name.strip(), raw.strip()
+        if not sep or not name or not raw:
+            raise InputError("--vehicle", args.vehicle, "name=value pairs separated by commas, e.g. b_r=0.25")
+        try:
+            values[name] = float(raw)
+        except ValueError:
+            raise InputError(f"vehicle.{name}", raw, "a finite number > 0") from None
+    return Vehicle().replace(**values)
+
+
+def _road(args):
+    from workbench.road import Road
+    kwargs = {"road_class": args.road_class, "speed": require_positive("--speed", args.speed)}
+    if args.duration is not None:
+        kwargs["duration"] = require_positive("--duration", args.duration)
+    if args.dt is not None:
+        kwargs["dt"] = require_positive("--dt", args.dt)
+    kwargs["velocity"] = args.road_velocity
+    return Road(**kwargs)
+
+
+def _add_design_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--design", metavar="NAME=VALUE,...",
+                   help="override entries of the reference design x_R, e.g. k_seat=12000,c_front=3000 (SI units)")
+    p.add_argument("--vehicle", metavar="NAME=VALUE,...",
+                   help="override vehicle parameters, e.g. b_r=0.25 (SI units; see workbench.Vehicle)")
+
+
+def _add_road_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--road-class", default="C", metavar="A..H", help="ISO 8608 road class (default C)")
+    p.add_argument("--speed", type=float, default=20.0, metavar="M_PER_S", help="vehicle speed, m/s (default 20)")
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="record length, s (default 50)")
+    p.add_argument("--dt", type=float, default=None, metavar="S", help="time step, s (default 0.01)")
+    p.add_argument("--road-velocity", choices=("analytic", "difference"), default="analytic",
+                   help="road velocity at the tyre dampers: exact derivative (default) or finite differences")
+
+
+def _add_statistics_options(p: argparse.ArgumentParser, realizations: int, seed: int) -> None:
+    p.add_argument("--realizations", default=str(realizations), metavar="R",
+                   help=f"independent road realizations (default {realizations})")
+    p.add_argument("--seed", default=str(seed), metavar="S", help=f"random seed, integer >= 0 (default {seed})")
+    p.add_argument("--initial", choices=("periodic", "rest"), default="periodic",
+                   help="initial state: periodic steady state (default) or rest")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="workbench", description="Suspension design workbench (8-DOF full-car model).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+
+    p = sub.add_parser("modal", help="natural frequencies and mass-normalised mode shapes")
+    _add_design_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+    p = sub.add_parser("evaluate", help="objectives F1, F2, F3 and RMS statistics of one design")
+    _add_design_options(p)
+    _add_road_options(p)
+    _add_statistics_options(p, realizations=50, seed=1)
+    p.add_argument("--stroke", choices=("signed", "absolute"), default="signed",
+                   help="F3 variant: the paper's signed maximum (default) or the absolute stroke")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+    p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
+    _add_statistics_options(p, realizations=50, seed=1)
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    return parser
+
+
+# -- commands --------------------------------------------------------------------------------
+
+def cmd_modal(args) -> int:
+    from workbench.modal import modal_analysis
+    from workbench.vehicle import DOF_LABELS, DOF_NAMES
+    design = _design(args)
+    design.warn_if_out_of_bounds()
+    result = modal_analysis(design, _vehicle(args))
+    if args.json:
+        emit_json({"design": design.to_dict(), **result.to_dict()})
+        return 0
+    print(f"Natural frequencies and mass-normalised mode shapes of {_design_text(design)}")
+    print(f"{'mode':>4} {'f (Hz)':>9} {'zeta':>6}  " + " ".join(f"{n:>10}" for n in DOF_NAMES))
+    for j in range(8):
+        print(f"{j + 1:>4} {result.natural_frequencies[j]:9.4f} {result.damping_ratios[j]:6.3f}  "
+              + " ".join(f"{v:10.3e}" for v in result.mode_shapes[j]))
+    print("DOFs: " + ", ".join(f"{n} {lab}" for n, lab in zip(DOF_NAMES, DOF_LABELS)))
+    print("zeta: modal damping ratio of each undamped mode (diagonal of the modal damping matrix)")
+    return 0
+
+
+def _design_text(design) -> str:
+    return ", ".join(f"{k}={v:g}" for k, v in design.to_dict().items())
+
+
+def cmd_evaluate(args) -> int:
+    from workbench.comfort import comfort_reaction
+    from workbench.objectives import evaluate
+    from workbench.vehicle import CORNERS, DOF_LABELS, DOF_NAMES
+    design = _design(args)
+    vehicle = _vehicle(args)
+    road = _road(args)
+    realizations = require_int("--realizations", args.realizations, 1)
+    seed = require_int("--seed", args.seed, 0)
+    design.warn_if_out_of_bounds()
+    print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples ...", file=sys.stderr)
+    ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
+                  initial=args.initial, stroke=args.stroke)
+    out = ev.to_dict()
+    if args.json:
+        emit_json(out)
+        return 0
+    print(f"Time-domain evaluation of {_design_text(design)}")
+    print(f"road class {road.road_class} at {road.speed:g} m/s, {road.duration:g} s at dt = {road.dt:g} s; "
+          f"{realizations} realization(s), seed {seed}, initial state {args.initial}")
+    print()
+    print(f"{'objective':<28} {'mean':>12} {'variance':>12}")
+    labels = {"F1": "F1 comfort (m/s²)", "F2": "F2 road holding (-)", "F3": f"F3 stroke, {args.stroke} (mm)"}
+    for name, label in labels.items():
+        o = out["objectives"][name]
+        var = "n/a" if o["var"] is None else f"{o['var']:.4e}"
+        print(f"{label:<28} {o['mean']:12.4f} {var:>12}")
+    print(f"ISO 2631-1 comfort reaction: {comfort_reaction(out['objectives']['F1']['mean'])}")
+    lift = [c for c in CORNERS if out["wheel_lift"][c]]
+    print("wheel lift (|F_d|/G > 1): " + (", ".join(lift) if lift else "none"))
+    print()
+    print(f"{'DOF':<16} {'RMS z':>11} {'RMS zdot':>11} {'RMS zddot':>11}   (m, m/s, m/s²; z3, z4 in rad)")
+    for i, (n, lab) in enumerate(zip(DOF_NAMES, DOF_LABELS)):
+        print(f"{n + ' ' + lab:<16} {out['rms']['z']['mean'][i]:11.4e} {out['rms']['zdot']['mean'][i]:11.4e} "
+              f"{out['rms']['zddot']['mean'][i]:11.4e}")
+    return 0
+
+
+def cmd_reference(args) -> int:
+    from workbench.reference import NOT_REPRODUCED, reproduce
+    realizations = require_int("--realizations", args.realizations, 1)
+    seed = require_int("--seed", args.seed, 0)
+    print(f"workbench: reproducing Tables 8-11 with {realizations} realization(s) ...", file=sys.stderr)
+    rep = reproduce(realizations=realizations, seed=seed, initial=args.initial)
+    if args.json:
+        emit_json(rep.to_dict())
+        return 0
+    print("Paper (Fossati et al. 2019) beside the workbench, reference design x_R")
+    print(f"{realizations} realization(s), seed {seed}, initial state {args.initial}, b_r = 0.5 m "
+          "(Table 5 prints 0.25 m; only 0.5 m reproduces Tables 10-11)")
+    titles = {"10": "Table 10: natural frequencies", "8": "Table 8: RMS values over realizations",
+              "9": "Table 9: objectives"}
+    for table in ("10", "8", "9"):
+        print()
+        print(titles[table])
+        print(f"  {'quantity':<34} {'paper':>12} {'workbench':>12} {'diff':>9}")
+        for r in rep.table(table):
+            mark = " *" if r.note else ""
+            print(f"  {r.quantity:<34} {r.paper:12.5g} {r.workbench:12.5g} {100 * r.relative_difference:8.2f}%{mark}")
+    print()
+    print("Table 11: mode shapes, largest |workbench - paper| per mode after sign alignment")
+    print("  " + "  ".join(f"mode {j + 1}: {e:.1e}" for j, e in enumerate(rep.mode_shape_max_abs_error)))
+    print()
+    print("* does not reproduce:")
+    for key in ("F1", "F2"):
+        print(f"  {key}: {NOT_REPRODUCED[key]}")
+    print("  Starting from rest (--initial rest) adds a start-up transient: see README, 'Initial state'.")
+    return 0
+
+
+COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "reference": cmd_reference}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    warnings.formatwarning = _format_warning
+    try:
+        return COMMANDS[args.command](args)
+    except InputError as exc:
+        print(f"workbench: error: {exc}", file=sys.stderr)
+        return 2
+    except NumericalError as exc:
+        print(f"workbench: numerical error: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("workbench: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - no traceback for CLI users
+        if os.environ.get("WORKBENCH_DEBUG"):
+            raise
+        print(f"workbench: internal error: {type(exc).__name__}: {exc} (set WORKBENCH_DEBUG=1 for a traceback)",
+              file=sys.stderr)
+        return 1

@@ -1,0 +1,69 @@
+"""Errors and warnings raised by the workbench.
+
+Every complaint about user input is an :class:`InputError`, a ``ValueError`` that names the
+parameter, the value given and the accepted range, so that the CLI can print it as one line and
+exit with status 2.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+class InputError(ValueError):
+    """A parameter value outside what the workbench accepts.
+
+    Parameters
+    ----------
+    parameter : str
+        Name of the parameter (a field name, a CLI option or a study-file key path).
+    value : object
+        The offending value, as given.
+    accepted : str
+        What would have been accepted, in words (``"a finite number > 0"``).
+    """
+
+    def __init__(self, parameter: str, value: Any, accepted: str) -> None:
+        self.parameter = parameter
+        self.value = value
+        self.accepted = accepted
+        super().__init__(f"{parameter} = {value!r} is invalid: expected {accepted}")
+
+
+class NumericalError(ArithmeticError):
+    """A computation produced NaN or Inf, or the model is numerically unusable."""
+
+
+class NyquistWarning(UserWarning):
+    """Road harmonics lie above the Nyquist frequency of the time step and alias when sampled."""
+
+
+class OutOfBoundsWarning(UserWarning):
+    """A design lies outside the optimisation bounds; it is analysed, but flagged."""
+
+
+def require_positive(name: str, value: Any) -> float:
+    """Return ``value`` as a float, or raise :class:`InputError` unless it is finite and > 0."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputError(name, value, "a finite number > 0") from None
+    if isinstance(value, bool) or not math.isfinite(number) or number <= 0.0:
+        raise InputError(name, value, "a finite number > 0")
+    return number
+
+
+def require_int(name: str, value: Any, minimum: int) -> int:
+    """Return ``value`` as an int, or raise :class:`InputError` unless it is an integer >= minimum."""
+    if isinstance(value, bool):
+        raise InputError(name, value, f"an integer >= {minimum}")
+    try:
+        number = int(value)
+    except (TypeError, ValueError):
+        raise InputError(name, value, f"an integer >= {minimum}") from None
+    if number != value and not (isinstance(value, str) and str(number) == value.strip()):
+        raise InputError(name, value, f"an integer >= {minimum}")
+    if number < minimum:
+        raise InputError(name, value, f"an integer >= {minimum}")
+    return number

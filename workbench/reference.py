@@ -1,0 +1,127 @@
+"""The paper's reference tables (Fossati et al. 2019, Tables 8-11) beside the workbench's values.
+
+The paper's figures are stored in ``workbench/data/paper_reference.json`` (facts copied from
+the paper). :func:`reproduce` computes the workbench's values for x_R with the same settings
+and pairs them row by row with the relative difference.
+
+What reproduces and what does not (spec section 5): the natural frequencies and mode shapes
+exactly, the RMS values of Table 8 within a few per cent, F3 and the variance of F2. The
+paper's absolute F1 (0.2625 m/s²) and F2 (0.1811) do not: implementing ISO 2631-1 and Eq. 25
+as stated gives about 0.51 m/s² and 0.107, and no PSD normalisation or weighting variant
+reproduces the paper's numbers. They rest on conventions the paper does not state. The
+workbench implements the standards and does not tune to them; relative changes between designs
+are the meaningful comparison.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+
+from workbench.modal import modal_analysis
+from workbench.objectives import Evaluation, evaluate
+from workbench.road import Road
+from workbench.timedomain import InitialState
+from workbench.vehicle import DOF_NAMES, Design, Vehicle
+
+NOT_REPRODUCED = {
+    "F1": ("the paper's absolute F1 does not follow from ISO 2631-1 as stated (Eqs. 23-24); an independent "
+           "implementation gives about 0.51 m/s²; compare relative changes between designs instead"),
+    "F2": ("the paper's absolute F2 does not follow from Eq. 25 as stated; an independent implementation gives "
+           "about 0.107; compare relative changes between designs instead"),
+    "F1_var": "follows from F1's level, which does not reproduce",
+}
+
+
+@functools.cache
+def paper_data() -> dict:
+    """The paper's reference values (``workbench/data/paper_reference.json``)."""
+    with resources.files("workbench").joinpath("data/paper_reference.json").open() as fh:
+        return json.load(fh)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One compared quantity."""
+
+    table: str
+    quantity: str
+    paper: float
+    workbench: float
+    note: str = ""
+
+    @property
+    def relative_difference(self) -> float:
+        return (self.workbench - self.paper) / self.paper if self.paper else float("nan")
+
+    def to_dict(self) -> dict:
+        return {"table": self.table, "quantity": self.quantity, "paper": self.paper,
+                "workbench": self.workbench, "relative_difference": self.relative_difference,
+                "note": self.note}
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """Tables 8-11 of the paper beside the workbench's values for x_R."""
+
+    rows: tuple[Row, ...]
+    mode_shape_max_abs_error: np.ndarray  # shape (8,), after aligning each mode's sign
+    evaluation: Evaluation
+
+    def table(self, name: str) -> list[Row]:
+        return [r for r in self.rows if r.table == name]
+
+    def to_dict(self) -> dict:
+        return {
+            "settings": {"realizations": self.evaluation.n_realizations, "seed": self.evaluation.seed,
+                         "initial": self.evaluation.initial, "stroke": self.evaluation.stroke,
+                         "road": self.evaluation.road.to_dict(), "vehicle": self.evaluation.vehicle.to_dict()},
+            "rows": [r.to_dict() for r in self.rows],
+            "table_11_max_abs_error_per_mode": self.mode_shape_max_abs_error.tolist(),
+            "notes": NOT_REPRODUCED,
+        }
+
+
+def align_mode_shapes(shapes: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Flip the sign of each mode (row) of ``shapes`` to best match ``reference``."""
+    signs = np.sign(np.einsum("ij,ij->i", shapes, reference))
+    signs[signs == 0] = 1.0
+    return shapes * signs[:, None]
+
+
+def reproduce(*, realizations: int = 50, seed: int = 1, initial: InitialState = "periodic",
+              road: Road | None = None, vehicle: Vehicle | None = None) -> Reproduction:
+    """Compute Tables 8-11 for x_R and pair them with the paper's values."""
+    data = paper_data()
+    vehicle = vehicle or Vehicle()
+    design = Design.reference()
+    modes = modal_analysis(design, vehicle)
+    rows: list[Row] = []
+    for i, (p, w) in enumerate(zip(data["table_10_natural_frequencies_hz"], modes.natural_frequencies)):
+        rows.append(Row("10", f"f{i + 1} (Hz)", p, float(w)))
+    ref_shapes = np.array(data["table_11_mode_shapes_columns"])
+    aligned = align_mode_shapes(modes.mode_shapes, ref_shapes)
+    shape_err = np.abs(aligned - ref_shapes).max(axis=1)
+
+    ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations, initial=initial)
+    t8 = data["table_8_reference_rms"]
+    for key, field, unit in (("z", "rms_z", "m|rad"), ("zdot", "rms_zdot", "m/s|rad/s"),
+                             ("zddot", "rms_zddot", "m/s²|rad/s²")):
+        mean, var = ev.mean(field)[0], ev.var(field)
+        for i, dof in enumerate(DOF_NAMES):
+            u = unit.split("|")[1 if i in (2, 3) else 0]
+            rows.append(Row("8", f"RMS {key} {dof} ({u}) mean", t8["mean"][key][i], float(mean[i])))
+            if var is not None:
+                rows.append(Row("8", f"RMS {key} {dof} var", t8["var"][key][i], float(var[0, i])))
+    t9 = data["table_9_reference_objectives"]
+    for name, key in (("F1", "F1_m_per_s2"), ("F2", "F2"), ("F3", "F3_mm")):
+        rows.append(Row("9", f"{name} mean", t9[key]["mean"], float(ev.mean(name)[0]), NOT_REPRODUCED.get(name, "")))
+        var = ev.var(name)
+        if var is not None:
+            note = NOT_REPRODUCED["F1_var"] if name == "F1" else ""
+            rows.append(Row("9", f"{name} var", t9[key]["var"], float(var[0]), note))
+    return Reproduction(tuple(rows), shape_err, ev)

@@ -1,0 +1,355 @@
+"""ISO 8608 random road: spectra, left/right coherence, harmonic synthesis, wheelbase delay.
+
+Spec section 2 (Fossati et al. 2019, Eqs. 1-9). A realization is the harmonic sum
+
+    z(t) = Σ_k sqrt(2 G(f_k) Δf) cos(2π f_k t + ψ_k)                        (Eq. 8)
+
+with independent uniform phases ψ_k, one set per track. On a commensurate grid (f_k/Δf and
+1/(Δf Δt) integers, as in the paper) the sampled sum is evaluated *exactly* by one inverse FFT
+of length N = 1/(Δf Δt): each harmonic falls on DFT bin m_k = f_k/Δf (mod N), which includes
+the aliasing of harmonics above the Nyquist frequency exactly as the direct sum samples them.
+
+References
+----------
+ISO 8608:2016, Mechanical vibration - Road surface profiles - Reporting of measured data.
+M. Shinozuka, C.-M. Jan, Digital simulation of random processes and its applications,
+J. Sound Vib. 25 (1972) 111-128.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Literal, Sequence
+
+import numpy as np
+
+from workbench.errors import InputError, NyquistWarning, require_int, require_positive
+
+#: Geometric-mean G_d(n0) of the ISO 8608 classes (paper Table 1), m³.
+ROAD_CLASSES: dict[str, float] = {
+    "A": 16e-6, "B": 64e-6, "C": 256e-6, "D": 1024e-6,
+    "E": 4096e-6, "F": 16384e-6, "G": 65536e-6, "H": 262144e-6,
+}
+N0 = 0.1  # reference spatial frequency, cycles/m
+SPATIAL_BAND = (0.011, 2.83)  # ISO 8608 band used by the paper, cycles/m
+TRACKS: tuple[str, ...] = ("FR", "FL", "RL", "RR")
+
+VelocityMethod = Literal["analytic", "difference"]
+SynthesisMethod = Literal["auto", "fft", "direct"]
+
+
+def class_level(road_class: str) -> float:
+    """G_d(n0) of an ISO 8608 class 'A'..'H', m³."""
+    key = str(road_class).strip().upper()
+    if key not in ROAD_CLASSES:
+        raise InputError("road_class", road_class, "one of " + ", ".join(ROAD_CLASSES))
+    return ROAD_CLASSES[key]
+
+
+def spatial_psd(n: np.ndarray, road_class: str = "C", *, waviness: float = 2.0) -> np.ndarray:
+    """Displacement PSD ``G_d(n) = G_d(n0) (n/n0)^(-w)`` (Eq. 1).
+
+    Parameters
+    ----------
+    n : ndarray, cycles/m
+    road_class : {'A', ..., 'H'}
+    waviness : float
+        Exponent w (ISO 8608: 2).
+
+    Returns
+    -------
+    ndarray, same shape as ``n``, m³
+    """
+    n = np.asarray(n, dtype=float)
+    return class_level(road_class) * (n / N0) ** (-waviness)
+
+
+def temporal_psd(f: np.ndarray, road_class: str = "C", speed: float = 20.0, *,
+                 waviness: float = 2.0) -> np.ndarray:
+    """Displacement PSD in temporal frequency at speed v, ``G_d(f) = G_d(n)/v`` with n = f/v (Eqs. 2-5).
+
+    Returns
+    -------
+    ndarray, same shape as ``f`` (Hz), m² s
+    """
+    speed = require_positive("speed", speed)
+    f = np.asarray(f, dtype=float)
+    return spatial_psd(f / speed, road_class, waviness=waviness) / speed
+
+
+def coherence(f: np.ndarray, speed: float = 20.0, *, cutoff: float = 0.2) -> np.ndarray:
+    """The paper's left/right coherence ``γ(f) = v_l² / (v_l² + (f/v)²)`` (Eq. 7).
+
+    The left track's PSD is ``γ(f) G_d(f)`` (Eq. 6). ``cutoff`` is v_l in 1/m.
+    """
+    speed = require_positive("speed", speed)
+    f = np.asarray(f, dtype=float)
+    return cutoff**2 / (cutoff**2 + (f / speed) ** 2)
+
+
+@dataclass(frozen=True, slots=True)
+class Road:
+    """Road and record settings (paper §3.1 defaults: class C at 20 m/s, 0.22-56.6 Hz, 50 s).
+
+    Attributes
+    ----------
+    road_class : {'A', ..., 'H'}
+    speed : float, m/s
+    f_min, f_max, df : float, Hz
+        The harmonic grid f_k = f_min + k·df, k = 0 .. K-1, up to f_max.
+    duration, dt : float, s
+        Record from t = 0 to ``duration`` inclusive, step ``dt``.
+    waviness : float
+        ISO 8608 exponent w.
+    coherence_cutoff : float, 1/m
+        v_l in the coherence function.
+    velocity : {'analytic', 'difference'}
+        Road velocity fed to the tyre dampers: the exact derivative of the harmonic sum
+        (default), or the paper's finite differences of the sampled displacement
+        (``numpy.gradient``, second order).
+    """
+
+    road_class: str = "C"
+    speed: float = 20.0
+    f_min: float = 0.22
+    f_max: float = 56.6
+    df: float = 0.02
+    duration: float = 50.0
+    dt: float = 0.01
+    waviness: float = 2.0
+    coherence_cutoff: float = 0.2
+    velocity: VelocityMethod = "analytic"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "road_class", str(self.road_class).strip().upper())
+        class_level(self.road_class)
+        for name in ("speed", "f_min", "f_max", "df", "duration", "dt", "waviness", "coherence_cutoff"):
+            object.__setattr__(self, name, require_positive(f"road.{name}", getattr(self, name)))
+        if self.f_max < self.f_min:
+            raise InputError("road.f_max", self.f_max, f"a frequency >= road.f_min = {self.f_min} Hz")
+        if self.duration < self.dt:
+            raise InputError("road.duration", self.duration, f"a duration >= road.dt = {self.dt} s")
+        if self.velocity not in ("analytic", "difference"):
+            raise InputError("road.velocity", self.velocity, "'analytic' or 'difference'")
+        if self.n_harmonics > 200_000:
+            raise InputError("road.df", self.df, f"a step giving at most 200000 harmonics in "
+                             f"[{self.f_min}, {self.f_max}] Hz")
+        if self.n_samples > 10_000_000:
+            raise InputError("road.dt", self.dt, f"a step giving at most 1e7 samples over {self.duration} s")
+
+    # -- grids -------------------------------------------------------------------------------
+    @property
+    def n_harmonics(self) -> int:
+        """Number of harmonics K (2 820 on the paper's grid)."""
+        return int(math.floor((self.f_max - self.f_min) / self.df + 1e-9)) + 1
+
+    @property
+    def frequencies(self) -> np.ndarray:
+        """Harmonic frequencies f_k, shape (K,), Hz."""
+        return self.f_min + self.df * np.arange(self.n_harmonics)
+
+    @property
+    def n_samples(self) -> int:
+        """Samples in the record, t = 0 .. duration inclusive (5 001 on the paper's grid)."""
+        return int(math.floor(self.duration / self.dt + 1e-9)) + 1
+
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times, shape (n_samples,), s."""
+        return self.dt * np.arange(self.n_samples)
+
+    @property
+    def nyquist(self) -> float:
+        """1/(2 dt), Hz."""
+        return 0.5 / self.dt
+
+    @property
+    def period_samples(self) -> int | None:
+        """N = 1/(df dt) when the grid is commensurate (f_min/df and 1/(df dt) integers), else None.
+
+        On such a grid the sampled road is exactly periodic with N samples and the FFT
+        synthesis is exact.
+        """
+        n_period = 1.0 / (self.df * self.dt)
+        m0 = self.f_min / self.df
+        if abs(n_period - round(n_period)) > 1e-6 or abs(m0 - round(m0)) > 1e-6:
+            return None
+        return int(round(n_period))
+
+    def delay(self, wheelbase: float) -> float:
+        """Rear-wheel delay T = wheelbase / v (Eq. 9), s."""
+        return require_positive("wheelbase", wheelbase) / self.speed
+
+    # -- spectra -----------------------------------------------------------------------------
+    def psd_right(self, f: np.ndarray | None = None) -> np.ndarray:
+        """Right-track displacement PSD G_d(f), m² s (on the harmonic grid by default)."""
+        f = self.frequencies if f is None else np.asarray(f, dtype=float)
+        return temporal_psd(f, self.road_class, self.speed, waviness=self.waviness)
+
+    def psd_left(self, f: np.ndarray | None = None) -> np.ndarray:
+        """Left-track displacement PSD γ(f) G_d(f) (Eq. 6), m² s."""
+        f = self.frequencies if f is None else np.asarray(f, dtype=float)
+        return coherence(f, self.speed, cutoff=self.coherence_cutoff) * self.psd_right(f)
+
+    def amplitudes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Harmonic amplitudes sqrt(2 G(f_k) Δf) of the right and left tracks, each shape (K,), m."""
+        return np.sqrt(2.0 * self.psd_right() * self.df), np.sqrt(2.0 * self.psd_left() * self.df)
+
+    def warn_nyquist(self) -> bool:
+        """Warn (:class:`NyquistWarning`) and return True when f_max exceeds the Nyquist frequency."""
+        if self.f_max > self.nyquist:
+            warnings.warn(
+                f"road harmonics up to {self.f_max:g} Hz exceed the Nyquist frequency "
+                f"{self.nyquist:g} Hz of dt = {self.dt:g} s: components above it alias when sampled "
+                "(the paper's setting, reproduced on purpose)", NyquistWarning, stacklevel=3)
+            return True
+        return False
+
+    def to_dict(self) -> dict[str, float | str]:
+        return {n: getattr(self, n) for n in self.__slots__}
+
+
+@dataclass(frozen=True)
+class RoadProfile:
+    """Sampled road inputs at the four wheels.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_samples,), s
+    displacement : ndarray, shape (R, 4, n_samples), m
+        Wheels in :data:`TRACKS` order: FR = right track, FL = left track, RL = left track
+        delayed by T, RR = right track delayed by T.
+    velocity : ndarray, shape (R, 4, n_samples), m/s
+    realizations : tuple of int
+        Realization indices r (the common-random-number key), length R.
+    """
+
+    time: np.ndarray
+    displacement: np.ndarray
+    velocity: np.ndarray
+    realizations: tuple[int, ...]
+
+
+def realization_rng(seed: int, realization: int) -> np.random.Generator:
+    """Generator of realization r of a study with ``seed``.
+
+    Realization r is independent of how many realizations are drawn and of the design, so a
+    batch of designs evaluated on realizations 0..R-1 sees common random numbers.
+    """
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(realization),)))
+
+
+def draw_phases(road: Road, seed: int, realizations: Sequence[int]) -> np.ndarray:
+    """Independent uniform phases, shape (R, 2, K): [:, 0] right track, [:, 1] left track, rad."""
+    K = road.n_harmonics
+    out = np.empty((len(realizations), 2, K))
+    for i, r in enumerate(realizations):
+        rng = realization_rng(seed, r)
+        out[i, 0] = rng.uniform(0.0, 2.0 * np.pi, K)
+        out[i, 1] = rng.uniform(0.0, 2.0 * np.pi, K)
+    return out
+
+
+def harmonic_sum_direct(f: np.ndarray, amplitude: np.ndarray, phase: np.ndarray, t: np.ndarray,
+                        *, derivative: bool = False, chunk: int = 256) -> np.ndarray:
+    """Evaluate Σ_k A_k cos(2π f_k t + ψ_k) (or its time derivative) term by term.
+
+    The reference method (slow: O(n_t K)). ``phase`` may carry leading batch axes,
+    shape (..., K); the result has shape (..., n_t).
+    """
+    f = np.asarray(f, dtype=float)
+    phase = np.asarray(phase, dtype=float)
+    t = np.asarray(t, dtype=float)
+    out = np.empty(phase.shape[:-1] + t.shape)
+    omega = 2.0 * np.pi * f
+    for start in range(0, t.size, chunk):
+        arg = omega[None, :] * t[start:start + chunk, None]  # (n_chunk, K)
+        arg = arg[..., :] + phase[..., None, :]  # (..., n_chunk, K)
+        if derivative:
+            out[..., start:start + chunk] = -(np.sin(arg) * (amplitude * omega)).sum(axis=-1)
+        else:
+            out[..., start:start + chunk] = (np.cos(arg) * amplitude).sum(axis=-1)
+    return out
+
+
+def harmonic_sum_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray,
+                     *, derivative: bool = False) -> np.ndarray:
+    """Evaluate the sampled harmonic sum exactly with one inverse FFT per record.
+
+    Requires a commensurate grid (:attr:`Road.period_samples`). Harmonic k lands on DFT bin
+    m_k mod N with m_k = f_k/Δf, so aliasing above the Nyquist frequency is reproduced exactly.
+    ``phase`` has shape (..., K); the result has shape (..., n_samples).
+    """
+    N = road.period_samples
+    if N is None:
+        raise InputError("road grid", (road.f_min, road.df, road.dt),
+                         "f_min/df and 1/(df dt) integers for the FFT synthesis (use method='direct')")
+    f = road.frequencies
+    coef = amplitude * np.exp(1j * np.asarray(phase))
+    if derivative:
+        coef = coef * (2j * np.pi * f)
+    bins = np.rint(f / road.df).astype(np.int64) % N
+    spectrum = np.zeros(coef.shape[:-1] + (N,), dtype=complex)
+    # Several harmonics can fold onto one bin (aliasing): accumulate, never overwrite.
+    order = np.argsort(bins, kind="stable")
+    b_sorted = bins[order]
+    uniq, first = np.unique(b_sorted, return_index=True)
+    spectrum[..., uniq] = np.add.reduceat(coef[..., order], first, axis=-1)
+    period = np.fft.ifft(spectrum, axis=-1).real * N
+    reps = -(-road.n_samples // N)
+    return np.tile(period, (1,) * (period.ndim - 1) + (reps,))[..., :road.n_samples]
+
+
+def road_profile(road: Road, *, wheelbase: float, seed: int,
+                 realizations: int | Sequence[int] = 1,
+                 method: SynthesisMethod = "auto") -> RoadProfile:
+    """Synthesize road inputs at the four wheels for realizations of a seeded road.
+
+    Parameters
+    ----------
+    road : Road
+    wheelbase : float, m
+        l_f + l_r; the rear wheels see the front tracks delayed by T = wheelbase/speed (Eq. 9).
+    seed : int
+        Study seed; realization r uses :func:`realization_rng` (seed, r).
+    realizations : int or sequence of int
+        A count R (realizations 0..R-1) or the explicit indices.
+    method : {'auto', 'fft', 'direct'}
+        'auto' uses the exact FFT on a commensurate grid and the direct sum otherwise.
+
+    Returns
+    -------
+    RoadProfile
+    """
+    if isinstance(realizations, (int, np.integer)):
+        indices = tuple(range(require_int("realizations", realizations, 1)))
+    else:
+        indices = tuple(require_int("realization index", r, 0) for r in realizations)
+        if not indices:
+            raise InputError("realizations", list(realizations), "at least one realization index")
+    seed = require_int("seed", seed, 0)
+    if method not in ("auto", "fft", "direct"):
+        raise InputError("method", method, "'auto', 'fft' or 'direct'")
+    road.warn_nyquist()
+    T = road.delay(wheelbase)
+    f = road.frequencies
+    amp_right, amp_left = road.amplitudes()
+    psi = draw_phases(road, seed, indices)  # (R, 2, K)
+    # Tracks FR, FL, RL, RR: z_d(t), z_dc(t), z_dc(t - T), z_d(t - T).
+    lag = 2.0 * np.pi * f * T
+    phases = np.stack([psi[:, 0], psi[:, 1], psi[:, 1] - lag, psi[:, 0] - lag], axis=1)  # (R, 4, K)
+    amps = np.stack([amp_right, amp_left, amp_left, amp_right])  # (4, K)
+    use_fft = method == "fft" or (method == "auto" and road.period_samples is not None)
+    if use_fft:
+        z = harmonic_sum_fft(road, amps, phases)
+        zdot = harmonic_sum_fft(road, amps, phases, derivative=True) if road.velocity == "analytic" else None
+    else:
+        t = road.time
+        z = np.stack([harmonic_sum_direct(f, amps[j], phases[:, j], t) for j in range(4)], axis=1)
+        zdot = (np.stack([harmonic_sum_direct(f, amps[j], phases[:, j], t, derivative=True) for j in range(4)],
+                         axis=1) if road.velocity == "analytic" else None)
+    if zdot is None:
+        zdot = np.gradient(z, road.dt, axis=-1, edge_order=2)
+    return RoadProfile(road.time, z, zdot, indices)

@@ -1,0 +1,274 @@
+"""Newmark time integration of the 8-DOF model, batched over designs and road realizations.
+
+With a constant step the Newmark method is a linear time-invariant recurrence. Writing the
+state as s_n = (z_n, ż_n) and eliminating z̈_n through the equation of motion at step n,
+
+    s_{n+1} = Φ s_n + Γ0 u_n + Γ1 u_{n+1},     u_n = (r_n, ṙ_n)  (road displacements, velocities)
+
+which is the textbook method step for step (Newmark 1959; average acceleration β = 1/4,
+γ = 1/2, unconditionally stable, no numerical damping). z̈_n then follows from equilibrium,
+M z̈_n = P_n − C ż_n − K z_n (Eq. 10), exactly as the method itself computes it.
+
+Initial states (spec section 3):
+
+* ``periodic`` (default): the road is periodic with N = 1/(Δf Δt) samples, so the recurrence
+  has a periodic steady state. Its initial state solves s_0 = Φ^N s_0 + s_N^rest, i.e.
+  s_0 = (I − Φ^N)^{-1} s_N^rest, where s_N^rest is the state after one period from rest.
+  No start-up transient.
+* ``rest``: z = ż = 0 at t = 0 while the road is already displaced; the start-up transient
+  stays in the record.
+
+References
+----------
+N. M. Newmark, A method of computation for structural dynamics, J. Eng. Mech. Div. ASCE 85
+(1959) 67-94.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Literal, Sequence
+
+import numpy as np
+
+from workbench.errors import InputError, NumericalError
+from workbench.road import Road, RoadProfile, road_profile
+from workbench.vehicle import Design, SystemMatrices, Vehicle, system_matrices
+
+InitialState = Literal["periodic", "rest"]
+BETA = 0.25
+GAMMA = 0.5
+
+
+def newmark_recurrence(M: np.ndarray, C: np.ndarray, K: np.ndarray, B: np.ndarray, dt: float,
+                       *, beta: float = BETA, gamma: float = GAMMA
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Matrices of the Newmark step for M z̈ + C ż + K z = B u.
+
+    Parameters
+    ----------
+    M, C, K : ndarray, shape (..., n, n)
+    B : ndarray, shape (..., n, m)
+        Input matrix: the force is P = B u.
+    dt : float, s
+    beta, gamma : float
+        Newmark parameters (default: average acceleration).
+
+    Returns
+    -------
+    Phi : ndarray, shape (..., 2n, 2n)
+    G0, G1 : ndarray, shape (..., 2n, m)
+        s_{n+1} = Phi s_n + G0 u_n + G1 u_{n+1} with s = (z, ż).
+    """
+    n = M.shape[-1]
+    eye = np.broadcast_to(np.eye(n), M.shape)
+    Minv = np.linalg.inv(M)
+    S = M + gamma * dt * C + beta * dt**2 * K  # effective mass of the step
+    Q = (1 - gamma) * dt * C + (0.5 - beta) * dt**2 * K
+    Sinv = np.linalg.inv(S)
+    # a_n = az z_n + av v_n + au u_n (equilibrium at step n)
+    az, av, au = -Minv @ K, -Minv @ C, Minv @ B
+    # a_{n+1} = Sinv [B u_{n+1} − K z_n − (C + dt K) v_n − Q a_n]
+    Az = -Sinv @ K - Sinv @ Q @ az
+    Av = -Sinv @ (C + dt * K) - Sinv @ Q @ av
+    Au0 = -Sinv @ Q @ au
+    Au1 = Sinv @ B
+    h2 = dt**2
+    Phi = np.concatenate([
+        np.concatenate([eye + h2 * ((0.5 - beta) * az + beta * Az), dt * eye + h2 * ((0.5 - beta) * av + beta * Av)], -1),
+        np.concatenate([dt * ((1 - gamma) * az + gamma * Az), eye + dt * ((1 - gamma) * av + gamma * Av)], -1),
+    ], -2)
+    G0 = np.concatenate([h2 * ((0.5 - beta) * au + beta * Au0), dt * ((1 - gamma) * au + gamma * Au0)], -2)
+    G1 = np.concatenate([h2 * beta * Au1, dt * gamma * Au1], -2)
+    return Phi, G0, G1
+
+
+def run_recurrence(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, u: np.ndarray, s0: np.ndarray,
+                   *, store: bool = True) -> np.ndarray:
+    """Iterate s_{n+1} = Φ s_n + Γ0 u_n + Γ1 u_{n+1}.
+
+    Parameters
+    ----------
+    Phi : ndarray, shape (D, S, S)
+    G0, G1 : ndarray, shape (D, S, m)
+    u : ndarray, shape (R, m, n_steps + 1)
+        Inputs, common to the D systems (common random numbers).
+    s0 : ndarray, shape (D, R, S)
+    store : bool
+        Return all states (shape (D, R, n_steps + 1, S)) or only the last (shape (D, R, S)).
+    """
+    n = u.shape[-1]
+    ut = np.ascontiguousarray(np.swapaxes(u, -1, -2))  # (R, n, m)
+    # Input terms of every step at once: w_k = Γ0 u_k + Γ1 u_{k+1}, shape (D, R, n-1, S).
+    w = np.einsum("rkm,dsm->drks", ut[:, :-1], G0) + np.einsum("rkm,dsm->drks", ut[:, 1:], G1)
+    PhiT = np.ascontiguousarray(np.swapaxes(Phi, -1, -2))
+    s = np.array(s0, dtype=float)
+    if store:
+        out = np.empty(s.shape[:-1] + (n, s.shape[-1]))
+        out[:, :, 0] = s
+    for k in range(n - 1):
+        s = np.matmul(s, PhiT)
+        s += w[:, :, k]
+        if store:
+            out[:, :, k + 1] = s
+    return out if store else s
+
+
+def periodic_initial_state(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, u_period: np.ndarray) -> np.ndarray:
+    """Exact periodic initial state s_0 = (I − Φ^N)^{-1} s_N^rest of the recurrence.
+
+    Parameters
+    ----------
+    u_period : ndarray, shape (R, m, N + 1)
+        One period of input plus the closing sample (u_N = u_0).
+
+    Returns
+    -------
+    ndarray, shape (D, R, S)
+    """
+    N = u_period.shape[-1] - 1
+    D, S = Phi.shape[0], Phi.shape[-1]
+    s_rest = run_recurrence(Phi, G0, G1, u_period, np.zeros((D, u_period.shape[0], S)), store=False)
+    PhiN = np.linalg.matrix_power(Phi, N)
+    lhs = np.eye(S) - PhiN  # (D, S, S)
+    cond = np.linalg.cond(lhs)
+    if not np.all(np.isfinite(cond)) or np.any(cond > 1e12):
+        raise NumericalError("the periodic initial state is ill-defined: a mode is (nearly) undamped over "
+                             "one road period; use initial='rest'")
+    return np.linalg.solve(lhs[:, None], s_rest[..., None])[..., 0]
+
+
+@dataclass(frozen=True)
+class TimeResponse:
+    """Newmark response of D designs to R road realizations.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,), s
+    z, zdot, zddot : ndarray, shape (D, R, 8, n)
+        DOF displacements (m, rad), velocities and accelerations.
+    stroke : ndarray, shape (D, R, 4, n), m
+        Relative displacements f_d1..f_d4 (body corner − wheel; Eqs. 35-38).
+    wheel_load : ndarray, shape (D, R, 4, n), N
+        Dynamic wheel loads F_d1..F_d4 (Eqs. 26-29).
+    load_factor : ndarray, shape (D, R, 4, n)
+        F_di / G_i.
+    designs : ndarray, shape (D, 6)
+    realizations : tuple of int, length R
+    initial : {'periodic', 'rest'}
+    """
+
+    time: np.ndarray
+    z: np.ndarray
+    zdot: np.ndarray
+    zddot: np.ndarray
+    stroke: np.ndarray
+    wheel_load: np.ndarray
+    load_factor: np.ndarray
+    designs: np.ndarray
+    realizations: tuple[int, ...]
+    initial: str
+
+    @property
+    def seat_acceleration(self) -> np.ndarray:
+        """z̈1, shape (D, R, n), m/s²."""
+        return self.zddot[:, :, 0]
+
+
+def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,
+                     initial: InitialState = "periodic", period: int | None = None) -> TimeResponse:
+    """Newmark response of the designs in ``system`` to a sampled road ``profile``.
+
+    ``period`` (samples) is required for ``initial='periodic'``; the profile must then hold at
+    least ``period + 1`` samples.
+    """
+    if initial not in ("periodic", "rest"):
+        raise InputError("initial", initial, "'periodic' or 'rest'")
+    B = np.concatenate([system.B_disp, system.B_vel], axis=-1)  # P = B u, u = (r, ṙ)
+    Phi, G0, G1 = newmark_recurrence(system.M, system.C, system.K, B, dt)
+    u = np.concatenate([profile.displacement, profile.velocity], axis=1)  # (R, 8, n)
+    D, R, n = system.n_designs, u.shape[0], u.shape[-1]
+    if initial == "periodic":
+        if period is None or period + 1 > n:
+            raise InputError("initial", initial, "'rest' unless the road is periodic and the profile spans a period")
+        s0 = periodic_initial_state(Phi, G0, G1, u[..., :period + 1])
+        steps = min(n, period + 1)
+    else:
+        s0 = np.zeros((D, R, Phi.shape[-1]))
+        steps = n
+    states = run_recurrence(Phi, G0, G1, u[..., :steps], s0)  # (D, R, steps, 16)
+    states = np.moveaxis(states, -1, -2)  # (D, R, 16, steps)
+    if steps < n:  # the periodic response repeats with the road
+        reps = -(-n // period)
+        states = np.concatenate([states[..., :period]] * reps, axis=-1)[..., :n]
+    z, zdot = states[:, :, :8], states[:, :, 8:]
+    force = np.einsum("dij,rjn->drin", B, u)
+    rhs = force - np.einsum("dij,drjn->drin", system.C, zdot) - np.einsum("dij,drjn->drin", system.K, z)
+    zddot = np.einsum("dij,drjn->drin", np.linalg.inv(system.M), rhs)
+    stroke = np.einsum("dij,drjn->drin", system.stroke, z)
+    load = (np.einsum("dij,drjn->drin", system.load_z, z) + np.einsum("dij,drjn->drin", system.load_v, zdot)
+            + np.einsum("dij,drjn->drin", system.load_a, zddot))
+    factor = load / system.static_load[:, None, :, None]
+    response = TimeResponse(profile.time, z, zdot, zddot, stroke, load, factor, system.designs,
+                            profile.realizations, initial)
+    _check_finite(response)
+    return response
+
+
+def _check_finite(response: TimeResponse) -> None:
+    for name in ("z", "zdot", "zddot"):
+        arr = getattr(response, name)
+        if not np.all(np.isfinite(arr)):
+            bad = np.argwhere(~np.isfinite(arr).all(axis=(1, 2, 3)))
+            design = response.designs[bad[0, 0]] if bad.size else response.designs[0]
+            raise NumericalError(f"the Newmark simulation produced NaN or Inf in {name} for design "
+                                 f"{np.array2string(design, separator=', ')}")
+
+
+def simulation_road(road: Road, initial: InitialState) -> Road:
+    """The road to synthesize for a record: at least one full period when the start is periodic."""
+    if initial == "periodic":
+        if road.period_samples is None:
+            raise InputError("initial", initial, "'rest' on a road grid that is not periodic "
+                             "(periodic needs f_min/df and 1/(df dt) integers)")
+        period_duration = road.period_samples * road.dt
+        if road.duration < period_duration:
+            return dataclasses.replace(road, duration=period_duration)
+    return road
+
+
+def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
+             vehicle: Vehicle | None = None, seed: int = 0,
+             realizations: int | Sequence[int] = 1,
+             initial: InitialState = "periodic") -> TimeResponse:
+    """Time histories of designs driven over seeded road realizations.
+
+    Parameters
+    ----------
+    designs : Design, sequence of Design or array_like, shape (D, 6)
+    road : Road, optional
+        Default: the paper's (class C, 20 m/s, 0.22-56.6 Hz, 50 s at 0.01 s).
+    vehicle : Vehicle, optional
+    seed : int
+    realizations : int or sequence of int
+        A count R (realizations 0..R-1) or explicit indices; realization r is the same road
+        for every design (common random numbers).
+    initial : {'periodic', 'rest'}
+
+    Returns
+    -------
+    TimeResponse
+    """
+    road = road or Road()
+    vehicle = vehicle or Vehicle()
+    system = system_matrices(designs, vehicle)
+    sim_road = simulation_road(road, initial)
+    profile = road_profile(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
+    response = simulate_profile(system, profile, road.dt, initial=initial, period=sim_road.period_samples)
+    if sim_road is not road:
+        n = road.n_samples
+        response = dataclasses.replace(
+            response, time=response.time[:n],
+            **{f: getattr(response, f)[..., :n] for f in ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor")})
+    return response

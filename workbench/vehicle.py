@@ -1,0 +1,425 @@
+"""Vehicle parameters, the six-variable suspension design and the CasADi symbolic model.
+
+The 8-DOF full-car model (spec section 1; Fossati et al. 2019, Eqs. 10-15) is built **once**
+as CasADi expressions of the design vector and the vehicle-parameter vector. Every numeric
+matrix used anywhere in the workbench is obtained by evaluating these functions, so that the
+time-domain, frequency-domain and optimisation code cannot disagree about the model.
+
+Degrees of freedom, in order: ``z1`` seat, ``z2`` body heave, ``z3`` pitch, ``z4`` roll,
+``z5..z8`` front-right, front-left, rear-left, rear-right wheels. Road inputs, in order:
+front-right ``z_d``, front-left ``z_dc``, rear-left ``z_dct``, rear-right ``z_dt``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import warnings
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from workbench.errors import InputError, OutOfBoundsWarning, require_positive
+
+DOF_NAMES: tuple[str, ...] = ("z1", "z2", "z3", "z4", "z5", "z6", "z7", "z8")
+DOF_LABELS: tuple[str, ...] = (
+    "seat", "body heave", "body pitch", "body roll",
+    "wheel FR", "wheel FL", "wheel RL", "wheel RR",
+)
+DOF_UNITS: tuple[str, ...] = ("m", "m", "rad", "rad", "m", "m", "m", "m")
+CORNERS: tuple[str, ...] = ("FR", "FL", "RL", "RR")
+DESIGN_NAMES: tuple[str, ...] = ("k_seat", "c_seat", "k_front", "c_front", "k_rear", "c_rear")
+DESIGN_UNITS: tuple[str, ...] = ("N/m", "N s/m", "N/m", "N s/m", "N/m", "N s/m")
+DESIGN_PAPER_NAMES: tuple[str, ...] = ("k1", "c1", "k2=k3", "c2=c3", "k4=k5", "c4=c5")
+
+
+@dataclass(frozen=True, slots=True)
+class Vehicle:
+    """Fixed parameters of the full-car model (paper Table 5).
+
+    All values SI. Geometry follows spec section 1: ``l_*`` longitudinal distances from the
+    centre of gravity, ``b_*`` lateral distances.
+
+    ``b_r`` defaults to 0.5 m, not the 0.25 m printed in Table 5: only 0.5 m reproduces the
+    paper's own natural frequencies and mode shapes (Tables 10-11), so the paper's
+    computations used it. Pass ``b_r=0.25`` to get the printed value.
+    """
+
+    seat_mass: float = 90.0            # m1, kg (seat and driver)
+    body_mass: float = 1100.0          # m2, kg (sprung mass)
+    pitch_inertia: float = 1848.0      # I_p, kg m²
+    roll_inertia: float = 550.0        # I_r, kg m²
+    wheel_mass_front: float = 25.0     # m3 = m4, kg
+    wheel_mass_rear: float = 45.0      # m5 = m6, kg
+    tyre_stiffness: float = 250e3      # k6..k9, N/m
+    tyre_damping: float = 150.0        # c6..c9, N s/m
+    l_s: float = 0.3                   # seat ahead of the CG, m
+    l_f: float = 1.2                   # front axle ahead of the CG, m
+    l_r: float = 1.4                   # rear axle behind the CG, m
+    b_s: float = 0.25                  # seat left of the CG, m
+    b_l: float = 1.0                   # left wheels from the CG, m
+    b_r: float = 0.5                   # right wheels from the CG, m (see class docstring)
+    g: float = 9.807                   # gravitational acceleration, m/s²
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, require_positive(f"vehicle.{f.name}", getattr(self, f.name)))
+
+    @property
+    def wheelbase(self) -> float:
+        """``l_f + l_r``, m."""
+        return self.l_f + self.l_r
+
+    def to_array(self) -> np.ndarray:
+        """Parameter vector in :data:`VEHICLE_FIELDS` order, shape (15,)."""
+        return np.array([getattr(self, n) for n in VEHICLE_FIELDS], dtype=float)
+
+    def to_dict(self) -> dict[str, float]:
+        return {n: getattr(self, n) for n in VEHICLE_FIELDS}
+
+    def replace(self, **changes: float) -> "Vehicle":
+        unknown = set(changes) - set(VEHICLE_FIELDS)
+        if unknown:
+            name = sorted(unknown)[0]
+            raise InputError("vehicle parameter", name, f"one of {', '.join(VEHICLE_FIELDS)}")
+        return dataclasses.replace(self, **changes)
+
+
+VEHICLE_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Vehicle))
+
+
+@dataclass(frozen=True, slots=True)
+class Design:
+    """The six suspension design variables (paper Eq. 18), SI units.
+
+    Longitudinal symmetry is built in: both front corners share ``k_front, c_front`` and both
+    rear corners ``k_rear, c_rear``. Any finite positive value may be analysed; use
+    :meth:`out_of_bounds` to see whether the design lies inside the optimisation bounds.
+    """
+
+    k_seat: float = 15000.0    # k1, N/m
+    c_seat: float = 150.0      # c1, N s/m
+    k_front: float = 15000.0   # k2 = k3, N/m
+    c_front: float = 2500.0    # c2 = c3, N s/m
+    k_rear: float = 17000.0    # k4 = k5, N/m
+    c_rear: float = 2500.0     # c4 = c5, N s/m
+
+    def __post_init__(self) -> None:
+        for name in DESIGN_NAMES:
+            object.__setattr__(self, name, require_positive(f"design.{name}", getattr(self, name)))
+
+    @classmethod
+    def reference(cls) -> "Design":
+        """The paper's reference design x_R (Table 6)."""
+        return cls()
+
+    @classmethod
+    def from_array(cls, values: Sequence[float]) -> "Design":
+        arr = np.asarray(values, dtype=float).ravel()
+        if arr.shape != (6,):
+            raise InputError("design", list(np.asarray(values).ravel()), "6 values in the order " + ", ".join(DESIGN_NAMES))
+        return cls(*arr.tolist())
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, float], base: "Design | None" = None) -> "Design":
+        """Override entries of ``base`` (default x_R) by name."""
+        base = base or cls()
+        for name in values:
+            if name not in DESIGN_NAMES:
+                raise InputError("design variable", name, "one of " + ", ".join(DESIGN_NAMES))
+        return dataclasses.replace(base, **{k: values[k] for k in values})
+
+    @classmethod
+    def parse(cls, text: str, base: "Design | None" = None) -> "Design":
+        """Parse ``"k_seat=12000,c_front=3000"`` into a design (unnamed entries from ``base``)."""
+        values: dict[str, float] = {}
+        if not text.strip():
+            raise InputError("--design", text, "name=value pairs separated by commas, e.g. k_seat=12000,c_front=3000")
+        for item in text.split(","):
+            name, sep, raw = item.partition("=")
+            name, raw = name.strip(), raw.strip()
+            if not sep or not name or not raw:
+                raise InputError("--design", text, "name=value pairs separated by commas, e.g. k_seat=12000,c_front=3000")
+            if name not in DESIGN_NAMES:
+                raise InputError("design variable", name, "one of " + ", ".join(DESIGN_NAMES))
+            if name in values:
+                raise InputError("--design", text, f"each design variable at most once ({name} repeated)")
+            try:
+                values[name] = float(raw)
+            except ValueError:
+                raise InputError(f"design.{name}", raw, "a finite number > 0") from None
+        return cls.from_mapping(values, base)
+
+    def to_array(self) -> np.ndarray:
+        """Design vector in :data:`DESIGN_NAMES` order, shape (6,)."""
+        return np.array([getattr(self, n) for n in DESIGN_NAMES], dtype=float)
+
+    def to_dict(self) -> dict[str, float]:
+        return {n: getattr(self, n) for n in DESIGN_NAMES}
+
+    def replace(self, **changes: float) -> "Design":
+        return Design.from_mapping(changes, self)
+
+    def out_of_bounds(self, bounds: "DesignBounds | None" = None) -> tuple[str, ...]:
+        """Names of the variables outside ``bounds`` (default: the paper's, Eqs. 39-44)."""
+        bounds = bounds or PAPER_BOUNDS
+        x = self.to_array()
+        return tuple(n for n, v, lo, hi in zip(DESIGN_NAMES, x, bounds.lower, bounds.upper) if not lo <= v <= hi)
+
+    def warn_if_out_of_bounds(self, bounds: "DesignBounds | None" = None) -> tuple[str, ...]:
+        names = self.out_of_bounds(bounds)
+        if names:
+            warnings.warn(
+                f"design outside the optimisation bounds in {', '.join(names)}; analysed all the same",
+                OutOfBoundsWarning, stacklevel=2,
+            )
+        return names
+
+
+@dataclass(frozen=True, slots=True)
+class DesignBounds:
+    """Box bounds on the six design variables, each a tuple in :data:`DESIGN_NAMES` order."""
+
+    lower: tuple[float, ...] = (7500.0, 75.0, 7500.0, 1250.0, 8500.0, 1250.0)
+    upper: tuple[float, ...] = (22500.0, 225.0, 22500.0, 3750.0, 22500.0, 3750.0)
+
+    def __post_init__(self) -> None:
+        for side in ("lower", "upper"):
+            values = tuple(getattr(self, side))
+            if len(values) != 6:
+                raise InputError(f"bounds.{side}", list(values), "6 values in the order " + ", ".join(DESIGN_NAMES))
+            values = tuple(require_positive(f"bounds.{side}.{n}", v) for n, v in zip(DESIGN_NAMES, values))
+            object.__setattr__(self, side, values)
+        for n, lo, hi in zip(DESIGN_NAMES, self.lower, self.upper):
+            if not lo < hi:
+                raise InputError(f"bounds.{n}", [lo, hi], "lower < upper")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Sequence[float]], base: "DesignBounds | None" = None) -> "DesignBounds":
+        base = base or cls()
+        lower, upper = list(base.lower), list(base.upper)
+        for name, pair in values.items():
+            if name not in DESIGN_NAMES:
+                raise InputError("bounds", name, "one of " + ", ".join(DESIGN_NAMES))
+            if len(pair) != 2:
+                raise InputError(f"bounds.{name}", pair, "[lower, upper]")
+            i = DESIGN_NAMES.index(name)
+            lower[i], upper[i] = pair
+        return cls(tuple(lower), tuple(upper))
+
+    def to_dict(self) -> dict[str, list[float]]:
+        return {n: [lo, hi] for n, lo, hi in zip(DESIGN_NAMES, self.lower, self.upper)}
+
+    def contains(self, design: Design) -> bool:
+        return not design.out_of_bounds(self)
+
+
+PAPER_BOUNDS = DesignBounds()
+
+
+def as_design_array(designs: Design | Sequence[Design] | np.ndarray) -> np.ndarray:
+    """Stack designs into an array of shape (n_designs, 6), validating raw arrays.
+
+    Accepts one :class:`Design`, a sequence of them, or an array whose last axis has length 6.
+    """
+    if isinstance(designs, Design):
+        return designs.to_array()[None, :]
+    if isinstance(designs, (list, tuple)) and designs and all(isinstance(d, Design) for d in designs):
+        return np.stack([d.to_array() for d in designs])
+    arr = np.array(designs, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 6 or arr.shape[0] == 0:
+        raise InputError("designs", f"array of shape {arr.shape}", "shape (n_designs, 6) with n_designs >= 1")
+    bad = ~(np.isfinite(arr) & (arr > 0))
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise InputError(f"design.{DESIGN_NAMES[col]}", float(arr[row, col]), "a finite number > 0")
+    return arr
+
+
+# --------------------------------------------------------------------------------------------
+# The CasADi symbolic model
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SymbolicModel:
+    """The CasADi functions of the 8-DOF model; build it with :func:`symbolic_model`.
+
+    Each function takes ``(x, p)``: the design vector (6, :data:`DESIGN_NAMES` order) and the
+    vehicle vector (15, :data:`VEHICLE_FIELDS` order).
+
+    Attributes
+    ----------
+    matrices : casadi.Function
+        ``(x, p) -> (M, C, K, B_disp, B_vel)``: mass, damping and stiffness matrices (8×8) and
+        the road-input matrices (8×4), so that ``P = B_disp r + B_vel ṙ`` (Eq. 14) for road
+        displacements ``r`` (m) in the order FR, FL, RL, RR.
+    outputs : casadi.Function
+        ``(x, p) -> (stroke, load_z, load_v, load_a, static_load)``: ``stroke`` (4×8) maps z to
+        the relative displacements f_d1..f_d4 (Eqs. 35-38, m); ``load_z``, ``load_v``, ``load_a``
+        (4×8) map z, ż, z̈ to the dynamic wheel loads F_d1..F_d4 (Eqs. 26-29, N);
+        ``static_load`` (4×1) the static wheel loads G_1..G_4 (Eqs. 30-33, N).
+    x, p : casadi.SX
+        The symbols, for building further expressions (frequency response, NLPs).
+    M, C, K, B_disp, B_vel, stroke, load_z, load_v, load_a, static_load : casadi.SX
+        The expressions themselves.
+    """
+
+    x: ca.SX
+    p: ca.SX
+    M: ca.SX
+    C: ca.SX
+    K: ca.SX
+    B_disp: ca.SX
+    B_vel: ca.SX
+    stroke: ca.SX
+    load_z: ca.SX
+    load_v: ca.SX
+    load_a: ca.SX
+    static_load: ca.SX
+    matrices: ca.Function = field(repr=False)
+    outputs: ca.Function = field(repr=False)
+
+
+@functools.cache
+def symbolic_model() -> SymbolicModel:
+    """Build (once per process) the CasADi expressions of the 8-DOF model."""
+    x = ca.SX.sym("x", 6)
+    p = ca.SX.sym("p", len(VEHICLE_FIELDS))
+    v = dict(zip(VEHICLE_FIELDS, ca.vertsplit(p)))
+    k_seat, c_seat, k_front, c_front, k_rear, c_rear = ca.vertsplit(x)
+    l_s, l_f, l_r, b_s, b_l, b_r = (v[n] for n in ("l_s", "l_f", "l_r", "b_s", "b_l", "b_r"))
+
+    # Attachment vectors on (z2, z3, z4): a body point at x (rear +) and y (right +) moves by
+    # z2 + x z3 + y z4 (Eqs. 35-38 fix the signs; spec section 1).
+    seat_mount = (1, -l_s, -b_s)
+    corner = {
+        "FR": (1, -l_f, b_r),
+        "FL": (1, -l_f, -b_l),
+        "RL": (1, l_r, -b_l),
+        "RR": (1, l_r, b_r),
+    }
+    wheel_dof = {"FR": 4, "FL": 5, "RL": 6, "RR": 7}
+    spring = {"FR": (k_front, c_front), "FL": (k_front, c_front), "RL": (k_rear, c_rear), "RR": (k_rear, c_rear)}
+    wheel_mass = {"FR": v["wheel_mass_front"], "FL": v["wheel_mass_front"],
+                  "RL": v["wheel_mass_rear"], "RR": v["wheel_mass_rear"]}
+
+    def relative(dof: int, attach: tuple) -> ca.SX:
+        # d = u_dof - [0, e, 0 ...]: the element's elongation is d·z.
+        d = ca.SX.zeros(8, 1)
+        d[dof] = 1
+        for j in range(3):
+            d[1 + j] = d[1 + j] - attach[j]
+        return d
+
+    M = ca.diag(ca.vertcat(v["seat_mass"], v["body_mass"], v["pitch_inertia"], v["roll_inertia"],
+                           wheel_mass["FR"], wheel_mass["FL"], wheel_mass["RL"], wheel_mass["RR"]))  # Eq. 11
+    K = ca.SX.zeros(8, 8)
+    C = ca.SX.zeros(8, 8)
+    d_seat = relative(0, seat_mount)
+    K += k_seat * (d_seat @ d_seat.T)
+    C += c_seat * (d_seat @ d_seat.T)
+    stroke_rows = []
+    load_z_rows, load_v_rows, load_a_rows = [], [], []
+    B_disp = ca.SX.zeros(8, 4)
+    B_vel = ca.SX.zeros(8, 4)
+    for j, name in enumerate(CORNERS):
+        i = wheel_dof[name]
+        d = relative(i, corner[name])
+        k, c = spring[name]
+        K += k * (d @ d.T)
+        C += c * (d @ d.T)
+        K[i, i] += v["tyre_stiffness"]
+        C[i, i] += v["tyre_damping"]
+        B_disp[i, j] = v["tyre_stiffness"]  # Eq. 14
+        B_vel[i, j] = v["tyre_damping"]
+        stroke_rows.append(-d.T)  # f_di = body corner − wheel (Eqs. 35-38)
+        load_z_rows.append(k * d.T)  # Eqs. 26-29: F_di = c (ż_w − ż_corner) + k (z_w − z_corner) + m z̈_w
+        load_v_rows.append(c * d.T)
+        a = ca.SX.zeros(1, 8)
+        a[i] = wheel_mass[name]
+        load_a_rows.append(a)
+
+    stroke = ca.vertcat(*stroke_rows)
+    load_z = ca.vertcat(*load_z_rows)
+    load_v = ca.vertcat(*load_v_rows)
+    load_a = ca.vertcat(*load_a_rows)
+
+    # Static wheel loads (Eqs. 30-33): wheel, seat and driver masses neglected.
+    W = v["body_mass"] * v["g"]
+    front, rear = l_r / (l_f + l_r), l_f / (l_f + l_r)
+    right, left = b_l / (b_l + b_r), b_r / (b_l + b_r)
+    static_load = ca.vertcat(W * front * right, W * front * left, W * rear * left, W * rear * right)
+
+    matrices = ca.Function("matrices", [x, p], [M, C, K, B_disp, B_vel],
+                           ["x", "p"], ["M", "C", "K", "B_disp", "B_vel"])
+    outputs = ca.Function("outputs", [x, p], [stroke, load_z, load_v, load_a, static_load],
+                          ["x", "p"], ["stroke", "load_z", "load_v", "load_a", "static_load"])
+    return SymbolicModel(x, p, M, C, K, B_disp, B_vel, stroke, load_z, load_v, load_a, static_load,
+                         matrices, outputs)
+
+
+@dataclass(frozen=True)
+class SystemMatrices:
+    """Numeric model matrices for a batch of designs, evaluated from :func:`symbolic_model`.
+
+    Attributes
+    ----------
+    designs : ndarray, shape (n, 6)
+    M, C, K : ndarray, shape (n, 8, 8), kg / N s/m / N/m (rotational rows in kg m², ...)
+    B_disp, B_vel : ndarray, shape (n, 8, 4), N/m and N s/m
+    stroke : ndarray, shape (n, 4, 8), maps z to relative displacements f_d (m)
+    load_z, load_v, load_a : ndarray, shape (n, 4, 8), map z, ż, z̈ to dynamic wheel loads (N)
+    static_load : ndarray, shape (n, 4), N
+    """
+
+    designs: np.ndarray
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    B_disp: np.ndarray
+    B_vel: np.ndarray
+    stroke: np.ndarray
+    load_z: np.ndarray
+    load_v: np.ndarray
+    load_a: np.ndarray
+    static_load: np.ndarray
+
+    @property
+    def n_designs(self) -> int:
+        return self.designs.shape[0]
+
+
+def _evaluate_mapped(fun: ca.Function, designs: np.ndarray, vehicle: Vehicle) -> list[np.ndarray]:
+    n = designs.shape[0]
+    mapped = fun.map(n)
+    out = mapped(designs.T, vehicle.to_array())
+    result = []
+    for i in range(fun.n_out()):
+        rows, cols = fun.size_out(i)
+        arr = np.asarray(out[i]).reshape(rows, n, cols).transpose(1, 0, 2)
+        result.append(arr)
+    return result
+
+
+def system_matrices(designs: Design | Sequence[Design] | np.ndarray,
+                    vehicle: Vehicle | None = None) -> SystemMatrices:
+    """Evaluate the symbolic model for one design or a batch.
+
+    Parameters
+    ----------
+    designs : Design, sequence of Design, or array_like, shape (n, 6) or (6,)
+        Design vectors in :data:`DESIGN_NAMES` order, SI units.
+    vehicle : Vehicle, optional
+        Fixed parameters; default :class:`Vehicle` ().
+    """
+    vehicle = vehicle or Vehicle()
+    x = as_design_array(designs)
+    model = symbolic_model()
+    M, C, K, Bd, Bv = _evaluate_mapped(model.matrices, x, vehicle)
+    stroke, lz, lv, la, g = _evaluate_mapped(model.outputs, x, vehicle)
+    return SystemMatrices(x, M, C, K, Bd, Bv, stroke, lz, lv, la, g[:, :, 0])
+
