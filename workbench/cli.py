@@ -75,7 +75,9 @@ def _vehicle(args):
 
 
 def _road(args):
-    from workbench.road import Road
+    from workbench.road import ROAD_CLASSES, Road
+    if args.road_class.strip().upper() not in ROAD_CLASSES:
+        raise InputError("--road-class", args.road_class, "one of " + ", ".join(ROAD_CLASSES))
     kwargs = {"road_class": args.road_class, "speed": require_positive("--speed", args.speed)}
     if args.duration is not None:
         kwargs["duration"] = require_positive("--duration", args.duration)

@@ -200,10 +200,15 @@ def wk_filter(x: np.ndarray, dt: float, *, periodic: bool = True) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     n = x.shape[-1]
     up = max(1, int(np.ceil(FILTER_RATE * dt - 1e-9)))
-    signal = np.concatenate([x[..., :-1], x], axis=-1) if periodic else x
+    pad = min(n - 1, 64)  # keeps the interpolation filter's edge effects off the kept samples
+    if periodic:
+        signal = np.concatenate([x[..., :-1], x, x[..., 1:pad + 1]], axis=-1)
+    else:
+        signal = np.concatenate([x, x[..., -2:-pad - 2:-1]], axis=-1)  # mirror past the end
     fine = scipy.signal.resample_poly(signal, up, 1, axis=-1) if up > 1 else signal
     y = scipy.signal.sosfilt(wk_sos(dt / up), fine, axis=-1)[..., ::up]
-    return y[..., -n:]
+    start = n - 1 if periodic else 0
+    return y[..., start:start + n]
 
 
 def weighted_rms_filter(x: np.ndarray, dt: float, *, periodic: bool = True) -> np.ndarray:

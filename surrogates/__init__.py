@@ -1,0 +1,1 @@
+"""Gaussian-process surrogates of the time-domain objectives (scikit-learn conventions)."""

@@ -1,0 +1,136 @@
+"""The command line: JSON contracts, acceptance figures through the CLI, and one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from workbench.cli import main
+from workbench.reference import align_mode_shapes
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "workbench", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_modal_json_acceptance(paper):
+    out = run("modal", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    # Acceptance: 1e-4 relative (Table 10's four decimals) and 1e-4 absolute on Table 11.
+    assert_allclose(data["natural_frequencies_hz"], paper["table_10_natural_frequencies_hz"], rtol=1e-4)
+    ref = np.array(paper["table_11_mode_shapes_columns"])
+    assert_allclose(align_mode_shapes(np.array(data["mode_shapes"]), ref), ref, atol=1e-4)
+    assert np.all(np.diff(data["natural_frequencies_hz"]) > 0)
+
+
+def test_evaluate_json_acceptance(paper):
+    out = run("evaluate", "--realizations", "50", "--seed", "1", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)  # exactly one JSON object on stdout
+    assert data["method"] == "time" and data["realizations"] == 50 and data["seed"] == 1
+    assert set(data["design"]) == {"k_seat", "c_seat", "k_front", "c_front", "k_rear", "c_rear"}
+    t8 = paper["table_8_reference_rms"]["mean"]
+    for key in ("z", "zdot", "zddot"):
+        assert len(data["rms"][key]["mean"]) == 8 and len(data["rms"][key]["var"]) == 8
+        # 8 %: the acceptance figure (paper rounding and realization scatter).
+        assert_allclose(data["rms"][key]["mean"], t8[key], rtol=0.08)
+    obj = data["objectives"]
+    assert_allclose(obj["F3"]["mean"], 32.87, rtol=0.10)   # acceptance: 10 %
+    assert_allclose(obj["F1"]["mean"], 0.51, rtol=0.05)    # spec §5, seed-to-seed ±5 %
+    assert_allclose(obj["F2"]["mean"], 0.107, rtol=0.02)   # spec §5, 3 digits
+    assert 2.74e-6 / 3 < obj["F2"]["var"] < 3 * 2.74e-6     # acceptance: factor 3
+    assert "Nyquist" in out.stderr  # the warning goes to stderr, never stdout
+
+
+def test_evaluate_with_overrides_and_rest_start():
+    out = run("evaluate", "--design", "k_seat=12000,c_front=3000", "--realizations", "2", "--duration", "10",
+              "--initial", "rest", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["design"]["k_seat"] == 12000 and data["design"]["c_front"] == 3000
+    assert data["design"]["k_rear"] == 17000 and data["initial"] == "rest"
+
+
+def test_out_of_bounds_design_is_flagged():
+    out = run("modal", "--design", "k_seat=30000", "--json")
+    assert out.returncode == 0
+    assert "outside the optimisation bounds in k_seat" in out.stderr
+
+
+def test_human_readable_reference_table():
+    out = run("reference", "--realizations", "4")
+    assert out.returncode == 0, out.stderr
+    for text in ("Table 10", "Table 8", "Table 9", "Table 11", "does not reproduce", "0.9759"):
+        assert text in out.stdout
+
+
+BAD = [
+    ["evaluate", "--design", "k_seat=-1"],
+    ["evaluate", "--design", "k_seat=nan"],
+    ["evaluate", "--design", "c_front=inf"],
+    ["evaluate", "--design", "c_front=0"],
+    ["evaluate", "--design", "k_spring=1"],
+    ["evaluate", "--design", "k_seat"],
+    ["evaluate", "--design", "k_seat=1,,"],
+    ["evaluate", "--design", "k_seat=abc"],
+    ["evaluate", "--road-class", "Z"],
+    ["evaluate", "--speed", "0"],
+    ["evaluate", "--speed", "-20"],
+    ["evaluate", "--speed", "fast"],
+    ["evaluate", "--realizations", "0"],
+    ["evaluate", "--realizations", "-3"],
+    ["evaluate", "--realizations", "2.5"],
+    ["evaluate", "--seed", "-1"],
+    ["evaluate", "--dt", "0"],
+    ["evaluate", "--duration", "0.001"],
+    ["evaluate", "--initial", "warm"],
+    ["evaluate", "--stroke", "peak"],
+    ["modal", "--vehicle", "b_r=-0.5"],
+    ["modal", "--vehicle", "wheelbase=3"],
+    ["modal", "--vehicle", "b_r"],
+    ["modal", "--design", "k_seat=1e400"],
+    ["reference", "--realizations", "zero"],
+    ["frobnicate"],
+    [],
+    ["evaluate", "--unknown-flag"],
+]
+
+
+def exit_code(argv) -> int:
+    """main() returns the status; argparse's own errors raise SystemExit with it."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize("argv", BAD, ids=[" ".join(a) or "<none>" for a in BAD])
+def test_bad_input_exits_2_with_one_line(argv, capsys):
+    assert exit_code(argv) == 2
+    captured = capsys.readouterr()
+    lines = [ln for ln in captured.err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("workbench: error:"), captured.err
+    assert "Traceback" not in captured.err and captured.out == ""
+
+
+def test_bad_input_names_the_parameter(capsys):
+    assert main(["evaluate", "--speed", "0"]) == 2
+    assert "--speed" in capsys.readouterr().err
+    assert main(["evaluate", "--design", "c_seat=-5"]) == 2
+    assert "design.c_seat" in capsys.readouterr().err
+    assert main(["evaluate", "--road-class", "Z"]) == 2
+    assert "--road-class" in capsys.readouterr().err
+
+
+def test_console_script_and_module_agree():
+    import shutil
+    exe = shutil.which("workbench")
+    if exe is None:
+        pytest.skip("console script not on PATH")
+    a = subprocess.run([exe, "modal", "--json"], capture_output=True, text=True, timeout=120)
+    b = run("modal", "--json")
+    assert json.loads(a.stdout) == json.loads(b.stdout)

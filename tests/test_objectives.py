@@ -1,0 +1,110 @@
+"""Objectives and statistics for x_R against the paper (Tables 8-9) and the spec's independent values."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from workbench import Design, InputError
+from workbench.objectives import evaluate, road_holding_objective, stroke_objective
+from workbench.road import Road
+
+
+def test_table_8_mean_rms_within_8_percent(xr_evaluation, paper):
+    # The acceptance figure: the paper rounds to 3-4 digits and its own realization scatter is a few
+    # per cent; 8 % is what the issue allows. (Measured: at most 4.4 %, seat acceleration.)
+    t8 = paper["table_8_reference_rms"]["mean"]
+    for key, field in (("z", "rms_z"), ("zdot", "rms_zdot"), ("zddot", "rms_zddot")):
+        assert_allclose(xr_evaluation.mean(field)[0], t8[key], rtol=0.08, err_msg=key)
+
+
+def test_table_9_stroke_within_10_percent(xr_evaluation, paper):
+    # F3 is a maximum over one record; its realization standard deviation (√12.5 ≈ 3.5 mm in Table 9)
+    # over √50 gives a 0.5 mm standard error, and the issue allows 10 %.
+    assert_allclose(xr_evaluation.mean("F3")[0], paper["table_9_reference_objectives"]["F3_mm"]["mean"], rtol=0.10)
+
+
+def test_F1_and_F2_agree_with_the_independent_implementation(xr_evaluation):
+    # Spec §5: an independent implementation gives F1 ≈ 0.51 m/s² (±5 % from seed to seed) and
+    # F2 ≈ 0.107 (two significant digits, realization std 0.0017, i.e. 0.2 % for 50 realizations).
+    assert_allclose(xr_evaluation.mean("F1")[0], 0.51, rtol=0.05)
+    assert_allclose(xr_evaluation.mean("F2")[0], 0.107, rtol=0.02)
+
+
+def test_F2_variance_within_a_factor_of_3_of_table_9(xr_evaluation, paper):
+    ref = paper["table_9_reference_objectives"]["F2"]["var"]
+    assert ref / 3 < xr_evaluation.var("F2")[0] < 3 * ref
+
+
+def test_rest_start_adds_a_transient(xr_evaluation, xr_evaluation_rest):
+    # Spec §3: starting from rest inflates the left-wheel accelerations by several per cent and the
+    # realization variance of F2 by an order of magnitude. Same seed, so the difference is the start.
+    periodic, rest = xr_evaluation.mean("rms_zddot")[0], xr_evaluation_rest.mean("rms_zddot")[0]
+    assert np.all(rest[[5, 6]] > 1.03 * periodic[[5, 6]])
+    assert xr_evaluation_rest.var("F2")[0] > 3 * xr_evaluation.var("F2")[0]
+    # The seat and body barely notice (< 1 %): the transient lives in the wheels.
+    assert_allclose(rest[:4], periodic[:4], rtol=0.02)
+
+
+def test_variance_is_the_sample_variance(xr_evaluation):
+    f1 = xr_evaluation.metrics.F1[0]
+    assert_allclose(xr_evaluation.var("F1")[0], np.sum((f1 - f1.mean()) ** 2) / (f1.size - 1), rtol=1e-12)
+
+
+def test_single_realization_has_no_variance():
+    ev = evaluate(Design(), road=Road(duration=5.0), realizations=1)
+    assert ev.var("F1") is None
+    assert ev.to_dict()["objectives"]["F1"]["var"] is None
+
+
+def test_common_random_numbers_across_designs():
+    # Realization r is the same road whatever the batch: evaluating two designs together gives the
+    # same per-realization metrics as evaluating each alone (1e-12: BLAS summation order only).
+    road = Road(duration=10.0)
+    other = Design(k_seat=10000, c_front=3000)
+    both = evaluate([Design(), other], road=road, seed=4, realizations=3)
+    alone = evaluate(other, road=road, seed=4, realizations=3)
+    assert_allclose(both.metrics.F1[1], alone.metrics.F1[0], rtol=1e-12)
+    assert_allclose(both.metrics.F3[1], alone.metrics.F3[0], rtol=1e-12)
+
+
+def test_chunking_does_not_change_results():
+    road = Road(duration=5.0)
+    designs = np.array([Design().to_array(), Design(k_rear=20000).to_array(), Design(c_seat=90).to_array()])
+    a = evaluate(designs, road=road, seed=3, realizations=4, chunk=64)
+    b = evaluate(designs, road=road, seed=3, realizations=4, chunk=2)
+    assert_allclose(a.metrics.F2, b.metrics.F2, rtol=1e-12)
+    assert_allclose(a.metrics.rms_zddot, b.metrics.rms_zddot, rtol=1e-12)
+
+
+def test_stroke_variants():
+    s = np.zeros((4, 5))
+    s[2, 3] = -0.05
+    s[1, 1] = 0.02
+    assert stroke_objective(s, "signed") == pytest.approx(20.0)
+    assert stroke_objective(s, "absolute") == pytest.approx(50.0)
+    with pytest.raises(InputError):
+        stroke_objective(s, "peak")
+
+
+def test_road_holding_is_rms_of_the_four_wheel_mean():
+    t = np.linspace(0, 1, 1001)[:-1]
+    lf = np.stack([np.sin(2 * np.pi * 3 * t)] * 2 + [np.zeros_like(t)] * 2)
+    # Mean over wheels is ½ sin, RMS ½/√2 (exact on whole periods).
+    assert_allclose(road_holding_objective(lf), 0.5 / np.sqrt(2), rtol=1e-12)
+
+
+def test_wheel_lift_flag():
+    # Class H at 30 m/s throws the light front wheels off the road; class A at 10 m/s does not.
+    rough = evaluate(Design(), road=Road(road_class="H", speed=30.0, duration=10.0), realizations=1)
+    smooth = evaluate(Design(), road=Road(road_class="A", speed=10.0, duration=10.0), realizations=1)
+    assert rough.wheel_lift().any() and not smooth.wheel_lift().any()
+    assert rough.metrics.peak_load_factor.max() > 1 > smooth.metrics.peak_load_factor.max()
+
+
+def test_bad_evaluation_input():
+    with pytest.raises(InputError, match="realizations"):
+        evaluate(Design(), realizations=0)
+    with pytest.raises(InputError, match="seed"):
+        evaluate(Design(), seed=-1)
+    with pytest.raises(InputError, match="stroke"):
+        evaluate(Design(), stroke="max")

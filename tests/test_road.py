@@ -1,0 +1,194 @@
+"""ISO 8608 road: spectra, FFT synthesis against the direct sum, Parseval, PSD, coherence, delay."""
+
+import dataclasses
+
+from scipy.integrate import trapezoid
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from workbench import InputError, NyquistWarning
+from workbench.road import (
+    ROAD_CLASSES, Road, coherence, draw_phases, harmonic_sum_direct, harmonic_sum_fft, road_profile,
+    spatial_psd, temporal_psd,
+)
+
+WHEELBASE = 2.6
+
+
+def test_class_levels_match_table_1(paper):
+    levels = paper["road"]["class_Gd_n0_1e-6_m3"]
+    for name, value in levels.items():
+        assert_allclose(ROAD_CLASSES[name], value * 1e-6, rtol=1e-15)
+    # ISO 8608: each class is 4× (6 dB... in displacement PSD, a factor 4) the one before.
+    values = np.array(list(ROAD_CLASSES.values()))
+    assert_allclose(values[1:] / values[:-1], 4.0, rtol=1e-15)
+
+
+def test_spatial_and_temporal_psd():
+    # Eq. 1 at n0 returns the class level; slope -2 in n.
+    assert_allclose(spatial_psd(0.1, "C"), 256e-6, rtol=1e-15)
+    assert_allclose(spatial_psd(0.2, "C") / spatial_psd(0.1, "C"), 0.25, rtol=1e-14)
+    # Eq. 5 from Eqs. 2-3: G_d(f) = G_d(n)/v at n = f/v.
+    v, f = 20.0, np.array([0.5, 2.0, 10.0])
+    assert_allclose(temporal_psd(f, "C", v), spatial_psd(f / v, "C") / v, rtol=1e-15)
+    # Variance is invariant under the change of variable: ∫G(n)dn = ∫G(f)df over matching bands.
+    n = np.linspace(0.011, 2.83, 20001)
+    assert_allclose(trapezoid(spatial_psd(n), n), trapezoid(temporal_psd(n * v, "C", v), n * v), rtol=1e-12)
+
+
+def test_coherence_function():
+    # Eq. 7: γ(0) = 1, γ = 1/2 where f/v = v_l.
+    assert_allclose(coherence(0.0, 20.0), 1.0)
+    assert_allclose(coherence(0.2 * 20.0, 20.0), 0.5, rtol=1e-15)
+
+
+def test_paper_grid():
+    road = Road()
+    assert road.n_harmonics == 2820 and road.n_samples == 5001 and road.period_samples == 5000
+    assert_allclose(road.frequencies[[0, -1]], [0.22, 56.6], rtol=1e-12)
+    # The paper's rear delay (spec §2): 2.6 m at 20 m/s.
+    assert_allclose(road.delay(WHEELBASE), 0.13, rtol=1e-14)
+
+
+@pytest.mark.parametrize("derivative", [False, True])
+def test_fft_synthesis_equals_direct_sum_with_aliasing(derivative):
+    # The paper's grid aliases (56.6 Hz > 50 Hz). The FFT must reproduce the sampled direct sum,
+    # aliasing included. 1e-12 m is the acceptance figure; float64 rounding of Σ 2820 terms of
+    # ~1e-3 m with phase arguments up to 2π·56.6·50 ≈ 1.8e4 rad is ~1e-14 m.
+    road = Road()
+    amp, _ = road.amplitudes()
+    phase = draw_phases(road, seed=7, realizations=[0])[0, 0]
+    fft = harmonic_sum_fft(road, amp, phase, derivative=derivative)
+    direct = harmonic_sum_direct(road.frequencies, amp, phase, road.time, derivative=derivative)
+    scale = np.abs(direct).max()
+    atol = 1e-12 if not derivative else 1e-12 * scale / 0.05  # velocity: same relative precision
+    assert_allclose(fft, direct, rtol=0, atol=atol)
+
+
+def test_road_profile_fft_equals_direct_for_all_four_wheels():
+    road = Road(duration=5.0)  # shorter record: same grid, cheap direct sum
+    a = road_profile(road, wheelbase=WHEELBASE, seed=3, realizations=[4], method="fft")
+    b = road_profile(road, wheelbase=WHEELBASE, seed=3, realizations=[4], method="direct")
+    assert_allclose(a.displacement, b.displacement, rtol=0, atol=1e-12)
+    assert_allclose(a.velocity, b.velocity, rtol=0, atol=1e-10)
+
+
+def test_variance_over_one_period_is_sum_of_psd_lines():
+    # Spec §2 sanity check, without aliasing (f_max < Nyquist): over one period the variance of the
+    # sampled sum is exactly Σ G(f_k) Δf, whatever the phases. 1e-10 relative is the acceptance figure.
+    road = Road(f_max=49.98)
+    p = road_profile(road, wheelbase=WHEELBASE, seed=11, realizations=3)
+    N = road.period_samples
+    var = p.displacement[..., :N].var(axis=-1)
+    expected_right = np.sum(road.psd_right() * road.df)
+    expected_left = np.sum(road.psd_left() * road.df)
+    expected = np.array([expected_right, expected_left, expected_left, expected_right])
+    assert_allclose(var, np.broadcast_to(expected, var.shape), rtol=1e-10)
+
+
+def test_periodogram_of_one_period_is_the_target_psd():
+    # Shinozuka's sum has deterministic amplitudes: the periodogram of one period equals G(f_k) at
+    # every harmonic line and is zero between them, to rounding.
+    road = Road(f_max=49.98)
+    p = road_profile(road, wheelbase=WHEELBASE, seed=5, realizations=1)
+    N, dt = road.period_samples, road.dt
+    X = np.fft.rfft(p.displacement[0, :, :N], axis=-1)
+    psd = 2.0 * np.abs(X) ** 2 * dt / N  # one-sided PSD, m² s
+    lines = np.rint(road.frequencies / road.df).astype(int)
+    assert_allclose(psd[0, lines], road.psd_right(), rtol=1e-9)
+    assert_allclose(psd[1, lines], road.psd_left(), rtol=1e-9)
+    others = np.setdiff1d(np.arange(psd.shape[-1]), lines)
+    assert psd[:, others].max() < 1e-12 * psd.max()
+
+
+def test_welch_psd_and_coherence_of_long_records():
+    # A measured (Welch) PSD over many realizations must follow the target G_d(f) and γ G_d(f).
+    road = Road(f_max=20.0, df=0.01, duration=100.0)
+    p = road_profile(road, wheelbase=WHEELBASE, seed=2, realizations=8)
+    from scipy.signal import csd, welch
+    fs = 1 / road.dt
+    f, Pr = welch(p.displacement[:, 0], fs=fs, nperseg=2000, axis=-1)
+    _, Pl = welch(p.displacement[:, 1], fs=fs, nperseg=2000, axis=-1)
+    band = (f > 1.0) & (f < 15.0)
+    Pr, Pl = Pr.mean(0)[band], Pl.mean(0)[band]
+    # 8 realizations × 19 half-overlapping segments: a relative standard error of about 1/sqrt(150) ≈ 8 %
+    # per line; Hann leakage on a slope of f^-2 adds ~1 %. 25 % bounds each line at 3 sigma.
+    assert_allclose(Pr, road.psd_right(f[band]), rtol=0.25)
+    assert_allclose(Pl, road.psd_left(f[band]), rtol=0.25)
+    # Averaged over the band the ratio left/right is γ(f) (Eq. 6): errors average out to ~1 %.
+    assert_allclose(np.mean(Pl / Pr / coherence(f[band], road.speed)), 1.0, rtol=0.03)
+    # Left and right tracks have independent phases: their measured coherence is small
+    # (its expectation is ~1/n_averages ≈ 0.007 for independent signals).
+    _, Sxy = csd(p.displacement[:, 0], p.displacement[:, 1], fs=fs, nperseg=2000, axis=-1)
+    coh = np.abs(Sxy.mean(0)[band]) ** 2 / (Pr * Pl)
+    assert coh.mean() < 0.05
+
+
+def test_rear_wheels_see_the_front_track_delayed():
+    road = Road(f_max=49.98)
+    p = road_profile(road, wheelbase=WHEELBASE, seed=9, realizations=1)
+    T = road.delay(WHEELBASE)
+    lag = int(round(T / road.dt))  # 13 samples exactly on the paper's grid
+    # z_dt(t) = z_d(t - T): the periodic record shifted by 13 samples.
+    N = road.period_samples
+    fr, rr = p.displacement[0, 0, :N], p.displacement[0, 3, :N]
+    assert_allclose(rr, np.roll(fr, lag), rtol=0, atol=1e-13)
+    fl, rl = p.displacement[0, 1, :N], p.displacement[0, 2, :N]
+    assert_allclose(rl, np.roll(fl, lag), rtol=0, atol=1e-13)
+
+
+def test_finite_difference_velocity_approaches_analytic():
+    # Central differences are second order: error ~ (ω dt)²/6 at each harmonic. With the band cut at
+    # 5 Hz and dt = 0.01 s, (2π·5·0.01)²/6 ≈ 1.6 % at the top line; the RMS error is a fraction of it.
+    road = Road(f_max=5.0)
+    a = road_profile(road, wheelbase=WHEELBASE, seed=1, realizations=1)
+    b = road_profile(dataclasses.replace(road, velocity="difference"), wheelbase=WHEELBASE, seed=1, realizations=1)
+    err = np.sqrt(np.mean((a.velocity - b.velocity)[..., 1:-1] ** 2)) / np.sqrt(np.mean(a.velocity ** 2))
+    assert err < 0.016
+
+
+def test_common_random_numbers():
+    road = Road(duration=2.0)
+    many = road_profile(road, wheelbase=WHEELBASE, seed=4, realizations=5)
+    one = road_profile(road, wheelbase=WHEELBASE, seed=4, realizations=[3])
+    # Realization 3 does not depend on how many are drawn.
+    assert_allclose(many.displacement[3], one.displacement[0], rtol=0, atol=0)
+    other = road_profile(road, wheelbase=WHEELBASE, seed=5, realizations=[3])
+    assert not np.allclose(other.displacement, one.displacement)
+
+
+def test_nyquist_warning():
+    with pytest.warns(NyquistWarning, match="56.6 Hz exceed the Nyquist frequency 50 Hz"):
+        road_profile(Road(duration=1.0), wheelbase=WHEELBASE, seed=0)
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", NyquistWarning)
+        road_profile(Road(duration=1.0, f_max=40.0), wheelbase=WHEELBASE, seed=0)
+
+
+@pytest.mark.parametrize("kwargs, parameter", [
+    ({"road_class": "Z"}, "road_class"),
+    ({"speed": 0.0}, "road.speed"),
+    ({"speed": -20.0}, "road.speed"),
+    ({"dt": 0.0}, "road.dt"),
+    ({"dt": float("nan")}, "road.dt"),
+    ({"duration": 0.001}, "road.duration"),
+    ({"f_max": 0.1}, "road.f_max"),
+    ({"df": -0.02}, "road.df"),
+    ({"velocity": "spline"}, "road.velocity"),
+])
+def test_bad_road_input(kwargs, parameter):
+    with pytest.raises(InputError) as err:
+        Road(**kwargs)
+    assert err.value.parameter == parameter
+
+
+def test_direct_sum_on_a_non_commensurate_grid():
+    road = Road(f_min=0.215, duration=2.0)
+    assert road.period_samples is None
+    p = road_profile(road, wheelbase=WHEELBASE, seed=0)  # 'auto' falls back to the direct sum
+    assert p.displacement.shape == (1, 4, 201)
+    with pytest.raises(InputError, match="FFT"):
+        road_profile(road, wheelbase=WHEELBASE, seed=0, method="fft")
