@@ -1,13 +1,10 @@
 """Shared fixtures: the paper's reference values and one 50-realization evaluation of x_R."""
 
 import json
-import warnings
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from workbench.errors import NyquistWarning
 from workbench.objectives import evaluate
 from workbench.reference import paper_data
 from workbench.vehicle import Design
@@ -31,25 +28,10 @@ def spec_reference() -> dict:
 @pytest.fixture(scope="session")
 def xr_evaluation():
     """x_R, 50 realizations, seed 1, periodic start: the acceptance settings of the foundation issue."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", NyquistWarning)
-        return evaluate(Design.reference(), realizations=50, seed=1)
+    return evaluate(Design.reference(), realizations=50, seed=1)
 
 
 @pytest.fixture(scope="session")
 def xr_evaluation_rest():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", NyquistWarning)
-        return evaluate(Design.reference(), realizations=50, seed=1, initial="rest")
+    return evaluate(Design.reference(), realizations=50, seed=1, initial="rest")
 
-
-@pytest.fixture(autouse=True)
-def _quiet_nyquist():
-    """The paper's grid aliases on purpose; tests that check the warning ask for it explicitly."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", NyquistWarning)
-        yield
-
-
-def rel(a, b):
-    return np.abs(np.asarray(a) - np.asarray(b)) / np.abs(np.asarray(b))

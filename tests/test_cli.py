@@ -97,6 +97,9 @@ BAD = [
     ["frobnicate"],
     [],
     ["evaluate", "--unknown-flag"],
+    ["evaluate", "--method", "spectral"],
+    ["evaluate", "--method", "frequency", "--road-velocity", "difference"],
+    ["compare", "--realizations", "1"],
 ]
 
 
@@ -127,10 +130,38 @@ def test_bad_input_names_the_parameter(capsys):
 
 
 def test_console_script_and_module_agree():
-    import shutil
-    exe = shutil.which("workbench")
-    if exe is None:
-        pytest.skip("console script not on PATH")
+    from pathlib import Path
+    exe = Path(sys.executable).with_name("workbench")  # installed beside the interpreter
+    assert exe.exists(), "the console script is not installed"
     a = subprocess.run([exe, "modal", "--json"], capture_output=True, text=True, timeout=120)
     b = run("modal", "--json")
     assert json.loads(a.stdout) == json.loads(b.stdout)
+
+
+def test_evaluate_frequency_json_schema():
+    out = run("evaluate", "--method", "frequency", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["method"] == "frequency" and data["discretisation"] == "newmark"
+    for name in ("F1", "F2", "F3"):
+        assert data["objectives"][name]["var"] == 0.0
+    for key in ("z", "zdot", "zddot"):
+        assert len(data["rms"][key]["mean"]) == 8 and data["rms"][key]["var"] == [0.0] * 8
+    # Within 3 % of the spec's independent time-domain figures (the time/frequency tolerance).
+    assert_allclose(data["objectives"]["F1"]["mean"], 0.51, rtol=0.03)
+    assert_allclose(data["objectives"]["F2"]["mean"], 0.107, rtol=0.03)
+    exact = json.loads(run("evaluate", "--method", "frequency", "--discretisation", "exact", "--json").stdout)
+    assert exact["discretisation"] == "exact"
+
+
+def test_compare_json(tmp_path):
+    out = run("compare", "--realizations", "8", "--json", "--plot", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    names = {(r["group"], r["name"]) for r in data["rows"]}
+    assert ("objective", "F1") in names and ("rms zddot", "z5") in names and len(data["rows"]) == 31
+    for r in data["rows"]:
+        lo, hi = r["time_ci95"]
+        assert lo <= r["time_mean"] <= hi
+    assert (tmp_path / "seat_psd.png").stat().st_size > 10_000
+    assert (tmp_path / "transmissibility.png").stat().st_size > 10_000

@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-import scipy.linalg
 from hypothesis import given, settings, strategies as st
 from numpy.testing import assert_allclose
 
@@ -199,3 +198,9 @@ def test_casadi_expressions_are_differentiable():
     d = np.zeros(8)
     d[0], d[1:4] = 1.0, -np.array([1, -0.3, -0.25])
     assert_allclose(J[:, 0].reshape(8, 8, order="F"), np.outer(d, d), atol=1e-15)
+
+
+def test_packaged_reference_equals_the_spec(paper, spec_reference):
+    # workbench/data/paper_reference.json is a copy of the spec's figures; they must not drift apart.
+    for key, value in paper.items():
+        assert spec_reference[key] == value, key

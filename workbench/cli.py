@@ -125,6 +125,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_statistics_options(p, realizations=50, seed=1)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed",
                    help="F3 variant: the paper's signed maximum (default) or the absolute stroke")
+    p.add_argument("--method", choices=("time", "frequency"), default="time",
+                   help="time: Newmark over road realizations (default); frequency: stationary PSD estimate")
+    p.add_argument("--discretisation", choices=("newmark", "exact"), default="newmark",
+                   help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+    p = sub.add_parser("compare", help="time-domain mean (95%% CI) beside the frequency-domain value, per quantity")
+    _add_design_options(p)
+    _add_road_options(p)
+    _add_statistics_options(p, realizations=50, seed=1)
+    p.add_argument("--stroke", choices=("signed", "absolute"), default="signed", help="F3 variant")
+    p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
@@ -168,6 +180,8 @@ def cmd_evaluate(args) -> int:
     realizations = require_int("--realizations", args.realizations, 1)
     seed = require_int("--seed", args.seed, 0)
     design.warn_if_out_of_bounds()
+    if args.method == "frequency":
+        return _evaluate_frequency(args, design, vehicle, road)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples ...", file=sys.stderr)
     ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
                   initial=args.initial, stroke=args.stroke)
@@ -193,6 +207,65 @@ def cmd_evaluate(args) -> int:
     for i, (n, lab) in enumerate(zip(DOF_NAMES, DOF_LABELS)):
         print(f"{n + ' ' + lab:<16} {out['rms']['z']['mean'][i]:11.4e} {out['rms']['zdot']['mean'][i]:11.4e} "
               f"{out['rms']['zddot']['mean'][i]:11.4e}")
+    return 0
+
+
+def _evaluate_frequency(args, design, vehicle, road) -> int:
+    from workbench.comfort import comfort_reaction
+    from workbench.frequency import frequency_evaluate
+    from workbench.vehicle import DOF_LABELS, DOF_NAMES
+    if road.velocity != "analytic":
+        raise InputError("--road-velocity", road.velocity, "'analytic' with --method frequency (the PSD "
+                         "method uses the exact road velocity)")
+    fe = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=args.discretisation, stroke=args.stroke)
+    out = fe.to_dict()
+    if args.json:
+        emit_json(out)
+        return 0
+    print(f"Frequency-domain evaluation ({args.discretisation}) of {_design_text(design)}")
+    print(f"road class {road.road_class} at {road.speed:g} m/s, {road.n_harmonics} lines of {road.df:g} Hz; "
+          f"F3 over {road.duration:g} s")
+    print()
+    o = out["objectives"]
+    print(f"F1 comfort (m/s²)          {o['F1']['mean']:12.4f}   {comfort_reaction(o['F1']['mean'])}")
+    print(f"F2 road holding (-)        {o['F2']['mean']:12.5f}")
+    print(f"F3 stroke, {args.stroke} (mm)   {o['F3']['mean']:12.3f}   (smooth variant {o['F3_smooth']['mean']:.3f})")
+    print()
+    print(f"{'DOF':<16} {'RMS z':>11} {'RMS zdot':>11} {'RMS zddot':>11}   (m, m/s, m/s²; z3, z4 in rad)")
+    for i, (n, lab) in enumerate(zip(DOF_NAMES, DOF_LABELS)):
+        print(f"{n + ' ' + lab:<16} {out['rms']['z']['mean'][i]:11.4e} {out['rms']['zdot']['mean'][i]:11.4e} "
+              f"{out['rms']['zddot']['mean'][i]:11.4e}")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from workbench.compare import compare
+    design = _design(args)
+    vehicle = _vehicle(args)
+    road = _road(args)
+    realizations = require_int("--realizations", args.realizations, 2)
+    seed = require_int("--seed", args.seed, 0)
+    design.warn_if_out_of_bounds()
+    print(f"workbench: simulating {realizations} realization(s) and the frequency-domain estimate ...", file=sys.stderr)
+    comp = compare(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed,
+                   initial=args.initial, stroke=args.stroke)
+    if args.plot:
+        from workbench import plotting
+        written = plotting.write_frequency_figures(design, args.plot, road=road, vehicle=vehicle)
+        for path in written:
+            print(f"workbench: wrote {path}", file=sys.stderr)
+    if args.json:
+        emit_json(comp.to_dict())
+        return 0
+    print(f"Time domain ({realizations} realizations, seed {seed}, {args.initial} start) beside frequency domain "
+          f"for {_design_text(design)}")
+    print(f"{'quantity':<18} {'time mean':>11} {'95% CI':>25} {'frequency':>11} {'diff':>8} {'Newmark vs exact':>17}")
+    for r in comp.rows:
+        print(f"{r.group + ' ' + r.name:<18} {r.time_mean:11.4e} [{r.ci_low:11.4e}, {r.ci_high:11.4e}] "
+              f"{r.frequency:11.4e} {100 * r.relative_difference:7.2f}% {100 * r.discretisation_error:16.2f}%")
+    print("diff: (time − frequency)/frequency. Newmark vs exact: what dt = "
+          f"{road.dt:g} s costs (frequency domain, Newmark recurrence against the continuous model).")
+    print("F3 in the frequency domain is an extreme-value estimate (Davenport's expected peak over the record).")
     return 0
 
 
@@ -228,7 +301,7 @@ def cmd_reference(args) -> int:
     return 0
 
 
-COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "reference": cmd_reference}
+COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "reference": cmd_reference}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

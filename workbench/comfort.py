@@ -156,6 +156,29 @@ def band_rms(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     return centre, np.sqrt(ms)
 
 
+def band_rms_from_psd(f: np.ndarray, psd: np.ndarray, df: float) -> np.ndarray:
+    """RMS in each one-third-octave band of Table 3 from a line PSD.
+
+    Parameters
+    ----------
+    f : ndarray, shape (F,), Hz; line frequencies
+    psd : ndarray, shape (..., F); one-sided PSD (unit²/Hz)
+    df : float, Hz; line spacing
+
+    Returns
+    -------
+    ndarray, shape (..., 30)
+    """
+    _, lower, upper = third_octave_bands()
+    f = np.asarray(f, dtype=float)
+    band = np.searchsorted(lower, f, side="right") - 1
+    inside = (band >= 0) & (f < upper[np.clip(band, 0, None)])
+    psd = np.asarray(psd, dtype=float)
+    ms = np.zeros(psd.shape[:-1] + (lower.size,))
+    np.add.at(np.moveaxis(ms, -1, 0), band[inside], np.moveaxis(psd[..., inside], -1, 0) * df)
+    return np.sqrt(ms)
+
+
 def weighted_rms_bands(x: np.ndarray, dt: float) -> np.ndarray:
     """Wk-weighted RMS by the band method (Eqs. 23-24), ``sqrt(Σ (W_i a_i)²)``.
 

@@ -393,10 +393,16 @@ class SystemMatrices:
         return self.designs.shape[0]
 
 
-def _evaluate_mapped(fun: ca.Function, designs: np.ndarray, vehicle: Vehicle) -> list[np.ndarray]:
+@functools.lru_cache(maxsize=32)
+def _mapped(name: str, n: int) -> ca.Function:
+    """``symbolic_model().<name>`` mapped over n designs (building a map costs more than calling it)."""
+    return getattr(symbolic_model(), name).map(n)
+
+
+def _evaluate_mapped(name: str, designs: np.ndarray, vehicle: Vehicle) -> list[np.ndarray]:
     n = designs.shape[0]
-    mapped = fun.map(n)
-    out = mapped(designs.T, vehicle.to_array())
+    fun = getattr(symbolic_model(), name)
+    out = _mapped(name, n)(designs.T, vehicle.to_array())
     result = []
     for i in range(fun.n_out()):
         rows, cols = fun.size_out(i)
@@ -418,8 +424,7 @@ def system_matrices(designs: Design | Sequence[Design] | np.ndarray,
     """
     vehicle = vehicle or Vehicle()
     x = as_design_array(designs)
-    model = symbolic_model()
-    M, C, K, Bd, Bv = _evaluate_mapped(model.matrices, x, vehicle)
-    stroke, lz, lv, la, g = _evaluate_mapped(model.outputs, x, vehicle)
+    M, C, K, Bd, Bv = _evaluate_mapped("matrices", x, vehicle)
+    stroke, lz, lv, la, g = _evaluate_mapped("outputs", x, vehicle)
     return SystemMatrices(x, M, C, K, Bd, Bv, stroke, lz, lv, la, g[:, :, 0])
 

@@ -1,0 +1,104 @@
+"""Time domain beside frequency domain for one design: every RMS value and objective.
+
+The time-domain mean over R realizations carries a 95 % confidence interval from Student's t
+(R − 1 degrees of freedom). The frequency-domain value is the stationary expectation of the
+Newmark recurrence (``newmark``) or of the continuous model (``exact``); their difference is the
+integration error of Δt, which the paper does not report.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.stats
+
+from workbench.frequency import FrequencyEvaluation, frequency_evaluate
+from workbench.objectives import Evaluation, evaluate
+from workbench.road import Road
+from workbench.timedomain import InitialState
+from workbench.vehicle import CORNERS, DOF_NAMES, Design, Vehicle
+
+QUANTITIES: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
+    # (group, Evaluation/FrequencyEvaluation field, labels, unit)
+    ("objective", "F1", ("F1",), "m/s²"),
+    ("objective", "F2", ("F2",), "-"),
+    ("objective", "F3", ("F3",), "mm"),
+    ("rms z", "rms_z", DOF_NAMES, "m|rad"),
+    ("rms zdot", "rms_zdot", DOF_NAMES, "m/s|rad/s"),
+    ("rms zddot", "rms_zddot", DOF_NAMES, "m/s²|rad/s²"),
+    ("rms stroke", "rms_stroke", CORNERS, "m"),
+)
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    group: str
+    name: str
+    time_mean: float
+    ci_low: float
+    ci_high: float
+    frequency: float
+    exact: float
+
+    @property
+    def relative_difference(self) -> float:
+        """(time mean − frequency) / frequency."""
+        return (self.time_mean - self.frequency) / self.frequency
+
+    @property
+    def discretisation_error(self) -> float:
+        """(Newmark − exact) / exact: what Δt costs in this quantity."""
+        return (self.frequency - self.exact) / self.exact
+
+    @property
+    def within_ci(self) -> bool:
+        return self.ci_low <= self.frequency <= self.ci_high
+
+    def to_dict(self) -> dict:
+        return {"group": self.group, "name": self.name, "time_mean": self.time_mean,
+                "time_ci95": [self.ci_low, self.ci_high], "frequency": self.frequency,
+                "frequency_exact": self.exact, "relative_difference": self.relative_difference,
+                "newmark_vs_exact": self.discretisation_error, "frequency_within_ci": self.within_ci}
+
+
+@dataclass(frozen=True)
+class Comparison:
+    rows: tuple[ComparisonRow, ...]
+    time: Evaluation
+    frequency: FrequencyEvaluation
+    exact: FrequencyEvaluation
+
+    def to_dict(self) -> dict:
+        return {"design": Design.from_array(self.time.designs[0]).to_dict(),
+                "realizations": self.time.n_realizations, "seed": self.time.seed,
+                "initial": self.time.initial, "discretisation": "newmark", "road": self.time.road.to_dict(),
+                "rows": [r.to_dict() for r in self.rows],
+                "F3_smooth": {"frequency": float(self.frequency.F3_smooth[0]),
+                              "frequency_exact": float(self.exact.F3_smooth[0])}}
+
+
+def compare(design: Design | None = None, *, road: Road | None = None, vehicle: Vehicle | None = None,
+            realizations: int = 50, seed: int = 1, initial: InitialState = "periodic",
+            stroke: str = "signed") -> Comparison:
+    """Time-domain statistics beside the frequency-domain values for one design."""
+    design = design or Design()
+    road = road or Road()
+    vehicle = vehicle or Vehicle()
+    time = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, initial=initial,
+                    stroke=stroke)
+    freq = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="newmark", stroke=stroke)
+    exact = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="exact", stroke=stroke)
+    R = time.n_realizations
+    t = scipy.stats.t.ppf(0.975, R - 1) if R > 1 else np.nan
+    rows = []
+    for group, field, labels, _ in QUANTITIES:
+        per_real = getattr(time.metrics, field)[0]  # (R,) or (R, n)
+        mean = per_real.mean(axis=0)
+        half = t * per_real.std(axis=0, ddof=1) / np.sqrt(R) if R > 1 else np.full(np.shape(mean), np.nan)
+        fv = np.atleast_1d(getattr(freq, field)[0])
+        ev = np.atleast_1d(getattr(exact, field)[0])
+        for i, label in enumerate(labels):
+            m, h = np.atleast_1d(mean)[i], np.atleast_1d(half)[i]
+            rows.append(ComparisonRow(group, label, float(m), float(m - h), float(m + h), float(fv[i]), float(ev[i])))
+    return Comparison(tuple(rows), time, freq, exact)

@@ -1,0 +1,547 @@
+"""Frequency-domain analysis from the CasADi model: transfer functions, response PSDs, objectives.
+
+The harmonic road of :mod:`workbench.road` has, on its line grid f_k, two independent inputs:
+the right track with PSD G_d(f_k), seen by FR and, delayed by T, by RR; and the left track with
+PSD γ G_d(f_k), seen by FL and RL. The 4×4 input cross-spectral matrix is therefore
+
+    S_u(f) = G_d(f) v_r v_rᴴ + γ(f) G_d(f) v_l v_lᴴ,
+    v_r = [1, 0, 0, e^{-iωT}],  v_l = [0, 1, e^{-iωT}, 0]                (inputs FR, FL, RL, RR)
+
+and the expected one-sided PSD of any linear output y = h(ω)ᵀ r is S_y = hᵀ S_u h̄, so the
+expected mean square of y is Σ_k S_y(f_k) Δf, the same sum of lines that the time synthesis
+realizes with random phases.
+
+Two discretisations:
+
+* ``exact``: the continuous response, Z(ω) = (K − ω²M + iωC)^{-1} (B_disp + iω B_vel) R(ω).
+* ``newmark``: the response of the Newmark recurrence at Δt. Average-acceleration Newmark is
+  the trapezoidal rule on (z, ż), whose frequency response is the continuous one evaluated at
+  the warped frequency ω' = (2/Δt) tan(ωΔt/2) (the bilinear map), with the force still at the
+  true ω (the road velocity is the analytic derivative) and ż = iω'Z, z̈ = (iω')²Z. With the
+  periodic initial state, the expected time-domain mean square equals this value; what remains
+  is the random cross-track terms of finite realizations. Lines above the Nyquist frequency
+  alias exactly as in the sampled record, and the comfort bands see them at their alias
+  frequency.
+
+F3 is an extreme-value estimate from spectral moments m0 = Σ S Δf and m2 = Σ ω'² S Δf of each
+relative displacement f_di, with zero up-crossing rate ν = √(m2/m0)/2π (Rice):
+
+* ``F3`` (default): Davenport's expected largest peak of each wheel over the record duration
+  T_r, σ (√(2 ln νT_r) + 0.5772/√(2 ln νT_r)), maximised over the wheels;
+* ``F3_smooth``: the expected maximum over all four wheels together under Poisson up-crossings,
+  E[max] = ∫_0^∞ 1 − exp(−T_r Σ_i ν_i e^{−u²/2σ_i²}) du, a smooth function of the design for
+  NLP solvers (Davenport's formula is the asymptotic expansion of the same integral for one
+  wheel).
+
+For the absolute stroke both count crossings of ±u (rate 2ν).
+
+References
+----------
+A. G. Davenport, Note on the distribution of the largest value of a random function with
+application to gust loading, Proc. Inst. Civ. Eng. 28 (1964) 187-196.
+S. O. Rice, Mathematical analysis of random noise, Bell Syst. Tech. J. 23-24 (1944-45).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Literal, Sequence
+
+import casadi as ca
+import numpy as np
+
+from workbench.comfort import WK_TABLE, third_octave_bands
+from workbench.errors import InputError, NumericalError
+from workbench.objectives import OBJECTIVES, StrokeMode
+from workbench.road import Road
+from workbench.vehicle import (
+    CORNERS, DESIGN_NAMES, Design, DesignBounds, PAPER_BOUNDS, SystemMatrices, Vehicle, as_design_array,
+    symbolic_model, system_matrices,
+)
+
+Discretisation = Literal["newmark", "exact"]
+EULER_GAMMA = 0.5772156649015329
+_SMOOTH_NODES = np.linspace(0.0, 12.0, 481)  # u/σ_ref nodes of the F3_smooth integral
+
+
+def warped_omega(omega: np.ndarray, dt: float) -> np.ndarray:
+    """ω' = (2/Δt) tan(ωΔt/2): the frequency at which the Newmark recurrence responds to ω, rad/s."""
+    return 2.0 / dt * np.tan(np.asarray(omega, dtype=float) * dt / 2.0)
+
+
+def alias_frequency(f: np.ndarray, dt: float) -> np.ndarray:
+    """Frequency at which a sampled harmonic f appears, folded into [0, 1/(2Δt)], Hz."""
+    fs = 1.0 / dt
+    return np.abs(np.asarray(f, dtype=float) - fs * np.round(np.asarray(f, dtype=float) / fs))
+
+
+def check_frequencies(f: np.ndarray, name: str = "frequencies") -> np.ndarray:
+    """Validate a frequency grid: non-empty, finite, >= 0 and strictly increasing (Hz)."""
+    f = np.atleast_1d(np.asarray(f, dtype=float))
+    if f.ndim != 1 or f.size == 0:
+        raise InputError(name, f"array of shape {f.shape}", "a non-empty 1-D grid of frequencies in Hz")
+    if not np.all(np.isfinite(f)) or np.any(f < 0):
+        raise InputError(name, f[~(np.isfinite(f) & (f >= 0))][0], "finite frequencies >= 0 Hz")
+    if np.any(np.diff(f) <= 0):
+        i = int(np.argmax(np.diff(f) <= 0))
+        raise InputError(name, [float(f[i]), float(f[i + 1])], "a strictly increasing grid")
+    return f
+
+
+# --------------------------------------------------------------------------------------------
+# Lines of the harmonic road
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class RoadLines:
+    """The harmonic road on its line grid, with everything a frequency analysis needs.
+
+    Attributes
+    ----------
+    f : ndarray, shape (F,), Hz
+    omega : ndarray, shape (F,), rad/s; the true frequency of each line (force side)
+    omega_sys : ndarray, shape (F,), rad/s; the frequency the structure responds at
+        (ω for ``exact``, ω' for ``newmark``)
+    G_right, G_left : ndarray, shape (F,), m² s
+    delay_phase : ndarray, shape (F,), complex; e^{-iωT}
+    band_weight : ndarray, shape (F,); Wk factor of the band holding each line (0 outside 0.1-80 Hz)
+    df : float, Hz
+    duration : float, s
+    """
+
+    f: np.ndarray
+    omega: np.ndarray
+    omega_sys: np.ndarray
+    G_right: np.ndarray
+    G_left: np.ndarray
+    delay_phase: np.ndarray
+    band_weight: np.ndarray
+    df: float
+    duration: float
+    discretisation: str
+
+    @functools.cached_property
+    def input_vectors_flat(self) -> np.ndarray:
+        """:meth:`input_vectors` as (4, F·2), columns line-major (column 2k + c: line k, track c)."""
+        return self.input_vectors().transpose(1, 0, 2).reshape(4, self.f.size * 2)
+
+    def input_vectors(self) -> np.ndarray:
+        """v_r and v_l, shape (F, 4, 2): columns right track, left track (inputs FR, FL, RL, RR)."""
+        F = self.f.size
+        v = np.zeros((F, 4, 2), dtype=complex)
+        v[:, 0, 0] = 1.0
+        v[:, 3, 0] = self.delay_phase
+        v[:, 1, 1] = 1.0
+        v[:, 2, 1] = self.delay_phase
+        return v
+
+    def cross_spectral_matrix(self) -> np.ndarray:
+        """S_u(f_k), shape (F, 4, 4), m² s: G_d v_r v_rᴴ + γ G_d v_l v_lᴴ."""
+        v = self.input_vectors()
+        G = np.stack([self.G_right, self.G_left], axis=-1)  # (F, 2)
+        return np.einsum("fic,fc,fjc->fij", v, G, v.conj())
+
+
+def band_weights(f: np.ndarray) -> np.ndarray:
+    """Wk table factor of the one-third-octave band holding each frequency (0 outside the bands)."""
+    _, lower, upper = third_octave_bands()
+    f = np.asarray(f, dtype=float)
+    band = np.searchsorted(lower, f, side="right") - 1
+    inside = (band >= 0) & (f < upper[np.clip(band, 0, None)])
+    w = np.zeros(f.shape)
+    w[inside] = WK_TABLE[band[inside]]
+    return w
+
+
+@functools.lru_cache(maxsize=64)
+def road_lines(road: Road, vehicle: Vehicle, discretisation: Discretisation = "newmark") -> RoadLines:
+    """The road's harmonic lines for a frequency analysis with the given discretisation (cached)."""
+    if discretisation not in ("newmark", "exact"):
+        raise InputError("discretisation", discretisation, "'newmark' or 'exact'")
+    f = road.frequencies
+    omega = 2 * np.pi * f
+    T = road.delay(vehicle.wheelbase)
+    if discretisation == "newmark":
+        omega_sys = warped_omega(omega, road.dt)
+        band_f = alias_frequency(f, road.dt)
+    else:
+        omega_sys = omega
+        band_f = f
+    return RoadLines(f, omega, omega_sys, road.psd_right(f), road.psd_left(f), np.exp(-1j * omega * T),
+                     band_weights(band_f), road.df, road.duration, discretisation)
+
+
+# --------------------------------------------------------------------------------------------
+# Transfer functions (CasADi real block form; differentiable)
+# --------------------------------------------------------------------------------------------
+
+@functools.cache
+def casadi_transfer_function() -> ca.Function:
+    """``H(x, p, ω, ω_sys) -> (Re Z, Im Z)``: DOF displacements (8×4) per unit road displacement.
+
+    Real block form of (K − ω_s²M + iω_sC) Z = (B_disp + iωB_vel):
+    [[K − ω_s²M, −ω_sC], [ω_sC, K − ω_s²M]] [Re Z; Im Z] = [B_disp; ωB_vel].
+    Differentiable in x and p; ``ω_sys`` = ω gives the exact response.
+    """
+    m = symbolic_model()
+    w = ca.SX.sym("omega")
+    ws = ca.SX.sym("omega_sys")
+    D = m.K - ws**2 * m.M
+    A = ca.blockcat([[D, -ws * m.C], [ws * m.C, D]])
+    rhs = ca.vertcat(m.B_disp, w * m.B_vel)
+    Z = ca.solve(A, rhs)
+    return ca.Function("H", [m.x, m.p, w, ws], [Z[:8, :], Z[8:, :]],
+                       ["x", "p", "omega", "omega_sys"], ["re", "im"])
+
+
+@dataclass(frozen=True)
+class TransferFunctions:
+    """Frequency responses per unit road displacement at each wheel (inputs FR, FL, RL, RR).
+
+    Attributes
+    ----------
+    f : ndarray, shape (F,), Hz
+    z, zdot, zddot : ndarray, complex, shape (D, F, 8, 4)
+        DOF displacement (m/m, rad/m), velocity and acceleration responses.
+    seat_acceleration : ndarray, complex, shape (D, F, 4), (m/s²)/m
+    stroke : ndarray, complex, shape (D, F, 4, 4), m/m; relative displacements f_d1..f_d4
+    wheel_load : ndarray, complex, shape (D, F, 4, 4), N/m; F_d1..F_d4
+    mean_load_factor : ndarray, complex, shape (D, F, 4), 1/m; (1/4) Σ F_di/G_i
+    """
+
+    f: np.ndarray
+    z: np.ndarray
+    zdot: np.ndarray
+    zddot: np.ndarray
+    seat_acceleration: np.ndarray
+    stroke: np.ndarray
+    wheel_load: np.ndarray
+    mean_load_factor: np.ndarray
+    discretisation: str
+
+
+def transfer_functions(designs: Design | Sequence[Design] | np.ndarray, f: np.ndarray, *,
+                       vehicle: Vehicle | None = None, discretisation: Discretisation = "exact",
+                       dt: float = 0.01) -> TransferFunctions:
+    """Transfer functions of the designs at frequencies ``f`` (Hz), by the CasADi block form.
+
+    ``discretisation='newmark'`` gives the response of the Newmark recurrence with step ``dt``.
+    Meant for plots and checks (it evaluates the CasADi function line by line); the batched
+    objectives use :func:`frequency_evaluate`.
+    """
+    vehicle = vehicle or Vehicle()
+    x = as_design_array(designs)
+    f = check_frequencies(f)
+    if discretisation not in ("newmark", "exact"):
+        raise InputError("discretisation", discretisation, "'newmark' or 'exact'")
+    omega = 2 * np.pi * f
+    omega_sys = warped_omega(omega, dt) if discretisation == "newmark" else omega
+    H = casadi_transfer_function().map(f.size * x.shape[0])
+    xs = np.repeat(x.T, f.size, axis=1)
+    re, im = H(xs, vehicle.to_array(), np.tile(omega, x.shape[0]), np.tile(omega_sys, x.shape[0]))
+    Z = (np.asarray(re) + 1j * np.asarray(im)).reshape(8, x.shape[0], f.size, 4).transpose(1, 2, 0, 3)
+    s = 1j * omega_sys[None, :, None, None]
+    zdot, zddot = s * Z, s**2 * Z
+    system = system_matrices(x, vehicle)
+    stroke = np.einsum("dij,dfjk->dfik", system.stroke, Z)
+    load = (np.einsum("dij,dfjk->dfik", system.load_z, Z) + np.einsum("dij,dfjk->dfik", system.load_v, zdot)
+            + np.einsum("dij,dfjk->dfik", system.load_a, zddot))
+    mean_lf = (load / system.static_load[:, None, :, None]).mean(axis=2)
+    return TransferFunctions(f, Z, zdot, zddot, zddot[:, :, 0], stroke, load, mean_lf, discretisation)
+
+
+# --------------------------------------------------------------------------------------------
+# Batched objectives (numpy, modal)
+# --------------------------------------------------------------------------------------------
+
+def _track_responses(system: SystemMatrices, lines: RoadLines) -> tuple[np.ndarray, np.ndarray]:
+    """DOF displacement responses and forces for the right and left tracks.
+
+    Z_c(ω) = (K − ω_s²M + iω_sC)^{-1} P_c(ω), P_c = (B_disp + iωB_vel) v_c(ω), for the track
+    combinations c = right, left, evaluated through the modal decomposition of the first-order
+    system, A = [[0, I], [−M⁻¹K, −M⁻¹C]] = V Λ V⁻¹:
+    Z_c = V_z diag(1/(iω_s − λ)) V⁻¹ [0; M⁻¹] P_c. Every contraction is one matrix product over
+    the whole line grid. A design whose eigenvector matrix is ill-conditioned (cond > 1e10) is
+    solved line by line instead.
+
+    Returns
+    -------
+    Z, P : ndarray, complex, shape (D, 8, F·2)
+        Columns ordered line-major: column 2k + c is line k, track c.
+    """
+    D, F = system.n_designs, lines.f.size
+    Minv = np.linalg.inv(system.M)
+    zeros, eye = np.zeros((D, 8, 8)), np.broadcast_to(np.eye(8), (D, 8, 8))
+    A = np.concatenate([np.concatenate([zeros, eye], -1),
+                        np.concatenate([-Minv @ system.K, -Minv @ system.C], -1)], -2)
+    lam, V = np.linalg.eig(A)
+    cond = np.linalg.cond(V)
+    Vinv = np.linalg.inv(V)
+    v = lines.input_vectors_flat  # (4, F·2)
+    omega = np.repeat(lines.omega, 2)
+    P = system.B_disp @ v + 1j * omega * (system.B_vel @ v)  # (D, 8, F·2)
+    q = (Vinv[:, :, 8:] @ Minv) @ P  # modal forces, (D, 16, F·2)
+    # q ← q / (iω_s − λ): the factor depends on the line, not the track; real arithmetic
+    d_re = -lam.real[:, :, None]  # (D, 16, 1)
+    d_im = lines.omega_sys[None, None, :] - lam.imag[:, :, None]  # (D, 16, F)
+    den = d_re**2 + d_im**2
+    g = np.empty(d_im.shape, dtype=complex)
+    g.real = d_re / den
+    g.imag = -d_im / den
+    g = (q.reshape(D, 16, F, 2) * g[..., None]).reshape(D, 16, F * 2)
+    Z = V[:, :8, :] @ g
+    for d in np.flatnonzero(~(cond < 1e10)):  # rare: near-defective eigenvectors; same result by solves
+        Kd = (system.K[d][None] - lines.omega_sys[:, None, None] ** 2 * system.M[d][None]
+              + 1j * lines.omega_sys[:, None, None] * system.C[d][None])
+        Pd = P[d].reshape(8, F, 2).transpose(1, 0, 2)  # (F, 8, 2)
+        Z[d] = np.linalg.solve(Kd, Pd).transpose(1, 0, 2).reshape(8, F * 2)
+    return Z, P
+
+
+def _peak_estimates(m0: np.ndarray, m2: np.ndarray, duration: float, rate_factor: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Davenport peak per process and the smooth Poisson maximum over the last axis (4 wheels).
+
+    Returns (davenport (..., 4), smooth (...), crossing_rate (..., 4)), in the unit of √m0.
+    """
+    sigma = np.sqrt(m0)
+    nu = rate_factor * np.sqrt(m2 / m0) / (2 * np.pi)
+    nT = np.maximum(nu * duration, np.e)  # Davenport's expansion needs νT > 1; floor at e
+    a = np.sqrt(2 * np.log(nT))
+    davenport = sigma * (a + EULER_GAMMA / a)
+    sigma_ref = np.sqrt(np.mean(m0, axis=-1, keepdims=True))  # smooth scale of the u grid
+    u = sigma_ref[..., None] * _SMOOTH_NODES  # (..., 1, n)
+    rate = (nu[..., None] * np.exp(-u**2 / (2 * m0[..., None]))).sum(axis=-2)  # (..., n)
+    integrand = 1.0 - np.exp(-duration * rate)
+    du = sigma_ref[..., 0] * (_SMOOTH_NODES[1] - _SMOOTH_NODES[0])  # uniform trapezoid rule
+    smooth = du * (integrand.sum(axis=-1) - 0.5 * (integrand[..., 0] + integrand[..., -1]))
+    return davenport, smooth, nu
+
+
+@dataclass(frozen=True)
+class FrequencyEvaluation:
+    """Stationary, noise-free frequency-domain estimates for D designs.
+
+    Attributes
+    ----------
+    rms_z, rms_zdot, rms_zddot : ndarray, shape (D, 8)
+    rms_stroke : ndarray, shape (D, 4), m
+    rms_load_factor : ndarray, shape (D, 4); RMS of F_di/G_i
+    F1 : ndarray, shape (D,), m/s²
+    F2 : ndarray, shape (D,)
+    F3 : ndarray, shape (D,), mm; max over wheels of Davenport's expected peak
+    F3_smooth : ndarray, shape (D,), mm; Poisson expected maximum over the four wheels
+    peak_stroke : ndarray, shape (D, 4), mm; Davenport's expected peak per wheel
+    crossing_rate : ndarray, shape (D, 4), Hz; zero up-crossing rate of each f_di (×2 for absolute)
+    f : ndarray, shape (F,), Hz
+    seat_acceleration_psd : ndarray, shape (D, F), (m/s²)²/Hz (one-sided, at the true line frequency)
+    """
+
+    designs: np.ndarray
+    rms_z: np.ndarray
+    rms_zdot: np.ndarray
+    rms_zddot: np.ndarray
+    rms_stroke: np.ndarray
+    rms_load_factor: np.ndarray
+    F1: np.ndarray
+    F2: np.ndarray
+    F3: np.ndarray
+    F3_smooth: np.ndarray
+    peak_stroke: np.ndarray
+    crossing_rate: np.ndarray
+    f: np.ndarray
+    seat_acceleration_psd: np.ndarray
+    road: Road
+    vehicle: Vehicle
+    discretisation: str
+    stroke: str
+    bounds: DesignBounds = PAPER_BOUNDS
+
+    def objectives(self) -> np.ndarray:
+        """(D, 3): F1 (m/s²), F2, F3 (mm)."""
+        return np.stack([self.F1, self.F2, self.F3], axis=-1)
+
+    def to_dict(self, index: int = 0) -> dict:
+        """The ``workbench evaluate --method frequency --json`` object (same schema as the time method)."""
+        def stat(value) -> dict:
+            value = np.asarray(value)[index]
+            return {"mean": value.tolist(), "var": (np.zeros_like(value)).tolist()}
+
+        design = Design.from_array(self.designs[index])
+        return {
+            "design": design.to_dict(),
+            "method": "frequency",
+            "discretisation": self.discretisation,
+            "realizations": None,
+            "seed": None,
+            "stroke": self.stroke,
+            "road": self.road.to_dict(),
+            "objectives": {"F1": stat(self.F1), "F2": stat(self.F2), "F3": stat(self.F3),
+                           "F3_smooth": stat(self.F3_smooth)},
+            "rms": {"z": stat(self.rms_z), "zdot": stat(self.rms_zdot), "zddot": stat(self.rms_zddot),
+                    "stroke": stat(self.rms_stroke), "load_factor": stat(self.rms_load_factor)},
+            "peak_stroke_mm": dict(zip(CORNERS, self.peak_stroke[index].tolist())),
+            "crossing_rate_hz": dict(zip(CORNERS, self.crossing_rate[index].tolist())),
+            "out_of_bounds": list(design.out_of_bounds(self.bounds)),
+            "units": {"F1": "m/s^2", "F2": "1", "F3": "mm", "z": "m (z3, z4: rad)",
+                      "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
+        }
+
+
+def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
+                       vehicle: Vehicle | None = None, discretisation: Discretisation = "newmark",
+                       stroke: StrokeMode = "signed", bounds: DesignBounds | None = None,
+                       chunk: int = 64) -> FrequencyEvaluation:
+    """Frequency-domain RMS values and objectives of a batch of designs.
+
+    Parameters
+    ----------
+    designs : Design, sequence of Design or array_like, shape (D, 6)
+    road, vehicle : optional
+        Defaults: the paper's.
+    discretisation : {'newmark', 'exact'}
+        'newmark' (default) equals the expected time-domain value at the road's Δt;
+        'exact' is the continuous response.
+    stroke : {'signed', 'absolute'}
+    chunk : int
+        Designs per batch (about 1 MB of work arrays per design on the paper's grid).
+    """
+    road = road or Road()
+    vehicle = vehicle or Vehicle()
+    if stroke not in ("signed", "absolute"):
+        raise InputError("stroke", stroke, "'signed' or 'absolute'")
+    x = as_design_array(designs)
+    lines = road_lines(road, vehicle, discretisation)
+    parts = [_evaluate_block(x[i:i + chunk], lines, vehicle, stroke) for i in range(0, x.shape[0], chunk)]
+    fields = {k: np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
+    return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
+                               stroke=stroke, bounds=bounds or PAPER_BOUNDS, **fields)
+
+
+def _evaluate_block(x: np.ndarray, lines: RoadLines, vehicle: Vehicle, stroke: StrokeMode) -> dict:
+    system = system_matrices(x, vehicle)
+    Z, P = _track_responses(system, lines)  # (D, 8, F·2)
+    F, df = lines.f.size, lines.df
+    G = np.stack([lines.G_right, lines.G_left], axis=-1).reshape(F * 2)  # track PSD of each column
+    s = 1j * np.repeat(lines.omega_sys, 2)
+    # Accelerations from equilibrium, M z̈ = P − K z − C ż: well conditioned even where ω_s is
+    # huge (the Nyquist line, where the Newmark map sends ω' to infinity), unlike s²Z.
+    Zddot = np.linalg.inv(system.M) @ (P - system.K @ Z - s * (system.C @ Z))
+
+    # Every total is Σ_columns |Y|² w with a weight per column: one matrix-vector product each.
+    w_ms = G * df  # mean square
+    w_rate = G * np.abs(s) ** 2 * df  # mean square of the time derivative (ż = iω_s z)
+    w_f1 = G * np.repeat(lines.band_weight, 2) ** 2 * df  # Wk band weights (Eqs. 23-24)
+
+    def abs2(Y: np.ndarray) -> np.ndarray:
+        return Y.real**2 + Y.imag**2
+
+    Z2, Zdd2 = abs2(Z), abs2(Zddot)
+    S2 = abs2(system.stroke @ Z)  # (D, 4, F·2)
+    load = system.load_z @ Z + s * (system.load_v @ Z) + system.load_a @ Zddot
+    factor = load / system.static_load[:, :, None]
+    m0, m2 = S2 @ w_ms, S2 @ w_rate
+    rate_factor = 2.0 if stroke == "absolute" else 1.0
+    dav, smooth, nu = _peak_estimates(m0, m2, lines.duration, rate_factor)
+    out = {
+        "rms_z": np.sqrt(Z2 @ w_ms), "rms_zdot": np.sqrt(Z2 @ w_rate), "rms_zddot": np.sqrt(Zdd2 @ w_ms),
+        "rms_stroke": np.sqrt(m0), "rms_load_factor": np.sqrt(abs2(factor) @ w_ms),
+        "F1": np.sqrt(Zdd2[:, 0] @ w_f1),
+        "F2": np.sqrt(abs2(factor.mean(axis=1)) @ w_ms),
+        "F3": 1000.0 * dav.max(axis=-1), "F3_smooth": 1000.0 * smooth, "peak_stroke": 1000.0 * dav,
+        "crossing_rate": nu, "seat_acceleration_psd": (Zdd2[:, 0] * G).reshape(-1, F, 2).sum(axis=-1),
+    }
+    for name in ("F1", "F2", "F3", "F3_smooth"):
+        bad = ~np.isfinite(out[name])
+        if bad.any():
+            raise NumericalError(f"the frequency-domain {name} is NaN or Inf for design "
+                                 f"{np.array2string(x[np.argmax(bad)], separator=', ')}")
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Differentiable objectives (CasADi), for NLP solvers
+# --------------------------------------------------------------------------------------------
+
+@functools.cache
+def _casadi_line() -> ca.Function:
+    """Per-line contributions, before the Δf factor: [W²·S_seat, S_F2, S_stroke (4), S_stroke_rate (4)]."""
+    m = symbolic_model()
+    w, ws = ca.SX.sym("omega"), ca.SX.sym("omega_sys")
+    Gr, Gl, c, sn, W = ca.SX.sym("G_right"), ca.SX.sym("G_left"), ca.SX.sym("cos_wT"), ca.SX.sym("sin_wT"), ca.SX.sym("W")
+    D = m.K - ws**2 * m.M
+    A = ca.blockcat([[D, -ws * m.C], [ws * m.C, D]])
+    # Force of each track, P = (B_disp + iωB_vel) v, with e^{-iωT} = c − i sn on the delayed wheel.
+    v_re = ca.horzcat(ca.vertcat(1, 0, 0, c), ca.vertcat(0, 1, c, 0))
+    v_im = ca.horzcat(ca.vertcat(0, 0, 0, -sn), ca.vertcat(0, 0, -sn, 0))
+    P_re = m.B_disp @ v_re - w * m.B_vel @ v_im
+    P_im = m.B_disp @ v_im + w * m.B_vel @ v_re
+    Z = ca.solve(A, ca.vertcat(P_re, P_im))  # (16, 2): Re and Im of Z for each track
+    Zr, Zi = Z[:8, :], Z[8:, :]
+    Vr, Vi = -ws * Zi, ws * Zr  # ż = iω_s z
+    Minv = ca.inv(m.M)  # diagonal
+    Ar = Minv @ (P_re - m.K @ Zr - m.C @ Vr)  # z̈ from equilibrium (well conditioned at Nyquist)
+    Ai = Minv @ (P_im - m.K @ Zi - m.C @ Vi)
+    G = ca.horzcat(Gr, Gl)  # (1, 2)
+
+    def power(yr, yi):  # track-PSD-weighted |y|² per output row
+        return (yr**2 + yi**2) @ G.T
+
+    seat = power(Ar[0, :], Ai[0, :])
+    inv_g = 0.25 / m.static_load  # mean load factor: (1/4) Σ F_di / G_i
+    Fr = m.load_z @ Zr + m.load_v @ Vr + m.load_a @ Ar
+    Fi = m.load_z @ Zi + m.load_v @ Vi + m.load_a @ Ai
+    S_f2 = power(inv_g.T @ Fr, inv_g.T @ Fi)
+    S_stroke = power(m.stroke @ Zr, m.stroke @ Zi)
+    S_stroke_rate = power(m.stroke @ Vr, m.stroke @ Vi)
+    out = ca.vertcat(W**2 * seat, S_f2, S_stroke, S_stroke_rate)
+    return ca.Function("line", [m.x, m.p, w, ws, Gr, Gl, c, sn, W], [out])
+
+
+def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, *,
+                      discretisation: Discretisation = "newmark", stroke: StrokeMode = "signed",
+                      parallelization: str = "serial") -> ca.Function:
+    """CasADi function ``x -> [F1, F2, F3_smooth, F3]`` of the frequency-domain objectives.
+
+    Exact derivatives by algorithmic differentiation (``F3`` — Davenport's maximum over the
+    wheels — is only piecewise smooth; NLP solvers should use ``F3_smooth``). Same lines, weights
+    and formulas as :func:`frequency_evaluate`.
+    """
+    road = road or Road()
+    vehicle = vehicle or Vehicle()
+    lines = road_lines(road, vehicle, discretisation)
+    F = lines.f.size
+    line = _casadi_line().map(F, parallelization)
+    data = [ca.DM(a).T for a in (lines.omega, lines.omega_sys, lines.G_right, lines.G_left,
+                                 lines.delay_phase.real, -lines.delay_phase.imag, lines.band_weight)]
+    x = ca.MX.sym("x", 6)
+    contrib = line(x, ca.DM(vehicle.to_array()), *data)  # (10, F)
+    sums = ca.sum2(contrib) * lines.df
+    F1 = ca.sqrt(sums[0])
+    F2 = ca.sqrt(sums[1])
+    m0, m2 = sums[2:6], sums[6:10]
+    rate_factor = 2.0 if stroke == "absolute" else 1.0
+    nu = rate_factor * ca.sqrt(m2 / m0) / (2 * np.pi)
+    T = lines.duration
+    nT = ca.fmax(nu * T, np.e)
+    a = ca.sqrt(2 * ca.log(nT))
+    dav = ca.sqrt(m0) * (a + EULER_GAMMA / a)
+    sigma_ref = ca.sqrt(ca.sum1(m0) / 4)
+    nodes = ca.DM(_SMOOTH_NODES).T  # (1, n)
+    u = sigma_ref * nodes
+    rate = ca.DM.zeros(1, nodes.numel())
+    for i in range(4):
+        rate = rate + nu[i] * ca.exp(-(u**2) / (2 * m0[i]))
+    integrand = 1 - ca.exp(-T * rate)
+    du = sigma_ref * float(_SMOOTH_NODES[1] - _SMOOTH_NODES[0])
+    smooth = du * (ca.sum2(integrand) - 0.5 * (integrand[0] + integrand[-1]))
+    F3 = ca.mmax(dav)
+    return ca.Function("objectives", [x], [ca.vertcat(F1, F2, 1000 * smooth, 1000 * F3)], ["x"], ["F"])
+
+
+__all__ = [
+    "DESIGN_NAMES", "FrequencyEvaluation", "OBJECTIVES", "RoadLines", "TransferFunctions", "alias_frequency",
+    "casadi_objectives", "casadi_transfer_function", "check_frequencies", "frequency_evaluate", "road_lines",
+    "transfer_functions", "warped_omega",
+]
