@@ -126,6 +126,22 @@ class RoadLines:
         """:meth:`input_vectors` as (4, F·2), columns line-major (column 2k + c: line k, track c)."""
         return self.input_vectors().transpose(1, 0, 2).reshape(4, self.f.size * 2)
 
+    @functools.cached_property
+    def force_basis(self) -> np.ndarray:
+        """[v; iωv], shape (8, F·2): P_c = [B_disp, B_vel] @ force_basis for both tracks on every line."""
+        return np.concatenate([self.input_vectors_flat, 1j * np.repeat(self.omega, 2) * self.input_vectors_flat])
+
+    @functools.cached_property
+    def track_bases(self) -> tuple[tuple[list[int], np.ndarray], tuple[list[int], np.ndarray]]:
+        """Per track, the four rows of [r; ṙ] it drives and their basis on the lines, (4, F).
+
+        Right track: r_FR = 1, r_RR = e^{-iωT} and their velocities iω·(...); left track: FL, RL.
+        """
+        e, iw = self.delay_phase, 1j * self.omega
+        one = np.ones_like(e)
+        return (([0, 3, 4, 7], np.stack([one, e, iw, iw * e])),
+                ([1, 2, 5, 6], np.stack([one, e, iw, iw * e])))
+
     def input_vectors(self) -> np.ndarray:
         """v_r and v_l, shape (F, 4, 2): columns right track, left track (inputs FR, FL, RL, RR)."""
         F = self.f.size
@@ -255,20 +271,51 @@ def transfer_functions(designs: Design | Sequence[Design] | np.ndarray, f: np.nd
 # Batched objectives (numpy, modal)
 # --------------------------------------------------------------------------------------------
 
-def _track_responses(system: SystemMatrices, lines: RoadLines) -> tuple[np.ndarray, np.ndarray]:
-    """DOF displacement responses and forces for the right and left tracks.
+def _output_rows(system: SystemMatrices, outputs: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+    """Output rows y = R_z z + R_v ż + R_a z̈ for the requested outputs.
 
-    Z_c(ω) = (K − ω_s²M + iω_sC)^{-1} P_c(ω), P_c = (B_disp + iωB_vel) v_c(ω), for the track
-    combinations c = right, left, evaluated through the modal decomposition of the first-order
-    system, A = [[0, I], [−M⁻¹K, −M⁻¹C]] = V Λ V⁻¹:
-    Z_c = V_z diag(1/(iω_s − λ)) V⁻¹ [0; M⁻¹] P_c. Every contraction is one matrix product over
-    the whole line grid. A design whose eigenvector matrix is ill-conditioned (cond > 1e10) is
-    solved line by line instead.
+    Returns (R_z, R_v, R_a), each (D, r, 8), and the row slices of each named output.
+    ``objectives``: seat acceleration, the four strokes, the mean load factor (6 rows);
+    ``all`` adds every DOF displacement and acceleration and each wheel's load factor (25 rows).
+    """
+    D = system.n_designs
+    inv_g = 1.0 / system.static_load[:, :, None]  # (D, 4, 1)
+    factor = (system.load_z * inv_g, system.load_v * inv_g, system.load_a * inv_g)  # F_di / G_i rows
+    mean_factor = tuple(r.mean(axis=1, keepdims=True) for r in factor)
+    zero = lambda n: np.zeros((D, n, 8))  # noqa: E731
+    seat = np.zeros((D, 1, 8))
+    seat[:, 0, 0] = 1.0
+    blocks = [("seat_acceleration", (zero(1), zero(1), seat)),
+              ("stroke", (system.stroke, zero(4), zero(4))),
+              ("mean_load_factor", mean_factor)]
+    if outputs == "all":
+        eye = np.broadcast_to(np.eye(8), (D, 8, 8))
+        blocks += [("z", (eye, zero(8), zero(8))), ("zddot", (zero(8), zero(8), eye)), ("load_factor", factor)]
+    slices, start = {}, 0
+    for name, (rz, _, _) in blocks:
+        slices[name] = slice(start, start + rz.shape[1])
+        start += rz.shape[1]
+    stack = [np.concatenate([b[1][k] for b in blocks], axis=1) for k in range(3)]
+    return stack[0], stack[1], stack[2], slices
 
-    Returns
-    -------
-    Z, P : ndarray, complex, shape (D, 8, F·2)
-        Columns ordered line-major: column 2k + c is line k, track c.
+
+def _responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[np.ndarray, dict]:
+    """Output responses to the right and left tracks on every line, shape (D, r, 2·F), complex.
+
+    The state response to the force P_c = (B_disp + iωB_vel) v_c of track c is, through the modal
+    decomposition of A = [[0, I], [−M⁻¹K, −M⁻¹C]] = V Λ V⁻¹,
+
+        x = V ξ,  ξ = diag(1/(iω_s − λ)) V⁻¹ [0; M⁻¹] P_c,   z = V_z ξ,  ż = V_v ξ,
+        z̈ = V_v Λ ξ + M⁻¹ P_c
+
+    (z̈ is the second block of A x + [0; M⁻¹]P; at the Nyquist line, where the Newmark warp sends
+    ω_s to infinity, this stays well conditioned, unlike (iω_s)² z). An output row set then needs
+    one product L ξ with L = R_z V_z + R_v V_v + R_a V_v Λ, plus the feedthrough R_a M⁻¹ P. The
+    forces of both tracks on every line are P = [B_disp, B_vel] [v; iωv], with the basis [v; iωv]
+    cached per road, so every step is a matrix product over the whole grid. A design whose eigenvector matrix is ill-conditioned (cond > 1e10) is solved
+    line by line instead, with the same result.
+
+    Columns are track-major: column c·F + k is track c (0 right, 1 left) on line k.
     """
     D, F = system.n_designs, lines.f.size
     Minv = np.linalg.inv(system.M)
@@ -278,25 +325,38 @@ def _track_responses(system: SystemMatrices, lines: RoadLines) -> tuple[np.ndarr
     lam, V = np.linalg.eig(A)
     cond = np.linalg.cond(V)
     Vinv = np.linalg.inv(V)
-    v = lines.input_vectors_flat  # (4, F·2)
-    omega = np.repeat(lines.omega, 2)
-    P = system.B_disp @ v + 1j * omega * (system.B_vel @ v)  # (D, 8, F·2)
-    q = (Vinv[:, :, 8:] @ Minv) @ P  # modal forces, (D, 16, F·2)
-    # q ← q / (iω_s − λ): the factor depends on the line, not the track; real arithmetic
-    d_re = -lam.real[:, :, None]  # (D, 16, 1)
-    d_im = lines.omega_sys[None, None, :] - lam.imag[:, :, None]  # (D, 16, F)
+    Bt = Vinv[:, :, 8:] @ Minv  # V⁻¹ [0; M⁻¹], (D, 16, 8)
+    B = np.concatenate([system.B_disp, system.B_vel], axis=-1)  # P = B [r; ṙ], (D, 8, 8)
+    BtB = Bt @ B  # (D, 16, 8)
+    q = np.empty((D, 16, 2, F), dtype=complex)  # modal forces of each track on every line
+    for c, (cols, basis_c) in enumerate(lines.track_bases):
+        q[:, :, c] = BtB[:, :, cols] @ basis_c
+    d_re = -lam.real[:, :, None]
+    d_im = lines.omega_sys[None, None, :] - lam.imag[:, :, None]
     den = d_re**2 + d_im**2
-    g = np.empty(d_im.shape, dtype=complex)
+    g = np.empty(d_im.shape, dtype=complex)  # 1/(iω_s − λ) in real arithmetic
     g.real = d_re / den
     g.imag = -d_im / den
-    g = (q.reshape(D, 16, F, 2) * g[..., None]).reshape(D, 16, F * 2)
-    Z = V[:, :8, :] @ g
-    for d in np.flatnonzero(~(cond < 1e10)):  # rare: near-defective eigenvectors; same result by solves
-        Kd = (system.K[d][None] - lines.omega_sys[:, None, None] ** 2 * system.M[d][None]
-              + 1j * lines.omega_sys[:, None, None] * system.C[d][None])
-        Pd = P[d].reshape(8, F, 2).transpose(1, 0, 2)  # (F, 8, 2)
-        Z[d] = np.linalg.solve(Kd, Pd).transpose(1, 0, 2).reshape(8, F * 2)
-    return Z, P
+    q *= g[:, :, None, :]
+    xi = q.reshape(D, 16, 2 * F)
+    Rz, Rv, Ra, slices = _output_rows(system, outputs)
+    L = Rz @ V[:, :8, :] + Rv @ V[:, 8:, :] + (Ra @ V[:, 8:, :]) * lam[:, None, :]
+    # Feedthrough R_a M⁻¹ P: the road force acts on the wheels only.
+    Y = (L @ xi).reshape(D, -1, 2, F)
+    feed = (Ra @ Minv)[:, :, 4:] @ B[:, 4:, :]  # road force acts on the wheels only, (D, r, 8)
+    for c, (cols, basis_c) in enumerate(lines.track_bases):
+        Y[:, :, c] += feed[:, :, cols] @ basis_c
+    Y = Y.reshape(D, -1, 2 * F)
+    for d in np.flatnonzero(~(cond < 1e10)):
+        ws = lines.omega_sys[:, None, None]
+        Kd = system.K[d][None] - ws**2 * system.M[d][None] + 1j * ws * system.C[d][None]
+        Pd = (B[d] @ lines.force_basis).reshape(8, F, 2).transpose(1, 0, 2)  # (F, 8, 2), line-major basis
+        z = np.linalg.solve(Kd, Pd)  # (F, 8, 2)
+        zdot = 1j * ws * z
+        zddot = Minv[d] @ (Pd - system.K[d] @ z - system.C[d] @ zdot)
+        y = Rz[d] @ z + Rv[d] @ zdot + Ra[d] @ zddot  # (F, r, 2)
+        Y[d] = y.transpose(1, 2, 0).reshape(-1, 2 * F)  # track-major
+    return Y, slices
 
 
 def _peak_estimates(m0: np.ndarray, m2: np.ndarray, duration: float, rate_factor: float
@@ -325,9 +385,9 @@ class FrequencyEvaluation:
 
     Attributes
     ----------
-    rms_z, rms_zdot, rms_zddot : ndarray, shape (D, 8)
+    rms_z, rms_zdot, rms_zddot : ndarray, shape (D, 8), or None with ``outputs='objectives'``
     rms_stroke : ndarray, shape (D, 4), m
-    rms_load_factor : ndarray, shape (D, 4); RMS of F_di/G_i
+    rms_load_factor : ndarray, shape (D, 4); RMS of F_di/G_i (None with ``outputs='objectives'``)
     F1 : ndarray, shape (D,), m/s²
     F2 : ndarray, shape (D,)
     F3 : ndarray, shape (D,), mm; max over wheels of Davenport's expected peak
@@ -364,7 +424,9 @@ class FrequencyEvaluation:
 
     def to_dict(self, index: int = 0) -> dict:
         """The ``workbench evaluate --method frequency --json`` object (same schema as the time method)."""
-        def stat(value) -> dict:
+        def stat(value) -> dict | None:
+            if value is None:
+                return None
             value = np.asarray(value)[index]
             return {"mean": value.tolist(), "var": (np.zeros_like(value)).tolist()}
 
@@ -392,7 +454,7 @@ class FrequencyEvaluation:
 def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                        vehicle: Vehicle | None = None, discretisation: Discretisation = "newmark",
                        stroke: StrokeMode = "signed", bounds: DesignBounds | None = None,
-                       chunk: int = 64) -> FrequencyEvaluation:
+                       outputs: str = "all", chunk: int = 4) -> FrequencyEvaluation:
     """Frequency-domain RMS values and objectives of a batch of designs.
 
     Parameters
@@ -404,8 +466,12 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         'newmark' (default) equals the expected time-domain value at the road's Δt;
         'exact' is the continuous response.
     stroke : {'signed', 'absolute'}
+    outputs : {'all', 'objectives'}
+        'objectives' computes F1, F2, F3 and the stroke statistics only (about 3× less work,
+        for optimisers and sweeps); the per-DOF RMS fields are then None.
     chunk : int
-        Designs per batch (about 1 MB of work arrays per design on the paper's grid).
+        Designs per batch (about 4 MB of work arrays per design on the paper's grid; small
+        batches stay in cache).
     """
     road = road or Road()
     vehicle = vehicle or Vehicle()
@@ -413,45 +479,42 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         raise InputError("stroke", stroke, "'signed' or 'absolute'")
     x = as_design_array(designs)
     lines = road_lines(road, vehicle, discretisation)
-    parts = [_evaluate_block(x[i:i + chunk], lines, vehicle, stroke) for i in range(0, x.shape[0], chunk)]
-    fields = {k: np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
+    if outputs not in ("all", "objectives"):
+        raise InputError("outputs", outputs, "'all' or 'objectives'")
+    parts = [_evaluate_block(x[i:i + chunk], lines, vehicle, stroke, outputs) for i in range(0, x.shape[0], chunk)]
+    fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
                                stroke=stroke, bounds=bounds or PAPER_BOUNDS, **fields)
 
 
-def _evaluate_block(x: np.ndarray, lines: RoadLines, vehicle: Vehicle, stroke: StrokeMode) -> dict:
+def _evaluate_block(x: np.ndarray, lines: RoadLines, vehicle: Vehicle, stroke: StrokeMode, outputs: str) -> dict:
     system = system_matrices(x, vehicle)
-    Z, P = _track_responses(system, lines)  # (D, 8, F·2)
+    Y, rows = _responses(system, lines, outputs)  # (D, r, 2·F)
     F, df = lines.f.size, lines.df
-    G = np.stack([lines.G_right, lines.G_left], axis=-1).reshape(F * 2)  # track PSD of each column
-    s = 1j * np.repeat(lines.omega_sys, 2)
-    # Accelerations from equilibrium, M z̈ = P − K z − C ż: well conditioned even where ω_s is
-    # huge (the Nyquist line, where the Newmark map sends ω' to infinity), unlike s²Z.
-    Zddot = np.linalg.inv(system.M) @ (P - system.K @ Z - s * (system.C @ Z))
-
-    # Every total is Σ_columns |Y|² w with a weight per column: one matrix-vector product each.
+    G = np.concatenate([lines.G_right, lines.G_left])  # track PSD of each (track-major) column
+    # Every total is Σ_columns |y|² w with a weight per column: one matrix-vector product each.
     w_ms = G * df  # mean square
-    w_rate = G * np.abs(s) ** 2 * df  # mean square of the time derivative (ż = iω_s z)
-    w_f1 = G * np.repeat(lines.band_weight, 2) ** 2 * df  # Wk band weights (Eqs. 23-24)
-
-    def abs2(Y: np.ndarray) -> np.ndarray:
-        return Y.real**2 + Y.imag**2
-
-    Z2, Zdd2 = abs2(Z), abs2(Zddot)
-    S2 = abs2(system.stroke @ Z)  # (D, 4, F·2)
-    load = system.load_z @ Z + s * (system.load_v @ Z) + system.load_a @ Zddot
-    factor = load / system.static_load[:, :, None]
+    w_rate = G * np.tile(lines.omega_sys, 2) ** 2 * df  # mean square of the time derivative (ż = iω_s z)
+    w_f1 = G * np.tile(lines.band_weight, 2) ** 2 * df  # Wk band weights (Eqs. 23-24)
+    Y2 = Y.real**2 + Y.imag**2
+    seat2 = Y2[:, rows["seat_acceleration"].start]
+    S2 = Y2[:, rows["stroke"]]
     m0, m2 = S2 @ w_ms, S2 @ w_rate
     rate_factor = 2.0 if stroke == "absolute" else 1.0
     dav, smooth, nu = _peak_estimates(m0, m2, lines.duration, rate_factor)
     out = {
-        "rms_z": np.sqrt(Z2 @ w_ms), "rms_zdot": np.sqrt(Z2 @ w_rate), "rms_zddot": np.sqrt(Zdd2 @ w_ms),
-        "rms_stroke": np.sqrt(m0), "rms_load_factor": np.sqrt(abs2(factor) @ w_ms),
-        "F1": np.sqrt(Zdd2[:, 0] @ w_f1),
-        "F2": np.sqrt(abs2(factor.mean(axis=1)) @ w_ms),
+        "F1": np.sqrt(seat2 @ w_f1),
+        "F2": np.sqrt(Y2[:, rows["mean_load_factor"].start] @ w_ms),
         "F3": 1000.0 * dav.max(axis=-1), "F3_smooth": 1000.0 * smooth, "peak_stroke": 1000.0 * dav,
-        "crossing_rate": nu, "seat_acceleration_psd": (Zdd2[:, 0] * G).reshape(-1, F, 2).sum(axis=-1),
+        "crossing_rate": nu, "rms_stroke": np.sqrt(m0),
+        "seat_acceleration_psd": (seat2 * G).reshape(-1, 2, F).sum(axis=-2),
+        "rms_z": None, "rms_zdot": None, "rms_zddot": None, "rms_load_factor": None,
     }
+    if outputs == "all":
+        Z2 = Y2[:, rows["z"]]
+        out.update(rms_z=np.sqrt(Z2 @ w_ms), rms_zdot=np.sqrt(Z2 @ w_rate),
+                   rms_zddot=np.sqrt(Y2[:, rows["zddot"]] @ w_ms),
+                   rms_load_factor=np.sqrt(Y2[:, rows["load_factor"]] @ w_ms))
     for name in ("F1", "F2", "F3", "F3_smooth"):
         bad = ~np.isfinite(out[name])
         if bad.any():

@@ -1,0 +1,139 @@
+"""Benchmark runner: every figure is a ratio against a baseline measured in the same run.
+
+Sections
+--------
+road
+    ms per road realization (4 wheel tracks, paper grid) by the workbench's exact FFT synthesis
+    and by the direct harmonic sum; ``road_speedup`` is their ratio.
+time_domain
+    ms per design-realization of the workbench's batched Newmark (5 001 steps, 16 designs × 4
+    realizations, road synthesis and objectives included) and of ``scipy.signal.lsim`` on the
+    same state-space model and input (first-order hold, like the trapezoidal Newmark step);
+    ``time_speedup`` is lsim over workbench.
+frequency
+    ms per design of the frequency-domain objectives (batch of 64, ``outputs='objectives'``) and
+    of the full RMS table; ``frequency_speedup_vs_time`` is one workbench time-domain realization of
+    the same design over it, ``frequency_speedup`` one lsim realization over it.
+
+Timings take the best of several repeats (the least disturbed by other load on a shared machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import warnings
+from typing import Callable
+
+import numpy as np
+
+
+def best_time(fn: Callable[[], object], repeat: int = 5, number: int = 1) -> float:
+    """Best wall time of ``number`` calls, over ``repeat`` repeats, in seconds per call."""
+    fn()  # warm-up: caches, CasADi maps
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / number)
+    return best
+
+
+def bench_road() -> dict:
+    from workbench.road import Road, road_profile
+    road = Road()
+    fast = best_time(lambda: road_profile(road, wheelbase=2.6, seed=1, realizations=1, method="fft"), repeat=7)
+    slow = best_time(lambda: road_profile(road, wheelbase=2.6, seed=1, realizations=1, method="direct"), repeat=2)
+    return {"fft_ms_per_realization": 1e3 * fast, "direct_ms_per_realization": 1e3 * slow,
+            "road_speedup": slow / fast, "harmonics": road.n_harmonics, "samples": road.n_samples}
+
+
+def _lsim_one(design, road) -> Callable[[], object]:
+    """scipy.signal.lsim of the same model and the same road input (x_R, realization 0)."""
+    import scipy.signal
+    from workbench.road import road_profile
+    from workbench.vehicle import system_matrices
+    s = system_matrices(design)
+    M, C, K = s.M[0], s.C[0], s.K[0]
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((8, 8)), np.eye(8)], [-Minv @ K, -Minv @ C]])
+    B = np.vstack([np.zeros((8, 8)), Minv @ np.hstack([s.B_disp[0], s.B_vel[0]])])
+    Cm = np.hstack([np.eye(8), np.zeros((8, 8))])
+    system = scipy.signal.StateSpace(A, B, Cm, np.zeros((8, 8)))
+    prof = road_profile(road, wheelbase=2.6, seed=1, realizations=1)
+    u = np.concatenate([prof.displacement[0], prof.velocity[0]]).T  # (n, 8)
+    return lambda: scipy.signal.lsim(system, u, road.time, interp=True)
+
+
+def bench_time_domain() -> dict:
+    from workbench.objectives import evaluate
+    from workbench.road import Road
+    from workbench.vehicle import Design
+    road = Road()
+    rng = np.random.default_rng(0)
+    designs = Design().to_array() * rng.uniform(0.7, 1.3, (16, 6))
+    D, R = designs.shape[0], 4
+    wb = best_time(lambda: evaluate(designs, road=road, realizations=R, seed=1), repeat=3) / (D * R)
+    single = best_time(lambda: evaluate(Design(), road=road, realizations=1, seed=1), repeat=5)
+    lsim = best_time(_lsim_one(Design(), road), repeat=3)
+    return {"workbench_ms_per_design_realization": 1e3 * wb, "workbench_ms_single_realization": 1e3 * single,
+            "lsim_ms_per_realization": 1e3 * lsim, "time_speedup": lsim / wb,
+            "batch": {"designs": D, "realizations": R}, "steps": road.n_samples}
+
+
+def bench_frequency() -> dict:
+    from workbench.frequency import frequency_evaluate
+    from workbench.objectives import evaluate
+    from workbench.road import Road
+    from workbench.vehicle import Design
+    road = Road()
+    rng = np.random.default_rng(0)
+    designs = Design().to_array() * rng.uniform(0.7, 1.3, (64, 6))
+    objectives = best_time(lambda: frequency_evaluate(designs, road=road, outputs="objectives"), repeat=5) / 64
+    full = best_time(lambda: frequency_evaluate(designs, road=road, outputs="all"), repeat=3) / 64
+    one_time = best_time(lambda: evaluate(Design(), road=road, realizations=1, seed=1), repeat=5)
+    lsim = best_time(_lsim_one(Design(), road), repeat=3)
+    return {"ms_per_design_objectives": 1e3 * objectives, "ms_per_design_all_rms": 1e3 * full,
+            "time_domain_ms_one_realization": 1e3 * one_time, "lsim_ms_one_realization": 1e3 * lsim,
+            "frequency_speedup_vs_time": one_time / objectives,
+            "frequency_speedup_vs_time_all_rms": one_time / full,
+            "frequency_speedup": lsim / objectives, "batch": 64, "lines": road.n_harmonics}
+
+
+SECTIONS: dict[str, Callable[[], dict]] = {
+    "road": bench_road,
+    "time_domain": bench_time_domain,
+    "frequency": bench_frequency,
+}
+
+
+def run(sections: list[str] | None = None) -> dict:
+    import os
+    import platform
+    out: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
+                             "numpy": np.__version__}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name in sections or list(SECTIONS):
+            print(f"benchmarks: {name} ...", file=sys.stderr)
+            out[name] = SECTIONS[name]()
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("--only", nargs="+", choices=list(SECTIONS), help="run only these sections")
+    args = parser.parse_args(argv)
+    result = run(args.only)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for section, values in result.items():
+            print(f"[{section}]")
+            for k, v in values.items():
+                print(f"  {k}: {v:.4g}" if isinstance(v, float) else f"  {k}: {v}")
+    return 0
