@@ -139,6 +139,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
+    p = sub.add_parser("optimize", help="run or resume an NSGA-II design study from a study file")
+    p.add_argument("study", metavar="STUDY.toml", help="study file (data only), e.g. studies/paper.toml")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: the study's [study] output)")
+    p.add_argument("--force", action="store_true",
+                   help="move an existing output folder of a different configuration aside and start over")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--json", action="store_true", help="print summary.json on stdout")
+
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
     _add_statistics_options(p, realizations=50, seed=1)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -269,6 +278,43 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_optimize(args) -> int:
+    from pathlib import Path
+
+    from workbench.optimize import run_study
+    from workbench.report import summary
+    from workbench.study import load_study
+    study = load_study(args.study)
+    out = Path(args.out or study.output or Path("out") / study.name)
+    try:
+        result = run_study(study, out=out, force=args.force, progress=not args.no_progress,
+                           figures=not args.no_figures)
+    except KeyboardInterrupt:
+        print(f"workbench: interrupted; every finished evaluation is in {out / 'archive.sqlite'}. "
+              f"Run the same command again to resume.", file=sys.stderr)
+        return 130
+    data = summary(result)
+    if args.json:
+        emit_json(data)
+        return 0
+    print(f"Study '{study.name}': {len(result.front_F)} front designs after {result.generations_run} generations "
+          f"({result.stop_reason}); outputs in {out}/")
+    print(f"hypervolume {result.hypervolume['value']:.5f}; time-domain realizations "
+          f"{data['evaluations']['time_realizations']}, frequency evaluations {data['evaluations']['frequency']}")
+    if result.interest_note:
+        print(f"note: {result.interest_note}")
+    print(f"{'design':<6} {'F1 (m/s²)':>10} {'F2':>9} {'F3 (mm)':>9}   ({study.designs_of_interest['realizations']}"
+          "-realization means)")
+    for name in ("x_R", "x_T1", "x_T2", "x_T3", "x_TP"):
+        if name in result.interest:
+            f = result.interest[name]["objectives"]
+            print(f"{name:<6} {f[0]:10.4f} {f[1]:9.5f} {f[2]:9.2f}")
+    if data["x_TP_change_percent"]:
+        ch, paper = data["x_TP_change_percent"], data["paper_x_TP_change_percent"]
+        print("x_TP against x_R: " + ", ".join(f"{k} {ch[k]:+.2f} % (paper {paper[k]:+.2f} %)" for k in ch))
+    return 0
+
+
 def cmd_reference(args) -> int:
     from workbench.reference import NOT_REPRODUCED, reproduce
     realizations = require_int("--realizations", args.realizations, 1)
@@ -301,7 +347,8 @@ def cmd_reference(args) -> int:
     return 0
 
 
-COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "reference": cmd_reference}
+COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "optimize": cmd_optimize,
+            "reference": cmd_reference}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -104,3 +104,96 @@ def write_frequency_figures(design: Design, directory: str | Path, *, road: Road
         fig.savefig(path, dpi=110)
         paths.append(path)
     return paths
+
+
+_INTEREST_STYLE = {"x_R": ("k", "*"), "x_T1": ("tab:blue", "s"), "x_T2": ("tab:green", "^"),
+                   "x_T3": ("tab:purple", "v"), "x_TP": ("tab:red", "D")}
+_OBJ_LABELS = ("F1 comfort (m/s²)", "F2 road holding (-)", "F3 stroke (mm)")
+
+
+def front_figures(front_F: np.ndarray, interest: dict) -> tuple[Figure, Figure]:
+    """The 3-D Pareto front with the designs of interest, and its three pairwise projections.
+
+    Designs of interest are drawn at their re-evaluated (many-realization) objectives.
+    """
+    fig3 = Figure(figsize=(7, 6), layout="constrained")
+    ax = fig3.add_subplot(projection="3d")
+    ax.scatter(front_F[:, 0], front_F[:, 1], front_F[:, 2], c="0.55", s=18, label="Pareto front")
+    for name, item in interest.items():
+        colour, marker = _INTEREST_STYLE.get(name, ("tab:orange", "o"))
+        f = item["objectives"]
+        ax.scatter([f[0]], [f[1]], [f[2]], c=colour, marker=marker, s=80, label=name, depthshade=False)
+    ax.set_xlabel(_OBJ_LABELS[0])
+    ax.set_ylabel(_OBJ_LABELS[1])
+    ax.set_zlabel(_OBJ_LABELS[2])
+    ax.set_title("Pareto front and designs of interest")
+    ax.legend(loc="upper left", fontsize="small")
+    fig2 = Figure(figsize=(13, 4.2), layout="constrained")
+    axes = fig2.subplots(1, 3)
+    for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2))):
+        ax.scatter(front_F[:, i], front_F[:, j], c="0.55", s=18, label="Pareto front")
+        for name, item in interest.items():
+            colour, marker = _INTEREST_STYLE.get(name, ("tab:orange", "o"))
+            ax.scatter(item["objectives"][i], item["objectives"][j], c=colour, marker=marker, s=70, label=name)
+        ax.set(xlabel=_OBJ_LABELS[i], ylabel=_OBJ_LABELS[j], title=f"{_OBJ_LABELS[i].split()[0]} against "
+               f"{_OBJ_LABELS[j].split()[0]}")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize="small")
+    return fig3, fig2
+
+
+def time_history_figures(designs: dict[str, Design], *, road: Road | None = None, vehicle: Vehicle | None = None,
+                         seed: int = 1, realization: int = 0, window: float = 10.0) -> dict[str, Figure]:
+    """Time histories (paper Figs. 4-7) of seat acceleration, wheel load factors F_di/G_i and relative
+    displacements f_di, for named designs on the same road realization, first ``window`` seconds."""
+    from workbench.timedomain import simulate
+    road = road or Road()
+    names = list(designs)
+    resp = simulate([designs[n] for n in names], road=road, vehicle=vehicle, seed=seed, realizations=[realization])
+    t = resp.time
+    n = int(np.searchsorted(t, window, side="right"))
+    figs = {}
+    fig = Figure(figsize=(10, 3.6), layout="constrained")
+    ax = fig.subplots()
+    for i, name in enumerate(names):
+        ax.plot(t[:n], resp.seat_acceleration[i, 0, :n], lw=0.9, label=name)
+    ax.set(xlabel="time (s)", ylabel="seat acceleration z̈1 (m/s²)",
+           title=f"Seat acceleration, road realization {realization} (seed {seed})")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    figs["time_seat_acceleration.png"] = fig
+    for key, series, ylabel, scale in (("time_load_factors.png", resp.load_factor, "F_d / G (-)", 1.0),
+                                       ("time_strokes.png", resp.stroke, "relative displacement f_d (mm)", 1000.0)):
+        fig = Figure(figsize=(11, 6), layout="constrained")
+        axes = fig.subplots(2, 2, sharex=True).ravel()
+        for w, ax in enumerate(axes):
+            for i, name in enumerate(names):
+                ax.plot(t[:n], scale * series[i, 0, w, :n], lw=0.8, label=name)
+            ax.set(title=f"wheel {CORNERS[w]}", ylabel=ylabel)
+            ax.grid(True, alpha=0.3)
+        for ax in axes[2:]:
+            ax.set_xlabel("time (s)")
+        axes[0].legend()
+        fig.suptitle("Dynamic load factors" if "load" in key else "Suspension strokes")
+        figs[key] = fig
+    return figs
+
+
+def write_study_figures(result) -> list[Path]:
+    """All figures of a finished study, as PNG files in its output folder."""
+    out = Path(result.out)
+    paths = []
+    fig3, fig2 = front_figures(result.front_F, result.interest)
+    figs = {"front_3d.png": fig3, "front_projections.png": fig2}
+    designs = {"x_R": Design(**result.interest["x_R"]["design"])}
+    if "x_TP" in result.interest:
+        designs["x_TP"] = Design(**result.interest["x_TP"]["design"])
+    figs.update(time_history_figures(designs, road=result.study.road, vehicle=result.study.vehicle,
+                                     seed=result.study.designs_of_interest["seed"]))
+    for name, fig in figs.items():
+        path = out / name
+        tmp = path.with_name(name + ".tmp.png")
+        fig.savefig(tmp, dpi=110)
+        tmp.replace(path)
+        paths.append(path)
+    return paths

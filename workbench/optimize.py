@@ -1,0 +1,269 @@
+"""Run a design study: NSGA-II over the six design variables, archived, resumable.
+
+:func:`run_study` drives pymoo's NSGA-II by ask/tell. Every candidate is first looked up in
+the study archive; only missing designs are evaluated (in one batch per generation) and stored
+in one transaction. With the same study file and seed, a re-run, after a completed or an
+interrupted run, evaluates nothing twice and arrives at the same front.
+
+Stopping: after ``optimizer.generations``, or earlier when the normalised hypervolume of the
+current front has improved by less than ``optimizer.tolerance`` (relative) over the last
+``optimizer.stall_generations`` generations (a decrease counts as no improvement). The paper's
+MATLAB tool measures stall on the spread of the front; the hypervolume is used here because it
+is measured against a fixed reference box, so a front that merely spreads, or shifts its
+crowding-truncated points, does not count as progress. (It is not monotone: NSGA-II keeps at
+most one population of front points, and crowding truncation can drop volume.)
+
+Designs of interest (spec section 4): x_T1, x_T2, x_T3 minimise F1, F2, F3 on the front; x_TP
+is the lowest F1 on the front with F1 < comfort_limit, F2 ≤ F2(x_R) and F3 < stroke_limit
+(falling back, with a note, to the lowest F1 meeting the last two). Each is re-evaluated
+with ``designs_of_interest.realizations`` time-domain realizations beside x_R (common random
+numbers), and those means are the reported objectives.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from workbench.archive import Archive, Record, move_aside
+from workbench.errors import InputError
+from workbench.frequency import frequency_evaluate
+from workbench.nsga import PaperVariation, SuspensionProblem, hypervolume, non_dominated
+from workbench.objectives import evaluate
+from workbench.study import Study
+from workbench.vehicle import DESIGN_NAMES, Design
+
+Evaluator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None, list[dict], float]]
+
+
+def make_evaluator(study: Study, *, fidelity: dict | None = None) -> Evaluator:
+    """A batch evaluator for the study's fidelity: X (n, 6) -> (means (n, 3), variances or None,
+    rms dicts, wall time per design)."""
+    fidelity = fidelity or study.fidelity
+
+    def run(X: np.ndarray):
+        t0 = time.perf_counter()
+        if fidelity["method"] == "frequency":
+            fe = frequency_evaluate(X, road=study.road, vehicle=study.vehicle,
+                                    discretisation=fidelity["discretisation"], stroke=study.stroke,
+                                    bounds=study.bounds)
+            F = fe.objectives()
+            rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
+                    "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
+            var = None
+        else:
+            ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=fidelity["seed"],
+                          realizations=fidelity["realizations"], initial=fidelity["initial"], stroke=study.stroke,
+                          bounds=study.bounds)
+            F = ev.objectives()
+            v = [ev.var(n) for n in ("F1", "F2", "F3")]
+            var = None if v[0] is None else np.stack(v, axis=-1)
+            lift = ev.wheel_lift()
+            rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
+                    "zddot": ev.mean("rms_zddot")[i].tolist(), "stroke": ev.mean("rms_stroke")[i].tolist(),
+                    "wheel_lift": lift[i].tolist()} for i in range(len(X))]
+        return F, var, rms, (time.perf_counter() - t0) / len(X)
+
+    return run
+
+
+@dataclass
+class EvaluationCounter:
+    """What a study computed in this run and what it found in the archive."""
+
+    computed_time_realizations: int = 0
+    computed_frequency: int = 0
+    from_archive: int = 0
+
+
+class ArchivedEvaluator:
+    """Look designs up in the archive; evaluate and store the missing ones in one transaction."""
+
+    def __init__(self, archive: Archive, fidelity_key: dict, fidelity: dict, evaluator: Evaluator,
+                 counter: EvaluationCounter) -> None:
+        self.archive, self.key, self.fidelity, self.evaluator, self.counter = (
+            archive, fidelity_key, fidelity, evaluator, counter)
+
+    def __call__(self, X: np.ndarray, *, generation: int | None, purpose: str) -> list[Record]:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        found = self.archive.lookup(self.key, X)
+        missing = [i for i, r in enumerate(found) if r is None]
+        self.counter.from_archive += len(X) - len(missing)
+        if missing:
+            F, var, rms, wall = self.evaluator(X[missing])
+            method = self.fidelity["method"]
+            new = [Record(X[i], F[j], None if var is None else var[j], rms[j], method,
+                          self.fidelity.get("seed") if method == "time" else None,
+                          self.fidelity.get("realizations") if method == "time" else None,
+                          wall, generation, purpose) for j, i in enumerate(missing)]
+            self.archive.store(self.key, new)
+            for j, i in enumerate(missing):
+                found[i] = new[j]
+            if method == "time":
+                self.counter.computed_time_realizations += len(missing) * self.fidelity["realizations"]
+            else:
+                self.counter.computed_frequency += len(missing)
+        return found  # type: ignore[return-value]
+
+
+@dataclass
+class StudyResult:
+    study: Study
+    out: Path
+    front_X: np.ndarray
+    front_F: np.ndarray
+    reference_F: np.ndarray  # x_R at the optimisation fidelity
+    interest: dict  # name -> {"design", "objectives" (50-realization means), "variance", "rms", "front_index"}
+    interest_note: str | None
+    hypervolume: dict
+    history: list[tuple[int, float, int]]
+    counter: EvaluationCounter
+    generations_run: int
+    stop_reason: str
+    archive_counts: dict = field(default_factory=dict)
+
+
+def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed HV box: ideal 0, nadir = nadir_factor × the frequency-domain objectives of x_R.
+
+    Deterministic and independent of the run, so two studies of the same problem share it.
+    """
+    ref = frequency_evaluate(study.reference, road=study.road, vehicle=study.vehicle, stroke=study.stroke,
+                             outputs="objectives").objectives()[0]
+    return np.zeros(3), study.hypervolume["nadir_factor"] * ref
+
+
+def select_designs_of_interest(F: np.ndarray, F_ref: np.ndarray, *, comfort_limit: float,
+                               stroke_limit: float) -> tuple[dict[str, int | None], str | None]:
+    """Front indices of x_T1, x_T2, x_T3 and x_TP (spec section 4), and a note when x_TP falls back."""
+    idx: dict[str, int | None] = {f"x_T{j + 1}": int(np.argmin(F[:, j])) for j in range(3)}
+    ok = (F[:, 1] <= F_ref[1]) & (F[:, 2] < stroke_limit)
+    comfy = ok & (F[:, 0] < comfort_limit)
+    note = None
+    if comfy.any():
+        pool = np.flatnonzero(comfy)
+    elif ok.any():
+        pool = np.flatnonzero(ok)
+        note = (f"no front point has F1 < {comfort_limit:g} m/s² (not uncomfortable) with F2 <= F2(x_R) and "
+                f"F3 < {stroke_limit:g} mm; x_TP is the lowest F1 meeting the last two")
+    else:
+        pool = np.array([], dtype=int)
+        note = f"no front point has F2 <= F2(x_R) and F3 < {stroke_limit:g} mm: x_TP does not exist"
+    idx["x_TP"] = int(pool[np.argmin(F[pool, 0])]) if pool.size else None
+    return idx, note
+
+
+def prepare_output(study: Study, out: Path, *, force: bool) -> Path | None:
+    """Create the output folder; with ``force`` move an existing one aside (nothing is deleted)."""
+    moved = None
+    if force and out.exists():
+        moved = move_aside(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return moved
+
+
+def run_study(study: Study, *, out: str | Path | None = None, force: bool = False,
+              progress: bool = True, log: Callable[[str], None] | None = None,
+              figures: bool = True) -> StudyResult:
+    """Run (or resume) a study and write its outputs. See the module docstring."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.evaluator import Evaluator as PymooEvaluator
+    from pymoo.operators.mutation.nom import NoMutation
+    from pymoo.operators.sampling.rnd import FloatRandomSampling
+    from pymoo.problems.static import StaticProblem
+    from tqdm import tqdm
+
+    log = log or (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
+    out_dir = Path(out or study.output or Path("out") / study.name)
+    moved = prepare_output(study, out_dir, force=force)
+    if moved is not None:
+        log(f"moved the previous study folder aside to {moved}")
+    opt = study.optimizer
+    counter = EvaluationCounter()
+    with Archive(out_dir / "archive.sqlite", signature=study.signature(), study_name=study.name) as archive:
+        resumed = archive.count() > 0
+        if resumed:
+            log(f"resuming from {archive.count()} archived evaluations in {out_dir / 'archive.sqlite'}")
+        evaluate_opt = ArchivedEvaluator(archive, study.fidelity_key(), study.fidelity, make_evaluator(study), counter)
+        ideal, nadir = _normalisation(study)
+        reference_F = evaluate_opt(study.reference.to_array(), generation=None, purpose="reference")[0].objectives
+
+        problem = SuspensionProblem(study.bounds)
+        algorithm = NSGA2(pop_size=opt["population"], sampling=FloatRandomSampling(),
+                          crossover=PaperVariation(crossover_probability=opt["crossover_probability"],
+                                                   ratio=opt["crossover_ratio"], scale=opt["mutation_scale"],
+                                                   shrink=opt["mutation_shrink"], generations=opt["generations"]),
+                          mutation=NoMutation(), eliminate_duplicates=True)
+        algorithm.setup(problem, termination=("n_gen", opt["generations"]), seed=opt["seed"], verbose=False)
+        history: list[tuple[int, float, int]] = []
+        stop_reason = f"completed {opt['generations']} generations"
+        bar = tqdm(total=opt["generations"], desc=f"{study.name}", unit="gen", disable=not progress, file=sys.stderr)
+        generation = 0
+        try:
+            while algorithm.has_next():
+                pop = algorithm.ask()
+                generation += 1
+                records = evaluate_opt(pop.get("X"), generation=generation, purpose="optimisation")
+                F = np.stack([r.objectives for r in records])
+                PymooEvaluator().eval(StaticProblem(problem, F=F), pop)
+                algorithm.tell(infills=pop)
+                front_F = algorithm.opt.get("F")
+                hv = hypervolume(front_F, ideal, nadir)
+                history.append((generation, hv, len(front_F)))
+                archive.record_generation(generation, hv, len(front_F))
+                bar.set_postfix(hv=f"{hv:.4f}", front=len(front_F))
+                bar.update(1)
+                stall = opt["stall_generations"]
+                if generation > stall:
+                    old = history[-1 - stall][1]
+                    if hv - old <= opt["tolerance"] * max(hv, 1e-300):
+                        stop_reason = (f"stalled: hypervolume improved by less than {opt['tolerance']:g} (relative) "
+                                       f"over {stall} generations")
+                        break
+        finally:
+            bar.close()
+        opt_pop = algorithm.opt
+        front_X, front_F = opt_pop.get("X"), opt_pop.get("F")
+        keep = non_dominated(front_F)
+        front_X, front_F = front_X[keep], front_F[keep]
+        order = np.argsort(front_F[:, 0], kind="stable")
+        front_X, front_F = front_X[order], front_F[order]
+
+        doi = study.designs_of_interest
+        picks, note = select_designs_of_interest(front_F, reference_F, comfort_limit=doi["comfort_limit"],
+                                                 stroke_limit=doi["stroke_limit_mm"])
+        log(f"re-evaluating x_R and the designs of interest with {doi['realizations']} realizations ...")
+        doi_fidelity = {"method": "time", "realizations": doi["realizations"], "seed": doi["seed"],
+                        "initial": study.fidelity.get("initial", "periodic")}
+        doi_key = {**doi_fidelity, "stroke": study.stroke, "road": study.settings["road"],
+                   "vehicle": study.vehicle.to_dict()}
+        evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity,
+                                         make_evaluator(study, fidelity=doi_fidelity), counter)
+        names = ["x_R"] + [n for n, i in picks.items() if i is not None]
+        X_doi = np.stack([study.reference.to_array()] + [front_X[picks[n]] for n in names[1:]])
+        recs = evaluate_doi(X_doi, generation=None, purpose="interest")
+        interest = {}
+        for n, r in zip(names, recs):
+            interest[n] = {"design": Design.from_array(r.design).to_dict(), "objectives": r.objectives,
+                           "variance": r.variances, "rms": r.rms,
+                           "front_index": None if n == "x_R" else picks[n],
+                           "front_objectives": reference_F if n == "x_R" else front_F[picks[n]]}
+        result = StudyResult(study, out_dir, front_X, front_F, reference_F, interest, note,
+                             {"value": hypervolume(front_F, ideal, nadir), "reference_point": nadir.tolist(),
+                              "ideal": ideal.tolist(), "nadir": nadir.tolist(),
+                              "normalisation": "(F - ideal) / (nadir - ideal); reference point (1, 1, 1); "
+                                               "nadir = nadir_factor x frequency-domain F(x_R)"},
+                             history, counter, generation, stop_reason,
+                             {"optimisation": archive.count("optimisation"), "interest": archive.count("interest"),
+                              "reference": archive.count("reference"), "total": archive.count()})
+        from workbench.report import write_outputs
+        write_outputs(result, archive, figures=figures)
+    return result
+
+
+__all__ = ["DESIGN_NAMES", "StudyResult", "run_study", "select_designs_of_interest"]

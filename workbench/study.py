@@ -1,0 +1,267 @@
+"""Declarative study files (TOML): what to optimise and how. Data only, never code.
+
+Loading parses the file with :mod:`tomllib` (which executes nothing) and validates every key
+against :data:`SCHEMA`. An unknown key, a wrong type, a value out of range, inverted bounds or
+a missing required value raises :class:`StudyError`, naming the key path and the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from workbench.errors import InputError
+from workbench.road import ROAD_CLASSES, Road
+from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
+
+
+class StudyError(InputError):
+    """A study file that cannot be used: names the file and the key path."""
+
+    def __init__(self, path: str | Path, key: str, value: Any, accepted: str) -> None:
+        self.path = str(path)
+        super().__init__(f"{path}: {key}", value, accepted)
+
+
+REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Key:
+    """One study-file key: its type(s), its default (or REQUIRED) and a check of the value."""
+
+    types: tuple[type, ...]
+    default: Any
+    check: Callable[[Any], bool] = lambda v: True
+    accepted: str = ""
+
+
+def _num(lo: float | None = None, hi: float | None = None, *, strict_lo: bool = True) -> Callable[[Any], bool]:
+    def check(v):
+        if isinstance(v, bool) or not math.isfinite(v):
+            return False
+        if lo is not None and (v <= lo if strict_lo else v < lo):
+            return False
+        return hi is None or v <= hi
+    return check
+
+
+POSITIVE = Key((int, float), None, _num(0.0), "a finite number > 0")
+
+SCHEMA: dict[str, dict[str, Key]] = {
+    "study": {
+        "name": Key((str,), REQUIRED, lambda v: bool(v.strip()), "a non-empty string"),
+        "description": Key((str,), ""),
+        "output": Key((str,), None, lambda v: bool(v.strip()), "a folder path"),
+    },
+    "vehicle": {name: POSITIVE for name in VEHICLE_FIELDS},
+    "design": {
+        "reference": Key((dict,), None),
+        "bounds": Key((dict,), None),
+    },
+    "road": {
+        "class": Key((str,), "C", lambda v: v.strip().upper() in ROAD_CLASSES, "one of " + ", ".join(ROAD_CLASSES)),
+        "speed": Key((int, float), 20.0, _num(0.0), "a speed > 0 m/s"),
+        "duration": Key((int, float), 50.0, _num(0.0), "a duration > 0 s"),
+        "dt": Key((int, float), 0.01, _num(0.0), "a time step > 0 s"),
+        "f_min": Key((int, float), 0.22, _num(0.0), "a frequency > 0 Hz"),
+        "f_max": Key((int, float), 56.6, _num(0.0), "a frequency > 0 Hz"),
+        "df": Key((int, float), 0.02, _num(0.0), "a frequency step > 0 Hz"),
+        "velocity": Key((str,), "analytic", lambda v: v in ("analytic", "difference"), "'analytic' or 'difference'"),
+    },
+    "objectives": {
+        "stroke": Key((str,), "signed", lambda v: v in ("signed", "absolute"), "'signed' or 'absolute'"),
+    },
+    "fidelity": {
+        "method": Key((str,), REQUIRED, lambda v: v in ("time", "frequency"), "'time' or 'frequency'"),
+        "realizations": Key((int,), 1, lambda v: v >= 1, "an integer >= 1"),
+        "seed": Key((int,), 1, lambda v: v >= 0, "an integer >= 0"),
+        "initial": Key((str,), "periodic", lambda v: v in ("periodic", "rest"), "'periodic' or 'rest'"),
+        "discretisation": Key((str,), "newmark", lambda v: v in ("newmark", "exact"), "'newmark' or 'exact'"),
+    },
+    "optimizer": {
+        "algorithm": Key((str,), "nsga2", lambda v: v == "nsga2", "'nsga2'"),
+        "population": Key((int,), REQUIRED, lambda v: v >= 4, "an integer >= 4"),
+        "generations": Key((int,), REQUIRED, lambda v: v >= 1, "an integer >= 1"),
+        "seed": Key((int,), 1, lambda v: v >= 0, "an integer >= 0"),
+        "selection": Key((str,), "tournament", lambda v: v == "tournament", "'tournament'"),
+        "crossover": Key((str,), "intermediate", lambda v: v == "intermediate", "'intermediate'"),
+        "crossover_probability": Key((int, float), 0.8, _num(0.0, 1.0, strict_lo=False), "a probability in [0, 1]"),
+        "crossover_ratio": Key((int, float), 1.0, _num(0.0, 2.0), "a ratio in (0, 2]"),
+        "mutation": Key((str,), "gaussian", lambda v: v == "gaussian", "'gaussian'"),
+        "mutation_probability": Key((int, float), 0.2, _num(0.0, 1.0, strict_lo=False), "a probability in [0, 1]"),
+        "mutation_scale": Key((int, float), 1.0, _num(0.0, 10.0), "a scale in (0, 10] (fraction of each range)"),
+        "mutation_shrink": Key((int, float), 1.0, _num(0.0, 1.0, strict_lo=False), "a shrink in [0, 1]"),
+        "stall_generations": Key((int,), 10, lambda v: v >= 1, "an integer >= 1"),
+        "tolerance": Key((int, float), 1e-3, _num(0.0, strict_lo=False), "a tolerance >= 0"),
+    },
+    "designs_of_interest": {
+        "realizations": Key((int,), 50, lambda v: v >= 2, "an integer >= 2"),
+        "seed": Key((int,), 1, lambda v: v >= 0, "an integer >= 0"),
+        "comfort_limit": Key((int, float), 0.315, _num(0.0), "an acceleration > 0 m/s²"),
+        "stroke_limit_mm": Key((int, float), 127.0, _num(0.0), "a stroke > 0 mm"),
+    },
+    "hypervolume": {
+        "nadir_factor": Key((int, float), 2.0, _num(1.0), "a factor > 1"),
+    },
+}
+REQUIRED_SECTIONS = ("study", "fidelity", "optimizer")
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study. ``settings`` holds every section with defaults filled in."""
+
+    path: str
+    name: str
+    description: str
+    output: str | None
+    vehicle: Vehicle
+    reference: Design
+    bounds: DesignBounds
+    road: Road
+    stroke: str
+    fidelity: dict
+    optimizer: dict
+    designs_of_interest: dict
+    hypervolume: dict
+    settings: dict
+
+    def signature(self) -> str:
+        """Hash of everything that determines the results (not the name, description or output)."""
+        keep = {k: v for k, v in self.settings.items() if k != "study"}
+        return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()
+
+    def fidelity_key(self) -> dict:
+        """What an optimisation evaluation depends on, besides the design."""
+        f = self.fidelity
+        key = {"method": f["method"], "stroke": self.stroke, "road": self.settings["road"],
+               "vehicle": self.vehicle.to_dict()}
+        if f["method"] == "time":
+            key.update(realizations=f["realizations"], seed=f["seed"], initial=f["initial"])
+        else:
+            key.update(discretisation=f["discretisation"])
+        return key
+
+
+def _check(path: Path, section: str, name: str, spec: Key, value: Any) -> Any:
+    key = f"{section}.{name}"
+    if isinstance(value, bool) and bool not in spec.types:
+        raise StudyError(path, key, value, _type_words(spec))
+    if not isinstance(value, spec.types):
+        raise StudyError(path, key, value, _type_words(spec))
+    if isinstance(value, int) and float in spec.types and int not in spec.types:
+        value = float(value)
+    if not spec.check(value):
+        raise StudyError(path, key, value, spec.accepted)
+    return value
+
+
+def _type_words(spec: Key) -> str:
+    names = {int: "an integer", float: "a number", str: "a string", dict: "a table", bool: "true or false"}
+    words = " or ".join(dict.fromkeys(names[t] for t in spec.types))
+    return f"{words}" + (f" ({spec.accepted})" if spec.accepted else "")
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a study file; raise :class:`StudyError` naming the key on any problem."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise StudyError(path, "file", str(path), "an existing study file") from None
+    except IsADirectoryError:
+        raise StudyError(path, "file", str(path), "a study file, not a folder") from None
+    except UnicodeDecodeError:
+        raise StudyError(path, "file", "(not UTF-8 text)", "a UTF-8 TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(path, "TOML syntax", str(exc), "valid TOML") from None
+    return study_from_mapping(raw, path)
+
+
+def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
+    """Validate a parsed study (the dict of a TOML file)."""
+    path = Path(path)
+    for section in raw:
+        if section not in SCHEMA:
+            raise StudyError(path, section, "(unknown section)", "one of " + ", ".join(SCHEMA))
+    for section in REQUIRED_SECTIONS:
+        if section not in raw:
+            raise StudyError(path, section, "(missing)", f"a [{section}] table")
+    settings: dict[str, dict] = {}
+    for section, keys in SCHEMA.items():
+        given = raw.get(section, {})
+        if not isinstance(given, dict):
+            raise StudyError(path, section, given, "a table")
+        for name in given:
+            if name not in keys:
+                raise StudyError(path, f"{section}.{name}", "(unknown key)", "one of " + ", ".join(keys))
+        out = {}
+        for name, spec in keys.items():
+            if name in given:
+                out[name] = _check(path, section, name, spec, given[name])
+            elif spec.default is REQUIRED:
+                raise StudyError(path, f"{section}.{name}", "(missing)", "a value: " + (spec.accepted or "required"))
+            elif spec.default is not None:
+                out[name] = spec.default
+        settings[section] = out
+
+    def build(key: str, fn: Callable[[], Any]) -> Any:
+        try:
+            return fn()
+        except StudyError:
+            raise
+        except InputError as exc:
+            raise StudyError(path, f"{key} ({exc.parameter})", exc.value, exc.accepted) from None
+
+    vehicle = build("vehicle", lambda: Vehicle(**settings["vehicle"]))
+    design = settings["design"]
+    for sub in ("reference", "bounds"):
+        for name in design.get(sub, {}) or {}:
+            if name not in DESIGN_NAMES:
+                raise StudyError(path, f"design.{sub}.{name}", "(unknown key)", "one of " + ", ".join(DESIGN_NAMES))
+    for name, value in (design.get("reference") or {}).items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise StudyError(path, f"design.reference.{name}", value, "a finite number > 0")
+    reference = build("design.reference", lambda: Design.from_mapping(design.get("reference") or {}))
+    for name, pair in (design.get("bounds") or {}).items():
+        if (not isinstance(pair, list) or len(pair) != 2
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in pair)):
+            raise StudyError(path, f"design.bounds.{name}", pair, "[lower, upper], two numbers")
+        if not pair[0] < pair[1]:
+            raise StudyError(path, f"design.bounds.{name}", pair, "lower < upper")
+    bounds = build("design.bounds", lambda: DesignBounds.from_mapping(design.get("bounds") or {}))
+    outside = reference.out_of_bounds(bounds)
+    if outside:
+        raise StudyError(path, f"design.reference.{outside[0]}", getattr(reference, outside[0]),
+                         "a reference design inside design.bounds")
+    r = settings["road"]
+    road = build("road", lambda: Road(road_class=r["class"], speed=r["speed"], f_min=r["f_min"], f_max=r["f_max"],
+                                      df=r["df"], duration=r["duration"], dt=r["dt"], velocity=r["velocity"]))
+    if settings["fidelity"]["method"] == "time" and settings["fidelity"]["initial"] == "periodic" \
+            and road.period_samples is None:
+        raise StudyError(path, "fidelity.initial", "periodic", "'rest' on a road grid that is not periodic "
+                         "(periodic needs road.f_min/df and 1/(df dt) integers)")
+    if settings["fidelity"]["method"] == "frequency" and road.velocity != "analytic":
+        raise StudyError(path, "road.velocity", road.velocity, "'analytic' with fidelity.method = 'frequency'")
+    settings["design"] = {"reference": reference.to_dict(), "bounds": bounds.to_dict()}
+    settings["vehicle"] = vehicle.to_dict()
+    study = settings["study"]
+    return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
+                 bounds, road, settings["objectives"]["stroke"], settings["fidelity"], settings["optimizer"],
+                 settings["designs_of_interest"], settings["hypervolume"], settings)
+
+
+def replace_settings(study: Study, **sections: dict) -> Study:
+    """A copy of ``study`` with some keys of some sections changed (re-validated)."""
+    raw = json.loads(json.dumps(study.settings))
+    for section, values in sections.items():
+        raw.setdefault(section, {}).update(values)
+    raw["design"] = {"reference": raw["design"]["reference"], "bounds": raw["design"]["bounds"]}
+    return dataclasses.replace(study_from_mapping(raw, study.path))
