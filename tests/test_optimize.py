@@ -1,0 +1,188 @@
+"""Design studies: determinism, resume after interruption, the paper study's acceptance, outputs."""
+
+import json
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import workbench.optimize as optimize
+from workbench.archive import ArchiveError
+from workbench.optimize import run_study
+from workbench.study import load_study
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SMALL = """
+[study]
+name = "small"
+[road]
+duration = 10.0
+[fidelity]
+method = "{method}"
+realizations = 1
+seed = 3
+[optimizer]
+population = 8
+generations = {generations}
+seed = 5
+stall_generations = 30
+[designs_of_interest]
+realizations = 4
+"""
+
+
+def small_study(tmp_path, method="frequency", generations=6, name="study.toml"):
+    p = tmp_path / name
+    p.write_text(SMALL.format(method=method, generations=generations))
+    return load_study(p)
+
+
+def test_same_seed_same_front(tmp_path):
+    s = small_study(tmp_path)
+    a = run_study(s, out=tmp_path / "a", progress=False, figures=False)
+    b = run_study(s, out=tmp_path / "b", progress=False, figures=False)
+    # Same seed, same platform, same process: the same arithmetic, so the same front bit for bit.
+    assert np.array_equal(a.front_X, b.front_X) and np.array_equal(a.front_F, b.front_F)
+    other = run_study(load_study_with_seed(tmp_path, 6), out=tmp_path / "c", progress=False, figures=False)
+    assert not np.array_equal(other.front_X, a.front_X)
+
+
+def load_study_with_seed(tmp_path, seed):
+    p = tmp_path / f"seed{seed}.toml"
+    p.write_text(SMALL.format(method="frequency", generations=6).replace("seed = 5", f"seed = {seed}"))
+    return load_study(p)
+
+
+def test_interrupted_study_resumes_to_the_same_front(tmp_path, monkeypatch):
+    s = small_study(tmp_path, method="time", generations=6)
+    full = run_study(s, out=tmp_path / "full", progress=False, figures=False)
+
+    real = optimize.make_evaluator
+    calls = {"n": 0}
+
+    def interrupting(study, **kw):
+        inner = real(study, **kw)
+
+        def run(X):
+            calls["n"] += 1
+            if calls["n"] == 4:  # reference, then generations 1-2, then Ctrl-C in generation 3
+                raise KeyboardInterrupt
+            return inner(X)
+        return run
+
+    monkeypatch.setattr(optimize, "make_evaluator", interrupting)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(s, out=tmp_path / "resumed", progress=False, figures=False)
+    monkeypatch.setattr(optimize, "make_evaluator", real)
+    db = sqlite3.connect(tmp_path / "resumed" / "archive.sqlite")
+    partial = db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
+    db.close()
+    assert 0 < partial < 6 * 8
+    resumed = run_study(s, out=tmp_path / "resumed", progress=False, figures=False)
+    assert resumed.counter.from_archive >= partial
+    assert np.array_equal(resumed.front_X, full.front_X) and np.array_equal(resumed.front_F, full.front_F)
+    db = sqlite3.connect(tmp_path / "resumed" / "archive.sqlite")
+    n, unique = db.execute("SELECT COUNT(*), COUNT(DISTINCT fidelity_id || design_key) FROM evaluations").fetchone()
+    assert n == unique  # nothing evaluated or stored twice
+    assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+def test_sigkill_mid_study_and_resume(tmp_path):
+    study = tmp_path / "kill.toml"
+    study.write_text(SMALL.format(method="time", generations=10))
+    cmd = [sys.executable, "-m", "workbench", "optimize", str(study), "--no-progress", "--no-figures"]
+    ref = subprocess.run(cmd + ["--out", str(tmp_path / "ref"), "--json"], capture_output=True, text=True, timeout=600)
+    assert ref.returncode == 0, ref.stderr
+    proc = subprocess.Popen(cmd + ["--out", str(tmp_path / "killed")], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    archive = tmp_path / "killed" / "archive.sqlite"
+    deadline = time.time() + 120
+    while time.time() < deadline:  # kill once a few generations are archived
+        if archive.exists():
+            try:
+                with sqlite3.connect(archive) as db:
+                    if db.execute("SELECT COUNT(*) FROM generations").fetchone()[0] >= 3:
+                        break
+            except sqlite3.Error:
+                pass
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    with sqlite3.connect(archive) as db:
+        assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    again = subprocess.run(cmd + ["--out", str(tmp_path / "killed"), "--json"], capture_output=True, text=True,
+                           timeout=600)
+    assert again.returncode == 0, again.stderr
+    a, b = json.loads(ref.stdout), json.loads(again.stdout)
+    assert a["front"] == b["front"]
+    assert b["evaluations"]["computed_this_run"]["from_archive"] > 0
+
+
+def test_changed_study_refuses_the_old_archive_unless_forced(tmp_path):
+    s = small_study(tmp_path, generations=2)
+    run_study(s, out=tmp_path / "o", progress=False, figures=False)
+    changed = small_study(tmp_path, generations=3, name="changed.toml")
+    with pytest.raises(ArchiveError, match="--force"):
+        run_study(changed, out=tmp_path / "o", progress=False, figures=False)
+    run_study(changed, out=tmp_path / "o", force=True, progress=False, figures=False)
+    moved = [p for p in tmp_path.iterdir() if p.name.startswith("o.old-")]
+    assert len(moved) == 1 and (moved[0] / "archive.sqlite").exists()  # the old results are kept
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper") / "out"
+    proc = subprocess.run([sys.executable, "-m", "workbench", "optimize", str(ROOT / "studies" / "paper.toml"),
+                           "--out", str(out), "--json", "--no-progress"], capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    return out, json.loads(proc.stdout)
+
+
+def test_paper_study_writes_every_output(paper_run):
+    out, summary = paper_run
+    for name in ("summary.json", "front.csv", "evaluations.csv", "report.md", "archive.sqlite", "front_3d.png",
+                 "front_projections.png", "time_seat_acceleration.png", "time_load_factors.png", "time_strokes.png"):
+        assert (out / name).exists(), name
+    assert json.loads((out / "summary.json").read_text()) == summary
+    for key in ("study", "reference", "front", "designs_of_interest", "hypervolume", "evaluations", "seed"):
+        assert key in summary
+    assert set(summary["designs_of_interest"]) == {"x_T1", "x_T2", "x_T3", "x_TP"}
+    assert set(summary["hypervolume"]) >= {"value", "reference_point", "ideal", "nadir"}
+    assert summary["evaluations"]["surrogate"] == 0 and summary["evaluations"]["time_realizations"] > 600
+    report = (out / "report.md").read_text()
+    for text in ("Designs of interest", "Natural frequencies before and after", "Mean RMS values", "paper's change"):
+        assert text in report
+    front = (out / "front.csv").read_text().splitlines()
+    assert len(front) == len(summary["front"]) + 1
+
+
+def test_paper_study_acceptance(paper_run):
+    # Acceptance: x_TP, re-evaluated with 50 realizations, lowers F1 against x_R by at least the
+    # paper's 21.14 % in the workbench's own metric, with F2 <= F2(x_R) and F3 < 127 mm.
+    _, summary = paper_run
+    ref = summary["reference"]["objectives"]
+    tp = summary["designs_of_interest"]["x_TP"]["objectives"]
+    assert (tp["F1"] - ref["F1"]) / ref["F1"] <= -0.2114
+    assert tp["F2"] <= ref["F2"]
+    assert tp["F3"] < 127.0
+    # x_T1..x_T3 minimise their objective over the front (at the search fidelity).
+    front = np.array([[p["objectives"][k] for k in ("F1", "F2", "F3")] for p in summary["front"]])
+    for j, name in enumerate(("x_T1", "x_T2", "x_T3")):
+        f = summary["designs_of_interest"][name]["front_objectives"]
+        assert f[("F1", "F2", "F3")[j]] == front[:, j].min()
+
+
+def test_bad_study_file_exits_2_naming_the_key(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text(SMALL.format(method="frequency", generations=2).replace("population = 8", "population = 2"))
+    proc = subprocess.run([sys.executable, "-m", "workbench", "optimize", str(p)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 2
+    assert "optimizer.population" in proc.stderr and str(p) in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
