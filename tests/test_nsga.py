@@ -1,7 +1,6 @@
 """The paper's NSGA-II operators, the hypervolume and the designs-of-interest rule."""
 
 import numpy as np
-import pytest
 from numpy.testing import assert_allclose
 
 from workbench.nsga import PaperVariation, SuspensionProblem, hypervolume, non_dominated

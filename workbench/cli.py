@@ -179,16 +179,31 @@ def _design_text(design) -> str:
     return ", ".join(f"{k}={v:g}" for k, v in design.to_dict().items())
 
 
-def cmd_evaluate(args) -> int:
-    from workbench.comfort import comfort_reaction
-    from workbench.objectives import evaluate
-    from workbench.vehicle import CORNERS, DOF_LABELS, DOF_NAMES
+def _print_rms_table(out: dict) -> None:
+    """The mean RMS of every DOF from an evaluation's JSON object."""
+    from workbench.vehicle import DOF_LABELS, DOF_NAMES
+    print(f"{'DOF':<16} {'RMS z':>11} {'RMS zdot':>11} {'RMS zddot':>11}   (m, m/s, m/s²; z3, z4 in rad)")
+    for i, (n, lab) in enumerate(zip(DOF_NAMES, DOF_LABELS)):
+        print(f"{n + ' ' + lab:<16} {out['rms']['z']['mean'][i]:11.4e} {out['rms']['zdot']['mean'][i]:11.4e} "
+              f"{out['rms']['zddot']['mean'][i]:11.4e}")
+
+
+def _analysis_inputs(args, min_realizations: int):
+    """Design, vehicle, road, realizations and seed of an analysis command, validated."""
     design = _design(args)
     vehicle = _vehicle(args)
     road = _road(args)
-    realizations = require_int("--realizations", args.realizations, 1)
+    realizations = require_int("--realizations", args.realizations, min_realizations)
     seed = require_int("--seed", args.seed, 0)
     design.warn_if_out_of_bounds()
+    return design, vehicle, road, realizations, seed
+
+
+def cmd_evaluate(args) -> int:
+    from workbench.comfort import comfort_reaction
+    from workbench.objectives import evaluate
+    from workbench.vehicle import CORNERS
+    design, vehicle, road, realizations, seed = _analysis_inputs(args, 1)
     if args.method == "frequency":
         return _evaluate_frequency(args, design, vehicle, road)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples ...", file=sys.stderr)
@@ -212,17 +227,13 @@ def cmd_evaluate(args) -> int:
     lift = [c for c in CORNERS if out["wheel_lift"][c]]
     print("wheel lift (|F_d|/G > 1): " + (", ".join(lift) if lift else "none"))
     print()
-    print(f"{'DOF':<16} {'RMS z':>11} {'RMS zdot':>11} {'RMS zddot':>11}   (m, m/s, m/s²; z3, z4 in rad)")
-    for i, (n, lab) in enumerate(zip(DOF_NAMES, DOF_LABELS)):
-        print(f"{n + ' ' + lab:<16} {out['rms']['z']['mean'][i]:11.4e} {out['rms']['zdot']['mean'][i]:11.4e} "
-              f"{out['rms']['zddot']['mean'][i]:11.4e}")
+    _print_rms_table(out)
     return 0
 
 
 def _evaluate_frequency(args, design, vehicle, road) -> int:
     from workbench.comfort import comfort_reaction
     from workbench.frequency import frequency_evaluate
-    from workbench.vehicle import DOF_LABELS, DOF_NAMES
     if road.velocity != "analytic":
         raise InputError("--road-velocity", road.velocity, "'analytic' with --method frequency (the PSD "
                          "method uses the exact road velocity)")
@@ -240,21 +251,13 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
     print(f"F2 road holding (-)        {o['F2']['mean']:12.5f}")
     print(f"F3 stroke, {args.stroke} (mm)   {o['F3']['mean']:12.3f}   (smooth variant {o['F3_smooth']['mean']:.3f})")
     print()
-    print(f"{'DOF':<16} {'RMS z':>11} {'RMS zdot':>11} {'RMS zddot':>11}   (m, m/s, m/s²; z3, z4 in rad)")
-    for i, (n, lab) in enumerate(zip(DOF_NAMES, DOF_LABELS)):
-        print(f"{n + ' ' + lab:<16} {out['rms']['z']['mean'][i]:11.4e} {out['rms']['zdot']['mean'][i]:11.4e} "
-              f"{out['rms']['zddot']['mean'][i]:11.4e}")
+    _print_rms_table(out)
     return 0
 
 
 def cmd_compare(args) -> int:
     from workbench.compare import compare
-    design = _design(args)
-    vehicle = _vehicle(args)
-    road = _road(args)
-    realizations = require_int("--realizations", args.realizations, 2)
-    seed = require_int("--seed", args.seed, 0)
-    design.warn_if_out_of_bounds()
+    design, vehicle, road, realizations, seed = _analysis_inputs(args, 2)
     print(f"workbench: simulating {realizations} realization(s) and the frequency-domain estimate ...", file=sys.stderr)
     comp = compare(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed,
                    initial=args.initial, stroke=args.stroke)

@@ -31,7 +31,6 @@ from typing import Callable
 import numpy as np
 
 from workbench.archive import Archive, Record, move_aside
-from workbench.errors import InputError
 from workbench.frequency import frequency_evaluate
 from workbench.nsga import PaperVariation, SuspensionProblem, hypervolume, non_dominated
 from workbench.objectives import evaluate
