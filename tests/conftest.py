@@ -1,6 +1,8 @@
 """Shared fixtures: the paper's reference values and one 50-realization evaluation of x_R."""
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -35,3 +37,14 @@ def xr_evaluation():
 def xr_evaluation_rest():
     return evaluate(Design.reference(), realizations=50, seed=1, initial="rest")
 
+
+
+@pytest.fixture(scope="session")
+def paper_run(tmp_path_factory):
+    """The paper study run once from the CLI, as the README's main job runs it: (out_dir, summary)."""
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path_factory.mktemp("paper") / "out"
+    proc = subprocess.run([sys.executable, "-m", "workbench", "optimize", str(root / "studies" / "paper.toml"),
+                           "--out", str(out), "--json", "--no-progress"], capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    return out, json.loads(proc.stdout)

@@ -135,18 +135,10 @@ def test_changed_study_refuses_the_old_archive_unless_forced(tmp_path):
     assert len(moved) == 1 and (moved[0] / "archive.sqlite").exists()  # the old results are kept
 
 
-@pytest.fixture(scope="module")
-def paper_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper") / "out"
-    proc = subprocess.run([sys.executable, "-m", "workbench", "optimize", str(ROOT / "studies" / "paper.toml"),
-                           "--out", str(out), "--json", "--no-progress"], capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, proc.stderr
-    return out, json.loads(proc.stdout)
-
-
 def test_paper_study_writes_every_output(paper_run):
     out, summary = paper_run
-    for name in ("summary.json", "front.csv", "evaluations.csv", "report.md", "archive.sqlite", "front_3d.png",
+    for name in ("summary.json", "study.json", "front.csv", "evaluations.csv", "report.md", "archive.sqlite",
+                 "front_3d.png",
                  "front_projections.png", "time_seat_acceleration.png", "time_load_factors.png", "time_strokes.png"):
         assert (out / name).exists(), name
     assert json.loads((out / "summary.json").read_text()) == summary

@@ -13,6 +13,7 @@ import math
 import os
 import sys
 import warnings
+from pathlib import Path
 from typing import Sequence
 
 from workbench.errors import InputError, NumericalError, require_int, require_positive
@@ -148,6 +149,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print summary.json on stdout")
 
+    p = sub.add_parser("refine", help="refine front points of a finished study by Ipopt (epsilon constraints)")
+    p.add_argument("out_dir", metavar="STUDY_OUT_DIR", help="output folder of 'workbench optimize'")
+    p.add_argument("--points", default="5", metavar="N", help="front points to refine, spread along the front")
+    p.add_argument("--minimise", choices=("F1", "F2", "F3"), default="F1",
+                   help="objective to minimise; the other two are constrained to their start values (default F1)")
+    p.add_argument("--realizations", default=None, metavar="R",
+                   help="time-domain realizations of the paired check (default: the study's designs_of_interest)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
     _add_statistics_options(p, realizations=50, seed=1)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -282,8 +292,6 @@ def cmd_compare(args) -> int:
 
 
 def cmd_optimize(args) -> int:
-    from pathlib import Path
-
     from workbench.optimize import run_study
     from workbench.report import summary
     from workbench.study import load_study
@@ -315,6 +323,43 @@ def cmd_optimize(args) -> int:
     if data["x_TP_change_percent"]:
         ch, paper = data["x_TP_change_percent"], data["paper_x_TP_change_percent"]
         print("x_TP against x_R: " + ", ".join(f"{k} {ch[k]:+.2f} % (paper {paper[k]:+.2f} %)" for k in ch))
+    return 0
+
+
+def cmd_refine(args) -> int:
+    import numpy as np
+
+    from workbench.refine import load_study_output, refine_front, write_refinement
+    from workbench.vehicle import DESIGN_NAMES
+    points = require_int("--points", args.points, 1)
+    study, summary_data = load_study_output(args.out_dir)
+    realizations = (study.designs_of_interest["realizations"] if args.realizations is None
+                    else require_int("--realizations", args.realizations, 2))
+    front = summary_data.get("front") or []
+    if not front:
+        raise InputError("STUDY_OUT_DIR", args.out_dir, "a finished study with a non-empty front")
+    front_X = np.array([[p["design"][n] for n in DESIGN_NAMES] for p in front])
+    front_F = np.array([[p["objectives"][n] for n in ("F1", "F2", "F3")] for p in front])
+    log = (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
+    log(f"refining {min(points, len(front_X))} front point(s) of '{study.name}' by Ipopt ...")
+    result = refine_front(study, front_X, points=points, minimise=args.minimise, realizations=realizations,
+                          seed=study.designs_of_interest["seed"], log=log)
+    data = write_refinement(Path(args.out_dir), result, args.minimise, realizations, front_F)
+    if args.json:
+        emit_json(data)
+        return 0
+    print(f"Ipopt refinement of '{study.name}': minimise {args.minimise}, {realizations}-realization paired check")
+    print(f"{'point':>5} {'status':<28} {'it':>4} {'time':>6}  {'F1 start→refined':>20} {'F2':>19} "
+          f"{'F3':>17}  dominates")
+    for p in result:
+        if p.time_start:
+            cells = " ".join(f"{p.time_start[n]:8.4g}→{p.time_refined[n]:<8.4g}" for n in ("F1", "F2", "F3"))
+        else:
+            cells = p.explanation
+        print(f"{p.index:5d} {p.status:<28} {p.iterations:4d} {p.solve_time:5.2f}s  {cells}  "
+              f"{'' if p.dominates_start is None else ('yes' if p.dominates_start else 'no')}")
+    print(f"{100 * data['dominating_fraction']:.0f} % of the refined points dominate their start; "
+          f"written: refined.csv, refined.json, refined.png and a section of report.md in {args.out_dir}")
     return 0
 
 
@@ -351,7 +396,7 @@ def cmd_reference(args) -> int:
 
 
 COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "optimize": cmd_optimize,
-            "reference": cmd_reference}
+            "refine": cmd_refine, "reference": cmd_reference}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

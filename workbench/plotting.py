@@ -197,3 +197,26 @@ def write_study_figures(result) -> list[Path]:
         tmp.replace(path)
         paths.append(path)
     return paths
+
+
+def refinement_figure(front_F: np.ndarray, points) -> Figure:
+    """NSGA-II front and the Ipopt-refined points: arrows from each start to its refined design,
+    both at their paired time-domain means."""
+    fig = Figure(figsize=(13, 4.2), layout="constrained")
+    axes = fig.subplots(1, 3)
+    names = ("F1", "F2", "F3")
+    for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2))):
+        ax.scatter(front_F[:, i], front_F[:, j], c="0.6", s=16, label="NSGA-II front (search fidelity)")
+        for k, p in enumerate(points):
+            if not p.time_start:
+                continue
+            a = (p.time_start[names[i]], p.time_start[names[j]])
+            b = (p.time_refined[names[i]], p.time_refined[names[j]])
+            ax.annotate("", xy=b, xytext=a, arrowprops={"arrowstyle": "->", "color": "tab:red"})
+            ax.scatter(*a, c="tab:blue", s=30, label="start (time-domain mean)" if k == 0 else None)
+            ax.scatter(*b, c="tab:red", marker="D", s=30, label="refined (time-domain mean)" if k == 0 else None)
+        ax.set(xlabel=_OBJ_LABELS[i], ylabel=_OBJ_LABELS[j], title=f"{names[i]} against {names[j]}")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize="small")
+    fig.suptitle("Ipopt refinement of the Pareto front")
+    return fig

@@ -191,6 +191,7 @@ def report_markdown(result) -> str:
 def write_outputs(result, archive: Archive, *, figures: bool = True) -> None:
     out = result.out
     result.archive_records = archive.records()
+    atomic_write(out / "study.json", json.dumps(result.study.settings, indent=1) + "\n")
     atomic_write(out / "summary.json", json.dumps(summary(result), indent=1, allow_nan=False) + "\n")
     atomic_write(out / "front.csv", front_csv(result))
     atomic_write(out / "evaluations.csv", evaluations_csv(result.archive_records))

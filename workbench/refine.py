@@ -1,0 +1,302 @@
+"""Ipopt refinement of a Pareto front: ε-constraint problems with exact derivatives.
+
+For a front point x0 the workbench solves, by Ipopt through ``casadi.nlpsol``,
+
+    minimise  F_a(x)   subject to  F_b(x) ≤ ε_b,  F_c(x) ≤ ε_c,  lower ≤ x ≤ upper,
+
+with (a, b, c) = (F1, F2, F3) by default (``minimise`` picks another ordering) and ε the
+objectives of x0. The objectives are the frequency-domain expressions of the CasADi model
+(F3 as ``F3_smooth``), with gradients by algorithmic differentiation; Ipopt uses a limited-memory
+quasi-Newton Hessian. Variables are scaled to the unit box and each objective by its value at
+x_R, so that every quantity Ipopt sees is of order one.
+
+The constraint multipliers are the local slopes of the front: ∂F_a*/∂ε_k = −λ_k (in objective
+units), what one buys in F_a per unit of F_b or per millimetre of stroke. The sensitivity of
+the optimal design to ε is measured by re-solving at ε_k(1 + δ), warm-started, with δ = 0.1 %:
+F_a*(ε) is only piecewise smooth (design bounds become active as ε moves), and a small step
+stays within one active set.
+
+Each refined design and its start are then re-evaluated with R time-domain realizations on the
+same roads (common random numbers), so the comparison is paired: the refined design
+*dominates its start* when its mean F_a is lower and, for F_b and F_c, the 95 % confidence
+interval of the paired difference (refined − start) reaches zero or below (no worse beyond
+the realization noise).
+
+An infeasible ε or a failed solve is recorded with Ipopt's status and an explanation, and
+skipped: never a crash, never a silent point.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import scipy.stats
+
+from workbench.errors import InputError, require_int
+from workbench.frequency import casadi_objectives
+from workbench.objectives import OBJECTIVES, evaluate
+from workbench.study import Study, study_from_mapping
+from workbench.vehicle import DESIGN_NAMES, Design
+
+#: casadi_objectives outputs [F1, F2, F3_smooth, F3]: the rows used for each objective in the NLP.
+_NLP_ROW = {"F1": 0, "F2": 1, "F3": 2}
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass
+class RefinedPoint:
+    """One ε-constraint refinement, with its paired time-domain verification."""
+
+    index: int
+    start: np.ndarray
+    epsilon: dict
+    status: str
+    success: bool
+    explanation: str
+    iterations: int
+    solve_time: float
+    refined: np.ndarray | None = None
+    frequency_start: dict = field(default_factory=dict)
+    frequency_refined: dict = field(default_factory=dict)
+    multipliers: dict = field(default_factory=dict)
+    trade_off: dict = field(default_factory=dict)
+    design_sensitivity: dict = field(default_factory=dict)
+    time_start: dict = field(default_factory=dict)
+    time_refined: dict = field(default_factory=dict)
+    paired_difference: dict = field(default_factory=dict)
+    dominates_start: bool | None = None
+
+    def to_dict(self) -> dict:
+        d = lambda x: None if x is None else Design.from_array(x).to_dict()  # noqa: E731
+        return {"index": self.index, "start_design": d(self.start), "refined_design": d(self.refined),
+                "epsilon": self.epsilon, "status": self.status, "success": self.success,
+                "explanation": self.explanation, "iterations": self.iterations, "solve_time_s": self.solve_time,
+                "multipliers": self.multipliers, "trade_off": self.trade_off,
+                "design_sensitivity": self.design_sensitivity,
+                "frequency_objectives": {"start": self.frequency_start, "refined": self.frequency_refined},
+                "time_objectives": {"start": self.time_start, "refined": self.time_refined,
+                                    "paired_difference": self.paired_difference},
+                "dominates_start": self.dominates_start}
+
+
+class EpsilonConstraint:
+    """One Ipopt solver for ``minimise F_a s.t. F_b ≤ ε_b, F_c ≤ ε_c`` over the design box."""
+
+    def __init__(self, study: Study, *, minimise: str = "F1", max_iter: int = 200, tol: float = 1e-8) -> None:
+        if minimise not in OBJECTIVES:
+            raise InputError("minimise", minimise, "one of F1, F2, F3")
+        self.study = study
+        self.minimise = minimise
+        self.constrained = tuple(n for n in OBJECTIVES if n != minimise)
+        self.fun = casadi_objectives(study.road, study.vehicle, stroke=study.stroke)
+        lo, hi = np.array(study.bounds.lower), np.array(study.bounds.upper)
+        self.lo, self.hi = lo, hi
+        self.scale = np.asarray(self.fun(study.reference.to_array())).ravel()[:3]  # F(x_R): F1, F2, F3_smooth
+        y = ca.MX.sym("y", 6)
+        p = ca.MX.sym("eps", 2)  # scaled ε of the two constrained objectives
+        F = self.fun(lo + y * (hi - lo))
+        rows = [_NLP_ROW[n] for n in (minimise, *self.constrained)]
+        f = F[rows[0]] / self.scale[rows[0]]
+        g = ca.vertcat(F[rows[1]] / self.scale[rows[1]] - p[0], F[rows[2]] / self.scale[rows[2]] - p[1])
+        opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0, "print_time": False,
+                "ipopt.max_iter": max_iter, "ipopt.tol": tol, "ipopt.acceptable_tol": 1e-6,
+                "ipopt.mu_strategy": "adaptive", "ipopt.sb": "yes"}
+        self.solver = ca.nlpsol("refine", "ipopt", {"x": y, "p": p, "f": f, "g": g}, opts)
+        self.rows = rows
+
+    def objectives(self, x: np.ndarray) -> dict:
+        v = np.asarray(self.fun(np.asarray(x, dtype=float))).ravel()
+        return {"F1": float(v[0]), "F2": float(v[1]), "F3_smooth": float(v[2]), "F3": float(v[3])}
+
+    def solve(self, x0: np.ndarray, epsilon: np.ndarray) -> dict:
+        """Solve from ``x0`` with ε (objective units, order of ``self.constrained``)."""
+        y0 = np.clip((np.asarray(x0) - self.lo) / (self.hi - self.lo), 0.0, 1.0)
+        p = np.asarray(epsilon, dtype=float) / self.scale[self.rows[1:]]
+        t0 = time.perf_counter()
+        try:
+            sol = self.solver(x0=y0, p=p, lbx=0.0, ubx=1.0, lbg=-np.inf, ubg=0.0)
+            stats = self.solver.stats()
+            status = stats.get("return_status", "unknown")
+        except RuntimeError as exc:  # Ipopt or CasADi failed outright
+            return {"status": f"error: {exc}".splitlines()[0], "success": False, "time": time.perf_counter() - t0,
+                    "iterations": 0, "x": None, "lam": None}
+        elapsed = time.perf_counter() - t0
+        y = np.clip(np.asarray(sol["x"]).ravel(), 0.0, 1.0)  # Ipopt relaxes bounds by ~1e-8
+        lam = np.asarray(sol["lam_g"]).ravel()
+        # ∂F_a*/∂ε_k = −λ_k · s_a / s_k (multipliers of the scaled problem back to objective units)
+        slopes = -lam * self.scale[self.rows[0]] / self.scale[self.rows[1:]]
+        return {"status": status, "success": status in SUCCESS, "time": elapsed,
+                "iterations": int(stats.get("iter_count", 0)), "x": self.lo + y * (self.hi - self.lo),
+                "lam": lam, "slopes": slopes}
+
+
+def _explain(status: str) -> str:
+    if status == "Infeasible_Problem_Detected":
+        return "ε infeasible: no design within the bounds meets both constraints"
+    if status == "Maximum_Iterations_Exceeded":
+        return "Ipopt did not converge within the iteration limit"
+    if status.startswith("error"):
+        return "the solver failed: " + status
+    if status in SUCCESS:
+        return "converged"
+    return f"Ipopt stopped with status {status}"
+
+
+def refine_front(study: Study, front_X: np.ndarray, *, points: int = 5, minimise: str = "F1",
+                 realizations: int = 50, seed: int = 1, sensitivity_step: float = 1e-3,
+                 log=None) -> list[RefinedPoint]:
+    """Refine ``points`` front designs (spread along the front) and verify them in the time domain."""
+    points = require_int("--points", points, 1)
+    realizations = require_int("realizations", realizations, 2)
+    front_X = np.atleast_2d(np.asarray(front_X, dtype=float))
+    problem = EpsilonConstraint(study, minimise=minimise)
+    order = np.argsort([problem.objectives(x)[minimise] for x in front_X], kind="stable")
+    picks = order[np.unique(np.round(np.linspace(0, len(order) - 1, min(points, len(order)))).astype(int))]
+    results: list[RefinedPoint] = []
+    for index in picks:
+        x0 = front_X[index]
+        start = problem.objectives(x0)
+        eps_names = problem.constrained
+        eps = np.array([start["F3_smooth"] if n == "F3" else start[n] for n in eps_names])
+        sol = problem.solve(x0, eps)
+        point = RefinedPoint(int(index), x0, {n + ("_smooth" if n == "F3" else ""): float(e)
+                                              for n, e in zip(eps_names, eps)},
+                             sol["status"], sol["success"], _explain(sol["status"]), sol["iterations"], sol["time"],
+                             frequency_start=start)
+        if log:
+            log(f"point {index}: {sol['status']} in {sol['iterations']} iterations, {sol['time']:.2f} s")
+        if sol["success"]:
+            point.refined = sol["x"]
+            point.frequency_refined = problem.objectives(sol["x"])
+            point.multipliers = {n: float(v) for n, v in zip(eps_names, sol["lam"])}
+            units = {"F1": "m/s^2", "F2": "1", "F3": "mm"}
+            point.trade_off = {f"d{minimise}_d{n}": float(s) for n, s in zip(eps_names, sol["slopes"])}
+            point.trade_off["units"] = {f"d{minimise}_d{n}": f"{units[minimise]} per {units[n]}" for n in eps_names}
+            for k, n in enumerate(eps_names):
+                bumped = eps.copy()
+                bumped[k] *= 1.0 + sensitivity_step
+                re = problem.solve(sol["x"], bumped)
+                if re["success"]:
+                    dx = (re["x"] - sol["x"]) / (eps[k] * sensitivity_step)
+                    point.design_sensitivity[f"d_design_d{n}"] = dict(zip(DESIGN_NAMES, map(float, dx)))
+                else:
+                    point.design_sensitivity[f"d_design_d{n}"] = f"not available: {re['status']}"
+        results.append(point)
+    _verify_in_time(study, results, minimise=minimise, realizations=realizations, seed=seed)
+    return results
+
+
+def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, realizations: int,
+                    seed: int) -> None:
+    ok = [p for p in points if p.refined is not None]
+    if not ok:
+        return
+    X = np.concatenate([np.stack([p.start for p in ok]), np.stack([p.refined for p in ok])])
+    ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=seed, realizations=realizations,
+                  initial=study.fidelity.get("initial", "periodic"), stroke=study.stroke, bounds=study.bounds)
+    per = np.stack([ev.metrics.F1, ev.metrics.F2, ev.metrics.F3], axis=-1)  # (2n, R, 3)
+    n = len(ok)
+    t = scipy.stats.t.ppf(0.975, realizations - 1)
+    for i, p in enumerate(ok):
+        diff = per[n + i] - per[i]  # (R, 3) paired: the same roads
+        mean, half = diff.mean(axis=0), t * diff.std(axis=0, ddof=1) / np.sqrt(realizations)
+        p.time_start = dict(zip(OBJECTIVES, map(float, per[i].mean(axis=0))))
+        p.time_refined = dict(zip(OBJECTIVES, map(float, per[n + i].mean(axis=0))))
+        p.paired_difference = {name: {"mean": float(mean[j]), "ci95": [float(mean[j] - half[j]),
+                                                                      float(mean[j] + half[j])]}
+                               for j, name in enumerate(OBJECTIVES)}
+        a = OBJECTIVES.index(minimise)
+        others = [j for j in range(3) if j != a]
+        p.dominates_start = bool(mean[a] < 0 and all(mean[j] - half[j] <= 0 for j in others))
+
+
+def load_study_output(out_dir: str | Path) -> tuple[Study, dict]:
+    """The study settings and summary written by ``workbench optimize`` into ``out_dir``."""
+    out = Path(out_dir)
+    settings_path, summary_path = out / "study.json", out / "summary.json"
+    for path in (settings_path, summary_path):
+        if not path.exists():
+            raise InputError("STUDY_OUT_DIR", str(out), f"a folder written by 'workbench optimize' (no {path.name})")
+    try:
+        settings = json.loads(settings_path.read_text())
+        summary = json.loads(summary_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError("STUDY_OUT_DIR", str(out), f"readable study.json and summary.json ({exc})") from None
+    return study_from_mapping(settings, settings_path), summary
+
+
+def refined_csv(points: list[RefinedPoint], minimise: str) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    header = (["index", "status", "success", "iterations", "solve_time_s"]
+              + [f"start_{n}" for n in DESIGN_NAMES] + [f"refined_{n}" for n in DESIGN_NAMES]
+              + [f"eps_{n}" for n in points[0].epsilon] + [f"lambda_{n}" for n in points[0].epsilon]
+              + [f"freq_start_{n}" for n in OBJECTIVES] + [f"freq_refined_{n}" for n in OBJECTIVES]
+              + [f"time_start_{n}" for n in OBJECTIVES] + [f"time_refined_{n}" for n in OBJECTIVES]
+              + ["dominates_start"])
+    w.writerow(header)
+    for p in points:
+        refined = p.refined if p.refined is not None else [None] * 6
+        w.writerow([p.index, p.status, p.success, p.iterations, f"{p.solve_time:.4f}", *p.start, *refined,
+                    *p.epsilon.values(), *[p.multipliers.get(n, "") for n in p.epsilon],
+                    *[p.frequency_start.get(n, "") for n in OBJECTIVES],
+                    *[p.frequency_refined.get(n, "") for n in OBJECTIVES],
+                    *[p.time_start.get(n, "") for n in OBJECTIVES], *[p.time_refined.get(n, "") for n in OBJECTIVES],
+                    "" if p.dominates_start is None else p.dominates_start])
+    return buf.getvalue()
+
+
+REPORT_START = "<!-- refinement: start -->"
+REPORT_END = "<!-- refinement: end -->"
+
+
+def report_section(points: list[RefinedPoint], minimise: str, realizations: int) -> str:
+    ok = [p for p in points if p.dominates_start is not None]
+    dom = sum(p.dominates_start for p in ok)
+    lines = [REPORT_START, "## Ipopt refinement", "",
+             f"Minimise {minimise} subject to the other two objectives at most their start values (frequency "
+             f"domain, F3 as F3_smooth), by Ipopt from {len(points)} front points. Each refined design and its "
+             f"start re-evaluated with {realizations} time-domain realizations on the same roads: "
+             f"{dom} of {len(ok)} refined designs dominate their start (better {minimise}, others no worse beyond "
+             "the 95 % CI of the paired difference).", "",
+             "| point | Ipopt status | iterations | time (s) | time-domain start → refined "
+             "(F1, F2, F3) | trade-off rates | dominates start |", "|---|---|---|---|---|---|---|"]
+    for p in points:
+        if p.time_start:
+            objs = " / ".join(f"{p.time_start[n]:.4g} → {p.time_refined[n]:.4g}" for n in OBJECTIVES)
+            rates = ", ".join(f"{k} = {v:.4g}" for k, v in p.trade_off.items() if k != "units")
+        else:
+            objs, rates = p.explanation, ""
+        lines.append(f"| {p.index} | {p.status} | {p.iterations} | {p.solve_time:.2f} | {objs} | {rates} | "
+                     f"{'' if p.dominates_start is None else ('yes' if p.dominates_start else 'no')} |")
+    lines += ["", "Trade-off rates are the constraint multipliers: the change of the minimised objective per unit "
+              "of each constrained one (F2 dimensionless, F3 in mm), at the refined point.", REPORT_END, ""]
+    return "\n".join(lines)
+
+
+def write_refinement(out_dir: Path, points: list[RefinedPoint], minimise: str, realizations: int,
+                     front_F: np.ndarray | None = None) -> dict:
+    from workbench.report import atomic_write
+    out = Path(out_dir)
+    atomic_write(out / "refined.csv", refined_csv(points, minimise))
+    data = {"minimise": minimise, "realizations": realizations, "points": [p.to_dict() for p in points],
+            "dominating_fraction": (sum(bool(p.dominates_start) for p in points if p.dominates_start is not None)
+                                    / max(1, sum(p.dominates_start is not None for p in points)))}
+    atomic_write(out / "refined.json", json.dumps(data, indent=1) + "\n")
+    report = out / "report.md"
+    text = report.read_text() if report.exists() else ""
+    if REPORT_START in text:
+        text = text[:text.index(REPORT_START)] + text[text.index(REPORT_END) + len(REPORT_END):].lstrip("\n")
+    atomic_write(report, text.rstrip("\n") + "\n\n" + report_section(points, minimise, realizations))
+    if front_F is not None:
+        from workbench.plotting import refinement_figure
+        fig = refinement_figure(front_F, points)
+        fig.savefig(out / "refined.png", dpi=110)
+    return data
