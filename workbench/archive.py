@@ -86,6 +86,7 @@ class Archive:
     def __init__(self, path: str | Path, *, signature: str, study_name: str) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._lock = _exclusive_lock(self.path.with_name(self.path.name + ".lock"))
         try:
             self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
             self.db.execute("PRAGMA journal_mode=WAL")
@@ -123,6 +124,7 @@ class Archive:
 
     def close(self) -> None:
         self.db.close()
+        self._lock.close()  # releases the lock (the kernel also releases it if the process dies)
 
     def fidelity_id(self, key: dict) -> int:
         text = json.dumps(key, sort_keys=True)
@@ -189,6 +191,30 @@ class Archive:
 
     def integrity(self) -> str:
         return self.db.execute("PRAGMA integrity_check").fetchone()[0]
+
+
+def _exclusive_lock(path: Path):
+    """Hold an exclusive ``flock`` on ``path`` or refuse: one process per study archive at a time.
+
+    SQLite alone would serialise the writes safely, but two optimisers on one study would race
+    over the same designs and interleave their generation records; the second is refused instead.
+    """
+    import fcntl
+    fh = open(path, "a+")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        fh.seek(0)
+        holder = fh.read().strip() or "another process"
+        fh.close()
+        raise ArchiveError("archive", str(path.with_suffix("")),
+                           f"a study folder that no other workbench process is using (held by pid {holder}); "
+                           "wait for it to finish, or use another --out folder") from None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(str(os.getpid()))
+    fh.flush()
+    return fh
 
 
 def _record(row: Iterable) -> Record:

@@ -402,6 +402,7 @@ COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous_format = warnings.formatwarning
     warnings.formatwarning = _format_warning
     try:
         return COMMANDS[args.command](args)
@@ -420,3 +421,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"workbench: internal error: {type(exc).__name__}: {exc} (set WORKBENCH_DEBUG=1 for a traceback)",
               file=sys.stderr)
         return 1
+    finally:
+        warnings.formatwarning = previous_format

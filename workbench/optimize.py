@@ -30,7 +30,7 @@ from typing import Callable
 
 import numpy as np
 
-from workbench.archive import Archive, Record, move_aside
+from workbench.archive import Archive, ArchiveError, Record, move_aside
 from workbench.frequency import frequency_evaluate
 from workbench.nsga import PaperVariation, SuspensionProblem, hypervolume, non_dominated
 from workbench.objectives import evaluate
@@ -162,6 +162,11 @@ def prepare_output(study: Study, out: Path, *, force: bool) -> Path | None:
     moved = None
     if force and out.exists():
         moved = move_aside(out)
+    elif out.exists() and not out.is_dir():
+        raise ArchiveError("--out", str(out), "a folder (this path is a file)")
+    elif out.exists() and any(out.iterdir()) and not (out / "archive.sqlite").exists():
+        raise ArchiveError("--out", str(out), "an empty folder or a study folder with an archive.sqlite; this one "
+                           "holds other files, which would be overwritten (use --force to move it aside)")
     out.mkdir(parents=True, exist_ok=True)
     return moved
 

@@ -129,14 +129,18 @@ class Road:
             object.__setattr__(self, name, require_positive(f"road.{name}", getattr(self, name)))
         if self.f_max < self.f_min:
             raise InputError("road.f_max", self.f_max, f"a frequency >= road.f_min = {self.f_min} Hz")
+        if self.f_min >= self.nyquist:
+            raise InputError("road.f_min", self.f_min, f"a frequency below the Nyquist frequency {self.nyquist:g} Hz "
+                             f"of dt = {self.dt:g} s (every harmonic would alias)")
         if self.duration < self.dt:
             raise InputError("road.duration", self.duration, f"a duration >= road.dt = {self.dt} s")
         if self.velocity not in ("analytic", "difference"):
             raise InputError("road.velocity", self.velocity, "'analytic' or 'difference'")
-        if self.n_harmonics > 200_000:
+        # Check the ratios before they become integers (1e300/1e-300 overflows to infinity).
+        if not (self.f_max - self.f_min) / self.df < 200_000:
             raise InputError("road.df", self.df, f"a step giving at most 200000 harmonics in "
                              f"[{self.f_min}, {self.f_max}] Hz")
-        if self.n_samples > 10_000_000:
+        if not self.duration / self.dt < 10_000_000:
             raise InputError("road.dt", self.dt, f"a step giving at most 1e7 samples over {self.duration} s")
 
     # -- grids -------------------------------------------------------------------------------

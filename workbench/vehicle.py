@@ -426,5 +426,41 @@ def system_matrices(designs: Design | Sequence[Design] | np.ndarray,
     x = as_design_array(designs)
     M, C, K, Bd, Bv = _evaluate_mapped("matrices", x, vehicle)
     stroke, lz, lv, la, g = _evaluate_mapped("outputs", x, vehicle)
+    check_dynamics(x, M, K)
     return SystemMatrices(x, M, C, K, Bd, Bv, stroke, lz, lv, la, g[:, :, 0])
+
+
+#: Natural frequencies outside this band (Hz) mean a vanishing or absurd mass or spring: refused.
+VALID_FREQUENCY_BAND = (1e-3, 1e4)
+
+
+class NearSingularError(InputError):
+    """A design or vehicle whose dynamics are numerically degenerate (refused, with the reason)."""
+
+
+def check_dynamics(designs: np.ndarray, M: np.ndarray, K: np.ndarray) -> None:
+    """Refuse near-singular dynamics: every natural frequency must lie in :data:`VALID_FREQUENCY_BAND`.
+
+    A mass or spring that is positive but vanishing (or enormous) passes field validation yet
+    makes K or M nearly singular: its mode goes to 0 or to infinity, and time integration or the
+    periodic steady state would return numbers without meaning.
+    """
+    with np.errstate(all="ignore"):
+        d = 1.0 / np.sqrt(np.einsum("nii->ni", M))  # M is diagonal: M^-1/2 K M^-1/2 has the same modes
+        A = K * d[:, :, None] * d[:, None, :]
+        finite = np.all(np.isfinite(A), axis=(1, 2))  # a huge parameter can overflow K to inf
+        omega2 = np.full(K.shape[:2], np.nan)
+        if finite.any():
+            omega2[finite] = np.linalg.eigvalsh(A[finite])
+        f = np.sqrt(np.abs(omega2)) / (2 * np.pi)
+    lo, hi = VALID_FREQUENCY_BAND
+    bad = ~np.all(np.isfinite(f) & (omega2 > 0) & (f >= lo) & (f <= hi), axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        fi = f[i][np.isfinite(f[i])]
+        found = f"natural frequencies {fi.min():.3g} to {fi.max():.3g} Hz" if fi.size else "non-finite matrices"
+        raise NearSingularError(
+            "model dynamics", f"{found} for design {dict(zip(DESIGN_NAMES, designs[i].tolist()))}",
+            f"every natural frequency in [{lo:g}, {hi:g}] Hz (a vanishing or absurd mass or spring of the "
+            "design or the vehicle)")
 

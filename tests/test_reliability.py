@@ -1,0 +1,247 @@
+"""Reliability campaign (issue 9): bad input everywhere, numerical health, interrupted studies,
+concurrent writers and safe files. docs/reliability.md tabulates what these tests try."""
+
+import ast
+import json
+import math
+import random
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from workbench import Design, InputError, NumericalError, Vehicle
+from workbench.cli import main
+from workbench.road import Road
+from workbench.vehicle import DESIGN_NAMES, NearSingularError, system_matrices
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SMALL = """
+[study]
+name = "rel"
+[road]
+duration = 10.0
+[fidelity]
+method = "time"
+realizations = 1
+seed = 3
+[optimizer]
+population = 8
+generations = 10
+seed = 5
+stall_generations = 30
+[designs_of_interest]
+realizations = 4
+"""
+
+
+def cli_exit(argv) -> int:
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
+                    st.sampled_from([0.0, -0.0, 1e-300, 1e300, -1.0, float("nan")]))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=st.sampled_from(DESIGN_NAMES), value=numbers)
+def test_cli_design_values_over_the_whole_line(name, value, capsys):
+    # Any number for any design variable: a result (exit 0) or one error line (exit 2), never a
+    # traceback, never an internal error. (capsys is read at every example, so sharing it is safe.)
+    code = cli_exit(["modal", "--design", f"{name}={value!r}", "--json"])
+    captured = capsys.readouterr()
+    assert code in (0, 2), captured.err
+    assert "Traceback" not in captured.err
+    if code == 0:
+        data = json.loads(captured.out)
+        assert all(math.isfinite(f) and f > 0 for f in data["natural_frequencies_hz"])
+    else:
+        errors = [ln for ln in captured.err.splitlines() if ln.startswith("workbench: error:")]
+        assert len(errors) == 1 and captured.out == ""
+
+
+@settings(max_examples=80, deadline=None)
+@given(speed=numbers, dt=numbers, duration=numbers, f_min=numbers, f_max=numbers,
+       road_class=st.sampled_from(["A", "C", "H", "Z", "", "c", "AA"]))
+def test_road_parameters_are_valid_or_refused(speed, dt, duration, f_min, f_max, road_class):
+    # Every combination either builds a consistent Road or raises InputError (a ValueError).
+    try:
+        road = Road(road_class=road_class, speed=speed, dt=dt, duration=duration, f_min=f_min, f_max=f_max)
+    except InputError as exc:
+        assert isinstance(exc, ValueError) and exc.parameter
+        return
+    assert road.speed > 0 and road.dt > 0 and road.duration >= road.dt
+    assert 0 < road.f_min <= road.f_max and road.f_min < road.nyquist
+
+
+def test_band_beyond_nyquist_warns_and_meaningless_band_is_refused():
+    from workbench.errors import NyquistWarning
+    from workbench.road import road_profile
+    with pytest.warns(NyquistWarning):
+        road_profile(Road(duration=1.0), wheelbase=2.6, seed=0)
+    with pytest.raises(InputError, match="road.f_min"):
+        Road(f_min=60.0, f_max=80.0)  # every harmonic above the 50 Hz Nyquist frequency
+    with pytest.raises(InputError, match="road.f_max"):
+        Road(f_min=5.0, f_max=2.0)  # empty band
+
+
+@pytest.mark.parametrize("kwargs", [{"seat_mass": 1e-9}, {"tyre_stiffness": 1e-6}, {"body_mass": 1e12},
+                                    {"roll_inertia": 1e-10}])
+def test_near_singular_vehicles_are_refused(kwargs):
+    with pytest.raises(NearSingularError, match="natural frequen"):
+        system_matrices(Design(), Vehicle(**kwargs))
+
+
+def test_near_singular_design_is_refused():
+    with pytest.raises(NearSingularError):
+        system_matrices(Design(k_seat=1e-9))
+
+
+def test_frequency_nan_is_reported_with_the_design(monkeypatch):
+    import workbench.frequency as fr
+    real = fr._responses
+
+    def poisoned(system, lines, outputs):
+        Y, rows = real(system, lines, outputs)
+        Y[:, :, 7] = np.nan
+        return Y, rows
+    monkeypatch.setattr(fr, "_responses", poisoned)
+    with pytest.raises(NumericalError, match="15000"):
+        fr.frequency_evaluate(Design())
+
+
+STUDY_BAD = [
+    ["optimize", "missing.toml"],
+    ["optimize", str(ROOT / "studies")],  # a folder
+    ["refine", str(ROOT / "studies")],
+    ["refine", "/nonexistent/folder"],
+    ["refine", str(ROOT), "--points", "0"],
+]
+
+
+@pytest.mark.parametrize("argv", STUDY_BAD, ids=[" ".join(a) for a in STUDY_BAD])
+def test_study_entry_points_bad_input(argv, capsys):
+    assert cli_exit(argv) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len([ln for ln in err.splitlines() if ln.strip()]) == 1
+
+
+def _cmd(study: Path, out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "workbench", "optimize", str(study), "--out", str(out), "--no-progress",
+            "--no-figures", *extra]
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("reliability")
+    study = folder / "small.toml"
+    study.write_text(SMALL)
+    t0 = time.time()
+    ref = subprocess.run(_cmd(study, folder / "reference", "--json"), capture_output=True, text=True, timeout=600)
+    assert ref.returncode == 0, ref.stderr
+    return folder, study, json.loads(ref.stdout)["front"], time.time() - t0
+
+
+def _archive_is_sound(path: Path) -> int:
+    with sqlite3.connect(path) as db:
+        assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        n, unique = db.execute("SELECT COUNT(*), COUNT(DISTINCT fidelity_id || ':' || design_key) "
+                               "FROM evaluations").fetchone()
+        assert n == unique  # no duplicate evaluation
+        for design, rms, f1, f2, f3 in db.execute("SELECT design, rms, F1, F2, F3 FROM evaluations"):
+            assert len(json.loads(design)) == 6 and "z" in json.loads(rms)  # no partial record
+            assert all(math.isfinite(v) for v in (f1, f2, f3))
+        return n
+
+
+def test_sigkill_at_five_random_points_then_resume(small):
+    # Kill the study at 5 random moments (seeded), check the archive, resume, compare fronts.
+    folder, study, reference_front, wall = small
+    rng = random.Random(2026)
+    kills = sorted(rng.uniform(0.15, 0.95) * wall for _ in range(5))
+    for k, delay in enumerate(kills):
+        out = folder / f"killed{k}"
+        proc = subprocess.Popen(_cmd(study, out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        if (out / "archive.sqlite").exists():
+            _archive_is_sound(out / "archive.sqlite")
+        again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
+        assert again.returncode == 0, again.stderr
+        assert json.loads(again.stdout)["front"] == reference_front, f"kill {k} at {delay:.2f} s"
+        _archive_is_sound(out / "archive.sqlite")
+
+
+def test_ctrl_c_stops_cleanly_with_a_resume_message(small):
+    folder, study, reference_front, wall = small
+    out = folder / "interrupted"
+    proc = subprocess.Popen(_cmd(study, out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    archive = out / "archive.sqlite"
+    deadline = time.time() + 60
+    while time.time() < deadline and not archive.exists():
+        time.sleep(0.02)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:
+        pytest.skip("the study finished before the interrupt arrived")
+    assert proc.returncode == 130
+    assert "Run the same command again to resume" in err and "Traceback" not in err
+    _archive_is_sound(archive)
+    again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
+    assert json.loads(again.stdout)["front"] == reference_front
+
+
+def test_a_second_process_on_the_same_study_is_refused(small):
+    folder, study, reference_front, _ = small
+    out = folder / "concurrent"
+    first = subprocess.Popen(_cmd(study, out, "--json"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    lock = out / "archive.sqlite.lock"
+    deadline = time.time() + 60
+    while time.time() < deadline and not (lock.exists() and lock.read_text().strip()):
+        time.sleep(0.02)
+    second = subprocess.run(_cmd(study, out), capture_output=True, text=True, timeout=600)
+    out_first, _ = first.communicate(timeout=600)
+    if second.returncode == 0:
+        pytest.skip("the first process finished before the second started")
+    assert second.returncode == 2
+    assert "no other workbench process" in second.stderr and "Traceback" not in second.stderr
+    assert first.returncode == 0 and json.loads(out_first)["front"] == reference_front
+    _archive_is_sound(out / "archive.sqlite")
+
+
+def test_a_folder_with_other_files_is_never_overwritten(tmp_path, small):
+    _, study, _, _ = small
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("my work")
+    proc = subprocess.run(_cmd(study, out), capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 2 and "--force" in proc.stderr
+    assert (out / "notes.txt").read_text() == "my work"
+    forced = subprocess.run(_cmd(study, out, "--force"), capture_output=True, text=True, timeout=600)
+    assert forced.returncode == 0
+    moved = [p for p in tmp_path.iterdir() if p.name.startswith("mine.old-")]
+    assert len(moved) == 1 and (moved[0] / "notes.txt").read_text() == "my work"
+
+
+def test_no_module_unpickles_or_evaluates():
+    # Safe files: nothing in the package loads pickles or evaluates text.
+    for path in list((ROOT / "workbench").rglob("*.py")) + list((ROOT / "surrogates").rglob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [a.name for a in node.names] + [getattr(node, "module", None) or ""]
+                assert not any(n.split(".")[0] in ("pickle", "dill", "joblib", "shelve", "marshal") for n in names), path
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                assert node.func.id not in ("eval", "exec"), f"{path}:{node.lineno}"
