@@ -10,6 +10,8 @@ time_domain
     realizations, road synthesis and objectives included) and of ``scipy.signal.lsim`` on the
     same state-space model and input (first-order hold, like the trapezoidal Newmark step);
     ``time_speedup`` is lsim over workbench.
+what_if
+    ms per what-if update (the notebook's slider callback) against one time-domain realization.
 frequency
     ms per design of the frequency-domain objectives (batch of 64, ``outputs='objectives'``) and
     of the full RMS table; ``frequency_speedup_vs_time`` is one workbench time-domain realization of
@@ -103,10 +105,22 @@ def bench_frequency() -> dict:
             "frequency_speedup": lsim / objectives, "batch": 64, "lines": road.n_harmonics}
 
 
+def bench_what_if() -> dict:
+    """The notebook's slider update: one frequency-domain what-if of a design (objectives, PSD, bands)."""
+    from workbench.objectives import evaluate
+    from workbench.vehicle import Design
+    from workbench.whatif import what_if
+    update = best_time(lambda: what_if(Design(k_seat=12000), road_class="D", speed=25.0), repeat=10)
+    one_time = best_time(lambda: evaluate(Design(), realizations=1, seed=1), repeat=5)
+    return {"ms_per_update": 1e3 * update, "target_ms": 200.0,
+            "time_domain_ms_one_realization": 1e3 * one_time, "speedup_vs_one_realization": one_time / update}
+
+
 SECTIONS: dict[str, Callable[[], dict]] = {
     "road": bench_road,
     "time_domain": bench_time_domain,
     "frequency": bench_frequency,
+    "what_if": bench_what_if,
 }
 
 

@@ -69,6 +69,16 @@ class Comparison:
     frequency: FrequencyEvaluation
     exact: FrequencyEvaluation
 
+    def to_markdown(self) -> str:
+        """Every quantity: time mean with its 95 % CI, frequency value, difference, Newmark vs exact."""
+        lines = ["| quantity | time mean | 95 % CI | frequency (Newmark) | difference | Newmark vs exact |",
+                 "|---|---|---|---|---|---|"]
+        for r in self.rows:
+            lines.append(f"| {r.group} {r.name} | {r.time_mean:.4g} | [{r.ci_low:.4g}, {r.ci_high:.4g}] | "
+                         f"{r.frequency:.4g} | {100 * r.relative_difference:+.2f} % | "
+                         f"{100 * r.discretisation_error:+.2f} % |")
+        return "\n".join(lines)
+
     def to_dict(self) -> dict:
         return {"design": Design.from_array(self.time.designs[0]).to_dict(),
                 "realizations": self.time.n_realizations, "seed": self.time.seed,

@@ -15,7 +15,7 @@ r is the same road for every design. Variances are sample variances (ddof = 1), 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Sequence
+from typing import Callable, Literal, Sequence
 
 import numpy as np
 
@@ -174,7 +174,8 @@ def _tolist(x):
 def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
              vehicle: Vehicle | None = None, seed: int = 0, realizations: int = 50,
              initial: InitialState = "periodic", stroke: StrokeMode = "signed",
-             bounds: DesignBounds | None = None, chunk: int = 64) -> Evaluation:
+             bounds: DesignBounds | None = None, chunk: int = 64,
+             progress: "Callable[[int], None] | None" = None) -> Evaluation:
     """Time-domain objectives and RMS statistics of designs over seeded realizations.
 
     Parameters
@@ -194,6 +195,9 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     chunk : int
         Design-realization pairs simulated at once (bounds memory: about 3 MB each on the
         paper's grid).
+    progress : callable, optional
+        Called with the number of design-realizations finished after each chunk (for a
+        progress bar).
 
     Returns
     -------
@@ -216,6 +220,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
             indices = list(range(start, min(R, start + per_chunk)))
             response = simulate(xb, road=road, vehicle=vehicle, seed=seed, realizations=indices, initial=initial)
             parts.append(response_metrics(response, road.dt, stroke=stroke))
+            if progress is not None:
+                progress(len(indices) * xb.shape[0])
         blocks.append(Metrics.concatenate(parts, axis=1))
     metrics = Metrics.concatenate(blocks, axis=0)
     return Evaluation(x, metrics, road, vehicle, seed, tuple(range(R)), initial, stroke,

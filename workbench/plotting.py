@@ -220,3 +220,152 @@ def refinement_figure(front_F: np.ndarray, points) -> Figure:
     axes[0].legend(fontsize="small")
     fig.suptitle("Ipopt refinement of the Pareto front")
     return fig
+
+
+def mode_shape_figure(modal) -> Figure:
+    """Bars of each mass-normalised mode shape over the 8 DOFs, one panel per mode."""
+    from workbench.vehicle import DOF_NAMES
+    fig = Figure(figsize=(13, 5.5), layout="constrained")
+    axes = fig.subplots(2, 4, sharey=False).ravel()
+    for j, ax in enumerate(axes):
+        shape = modal.mode_shapes[j]
+        ax.bar(range(8), shape / np.abs(shape).max(), color=["tab:orange"] + ["tab:blue"] * 3 + ["tab:green"] * 4)
+        ax.set_xticks(range(8), DOF_NAMES)
+        ax.set_ylim(-1.1, 1.1)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_title(f"mode {j + 1}: {modal.natural_frequencies[j]:.3f} Hz, ζ = {modal.damping_ratios[j]:.2f}",
+                     fontsize="medium")
+        if j % 4 == 0:
+            ax.set_ylabel("shape / max |shape| (-)")
+    fig.suptitle("Mode shapes (seat orange, body blue, wheels green)")
+    return fig
+
+
+def road_psd_figure(road: Road, profile) -> Figure:
+    """The right track of one realization: its spatial PSD against the ISO 8608 class levels."""
+    from workbench.road import ROAD_CLASSES, spatial_psd
+    N = road.period_samples or road.n_samples
+    x = profile.displacement[0, 0, :N]
+    X = np.fft.rfft(x)
+    f = np.fft.rfftfreq(N, road.dt)
+    psd_f = 2.0 * np.abs(X) ** 2 * road.dt / N  # one-sided, m² s
+    n = f / road.speed
+    keep = (f >= road.f_min) & (f <= min(road.f_max, road.nyquist))
+    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    # The periodogram of one period equals the target line by line (deterministic amplitudes);
+    # it departs only where harmonics above the Nyquist frequency fold onto the same lines.
+    ax1.loglog(n[keep], psd_f[keep] * road.speed, lw=3, alpha=0.6, color="tab:blue",
+               label="one realization (right track): on its class line;\nabove 43 Hz the aliased lines fold in")
+    grid = np.geomspace(0.011, 2.83, 50)
+    for name in ROAD_CLASSES:
+        ax1.loglog(grid, spatial_psd(grid, name), lw=0.8, color="0.4")
+        ax1.text(2.9, spatial_psd(2.83, name), name, fontsize="small", va="center")
+    ax1.set(xlabel="spatial frequency n (cycles/m)", ylabel="displacement PSD G_d(n) (m³)",
+            title=f"ISO 8608 classes A-H; road class {road.road_class}")
+    ax1.grid(True, which="both", alpha=0.3)
+    ax1.legend(fontsize="small")
+    t = profile.time
+    m = int(np.searchsorted(t, 10.0, side="right"))
+    for j, name in enumerate(("FR", "FL", "RL", "RR")):
+        ax2.plot(t[:m], 1000 * profile.displacement[0, j, :m], lw=0.8, label=name)
+    ax2.set(xlabel="time (s)", ylabel="road displacement (mm)",
+            title=f"Wheel inputs at {road.speed:g} m/s (rear delayed by the wheelbase)")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize="small")
+    return fig
+
+
+def convergence_figure(per_realization: np.ndarray, frequency_value: float, label: str, unit: str) -> Figure:
+    """Running mean of a time-domain quantity over realizations, with its 95 % CI, against the
+    frequency-domain value."""
+    import scipy.stats
+    x = np.asarray(per_realization, dtype=float)
+    r = np.arange(1, x.size + 1)
+    mean = np.cumsum(x) / r
+    sd = np.array([x[:k].std(ddof=1) if k > 1 else np.nan for k in r])
+    half = scipy.stats.t.ppf(0.975, np.maximum(r - 1, 1)) * sd / np.sqrt(r)
+    fig = Figure(figsize=(7, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(r, mean, label="time-domain running mean")
+    ax.fill_between(r, mean - half, mean + half, alpha=0.25, label="95 % confidence interval")
+    ax.axhline(frequency_value, color="k", ls="--", label="frequency domain (Newmark)")
+    ax.set(xlabel="realizations", ylabel=f"{label} ({unit})", title=f"Convergence of {label} with realizations")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def what_if_figure(current, reference=None) -> Figure:
+    """Seat-acceleration PSD with Wk, and Wk-weighted band RMS, of a :class:`~workbench.whatif.WhatIf`
+    (beside a reference one)."""
+    items = [("design", current)] + ([("x_R", reference)] if reference is not None else [])
+    fig = Figure(figsize=(11, 4), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    for label, w in items:
+        o = w.objectives
+        ax1.loglog(w.f, w.seat_psd, lw=1, label=f"{label}: F1 {o['F1']:.3f} m/s², F2 {o['F2']:.4f}, "
+                   f"F3 {o['F3']:.1f} mm")
+    peak = max(w.seat_psd.max() for _, w in items)
+    ax1.set_ylim(peak * 1e-6, peak * 3)
+    ax1.set(xlabel="frequency (Hz)", ylabel="seat acceleration PSD ((m/s²)²/Hz)",
+            title=f"Class {current.road.road_class} at {current.road.speed:g} m/s: {current.comfort}")
+    ax1.grid(True, which="both", alpha=0.3)
+    wk = ax1.twinx()
+    wk.semilogx(current.f, np.abs(wk_response(current.f)), "k--", lw=0.8)
+    wk.set(ylim=(0, 1.2), ylabel="Wk (-), dashed")
+    ax1.legend(fontsize="small", loc="lower left")
+    x = np.arange(current.band_centre.size)
+    width = 0.8 / len(items)
+    for k, (label, w) in enumerate(items):
+        ax2.bar(x + k * width, w.weighted_band_rms, width=width, label=label)
+    ax2.set_xticks(x[::3], [f"{c:g}" for c in current.band_centre[::3]])
+    ax2.set(xlabel="one-third-octave band (Hz)", ylabel="W_i a_i (m/s²)", title="F1 by bands")
+    ax2.legend()
+    return fig
+
+
+def road_sweep_figure(values: np.ndarray, classes, speeds) -> Figure:
+    """Objectives over road class × speed (from :func:`workbench.whatif.sweep_road`)."""
+    fig = Figure(figsize=(13, 4), layout="constrained")
+    axes = fig.subplots(1, 3)
+    for k, ax in enumerate(axes):
+        for i, c in enumerate(classes):
+            ax.semilogy(speeds, values[i, :, k], marker="o", ms=3, label=f"class {c}")
+        ax.set(xlabel="speed (m/s)", ylabel=_OBJ_LABELS[k], title=_OBJ_LABELS[k].split(" (")[0])
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize="x-small", ncol=2)
+    fig.suptitle("Road class × speed (frequency domain)")
+    return fig
+
+
+def parameter_sweep_figure(name: str, values, objectives: np.ndarray, unit: str, current: float | None = None) -> Figure:
+    """Objectives against one design variable (from :func:`workbench.whatif.sweep_parameter`)."""
+    fig = Figure(figsize=(13, 3.6), layout="constrained")
+    axes = fig.subplots(1, 3)
+    for k, ax in enumerate(axes):
+        ax.plot(values, objectives[:, k])
+        if current is not None:
+            ax.axvline(current, color="k", ls=":", lw=1)
+        ax.set(xlabel=f"{name} ({unit})", ylabel=_OBJ_LABELS[k])
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"One parameter at a time: {name}")
+    return fig
+
+
+def discretisation_figure(design: Design, *, dt: float = 0.01, vehicle: Vehicle | None = None) -> Figure:
+    """What the Newmark step costs: |H| from the FR road to the FR wheel acceleration and to the
+    seat acceleration, continuous model against the Newmark recurrence at ``dt``."""
+    f = np.linspace(0.5, 0.5 / dt, 800)
+    exact = transfer_functions(design, f, vehicle=vehicle, discretisation="exact")
+    newmark = transfer_functions(design, f, vehicle=vehicle, discretisation="newmark", dt=dt)
+    fig = Figure(figsize=(11, 4), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    for ax, key, title in ((ax1, 4, "FR wheel acceleration"), (ax2, 0, "seat acceleration")):
+        ax.semilogy(f, np.abs(exact.zddot[0, :, key, 0]), label="continuous model")
+        ax.semilogy(f, np.abs(newmark.zddot[0, :, key, 0]), "--", label=f"Newmark, dt = {dt:g} s")
+        ax.set(xlabel="frequency (Hz)", ylabel="|acceleration / road displacement| (m/s² per m)", title=title)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    fig.suptitle("The Newmark recurrence responds at (2/dt) tan(ω dt/2): wheel hop moves down")
+    return fig

@@ -75,6 +75,17 @@ class Reproduction:
     def table(self, name: str) -> list[Row]:
         return [r for r in self.rows if r.table == name]
 
+    def to_markdown(self) -> str:
+        """Tables 8-11, workbench beside the paper, as a Markdown table (notebooks, reports)."""
+        lines = ["| table | quantity | paper | workbench | difference |", "|---|---|---|---|---|"]
+        for row in self.rows:
+            note = " (does not reproduce: see notes)" if row.note else ""
+            lines.append(f"| {row.table} | {row.quantity} | {row.paper:.5g} | {row.workbench:.5g} | "
+                         f"{100 * row.relative_difference:+.2f} %{note} |")
+        lines.append("| 11 | mode shapes, largest abs. difference per mode | | "
+                     + ", ".join(f"{e:.1e}" for e in self.mode_shape_max_abs_error) + " | |")
+        return "\n".join(lines)
+
     def to_dict(self) -> dict:
         return {
             "settings": {"realizations": self.evaluation.n_realizations, "seed": self.evaluation.seed,

@@ -214,6 +214,21 @@ class Road:
     def to_dict(self) -> dict[str, float | str]:
         return {n: getattr(self, n) for n in self.__slots__}
 
+    @classmethod
+    def at_speed(cls, road_class: str, speed: float, *, base: "Road | None" = None) -> "Road":
+        """The road of ``base`` (default: the paper's) at another class and speed, keeping the
+        spatial band of the paper (0.011-2.83 cycles/m) rather than the frequency band.
+
+        The band edges n·v are snapped to the line grid (multiples of df), so that the grid stays
+        commensurate and the FFT synthesis exact; at 20 m/s this gives the paper's 0.22-56.6 Hz.
+        """
+        base = base or cls()
+        speed = require_positive("speed", speed)
+        f_min = max(1, round(SPATIAL_BAND[0] * speed / base.df)) * base.df
+        f_max = max(f_min, round(SPATIAL_BAND[1] * speed / base.df) * base.df)
+        import dataclasses
+        return dataclasses.replace(base, road_class=road_class, speed=speed, f_min=f_min, f_max=f_max)
+
 
 @dataclass(frozen=True)
 class RoadProfile:

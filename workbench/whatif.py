@@ -1,0 +1,109 @@
+"""What-if analyses for interactive design: everything the notebook widgets compute.
+
+Each function answers one question in a fraction of a second from the frequency domain (the
+Newmark-consistent PSD estimate of :mod:`workbench.frequency`), so that sliders can call it on
+every change; :func:`time_check` runs the full time-domain evaluation behind a button.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from workbench.comfort import WK_BAND_CENTRES, WK_TABLE, band_rms_from_psd, comfort_reaction
+from workbench.errors import InputError
+from workbench.frequency import alias_frequency, frequency_evaluate
+from workbench.objectives import Evaluation, evaluate
+from workbench.road import ROAD_CLASSES, Road
+from workbench.vehicle import DESIGN_NAMES, Design, Vehicle
+
+
+@dataclass(frozen=True)
+class WhatIf:
+    """Frequency-domain answer for one design on one road.
+
+    Attributes
+    ----------
+    objectives : dict
+        F1 (m/s²), F2, F3 and F3_smooth (mm).
+    comfort : str
+        ISO 2631-1 reaction to F1.
+    f : ndarray, shape (F,), Hz;  seat_psd : ndarray, shape (F,), (m/s²)²/Hz
+    band_centre : ndarray, shape (30,), Hz;  band_rms, weighted_band_rms : ndarray, shape (30,), m/s²
+    rms_stroke, peak_stroke : ndarray, shape (4,), mm (FR, FL, RL, RR)
+    rms_load_factor : ndarray, shape (4,)
+    """
+
+    design: Design
+    road: Road
+    objectives: dict
+    comfort: str
+    f: np.ndarray
+    seat_psd: np.ndarray
+    band_centre: np.ndarray
+    band_rms: np.ndarray
+    weighted_band_rms: np.ndarray
+    rms_stroke: np.ndarray
+    peak_stroke: np.ndarray
+    rms_load_factor: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {"design": self.design.to_dict(), "road": self.road.to_dict(), "objectives": self.objectives,
+                "comfort": self.comfort, "rms_stroke_mm": self.rms_stroke.tolist(),
+                "peak_stroke_mm": self.peak_stroke.tolist(), "rms_load_factor": self.rms_load_factor.tolist()}
+
+
+def what_if(design: Design, *, road_class: str = "C", speed: float = 20.0, vehicle: Vehicle | None = None,
+            base_road: Road | None = None) -> WhatIf:
+    """Objectives, seat-acceleration PSD and band analysis of ``design`` on a class and speed."""
+    road = Road.at_speed(road_class, speed, base=base_road)
+    fe = frequency_evaluate(design, road=road, vehicle=vehicle, outputs="all")
+    # Bands by alias frequency, as F1 counts them: the sampled record shows harmonics above the
+    # Nyquist frequency at their alias.
+    bands = band_rms_from_psd(alias_frequency(fe.f, road.dt), fe.seat_acceleration_psd[0], road.df)
+    obj = {"F1": float(fe.F1[0]), "F2": float(fe.F2[0]), "F3": float(fe.F3[0]), "F3_smooth": float(fe.F3_smooth[0])}
+    return WhatIf(design, road, obj, comfort_reaction(obj["F1"]), fe.f, fe.seat_acceleration_psd[0],
+                  WK_BAND_CENTRES.copy(), bands, WK_TABLE * bands, 1000.0 * fe.rms_stroke[0], fe.peak_stroke[0],
+                  fe.rms_load_factor[0])
+
+
+def sweep_road(design: Design, *, classes: Sequence[str] = tuple(ROAD_CLASSES), speeds: Sequence[float] = (
+        10.0, 15.0, 20.0, 25.0, 30.0, 35.0), vehicle: Vehicle | None = None) -> np.ndarray:
+    """Objectives over road class × speed, shape (n_classes, n_speeds, 3): F1 (m/s²), F2, F3 (mm)."""
+    out = np.empty((len(classes), len(speeds), 3))
+    for j, v in enumerate(speeds):
+        for i, c in enumerate(classes):
+            road = Road.at_speed(c, v)
+            out[i, j] = frequency_evaluate(design, road=road, vehicle=vehicle, outputs="objectives").objectives()[0]
+    return out
+
+
+def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road: Road | None = None,
+                    vehicle: Vehicle | None = None) -> np.ndarray:
+    """Objectives with one design variable swept (the others fixed), shape (n, 3), in one batch."""
+    if name not in DESIGN_NAMES:
+        raise InputError("parameter", name, "one of " + ", ".join(DESIGN_NAMES))
+    values = np.asarray(values, dtype=float)
+    X = np.tile(design.to_array(), (values.size, 1))
+    X[:, DESIGN_NAMES.index(name)] = values
+    return frequency_evaluate(X, road=road, vehicle=vehicle, outputs="objectives").objectives()
+
+
+def time_check(design: Design, *, road: Road | None = None, vehicle: Vehicle | None = None,
+               realizations: int = 50, seed: int = 1, progress: bool = True,
+               callback: Callable[[int], None] | None = None) -> Evaluation:
+    """The full time-domain evaluation of ``design`` (R realizations), with a tqdm progress bar."""
+    from tqdm.auto import tqdm
+    bar = tqdm(total=realizations, desc="time domain", unit="realization", disable=not progress)
+
+    def step(n: int) -> None:
+        bar.update(n)
+        if callback is not None:
+            callback(n)
+    try:
+        return evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, chunk=10,
+                        progress=step)
+    finally:
+        bar.close()
