@@ -116,11 +116,18 @@ def bench_what_if() -> dict:
             "time_domain_ms_one_realization": 1e3 * one_time, "speedup_vs_one_realization": one_time / update}
 
 
+def bench_surrogate() -> dict:
+    """Plain against surrogate-assisted NSGA-II over 5 seeds (several minutes; see benchmarks/surrogate.py)."""
+    from benchmarks.surrogate import run
+    return run()
+
+
 SECTIONS: dict[str, Callable[[], dict]] = {
     "road": bench_road,
     "time_domain": bench_time_domain,
     "frequency": bench_frequency,
     "what_if": bench_what_if,
+    "surrogate": bench_surrogate,
 }
 
 
@@ -140,9 +147,10 @@ def run(sections: list[str] | None = None) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    parser.add_argument("--only", nargs="+", choices=list(SECTIONS), help="run only these sections")
+    parser.add_argument("--only", nargs="+", choices=list(SECTIONS),
+                        help="run only these sections (the slow 'surrogate' study runs only when named)")
     args = parser.parse_args(argv)
-    result = run(args.only)
+    result = run(args.only or [s for s in SECTIONS if s != "surrogate"])
     if args.json:
         print(json.dumps(result))
     else:

@@ -1,6 +1,5 @@
 """The notebooks execute headless, with small settings, and raise nothing (marker: notebooks)."""
 
-import os
 import time
 from pathlib import Path
 

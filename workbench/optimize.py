@@ -78,6 +78,9 @@ class EvaluationCounter:
     computed_time_realizations: int = 0
     computed_frequency: int = 0
     from_archive: int = 0
+    surrogate_predictions: int = 0
+    trend_frequency: int = 0  # frequency-domain trend evaluations of the surrogate (not archived)
+    diagnostics: dict = field(default_factory=dict)
 
 
 class ArchivedEvaluator:
@@ -171,10 +174,9 @@ def prepare_output(study: Study, out: Path, *, force: bool) -> Path | None:
     return moved
 
 
-def run_study(study: Study, *, out: str | Path | None = None, force: bool = False,
-              progress: bool = True, log: Callable[[str], None] | None = None,
-              figures: bool = True) -> StudyResult:
-    """Run (or resume) a study and write its outputs. See the module docstring."""
+def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive, ideal: np.ndarray,
+               nadir: np.ndarray, counter: EvaluationCounter, *, progress: bool):
+    """Plain NSGA-II by ask/tell: every offspring is simulated (or found in the archive)."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.evaluator import Evaluator as PymooEvaluator
     from pymoo.operators.mutation.nom import NoMutation
@@ -182,12 +184,157 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
     from pymoo.problems.static import StaticProblem
     from tqdm import tqdm
 
+    opt = study.optimizer
+    problem = SuspensionProblem(study.bounds)
+    algorithm = NSGA2(pop_size=opt["population"], sampling=FloatRandomSampling(),
+                      crossover=PaperVariation(crossover_probability=opt["crossover_probability"],
+                                               ratio=opt["crossover_ratio"], scale=opt["mutation_scale"],
+                                               shrink=opt["mutation_shrink"], generations=opt["generations"]),
+                      mutation=NoMutation(), eliminate_duplicates=True)
+    algorithm.setup(problem, termination=("n_gen", opt["generations"]), seed=opt["seed"], verbose=False)
+    history: list[tuple[int, float, int]] = []
+    stop_reason = f"completed {opt['generations']} generations"
+    bar = tqdm(total=opt["generations"], desc=f"{study.name}", unit="gen", disable=not progress, file=sys.stderr)
+    generation = 0
+    try:
+        while algorithm.has_next():
+            pop = algorithm.ask()
+            generation += 1
+            records = evaluate_opt(pop.get("X"), generation=generation, purpose="optimisation")
+            F = np.stack([r.objectives for r in records])
+            PymooEvaluator().eval(StaticProblem(problem, F=F), pop)
+            algorithm.tell(infills=pop)
+            front_F = algorithm.opt.get("F")
+            hv = hypervolume(front_F, ideal, nadir)
+            history.append((generation, hv, len(front_F)))
+            archive.record_generation(generation, hv, len(front_F))
+            bar.set_postfix(hv=f"{hv:.4f}", front=len(front_F))
+            bar.update(1)
+            stall = opt["stall_generations"]
+            if generation > stall:
+                old = history[-1 - stall][1]
+                if hv - old <= opt["tolerance"] * max(hv, 1e-300):
+                    stop_reason = (f"stalled: hypervolume improved by less than {opt['tolerance']:g} (relative) "
+                                   f"over {stall} generations")
+                    break
+    finally:
+        bar.close()
+    opt_pop = algorithm.opt
+    return opt_pop.get("X"), opt_pop.get("F"), history, generation, stop_reason
+
+
+def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive, ideal: np.ndarray,
+                    nadir: np.ndarray, counter: EvaluationCounter, *, progress: bool):
+    """Surrogate-assisted NSGA-II (see :mod:`surrogates.screening`).
+
+    The initial population is the one plain NSGA-II would start from (same sampling, same seed).
+    Then, until the budget of simulated designs is spent: fit one GP per objective to every
+    simulated design (with the frequency-domain estimate as trend, by default); run NSGA-II on
+    the GPs' lower confidence bounds, seeded with the simulated front, so that many more
+    candidates are screened than simulated; simulate the ``infill`` candidates with the largest
+    greedy hypervolume contribution; archive them.
+    """
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem
+    from pymoo.operators.mutation.nom import NoMutation
+    from pymoo.operators.sampling.rnd import FloatRandomSampling
+    from pymoo.optimize import minimize
+    from tqdm import tqdm
+
+    from surrogates.gp import SurrogateModel
+    from surrogates.screening import lower_confidence_bound, select_infill, training_set
+
+    opt, sur = study.optimizer, study.surrogate
+    problem = SuspensionProblem(study.bounds)
+    rng_sampling = np.random.default_rng(opt["seed"])
+    X0 = FloatRandomSampling()(problem, opt["population"], random_state=rng_sampling).get("X")
+    records = evaluate_opt(X0, generation=0, purpose="optimisation")
+    use_trend = sur["trend"] == "frequency"
+
+    def trend(X: np.ndarray) -> np.ndarray | None:
+        if not use_trend:
+            return None
+        counter.trend_frequency += len(X)
+        return frequency_evaluate(X, road=study.road, vehicle=study.vehicle, stroke=study.stroke,
+                                  outputs="objectives").objectives()
+
+    variation = PaperVariation(crossover_probability=opt["crossover_probability"], ratio=opt["crossover_ratio"],
+                               scale=opt["mutation_scale"], shrink=opt["mutation_shrink"],
+                               generations=sur["screening_generations"])
+    history: list[tuple[int, float, int]] = []
+    evaluated = [r for r in records]
+    iteration = 0
+    bar = tqdm(total=sur["budget"], initial=len(evaluated), desc=f"{study.name} (surrogate)", unit="sim",
+               disable=not progress, file=sys.stderr)
+    self_model = {}
+    try:
+        while True:
+            X, Y, var = training_set(evaluated)
+            keep = non_dominated(Y)
+            hv = hypervolume(Y[keep], ideal, nadir)
+            history.append((iteration, hv, len(keep)))
+            archive.record_generation(iteration, hv, len(keep))
+            bar.set_postfix(hv=f"{hv:.4f}", front=len(keep))
+            if len(evaluated) >= sur["budget"]:
+                break
+            iteration += 1
+            model = SurrogateModel(problem.xl, problem.xu, n_restarts=sur["restarts"],
+                                   random_state=opt["seed"] + 1000 * iteration)
+            model.fit(X, Y, noise_var=var, trend=trend(X))
+            self_model["last"] = model
+
+            class Screen(Problem):
+                def __init__(self):
+                    super().__init__(n_var=6, n_obj=3, xl=problem.xl, xu=problem.xu)
+
+                def _evaluate(self, Xc, out, *args, **kwargs):
+                    mean, std = model.predict(Xc, trend=trend(Xc))
+                    counter.surrogate_predictions += len(Xc)
+                    out["F"] = lower_confidence_bound(mean, std, sur["kappa"])
+
+            start = X[keep][: sur["candidates"]]
+            if len(start) < sur["candidates"]:  # fill the screening population with random designs
+                fill = FloatRandomSampling()(problem, sur["candidates"] - len(start),
+                                             random_state=np.random.default_rng(opt["seed"] + iteration)).get("X")
+                start = np.vstack([start, fill])
+            res = minimize(Screen(), NSGA2(pop_size=sur["candidates"], sampling=start, crossover=variation,
+                                           mutation=NoMutation(), eliminate_duplicates=True),
+                           ("n_gen", sur["screening_generations"]), seed=opt["seed"] + iteration, verbose=False)
+            cand = res.pop.get("X")
+            pred = res.pop.get("F")
+            n = min(sur["infill"], sur["budget"] - len(evaluated))
+            picks = select_infill(cand, pred, Y[keep], n, ideal=ideal, nadir=nadir, known=X)
+            if not picks:
+                break
+            new = evaluate_opt(cand[picks], generation=iteration, purpose="optimisation")
+            evaluated.extend(new)
+            bar.update(len(new))
+    finally:
+        bar.close()
+    X, Y, _ = training_set(evaluated)
+    keep = non_dominated(Y)
+    if "last" in self_model:
+        diag = self_model["last"].diagnostics(warn=True)
+        counter.diagnostics = {k: v.to_dict() for k, v in diag.items()}
+        _save_surrogate(self_model["last"], archive.path.parent)
+    stop = f"spent the budget of {sur['budget']} simulated designs in {iteration} surrogate iterations"
+    return X[keep], Y[keep], history, iteration, stop
+
+
+def _save_surrogate(model, folder: Path) -> None:
+    from workbench.report import atomic_write
+    atomic_write(folder / "surrogate.json", model.to_json())
+
+
+def run_study(study: Study, *, out: str | Path | None = None, force: bool = False,
+              progress: bool = True, log: Callable[[str], None] | None = None,
+              figures: bool = True) -> StudyResult:
+    """Run (or resume) a study and write its outputs. See the module docstring."""
     log = log or (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
     out_dir = Path(out or study.output or Path("out") / study.name)
     moved = prepare_output(study, out_dir, force=force)
     if moved is not None:
         log(f"moved the previous study folder aside to {moved}")
-    opt = study.optimizer
     counter = EvaluationCounter()
     with Archive(out_dir / "archive.sqlite", signature=study.signature(), study_name=study.name) as archive:
         resumed = archive.count() > 0
@@ -197,46 +344,9 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         ideal, nadir = _normalisation(study)
         reference_F = evaluate_opt(study.reference.to_array(), generation=None, purpose="reference")[0].objectives
 
-        problem = SuspensionProblem(study.bounds)
-        algorithm = NSGA2(pop_size=opt["population"], sampling=FloatRandomSampling(),
-                          crossover=PaperVariation(crossover_probability=opt["crossover_probability"],
-                                                   ratio=opt["crossover_ratio"], scale=opt["mutation_scale"],
-                                                   shrink=opt["mutation_shrink"], generations=opt["generations"]),
-                          mutation=NoMutation(), eliminate_duplicates=True)
-        algorithm.setup(problem, termination=("n_gen", opt["generations"]), seed=opt["seed"], verbose=False)
-        history: list[tuple[int, float, int]] = []
-        stop_reason = f"completed {opt['generations']} generations"
-        bar = tqdm(total=opt["generations"], desc=f"{study.name}", unit="gen", disable=not progress, file=sys.stderr)
-        generation = 0
-        try:
-            while algorithm.has_next():
-                pop = algorithm.ask()
-                generation += 1
-                records = evaluate_opt(pop.get("X"), generation=generation, purpose="optimisation")
-                F = np.stack([r.objectives for r in records])
-                PymooEvaluator().eval(StaticProblem(problem, F=F), pop)
-                algorithm.tell(infills=pop)
-                front_F = algorithm.opt.get("F")
-                hv = hypervolume(front_F, ideal, nadir)
-                history.append((generation, hv, len(front_F)))
-                archive.record_generation(generation, hv, len(front_F))
-                bar.set_postfix(hv=f"{hv:.4f}", front=len(front_F))
-                bar.update(1)
-                stall = opt["stall_generations"]
-                if generation > stall:
-                    old = history[-1 - stall][1]
-                    if hv - old <= opt["tolerance"] * max(hv, 1e-300):
-                        stop_reason = (f"stalled: hypervolume improved by less than {opt['tolerance']:g} (relative) "
-                                       f"over {stall} generations")
-                        break
-        finally:
-            bar.close()
-        opt_pop = algorithm.opt
-        front_X, front_F = opt_pop.get("X"), opt_pop.get("F")
-        keep = non_dominated(front_F)
-        front_X, front_F = front_X[keep], front_F[keep]
-        order = np.argsort(front_F[:, 0], kind="stable")
-        front_X, front_F = front_X[order], front_F[order]
+        loop = _surrogate_loop if study.surrogate["enabled"] else _nsga_loop
+        front_X, front_F, history, generation, stop_reason = loop(
+            study, evaluate_opt, archive, ideal, nadir, counter, progress=progress)
 
         doi = study.designs_of_interest
         picks, note = select_designs_of_interest(front_F, reference_F, comfort_limit=doi["comfort_limit"],

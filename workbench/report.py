@@ -67,7 +67,9 @@ def summary(result) -> dict:
                                       "F3": headline["F3_change_percent"]},
         "hypervolume": result.hypervolume,
         "hypervolume_history": [{"generation": g, "value": hv, "front_size": n} for g, hv, n in result.history],
-        "evaluations": {"time_realizations": time_realizations, "frequency": frequency, "surrogate": 0,
+        "evaluations": {"time_realizations": time_realizations, "frequency": frequency + result.counter.trend_frequency,
+                        "surrogate": result.counter.surrogate_predictions,
+                        "optimisation_designs": sum(1 for r in records if r.purpose == "optimisation"),
                         "archive_records": len(records),
                         "computed_this_run": {"time_realizations": result.counter.computed_time_realizations,
                                               "frequency": result.counter.computed_frequency,
@@ -78,6 +80,7 @@ def summary(result) -> dict:
         "generations_run": result.generations_run,
         "stop_reason": result.stop_reason,
         "designs_of_interest_settings": study.designs_of_interest,
+        "surrogate": {**study.surrogate, "diagnostics": result.counter.diagnostics},
         "units": {"F1": "m/s^2", "F2": "1", "F3": "mm", "design": dict(zip(DESIGN_NAMES, DESIGN_UNITS))},
     }
 

@@ -7,7 +7,6 @@ a missing required value raises :class:`StudyError`, naming the key path and the
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import math
@@ -110,6 +109,16 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "hypervolume": {
         "nadir_factor": Key((int, float), 2.0, _num(1.0), "a factor > 1"),
     },
+    "surrogate": {
+        "enabled": Key((bool,), False),
+        "budget": Key((int,), 180, lambda v: v >= 4, "an integer >= 4 (time-domain designs in all)"),
+        "infill": Key((int,), 10, lambda v: v >= 1, "an integer >= 1 (designs simulated per iteration)"),
+        "candidates": Key((int,), 60, lambda v: v >= 8, "an integer >= 8 (population of the screening NSGA-II)"),
+        "screening_generations": Key((int,), 25, lambda v: v >= 1, "an integer >= 1"),
+        "kappa": Key((int, float), 1.0, _num(0.0, 10.0, strict_lo=False), "a number in [0, 10]"),
+        "trend": Key((str,), "frequency", lambda v: v in ("frequency", "none"), "'frequency' or 'none'"),
+        "restarts": Key((int,), 2, lambda v: 0 <= v <= 20, "an integer in [0, 20]"),
+    },
 }
 REQUIRED_SECTIONS = ("study", "fidelity", "optimizer")
 
@@ -131,6 +140,7 @@ class Study:
     optimizer: dict
     designs_of_interest: dict
     hypervolume: dict
+    surrogate: dict
     settings: dict
 
     def signature(self) -> str:
@@ -248,6 +258,9 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
             and road.period_samples is None:
         raise StudyError(path, "fidelity.initial", "periodic", "'rest' on a road grid that is not periodic "
                          "(periodic needs road.f_min/df and 1/(df dt) integers)")
+    sur = settings["surrogate"]
+    if sur["enabled"] and sur["budget"] < settings["optimizer"]["population"]:
+        raise StudyError(path, "surrogate.budget", sur["budget"], "at least optimizer.population (the initial designs)")
     if settings["fidelity"]["method"] == "frequency" and road.velocity != "analytic":
         raise StudyError(path, "road.velocity", road.velocity, "'analytic' with fidelity.method = 'frequency'")
     settings["design"] = {"reference": reference.to_dict(), "bounds": bounds.to_dict()}
@@ -255,7 +268,7 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     study = settings["study"]
     return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
                  bounds, road, settings["objectives"]["stroke"], settings["fidelity"], settings["optimizer"],
-                 settings["designs_of_interest"], settings["hypervolume"], settings)
+                 settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings)
 
 
 def replace_settings(study: Study, **sections: dict) -> Study:
@@ -263,5 +276,4 @@ def replace_settings(study: Study, **sections: dict) -> Study:
     raw = json.loads(json.dumps(study.settings))
     for section, values in sections.items():
         raw.setdefault(section, {}).update(values)
-    raw["design"] = {"reference": raw["design"]["reference"], "bounds": raw["design"]["bounds"]}
-    return dataclasses.replace(study_from_mapping(raw, study.path))
+    return study_from_mapping(raw, study.path)

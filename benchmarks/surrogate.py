@@ -1,0 +1,87 @@
+"""Benchmark study: plain against surrogate-assisted NSGA-II on the paper problem, over 5 seeds.
+
+For each seed, the paper study (20 × 30, 1 realization per design) and the same study with
+``[surrogate]`` (budget 180 designs, 30 % of 600) run from scratch in temporary folders. Both
+fronts are measured with the same fixed hypervolume box (0 to 2 × the frequency-domain objectives
+of x_R), so the numbers compare. Reports the hypervolume against the number of simulated designs
+(JSON, and a PNG figure), and the acceptance figure: the median over seeds of the surrogate's
+final hypervolume as a fraction of plain NSGA-II's, with the median fraction of evaluations.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _history(out: Path) -> list[tuple[int, float]]:
+    """(simulated designs so far, hypervolume) after each generation or iteration."""
+    db = sqlite3.connect(out / "archive.sqlite")
+    gens = db.execute("SELECT generation, hypervolume FROM generations ORDER BY generation").fetchall()
+    counts = dict(db.execute("SELECT generation, COUNT(*) FROM evaluations WHERE purpose = 'optimisation' "
+                             "GROUP BY generation").fetchall())
+    db.close()
+    total, out_rows = 0, []
+    for g, hv in gens:
+        total += counts.get(g, 0)
+        out_rows.append((total, hv))
+    return out_rows
+
+
+def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None) -> dict:
+    from workbench.optimize import run_study
+    from workbench.study import load_study, replace_settings
+    plain_study = load_study(ROOT / "studies" / "paper.toml")
+    sur_study = load_study(ROOT / "studies" / "paper-surrogate.toml")
+    result = {"seeds": list(seeds), "runs": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in seeds:
+            row = {"seed": seed}
+            for name, base in (("plain", plain_study), ("surrogate", sur_study)):
+                study = replace_settings(base, optimizer={"seed": seed})
+                out = Path(tmp) / f"{name}-{seed}"
+                t0 = time.perf_counter()
+                res = run_study(study, out=out, progress=False, figures=False, log=lambda m: None)
+                hist = _history(out)
+                row[name] = {"hypervolume": res.hypervolume["value"], "designs": hist[-1][0],
+                             "history": hist, "wall_s": time.perf_counter() - t0}
+            row["hv_fraction"] = row["surrogate"]["hypervolume"] / row["plain"]["hypervolume"]
+            row["evaluation_fraction"] = row["surrogate"]["designs"] / row["plain"]["designs"]
+            result["runs"].append(row)
+    fr = [r["hv_fraction"] for r in result["runs"]]
+    ev = [r["evaluation_fraction"] for r in result["runs"]]
+    result["median_hv_fraction"] = float(np.median(fr))
+    result["median_evaluation_fraction"] = float(np.median(ev))
+    result["acceptance"] = {"target_hv_fraction": 0.98, "target_evaluation_fraction": 0.30,
+                            "met": bool(np.median(fr) >= 0.98 and np.median(ev) <= 0.30)}
+    result["hypervolume_box"] = "0 .. 2 x frequency-domain F(x_R), reference point (1, 1, 1), as stored in summary.json"
+    if figure is not None:
+        from matplotlib.figure import Figure
+        fig = Figure(figsize=(7, 4.5), layout="constrained")
+        ax = fig.subplots()
+        for r in result["runs"]:
+            for name, colour in (("plain", "tab:blue"), ("surrogate", "tab:red")):
+                h = np.array(r[name]["history"])
+                ax.plot(h[:, 0], h[:, 1], color=colour, alpha=0.6,
+                        label=f"{name} NSGA-II" if r["seed"] == result["seeds"][0] else None)
+        ax.set(xlabel="time-domain designs simulated", ylabel="hypervolume (normalised)",
+               title="Plain against surrogate-assisted NSGA-II, paper problem, 5 seeds")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        fig.savefig(figure, dpi=110)
+        result["figure"] = str(figure)
+    return result
+
+
+if __name__ == "__main__":
+    import sys
+    fig = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "benchmarks" / "surrogate_benchmark.png"
+    data = run(figure=fig)
+    print(json.dumps(data))
