@@ -147,6 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="move an existing output folder of a different configuration aside and start over")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help="evaluate populations on a dask.distributed cluster: 'local' (a LocalCluster on this "
+                        "machine) or a scheduler address such as tcp://10.0.0.5:8786")
     p.add_argument("--json", action="store_true", help="print summary.json on stdout")
 
     p = sub.add_parser("refine", help="refine front points of a finished study by Ipopt (epsilon constraints)")
@@ -295,15 +298,21 @@ def cmd_optimize(args) -> int:
     from workbench.optimize import run_study
     from workbench.report import summary
     from workbench.study import load_study
+    from workbench.parallel import executor
     study = load_study(args.study)
     out = Path(args.out or study.output or Path("out") / study.name)
+    pool = executor(args.dask)
+    if args.dask:
+        print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
     try:
         result = run_study(study, out=out, force=args.force, progress=not args.no_progress,
-                           figures=not args.no_figures)
+                           figures=not args.no_figures, pool=pool)
     except KeyboardInterrupt:
         print(f"workbench: interrupted; every finished evaluation is in {out / 'archive.sqlite'}. "
               f"Run the same command again to resume.", file=sys.stderr)
         return 130
+    finally:
+        pool.close()
     data = summary(result)
     if args.json:
         emit_json(data)

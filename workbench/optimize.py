@@ -40,10 +40,24 @@ from workbench.vehicle import DESIGN_NAMES, Design
 Evaluator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None, list[dict], float]]
 
 
-def make_evaluator(study: Study, *, fidelity: dict | None = None) -> Evaluator:
+def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> Evaluator:
     """A batch evaluator for the study's fidelity: X (n, 6) -> (means (n, 3), variances or None,
-    rms dicts, wall time per design)."""
+    rms dicts, wall time per design). With a ``pool`` (see :mod:`workbench.parallel`) the batch
+    is split over its workers; the results are the same."""
     fidelity = fidelity or study.fidelity
+    if pool is not None and pool.n_workers > 1:
+        from functools import partial
+
+        from workbench.parallel import map_designs
+
+        def run_parallel(X: np.ndarray):
+            t0 = time.perf_counter()
+            parts = map_designs(partial(_evaluate_chunk, study=study, fidelity=fidelity), X, pool)
+            F = np.concatenate([p[0] for p in parts])
+            var = None if parts[0][1] is None else np.concatenate([p[1] for p in parts])
+            rms = [r for p in parts for r in p[2]]
+            return F, var, rms, (time.perf_counter() - t0) / len(X)
+        return run_parallel
 
     def run(X: np.ndarray):
         t0 = time.perf_counter()
@@ -69,6 +83,11 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None) -> Evaluator:
         return F, var, rms, (time.perf_counter() - t0) / len(X)
 
     return run
+
+
+def _evaluate_chunk(X: np.ndarray, *, study: Study, fidelity: dict):
+    """Worker task: evaluate a chunk of designs (module-level, so that Dask can ship it)."""
+    return make_evaluator(study, fidelity=fidelity)(X)
 
 
 @dataclass
@@ -328,8 +347,11 @@ def _save_surrogate(model, folder: Path) -> None:
 
 def run_study(study: Study, *, out: str | Path | None = None, force: bool = False,
               progress: bool = True, log: Callable[[str], None] | None = None,
-              figures: bool = True) -> StudyResult:
-    """Run (or resume) a study and write its outputs. See the module docstring."""
+              figures: bool = True, pool=None) -> StudyResult:
+    """Run (or resume) a study and write its outputs. See the module docstring.
+
+    ``pool``: a :mod:`workbench.parallel` executor for the population evaluations (default serial).
+    """
     log = log or (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
     out_dir = Path(out or study.output or Path("out") / study.name)
     moved = prepare_output(study, out_dir, force=force)
@@ -340,7 +362,8 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         resumed = archive.count() > 0
         if resumed:
             log(f"resuming from {archive.count()} archived evaluations in {out_dir / 'archive.sqlite'}")
-        evaluate_opt = ArchivedEvaluator(archive, study.fidelity_key(), study.fidelity, make_evaluator(study), counter)
+        evaluate_opt = ArchivedEvaluator(archive, study.fidelity_key(), study.fidelity,
+                                         make_evaluator(study, pool=pool), counter)
         ideal, nadir = _normalisation(study)
         reference_F = evaluate_opt(study.reference.to_array(), generation=None, purpose="reference")[0].objectives
 
@@ -357,7 +380,7 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         doi_key = {**doi_fidelity, "stroke": study.stroke, "road": study.settings["road"],
                    "vehicle": study.vehicle.to_dict()}
         evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity,
-                                         make_evaluator(study, fidelity=doi_fidelity), counter)
+                                         make_evaluator(study, fidelity=doi_fidelity, pool=pool), counter)
         names = ["x_R"] + [n for n, i in picks.items() if i is not None]
         X_doi = np.stack([study.reference.to_array()] + [front_X[picks[n]] for n in names[1:]])
         recs = evaluate_doi(X_doi, generation=None, purpose="interest")

@@ -101,7 +101,10 @@ def run_recurrence(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, u: np.ndarra
     n = u.shape[-1]
     ut = np.ascontiguousarray(np.swapaxes(u, -1, -2))  # (R, n, m)
     # Input terms of every step at once: w_k = Γ0 u_k + Γ1 u_{k+1}, shape (D, R, n-1, S).
-    w = np.einsum("rkm,dsm->drks", ut[:, :-1], G0) + np.einsum("rkm,dsm->drks", ut[:, 1:], G1)
+    # (matmul broadcasting runs BLAS per design; einsum here was half the cost of a simulation)
+    G0T, G1T = np.swapaxes(G0, -1, -2)[:, None], np.swapaxes(G1, -1, -2)[:, None]  # (D, 1, m, S)
+    w = np.matmul(ut[None, :, :-1], G0T)
+    w += np.matmul(ut[None, :, 1:], G1T)
     PhiT = np.ascontiguousarray(np.swapaxes(Phi, -1, -2))
     s = np.array(s0, dtype=float)
     if store:
@@ -203,12 +206,14 @@ def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,
         reps = -(-n // period)
         states = np.concatenate([states[..., :period]] * reps, axis=-1)[..., :n]
     z, zdot = states[:, :, :8], states[:, :, 8:]
-    force = np.einsum("dij,rjn->drin", B, u)
-    rhs = force - np.einsum("dij,drjn->drin", system.C, zdot) - np.einsum("dij,drjn->drin", system.K, z)
-    zddot = np.einsum("dij,drjn->drin", np.linalg.inv(system.M), rhs)
-    stroke = np.einsum("dij,drjn->drin", system.stroke, z)
-    load = (np.einsum("dij,drjn->drin", system.load_z, z) + np.einsum("dij,drjn->drin", system.load_v, zdot)
-            + np.einsum("dij,drjn->drin", system.load_a, zddot))
+
+    def apply(A: np.ndarray, X: np.ndarray) -> np.ndarray:  # (D, i, j) @ (D, R, j, n) by BLAS
+        return np.matmul(A[:, None], X)
+
+    force = np.matmul(B[:, None], u[None])
+    zddot = apply(np.linalg.inv(system.M), force - apply(system.C, zdot) - apply(system.K, z))
+    stroke = apply(system.stroke, z)
+    load = apply(system.load_z, z) + apply(system.load_v, zdot) + apply(system.load_a, zddot)
     factor = load / system.static_load[:, None, :, None]
     response = TimeResponse(profile.time, z, zdot, zddot, stroke, load, factor, system.designs,
                             profile.realizations, initial)

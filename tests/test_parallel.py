@@ -1,0 +1,101 @@
+"""Dask scale-out on a LocalCluster (loopback only): same results as serial, survives a dead worker."""
+
+import os
+import sqlite3
+import threading
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("distributed", reason="install the dask extra: pip install '.[dask]'")
+
+from workbench.optimize import run_study  # noqa: E402
+from workbench.parallel import DaskExecutor, SerialExecutor, design_chunks, frequency_sweep  # noqa: E402
+from workbench.study import load_study  # noqa: E402
+from workbench.vehicle import Design  # noqa: E402
+
+STUDY = """
+[study]
+name = "par"
+[fidelity]
+method = "time"
+realizations = 3
+seed = 3
+[optimizer]
+population = 8
+generations = 8
+seed = 5
+stall_generations = 30
+[designs_of_interest]
+realizations = 4
+"""
+
+
+@pytest.fixture(scope="module")
+def pool():
+    p = DaskExecutor("local", n_workers=2)
+    yield p
+    p.close()
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    path = tmp_path_factory.mktemp("par") / "par.toml"
+    path.write_text(STUDY)
+    return load_study(path)
+
+
+@pytest.fixture(scope="module")
+def serial(study, tmp_path_factory):
+    return run_study(study, out=tmp_path_factory.mktemp("serial"), progress=False, figures=False)
+
+
+def test_chunks_are_aligned():
+    chunks = design_chunks(20, 2)
+    assert [(c.start, c.stop) for c in chunks] == [(0, 12), (12, 20)]
+    assert all(c.start % 4 == 0 for c in design_chunks(37, 3))
+
+
+def test_dask_study_equals_serial(pool, study, serial, tmp_path):
+    par = run_study(study, out=tmp_path / "dask", progress=False, figures=False, pool=pool)
+    # Same numbers bit for bit: each design is computed in the same batch composition as serially.
+    assert np.array_equal(par.front_X, serial.front_X) and np.array_equal(par.front_F, serial.front_F)
+
+
+def test_frequency_sweep_equals_serial(pool):
+    rng = np.random.default_rng(0)
+    X = Design().to_array() * rng.uniform(0.7, 1.3, (40, 6))
+    assert np.array_equal(frequency_sweep(X, pool), frequency_sweep(X, SerialExecutor()))
+
+
+def test_a_worker_dies_mid_study(pool, study, serial, tmp_path):
+    out = tmp_path / "killed"
+    result = {}
+
+    def run():
+        result["r"] = run_study(study, out=out, progress=False, figures=False, pool=pool)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    deadline = time.time() + 120
+    killed = False
+    while time.time() < deadline and thread.is_alive() and not killed:
+        try:
+            with sqlite3.connect(out / "archive.sqlite") as db:
+                if db.execute("SELECT COUNT(*) FROM generations").fetchone()[0] >= 2:
+                    worker = sorted(pool.client.scheduler_info()["workers"])[0]
+                    try:
+                        pool.client.run(os._exit, 1, workers=[worker])
+                    except Exception:  # noqa: BLE001 - the worker is gone before it can answer
+                        pass
+                    killed = True
+        except sqlite3.Error:
+            pass
+        time.sleep(0.05)
+    thread.join(timeout=300)
+    assert killed, "the study finished before a worker could be killed"
+    assert "r" in result, "the study did not complete after the worker died"
+    assert np.array_equal(result["r"].front_X, serial.front_X)
+    with sqlite3.connect(out / "archive.sqlite") as db:
+        assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"

@@ -1,0 +1,103 @@
+"""Scale-out on Dask: population evaluations and sweeps on a ``dask.distributed`` cluster.
+
+``executor("local")`` starts a :class:`distributed.LocalCluster` of single-threaded worker
+processes on loopback; ``executor("tcp://host:8786")`` connects to an existing scheduler;
+``executor(None)`` is serial. Work is split over designs in chunks whose size is a multiple of
+the frequency domain's internal batch (4 designs), so that every design is computed in the same
+batch composition as in a serial run: a time-domain result does not depend on its batch at all,
+and the frequency domain's does not within aligned chunks. The same seed therefore gives the
+same numbers, bit for bit, serial or parallel, on one kind of machine (a cluster of different
+CPUs or BLAS builds may differ in the last bits).
+
+Workers only compute; the study archive is written by the driving process alone, one
+transaction per generation, so a worker that dies loses nothing stored. Dask resubmits the
+tasks of a dead worker to the others (``retries`` covers tasks that raise).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from workbench.errors import InputError
+
+ALIGN = 4  # frequency_evaluate's default design batch
+
+
+class SerialExecutor:
+    """Runs every chunk in this process."""
+
+    n_workers = 1
+    address = "serial"
+
+    def map(self, fn: Callable, chunks: Sequence[Any]) -> list:
+        return [fn(c) for c in chunks]
+
+    def close(self) -> None:
+        pass
+
+
+class DaskExecutor:
+    """Runs chunks on a dask.distributed cluster (started here for ``"local"``)."""
+
+    def __init__(self, address: str, *, n_workers: int | None = None, retries: int = 2) -> None:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise InputError("--dask", address, "an installed dask.distributed (pip install '.[dask]')") from None
+        self.retries = retries
+        self._cluster = None
+        if address == "local":
+            import os
+            self._cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
+                                         processes=True, host="127.0.0.1", dashboard_address=None)
+            self.client = Client(self._cluster)
+        else:
+            try:
+                self.client = Client(address, timeout=20)
+            except (OSError, TimeoutError) as exc:
+                raise InputError("--dask", address, f"the address of a reachable Dask scheduler ({exc})") from None
+        self.address = self.client.scheduler.address
+
+    @property
+    def n_workers(self) -> int:
+        return max(1, len(self.client.scheduler_info().get("workers", {})))
+
+    def map(self, fn: Callable, chunks: Sequence[Any]) -> list:
+        futures = self.client.map(fn, list(chunks), retries=self.retries, pure=False)
+        return self.client.gather(futures)
+
+    def close(self) -> None:
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def executor(address: str | None):
+    """Serial for None, else a :class:`DaskExecutor` (``"local"`` or a scheduler address)."""
+    return SerialExecutor() if address in (None, "", "serial") else DaskExecutor(address)
+
+
+def design_chunks(n: int, n_workers: int) -> list[slice]:
+    """Split n designs into about one chunk per worker, each a multiple of :data:`ALIGN`."""
+    size = max(ALIGN, int(np.ceil(n / max(1, n_workers) / ALIGN)) * ALIGN)
+    return [slice(i, min(n, i + size)) for i in range(0, n, size)]
+
+
+def map_designs(fn: Callable[[np.ndarray], Any], X: np.ndarray, pool) -> list:
+    """Apply ``fn`` to chunks of the rows of X on ``pool``; results in chunk order."""
+    X = np.atleast_2d(X)
+    return pool.map(fn, [X[s] for s in design_chunks(len(X), pool.n_workers)])
+
+
+def frequency_sweep(X: np.ndarray, pool, **kwargs) -> np.ndarray:
+    """Frequency-domain objectives (n, 3) of many designs, chunked over the pool's workers."""
+    from functools import partial
+    parts = map_designs(partial(_frequency_objectives, kwargs=kwargs), X, pool)
+    return np.concatenate(parts, axis=0)
+
+
+def _frequency_objectives(X: np.ndarray, kwargs: dict) -> np.ndarray:
+    from workbench.frequency import frequency_evaluate
+    return frequency_evaluate(X, outputs="objectives", **kwargs).objectives()
