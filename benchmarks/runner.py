@@ -10,6 +10,15 @@ time_domain
     realizations, road synthesis and objectives included) and of ``scipy.signal.lsim`` on the
     same state-space model and input (first-order hold, like the trapezoidal Newmark step);
     ``time_speedup`` is lsim over workbench.
+study
+    wall time of the paper study (20 × 30, serial) and of a 10 000-design frequency sweep.
+scaling
+    time-domain cost per design-realization for batches of 1, 10, 100, 1 000 designs and for
+    records of 10, 50, 200 s.
+memory
+    peak RSS of the 10 000-design sweep (a fresh process; the sweep is chunked).
+surrogate
+    plain against surrogate-assisted NSGA-II over 5 seeds (minutes; run only when named).
 what_if
     ms per what-if update (the notebook's slider callback) against one time-domain realization.
 frequency
@@ -116,6 +125,65 @@ def bench_what_if() -> dict:
             "time_domain_ms_one_realization": 1e3 * one_time, "speedup_vs_one_realization": one_time / update}
 
 
+def bench_study() -> dict:
+    """Wall time of the paper study (20 × 30, 1 realization, serial) and of a 10 000-design sweep."""
+    import tempfile
+    from pathlib import Path
+
+    from workbench.optimize import run_study
+    from workbench.parallel import SerialExecutor, frequency_sweep
+    from workbench.study import load_study
+    from workbench.vehicle import Design
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        res = run_study(load_study(root / "studies" / "paper.toml"), out=Path(tmp) / "paper", progress=False,
+                        figures=False, log=lambda m: None)
+        paper = time.perf_counter() - t0
+    rng = np.random.default_rng(0)
+    X = Design().to_array() * rng.uniform(0.6, 1.4, (10_000, 6))
+    t0 = time.perf_counter()
+    frequency_sweep(X, SerialExecutor())
+    sweep = time.perf_counter() - t0
+    return {"paper_study_s": paper, "paper_study_target_s": 60.0, "paper_study_generations": res.generations_run,
+            "sweep_10000_designs_s": sweep, "sweep_ms_per_design": 1e3 * sweep / len(X)}
+
+
+def bench_scaling() -> dict:
+    """Cost per design-realization as the batch grows and as the record grows (time domain)."""
+    from workbench.objectives import evaluate
+    from workbench.road import Road
+    from workbench.vehicle import Design
+    rng = np.random.default_rng(1)
+    batch = {}
+    for n in (1, 10, 100, 1000):
+        X = Design().to_array() * rng.uniform(0.7, 1.3, (n, 6))
+        t = best_time(lambda: evaluate(X, realizations=1, seed=1), repeat=3 if n < 1000 else 1)
+        batch[str(n)] = 1e3 * t / n
+    record = {}
+    for duration in (10.0, 50.0, 200.0):
+        road = Road(duration=duration, df=min(0.02, 1.0 / duration))  # one period = the record
+        X = Design().to_array() * rng.uniform(0.7, 1.3, (10, 6))
+        t = best_time(lambda: evaluate(X, road=road, realizations=1, seed=1), repeat=2)
+        record[f"{duration:g}s"] = {"ms_per_design_realization": 1e3 * t / 10, "samples": road.n_samples,
+                                    "harmonics": road.n_harmonics}
+    return {"batch_ms_per_design_realization": batch, "record": record}
+
+
+def bench_memory() -> dict:
+    """Peak resident memory of a 10 000-design frequency sweep, in a fresh process."""
+    import subprocess
+    code = ("import resource, numpy as np, warnings; warnings.simplefilter('ignore');"
+            "from workbench.parallel import SerialExecutor, frequency_sweep; from workbench.vehicle import Design;"
+            "X = Design().to_array() * np.random.default_rng(0).uniform(0.6, 1.4, (10000, 6));"
+            "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss;"
+            "frequency_sweep(X, SerialExecutor());"
+            "print(base, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800, check=True)
+    base, peak = map(int, out.stdout.split())
+    return {"sweep_10000_peak_rss_mib": peak / 1024, "before_sweep_rss_mib": base / 1024, "target_mib": 1024}
+
+
 def bench_surrogate() -> dict:
     """Plain against surrogate-assisted NSGA-II over 5 seeds (several minutes; see benchmarks/surrogate.py)."""
     from benchmarks.surrogate import run
@@ -127,6 +195,9 @@ SECTIONS: dict[str, Callable[[], dict]] = {
     "time_domain": bench_time_domain,
     "frequency": bench_frequency,
     "what_if": bench_what_if,
+    "study": bench_study,
+    "scaling": bench_scaling,
+    "memory": bench_memory,
     "surrogate": bench_surrogate,
 }
 

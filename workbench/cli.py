@@ -161,6 +161,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="time-domain realizations of the paired check (default: the study's designs_of_interest)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
+    p = sub.add_parser("bench", help="performance benchmarks against same-process baselines (run from a checkout)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--only", nargs="+", metavar="SECTION", help="road, time_domain, frequency, what_if, study, "
+                   "scaling, memory, surrogate")
+
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
     _add_statistics_options(p, realizations=50, seed=1)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -372,6 +377,16 @@ def cmd_refine(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    try:
+        from benchmarks.runner import main as bench_main
+    except ImportError:
+        raise InputError("bench", "benchmarks", "a source checkout: run from the repository root "
+                         "(the benchmarks are not installed with the package)") from None
+    argv = (["--json"] if args.json else []) + (["--only", *args.only] if args.only else [])
+    return bench_main(argv)
+
+
 def cmd_reference(args) -> int:
     from workbench.reference import NOT_REPRODUCED, reproduce
     realizations = require_int("--realizations", args.realizations, 1)
@@ -405,7 +420,7 @@ def cmd_reference(args) -> int:
 
 
 COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "optimize": cmd_optimize,
-            "refine": cmd_refine, "reference": cmd_reference}
+            "refine": cmd_refine, "bench": cmd_bench, "reference": cmd_reference}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

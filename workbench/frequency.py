@@ -395,7 +395,8 @@ class FrequencyEvaluation:
     peak_stroke : ndarray, shape (D, 4), mm; Davenport's expected peak per wheel
     crossing_rate : ndarray, shape (D, 4), Hz; zero up-crossing rate of each f_di (×2 for absolute)
     f : ndarray, shape (F,), Hz
-    seat_acceleration_psd : ndarray, shape (D, F), (m/s²)²/Hz (one-sided, at the true line frequency)
+    seat_acceleration_psd : ndarray, shape (D, F), (m/s²)²/Hz (one-sided, at the true line frequency),
+        or None with ``outputs='objectives'``
     """
 
     designs: np.ndarray
@@ -507,10 +508,11 @@ def _evaluate_block(x: np.ndarray, lines: RoadLines, vehicle: Vehicle, stroke: S
         "F2": np.sqrt(Y2[:, rows["mean_load_factor"].start] @ w_ms),
         "F3": 1000.0 * dav.max(axis=-1), "F3_smooth": 1000.0 * smooth, "peak_stroke": 1000.0 * dav,
         "crossing_rate": nu, "rms_stroke": np.sqrt(m0),
-        "seat_acceleration_psd": (seat2 * G).reshape(-1, 2, F).sum(axis=-2),
+        "seat_acceleration_psd": None,
         "rms_z": None, "rms_zdot": None, "rms_zddot": None, "rms_load_factor": None,
     }
-    if outputs == "all":
+    if outputs == "all":  # per-line spectra and the RMS table; 'objectives' keeps a sweep's memory small
+        out["seat_acceleration_psd"] = (seat2 * G).reshape(-1, 2, F).sum(axis=-2)
         Z2 = Y2[:, rows["z"]]
         out.update(rms_z=np.sqrt(Z2 @ w_ms), rms_zdot=np.sqrt(Z2 @ w_rate),
                    rms_zddot=np.sqrt(Y2[:, rows["zddot"]] @ w_ms),
