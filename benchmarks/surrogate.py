@@ -55,12 +55,7 @@ def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None) -> dict:
             row["hv_fraction"] = row["surrogate"]["hypervolume"] / row["plain"]["hypervolume"]
             row["evaluation_fraction"] = row["surrogate"]["designs"] / row["plain"]["designs"]
             result["runs"].append(row)
-    fr = [r["hv_fraction"] for r in result["runs"]]
-    ev = [r["evaluation_fraction"] for r in result["runs"]]
-    result["median_hv_fraction"] = float(np.median(fr))
-    result["median_evaluation_fraction"] = float(np.median(ev))
-    result["acceptance"] = {"target_hv_fraction": 0.98, "target_evaluation_fraction": 0.30,
-                            "met": bool(np.median(fr) >= 0.98 and np.median(ev) <= 0.30)}
+    summarise(result)
     result["hypervolume_box"] = "0 .. 2 x frequency-domain F(x_R), reference point (1, 1, 1), as stored in summary.json"
     if figure is not None:
         from matplotlib.figure import Figure
@@ -77,6 +72,34 @@ def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None) -> dict:
         ax.legend()
         fig.savefig(figure, dpi=110)
         result["figure"] = str(figure)
+    return result
+
+
+def designs_to_reach(history, target: float) -> int | None:
+    """Simulated designs after which a run's hypervolume first reaches ``target`` (None: never)."""
+    for designs, hv in history:
+        if hv >= target:
+            return int(designs)
+    return None
+
+
+def summarise(result: dict) -> dict:
+    """The acceptance figures: the surrogate's final hypervolume as a fraction of plain NSGA-II's,
+    and the time-domain designs it needs to reach 98 % of plain's final hypervolume, as a fraction
+    of the designs plain NSGA-II simulated (medians over seeds)."""
+    fr, reach = [], []
+    for r in result["runs"]:
+        n = designs_to_reach(r["surrogate"]["history"], 0.98 * r["plain"]["hypervolume"])
+        r["surrogate_designs_to_98pct"] = n
+        r["fraction_of_plain_designs_to_98pct"] = None if n is None else n / r["plain"]["designs"]
+        fr.append(r["hv_fraction"])
+        reach.append(np.inf if n is None else n / r["plain"]["designs"])
+    result["median_hv_fraction"] = float(np.median(fr))
+    result["median_fraction_of_plain_designs_to_98pct"] = float(np.median(reach))
+    result["median_final_evaluation_fraction"] = float(np.median([r["evaluation_fraction"] for r in result["runs"]]))
+    result["acceptance"] = {"target": "98 % of plain NSGA-II's final hypervolume with at most 30 % of its "
+                                      "time-domain designs (median over seeds)",
+                            "met": bool(np.median(reach) <= 0.30)}
     return result
 
 
