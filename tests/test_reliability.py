@@ -204,7 +204,13 @@ def test_ctrl_c_stops_cleanly_with_a_resume_message(small):
 
 
 def test_a_second_process_on_the_same_study_is_refused(small):
-    folder, study, reference_front, _ = small
+    folder, _, _, _ = small
+    # A study long enough (about 10 s) that the second process certainly starts while the first runs.
+    study = folder / "long.toml"
+    study.write_text(SMALL.replace("realizations = 1", "realizations = 3").replace("generations = 10",
+                                                                                     "generations = 25"))
+    reference_front = json.loads(subprocess.run(_cmd(study, folder / "long-reference", "--json"), capture_output=True,
+                                                text=True, timeout=600).stdout)["front"]
     out = folder / "concurrent"
     first = subprocess.Popen(_cmd(study, out, "--json"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lock = out / "archive.sqlite.lock"
