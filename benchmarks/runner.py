@@ -162,7 +162,8 @@ def bench_scaling() -> dict:
         batch[str(n)] = 1e3 * t / n
     record = {}
     for duration in (10.0, 50.0, 200.0):
-        road = Road(duration=duration, df=min(0.02, 1.0 / duration))  # one period = the record
+        df = 1.0 / duration  # one road period = the record
+        road = Road(duration=duration, df=df, f_min=df * max(1, round(0.22 / df)))
         X = Design().to_array() * rng.uniform(0.7, 1.3, (10, 6))
         t = best_time(lambda: evaluate(X, road=road, realizations=1, seed=1), repeat=2)
         record[f"{duration:g}s"] = {"ms_per_design_realization": 1e3 * t / 10, "samples": road.n_samples,
@@ -173,14 +174,16 @@ def bench_scaling() -> dict:
 def bench_memory() -> dict:
     """Peak resident memory of a 10 000-design frequency sweep, in a fresh process."""
     import subprocess
-    code = ("import resource, numpy as np, warnings; warnings.simplefilter('ignore');"
+    # Linux keeps ru_maxrss across execve (the forked parent's peak would leak in), so the child
+    # resets its high-water mark through /proc/self/clear_refs and reads VmHWM.
+    code = ("import numpy as np, warnings; warnings.simplefilter('ignore');"
             "from workbench.parallel import SerialExecutor, frequency_sweep; from workbench.vehicle import Design;"
+            "hwm = lambda: int([l for l in open('/proc/self/status') if l.startswith('VmHWM')][0].split()[1]);"
+            "open('/proc/self/clear_refs', 'w').write('5');"
             "X = Design().to_array() * np.random.default_rng(0).uniform(0.6, 1.4, (10000, 6));"
-            "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss;"
-            "frequency_sweep(X, SerialExecutor());"
-            "print(base, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+            "base = hwm(); frequency_sweep(X, SerialExecutor()); print(base, hwm())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800, check=True)
-    base, peak = map(int, out.stdout.split())
+    base, peak = map(int, out.stdout.split())  # kB
     return {"sweep_10000_peak_rss_mib": peak / 1024, "before_sweep_rss_mib": base / 1024, "target_mib": 1024}
 
 
