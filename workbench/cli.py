@@ -59,20 +59,11 @@ def _design(args):
 
 
 def _vehicle(args):
-    from workbench.vehicle import Vehicle
+    from workbench.vehicle import VEHICLE_FIELDS, Vehicle, parse_assignments
     if args.vehicle is None:
         return Vehicle()
-    values = {}
-    for item in args.vehicle.split(","):
-        name, sep, raw = item.partition("=")
-        name, raw = name.strip(), raw.strip()
-        if not sep or not name or not raw:
-            raise InputError("--vehicle", args.vehicle, "name=value pairs separated by commas, e.g. b_r=0.25")
-        try:
-            values[name] = float(raw)
-        except ValueError:
-            raise InputError(f"vehicle.{name}", raw, "a finite number > 0") from None
-    return Vehicle().replace(**values)
+    return Vehicle(**parse_assignments(args.vehicle, option="--vehicle", prefix="vehicle", names=VEHICLE_FIELDS,
+                                       example="b_r=0.25", kind="vehicle parameter"))
 
 
 def _road(args):

@@ -281,11 +281,11 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
                                scale=opt["mutation_scale"], shrink=opt["mutation_shrink"],
                                generations=sur["screening_generations"])
     history: list[tuple[int, float, int]] = []
-    evaluated = [r for r in records]
+    evaluated = list(records)
     iteration = 0
     bar = tqdm(total=sur["budget"], initial=len(evaluated), desc=f"{study.name} (surrogate)", unit="sim",
                disable=not progress, file=sys.stderr)
-    self_model = {}
+    model = None
     try:
         while True:
             X, Y, var = training_set(evaluated)
@@ -300,7 +300,6 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
             model = SurrogateModel(problem.xl, problem.xu, n_restarts=sur["restarts"],
                                    random_state=opt["seed"] + 1000 * iteration)
             model.fit(X, Y, noise_var=var, trend=trend(X))
-            self_model["last"] = model
 
             class Screen(Problem):
                 def __init__(self):
@@ -332,10 +331,9 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
         bar.close()
     X, Y, _ = training_set(evaluated)
     keep = non_dominated(Y)
-    if "last" in self_model:
-        diag = self_model["last"].diagnostics(warn=True)
-        counter.diagnostics = {k: v.to_dict() for k, v in diag.items()}
-        _save_surrogate(self_model["last"], archive.path.parent)
+    if model is not None:
+        counter.diagnostics = {k: v.to_dict() for k, v in model.diagnostics(warn=True).items()}
+        _save_surrogate(model, archive.path.parent)
     stop = f"spent the budget of {sur['budget']} simulated designs in {iteration} surrogate iterations"
     return X[keep], Y[keep], history, iteration, stop
 

@@ -90,6 +90,29 @@ class Vehicle:
 VEHICLE_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Vehicle))
 
 
+def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[str], example: str,
+                      kind: str) -> dict[str, float]:
+    """Parse ``"name=value,name=value"`` (a CLI override) into floats, each name known and given once."""
+    accepted = f"name=value pairs separated by commas, e.g. {example}"
+    if not text.strip():
+        raise InputError(option, text, accepted)
+    values: dict[str, float] = {}
+    for item in text.split(","):
+        name, sep, raw = item.partition("=")
+        name, raw = name.strip(), raw.strip()
+        if not sep or not name or not raw:
+            raise InputError(option, text, accepted)
+        if name not in names:
+            raise InputError(kind, name, "one of " + ", ".join(names))
+        if name in values:
+            raise InputError(option, text, f"each name at most once ({name} repeated)")
+        try:
+            values[name] = float(raw)
+        except ValueError:
+            raise InputError(f"{prefix}.{name}", raw, "a finite number > 0") from None
+    return values
+
+
 @dataclass(frozen=True, slots=True)
 class Design:
     """The six suspension design variables (paper Eq. 18), SI units.
@@ -134,22 +157,8 @@ class Design:
     @classmethod
     def parse(cls, text: str, base: "Design | None" = None) -> "Design":
         """Parse ``"k_seat=12000,c_front=3000"`` into a design (unnamed entries from ``base``)."""
-        values: dict[str, float] = {}
-        if not text.strip():
-            raise InputError("--design", text, "name=value pairs separated by commas, e.g. k_seat=12000,c_front=3000")
-        for item in text.split(","):
-            name, sep, raw = item.partition("=")
-            name, raw = name.strip(), raw.strip()
-            if not sep or not name or not raw:
-                raise InputError("--design", text, "name=value pairs separated by commas, e.g. k_seat=12000,c_front=3000")
-            if name not in DESIGN_NAMES:
-                raise InputError("design variable", name, "one of " + ", ".join(DESIGN_NAMES))
-            if name in values:
-                raise InputError("--design", text, f"each design variable at most once ({name} repeated)")
-            try:
-                values[name] = float(raw)
-            except ValueError:
-                raise InputError(f"design.{name}", raw, "a finite number > 0") from None
+        values = parse_assignments(text, option="--design", prefix="design", names=DESIGN_NAMES,
+                                   example="k_seat=12000,c_front=3000", kind="design variable")
         return cls.from_mapping(values, base)
 
     def to_array(self) -> np.ndarray:
