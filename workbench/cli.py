@@ -369,6 +369,13 @@ def cmd_refine(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    # The benchmarks live in the source checkout, not in the installed package: look beside the
+    # package's source (editable installs) and in the working directory.
+    import workbench
+    for root in (Path(workbench.__file__).resolve().parents[1], Path.cwd()):
+        if (root / "benchmarks" / "runner.py").exists() and str(root) not in sys.path:
+            sys.path.insert(0, str(root))
+            break
     try:
         from benchmarks.runner import main as bench_main
     except ImportError:
