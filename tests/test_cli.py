@@ -167,12 +167,13 @@ def test_compare_json(tmp_path):
     assert (tmp_path / "transmissibility.png").stat().st_size > 10_000
 
 
-def test_bench_runs_from_the_console_script(tmp_path):
+def test_bench_runs_from_the_console_script():
     # The JSON contract only (figures are measured, never asserted: these machines are shared).
+    # From the checkout's root, as the README says: a non-editable install has no benchmarks.
     from pathlib import Path
     exe = Path(sys.executable).with_name("workbench")
     out = subprocess.run([str(exe), "bench", "--only", "road", "--json"], capture_output=True, text=True,
-                         timeout=300, cwd=tmp_path)
+                         timeout=300, cwd=Path(__file__).resolve().parents[1])
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["road"]["road_speedup"] > 0 and data["road"]["harmonics"] == 2820
