@@ -22,7 +22,8 @@ def test_notebook_executes(path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
     book = nbformat.read(path, as_version=4)
     t0 = time.time()
-    client = nbclient.NotebookClient(book, timeout=300, kernel_name="python3",
+    # 120 s per cell: the slowest cell takes about 10 s; a stall must fail fast, not eat the CI budget.
+    client = nbclient.NotebookClient(book, timeout=120, kernel_name="python3",
                                      resources={"metadata": {"path": str(path.parent)}})
     client.execute()  # raises CellExecutionError on the first failing cell
     errors = [o for c in book.cells if c.cell_type == "code" for o in c.get("outputs", [])
