@@ -147,6 +147,7 @@ class StudyResult:
     generations_run: int
     stop_reason: str
     archive_counts: dict = field(default_factory=dict)
+    archive_records: list = field(default_factory=list)  # every archived evaluation, set when outputs are written
 
 
 def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:

@@ -18,6 +18,7 @@ J. Sound Vib. 25 (1972) 111-128.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
@@ -226,7 +227,6 @@ class Road:
         speed = require_positive("speed", speed)
         f_min = max(1, round(SPATIAL_BAND[0] * speed / base.df)) * base.df
         f_max = max(f_min, round(SPATIAL_BAND[1] * speed / base.df) * base.df)
-        import dataclasses
         return dataclasses.replace(base, road_class=road_class, speed=speed, f_min=f_min, f_max=f_max)
 
 
