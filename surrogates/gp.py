@@ -171,7 +171,6 @@ class SurrogateModel:
             gp.fit(X, Y[:, j], noise_var=None if noise_var is None else np.asarray(noise_var)[:, j],
                    trend=None if trend is None else np.asarray(trend)[:, j])
             self.models_.append(gp)
-        self.noise_var_ = None if noise_var is None else np.asarray(noise_var, dtype=float)
         return self
 
     def predict(self, X, *, trend=None) -> tuple[np.ndarray, np.ndarray]:
@@ -235,7 +234,6 @@ class SurrogateModel:
                 _check(abs(value - getattr(gp, key + "_")) <= 1e-9 * max(1.0, abs(value)), source, f"models[{j}].{key}",
                        value, "the value implied by the stored training data (the file was altered)")
             model.models_.append(gp)
-        model.noise_var_ = None
         return model
 
     @classmethod

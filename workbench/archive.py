@@ -189,9 +189,6 @@ class Archive:
             return self.db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
         return self.db.execute("SELECT COUNT(*) FROM evaluations WHERE purpose = ?", (purpose,)).fetchone()[0]
 
-    def integrity(self) -> str:
-        return self.db.execute("PRAGMA integrity_check").fetchone()[0]
-
 
 def _exclusive_lock(path: Path):
     """Hold an exclusive ``flock`` on ``path`` or refuse: one process per study archive at a time.

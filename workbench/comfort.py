@@ -16,8 +16,6 @@ vibration - Part 1: General requirements. Table 3 (Wk), Annex A (filter), Annex 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.signal
 
@@ -251,23 +249,3 @@ def comfort_reaction(a_w: float) -> str:
         raise InputError("a_w", a_w, "a finite acceleration >= 0 m/s²")
     labels = [label for lo, hi, label in COMFORT_SCALE if lo <= a < hi]
     return " / ".join(labels)
-
-
-@dataclass(frozen=True)
-class BandSpectrum:
-    """One-third-octave analysis of a signal: band centres (Hz), band RMS, weights, weighted RMS."""
-
-    centre: np.ndarray
-    rms: np.ndarray
-    weight: np.ndarray
-    weighted_rms: np.ndarray
-
-    def to_dict(self) -> dict[str, list]:
-        return {"centre_hz": self.centre.tolist(), "rms": np.asarray(self.rms).tolist(),
-                "weight": self.weight.tolist(), "weighted_rms": np.asarray(self.weighted_rms).tolist()}
-
-
-def band_spectrum(x: np.ndarray, dt: float) -> BandSpectrum:
-    """One-third-octave band RMS and Wk weighting of a record, for tables and bar plots."""
-    centre, a = band_rms(x, dt)
-    return BandSpectrum(WK_BAND_CENTRES.copy(), a, WK_TABLE.copy(), np.sqrt(((WK_TABLE * a) ** 2).sum(axis=-1)))

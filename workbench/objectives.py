@@ -29,7 +29,6 @@ from workbench.vehicle import (
 
 StrokeMode = Literal["signed", "absolute"]
 OBJECTIVES: tuple[str, ...] = ("F1", "F2", "F3")
-OBJECTIVE_UNITS: dict[str, str] = {"F1": "m/s²", "F2": "-", "F3": "mm"}
 
 
 def rms(x: np.ndarray) -> np.ndarray:

@@ -146,7 +146,6 @@ class StudyResult:
     counter: EvaluationCounter
     generations_run: int
     stop_reason: str
-    archive_counts: dict = field(default_factory=dict)
     archive_records: list = field(default_factory=list)  # every archived evaluation, set when outputs are written
 
 
@@ -394,9 +393,7 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
                               "ideal": ideal.tolist(), "nadir": nadir.tolist(),
                               "normalisation": "(F - ideal) / (nadir - ideal); reference point (1, 1, 1); "
                                                "nadir = nadir_factor x frequency-domain F(x_R)"},
-                             history, counter, generation, stop_reason,
-                             {"optimisation": archive.count("optimisation"), "interest": archive.count("interest"),
-                              "reference": archive.count("reference"), "total": archive.count()})
+                             history, counter, generation, stop_reason)
         from workbench.report import write_outputs
         write_outputs(result, archive, figures=figures)
     return result

@@ -77,20 +77,6 @@ def seat_psd_figure(designs: Sequence[Design], labels: Sequence[str] | None = No
     return fig
 
 
-def stroke_psd_figure(design: Design, *, road: Road | None = None, vehicle: Vehicle | None = None) -> Figure:
-    """RMS and expected peak of each relative displacement (frequency domain)."""
-    fe = frequency_evaluate(design, road=road, vehicle=vehicle)
-    fig = Figure(figsize=(5, 4), layout="constrained")
-    ax = fig.subplots()
-    x = np.arange(4)
-    ax.bar(x - 0.2, 1000 * fe.rms_stroke[0], 0.4, label="RMS")
-    ax.bar(x + 0.2, fe.peak_stroke[0], 0.4, label="expected peak (Davenport)")
-    ax.set_xticks(x, CORNERS)
-    ax.set(ylabel="relative displacement (mm)", title="Suspension stroke per corner")
-    ax.legend()
-    return fig
-
-
 def write_frequency_figures(design: Design, directory: str | Path, *, road: Road | None = None,
                             vehicle: Vehicle | None = None) -> list[Path]:
     """Transmissibility and seat-PSD figures of ``design`` beside x_R, as PNG files in ``directory``."""
