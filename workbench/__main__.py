@@ -1,7 +1,5 @@
 """``python -m workbench``: the same as the ``workbench`` console script."""
 
-import sys
+from workbench.cli import run
 
-from workbench.cli import main
-
-sys.exit(main())
+run()

@@ -16,6 +16,7 @@ import json
 import os
 import sqlite3
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -97,9 +98,22 @@ class Archive:
         self._claim(signature, study_name)
         self._fidelity_ids: dict[str, int] = {}
 
-    def _claim(self, signature: str, study_name: str) -> None:
+    @contextmanager
+    def _transaction(self):
+        """One write transaction. Rolled back on any exception, Ctrl-C included, but only while it
+        is open: an interrupt that lands just after COMMIT must not raise "no transaction is active"
+        and hide itself."""
         self.db.execute("BEGIN IMMEDIATE")
         try:
+            yield
+            self.db.execute("COMMIT")
+        except BaseException:
+            if self.db.in_transaction:
+                self.db.execute("ROLLBACK")
+            raise
+
+    def _claim(self, signature: str, study_name: str) -> None:
+        with self._transaction():
             rows = dict(self.db.execute("SELECT key, value FROM meta").fetchall())
             if not rows:
                 self.db.executemany("INSERT INTO meta VALUES (?, ?)", [
@@ -111,10 +125,6 @@ class Archive:
                                    "it was written: use another --out folder, or --force to move it aside")
             elif int(rows.get("schema_version", -1)) != SCHEMA_VERSION:
                 raise ArchiveError("archive schema", rows.get("schema_version"), f"version {SCHEMA_VERSION}")
-            self.db.execute("COMMIT")
-        except BaseException:
-            self.db.execute("ROLLBACK")
-            raise
 
     def __enter__(self) -> "Archive":
         return self
@@ -156,16 +166,11 @@ class Archive:
             rows.append((fid, design_key(r.design), json.dumps([float(v) for v in r.design]), r.method, r.seed,
                          r.realizations, *map(float, r.objectives), *(None if v is None else float(v) for v in var),
                          json.dumps(r.rms), r.wall_time, r.generation, r.purpose, now))
-        self.db.execute("BEGIN IMMEDIATE")
-        try:
+        with self._transaction():
             self.db.executemany(
                 "INSERT OR IGNORE INTO evaluations (fidelity_id, design_key, design, method, seed, realizations, "
                 "F1, F2, F3, F1_var, F2_var, F3_var, rms, wall_time, generation, purpose, created) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
-            self.db.execute("COMMIT")
-        except BaseException:
-            self.db.execute("ROLLBACK")
-            raise
 
     def record_generation(self, generation: int, hypervolume: float, front_size: int) -> None:
         self.db.execute("INSERT OR REPLACE INTO generations VALUES (?, ?, ?, ?)",

@@ -421,6 +421,19 @@ COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare
             "refine": cmd_refine, "bench": cmd_bench, "reference": cmd_reference}
 
 
+def run() -> None:
+    """Console-script entry point: :func:`main`, then exit with its status.
+
+    Once the command has returned, its results are complete (or its interruption handled), so
+    a Ctrl-C during interpreter shutdown must not turn the exit into a crash: SIGINT is
+    ignored from then on. (Not in :func:`main`, which tests call in-process.)
+    """
+    import signal
+    code = main()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
