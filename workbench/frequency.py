@@ -142,6 +142,18 @@ class RoadLines:
         return (([0, 3, 4, 7], np.stack([one, e, iw, iw * e])),
                 ([1, 2, 5, 6], np.stack([one, e, iw, iw * e])))
 
+    @functools.cached_property
+    def input_basis(self) -> np.ndarray:
+        """[r; ṙ] of both tracks on every line, shape (8, 2·F), track-major columns (c·F + k).
+
+        Rows FR, FL, RL, RR displacements then velocities; track c fills only its own four rows.
+        """
+        F = self.f.size
+        out = np.zeros((8, 2 * F), dtype=complex)
+        for c, (cols, basis_c) in enumerate(self.track_bases):
+            out[cols, c * F:(c + 1) * F] = basis_c
+        return out
+
     def input_vectors(self) -> np.ndarray:
         """v_r and v_l, shape (F, 4, 2): columns right track, left track (inputs FR, FL, RL, RR)."""
         F = self.f.size
@@ -299,7 +311,7 @@ def _output_rows(system: SystemMatrices, outputs: str) -> tuple[np.ndarray, np.n
     return stack[0], stack[1], stack[2], slices
 
 
-def _responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[np.ndarray, dict]:
+def _responses(system: SystemMatrices, lines: RoadLines, outputs: str | tuple) -> tuple[np.ndarray, dict]:
     """Output responses to the right and left tracks on every line, shape (D, r, 2·F), complex.
 
     The state response to the force P_c = (B_disp + iωB_vel) v_c of track c is, through the modal
@@ -316,6 +328,7 @@ def _responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[
     line by line instead, with the same result.
 
     Columns are track-major: column c·F + k is track c (0 right, 1 left) on line k.
+    ``outputs`` names a row set of :func:`_output_rows`, or gives the rows (R_z, R_v, R_a).
     """
     D, F = system.n_designs, lines.f.size
     Minv = np.linalg.inv(system.M)
@@ -328,9 +341,9 @@ def _responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[
     Bt = Vinv[:, :, 8:] @ Minv  # V⁻¹ [0; M⁻¹], (D, 16, 8)
     B = np.concatenate([system.B_disp, system.B_vel], axis=-1)  # P = B [r; ṙ], (D, 8, 8)
     BtB = Bt @ B  # (D, 16, 8)
-    q = np.empty((D, 16, 2, F), dtype=complex)  # modal forces of each track on every line
-    for c, (cols, basis_c) in enumerate(lines.track_bases):
-        q[:, :, c] = BtB[:, :, cols] @ basis_c
+    # Modal forces of each track on every line (one contiguous product; each track's basis fills
+    # half the rows, which costs less than writing two strided halves).
+    q = (BtB @ lines.input_basis).reshape(D, 16, 2, F)
     d_re = -lam.real[:, :, None]
     d_im = lines.omega_sys[None, None, :] - lam.imag[:, :, None]
     den = d_re**2 + d_im**2
@@ -339,14 +352,15 @@ def _responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[
     g.imag = -d_im / den
     q *= g[:, :, None, :]
     xi = q.reshape(D, 16, 2 * F)
-    Rz, Rv, Ra, slices = _output_rows(system, outputs)
+    if isinstance(outputs, tuple):
+        (Rz, Rv, Ra), slices = outputs, {}
+    else:
+        Rz, Rv, Ra, slices = _output_rows(system, outputs)
     L = Rz @ V[:, :8, :] + Rv @ V[:, 8:, :] + (Ra @ V[:, 8:, :]) * lam[:, None, :]
-    # Feedthrough R_a M⁻¹ P: the road force acts on the wheels only.
-    Y = (L @ xi).reshape(D, -1, 2, F)
-    feed = (Ra @ Minv)[:, :, 4:] @ B[:, 4:, :]  # road force acts on the wheels only, (D, r, 8)
-    for c, (cols, basis_c) in enumerate(lines.track_bases):
-        Y[:, :, c] += feed[:, :, cols] @ basis_c
-    Y = Y.reshape(D, -1, 2 * F)
+    Y = L @ xi
+    # Feedthrough R_a M⁻¹ P (the road force acts on the wheels only).
+    # (cast to complex first: a real @ complex product misses BLAS and is several times slower)
+    Y += ((Ra @ Minv)[:, :, 4:] @ B[:, 4:, :]).astype(complex) @ lines.input_basis
     for d in np.flatnonzero(~(cond < 1e10)):
         ws = lines.omega_sys[:, None, None]
         Kd = system.K[d][None] - ws**2 * system.M[d][None] + 1j * ws * system.C[d][None]

@@ -1,7 +1,8 @@
 """Objectives F1, F2, F3 and RMS statistics over seeded road realizations (spec section 3).
 
 * F1, comfort (Eqs. 23-24), m/s²: ISO 2631-1 Wk-weighted RMS of the seat acceleration z̈1 by
-  the one-third-octave band method (:func:`workbench.comfort.weighted_rms_bands`).
+  the one-third-octave band method (:func:`workbench.comfort.weighted_rms_bands`). A periodic
+  record is analysed over its whole periods (see :func:`comfort_objective`).
 * F2, road holding (Eqs. 25-33): RMS over time of the mean over the four wheels of the dynamic
   load factor F_di/G_i.
 * F3, suspension stroke (Eqs. 34-38), mm: 1000 × the maximum over wheels and time of the
@@ -28,7 +29,9 @@ from workbench.vehicle import (
 )
 
 StrokeMode = Literal["signed", "absolute"]
+Engine = Literal["auto", "spectral", "recurrence"]
 OBJECTIVES: tuple[str, ...] = ("F1", "F2", "F3")
+SPECTRAL_MIN_REALIZATIONS = 4  # 'auto' below this: the recurrence (measured crossover, README "Performance")
 
 
 def rms(x: np.ndarray) -> np.ndarray:
@@ -36,8 +39,18 @@ def rms(x: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean(np.square(x), axis=-1))
 
 
-def comfort_objective(seat_acceleration: np.ndarray, dt: float) -> np.ndarray:
-    """F1 (m/s²) of seat-acceleration records of shape (..., n)."""
+def comfort_objective(seat_acceleration: np.ndarray, dt: float, *, period: int | None = None) -> np.ndarray:
+    """F1 (m/s²) of seat-acceleration records of shape (..., n).
+
+    With ``period`` (samples per period of a periodic record) the band analysis takes the
+    record's whole periods, whose periodogram is the line spectrum exactly. The record of
+    t = 0 .. duration inclusive holds one closing sample more (5 001 for a 5 000-sample period);
+    analysed whole, its rectangular window spreads each line over neighbouring DFT bins and
+    across band edges (up to 6e-4 relative in F1 on the paper's grid).
+    """
+    n = seat_acceleration.shape[-1]
+    if period is not None and n >= period:
+        seat_acceleration = seat_acceleration[..., :(n // period) * period]
     return weighted_rms_bands(seat_acceleration, dt)
 
 
@@ -90,7 +103,7 @@ def response_metrics(response: TimeResponse, dt: float, *, stroke: StrokeMode = 
     """Objectives and RMS values of every design and realization of a :class:`TimeResponse`."""
     return Metrics(
         rms_z=rms(response.z), rms_zdot=rms(response.zdot), rms_zddot=rms(response.zddot),
-        F1=comfort_objective(response.seat_acceleration, dt),
+        F1=comfort_objective(response.seat_acceleration, dt, period=response.period),
         F2=road_holding_objective(response.load_factor),
         F3=stroke_objective(response.stroke, stroke),
         rms_stroke=rms(response.stroke),
@@ -119,6 +132,7 @@ class Evaluation:
     initial: str
     stroke: str
     bounds: DesignBounds = field(default=PAPER_BOUNDS)
+    engine: str = "recurrence"
 
     @property
     def n_realizations(self) -> int:
@@ -153,6 +167,7 @@ class Evaluation:
             "realizations": self.n_realizations,
             "seed": self.seed,
             "initial": self.initial,
+            "engine": self.engine,
             "stroke": self.stroke,
             "road": self.road.to_dict(),
             "objectives": {n: stat(n) for n in OBJECTIVES},
@@ -174,7 +189,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
              vehicle: Vehicle | None = None, seed: int = 0, realizations: int = 50,
              initial: InitialState = "periodic", stroke: StrokeMode = "signed",
              bounds: DesignBounds | None = None, chunk: int = 64,
-             progress: "Callable[[int], None] | None" = None) -> Evaluation:
+             progress: "Callable[[int], None] | None" = None, engine: Engine = "auto") -> Evaluation:
     """Time-domain objectives and RMS statistics of designs over seeded realizations.
 
     Parameters
@@ -197,6 +212,12 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     progress : callable, optional
         Called with the number of design-realizations finished after each chunk (for a
         progress bar).
+    engine : {'auto', 'spectral', 'recurrence'}
+        How the Newmark records are computed; both give the same numbers to rounding.
+        'recurrence' steps the method; 'spectral' computes the periodic records from the
+        recurrence's transfer function (:mod:`workbench.spectral`; periodic initial state on a
+        commensurate grid only). 'auto' takes the spectral engine where it applies and R >=
+        ``SPECTRAL_MIN_REALIZATIONS`` (its cost is mostly per design, shared by realizations).
 
     Returns
     -------
@@ -210,6 +231,21 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     chunk = require_int("chunk", chunk, 1)
     if stroke not in ("signed", "absolute"):
         raise InputError("stroke", stroke, "'signed' or 'absolute'")
+    if engine not in ("auto", "spectral", "recurrence"):
+        raise InputError("engine", engine, "'auto', 'spectral' or 'recurrence'")
+    # Imported here: workbench.spectral builds on workbench.frequency, which imports this module.
+    from workbench.spectral import spectral_metrics, spectral_supported
+    reason = spectral_supported(road, initial)
+    if engine == "spectral" and reason is not None:
+        raise InputError("engine", engine, f"'recurrence' or 'auto' here: {reason}")
+    if engine == "spectral" or (engine == "auto" and reason is None and R >= SPECTRAL_MIN_REALIZATIONS):
+        blocks = []
+        for d0 in range(0, x.shape[0], chunk):
+            blocks.append(spectral_metrics(x[d0:d0 + chunk], road, vehicle, seed, tuple(range(R)), stroke))
+            if progress is not None:
+                progress(R * blocks[-1].F1.shape[0])
+        return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
+                          stroke, bounds or PAPER_BOUNDS, "spectral")
     blocks = []
     for d0 in range(0, x.shape[0], chunk):  # design blocks, then realization chunks within each
         xb = x[d0:d0 + chunk]
@@ -224,7 +260,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         blocks.append(Metrics.concatenate(parts, axis=1))
     metrics = Metrics.concatenate(blocks, axis=0)
     return Evaluation(x, metrics, road, vehicle, seed, tuple(range(R)), initial, stroke,
-                      bounds or PAPER_BOUNDS)
+                      bounds or PAPER_BOUNDS, "recurrence")
 
 
 __all__ = [

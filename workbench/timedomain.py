@@ -160,6 +160,8 @@ class TimeResponse:
     designs : ndarray, shape (D, 6)
     realizations : tuple of int, length R
     initial : {'periodic', 'rest'}
+    period : int or None
+        Samples per period of a periodic record (``initial='periodic'``), else None.
     """
 
     time: np.ndarray
@@ -172,6 +174,7 @@ class TimeResponse:
     designs: np.ndarray
     realizations: tuple[int, ...]
     initial: str
+    period: int | None = None
 
     @property
     def seat_acceleration(self) -> np.ndarray:
@@ -216,7 +219,7 @@ def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,
     load = apply(system.load_z, z) + apply(system.load_v, zdot) + apply(system.load_a, zddot)
     factor = load / system.static_load[:, None, :, None]
     response = TimeResponse(profile.time, z, zdot, zddot, stroke, load, factor, system.designs,
-                            profile.realizations, initial)
+                            profile.realizations, initial, period if initial == "periodic" else None)
     _check_finite(response)
     return response
 

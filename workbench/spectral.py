@@ -1,0 +1,286 @@
+"""Periodic Newmark records by the discrete Fourier transform: time-domain metrics without stepping.
+
+On a commensurate road grid (:attr:`Road.period_samples` = N) every harmonic line m (f_m = mΔf)
+is periodic over N samples, and so is the Newmark recurrence's periodic steady state (the
+default ``initial='periodic'`` of :mod:`workbench.timedomain`). The recurrence is linear and
+time invariant, so its steady response to line m is the line's complex amplitude times the
+recurrence's transfer function at z_m = e^{iω_mΔt}: the Newmark-consistent transfer functions
+of :mod:`workbench.frequency`, which hold at aliased lines too (the warp tan(ωΔt/2) has the
+period of the sampling). Realization r of output y is therefore, sample by sample,
+
+    y_n = Re Σ_m T_m z_m^n,    T_m = Σ_c Y_c(ω_m) a_{c,m},   a_{c,m} = A_{c,m} e^{iψ_{c,m}}
+
+with Y_c the response to track c (right, left; delay and road velocity included) and a the
+seeded amplitudes and phases of :func:`workbench.road.draw_phases`: the same road as the time
+synthesis. This is the recurrence's own record, to rounding, without its 5 000 steps.
+
+What each metric needs:
+
+* mean squares, and F1: quadratic forms in the T_m. A record of qN + 1 samples (t = 0 to
+  q periods inclusive) has Σ_n y_n² = q N Q + y_0², with y_0 = Re Σ_m T_m and, by Parseval,
+
+      Q = Σ_b w_b P_b = ½ Re [ Σ_{r_i ≡ r_j} w T_i T̄_j + Σ_{r_i + r_j ≡ 0} w T_i T_j ]   (mod N)
+
+  over ordered pairs of lines (i, j), r = m mod N their DFT bin, w = 1 for the mean square and
+  w = W_k² of the line's one-third-octave band for F1 (the band method over whole periods).
+  Expanding T into tracks splits Q into a deterministic part (|Y_c|² A_c²) and products
+  a_{c,i} a_{c',j}^(*) that one matrix product applies to every realization at once.
+* maxima (F3, peak load factors): the records themselves, by one inverse real FFT per signal
+  of the lines folded onto their bins (aliased lines enter conjugated).
+
+Costs per design (the transfer functions) are shared by all realizations; costs per
+design-realization are a few matrix products and eight FFTs of N points.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft
+
+from workbench.errors import InputError, NumericalError
+from workbench.frequency import _responses, band_weights, road_lines
+from workbench.objectives import Metrics, StrokeMode
+from workbench.road import Road, draw_phases
+from workbench.vehicle import SystemMatrices, Vehicle, system_matrices
+
+# Row layout of the record outputs (see _record_rows).
+_RMS_ROWS = slice(0, 29)  # z (8), ż (8), z̈ (8), f_d (4), mean F_d/G (1): mean squares
+_PEAK_ROWS = slice(24, 33)  # f_d (4), mean F_d/G (1), F_di/G_i (4): records for maxima (mean unused)
+SEAT_ROW = 16  # z̈1
+
+
+def spectral_supported(road: Road, initial: str) -> str | None:
+    """None when the spectral engine computes this record exactly, else the reason it cannot.
+
+    Needs the periodic initial state, a commensurate grid (period N samples), the analytic road
+    velocity (finite differences at the record's ends are not periodic) and a record of whole
+    periods plus the closing sample (qN + 1 samples, q >= 1).
+    """
+    if initial != "periodic":
+        return "the record starts from rest (a transient is not periodic)"
+    N = road.period_samples
+    if N is None:
+        return "the road grid is not commensurate (no period)"
+    if road.velocity != "analytic":
+        return "the road velocity is a finite difference of the sampled record"
+    if road.n_samples < N + 1 or (road.n_samples - 1) % N:
+        return f"the record ({road.n_samples} samples) is not a whole number of periods ({N} samples) plus one"
+    return None
+
+
+@dataclass(frozen=True, eq=False)
+class SpectralPlan:
+    """Index tables of one road grid: lines, their DFT bins and the pair terms of the quadratic forms.
+
+    Attributes
+    ----------
+    N : int; samples per period
+    periods : int; q, the record holds qN + 1 samples
+    bins : ndarray, shape (F,); DFT bin r_m folded into [0, N/2] of each line
+    folded : ndarray, shape (F,), bool; the line enters its bin conjugated (r_m > N/2)
+    fold_groups : list of (lines, bins, conjugate); bins unique within a group
+    pairs_i, pairs_j : ndarray, shape (P,); lines of each random pair term
+    pairs_ci, pairs_cj : ndarray, shape (P,); their tracks (0 right, 1 left)
+    pairs_conj : ndarray, shape (P,), bool; the term is T_i T̄_j (else T_i T_j)
+    pairs_mult : ndarray, shape (P,); multiplicity (symmetric partners counted once)
+    band_weight2 : ndarray, shape (F,); W_k² of the band of each line's bin (0 outside 0.1-80 Hz)
+    scale : ndarray, shape (F,); irfft weight of each line's bin (N at 0 and N/2, else N/2)
+    bin_weight2 : ndarray, shape (N//2 + 1,); W_k² of the band of each DFT bin
+    """
+
+    N: int
+    periods: int
+    bins: np.ndarray
+    folded: np.ndarray
+    fold_groups: list
+    pairs_i: np.ndarray
+    pairs_j: np.ndarray
+    pairs_ci: np.ndarray
+    pairs_cj: np.ndarray
+    pairs_conj: np.ndarray
+    pairs_mult: np.ndarray
+    band_weight2: np.ndarray
+    scale: np.ndarray
+    bin_weight2: np.ndarray
+
+
+@functools.lru_cache(maxsize=16)
+def spectral_plan(road: Road) -> SpectralPlan:
+    """Index tables of the road's line grid (cached per road)."""
+    N = road.period_samples
+    reason = spectral_supported(road, "periodic")
+    if reason is not None:
+        raise InputError("road", road.to_dict(), f"a grid the spectral engine supports ({reason})")
+    m = np.rint(road.frequencies / road.df).astype(np.int64)
+    r = m % N
+    folded = r > N // 2
+    bins = np.where(folded, N - r, r)
+    # Lines onto bins, in groups whose bins are unique (several lines can alias onto one bin).
+    groups, remaining = [], np.arange(m.size)
+    while remaining.size:
+        _, first = np.unique(bins[remaining], return_index=True)
+        take = remaining[np.sort(first)]
+        for conj in (False, True):
+            sel = take[folded[take] == conj]
+            if sel.size:
+                groups.append(_index_group(sel, bins[sel], conj))
+        remaining = np.setdiff1d(remaining, take, assume_unique=True)
+    # Random pair terms besides the cross-track term of every line (T_i T̄_i ∋ 2 Re Y_0 Ȳ_1 a_0 ā_1,
+    # handled as a block). Same residue (r_i = r_j, i < j): T_i T̄_j; opposite residues
+    # (r_i + r_j ≡ 0, i <= j): T_i T_j. Unordered pairs count twice for i ≠ j, as do the track
+    # pairs (0, 1) and (1, 0) for i = j.
+    order = np.argsort(r, kind="stable")
+    rs = r[order]
+    pi, pj, pci, pcj, pconj, pmult = [], [], [], [], [], []
+    for conj, key in ((True, r), (False, (-r) % N)):
+        lo = np.searchsorted(rs, key, side="left")
+        hi = np.searchsorted(rs, key, side="right")
+        for i in np.flatnonzero(hi > lo):
+            for j in order[lo[i]:hi[i]]:
+                if j < i or (conj and j == i):
+                    continue
+                for ci in (0, 1):
+                    for cj in (0, 1):
+                        if i == j and ci > cj:
+                            continue  # (1, 0) is (0, 1): T_i T_i is symmetric
+                        pi.append(i); pj.append(j); pci.append(ci); pcj.append(cj); pconj.append(conj)
+                        pmult.append(1.0 if (i == j and ci == cj) else 2.0)
+    band_f = bins / (N * road.dt)
+    scale = np.where((bins == 0) | (2 * bins == N), float(N), N / 2.0)  # irfft weight of each line's bin
+    return SpectralPlan(N, (road.n_samples - 1) // N, bins, folded, groups,
+                        np.array(pi, dtype=np.int64), np.array(pj, dtype=np.int64),
+                        np.array(pci, dtype=np.int64), np.array(pcj, dtype=np.int64),
+                        np.array(pconj, dtype=bool), np.array(pmult), band_weights(band_f) ** 2, scale,
+                        band_weights(np.arange(N // 2 + 1) / (N * road.dt)) ** 2)
+
+
+def _index_group(lines: np.ndarray, bins: np.ndarray, conj: bool) -> tuple:
+    """(line index, bin index, conjugate): slices where the indices run contiguously (the usual case)."""
+    if lines.size > 1 and np.all(np.diff(lines) == 1) and abs(int(bins[1]) - int(bins[0])) == 1 \
+            and np.all(np.diff(bins) == bins[1] - bins[0]):
+        if bins[1] > bins[0]:
+            return slice(int(lines[0]), int(lines[-1]) + 1), slice(int(bins[0]), int(bins[-1]) + 1), conj
+        # decreasing bins: reverse the lines so that both run upwards
+        rev = slice(int(lines[-1]), int(lines[0]) - 1 if lines[0] > 0 else None, -1)
+        return rev, slice(int(bins[-1]), int(bins[0]) + 1), conj
+    return lines, bins, conj
+
+
+def _record_rows(system: SystemMatrices) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Output rows (R_z, R_v, R_a), each (D, 33, 8): z, ż, z̈, f_d, mean F_d/G, F_di/G_i."""
+    D = system.n_designs
+    inv_g = 1.0 / system.static_load[:, :, None]
+    factor = (system.load_z * inv_g, system.load_v * inv_g, system.load_a * inv_g)
+    eye = np.broadcast_to(np.eye(8), (D, 8, 8))
+    zero = lambda n: np.zeros((D, n, 8))  # noqa: E731
+    blocks = [(eye, zero(8), zero(8)), (zero(8), eye, zero(8)), (zero(8), zero(8), eye),
+              (system.stroke, zero(4), zero(4)), tuple(f.mean(axis=1, keepdims=True) for f in factor), factor]
+    return tuple(np.concatenate([b[k] for b in blocks], axis=1) for k in range(3))
+
+
+def realization_amplitudes(road: Road, seed: int, realizations: tuple[int, ...]) -> np.ndarray:
+    """Complex line amplitudes a_{c,m} = A_{c,m} e^{iψ_{c,m}}, shape (R, 2, F): the seeded road."""
+    amp = np.stack(road.amplitudes())  # (2, F)
+    psi = draw_phases(road, seed, realizations)
+    out = np.empty(psi.shape, dtype=complex)
+    np.cos(psi, out=out.real)
+    np.sin(psi, out=out.imag)
+    out *= amp
+    return out
+
+
+def spectral_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, realizations: tuple[int, ...],
+                     stroke: StrokeMode = "signed", *, chunk: int = 8) -> Metrics:
+    """Time-domain :class:`Metrics` of the periodic Newmark records, computed spectrally.
+
+    Equal to :func:`workbench.objectives.response_metrics` of
+    :func:`workbench.timedomain.simulate` (``initial='periodic'``) to rounding.
+
+    Parameters
+    ----------
+    x : ndarray, shape (D, 6)
+    road : Road
+        Must satisfy :func:`spectral_supported`.
+    realizations : tuple of int
+    stroke : {'signed', 'absolute'}
+    chunk : int
+        Design-realization pairs whose records are held at once (the FFT stage; small chunks
+        stay in cache).
+    """
+    reason = spectral_supported(road, "periodic")
+    if reason is not None:
+        raise InputError("road", road.to_dict(), f"a grid the spectral engine supports ({reason})")
+    road.warn_nyquist()
+    plan = spectral_plan(road)
+    lines = road_lines(road, vehicle, "newmark")
+    a = realization_amplitudes(road, seed, realizations)  # (R, 2, F)
+    R, F = a.shape[0], a.shape[-1]
+    # Realization factors of the random terms of Q, stacked (real, imaginary) for one real product:
+    # the cross-track term 2 a_0 ā_1 of every line, then the pair terms a_{c,i} a_{c',j}^(*).
+    ai = a[:, plan.pairs_ci, plan.pairs_i]
+    aj = a[:, plan.pairs_cj, plan.pairs_j]
+    rho = np.concatenate([2.0 * a[:, 0] * a[:, 1].conj(),
+                          ai * np.where(plan.pairs_conj, aj.conj(), aj) * plan.pairs_mult], axis=-1).T  # (F + P, R)
+    rho = np.concatenate([rho.real, rho.imag])  # (2(F + P), R)
+    A2 = (np.abs(a[0]) ** 2).reshape(2 * F)  # |a|², the same for every realization, track-major
+    a_flat = np.concatenate([a.real.reshape(R, 2 * F), -a.imag.reshape(R, 2 * F)], axis=1).T  # Re(Y a) = Yr ar − Yi ai
+    parts = [_design_block(x[d:d + 4], vehicle, lines, plan, a, rho, A2, a_flat, stroke, chunk)
+             for d in range(0, x.shape[0], 4)]
+    return Metrics.concatenate(parts, axis=0)
+
+
+def _design_block(x, vehicle, lines, plan, a, rho, A2, a_flat, stroke, chunk) -> Metrics:
+    system = system_matrices(x, vehicle)
+    D, R, F, N, q = x.shape[0], a.shape[0], a.shape[-1], plan.N, plan.periods
+    Y, _ = _responses(system, lines, _record_rows(system))  # (D, 33, 2F), track-major columns
+    Yc = Y.reshape(D, -1, 2, F)
+    # Quadratic forms Q (module docstring): the 29 mean-square rows with w = 1, F1 from the seat
+    # row with w = W_k². P holds, per row, the coefficients of the random terms: the cross-track
+    # term Y_0 Ȳ_1 of every line, then the pair terms; [Re P, −Im P] @ [Re ρ; Im ρ] = Re(P ρ).
+    nP = plan.pairs_i.size
+    Pr = np.empty((D, 30, 2 * (F + nP)))
+    cross = Yc[:, :29, 0] * Yc[:, :29, 1].conj()  # (D, 29, F)
+    pairs = Yc[:, :29, plan.pairs_ci, plan.pairs_i] * np.where(plan.pairs_conj, Yc[:, :29, plan.pairs_cj, plan.pairs_j].conj(),
+                                                               Yc[:, :29, plan.pairs_cj, plan.pairs_j])
+    for k, (part, sign) in enumerate(((cross.real, 1), (pairs.real, 1), (cross.imag, -1), (pairs.imag, -1))):
+        lo = (0, F, F + nP, 2 * F + nP)[k]
+        Pr[:, :29, lo:lo + part.shape[-1]] = part if sign > 0 else -part
+    # F1 row: the seat row's terms weighted by W_k² of each line's band.
+    w_pair = plan.band_weight2[plan.pairs_i]
+    Pr[:, 29] = Pr[:, SEAT_ROW] * np.concatenate([plan.band_weight2, w_pair, plan.band_weight2, w_pair])
+    Y2 = Yc.real[:, :29] ** 2 + Yc.imag[:, :29] ** 2  # (D, 29, 2, F)
+    det = np.empty((D, 30))
+    det[:, :29] = Y2.reshape(D, 29, 2 * F) @ A2
+    det[:, 29] = (Y2[:, SEAT_ROW] * plan.band_weight2).reshape(D, 2 * F) @ A2
+    Q = 0.5 * (det[..., None] + Pr @ rho)  # (D, 30, R)
+    Yr = Y[:, :29]
+    y0 = Yr.real @ a_flat[:2 * F] + Yr.imag @ a_flat[2 * F:]  # first (and closing) sample Re Σ T, (D, 29, R)
+    ms = np.maximum((q * N * Q[:, :29] + y0**2) / (q * N + 1), 0.0)  # clip rounding below 0 (zero rows)
+    rms = np.sqrt(ms).transpose(0, 2, 1)  # (D, R, 29)
+    F1 = np.sqrt(np.maximum(Q[:, 29], 0.0))
+    # Records of the strokes and wheel load factors, for their maxima: lines into bins, one irfft.
+    Yp = Yc[:, [24, 25, 26, 27, 29, 30, 31, 32]] * plan.scale  # (D, 8, 2, F), weighted for irfft
+    maxima = np.empty((D, R, 8))
+    per = max(1, chunk // D)
+    for r0 in range(0, R, per):
+        ar = a[r0:r0 + per]  # (r, 2, F)
+        C = np.zeros((D, 8, ar.shape[0], N // 2 + 1), dtype=complex)
+        for sel, bins, conj in plan.fold_groups:
+            T = Yp[:, :, None, 0, sel] * ar[None, None, :, 0, sel]
+            T += Yp[:, :, None, 1, sel] * ar[None, None, :, 1, sel]
+            C[..., bins] += T.conj() if conj else T
+        rec = scipy.fft.irfft(C, n=N, axis=-1, overwrite_x=True)  # (D, 8, r, N): one period
+        part = maxima[:, r0:r0 + per]
+        part[..., :4] = (rec[:, :4] if stroke == "signed" else np.abs(rec[:, :4])).max(axis=-1).transpose(0, 2, 1)
+        part[..., 4:] = np.abs(rec[:, 4:]).max(axis=-1).transpose(0, 2, 1)
+    if not (np.all(np.isfinite(rms)) and np.all(np.isfinite(maxima))):  # NaN and Inf propagate to here
+        bad = int(np.argmax(~(np.isfinite(rms).all(axis=(1, 2)) & np.isfinite(maxima).all(axis=(1, 2)))))
+        raise NumericalError(f"the periodic Newmark response is NaN or Inf for design "
+                             f"{np.array2string(x[bad], separator=', ')}")
+    return Metrics(rms_z=rms[..., :8], rms_zdot=rms[..., 8:16], rms_zddot=rms[..., 16:24],
+                   F1=F1, F2=rms[..., 28], F3=1000.0 * maxima[..., :4].max(axis=-1),
+                   rms_stroke=rms[..., 24:28], peak_load_factor=maxima[..., 4:])
+
