@@ -6,10 +6,13 @@ road
     ms per road realization (4 wheel tracks, paper grid) by the workbench's exact FFT synthesis
     and by the direct harmonic sum; ``road_speedup`` is their ratio.
 time_domain
-    ms per design-realization of the workbench's batched Newmark (5 001 steps, 16 designs × 4
-    realizations, road synthesis and objectives included) and of ``scipy.signal.lsim`` on the
-    same state-space model and input (first-order hold, like the trapezoidal Newmark step);
-    ``time_speedup`` is lsim over workbench.
+    ms per design-realization of the workbench's Newmark records (5 001 steps, road synthesis
+    and objectives included) in three batches: ``statistics`` (1 design × 50 realizations, what
+    ``workbench evaluate`` runs), ``population`` (20 × 1, a generation of the paper study) and
+    ``batch`` (16 × 4), with the engine ``evaluate`` picks and with the recurrence; and
+    ``scipy.signal.lsim`` on the same state-space model and input (first-order hold, like the
+    trapezoidal Newmark step). ``time_speedup`` is lsim over the statistics batch,
+    ``time_speedup_population`` over the population batch.
 study
     wall time of the paper study (20 × 30, serial) and of a 10 000-design frequency sweep.
 scaling
@@ -80,19 +83,51 @@ def _lsim_one(design, road) -> Callable[[], object]:
 
 
 def bench_time_domain() -> dict:
+    """Per design-realization cost of the time-domain objectives in the workbench's batches.
+
+    ``statistics``: one design over 50 realizations (``workbench evaluate``, Tables 8-9);
+    ``population``: 20 designs over one realization (a generation of the paper study);
+    ``batch``: 16 designs × 4 realizations. Each is timed with the engine ``evaluate`` picks
+    (``auto``) and with the recurrence; the road synthesis and the objectives are included.
+    """
     from workbench.objectives import evaluate
     from workbench.road import Road
     from workbench.vehicle import Design
     road = Road()
     rng = np.random.default_rng(0)
-    designs = Design().to_array() * rng.uniform(0.7, 1.3, (16, 6))
-    D, R = designs.shape[0], 4
-    wb = best_time(lambda: evaluate(designs, road=road, realizations=R, seed=1), repeat=3) / (D * R)
-    single = best_time(lambda: evaluate(Design(), road=road, realizations=1, seed=1), repeat=5)
-    lsim = best_time(_lsim_one(Design(), road), repeat=3)
-    return {"workbench_ms_per_design_realization": 1e3 * wb, "workbench_ms_single_realization": 1e3 * single,
-            "lsim_ms_per_realization": 1e3 * lsim, "time_speedup": lsim / wb,
-            "batch": {"designs": D, "realizations": R}, "steps": road.n_samples}
+    lsim = best_time(_lsim_one(Design(), road), repeat=5)
+    batches = {"statistics": (Design().to_array()[None], 50), "population": (None, 1), "batch": (None, 4)}
+    batches["population"] = (Design().to_array() * rng.uniform(0.7, 1.3, (20, 6)), 1)
+    batches["batch"] = (Design().to_array() * rng.uniform(0.7, 1.3, (16, 6)), 4)
+    out: dict = {"lsim_ms_per_realization": 1e3 * lsim, "steps": road.n_samples}
+    for name, (X, R) in batches.items():
+        n = X.shape[0] * R
+        auto = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1), repeat=5) / n
+        rec = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1, engine="recurrence"), repeat=3) / n
+        engine = evaluate(X[:1], road=road, realizations=R, seed=1).engine
+        out[name] = {"designs": X.shape[0], "realizations": R, "engine": engine,
+                     "ms_per_design_realization": 1e3 * auto, "recurrence_ms_per_design_realization": 1e3 * rec,
+                     "speedup_vs_lsim": lsim / auto, "recurrence_speedup_vs_lsim": lsim / rec}
+    out["workbench_ms_single_realization"] = 1e3 * best_time(
+        lambda: evaluate(Design(), road=road, realizations=1, seed=1), repeat=5)
+    out["time_speedup"] = out["statistics"]["speedup_vs_lsim"]
+    out["time_speedup_population"] = out["population"]["speedup_vs_lsim"]
+    out["floor"] = _time_floor(road, lsim)
+    return out
+
+
+def _time_floor(road, lsim: float) -> dict:
+    """Two steps no exact periodic record can skip, timed alone: the seeded phases of the two
+    tracks with their e^{iψ} (2 × 2 820 cos and sin per realization), and one inverse FFT of N
+    points per record whose maximum is needed (4 strokes, 4 wheel load factors)."""
+    import scipy.fft
+    from workbench.spectral import realization_amplitudes
+    R, N = 50, road.period_samples
+    phases = best_time(lambda: realization_amplitudes(road, 1, tuple(range(R))), repeat=5) / R
+    spectra = np.ones((8, R, N // 2 + 1), dtype=complex)
+    fft = best_time(lambda: scipy.fft.irfft(spectra, n=N, axis=-1), repeat=5) / R
+    return {"phases_ms_per_realization": 1e3 * phases, "irfft_8_records_ms_per_design_realization": 1e3 * fft,
+            "speedup_bound_one_design": lsim / (phases + fft), "speedup_bound_many_designs": lsim / fft}
 
 
 def bench_frequency() -> dict:
@@ -107,11 +142,31 @@ def bench_frequency() -> dict:
     full = best_time(lambda: frequency_evaluate(designs, road=road, outputs="all"), repeat=3) / 64
     one_time = best_time(lambda: evaluate(Design(), road=road, realizations=1, seed=1), repeat=5)
     lsim = best_time(_lsim_one(Design(), road), repeat=3)
+    floor = _frequency_floor(road)
     return {"ms_per_design_objectives": 1e3 * objectives, "ms_per_design_all_rms": 1e3 * full,
+            "floor_ms_per_design": 1e3 * floor, "frequency_speedup_bound": lsim / floor,
             "time_domain_ms_one_realization": 1e3 * one_time, "lsim_ms_one_realization": 1e3 * lsim,
             "frequency_speedup_vs_time": one_time / objectives,
             "frequency_speedup_vs_time_all_rms": one_time / full,
             "frequency_speedup": lsim / objectives, "batch": 64, "lines": road.n_harmonics}
+
+
+def _frequency_floor(road) -> float:
+    """The three products no exact modal line sum can skip, timed alone (s per design, batches of
+    4): the modal responses 1/(iω_s − λ) of 16 modes on every line, the modal forces of both
+    tracks (16 × 4 per line and track) and the six objective rows (6 × 16 per line and track)."""
+    F, D = road.n_harmonics, 4
+    rng = np.random.default_rng(0)
+    d = rng.standard_normal((D, 16, F)) + 1j * rng.standard_normal((D, 16, F))
+    force, basis = rng.standard_normal((D, 16, 4)) + 0j, rng.standard_normal((4, F)) + 0j
+    rows, xi = rng.standard_normal((D, 6, 16)) + 0j, rng.standard_normal((D, 16, 2 * F)) + 0j
+
+    def kernel():
+        np.reciprocal(d)
+        force @ basis
+        force @ basis
+        rows @ xi
+    return best_time(kernel, repeat=7) / D
 
 
 def bench_what_if() -> dict:
@@ -150,7 +205,9 @@ def bench_study() -> dict:
 
 
 def bench_scaling() -> dict:
-    """Cost per design-realization as the batch grows and as the record grows (time domain)."""
+    """Time-domain cost per design-realization as the batch grows (designs at one realization, the
+    recurrence), as the record grows, and as the realizations of one design grow (the engine
+    ``evaluate`` picks)."""
     from workbench.objectives import evaluate
     from workbench.road import Road
     from workbench.vehicle import Design
@@ -168,7 +225,12 @@ def bench_scaling() -> dict:
         t = best_time(lambda: evaluate(X, road=road, realizations=1, seed=1), repeat=2)
         record[f"{duration:g}s"] = {"ms_per_design_realization": 1e3 * t / 10, "samples": road.n_samples,
                                     "harmonics": road.n_harmonics}
-    return {"batch_ms_per_design_realization": batch, "record": record}
+    realizations = {}
+    for R in (1, 4, 16, 64):  # one design: the spectral engine's per-design cost is shared by R
+        t = best_time(lambda: evaluate(Design(), realizations=R, seed=1), repeat=3)
+        realizations[str(R)] = {"ms_per_design_realization": 1e3 * t / R,
+                                "engine": evaluate(Design(), realizations=R, seed=1).engine}
+    return {"batch_ms_per_design_realization": batch, "record": record, "realizations": realizations}
 
 
 def bench_memory() -> dict:

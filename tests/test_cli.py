@@ -177,3 +177,15 @@ def test_bench_runs_from_the_console_script():
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["road"]["road_speedup"] > 0 and data["road"]["harmonics"] == 2820
+
+
+def test_evaluate_engines_through_the_cli():
+    outs = {e: run("evaluate", "--realizations", "3", "--engine", e, "--json") for e in ("spectral", "recurrence")}
+    data = {e: json.loads(o.stdout) for e, o in outs.items()}
+    assert [data[e]["engine"] for e in data] == ["spectral", "recurrence"]
+    for name in ("F1", "F2", "F3"):  # the same records by two exact methods: rounding only
+        assert_allclose(data["spectral"]["objectives"][name]["mean"], data["recurrence"]["objectives"][name]["mean"],
+                        rtol=1e-10)
+    refused = run("evaluate", "--realizations", "3", "--engine", "spectral", "--initial", "rest")
+    assert refused.returncode == 2
+    assert "engine" in refused.stderr and "rest" in refused.stderr and len(refused.stderr.strip().splitlines()) <= 2

@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 
 from workbench import Design, InputError
 from workbench.comfort import WK_TABLE, third_octave_bands
-from workbench.objectives import comfort_objective, evaluate, response_metrics
+from workbench.objectives import RECURRENCE_MIN_DESIGNS, comfort_objective, evaluate, response_metrics
 from workbench.road import NyquistWarning, Road
 from workbench.spectral import spectral_metrics, spectral_plan, spectral_supported
 from workbench.timedomain import simulate
@@ -84,11 +84,14 @@ def test_evaluate_engines_agree_and_auto_chooses():
         warnings.simplefilter("ignore", NyquistWarning)
         spec = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="spectral")
         rec = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="recurrence")
-        auto_many = evaluate(DESIGNS[:1], realizations=4, seed=2)
         auto_one = evaluate(DESIGNS[:1], realizations=1, seed=2)
+        population = np.repeat(DESIGNS[:1], RECURRENCE_MIN_DESIGNS, axis=0)
+        auto_population = evaluate(population, realizations=1, seed=2)
+        auto_population_two = evaluate(population, realizations=2, seed=2)
         rest = evaluate(DESIGNS[:1], realizations=5, seed=2, initial="rest")
-    assert (spec.engine, rec.engine, auto_many.engine, auto_one.engine, rest.engine) == \
-        ("spectral", "recurrence", "spectral", "recurrence", "recurrence")
+    assert (spec.engine, rec.engine, rest.engine) == ("spectral", "recurrence", "recurrence")
+    assert (auto_one.engine, auto_population.engine, auto_population_two.engine) == \
+        ("spectral", "recurrence", "spectral")
     assert_allclose(spec.objectives(), rec.objectives(), rtol=RTOL)
     assert_allclose(spec.var("F2"), rec.var("F2"), rtol=1e-8)  # a variance of nearly equal numbers
     assert spec.to_dict()["engine"] == "spectral"

@@ -121,6 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="time: Newmark over road realizations (default); frequency: stationary PSD estimate")
     p.add_argument("--discretisation", choices=("newmark", "exact"), default="newmark",
                    help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
+    p.add_argument("--engine", choices=("auto", "spectral", "recurrence"), default="auto",
+                   help="time method: how the Newmark records are computed (same numbers to rounding); "
+                        "auto (default) picks the faster")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("compare", help="time-domain mean (95%% CI) beside the frequency-domain value, per quantity")
@@ -128,6 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_road_options(p)
     _add_statistics_options(p, realizations=50, seed=1)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed", help="F3 variant")
+    p.add_argument("--engine", choices=("auto", "spectral", "recurrence"), default="auto",
+                   help="time method: how the Newmark records are computed (same numbers to rounding); "
+                        "auto (default) picks the faster")
     p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -217,7 +223,7 @@ def cmd_evaluate(args) -> int:
         return _evaluate_frequency(args, design, vehicle, road)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples ...", file=sys.stderr)
     ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
-                  initial=args.initial, stroke=args.stroke)
+                  initial=args.initial, stroke=args.stroke, engine=args.engine)
     out = ev.to_dict()
     if args.json:
         emit_json(out)
@@ -269,7 +275,7 @@ def cmd_compare(args) -> int:
     design, vehicle, road, realizations, seed = _analysis_inputs(args, 2)
     print(f"workbench: simulating {realizations} realization(s) and the frequency-domain estimate ...", file=sys.stderr)
     comp = compare(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed,
-                   initial=args.initial, stroke=args.stroke)
+                   initial=args.initial, stroke=args.stroke, engine=args.engine)
     if args.plot:
         from workbench import plotting
         written = plotting.write_frequency_figures(design, args.plot, road=road, vehicle=vehicle)

@@ -90,13 +90,16 @@ class Comparison:
 
 def compare(design: Design | None = None, *, road: Road | None = None, vehicle: Vehicle | None = None,
             realizations: int = 50, seed: int = 1, initial: InitialState = "periodic",
-            stroke: str = "signed") -> Comparison:
-    """Time-domain statistics beside the frequency-domain values for one design."""
+            stroke: str = "signed", engine: str = "auto") -> Comparison:
+    """Time-domain statistics beside the frequency-domain values for one design.
+
+    ``engine`` chooses how the time-domain records are computed (:func:`workbench.objectives.evaluate`).
+    """
     design = design or Design()
     road = road or Road()
     vehicle = vehicle or Vehicle()
     time = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, initial=initial,
-                    stroke=stroke)
+                    stroke=stroke, engine=engine)
     freq = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="newmark", stroke=stroke)
     exact = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="exact", stroke=stroke)
     R = time.n_realizations

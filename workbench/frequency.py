@@ -341,15 +341,14 @@ def _responses(system: SystemMatrices, lines: RoadLines, outputs: str | tuple) -
     Bt = Vinv[:, :, 8:] @ Minv  # V⁻¹ [0; M⁻¹], (D, 16, 8)
     B = np.concatenate([system.B_disp, system.B_vel], axis=-1)  # P = B [r; ṙ], (D, 8, 8)
     BtB = Bt @ B  # (D, 16, 8)
-    # Modal forces of each track on every line (one contiguous product; each track's basis fills
-    # half the rows, which costs less than writing two strided halves).
-    q = (BtB @ lines.input_basis).reshape(D, 16, 2, F)
-    d_re = -lam.real[:, :, None]
-    d_im = lines.omega_sys[None, None, :] - lam.imag[:, :, None]
-    den = d_re**2 + d_im**2
-    g = np.empty(d_im.shape, dtype=complex)  # 1/(iω_s − λ) in real arithmetic
-    g.real = d_re / den
-    g.imag = -d_im / den
+    q = np.empty((D, 16, 2 * F), dtype=complex)  # modal forces of each track on every line
+    for c, (cols, basis_c) in enumerate(lines.track_bases):
+        np.matmul(BtB[:, :, cols], basis_c, out=q[:, :, c * F:(c + 1) * F])
+    q = q.reshape(D, 16, 2, F)
+    g = np.empty((D, 16, F), dtype=complex)  # 1/(iω_s − λ), one complex reciprocal per element
+    g.real[:] = -lam.real[:, :, None]
+    np.subtract(lines.omega_sys[None, None, :], lam.imag[:, :, None], out=g.imag)
+    np.reciprocal(g, out=g)
     q *= g[:, :, None, :]
     xi = q.reshape(D, 16, 2 * F)
     if isinstance(outputs, tuple):
@@ -358,9 +357,14 @@ def _responses(system: SystemMatrices, lines: RoadLines, outputs: str | tuple) -
         Rz, Rv, Ra, slices = _output_rows(system, outputs)
     L = Rz @ V[:, :8, :] + Rv @ V[:, 8:, :] + (Ra @ V[:, 8:, :]) * lam[:, None, :]
     Y = L @ xi
-    # Feedthrough R_a M⁻¹ P (the road force acts on the wheels only).
-    # (cast to complex first: a real @ complex product misses BLAS and is several times slower)
-    Y += ((Ra @ Minv)[:, :, 4:] @ B[:, 4:, :]).astype(complex) @ lines.input_basis
+    # Feedthrough R_a M⁻¹ P: the road force acts on the wheels only, and only rows with an
+    # acceleration term see it; each track drives four of the eight inputs. (Cast to complex:
+    # a real @ complex product misses BLAS and is several times slower.)
+    feed = ((Ra @ Minv)[:, :, 4:] @ B[:, 4:, :]).astype(complex)  # (D, r, 8)
+    fed = np.flatnonzero(np.any(feed != 0, axis=(0, 2)))
+    if fed.size:
+        for c, (cols, basis_c) in enumerate(lines.track_bases):
+            Y[:, fed, c * F:(c + 1) * F] += feed[:, fed][:, :, cols] @ basis_c
     for d in np.flatnonzero(~(cond < 1e10)):
         ws = lines.omega_sys[:, None, None]
         Kd = system.K[d][None] - ws**2 * system.M[d][None] + 1j * ws * system.C[d][None]
@@ -496,14 +500,15 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     lines = road_lines(road, vehicle, discretisation)
     if outputs not in ("all", "objectives"):
         raise InputError("outputs", outputs, "'all' or 'objectives'")
-    parts = [_evaluate_block(x[i:i + chunk], lines, vehicle, stroke, outputs) for i in range(0, x.shape[0], chunk)]
+    system = system_matrices(x, vehicle)  # one CasADi call for the batch (per chunk it costs 3x more)
+    parts = [_evaluate_block(system[i:i + chunk], lines, stroke, outputs) for i in range(0, x.shape[0], chunk)]
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
                                stroke=stroke, bounds=bounds or PAPER_BOUNDS, **fields)
 
 
-def _evaluate_block(x: np.ndarray, lines: RoadLines, vehicle: Vehicle, stroke: StrokeMode, outputs: str) -> dict:
-    system = system_matrices(x, vehicle)
+def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke: StrokeMode, outputs: str) -> dict:
+    x = system.designs
     Y, rows = _responses(system, lines, outputs)  # (D, r, 2·F)
     F, df = lines.f.size, lines.df
     G = np.concatenate([lines.G_right, lines.G_left])  # track PSD of each (track-major) column

@@ -31,7 +31,10 @@ from workbench.vehicle import (
 StrokeMode = Literal["signed", "absolute"]
 Engine = Literal["auto", "spectral", "recurrence"]
 OBJECTIVES: tuple[str, ...] = ("F1", "F2", "F3")
-SPECTRAL_MIN_REALIZATIONS = 4  # 'auto' below this: the recurrence (measured crossover, README "Performance")
+# 'auto' steps the recurrence only for single realizations of more than this many designs, where
+# its batching beats the spectral engine's per-design cost (measured crossover, README "Performance").
+RECURRENCE_MIN_DESIGNS = 5
+SPECTRAL_REALIZATION_BLOCK = 256  # realizations per spectral call: about 17 MB of factors each
 
 
 def rms(x: np.ndarray) -> np.ndarray:
@@ -216,8 +219,10 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         How the Newmark records are computed; both give the same numbers to rounding.
         'recurrence' steps the method; 'spectral' computes the periodic records from the
         recurrence's transfer function (:mod:`workbench.spectral`; periodic initial state on a
-        commensurate grid only). 'auto' takes the spectral engine where it applies and R >=
-        ``SPECTRAL_MIN_REALIZATIONS`` (its cost is mostly per design, shared by realizations).
+        commensurate grid only). 'auto' takes the spectral engine where it applies, except
+        for one realization of ``RECURRENCE_MIN_DESIGNS`` or more designs (the spectral cost is
+        mostly per design and shared by realizations; the recurrence's is per step, shared by
+        the batch).
 
     Returns
     -------
@@ -238,12 +243,17 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     reason = spectral_supported(road, initial)
     if engine == "spectral" and reason is not None:
         raise InputError("engine", engine, f"'recurrence' or 'auto' here: {reason}")
-    if engine == "spectral" or (engine == "auto" and reason is None and R >= SPECTRAL_MIN_REALIZATIONS):
+    spectral_pays = R >= 2 or x.shape[0] < RECURRENCE_MIN_DESIGNS
+    if engine == "spectral" or (engine == "auto" and reason is None and spectral_pays):
         blocks = []
         for d0 in range(0, x.shape[0], chunk):
-            blocks.append(spectral_metrics(x[d0:d0 + chunk], road, vehicle, seed, tuple(range(R)), stroke))
-            if progress is not None:
-                progress(R * blocks[-1].F1.shape[0])
+            parts = []
+            for r0 in range(0, R, SPECTRAL_REALIZATION_BLOCK):  # bounds the realization factors' memory
+                indices = tuple(range(r0, min(R, r0 + SPECTRAL_REALIZATION_BLOCK)))
+                parts.append(spectral_metrics(x[d0:d0 + chunk], road, vehicle, seed, indices, stroke))
+                if progress is not None:
+                    progress(len(indices) * parts[-1].F1.shape[0])
+            blocks.append(Metrics.concatenate(parts, axis=1))
         return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
                           stroke, bounds or PAPER_BOUNDS, "spectral")
     blocks = []

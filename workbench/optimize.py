@@ -70,9 +70,12 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
                     "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
             var = None
         else:
+            # The engine must not depend on how a batch is split over workers (serial and Dask
+            # give the same numbers), and 'auto' decides by batch size at one realization.
+            engine = "recurrence" if fidelity["realizations"] == 1 else "auto"
             ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=fidelity["seed"],
                           realizations=fidelity["realizations"], initial=fidelity["initial"], stroke=study.stroke,
-                          bounds=study.bounds)
+                          bounds=study.bounds, engine=engine)
             F = ev.objectives()
             v = [ev.var(n) for n in ("F1", "F2", "F3")]
             var = None if v[0] is None else np.stack(v, axis=-1)

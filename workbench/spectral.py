@@ -227,13 +227,14 @@ def spectral_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
     rho = np.concatenate([rho.real, rho.imag])  # (2(F + P), R)
     A2 = (np.abs(a[0]) ** 2).reshape(2 * F)  # |a|², the same for every realization, track-major
     a_flat = np.concatenate([a.real.reshape(R, 2 * F), -a.imag.reshape(R, 2 * F)], axis=1).T  # Re(Y a) = Yr ar − Yi ai
-    parts = [_design_block(x[d:d + 4], vehicle, lines, plan, a, rho, A2, a_flat, stroke, chunk)
+    system = system_matrices(x, vehicle)  # one CasADi call for the batch
+    parts = [_design_block(system[d:d + 4], plan, lines, a, rho, A2, a_flat, stroke, chunk)
              for d in range(0, x.shape[0], 4)]
     return Metrics.concatenate(parts, axis=0)
 
 
-def _design_block(x, vehicle, lines, plan, a, rho, A2, a_flat, stroke, chunk) -> Metrics:
-    system = system_matrices(x, vehicle)
+def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke, chunk) -> Metrics:
+    x = system.designs
     D, R, F, N, q = x.shape[0], a.shape[0], a.shape[-1], plan.N, plan.periods
     Y, _ = _responses(system, lines, _record_rows(system))  # (D, 33, 2F), track-major columns
     Yc = Y.reshape(D, -1, 2, F)

@@ -401,6 +401,12 @@ class SystemMatrices:
     def n_designs(self) -> int:
         return self.designs.shape[0]
 
+    def __getitem__(self, index: slice) -> "SystemMatrices":
+        """The matrices of a slice of the designs (views, no copies)."""
+        if not isinstance(index, slice):
+            raise TypeError("SystemMatrices takes a slice of designs")
+        return SystemMatrices(*(getattr(self, f.name)[index] for f in dataclasses.fields(self)))
+
 
 @functools.lru_cache(maxsize=32)
 def _mapped(name: str, n: int) -> ca.Function:
