@@ -104,7 +104,7 @@ def bench_time_domain() -> dict:
         n = X.shape[0] * R
         auto = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1), repeat=5) / n
         rec = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1, engine="recurrence"), repeat=3) / n
-        engine = evaluate(X[:1], road=road, realizations=R, seed=1).engine
+        engine = evaluate(X, road=road, realizations=R, seed=1).engine
         out[name] = {"designs": X.shape[0], "realizations": R, "engine": engine,
                      "ms_per_design_realization": 1e3 * auto, "recurrence_ms_per_design_realization": 1e3 * rec,
                      "speedup_vs_lsim": lsim / auto, "recurrence_speedup_vs_lsim": lsim / rec}

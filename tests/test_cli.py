@@ -189,3 +189,13 @@ def test_evaluate_engines_through_the_cli():
     refused = run("evaluate", "--realizations", "3", "--engine", "spectral", "--initial", "rest")
     assert refused.returncode == 2
     assert "engine" in refused.stderr and "rest" in refused.stderr and len(refused.stderr.strip().splitlines()) <= 2
+
+
+def test_evaluate_realization_batches_on_dask_local():
+    pytest.importorskip("distributed", reason="install the dask extra: pip install '.[dask]'")
+    # 130 realizations are two spectral blocks: one per worker, the same numbers as serial.
+    serial = run("evaluate", "--realizations", "130", "--json")
+    dask = run("evaluate", "--realizations", "130", "--dask", "local", "--json")
+    assert dask.returncode == 0, dask.stderr
+    assert "Dask" in dask.stderr
+    assert json.loads(dask.stdout)["objectives"] == json.loads(serial.stdout)["objectives"]

@@ -99,3 +99,16 @@ def test_a_worker_dies_mid_study(pool, study, serial, tmp_path):
     assert np.array_equal(result["r"].front_X, serial.front_X)
     with sqlite3.connect(out / "archive.sqlite") as db:
         assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+def test_realization_batches_on_dask_equal_serial(pool):
+    # 300 realizations are three spectral blocks of 128; six designs at chunk 2 and one
+    # realization are three recurrence blocks. The blocks do not depend on the pool: bit for bit.
+    from workbench.objectives import evaluate
+    X = Design().to_array() * np.random.default_rng(4).uniform(0.7, 1.3, (6, 6))
+    for kwargs in ({"designs": X[:1], "realizations": 300}, {"designs": X, "realizations": 1, "chunk": 2}):
+        serial_ev = evaluate(**kwargs, seed=9)
+        dask_ev = evaluate(**kwargs, seed=9, pool=pool)
+        assert dask_ev.engine == serial_ev.engine
+        for name in serial_ev.metrics.__dataclass_fields__:
+            assert np.array_equal(getattr(dask_ev.metrics, name), getattr(serial_ev.metrics, name)), name

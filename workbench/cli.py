@@ -124,6 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=("auto", "spectral", "recurrence"), default="auto",
                    help="time method: how the Newmark records are computed (same numbers to rounding); "
                         "auto (default) picks the faster")
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help="time method: run the realization batches on a dask.distributed cluster, 'local' or a "
+                        "scheduler address (same numbers as serial)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("compare", help="time-domain mean (95%% CI) beside the frequency-domain value, per quantity")
@@ -222,8 +225,16 @@ def cmd_evaluate(args) -> int:
     if args.method == "frequency":
         return _evaluate_frequency(args, design, vehicle, road)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples ...", file=sys.stderr)
-    ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
-                  initial=args.initial, stroke=args.stroke, engine=args.engine)
+    from workbench.parallel import executor
+    pool = executor(args.dask)
+    if args.dask:
+        print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
+    try:
+        ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
+                      initial=args.initial, stroke=args.stroke, engine=args.engine,
+                      pool=pool if args.dask else None)
+    finally:
+        pool.close()
     out = ev.to_dict()
     if args.json:
         emit_json(out)

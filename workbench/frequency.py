@@ -52,6 +52,7 @@ import casadi as ca
 import numpy as np
 
 from workbench.comfort import WK_TABLE, third_octave_bands
+from workbench.determinism import serial_blas
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import OBJECTIVES, StrokeMode
 from workbench.road import Road
@@ -501,7 +502,8 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     if outputs not in ("all", "objectives"):
         raise InputError("outputs", outputs, "'all' or 'objectives'")
     system = system_matrices(x, vehicle)  # one CasADi call for the batch (per chunk it costs 3x more)
-    parts = [_evaluate_block(system[i:i + chunk], lines, stroke, outputs) for i in range(0, x.shape[0], chunk)]
+    with serial_blas():  # the same bits here and on a Dask worker
+        parts = [_evaluate_block(system[i:i + chunk], lines, stroke, outputs) for i in range(0, x.shape[0], chunk)]
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
                                stroke=stroke, bounds=bounds or PAPER_BOUNDS, **fields)

@@ -21,6 +21,7 @@ from typing import Callable, Literal, Sequence
 import numpy as np
 
 from workbench.comfort import weighted_rms_bands
+from workbench.determinism import serial_blas
 from workbench.errors import InputError, require_int
 from workbench.road import Road
 from workbench.timedomain import InitialState, TimeResponse, simulate
@@ -34,7 +35,9 @@ OBJECTIVES: tuple[str, ...] = ("F1", "F2", "F3")
 # 'auto' steps the recurrence only for single realizations of more than this many designs, where
 # its batching beats the spectral engine's per-design cost (measured crossover, README "Performance").
 RECURRENCE_MIN_DESIGNS = 5
-SPECTRAL_REALIZATION_BLOCK = 256  # realizations per spectral call: about 17 MB of factors each
+# Realizations per spectral block: the per-design transfer functions are shared within a block
+# (about 7 % of its cost at this size), and blocks are the unit of work on a cluster.
+SPECTRAL_REALIZATION_BLOCK = 128
 
 
 def rms(x: np.ndarray) -> np.ndarray:
@@ -192,7 +195,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
              vehicle: Vehicle | None = None, seed: int = 0, realizations: int = 50,
              initial: InitialState = "periodic", stroke: StrokeMode = "signed",
              bounds: DesignBounds | None = None, chunk: int = 64,
-             progress: "Callable[[int], None] | None" = None, engine: Engine = "auto") -> Evaluation:
+             progress: "Callable[[int], None] | None" = None, engine: Engine = "auto",
+             pool=None) -> Evaluation:
     """Time-domain objectives and RMS statistics of designs over seeded realizations.
 
     Parameters
@@ -210,10 +214,10 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     bounds : DesignBounds, optional
         For the out-of-bounds flag only; default the paper's.
     chunk : int
-        Design-realization pairs simulated at once (bounds memory: about 3 MB each on the
-        paper's grid).
+        Designs per block (the recurrence simulates about ``chunk`` design-realizations at once,
+        about 3 MB each on the paper's grid).
     progress : callable, optional
-        Called with the number of design-realizations finished after each chunk (for a
+        Called with the number of design-realizations finished after each block (for a
         progress bar).
     engine : {'auto', 'spectral', 'recurrence'}
         How the Newmark records are computed; both give the same numbers to rounding.
@@ -223,6 +227,10 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         for one realization of ``RECURRENCE_MIN_DESIGNS`` or more designs (the spectral cost is
         mostly per design and shared by realizations; the recurrence's is per step, shared by
         the batch).
+    pool : executor, optional
+        Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel`
+        executor, e.g. a Dask cluster. The blocks do not depend on the pool, so the numbers
+        are the same as serial, bit for bit.
 
     Returns
     -------
@@ -236,44 +244,83 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     chunk = require_int("chunk", chunk, 1)
     if stroke not in ("signed", "absolute"):
         raise InputError("stroke", stroke, "'signed' or 'absolute'")
+    if initial not in ("periodic", "rest"):
+        raise InputError("initial", initial, "'periodic' or 'rest'")
+    engine = resolve_engine(engine, road, initial, x.shape[0], R)
+    design_blocks = [x[d0:d0 + chunk] for d0 in range(0, x.shape[0], chunk)]
+    plan = [_realization_batches(engine, R, xb.shape[0], chunk) for xb in design_blocks]
+    tasks = [_Block(xb, indices, road, vehicle, seed, initial, stroke, engine)
+             for xb, batches in zip(design_blocks, plan) for indices in batches]
+    if pool is None:
+        results = []
+        for task in tasks:
+            results.append(task())
+            if progress is not None:
+                progress(len(task.indices) * task.x.shape[0])
+    else:
+        results = pool.map(_run_block, tasks)
+        if progress is not None:
+            progress(x.shape[0] * R)
+    blocks, k = [], 0
+    for batches in plan:  # the realization batches of each design block, in order
+        blocks.append(Metrics.concatenate(results[k:k + len(batches)], axis=1))
+        k += len(batches)
+    return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
+                      stroke, bounds or PAPER_BOUNDS, engine)
+
+
+def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int) -> str:
+    """The engine :func:`evaluate` uses: 'spectral' or 'recurrence' (see its ``engine``)."""
     if engine not in ("auto", "spectral", "recurrence"):
         raise InputError("engine", engine, "'auto', 'spectral' or 'recurrence'")
     # Imported here: workbench.spectral builds on workbench.frequency, which imports this module.
-    from workbench.spectral import spectral_metrics, spectral_supported
+    from workbench.spectral import spectral_supported
     reason = spectral_supported(road, initial)
     if engine == "spectral" and reason is not None:
         raise InputError("engine", engine, f"'recurrence' or 'auto' here: {reason}")
-    spectral_pays = R >= 2 or x.shape[0] < RECURRENCE_MIN_DESIGNS
-    if engine == "spectral" or (engine == "auto" and reason is None and spectral_pays):
-        blocks = []
-        for d0 in range(0, x.shape[0], chunk):
-            parts = []
-            for r0 in range(0, R, SPECTRAL_REALIZATION_BLOCK):  # bounds the realization factors' memory
-                indices = tuple(range(r0, min(R, r0 + SPECTRAL_REALIZATION_BLOCK)))
-                parts.append(spectral_metrics(x[d0:d0 + chunk], road, vehicle, seed, indices, stroke))
-                if progress is not None:
-                    progress(len(indices) * parts[-1].F1.shape[0])
-            blocks.append(Metrics.concatenate(parts, axis=1))
-        return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
-                          stroke, bounds or PAPER_BOUNDS, "spectral")
-    blocks = []
-    for d0 in range(0, x.shape[0], chunk):  # design blocks, then realization chunks within each
-        xb = x[d0:d0 + chunk]
-        per_chunk = max(1, chunk // xb.shape[0])
-        parts = []
-        for start in range(0, R, per_chunk):
-            indices = list(range(start, min(R, start + per_chunk)))
-            response = simulate(xb, road=road, vehicle=vehicle, seed=seed, realizations=indices, initial=initial)
-            parts.append(response_metrics(response, road.dt, stroke=stroke))
-            if progress is not None:
-                progress(len(indices) * xb.shape[0])
-        blocks.append(Metrics.concatenate(parts, axis=1))
-    metrics = Metrics.concatenate(blocks, axis=0)
-    return Evaluation(x, metrics, road, vehicle, seed, tuple(range(R)), initial, stroke,
-                      bounds or PAPER_BOUNDS, "recurrence")
+    if engine == "auto":
+        pays = realizations >= 2 or n_designs < RECURRENCE_MIN_DESIGNS
+        return "spectral" if reason is None and pays else "recurrence"
+    return engine
+
+
+def _realization_batches(engine: str, R: int, n_designs: int, chunk: int) -> list[tuple[int, ...]]:
+    """Realization indices of each block of one design block (depends on the inputs only)."""
+    size = SPECTRAL_REALIZATION_BLOCK if engine == "spectral" else max(1, chunk // n_designs)
+    return [tuple(range(r0, min(R, r0 + size))) for r0 in range(0, R, size)]
+
+
+@dataclass(frozen=True, eq=False)
+class _Block:
+    """One unit of work of :func:`evaluate`: designs × realization indices (picklable, for Dask)."""
+
+    x: np.ndarray
+    indices: tuple[int, ...]
+    road: Road
+    vehicle: Vehicle
+    seed: int
+    initial: str
+    stroke: str
+    engine: str
+
+    def __call__(self) -> Metrics:
+        with serial_blas():  # the same bits here and on a Dask worker
+            return self._compute()
+
+    def _compute(self) -> Metrics:
+        if self.engine == "spectral":
+            from workbench.spectral import spectral_metrics
+            return spectral_metrics(self.x, self.road, self.vehicle, self.seed, self.indices, self.stroke)
+        response = simulate(self.x, road=self.road, vehicle=self.vehicle, seed=self.seed,
+                            realizations=list(self.indices), initial=self.initial)
+        return response_metrics(response, self.road.dt, stroke=self.stroke)
+
+
+def _run_block(block: _Block) -> Metrics:
+    return block()
 
 
 __all__ = [
-    "DESIGN_NAMES", "Evaluation", "Metrics", "OBJECTIVES", "comfort_objective", "evaluate",
+    "DESIGN_NAMES", "Evaluation", "Metrics", "OBJECTIVES", "comfort_objective", "evaluate", "resolve_engine",
     "response_metrics", "rms", "road_holding_objective", "stroke_objective",
 ]
