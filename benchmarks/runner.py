@@ -27,7 +27,9 @@ what_if
 frequency
     ms per design of the frequency-domain objectives (batch of 64, ``outputs='objectives'``) and
     of the full RMS table; ``frequency_speedup_vs_time`` is one workbench time-domain realization of
-    the same design over it, ``frequency_speedup`` one lsim realization over it.
+    the same design (the engine ``evaluate`` picks; ``..._vs_recurrence``: stepped) over it,
+    ``frequency_speedup`` one lsim realization over it, and ``frequency_speedup_bound`` lsim over
+    the three products the exact line sum cannot skip.
 
 Timings take the best of several repeats (the least disturbed by other load on a shared machine).
 """
@@ -141,12 +143,16 @@ def bench_frequency() -> dict:
     objectives = best_time(lambda: frequency_evaluate(designs, road=road, outputs="objectives"), repeat=5) / 64
     full = best_time(lambda: frequency_evaluate(designs, road=road, outputs="all"), repeat=3) / 64
     one_time = best_time(lambda: evaluate(Design(), road=road, realizations=1, seed=1), repeat=5)
+    one_recurrence = best_time(lambda: evaluate(Design(), road=road, realizations=1, seed=1, engine="recurrence"),
+                               repeat=5)
     lsim = best_time(_lsim_one(Design(), road), repeat=3)
     floor = _frequency_floor(road)
     return {"ms_per_design_objectives": 1e3 * objectives, "ms_per_design_all_rms": 1e3 * full,
             "floor_ms_per_design": 1e3 * floor, "frequency_speedup_bound": lsim / floor,
             "time_domain_ms_one_realization": 1e3 * one_time, "lsim_ms_one_realization": 1e3 * lsim,
             "frequency_speedup_vs_time": one_time / objectives,
+            "recurrence_ms_one_realization": 1e3 * one_recurrence,
+            "frequency_speedup_vs_recurrence": one_recurrence / objectives,
             "frequency_speedup_vs_time_all_rms": one_time / full,
             "frequency_speedup": lsim / objectives, "batch": 64, "lines": road.n_harmonics}
 
@@ -205,9 +211,9 @@ def bench_study() -> dict:
 
 
 def bench_scaling() -> dict:
-    """Time-domain cost per design-realization as the batch grows (designs at one realization, the
-    recurrence), as the record grows, and as the realizations of one design grow (the engine
-    ``evaluate`` picks)."""
+    """Time-domain cost per design-realization: of the recurrence as the batch grows (designs at one
+    realization) and as the record grows, and of the engine ``evaluate`` picks as the
+    realizations of one design grow."""
     from workbench.objectives import evaluate
     from workbench.road import Road
     from workbench.vehicle import Design
@@ -215,14 +221,14 @@ def bench_scaling() -> dict:
     batch = {}
     for n in (1, 10, 100, 1000):
         X = Design().to_array() * rng.uniform(0.7, 1.3, (n, 6))
-        t = best_time(lambda: evaluate(X, realizations=1, seed=1), repeat=3 if n < 1000 else 1)
+        t = best_time(lambda: evaluate(X, realizations=1, seed=1, engine="recurrence"), repeat=3 if n < 1000 else 1)
         batch[str(n)] = 1e3 * t / n
     record = {}
     for duration in (10.0, 50.0, 200.0):
         df = 1.0 / duration  # one road period = the record
         road = Road(duration=duration, df=df, f_min=df * max(1, round(0.22 / df)))
         X = Design().to_array() * rng.uniform(0.7, 1.3, (10, 6))
-        t = best_time(lambda: evaluate(X, road=road, realizations=1, seed=1), repeat=2)
+        t = best_time(lambda: evaluate(X, road=road, realizations=1, seed=1, engine="recurrence"), repeat=2)
         record[f"{duration:g}s"] = {"ms_per_design_realization": 1e3 * t / 10, "samples": road.n_samples,
                                     "harmonics": road.n_harmonics}
     realizations = {}
