@@ -46,9 +46,10 @@ from workbench.objectives import Metrics, StrokeMode
 from workbench.road import Road, draw_phases
 from workbench.vehicle import SystemMatrices, Vehicle, system_matrices
 
-# Row layout of the record outputs (see _record_rows).
-_RMS_ROWS = slice(0, 29)  # z (8), ż (8), z̈ (8), f_d (4), mean F_d/G (1): mean squares
-_PEAK_ROWS = slice(24, 33)  # f_d (4), mean F_d/G (1), F_di/G_i (4): records for maxima (mean unused)
+# Row layout of the record outputs (see _record_rows): z (8), ż (8), z̈ (8), f_d (4), mean F_d/G (1),
+# F_di/G_i (4). The first 29 rows need mean squares; f_d and F_di/G_i need their records' maxima.
+MS_ROWS = 29
+PEAK_ROWS = (24, 25, 26, 27, 29, 30, 31, 32)
 SEAT_ROW = 16  # z̈1
 
 
@@ -88,7 +89,6 @@ class SpectralPlan:
     pairs_mult : ndarray, shape (P,); multiplicity (symmetric partners counted once)
     band_weight2 : ndarray, shape (F,); W_k² of the band of each line's bin (0 outside 0.1-80 Hz)
     scale : ndarray, shape (F,); irfft weight of each line's bin (N at 0 and N/2, else N/2)
-    bin_weight2 : ndarray, shape (N//2 + 1,); W_k² of the band of each DFT bin
     """
 
     N: int
@@ -104,7 +104,6 @@ class SpectralPlan:
     pairs_mult: np.ndarray
     band_weight2: np.ndarray
     scale: np.ndarray
-    bin_weight2: np.ndarray
 
 
 @functools.lru_cache(maxsize=16)
@@ -153,8 +152,7 @@ def spectral_plan(road: Road) -> SpectralPlan:
     return SpectralPlan(N, (road.n_samples - 1) // N, bins, folded, groups,
                         np.array(pi, dtype=np.int64), np.array(pj, dtype=np.int64),
                         np.array(pci, dtype=np.int64), np.array(pcj, dtype=np.int64),
-                        np.array(pconj, dtype=bool), np.array(pmult), band_weights(band_f) ** 2, scale,
-                        band_weights(np.arange(N // 2 + 1) / (N * road.dt)) ** 2)
+                        np.array(pconj, dtype=bool), np.array(pmult), band_weights(band_f) ** 2, scale)
 
 
 def _index_group(lines: np.ndarray, bins: np.ndarray, conj: bool) -> tuple:
@@ -238,32 +236,33 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke, chunk) -> Met
     D, R, F, N, q = x.shape[0], a.shape[0], a.shape[-1], plan.N, plan.periods
     Y, _ = _responses(system, lines, _record_rows(system))  # (D, 33, 2F), track-major columns
     Yc = Y.reshape(D, -1, 2, F)
-    # Quadratic forms Q (module docstring): the 29 mean-square rows with w = 1, F1 from the seat
-    # row with w = W_k². P holds, per row, the coefficients of the random terms: the cross-track
-    # term Y_0 Ȳ_1 of every line, then the pair terms; [Re P, −Im P] @ [Re ρ; Im ρ] = Re(P ρ).
-    nP = plan.pairs_i.size
-    Pr = np.empty((D, 30, 2 * (F + nP)))
-    cross = Yc[:, :29, 0] * Yc[:, :29, 1].conj()  # (D, 29, F)
-    pairs = Yc[:, :29, plan.pairs_ci, plan.pairs_i] * np.where(plan.pairs_conj, Yc[:, :29, plan.pairs_cj, plan.pairs_j].conj(),
-                                                               Yc[:, :29, plan.pairs_cj, plan.pairs_j])
-    for k, (part, sign) in enumerate(((cross.real, 1), (pairs.real, 1), (cross.imag, -1), (pairs.imag, -1))):
-        lo = (0, F, F + nP, 2 * F + nP)[k]
-        Pr[:, :29, lo:lo + part.shape[-1]] = part if sign > 0 else -part
-    # F1 row: the seat row's terms weighted by W_k² of each line's band.
+    Ym = Yc[:, :MS_ROWS]
+    # Quadratic forms Q (module docstring): one per mean-square row (w = 1) and F1 from the seat
+    # row (w = W_k², last). Pr holds each row's coefficients of the random terms, the cross-track
+    # term Y_0 Ȳ_1 of every line, then the pair terms, as [Re P, −Im P] so that Pr @ rho = Re(P ρ).
+    nP, nQ = plan.pairs_i.size, MS_ROWS + 1
+    Pr = np.empty((D, nQ, 2 * (F + nP)))
+    cross = Ym[:, :, 0] * Ym[:, :, 1].conj()  # (D, 29, F)
+    Yj = Ym[:, :, plan.pairs_cj, plan.pairs_j]
+    pairs = Ym[:, :, plan.pairs_ci, plan.pairs_i] * np.where(plan.pairs_conj, Yj.conj(), Yj)  # (D, 29, P)
+    Pr[:, :MS_ROWS, :F] = cross.real
+    Pr[:, :MS_ROWS, F:F + nP] = pairs.real
+    Pr[:, :MS_ROWS, F + nP:2 * F + nP] = -cross.imag
+    Pr[:, :MS_ROWS, 2 * F + nP:] = -pairs.imag
     w_pair = plan.band_weight2[plan.pairs_i]
-    Pr[:, 29] = Pr[:, SEAT_ROW] * np.concatenate([plan.band_weight2, w_pair, plan.band_weight2, w_pair])
-    Y2 = Yc.real[:, :29] ** 2 + Yc.imag[:, :29] ** 2  # (D, 29, 2, F)
-    det = np.empty((D, 30))
-    det[:, :29] = Y2.reshape(D, 29, 2 * F) @ A2
-    det[:, 29] = (Y2[:, SEAT_ROW] * plan.band_weight2).reshape(D, 2 * F) @ A2
+    Pr[:, -1] = Pr[:, SEAT_ROW] * np.concatenate([plan.band_weight2, w_pair, plan.band_weight2, w_pair])
+    Y2 = Ym.real**2 + Ym.imag**2  # (D, 29, 2, F)
+    det = np.empty((D, nQ))  # the deterministic part Σ |Y_c|² A_c² w
+    det[:, :MS_ROWS] = Y2.reshape(D, MS_ROWS, 2 * F) @ A2
+    det[:, -1] = (Y2[:, SEAT_ROW] * plan.band_weight2).reshape(D, 2 * F) @ A2
     Q = 0.5 * (det[..., None] + Pr @ rho)  # (D, 30, R)
-    Yr = Y[:, :29]
+    Yr = Y[:, :MS_ROWS]
     y0 = Yr.real @ a_flat[:2 * F] + Yr.imag @ a_flat[2 * F:]  # first (and closing) sample Re Σ T, (D, 29, R)
-    ms = np.maximum((q * N * Q[:, :29] + y0**2) / (q * N + 1), 0.0)  # clip rounding below 0 (zero rows)
+    ms = np.maximum((q * N * Q[:, :MS_ROWS] + y0**2) / (q * N + 1), 0.0)  # clip rounding below 0 (zero rows)
     rms = np.sqrt(ms).transpose(0, 2, 1)  # (D, R, 29)
-    F1 = np.sqrt(np.maximum(Q[:, 29], 0.0))
+    F1 = np.sqrt(np.maximum(Q[:, -1], 0.0))
     # Records of the strokes and wheel load factors, for their maxima: lines into bins, one irfft.
-    Yp = Yc[:, [24, 25, 26, 27, 29, 30, 31, 32]] * plan.scale  # (D, 8, 2, F), weighted for irfft
+    Yp = Yc[:, list(PEAK_ROWS)] * plan.scale  # (D, 8, 2, F), weighted for irfft
     maxima = np.empty((D, R, 8))
     per = max(1, chunk // D)
     for r0 in range(0, R, per):
