@@ -224,7 +224,8 @@ def spectral_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
                           ai * np.where(plan.pairs_conj, aj.conj(), aj) * plan.pairs_mult], axis=-1).T  # (F + P, R)
     rho = np.concatenate([rho.real, rho.imag])  # (2(F + P), R)
     A2 = (np.abs(a[0]) ** 2).reshape(2 * F)  # |a|², the same for every realization, track-major
-    a_flat = np.concatenate([a.real.reshape(R, 2 * F), -a.imag.reshape(R, 2 * F)], axis=1).T  # Re(Y a) = Yr ar − Yi ai
+    # Re(Y a) = Σ Re Y Re a − Im Y Im a, on Y's interleaved (re, im) view: rows (Re a, −Im a) interleaved.
+    a_flat = np.stack([a.real, -a.imag], axis=-1).reshape(R, 4 * F).T  # (4F, R)
     system = system_matrices(x, vehicle)  # one CasADi call for the batch
     parts = [_design_block(system[d:d + 4], plan, lines, a, rho, A2, a_flat, stroke, chunk)
              for d in range(0, x.shape[0], 4)]
@@ -243,21 +244,25 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke, chunk) -> Met
     nP, nQ = plan.pairs_i.size, MS_ROWS + 1
     Pr = np.empty((D, nQ, 2 * (F + nP)))
     cross = Ym[:, :, 0] * Ym[:, :, 1].conj()  # (D, 29, F)
-    Yj = Ym[:, :, plan.pairs_cj, plan.pairs_j]
-    pairs = Ym[:, :, plan.pairs_ci, plan.pairs_i] * np.where(plan.pairs_conj, Yj.conj(), Yj)  # (D, 29, P)
+    Yflat = Y[:, :MS_ROWS]  # (D, 29, 2F): column c·F + k
+    Yi = np.take(Yflat, plan.pairs_ci * F + plan.pairs_i, axis=-1)
+    Yj = np.take(Yflat, plan.pairs_cj * F + plan.pairs_j, axis=-1)
+    np.conjugate(Yj, out=Yj, where=plan.pairs_conj)
+    Yi *= Yj  # (D, 29, P): the pair terms
     Pr[:, :MS_ROWS, :F] = cross.real
-    Pr[:, :MS_ROWS, F:F + nP] = pairs.real
-    Pr[:, :MS_ROWS, F + nP:2 * F + nP] = -cross.imag
-    Pr[:, :MS_ROWS, 2 * F + nP:] = -pairs.imag
+    Pr[:, :MS_ROWS, F:F + nP] = Yi.real
+    np.negative(cross.imag, out=Pr[:, :MS_ROWS, F + nP:2 * F + nP])
+    np.negative(Yi.imag, out=Pr[:, :MS_ROWS, 2 * F + nP:])
     w_pair = plan.band_weight2[plan.pairs_i]
     Pr[:, -1] = Pr[:, SEAT_ROW] * np.concatenate([plan.band_weight2, w_pair, plan.band_weight2, w_pair])
-    Y2 = Ym.real**2 + Ym.imag**2  # (D, 29, 2, F)
-    det = np.empty((D, nQ))  # the deterministic part Σ |Y_c|² A_c² w
-    det[:, :MS_ROWS] = Y2.reshape(D, MS_ROWS, 2 * F) @ A2
-    det[:, -1] = (Y2[:, SEAT_ROW] * plan.band_weight2).reshape(D, 2 * F) @ A2
+    # The deterministic part Σ |Y_c|² A_c² w, on the interleaved (re, im) view of Y: one pass.
+    Yf = Yflat.view(np.float64)  # (D, 29, 4F)
+    Yf2 = np.square(Yf)
+    det = np.empty((D, nQ))
+    det[:, :MS_ROWS] = Yf2 @ np.repeat(A2, 2)
+    det[:, -1] = Yf2[:, SEAT_ROW] @ np.repeat(A2 * np.tile(plan.band_weight2, 2), 2)
     Q = 0.5 * (det[..., None] + Pr @ rho)  # (D, 30, R)
-    Yr = Y[:, :MS_ROWS]
-    y0 = Yr.real @ a_flat[:2 * F] + Yr.imag @ a_flat[2 * F:]  # first (and closing) sample Re Σ T, (D, 29, R)
+    y0 = Yf @ a_flat  # first (and closing) sample Re Σ T, (D, 29, R)
     ms = np.maximum((q * N * Q[:, :MS_ROWS] + y0**2) / (q * N + 1), 0.0)  # clip rounding below 0 (zero rows)
     rms = np.sqrt(ms).transpose(0, 2, 1)  # (D, R, 29)
     F1 = np.sqrt(np.maximum(Q[:, -1], 0.0))
