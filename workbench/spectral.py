@@ -245,8 +245,8 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke, chunk) -> Met
     Pr = np.empty((D, nQ, 2 * (F + nP)))
     cross = Ym[:, :, 0] * Ym[:, :, 1].conj()  # (D, 29, F)
     Yflat = Y[:, :MS_ROWS]  # (D, 29, 2F): column c·F + k
-    Yi = np.take(Yflat, plan.pairs_ci * F + plan.pairs_i, axis=-1)
-    Yj = np.take(Yflat, plan.pairs_cj * F + plan.pairs_j, axis=-1)
+    Yi = Yflat[..., plan.pairs_ci * F + plan.pairs_i]  # (fancy indexing beats np.take here)
+    Yj = Yflat[..., plan.pairs_cj * F + plan.pairs_j]
     np.conjugate(Yj, out=Yj, where=plan.pairs_conj)
     Yi *= Yj  # (D, 29, P): the pair terms
     Pr[:, :MS_ROWS, :F] = cross.real
