@@ -223,7 +223,7 @@ def spectral_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
     rho = np.concatenate([2.0 * a[:, 0] * a[:, 1].conj(),
                           ai * np.where(plan.pairs_conj, aj.conj(), aj) * plan.pairs_mult], axis=-1).T  # (F + P, R)
     rho = np.concatenate([rho.real, rho.imag])  # (2(F + P), R)
-    A2 = (np.abs(a[0]) ** 2).reshape(2 * F)  # |a|², the same for every realization, track-major
+    A2 = (np.stack(road.amplitudes()) ** 2).reshape(2 * F)  # |a|² = A², the same for every realization
     # Re(Y a) = Σ Re Y Re a − Im Y Im a, on Y's interleaved (re, im) view: rows (Re a, −Im a) interleaved.
     a_flat = np.stack([a.real, -a.imag], axis=-1).reshape(R, 4 * F).T  # (4F, R)
     system = system_matrices(x, vehicle)  # one CasADi call for the batch
