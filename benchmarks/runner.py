@@ -9,7 +9,8 @@ time_domain
     ms per design-realization of the workbench's Newmark records (5 001 steps, road synthesis
     and objectives included) in three batches: ``statistics`` (1 design × 50 realizations, what
     ``workbench evaluate`` runs), ``population`` (20 × 1, a generation of the paper study) and
-    ``batch`` (16 × 4), with the engine ``evaluate`` picks and with the recurrence; and
+    ``batch`` (16 × 4) and ``shared`` (16 × 50), with the engine ``evaluate`` picks and with the
+    recurrence; and
     ``scipy.signal.lsim`` on the same state-space model and input (first-order hold, like the
     trapezoidal Newmark step). ``time_speedup`` is lsim over the statistics batch,
     ``time_speedup_population`` over the population batch.
@@ -89,7 +90,8 @@ def bench_time_domain() -> dict:
 
     ``statistics``: one design over 50 realizations (``workbench evaluate``, Tables 8-9);
     ``population``: 20 designs over one realization (a generation of the paper study);
-    ``batch``: 16 designs × 4 realizations. Each is timed with the engine ``evaluate`` picks
+    ``batch``: 16 designs × 4 realizations; ``shared``: 16 designs × 50 realizations (the
+    designs of interest, a surrogate's training set). Each is timed with the engine ``evaluate`` picks
     (``auto``) and with the recurrence; the road synthesis and the objectives are included.
     """
     from workbench.objectives import evaluate
@@ -101,11 +103,13 @@ def bench_time_domain() -> dict:
     batches = {"statistics": (Design().to_array()[None], 50), "population": (None, 1), "batch": (None, 4)}
     batches["population"] = (Design().to_array() * rng.uniform(0.7, 1.3, (20, 6)), 1)
     batches["batch"] = (Design().to_array() * rng.uniform(0.7, 1.3, (16, 6)), 4)
+    batches["shared"] = (batches["batch"][0], 50)
     out: dict = {"lsim_ms_per_realization": 1e3 * lsim, "steps": road.n_samples}
     for name, (X, R) in batches.items():
         n = X.shape[0] * R
         auto = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1), repeat=5) / n
-        rec = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1, engine="recurrence"), repeat=3) / n
+        rec = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1, engine="recurrence"),
+                        repeat=3 if n <= 100 else 1) / n
         engine = evaluate(X, road=road, realizations=R, seed=1).engine
         out[name] = {"designs": X.shape[0], "realizations": R, "engine": engine,
                      "ms_per_design_realization": 1e3 * auto, "recurrence_ms_per_design_realization": 1e3 * rec,
