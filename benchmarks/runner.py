@@ -100,10 +100,10 @@ def bench_time_domain() -> dict:
     road = Road()
     rng = np.random.default_rng(0)
     lsim = best_time(_lsim_one(Design(), road), repeat=5)
-    batches = {"statistics": (Design().to_array()[None], 50), "population": (None, 1), "batch": (None, 4)}
-    batches["population"] = (Design().to_array() * rng.uniform(0.7, 1.3, (20, 6)), 1)
-    batches["batch"] = (Design().to_array() * rng.uniform(0.7, 1.3, (16, 6)), 4)
-    batches["shared"] = (batches["batch"][0], 50)
+    population = Design().to_array() * rng.uniform(0.7, 1.3, (20, 6))
+    sixteen = Design().to_array() * rng.uniform(0.7, 1.3, (16, 6))
+    batches = {"statistics": (Design().to_array()[None], 50), "population": (population, 1),
+               "batch": (sixteen, 4), "shared": (sixteen, 50)}
     out: dict = {"lsim_ms_per_realization": 1e3 * lsim, "steps": road.n_samples}
     for name, (X, R) in batches.items():
         n = X.shape[0] * R

@@ -289,20 +289,25 @@ def _output_rows(system: SystemMatrices, outputs: str) -> tuple[np.ndarray, np.n
 
     Returns (R_z, R_v, R_a), each (D, r, 8), and the row slices of each named output.
     ``objectives``: seat acceleration, the four strokes, the mean load factor (6 rows);
-    ``all`` adds every DOF displacement and acceleration and each wheel's load factor (25 rows).
+    ``all`` adds every DOF displacement and acceleration and each wheel's load factor (25 rows);
+    ``record`` (the records of :mod:`workbench.spectral`): every DOF displacement, velocity and
+    acceleration, the strokes, the mean load factor and each wheel's (33 rows).
     """
     D = system.n_designs
     inv_g = 1.0 / system.static_load[:, :, None]  # (D, 4, 1)
     factor = (system.load_z * inv_g, system.load_v * inv_g, system.load_a * inv_g)  # F_di / G_i rows
     mean_factor = tuple(r.mean(axis=1, keepdims=True) for r in factor)
     zero = lambda n: np.zeros((D, n, 8))  # noqa: E731
-    seat = np.zeros((D, 1, 8))
-    seat[:, 0, 0] = 1.0
-    blocks = [("seat_acceleration", (zero(1), zero(1), seat)),
-              ("stroke", (system.stroke, zero(4), zero(4))),
-              ("mean_load_factor", mean_factor)]
+    eye = np.broadcast_to(np.eye(8), (D, 8, 8))
+    stroke = ("stroke", (system.stroke, zero(4), zero(4)))
+    if outputs == "record":
+        blocks = [("z", (eye, zero(8), zero(8))), ("zdot", (zero(8), eye, zero(8))), ("zddot", (zero(8), zero(8), eye)),
+                  stroke, ("mean_load_factor", mean_factor), ("load_factor", factor)]
+    else:
+        seat = np.zeros((D, 1, 8))
+        seat[:, 0, 0] = 1.0
+        blocks = [("seat_acceleration", (zero(1), zero(1), seat)), stroke, ("mean_load_factor", mean_factor)]
     if outputs == "all":
-        eye = np.broadcast_to(np.eye(8), (D, 8, 8))
         blocks += [("z", (eye, zero(8), zero(8))), ("zddot", (zero(8), zero(8), eye)), ("load_factor", factor)]
     slices, start = {}, 0
     for name, (rz, _, _) in blocks:
@@ -312,7 +317,7 @@ def _output_rows(system: SystemMatrices, outputs: str) -> tuple[np.ndarray, np.n
     return stack[0], stack[1], stack[2], slices
 
 
-def _responses(system: SystemMatrices, lines: RoadLines, outputs: str | tuple) -> tuple[np.ndarray, dict]:
+def _responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[np.ndarray, dict]:
     """Output responses to the right and left tracks on every line, shape (D, r, 2·F), complex.
 
     The state response to the force P_c = (B_disp + iωB_vel) v_c of track c is, through the modal
@@ -329,7 +334,7 @@ def _responses(system: SystemMatrices, lines: RoadLines, outputs: str | tuple) -
     line by line instead, with the same result.
 
     Columns are track-major: column c·F + k is track c (0 right, 1 left) on line k.
-    ``outputs`` names a row set of :func:`_output_rows`, or gives the rows (R_z, R_v, R_a).
+    ``outputs`` names a row set of :func:`_output_rows`.
     """
     D, F = system.n_designs, lines.f.size
     Minv = np.linalg.inv(system.M)
@@ -352,10 +357,7 @@ def _responses(system: SystemMatrices, lines: RoadLines, outputs: str | tuple) -
     np.reciprocal(g, out=g)
     q *= g[:, :, None, :]
     xi = q.reshape(D, 16, 2 * F)
-    if isinstance(outputs, tuple):
-        (Rz, Rv, Ra), slices = outputs, {}
-    else:
-        Rz, Rv, Ra, slices = _output_rows(system, outputs)
+    Rz, Rv, Ra, slices = _output_rows(system, outputs)
     L = Rz @ V[:, :8, :] + Rv @ V[:, 8:, :] + (Ra @ V[:, 8:, :]) * lam[:, None, :]
     Y = L @ xi
     # Feedthrough R_a M⁻¹ P: the road force acts on the wheels only, and only rows with an

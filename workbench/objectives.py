@@ -254,7 +254,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     if pool is None:
         results = []
         for task in tasks:
-            results.append(task())
+            results.append(_run_block(task))
             if progress is not None:
                 progress(len(task.indices) * task.x.shape[0])
     else:
@@ -303,21 +303,16 @@ class _Block:
     stroke: str
     engine: str
 
-    def __call__(self) -> Metrics:
-        with serial_blas():  # the same bits here and on a Dask worker
-            return self._compute()
 
-    def _compute(self) -> Metrics:
-        if self.engine == "spectral":
+def _run_block(b: _Block) -> Metrics:
+    """Compute one block (module-level, so that Dask can ship it)."""
+    with serial_blas():  # the same bits here and on a Dask worker
+        if b.engine == "spectral":
             from workbench.spectral import spectral_metrics
-            return spectral_metrics(self.x, self.road, self.vehicle, self.seed, self.indices, self.stroke)
-        response = simulate(self.x, road=self.road, vehicle=self.vehicle, seed=self.seed,
-                            realizations=list(self.indices), initial=self.initial)
-        return response_metrics(response, self.road.dt, stroke=self.stroke)
-
-
-def _run_block(block: _Block) -> Metrics:
-    return block()
+            return spectral_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke)
+        response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
+                            initial=b.initial)
+        return response_metrics(response, b.road.dt, stroke=b.stroke)
 
 
 __all__ = [

@@ -44,10 +44,11 @@ from workbench.errors import InputError, NumericalError
 from workbench.frequency import _responses, band_weights, road_lines
 from workbench.objectives import Metrics, StrokeMode
 from workbench.road import Road, draw_phases
-from workbench.vehicle import SystemMatrices, Vehicle, system_matrices
+from workbench.vehicle import Vehicle, system_matrices
 
-# Row layout of the record outputs (see _record_rows): z (8), ż (8), z̈ (8), f_d (4), mean F_d/G (1),
-# F_di/G_i (4). The first 29 rows need mean squares; f_d and F_di/G_i need their records' maxima.
+# Row layout of the 'record' outputs of workbench.frequency._output_rows: z (8), ż (8), z̈ (8),
+# f_d (4), mean F_d/G (1), F_di/G_i (4). The first 29 rows need mean squares; f_d and F_di/G_i
+# need their records' maxima.
 MS_ROWS = 29
 PEAK_ROWS = (24, 25, 26, 27, 29, 30, 31, 32)
 SEAT_ROW = 16  # z̈1
@@ -167,18 +168,6 @@ def _index_group(lines: np.ndarray, bins: np.ndarray, conj: bool) -> tuple:
     return lines, bins, conj
 
 
-def _record_rows(system: SystemMatrices) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Output rows (R_z, R_v, R_a), each (D, 33, 8): z, ż, z̈, f_d, mean F_d/G, F_di/G_i."""
-    D = system.n_designs
-    inv_g = 1.0 / system.static_load[:, :, None]
-    factor = (system.load_z * inv_g, system.load_v * inv_g, system.load_a * inv_g)
-    eye = np.broadcast_to(np.eye(8), (D, 8, 8))
-    zero = lambda n: np.zeros((D, n, 8))  # noqa: E731
-    blocks = [(eye, zero(8), zero(8)), (zero(8), eye, zero(8)), (zero(8), zero(8), eye),
-              (system.stroke, zero(4), zero(4)), tuple(f.mean(axis=1, keepdims=True) for f in factor), factor]
-    return tuple(np.concatenate([b[k] for b in blocks], axis=1) for k in range(3))
-
-
 def realization_amplitudes(road: Road, seed: int, realizations: tuple[int, ...]) -> np.ndarray:
     """Complex line amplitudes a_{c,m} = A_{c,m} e^{iψ_{c,m}}, shape (R, 2, F): the seeded road."""
     amp = np.stack(road.amplitudes())  # (2, F)
@@ -208,11 +197,8 @@ def spectral_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
         Design-realization pairs whose records are held at once (the FFT stage; small chunks
         stay in cache).
     """
-    reason = spectral_supported(road, "periodic")
-    if reason is not None:
-        raise InputError("road", road.to_dict(), f"a grid the spectral engine supports ({reason})")
+    plan = spectral_plan(road)  # refuses a road the engine cannot reproduce
     road.warn_nyquist()
-    plan = spectral_plan(road)
     lines = road_lines(road, vehicle, "newmark")
     a = realization_amplitudes(road, seed, realizations)  # (R, 2, F)
     R, F = a.shape[0], a.shape[-1]
@@ -235,7 +221,7 @@ def spectral_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
 def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke, chunk) -> Metrics:
     x = system.designs
     D, R, F, N, q = x.shape[0], a.shape[0], a.shape[-1], plan.N, plan.periods
-    Y, _ = _responses(system, lines, _record_rows(system))  # (D, 33, 2F), track-major columns
+    Y, _ = _responses(system, lines, "record")  # (D, 33, 2F), track-major columns
     Yc = Y.reshape(D, -1, 2, F)
     Ym = Yc[:, :MS_ROWS]
     # Quadratic forms Q (module docstring): one per mean-square row (w = 1) and F1 from the seat
