@@ -94,7 +94,7 @@ def bench_time_domain() -> dict:
     designs of interest, a surrogate's training set). Each is timed with the engine ``evaluate`` picks
     (``auto``) and with the recurrence; the road synthesis and the objectives are included.
     """
-    from workbench.objectives import evaluate
+    from workbench.evaluation import evaluate
     from workbench.road import Road
     from workbench.vehicle import Design
     road = Road()
@@ -127,7 +127,7 @@ def _time_floor(road, lsim: float) -> dict:
     tracks with their e^{iψ} (2 × 2 820 cos and sin per realization), and one inverse FFT of N
     points per record whose maximum is needed (4 strokes, 4 wheel load factors)."""
     import scipy.fft
-    from workbench.spectral import realization_amplitudes
+    from workbench.periodic import realization_amplitudes
     R, N = 50, road.period_samples
     phases = best_time(lambda: realization_amplitudes(road, 1, tuple(range(R))), repeat=5) / R
     spectra = np.ones((8, R, N // 2 + 1), dtype=complex)
@@ -138,7 +138,7 @@ def _time_floor(road, lsim: float) -> dict:
 
 def bench_frequency() -> dict:
     from workbench.frequency import frequency_evaluate
-    from workbench.objectives import evaluate
+    from workbench.evaluation import evaluate
     from workbench.road import Road
     from workbench.vehicle import Design
     road = Road()
@@ -181,7 +181,7 @@ def _frequency_floor(road) -> float:
 
 def bench_what_if() -> dict:
     """The notebook's slider update: one frequency-domain what-if of a design (objectives, PSD, bands)."""
-    from workbench.objectives import evaluate
+    from workbench.evaluation import evaluate
     from workbench.vehicle import Design
     from workbench.whatif import what_if
     update = best_time(lambda: what_if(Design(k_seat=12000), road_class="D", speed=25.0), repeat=10)
@@ -203,7 +203,7 @@ def bench_study() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         res = run_study(load_study(root / "studies" / "paper.toml"), out=Path(tmp) / "paper", progress=False,
-                        figures=False, log=lambda m: None)
+                        log=lambda m: None)
         paper = time.perf_counter() - t0
     rng = np.random.default_rng(0)
     X = Design().to_array() * rng.uniform(0.6, 1.4, (10_000, 6))
@@ -218,7 +218,7 @@ def bench_scaling() -> dict:
     """Time-domain cost per design-realization: of the recurrence as the batch grows (designs at one
     realization) and as the record grows, and of the engine ``evaluate`` picks as the
     realizations of one design grow."""
-    from workbench.objectives import evaluate
+    from workbench.evaluation import evaluate
     from workbench.road import Road
     from workbench.vehicle import Design
     rng = np.random.default_rng(1)
@@ -236,7 +236,7 @@ def bench_scaling() -> dict:
         record[f"{duration:g}s"] = {"ms_per_design_realization": 1e3 * t / 10, "samples": road.n_samples,
                                     "harmonics": road.n_harmonics}
     realizations = {}
-    for R in (1, 4, 16, 64):  # one design: the spectral engine's per-design cost is shared by R
+    for R in (1, 4, 16, 64):  # one design: the periodic engine's per-design cost is shared by R
         t = best_time(lambda: evaluate(Design(), realizations=R, seed=1), repeat=3)
         realizations[str(R)] = {"ms_per_design_realization": 1e3 * t / R,
                                 "engine": evaluate(Design(), realizations=R, seed=1).engine}

@@ -48,7 +48,7 @@ def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None) -> dict:
                 study = replace_settings(base, optimizer={"seed": seed})
                 out = Path(tmp) / f"{name}-{seed}"
                 t0 = time.perf_counter()
-                res = run_study(study, out=out, progress=False, figures=False, log=lambda m: None)
+                res = run_study(study, out=out, progress=False, log=lambda m: None)
                 hist = _history(out)
                 row[name] = {"hypervolume": res.hypervolume["value"], "designs": hist[-1][0],
                              "history": hist, "wall_s": time.perf_counter() - t0}

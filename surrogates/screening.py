@@ -12,29 +12,25 @@ cluster.
 
 from __future__ import annotations
 
-from typing import Sequence
-
 import numpy as np
 
-from workbench.archive import Record
-from workbench.nsga import hypervolume, non_dominated
+from workbench.indicators import hypervolume, non_dominated
 
 
-def training_set(records: Sequence[Record]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Designs X (n, 6), objective means Y (n, 3) and variances of the means (n, 3) or None.
+def training_set(designs: np.ndarray, means: np.ndarray, variances: np.ndarray | None = None,
+                 realizations: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Designs X (n, d), objective means Y (n, 3) and variances of the means (n, 3) or None.
 
-    With R realizations per design, the variance of the mean is the realization variance / R:
-    the noise level the GP must allow for.
+    ``variances`` are the realization variances of the objectives, ``realizations`` the count R
+    behind each mean; with R realizations per design the variance of the mean is the realization
+    variance / R: the noise level the GP must allow for. Without them (noise-free objectives,
+    or single realizations) the variance is None.
     """
-    if not records:
-        return np.empty((0, 6)), np.empty((0, 3)), None
-    X = np.stack([r.design for r in records])
-    Y = np.stack([r.objectives for r in records])
-    if all(r.variances is not None and r.realizations for r in records):
-        var = np.stack([r.variances / r.realizations for r in records])
-    else:
-        var = None
-    return X, Y, var
+    X = np.atleast_2d(np.asarray(designs, dtype=float))
+    Y = np.atleast_2d(np.asarray(means, dtype=float))
+    if variances is None or realizations is None:
+        return X, Y, None
+    return X, Y, np.asarray(variances, dtype=float) / np.asarray(realizations, dtype=float)[:, None]
 
 
 def lower_confidence_bound(mean: np.ndarray, std: np.ndarray, kappa: float) -> np.ndarray:

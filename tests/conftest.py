@@ -7,24 +7,21 @@ from pathlib import Path
 
 import pytest
 
-from workbench.objectives import evaluate
-from workbench.reference import paper_data
+from workbench.evaluation import evaluate
+from workbench.paper import paper_data
 from workbench.vehicle import Design
 
-SPEC_REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "spec" / "reference.json"
+
+@pytest.fixture(scope="session")
+def independent() -> dict:
+    """An independent implementation's figures for x_R (tests/data/independent_reference.json, with its source)."""
+    return json.loads((Path(__file__).with_name("data") / "independent_reference.json").read_text())
 
 
 @pytest.fixture(scope="session")
 def paper() -> dict:
     """Fossati et al. (2019) reference values, as packaged in workbench/data."""
     return paper_data()
-
-
-@pytest.fixture(scope="session")
-def spec_reference() -> dict:
-    if not SPEC_REFERENCE.exists():
-        pytest.skip("shared/spec/reference.json is not beside this checkout")
-    return json.loads(SPEC_REFERENCE.read_text())
 
 
 @pytest.fixture(scope="session")
@@ -48,3 +45,32 @@ def paper_run(tmp_path_factory):
                            "--out", str(out), "--json", "--no-progress"], capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr
     return out, json.loads(proc.stdout)
+
+
+@pytest.fixture(scope="session")
+def small_result(tmp_path_factory):
+    """A small time-domain study run once through the API: its StudyResult (x_TP exists)."""
+    from workbench.optimize import run_study
+    from workbench.study import load_study
+    path = tmp_path_factory.mktemp("small") / "study.toml"
+    path.write_text('[study]\nname = "small"\n[road]\nduration = 10.0\n[fidelity]\nmethod = "time"\n'
+                    'realizations = 1\nseed = 3\n[optimizer]\npopulation = 8\ngenerations = 4\nseed = 5\n'
+                    '[designs_of_interest]\nrealizations = 4\ncomfort_limit = 0.6\n')
+    return run_study(load_study(path), out=path.parent / "out", progress=False, log=lambda m: None)
+
+
+@pytest.fixture
+def no_engines(monkeypatch):
+    """Every analysis raises: a face (report, plotting, output) that computes would fail."""
+    import workbench.evaluation
+    import workbench.frequency
+    import workbench.modal
+    import workbench.timedomain
+    import workbench.transfer
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a face ran an analysis")
+    for module, name in ((workbench.evaluation, "evaluate"), (workbench.frequency, "frequency_evaluate"),
+                         (workbench.timedomain, "simulate"), (workbench.modal, "modal_analysis"),
+                         (workbench.transfer, "transfer_functions")):
+        monkeypatch.setattr(module, name, refuse)

@@ -9,7 +9,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from workbench.cli import main
-from workbench.reference import align_mode_shapes
+from workbench.reproduce import align_mode_shapes
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
@@ -27,7 +27,7 @@ def test_modal_json_acceptance(paper):
     assert np.all(np.diff(data["natural_frequencies_hz"]) > 0)
 
 
-def test_evaluate_json_acceptance(paper):
+def test_evaluate_json_acceptance(paper, independent):
     out = run("evaluate", "--realizations", "50", "--seed", "1", "--json")
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)  # exactly one JSON object on stdout
@@ -40,9 +40,11 @@ def test_evaluate_json_acceptance(paper):
         assert_allclose(data["rms"][key]["mean"], t8[key], rtol=0.08)
     obj = data["objectives"]
     assert_allclose(obj["F3"]["mean"], 32.87, rtol=0.10)   # acceptance: 10 %
-    assert_allclose(obj["F1"]["mean"], 0.51, rtol=0.05)    # spec §5, seed-to-seed ±5 %
-    assert_allclose(obj["F2"]["mean"], 0.107, rtol=0.02)   # spec §5, 3 digits
-    assert 2.74e-6 / 3 < obj["F2"]["var"] < 3 * 2.74e-6     # acceptance: factor 3
+    for name, key in (("F1", "F1_m_per_s2"), ("F2", "F2")):  # the independent figures at their stated precision
+        ref = independent[key]
+        assert_allclose(obj[name]["mean"], ref["value"], rtol=ref["relative_precision"])
+    # factor 3: four standard deviations of the log ratio of two 50-realization sample variances
+    assert 2.74e-6 / 3 < obj["F2"]["var"] < 3 * 2.74e-6
     assert "Nyquist" in out.stderr  # the warning goes to stderr, never stdout
 
 
@@ -97,7 +99,7 @@ BAD = [
     ["frobnicate"],
     [],
     ["evaluate", "--unknown-flag"],
-    ["evaluate", "--method", "spectral"],
+    ["evaluate", "--method", "periodic"],
     ["evaluate", "--method", "frequency", "--road-velocity", "difference"],
     ["compare", "--realizations", "1"],
 ]
@@ -138,7 +140,7 @@ def test_console_script_and_module_agree():
     assert json.loads(a.stdout) == json.loads(b.stdout)
 
 
-def test_evaluate_frequency_json_schema():
+def test_evaluate_frequency_json_schema(independent):
     out = run("evaluate", "--method", "frequency", "--json")
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
@@ -147,9 +149,10 @@ def test_evaluate_frequency_json_schema():
         assert data["objectives"][name]["var"] == 0.0
     for key in ("z", "zdot", "zddot"):
         assert len(data["rms"][key]["mean"]) == 8 and data["rms"][key]["var"] == [0.0] * 8
-    # Within 3 % of the spec's independent time-domain figures (the time/frequency tolerance).
-    assert_allclose(data["objectives"]["F1"]["mean"], 0.51, rtol=0.03)
-    assert_allclose(data["objectives"]["F2"]["mean"], 0.107, rtol=0.03)
+    # Within 3 % of the independent time-domain figures (the time/frequency tolerance of the
+    # frequency-domain acceptance; the expectation is noise-free, the figures are 50-realization means).
+    assert_allclose(data["objectives"]["F1"]["mean"], independent["F1_m_per_s2"]["value"], rtol=0.03)
+    assert_allclose(data["objectives"]["F2"]["mean"], independent["F2"]["value"], rtol=0.03)
     exact = json.loads(run("evaluate", "--method", "frequency", "--discretisation", "exact", "--json").stdout)
     assert exact["discretisation"] == "exact"
 
@@ -167,33 +170,21 @@ def test_compare_json(tmp_path):
     assert (tmp_path / "transmissibility.png").stat().st_size > 10_000
 
 
-def test_bench_runs_from_the_console_script():
-    # The JSON contract only (figures are measured, never asserted: these machines are shared).
-    # From the checkout's root, as the README says: a non-editable install has no benchmarks.
-    from pathlib import Path
-    exe = Path(sys.executable).with_name("workbench")
-    out = subprocess.run([str(exe), "bench", "--only", "road", "--json"], capture_output=True, text=True,
-                         timeout=300, cwd=Path(__file__).resolve().parents[1])
-    assert out.returncode == 0, out.stderr
-    data = json.loads(out.stdout)
-    assert data["road"]["road_speedup"] > 0 and data["road"]["harmonics"] == 2820
-
-
 def test_evaluate_engines_through_the_cli():
-    outs = {e: run("evaluate", "--realizations", "3", "--engine", e, "--json") for e in ("spectral", "recurrence")}
+    outs = {e: run("evaluate", "--realizations", "3", "--engine", e, "--json") for e in ("periodic", "recurrence")}
     data = {e: json.loads(o.stdout) for e, o in outs.items()}
-    assert [data[e]["engine"] for e in data] == ["spectral", "recurrence"]
+    assert [data[e]["engine"] for e in data] == ["periodic", "recurrence"]
     for name in ("F1", "F2", "F3"):  # the same records by two exact methods: rounding only
-        assert_allclose(data["spectral"]["objectives"][name]["mean"], data["recurrence"]["objectives"][name]["mean"],
+        assert_allclose(data["periodic"]["objectives"][name]["mean"], data["recurrence"]["objectives"][name]["mean"],
                         rtol=1e-10)
-    refused = run("evaluate", "--realizations", "3", "--engine", "spectral", "--initial", "rest")
+    refused = run("evaluate", "--realizations", "3", "--engine", "periodic", "--initial", "rest")
     assert refused.returncode == 2
     assert "engine" in refused.stderr and "rest" in refused.stderr and len(refused.stderr.strip().splitlines()) <= 2
 
 
 def test_evaluate_realization_batches_on_dask_local():
     pytest.importorskip("distributed", reason="install the dask extra: pip install '.[dask]'")
-    # 130 realizations are two spectral blocks: one per worker, the same numbers as serial.
+    # 130 realizations are two periodic blocks: one per worker, the same numbers as serial.
     serial = run("evaluate", "--realizations", "130", "--json")
     dask = run("evaluate", "--realizations", "130", "--dask", "local", "--json")
     assert dask.returncode == 0, dask.stderr

@@ -22,7 +22,7 @@ def test_wk_table_is_the_standard(paper):
 
 def test_analytic_filter_matches_table_within_2_percent():
     # ISO 2631-1 Table 3 is the analytic filter rounded to three significant digits and evaluated at
-    # the exact base-10 centres; the spec (and the issue) allow 2 %.
+    # the exact base-10 centres; the standard's table prints 3 digits and the acceptance allows 2 %.
     centre, _, _ = third_octave_bands()
     assert_allclose(np.abs(wk_response(centre)), WK_TABLE, rtol=0.02)
 

@@ -7,10 +7,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from workbench import Design, InputError
-from workbench.frequency import (
-    alias_frequency, casadi_objectives, frequency_evaluate, road_lines, transfer_functions, warped_omega,
-)
-from workbench.objectives import evaluate
+from workbench.evaluation import evaluate
+from workbench.frequency import frequency_evaluate
+from workbench.nlp import casadi_objectives
+from workbench.transfer import alias_frequency, road_lines, transfer_functions, warped_omega
 from workbench.road import Road, draw_phases, harmonic_sum_fft
 from workbench.timedomain import simulate
 from workbench.vehicle import Vehicle
@@ -112,8 +112,8 @@ def test_newmark_frequency_matches_50_time_realizations(name, time_runs):
 
 
 def test_absolute_stroke_estimate_matches_time_domain():
-    ev = evaluate(Design(), realizations=50, seed=1, stroke="absolute")
-    fe = frequency_evaluate(Design(), stroke="absolute")
+    ev = evaluate(Design(), realizations=50, seed=1, stroke_mode="absolute")
+    fe = frequency_evaluate(Design(), stroke_mode="absolute")
     assert fe.F3[0] > frequency_evaluate(Design()).F3[0]  # two-sided crossings: a larger peak
     assert_allclose(ev.mean("F3")[0], fe.F3[0], rtol=0.10)  # the 10 % for F3
 
@@ -181,4 +181,29 @@ def test_bad_design_and_options():
     with pytest.raises(InputError, match="discretisation"):
         frequency_evaluate(Design(), discretisation="euler")
     with pytest.raises(InputError, match="stroke"):
-        frequency_evaluate(Design(), stroke="rms")
+        frequency_evaluate(Design(), stroke_mode="rms")
+
+
+def test_frequency_analyses_refuse_a_finite_difference_road_velocity():
+    # The transfer functions use the exact road velocity; a finite-difference road would be silently
+    # analysed as analytic, so every frequency-domain entry point refuses it.
+    road = Road(velocity="difference")
+    with pytest.raises(InputError, match="road.velocity"):
+        frequency_evaluate(Design(), road=road)
+    with pytest.raises(InputError, match="road.velocity"):
+        casadi_objectives(road)
+
+
+def test_cached_tables_cannot_be_changed_by_a_caller():
+    from workbench.paper import paper_data
+    from workbench.periodic import periodic_plan
+    lines = road_lines(Road(), Vehicle(), "newmark")
+    for a in (lines.f, lines.G_right, lines.band_weight, lines.force_basis, lines.track_bases[0][1]):
+        with pytest.raises(ValueError, match="read-only"):
+            a[0] = 0.0
+    plan = periodic_plan(Road())
+    with pytest.raises(ValueError, match="read-only"):
+        plan.band_weight2[0] = 0.0
+    data = paper_data()
+    data["table_10_natural_frequencies_hz"][0] = 0.0
+    assert paper_data()["table_10_natural_frequencies_hz"][0] == pytest.approx(0.9759, abs=1e-4)  # Table 10

@@ -3,7 +3,8 @@
 import numpy as np
 from numpy.testing import assert_allclose
 
-from workbench.nsga import PaperVariation, SuspensionProblem, hypervolume, non_dominated
+from workbench.indicators import hypervolume, non_dominated
+from workbench.nsga import PaperVariation, SuspensionProblem
 from workbench.optimize import select_designs_of_interest
 from workbench.vehicle import DesignBounds
 

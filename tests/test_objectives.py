@@ -1,12 +1,14 @@
-"""Objectives and statistics for x_R against the paper (Tables 8-9) and the spec's independent values."""
+"""Objectives and statistics for x_R against the paper (Tables 8-9) and an independent implementation's values (tests/data)."""
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
 from workbench import Design, InputError
-from workbench.objectives import evaluate, road_holding_objective, stroke_objective
+from workbench.evaluation import evaluate
+from workbench.objectives import road_holding_objective, stroke_objective, wheel_peaks
 from workbench.road import Road
+from workbench.timedomain import simulate
 
 
 def test_table_8_mean_rms_within_8_percent(xr_evaluation, paper):
@@ -23,20 +25,25 @@ def test_table_9_stroke_within_10_percent(xr_evaluation, paper):
     assert_allclose(xr_evaluation.mean("F3")[0], paper["table_9_reference_objectives"]["F3_mm"]["mean"], rtol=0.10)
 
 
-def test_F1_and_F2_agree_with_the_independent_implementation(xr_evaluation):
-    # Spec §5: an independent implementation gives F1 ≈ 0.51 m/s² (±5 % from seed to seed) and
-    # F2 ≈ 0.107 (two significant digits, realization std 0.0017, i.e. 0.2 % for 50 realizations).
-    assert_allclose(xr_evaluation.mean("F1")[0], 0.51, rtol=0.05)
-    assert_allclose(xr_evaluation.mean("F2")[0], 0.107, rtol=0.02)
+def test_F1_and_F2_agree_with_the_independent_implementation(xr_evaluation, independent):
+    # An independent implementation gives F1 ≈ 0.51 m/s² (±5 % from seed to seed) and F2 ≈ 0.107
+    # (three digits; the realization std 0.0017 is 0.2 % for 50 realizations).
+    for name, key in (("F1", "F1_m_per_s2"), ("F2", "F2")):
+        ref = independent[key]
+        assert_allclose(xr_evaluation.mean(name)[0], ref["value"], rtol=ref["relative_precision"])
 
 
-def test_F2_variance_within_a_factor_of_3_of_table_9(xr_evaluation, paper):
+def test_F2_variance_agrees_with_table_9_within_its_sampling_error(xr_evaluation, paper):
+    # Both are sample variances over 50 realizations. For near-Gaussian scatter ln s² has a standard
+    # deviation of about √(2/49), so the log ratio of two independent ones has √(4/49) ≈ 0.29; four of
+    # those (a factor of 3.1) bound a real disagreement from sampling noise.
     ref = paper["table_9_reference_objectives"]["F2"]["var"]
-    assert ref / 3 < xr_evaluation.var("F2")[0] < 3 * ref
+    bound = 4 * np.sqrt(2 / 49 + 2 / 49)
+    assert abs(np.log(xr_evaluation.var("F2")[0] / ref)) < bound
 
 
 def test_rest_start_adds_a_transient(xr_evaluation, xr_evaluation_rest):
-    # Spec §3: starting from rest inflates the left-wheel accelerations by several per cent and the
+    # Starting from rest inflates the left-wheel accelerations by several per cent and the
     # realization variance of F2 by an order of magnitude. Same seed, so the difference is the start.
     periodic, rest = xr_evaluation.mean("rms_zddot")[0], xr_evaluation_rest.mean("rms_zddot")[0]
     assert np.all(rest[[5, 6]] > 1.03 * periodic[[5, 6]])
@@ -80,17 +87,21 @@ def test_stroke_variants():
     s = np.zeros((4, 5))
     s[2, 3] = -0.05
     s[1, 1] = 0.02
-    assert stroke_objective(s, "signed") == pytest.approx(20.0)
-    assert stroke_objective(s, "absolute") == pytest.approx(50.0)
-    with pytest.raises(InputError):
-        stroke_objective(s, "peak")
+    assert stroke_objective(wheel_peaks(s, "signed")) == pytest.approx(20.0)
+    assert stroke_objective(wheel_peaks(s, "absolute")) == pytest.approx(50.0)
+    with pytest.raises(InputError, match="stroke_mode"):
+        wheel_peaks(s, "peak")
 
 
 def test_road_holding_is_rms_of_the_four_wheel_mean():
     t = np.linspace(0, 1, 1001)[:-1]
-    lf = np.stack([np.sin(2 * np.pi * 3 * t)] * 2 + [np.zeros_like(t)] * 2)
-    # Mean over wheels is ½ sin, RMS ½/√2 (exact on whole periods).
-    assert_allclose(road_holding_objective(lf), 0.5 / np.sqrt(2), rtol=1e-12)
+    # RMS of ½ sin is ½/√2 (exact on whole periods).
+    assert_allclose(road_holding_objective(0.5 * np.sin(2 * np.pi * 3 * t)), 0.5 / np.sqrt(2), rtol=1e-12)
+    # The model's mean-load-factor rows are the mean of its four wheels' rows: the records agree to
+    # rounding (1e-13 of the signal; two sums of the same terms in another order).
+    resp = simulate(Design(), road=Road(duration=2.0), seed=1, initial="rest")
+    assert_allclose(resp.mean_load_factor, resp.load_factor.mean(axis=-2), rtol=0,
+                    atol=1e-13 * np.abs(resp.mean_load_factor).max())
 
 
 def test_wheel_lift_flag():
@@ -107,4 +118,4 @@ def test_bad_evaluation_input():
     with pytest.raises(InputError, match="seed"):
         evaluate(Design(), seed=-1)
     with pytest.raises(InputError, match="stroke"):
-        evaluate(Design(), stroke="max")
+        evaluate(Design(), stroke_mode="max")

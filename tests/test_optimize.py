@@ -25,8 +25,7 @@ name = "small"
 duration = 10.0
 [fidelity]
 method = "{method}"
-realizations = 1
-seed = 3
+{time_keys}
 [optimizer]
 population = 8
 generations = {generations}
@@ -37,31 +36,36 @@ realizations = 4
 """
 
 
+def small_text(method="frequency", generations=6) -> str:
+    time_keys = "realizations = 1\nseed = 3" if method == "time" else ""
+    return SMALL.format(method=method, generations=generations, time_keys=time_keys)
+
+
 def small_study(tmp_path, method="frequency", generations=6, name="study.toml"):
     p = tmp_path / name
-    p.write_text(SMALL.format(method=method, generations=generations))
+    p.write_text(small_text(method, generations))
     return load_study(p)
 
 
 def test_same_seed_same_front(tmp_path):
     s = small_study(tmp_path)
-    a = run_study(s, out=tmp_path / "a", progress=False, figures=False)
-    b = run_study(s, out=tmp_path / "b", progress=False, figures=False)
+    a = run_study(s, out=tmp_path / "a", progress=False)
+    b = run_study(s, out=tmp_path / "b", progress=False)
     # Same seed, same platform, same process: the same arithmetic, so the same front bit for bit.
     assert np.array_equal(a.front_X, b.front_X) and np.array_equal(a.front_F, b.front_F)
-    other = run_study(load_study_with_seed(tmp_path, 6), out=tmp_path / "c", progress=False, figures=False)
+    other = run_study(load_study_with_seed(tmp_path, 6), out=tmp_path / "c", progress=False)
     assert not np.array_equal(other.front_X, a.front_X)
 
 
 def load_study_with_seed(tmp_path, seed):
     p = tmp_path / f"seed{seed}.toml"
-    p.write_text(SMALL.format(method="frequency", generations=6).replace("seed = 5", f"seed = {seed}"))
+    p.write_text(small_text("frequency", 6).replace("seed = 5", f"seed = {seed}"))
     return load_study(p)
 
 
 def test_interrupted_study_resumes_to_the_same_front(tmp_path, monkeypatch):
     s = small_study(tmp_path, method="time", generations=6)
-    full = run_study(s, out=tmp_path / "full", progress=False, figures=False)
+    full = run_study(s, out=tmp_path / "full", progress=False)
 
     real = optimize.make_evaluator
     calls = {"n": 0}
@@ -78,13 +82,13 @@ def test_interrupted_study_resumes_to_the_same_front(tmp_path, monkeypatch):
 
     monkeypatch.setattr(optimize, "make_evaluator", interrupting)
     with pytest.raises(KeyboardInterrupt):
-        run_study(s, out=tmp_path / "resumed", progress=False, figures=False)
+        run_study(s, out=tmp_path / "resumed", progress=False)
     monkeypatch.setattr(optimize, "make_evaluator", real)
     db = sqlite3.connect(tmp_path / "resumed" / "archive.sqlite")
     partial = db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
     db.close()
     assert 0 < partial < 6 * 8
-    resumed = run_study(s, out=tmp_path / "resumed", progress=False, figures=False)
+    resumed = run_study(s, out=tmp_path / "resumed", progress=False)
     assert resumed.counter.from_archive >= partial
     assert np.array_equal(resumed.front_X, full.front_X) and np.array_equal(resumed.front_F, full.front_F)
     db = sqlite3.connect(tmp_path / "resumed" / "archive.sqlite")
@@ -95,7 +99,7 @@ def test_interrupted_study_resumes_to_the_same_front(tmp_path, monkeypatch):
 
 def test_sigkill_mid_study_and_resume(tmp_path):
     study = tmp_path / "kill.toml"
-    study.write_text(SMALL.format(method="time", generations=10))
+    study.write_text(small_text("time", 10))
     cmd = [sys.executable, "-m", "workbench", "optimize", str(study), "--no-progress", "--no-figures"]
     ref = subprocess.run(cmd + ["--out", str(tmp_path / "ref"), "--json"], capture_output=True, text=True, timeout=600)
     assert ref.returncode == 0, ref.stderr
@@ -126,11 +130,11 @@ def test_sigkill_mid_study_and_resume(tmp_path):
 
 def test_changed_study_refuses_the_old_archive_unless_forced(tmp_path):
     s = small_study(tmp_path, generations=2)
-    run_study(s, out=tmp_path / "o", progress=False, figures=False)
+    run_study(s, out=tmp_path / "o", progress=False)
     changed = small_study(tmp_path, generations=3, name="changed.toml")
     with pytest.raises(ArchiveError, match="--force"):
-        run_study(changed, out=tmp_path / "o", progress=False, figures=False)
-    run_study(changed, out=tmp_path / "o", force=True, progress=False, figures=False)
+        run_study(changed, out=tmp_path / "o", progress=False)
+    run_study(changed, out=tmp_path / "o", force=True, progress=False)
     moved = [p for p in tmp_path.iterdir() if p.name.startswith("o.old-")]
     assert len(moved) == 1 and (moved[0] / "archive.sqlite").exists()  # the old results are kept
 
@@ -172,7 +176,7 @@ def test_paper_study_acceptance(paper_run):
 
 def test_bad_study_file_exits_2_naming_the_key(tmp_path):
     p = tmp_path / "bad.toml"
-    p.write_text(SMALL.format(method="frequency", generations=2).replace("population = 8", "population = 2"))
+    p.write_text(small_text("frequency", 2).replace("population = 8", "population = 2"))
     proc = subprocess.run([sys.executable, "-m", "workbench", "optimize", str(p)], capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 2

@@ -48,7 +48,7 @@ def study(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def serial(study, tmp_path_factory):
-    return run_study(study, out=tmp_path_factory.mktemp("serial"), progress=False, figures=False)
+    return run_study(study, out=tmp_path_factory.mktemp("serial"), progress=False)
 
 
 def test_chunks_are_aligned():
@@ -58,7 +58,7 @@ def test_chunks_are_aligned():
 
 
 def test_dask_study_equals_serial(pool, study, serial, tmp_path):
-    par = run_study(study, out=tmp_path / "dask", progress=False, figures=False, pool=pool)
+    par = run_study(study, out=tmp_path / "dask", progress=False, pool=pool)
     # Same numbers bit for bit: each design is computed in the same batch composition as serially.
     assert np.array_equal(par.front_X, serial.front_X) and np.array_equal(par.front_F, serial.front_F)
 
@@ -74,7 +74,7 @@ def test_a_worker_dies_mid_study(pool, study, serial, tmp_path):
     result = {}
 
     def run():
-        result["r"] = run_study(study, out=out, progress=False, figures=False, pool=pool)
+        result["r"] = run_study(study, out=out, progress=False, pool=pool)
 
     thread = threading.Thread(target=run)
     thread.start()
@@ -102,9 +102,9 @@ def test_a_worker_dies_mid_study(pool, study, serial, tmp_path):
 
 
 def test_realization_batches_on_dask_equal_serial(pool):
-    # 300 realizations are three spectral blocks of 128; six designs at chunk 2 and one
+    # 300 realizations are three periodic blocks of 128; six designs at chunk 2 and one
     # realization are three recurrence blocks. The blocks do not depend on the pool: bit for bit.
-    from workbench.objectives import evaluate
+    from workbench.evaluation import evaluate
     X = Design().to_array() * np.random.default_rng(4).uniform(0.7, 1.3, (6, 6))
     for kwargs in ({"designs": X[:1], "realizations": 300}, {"designs": X, "realizations": 1, "chunk": 2}):
         serial_ev = evaluate(**kwargs, seed=9)

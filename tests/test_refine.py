@@ -81,7 +81,12 @@ def test_refine_the_paper_front(paper_run):
         for key in ("start_design", "refined_design", "epsilon", "status", "multipliers", "frequency_objectives",
                     "time_objectives", "dominates_start"):
             assert key in p
-        assert p["solve_time_s"] < 10  # reported figure; the budget is 2 s (not a timed test)
+        # Converged within the iteration limit, and the refined design meets its ε constraints in the
+        # objectives Ipopt saw (1e-6 relative: Ipopt's acceptable tolerance on the scaled problem).
+        assert p["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and p["iterations"] < 200
+        refined = p["frequency_objectives"]["refined"]
+        for name, eps in p["epsilon"].items():
+            assert refined[name] <= eps * (1 + 1e-6), (name, refined[name], eps)
     # Acceptance: at least 80 % of the refined points dominate their start in the paired check.
     assert data["dominating_fraction"] >= 0.8
     for name in ("refined.csv", "refined.json", "refined.png"):

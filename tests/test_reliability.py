@@ -109,13 +109,13 @@ def test_near_singular_design_is_refused():
 
 def test_frequency_nan_is_reported_with_the_design(monkeypatch):
     import workbench.frequency as fr
-    real = fr._responses
+    real = fr.responses
 
     def poisoned(system, lines, outputs):
         Y, rows = real(system, lines, outputs)
         Y[:, :, 7] = np.nan
         return Y, rows
-    monkeypatch.setattr(fr, "_responses", poisoned)
+    monkeypatch.setattr(fr, "responses", poisoned)
     with pytest.raises(NumericalError, match="15000"):
         fr.frequency_evaluate(Design())
 
@@ -155,6 +155,10 @@ def small(tmp_path_factory):
 def _archive_is_sound(path: Path) -> int:
     with sqlite3.connect(path) as db:
         assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        if not tables:  # killed while the archive was being created: an empty archive (all tables or none)
+            return 0
+        assert {"meta", "fidelities", "evaluations", "generations"} <= tables
         n, unique = db.execute("SELECT COUNT(*), COUNT(DISTINCT fidelity_id || ':' || design_key) "
                                "FROM evaluations").fetchone()
         assert n == unique  # no duplicate evaluation

@@ -48,7 +48,7 @@ def test_paper_grid():
     road = Road()
     assert road.n_harmonics == 2820 and road.n_samples == 5001 and road.period_samples == 5000
     assert_allclose(road.frequencies[[0, -1]], [0.22, 56.6], rtol=1e-12)
-    # The paper's rear delay (spec §2): 2.6 m at 20 m/s.
+    # The paper's rear delay (Eq. 9): 2.6 m at 20 m/s.
     assert_allclose(road.delay(WHEELBASE), 0.13, rtol=1e-14)
 
 
@@ -76,7 +76,7 @@ def test_road_profile_fft_equals_direct_for_all_four_wheels():
 
 
 def test_variance_over_one_period_is_sum_of_psd_lines():
-    # Spec §2 sanity check, without aliasing (f_max < Nyquist): over one period the variance of the
+    # Sanity check (Eq. 8), without aliasing (f_max < Nyquist): over one period the variance of the
     # sampled sum is exactly Σ G(f_k) Δf, whatever the phases. 1e-10 relative is the acceptance figure.
     road = Road(f_max=49.98)
     p = road_profile(road, wheelbase=WHEELBASE, seed=11, realizations=3)

@@ -1,5 +1,6 @@
 """Study files: the paper study's settings, and errors that name the key path and the file."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -15,9 +16,10 @@ def test_paper_study_has_table_7_settings(paper):
     t7 = paper["nsga2_table_7"]
     o = s.optimizer
     assert (o["population"], o["generations"]) == (t7["population"], t7["generations"])
+    # One probability decides each child: crossover with p, else Gaussian mutation (MATLAB's
+    # crossover fraction), so Table 7's mutation probability is 1 - p.
     assert o["crossover_probability"] == t7["crossover_probability"]
-    assert o["mutation_probability"] == t7["mutation_probability"]
-    assert (o["selection"], o["crossover"], o["mutation"]) == ("tournament", "intermediate", "gaussian")
+    assert 1 - o["crossover_probability"] == pytest.approx(t7["mutation_probability"], abs=1e-12)
     assert o["stall_generations"] == t7["max_stall_generations"] and o["tolerance"] == t7["function_tolerance"]
     assert s.road.road_class == "C" and s.road.speed == 20.0 and s.road.n_harmonics == 2820
     assert s.bounds.lower == tuple(paper["design_variables"]["lower"])
@@ -83,11 +85,21 @@ def test_missing_file(tmp_path):
         load_study(tmp_path / "nope.toml")
 
 
-def test_loading_executes_nothing(tmp_path):
-    # A study file is data: strings that look like code stay strings.
-    path = write(tmp_path, BASE.replace('name = "t"', 'name = "__import__(\'os\').system(\'touch pwned\')"'))
+def test_loading_executes_nothing(tmp_path, monkeypatch):
+    # A study file is data: strings that look like code stay strings, and loading never reaches
+    # the interpreter's code paths (they raise here) nor the shell (it would write into the cwd).
+    import builtins
+    code = "__import__('os').system('touch pwned')"
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("study loading executed code")
+    for name in ("eval", "exec", "compile"):
+        monkeypatch.setattr(builtins, name, refuse)
+    monkeypatch.chdir(tmp_path)
+    path = write(tmp_path, BASE.replace('name = "t"', f'name = "{code}"\ndescription = "{code}"'))
     s = load_study(path)
-    assert s.name.startswith("__import__") and not (tmp_path / "pwned").exists()
+    assert s.name == code and s.description == code
+    assert not (tmp_path / "pwned").exists()
 
 
 def test_signature_ignores_names_but_not_settings(tmp_path):
@@ -100,3 +112,138 @@ def test_signature_ignores_names_but_not_settings(tmp_path):
 def test_every_shipped_study_loads():
     for path in sorted((ROOT / "studies").glob("*.toml")):
         assert load_study(path).name
+
+
+# -- every accepted key is read, and changes the result ------------------------------------------
+
+TINY = """
+[study]
+name = "tiny"
+[fidelity]
+method = "frequency"
+[optimizer]
+population = 8
+generations = 6
+seed = 5
+stall_generations = 2
+tolerance = 0.012
+# (the hypervolume stalls by this tolerance at generation 5 of 6, and no front point has F1 < 0.315:
+# so the stopping keys and the designs-of-interest limits each change the outcome)
+[designs_of_interest]
+realizations = 2
+"""
+TINY_TIME = TINY.replace('method = "frequency"', 'method = "time"\nrealizations = 2\nseed = 3\ninitial = "periodic"') \
+    + "[road]\nduration = 10.0\n"
+TINY_SURROGATE = re.sub(r"\n(generations|stall_generations|tolerance) = .*", "", TINY) \
+    + "[surrogate]\nenabled = true\nbudget = 12\ninfill = 2\ncandidates = 8\nscreening_generations = 2\n" \
+      "kappa = 1.0\ntrend = 'frequency'\nrestarts = 0\n"
+TRACKED = ("fidelity", "optimizer", "designs_of_interest", "hypervolume", "surrogate")  # read by the driver
+
+
+class Tracking(dict):
+    """A settings table that records which keys are read."""
+
+    def __init__(self, values, section, log):
+        super().__init__(values)
+        self.section, self.log = section, log
+
+    def __getitem__(self, key):
+        self.log.add(f"{self.section}.{key}")
+        return super().__getitem__(key)
+
+    def get(self, key, default=None):
+        self.log.add(f"{self.section}.{key}")
+        return super().get(key, default)
+
+
+def run_tiny(tmp_path, text, name, log=None):
+    import dataclasses
+
+    from workbench.optimize import run_study
+    study = load_study(write(tmp_path, text))
+    if log is not None:
+        study = dataclasses.replace(study, **{s: Tracking(getattr(study, s), s, log) for s in TRACKED})
+    return study, run_study(study, out=tmp_path / name, progress=False, log=lambda m: None)
+
+
+@pytest.mark.filterwarnings("ignore::surrogates.gp.SurrogateWarning", "ignore::RuntimeWarning")  # 12 designs: a toy GP
+def test_every_key_the_driver_holds_is_read(tmp_path):
+    from workbench.study import SCHEMA
+    read: set[str] = set()
+    for i, text in enumerate((TINY, TINY_TIME, TINY_SURROGATE)):
+        run_tiny(tmp_path, text, f"run{i}", read)
+    unread = {f"{s}.{k}" for s in TRACKED for k in SCHEMA[s]} - read
+    assert not unread, unread
+
+
+@pytest.mark.parametrize("key, value", [
+    ("study.name", "other"), ("study.description", "d"), ("study.output", "elsewhere"),
+    ("design.reference", {"k_seat": 16000.0}), ("design.bounds", {"k_seat": [7000.0, 23000.0]}),
+    ("road.class", "D"), ("road.speed", 25.0), ("road.duration", 40.0), ("road.dt", 0.005), ("road.f_min", 0.24),
+    ("road.f_max", 40.0), ("road.df", 0.01), ("road.velocity", "difference"), ("objectives.stroke", "absolute"),
+])
+def test_every_key_read_at_loading_changes_the_study(tmp_path, key, value):
+    import tomllib
+    raw = tomllib.loads(TINY_TIME)
+    base = load_study(write(tmp_path, TINY_TIME))
+    section, name = key.split(".")
+    raw.setdefault(section, {})[name] = value
+    from workbench.study import study_from_mapping
+    changed = study_from_mapping(raw, tmp_path / "changed.toml")
+    fields = ("name", "description", "output", "reference", "bounds", "road", "stroke_mode", "vehicle")
+    assert any(getattr(changed, f) != getattr(base, f) for f in fields), key
+
+
+def test_every_vehicle_key_changes_the_vehicle(tmp_path):
+    from workbench.study import study_from_mapping
+    from workbench.vehicle import VEHICLE_FIELDS, Vehicle
+    import tomllib
+    for name in VEHICLE_FIELDS:
+        raw = tomllib.loads(TINY)
+        raw["vehicle"] = {name: 1.1 * getattr(Vehicle(), name)}
+        assert getattr(study_from_mapping(raw, tmp_path / "v.toml").vehicle, name) != getattr(Vehicle(), name)
+
+
+NUMERIC_CHANGES = [
+    ("optimizer", "population", 10), ("optimizer", "generations", 5), ("optimizer", "seed", 6),
+    ("optimizer", "crossover_probability", 0.5), ("optimizer", "crossover_ratio", 0.5),
+    ("optimizer", "mutation_scale", 0.3), ("optimizer", "mutation_shrink", 0.2),
+    ("optimizer", "stall_generations", 4), ("optimizer", "tolerance", 0.0),
+    ("designs_of_interest", "realizations", 3), ("designs_of_interest", "seed", 2),
+    ("designs_of_interest", "comfort_limit", 0.6), ("designs_of_interest", "stroke_limit_mm", 32.0),
+    ("hypervolume", "nadir_factor", 3.0),
+]
+
+
+def _outcome(result) -> tuple:
+    return (result.front_F.tobytes(), tuple(result.history), result.hypervolume["value"], result.interest_note,
+            tuple((n, tuple(v["objectives"])) for n, v in sorted(result.interest.items())))
+
+
+@pytest.fixture(scope="module")
+def tiny_base(tmp_path_factory):
+    return run_tiny(tmp_path_factory.mktemp("base"), TINY, "out")
+
+
+@pytest.mark.parametrize("section, key, value", NUMERIC_CHANGES)
+def test_each_numeric_key_changes_signature_and_result_together(tmp_path, tiny_base, section, key, value):
+    import tomllib
+    base_study, base = tiny_base
+    raw = tomllib.loads(TINY)
+    raw.setdefault(section, {})[key] = value
+    text = "\n".join(f"[{s}]\n" + "\n".join(f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"'
+                                            for k, v in t.items()) for s, t in raw.items())
+    study, result = run_tiny(tmp_path, text, "out")
+    assert study.signature() != base_study.signature()
+    assert _outcome(result) != _outcome(base), f"{section}.{key} = {value} changed nothing"
+
+
+def test_keys_that_do_not_apply_are_refused(tmp_path):
+    for text, key in ((TINY.replace('method = "frequency"', 'method = "frequency"\nrealizations = 3'),
+                       "fidelity.realizations"),
+                      (TINY_TIME.replace('initial = "periodic"', 'initial = "periodic"\ndiscretisation = "exact"'),
+                       "fidelity.discretisation"),
+                      (TINY + "[surrogate]\nbudget = 20\n", "surrogate.budget"),
+                      (TINY_SURROGATE.replace("seed = 5", "seed = 5\ngenerations = 4"), "optimizer.generations")):
+        with pytest.raises(StudyError, match=key.replace(".", r"\.") + ".*applies only"):
+            load_study(write(tmp_path, text))

@@ -11,7 +11,7 @@ import pytest
 from surrogates.gp import SurrogateFileError, SurrogateModel
 from surrogates.screening import select_infill
 from workbench.frequency import frequency_evaluate
-from workbench.objectives import evaluate
+from workbench.evaluation import evaluate
 from workbench.vehicle import PAPER_BOUNDS
 
 LO, HI = np.array(PAPER_BOUNDS.lower), np.array(PAPER_BOUNDS.upper)
@@ -128,7 +128,6 @@ realizations = 1
 seed = 3
 [optimizer]
 population = 8
-generations = 10
 seed = 5
 [designs_of_interest]
 realizations = 4
@@ -146,15 +145,17 @@ restarts = 0
 @pytest.mark.parametrize("trend", ["none", "frequency"])
 def test_surrogate_study_is_seeded_and_resumable(tmp_path, trend):
     from workbench.optimize import run_study
+    from workbench.output import write_study
     from workbench.study import load_study
     p = tmp_path / "sur.toml"
     p.write_text(SMALL.format(trend=trend))
     s = load_study(p)
-    a = run_study(s, out=tmp_path / "a", progress=False, figures=False)
-    b = run_study(s, out=tmp_path / "b", progress=False, figures=False)
+    a = run_study(s, out=tmp_path / "a", progress=False)
+    b = run_study(s, out=tmp_path / "b", progress=False)
     assert np.array_equal(a.front_X, b.front_X)
-    again = run_study(s, out=tmp_path / "a", progress=False, figures=False)  # resume: all from the archive
+    again = run_study(s, out=tmp_path / "a", progress=False)  # resume: all from the archive
     assert again.counter.computed_time_realizations == 0 and np.array_equal(again.front_X, a.front_X)
+    write_study(again, figures=False)
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert summary["evaluations"]["optimisation_designs"] == 20  # the budget (x_R is archived as "reference")
     assert summary["evaluations"]["surrogate"] > 20  # screening predicted many more than it simulated

@@ -9,12 +9,12 @@ from numpy.testing import assert_allclose
 
 from workbench import Design, DesignBounds, InputError, Vehicle, system_matrices
 from workbench.modal import modal_analysis
-from workbench.reference import align_mode_shapes
-from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, as_design_array
+from workbench.reproduce import align_mode_shapes
+from workbench.vehicle import DESIGN_NAMES, PAPER_BOUNDS, VEHICLE_FIELDS, as_design_array
 
 
 def hand_assembled(design: Design, v: Vehicle):
-    """Independent assembly of M, C, K straight from the spec's Eqs. 10-15, element by element."""
+    """Independent assembly of M, C, K straight from Eqs. 10-15 (attachment vectors, docs/method.md), element by element."""
     k1, c1, k2, c2, k4, c4 = design.to_array()
     M = np.diag([v.seat_mass, v.body_mass, v.pitch_inertia, v.roll_inertia,
                  v.wheel_mass_front, v.wheel_mass_front, v.wheel_mass_rear, v.wheel_mass_rear])
@@ -109,7 +109,7 @@ def test_modes_are_mass_normalised():
 
 
 def test_b_r_as_printed_does_not_reproduce_table_10(paper):
-    # The spec's note: with Table 5's printed b_r = 0.25 m the modal results differ.
+    # With Table 5's printed b_r = 0.25 m the modal results differ.
     f = modal_analysis(Design(), Vehicle(b_r=0.25)).natural_frequencies
     assert np.max(np.abs(f / paper["table_10_natural_frequencies_hz"] - 1)) > 1e-2
 
@@ -171,14 +171,11 @@ def test_bounds_validation():
         DesignBounds(lower=(1, 2, 3))
 
 
-def test_design_parsing():
-    d = Design.parse("k_seat=12000, c_front=3e3")
+def test_design_overrides_by_name():
+    d = Design.from_mapping({"k_seat": 12000, "c_front": 3e3})
     assert d.k_seat == 12000 and d.c_front == 3000 and d.k_rear == 17000
-    for text in ("", "k_seat", "k_seat=", "=3", "k_seat=1,k_seat=2", "k_seat=abc"):
-        with pytest.raises(InputError):
-            Design.parse(text)
     with pytest.raises(InputError, match="design variable"):
-        Design.parse("k_sea=1")
+        Design.from_mapping({"k_sea": 1})
 
 
 def test_raw_design_arrays_are_validated():
@@ -200,7 +197,19 @@ def test_casadi_expressions_are_differentiable():
     assert_allclose(J[:, 0].reshape(8, 8, order="F"), np.outer(d, d), atol=1e-15)
 
 
-def test_packaged_reference_equals_the_spec(paper, spec_reference):
-    # workbench/data/paper_reference.json is a copy of the spec's figures; they must not drift apart.
-    for key, value in paper.items():
-        assert spec_reference[key] == value, key
+def test_defaults_are_the_papers_tables(paper):
+    # Two encodings of Tables 5-6 and Eqs. 39-44: the code's defaults and the packaged copy of the
+    # paper's figures (workbench/data/paper_reference.json, "source" names the paper). Exact.
+    assert "Fossati" in paper["source"]
+    t5, v = paper["vehicle"], Vehicle()
+    assert (v.seat_mass, v.body_mass, v.pitch_inertia, v.roll_inertia) == (
+        t5["m1_kg"], t5["m2_kg"], t5["I_p_kgm2"], t5["I_r_kgm2"])
+    assert (v.wheel_mass_front, v.wheel_mass_rear) == (t5["wheel_mass_kg"]["FR"], t5["wheel_mass_kg"]["RL"])
+    assert (v.tyre_stiffness, v.tyre_damping, v.g) == (
+        t5["tyre_stiffness_N_per_m"], t5["tyre_damping_Ns_per_m"], t5["g_m_per_s2"])
+    assert (v.l_s, v.l_f, v.l_r, v.b_s, v.b_l, v.b_r) == tuple(
+        t5[k] for k in ("l_s_m", "l_f_m", "l_r_m", "b_s_m", "b_l_m", "b_r_m"))
+    dv = paper["design_variables"]
+    assert list(DESIGN_NAMES) == dv["order"]
+    assert Design().to_array().tolist() == dv["reference_x_R"]
+    assert list(PAPER_BOUNDS.lower) == dv["lower"] and list(PAPER_BOUNDS.upper) == dv["upper"]

@@ -28,6 +28,7 @@ from workbench.errors import InputError
 SCHEMA_VERSION = 1
 
 _DDL = """
+BEGIN IMMEDIATE;
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS fidelities (id INTEGER PRIMARY KEY, key TEXT UNIQUE NOT NULL);
 CREATE TABLE IF NOT EXISTS evaluations (
@@ -53,7 +54,8 @@ CREATE TABLE IF NOT EXISTS generations (
     front_size INTEGER NOT NULL,
     created REAL NOT NULL
 );
-"""
+COMMIT;
+"""  # one transaction: a process killed while creating the archive leaves all tables or none
 
 
 class ArchiveError(InputError):

@@ -53,13 +53,39 @@ def emit_json(obj: dict) -> None:
 
 # -- option parsing --------------------------------------------------------------------------
 
+def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[str], example: str,
+                      kind: str) -> dict[str, float]:
+    """Parse ``"name=value,name=value"`` (a CLI override) into floats, each name known and given once."""
+    accepted = f"name=value pairs separated by commas, e.g. {example}"
+    if not text.strip():
+        raise InputError(option, text, accepted)
+    values: dict[str, float] = {}
+    for item in text.split(","):
+        name, sep, raw = item.partition("=")
+        name, raw = name.strip(), raw.strip()
+        if not sep or not name or not raw:
+            raise InputError(option, text, accepted)
+        if name not in names:
+            raise InputError(kind, name, "one of " + ", ".join(names))
+        if name in values:
+            raise InputError(option, text, f"each name at most once ({name} repeated)")
+        try:
+            values[name] = float(raw)
+        except ValueError:
+            raise InputError(f"{prefix}.{name}", raw, "a finite number > 0") from None
+    return values
+
+
 def _design(args):
-    from workbench.vehicle import Design
-    return Design.parse(args.design) if args.design is not None else Design.reference()
+    from workbench.vehicle import DESIGN_NAMES, Design
+    if args.design is None:
+        return Design.reference()
+    return Design.from_mapping(parse_assignments(args.design, option="--design", prefix="design", names=DESIGN_NAMES,
+                                                 example="k_seat=12000,c_front=3000", kind="design variable"))
 
 
 def _vehicle(args):
-    from workbench.vehicle import VEHICLE_FIELDS, Vehicle, parse_assignments
+    from workbench.vehicle import VEHICLE_FIELDS, Vehicle
     if args.vehicle is None:
         return Vehicle()
     return Vehicle(**parse_assignments(args.vehicle, option="--vehicle", prefix="vehicle", names=VEHICLE_FIELDS,
@@ -103,6 +129,12 @@ def _add_statistics_options(p: argparse.ArgumentParser, realizations: int, seed:
                    help="initial state: periodic steady state (default) or rest")
 
 
+def _add_engine_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--engine", choices=("auto", "periodic", "recurrence"), default="auto",
+                   help="time method: how the Newmark records are computed (same numbers to rounding): "
+                        "periodic records by the DFT, or stepping the recurrence; auto (default) picks the faster")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="workbench", description="Suspension design workbench (8-DOF full-car model).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
@@ -121,9 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="time: Newmark over road realizations (default); frequency: stationary PSD estimate")
     p.add_argument("--discretisation", choices=("newmark", "exact"), default="newmark",
                    help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
-    p.add_argument("--engine", choices=("auto", "spectral", "recurrence"), default="auto",
-                   help="time method: how the Newmark records are computed (same numbers to rounding); "
-                        "auto (default) picks the faster")
+    _add_engine_option(p)
     p.add_argument("--dask", metavar="ADDRESS",
                    help="time method: run the realization batches on a dask.distributed cluster, 'local' or a "
                         "scheduler address (same numbers as serial)")
@@ -134,9 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_road_options(p)
     _add_statistics_options(p, realizations=50, seed=1)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed", help="F3 variant")
-    p.add_argument("--engine", choices=("auto", "spectral", "recurrence"), default="auto",
-                   help="time method: how the Newmark records are computed (same numbers to rounding); "
-                        "auto (default) picks the faster")
+    _add_engine_option(p)
     p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -160,11 +188,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realizations", default=None, metavar="R",
                    help="time-domain realizations of the paired check (default: the study's designs_of_interest)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-
-    p = sub.add_parser("bench", help="performance benchmarks against same-process baselines (run from a checkout)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--only", nargs="+", metavar="SECTION", help="road, time_domain, frequency, what_if, study, "
-                   "scaling, memory, surrogate")
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
     _add_statistics_options(p, realizations=50, seed=1)
@@ -219,7 +242,7 @@ def _analysis_inputs(args, min_realizations: int):
 
 def cmd_evaluate(args) -> int:
     from workbench.comfort import comfort_reaction
-    from workbench.objectives import evaluate
+    from workbench.evaluation import evaluate
     from workbench.vehicle import CORNERS
     design, vehicle, road, realizations, seed = _analysis_inputs(args, 1)
     if args.method == "frequency":
@@ -231,7 +254,7 @@ def cmd_evaluate(args) -> int:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
     try:
         ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
-                      initial=args.initial, stroke=args.stroke, engine=args.engine,
+                      initial=args.initial, stroke_mode=args.stroke, engine=args.engine,
                       pool=pool if args.dask else None)
     finally:
         pool.close()
@@ -260,10 +283,8 @@ def cmd_evaluate(args) -> int:
 def _evaluate_frequency(args, design, vehicle, road) -> int:
     from workbench.comfort import comfort_reaction
     from workbench.frequency import frequency_evaluate
-    if road.velocity != "analytic":
-        raise InputError("--road-velocity", road.velocity, "'analytic' with --method frequency (the PSD "
-                         "method uses the exact road velocity)")
-    fe = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=args.discretisation, stroke=args.stroke)
+    fe = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=args.discretisation,
+                            stroke_mode=args.stroke)
     out = fe.to_dict()
     if args.json:
         emit_json(out)
@@ -286,11 +307,9 @@ def cmd_compare(args) -> int:
     design, vehicle, road, realizations, seed = _analysis_inputs(args, 2)
     print(f"workbench: simulating {realizations} realization(s) and the frequency-domain estimate ...", file=sys.stderr)
     comp = compare(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed,
-                   initial=args.initial, stroke=args.stroke, engine=args.engine)
+                   initial=args.initial, stroke_mode=args.stroke, engine=args.engine)
     if args.plot:
-        from workbench import plotting
-        written = plotting.write_frequency_figures(design, args.plot, road=road, vehicle=vehicle)
-        for path in written:
+        for path in _write_frequency_figures(design, Path(args.plot), road=road, vehicle=vehicle):
             print(f"workbench: wrote {path}", file=sys.stderr)
     if args.json:
         emit_json(comp.to_dict())
@@ -307,19 +326,37 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def _write_frequency_figures(design, folder: Path, *, road, vehicle) -> list[Path]:
+    """Transmissibility and seat-PSD figures of ``design`` beside x_R, as PNG files in ``folder``."""
+    import numpy as np
+
+    from workbench import plotting
+    from workbench.output import save_figure
+    from workbench.transfer import transfer_functions
+    from workbench.vehicle import Design
+    from workbench.whatif import seat_spectrum
+    folder.mkdir(parents=True, exist_ok=True)
+    designs = [Design.reference(), design]
+    tf = transfer_functions(designs, np.geomspace(0.1, 50.0, 600), vehicle=vehicle, discretisation="exact")
+    spectra = [seat_spectrum(d, road=road, vehicle=vehicle) for d in designs]
+    return [save_figure(plotting.transmissibility_figure(tf, ["x_R", "design"]), folder / "transmissibility.png"),
+            save_figure(plotting.what_if_figure(spectra[1], spectra[0]), folder / "seat_psd.png")]
+
+
 def cmd_optimize(args) -> int:
     from workbench.optimize import run_study
+    from workbench.output import write_study
+    from workbench.parallel import executor
     from workbench.report import summary
     from workbench.study import load_study
-    from workbench.parallel import executor
     study = load_study(args.study)
     out = Path(args.out or study.output or Path("out") / study.name)
     pool = executor(args.dask)
     if args.dask:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
     try:
-        result = run_study(study, out=out, force=args.force, progress=not args.no_progress,
-                           figures=not args.no_figures, pool=pool)
+        result = run_study(study, out=out, force=args.force, progress=not args.no_progress, pool=pool)
+        write_study(result, figures=not args.no_figures)
     except KeyboardInterrupt:
         print(f"workbench: interrupted; every finished evaluation is in {out / 'archive.sqlite'}. "
               f"Run the same command again to resume.", file=sys.stderr)
@@ -351,7 +388,8 @@ def cmd_optimize(args) -> int:
 def cmd_refine(args) -> int:
     import numpy as np
 
-    from workbench.refine import load_study_output, refine_front, write_refinement
+    from workbench.output import load_study_output, write_refinement
+    from workbench.refine import refine_front
     from workbench.vehicle import DESIGN_NAMES
     points = require_int("--points", args.points, 1)
     study, summary_data = load_study_output(args.out_dir)
@@ -364,16 +402,17 @@ def cmd_refine(args) -> int:
     front_F = np.array([[p["objectives"][n] for n in ("F1", "F2", "F3")] for p in front])
     log = (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
     log(f"refining {min(points, len(front_X))} front point(s) of '{study.name}' by Ipopt ...")
-    result = refine_front(study, front_X, points=points, minimise=args.minimise, realizations=realizations,
-                          seed=study.designs_of_interest["seed"], log=log)
-    data = write_refinement(Path(args.out_dir), result, args.minimise, realizations, front_F)
+    refinement = refine_front(study, front_X, front_F, points=points, minimise=args.minimise,
+                              realizations=realizations, seed=study.designs_of_interest["seed"], log=log)
+    write_refinement(args.out_dir, refinement)
+    data = refinement.to_dict()
     if args.json:
         emit_json(data)
         return 0
     print(f"Ipopt refinement of '{study.name}': minimise {args.minimise}, {realizations}-realization paired check")
     print(f"{'point':>5} {'status':<28} {'it':>4} {'time':>6}  {'F1 start→refined':>20} {'F2':>19} "
           f"{'F3':>17}  dominates")
-    for p in result:
+    for p in refinement.points:
         if p.time_start:
             cells = " ".join(f"{p.time_start[n]:8.4g}→{p.time_refined[n]:<8.4g}" for n in ("F1", "F2", "F3"))
         else:
@@ -385,25 +424,9 @@ def cmd_refine(args) -> int:
     return 0
 
 
-def cmd_bench(args) -> int:
-    # The benchmarks live in the source checkout, not in the installed package: look beside the
-    # package's source (editable installs) and in the working directory.
-    import workbench
-    for root in (Path(workbench.__file__).resolve().parents[1], Path.cwd()):
-        if (root / "benchmarks" / "runner.py").exists() and str(root) not in sys.path:
-            sys.path.insert(0, str(root))
-            break
-    try:
-        from benchmarks.runner import main as bench_main
-    except ImportError:
-        raise InputError("bench", "benchmarks", "a source checkout: run from the repository root "
-                         "(the benchmarks are not installed with the package)") from None
-    argv = (["--json"] if args.json else []) + (["--only", *args.only] if args.only else [])
-    return bench_main(argv)
-
-
 def cmd_reference(args) -> int:
-    from workbench.reference import NOT_REPRODUCED, reproduce
+    from workbench.paper import NOT_REPRODUCED
+    from workbench.reproduce import reproduce
     realizations = require_int("--realizations", args.realizations, 1)
     seed = require_int("--seed", args.seed, 0)
     print(f"workbench: reproducing Tables 8-11 with {realizations} realization(s) ...", file=sys.stderr)
@@ -430,12 +453,12 @@ def cmd_reference(args) -> int:
     print("* does not reproduce:")
     for key in ("F1", "F2"):
         print(f"  {key}: {NOT_REPRODUCED[key]}")
-    print("  Starting from rest (--initial rest) adds a start-up transient: see README, 'Initial state'.")
+    print("  Starting from rest (--initial rest) adds a start-up transient: see docs/paper.md, 'Initial state'.")
     return 0
 
 
 COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "optimize": cmd_optimize,
-            "refine": cmd_refine, "bench": cmd_bench, "reference": cmd_reference}
+            "refine": cmd_refine, "reference": cmd_reference}
 
 
 def run() -> None:

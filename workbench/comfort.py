@@ -17,7 +17,6 @@ vibration - Part 1: General requirements. Table 3 (Wk), Annex A (filter), Annex 
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
 
 from workbench.errors import InputError, require_positive
 
@@ -110,6 +109,8 @@ def wk_sos(dt: float) -> np.ndarray:
     piecewise-linear input). Discretising the 8th-order product in one piece is numerically
     ill-conditioned, so it is never formed.
     """
+    import scipy.signal  # about 1 s of import time, needed by the filter method only
+
     dt = require_positive("dt", dt)
     rows = []
     for num, den in _wk_sections():
@@ -117,6 +118,45 @@ def wk_sos(dt: float) -> np.ndarray:
         numd = np.ravel(numd)
         rows.append(np.concatenate([numd / dend[0], dend / dend[0]]))
     return np.array(rows)
+
+
+def band_index(f: np.ndarray) -> np.ndarray:
+    """Index (0..29) of the one-third-octave band of Table 3 holding each frequency, -1 outside.
+
+    A frequency belongs to band i when lower_i <= f < upper_i (exact base-10 edges, see
+    :func:`third_octave_bands`). The one lookup behind every band analysis of the workbench.
+    """
+    _, lower, upper = third_octave_bands()
+    f = np.asarray(f, dtype=float)
+    band = np.searchsorted(lower, f, side="right") - 1
+    inside = (band >= 0) & (f < upper[np.clip(band, 0, None)])
+    return np.where(inside, band, -1)
+
+
+def band_weight(f: np.ndarray) -> np.ndarray:
+    """Wk factor W_i (Table 3) of the band holding each frequency, 0 outside 0.1-80 Hz."""
+    band = band_index(f)
+    return np.where(band >= 0, WK_TABLE[np.clip(band, 0, None)], 0.0)
+
+
+def band_mean_square(f: np.ndarray, power: np.ndarray) -> np.ndarray:
+    """Sum of line powers (unit²) over the lines of each band of Table 3.
+
+    Parameters
+    ----------
+    f : ndarray, shape (F,), Hz; line frequencies
+    power : ndarray, shape (..., F); mean square carried by each line
+
+    Returns
+    -------
+    ndarray, shape (..., 30), unit²
+    """
+    band = band_index(f)
+    inside = band >= 0
+    power = np.asarray(power, dtype=float)
+    ms = np.zeros(power.shape[:-1] + (WK_TABLE.size,))
+    np.add.at(np.moveaxis(ms, -1, 0), band[inside], np.moveaxis(power[..., inside], -1, 0))
+    return ms
 
 
 def band_rms(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -145,13 +185,8 @@ def band_rms(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     X = np.fft.rfft(x, axis=-1)
     power = np.abs(X) ** 2 / n**2
     power[..., 1:(n + 1) // 2] *= 2.0  # one-sided: fold the negative frequencies
-    f = np.fft.rfftfreq(n, dt)
-    centre, lower, upper = third_octave_bands()
-    band = np.searchsorted(lower, f, side="right") - 1  # band index of each line
-    inside = (band >= 0) & (f < upper[np.clip(band, 0, None)])
-    ms = np.zeros(x.shape[:-1] + (centre.size,))
-    np.add.at(np.moveaxis(ms, -1, 0), band[inside], np.moveaxis(power[..., inside], -1, 0))
-    return centre, np.sqrt(ms)
+    centre, _, _ = third_octave_bands()
+    return centre, np.sqrt(band_mean_square(np.fft.rfftfreq(n, dt), power))
 
 
 def band_rms_from_psd(f: np.ndarray, psd: np.ndarray, df: float) -> np.ndarray:
@@ -167,14 +202,7 @@ def band_rms_from_psd(f: np.ndarray, psd: np.ndarray, df: float) -> np.ndarray:
     -------
     ndarray, shape (..., 30)
     """
-    _, lower, upper = third_octave_bands()
-    f = np.asarray(f, dtype=float)
-    band = np.searchsorted(lower, f, side="right") - 1
-    inside = (band >= 0) & (f < upper[np.clip(band, 0, None)])
-    psd = np.asarray(psd, dtype=float)
-    ms = np.zeros(psd.shape[:-1] + (lower.size,))
-    np.add.at(np.moveaxis(ms, -1, 0), band[inside], np.moveaxis(psd[..., inside], -1, 0) * df)
-    return np.sqrt(ms)
+    return np.sqrt(band_mean_square(f, np.asarray(psd, dtype=float) * df))
 
 
 def weighted_rms_bands(x: np.ndarray, dt: float) -> np.ndarray:
@@ -226,6 +254,8 @@ def wk_filter(x: np.ndarray, dt: float, *, periodic: bool = True) -> np.ndarray:
         signal = np.concatenate([x[..., :-1], x, x[..., 1:pad + 1]], axis=-1)
     else:
         signal = np.concatenate([x, x[..., -2:-pad - 2:-1]], axis=-1)  # mirror past the end
+    import scipy.signal
+
     fine = scipy.signal.resample_poly(signal, up, 1, axis=-1) if up > 1 else signal
     y = scipy.signal.sosfilt(wk_sos(dt / up), fine, axis=-1)[..., ::up]
     start = n - 1 if periodic else 0

@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.stats
 
+from workbench.evaluation import Evaluation, evaluate, mean_confidence
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
-from workbench.objectives import Evaluation, evaluate
+from workbench.objectives import StrokeMode
 from workbench.road import Road
 from workbench.timedomain import InitialState
 from workbench.vehicle import CORNERS, DOF_NAMES, Design, Vehicle
@@ -82,7 +82,8 @@ class Comparison:
     def to_dict(self) -> dict:
         return {"design": Design.from_array(self.time.designs[0]).to_dict(),
                 "realizations": self.time.n_realizations, "seed": self.time.seed,
-                "initial": self.time.initial, "discretisation": "newmark", "road": self.time.road.to_dict(),
+                "initial": self.time.initial, "engine": self.time.engine, "stroke_mode": self.time.stroke_mode,
+                "discretisation": "newmark", "road": self.time.road.to_dict(),
                 "rows": [r.to_dict() for r in self.rows],
                 "F3_smooth": {"frequency": float(self.frequency.F3_smooth[0]),
                               "frequency_exact": float(self.exact.F3_smooth[0])}}
@@ -90,28 +91,46 @@ class Comparison:
 
 def compare(design: Design | None = None, *, road: Road | None = None, vehicle: Vehicle | None = None,
             realizations: int = 50, seed: int = 1, initial: InitialState = "periodic",
-            stroke: str = "signed", engine: str = "auto") -> Comparison:
+            stroke_mode: StrokeMode = "signed", engine: str = "auto") -> Comparison:
     """Time-domain statistics beside the frequency-domain values for one design.
 
-    ``engine`` chooses how the time-domain records are computed (:func:`workbench.objectives.evaluate`).
+    ``engine`` chooses how the time-domain records are computed (:func:`workbench.evaluation.evaluate`).
     """
     design = design or Design()
     road = road or Road()
     vehicle = vehicle or Vehicle()
     time = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, initial=initial,
-                    stroke=stroke, engine=engine)
-    freq = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="newmark", stroke=stroke)
-    exact = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="exact", stroke=stroke)
-    R = time.n_realizations
-    t = scipy.stats.t.ppf(0.975, R - 1) if R > 1 else np.nan
+                    stroke_mode=stroke_mode, engine=engine)
+    freq = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="newmark", stroke_mode=stroke_mode)
+    exact = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="exact", stroke_mode=stroke_mode)
     rows = []
     for group, field, labels, _ in QUANTITIES:
-        per_real = getattr(time.metrics, field)[0]  # (R,) or (R, n)
-        mean = per_real.mean(axis=0)
-        half = t * per_real.std(axis=0, ddof=1) / np.sqrt(R) if R > 1 else np.full(np.shape(mean), np.nan)
+        mean, half = mean_confidence(getattr(time.metrics, field)[0])  # per realization: (R,) or (R, n)
         fv = np.atleast_1d(getattr(freq, field)[0])
         ev = np.atleast_1d(getattr(exact, field)[0])
         for i, label in enumerate(labels):
             m, h = np.atleast_1d(mean)[i], np.atleast_1d(half)[i]
             rows.append(ComparisonRow(group, label, float(m), float(m - h), float(m + h), float(fv[i]), float(ev[i])))
     return Comparison(tuple(rows), time, freq, exact)
+
+
+@dataclass(frozen=True)
+class Convergence:
+    """Running mean of a per-realization quantity with its 95 % confidence half-width.
+
+    Attributes
+    ----------
+    realizations : ndarray, shape (R,); 1 .. R
+    mean, half_width : ndarray, shape (R,); after r realizations (half-width NaN at r = 1)
+    """
+
+    realizations: np.ndarray
+    mean: np.ndarray
+    half_width: np.ndarray
+
+
+def convergence(per_realization: np.ndarray) -> Convergence:
+    """How the time-domain mean of a quantity settles as realizations are added."""
+    x = np.asarray(per_realization, dtype=float).ravel()
+    parts = [mean_confidence(x[:k]) for k in range(1, x.size + 1)]
+    return Convergence(np.arange(1, x.size + 1), np.array([m for m, _ in parts]), np.array([h for _, h in parts]))

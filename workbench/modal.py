@@ -54,7 +54,3 @@ def modal_analysis(design: Design | None = None, vehicle: Vehicle | None = None)
     zeta = np.einsum("ji,ik,jk->j", shapes, C, shapes) / (2.0 * omega)
     return ModalResult(omega / (2.0 * np.pi), shapes, zeta)
 
-
-def natural_frequencies(design: Design | None = None, vehicle: Vehicle | None = None) -> np.ndarray:
-    """Undamped natural frequencies in Hz, ascending, shape (8,)."""
-    return modal_analysis(design, vehicle).natural_frequencies

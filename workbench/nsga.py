@@ -61,25 +61,3 @@ class SuspensionProblem(Problem):
 
     def __init__(self, bounds: DesignBounds) -> None:
         super().__init__(n_var=6, n_obj=3, xl=np.array(bounds.lower), xu=np.array(bounds.upper))
-
-
-def non_dominated(F: np.ndarray) -> np.ndarray:
-    """Indices of the non-dominated rows of F (minimisation), in input order."""
-    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-    if len(F) == 0:
-        return np.array([], dtype=int)
-    return np.sort(NonDominatedSorting().do(np.asarray(F), only_non_dominated_front=True))
-
-
-def hypervolume(F: np.ndarray, ideal: np.ndarray, nadir: np.ndarray) -> float:
-    """Hypervolume of F normalised to the box [ideal, nadir], reference point (1, 1, 1).
-
-    pymoo's exact HV indicator. Points beyond the reference point contribute nothing. The
-    value is the fraction of the normalised box dominated by the front.
-    """
-    from pymoo.indicators.hv import HV
-    Fn = (np.asarray(F, dtype=float) - ideal) / (nadir - ideal)
-    Fn = Fn[np.all(Fn < 1.0, axis=1)]
-    if len(Fn) == 0:
-        return 0.0
-    return float(HV(ref_point=np.ones(F.shape[1]))(Fn))

@@ -1,6 +1,8 @@
 """Run a design study: NSGA-II over the six design variables, archived, resumable.
 
-:func:`run_study` drives pymoo's NSGA-II by ask/tell. Every candidate is first looked up in
+:func:`run_study` returns a :class:`StudyResult` holding everything the report, the figures and
+the notebooks show; it writes nothing but its archive (``workbench.output`` writes the output
+folder). It drives pymoo's NSGA-II by ask/tell. Every candidate is first looked up in
 the study archive; only missing designs are evaluated (in one batch per generation) and stored
 in one transaction. With the same study file and seed, a re-run, after a completed or an
 interrupted run, evaluates nothing twice and arrives at the same front.
@@ -13,7 +15,7 @@ is measured against a fixed reference box, so a front that merely spreads, or sh
 crowding-truncated points, does not count as progress. (It is not monotone: NSGA-II keeps at
 most one population of front points, and crowding truncation can drop volume.)
 
-Designs of interest (spec section 4): x_T1, x_T2, x_T3 minimise F1, F2, F3 on the front; x_TP
+Designs of interest (paper section 4): x_T1, x_T2, x_T3 minimise F1, F2, F3 on the front; x_TP
 is the lowest F1 on the front with F1 < comfort_limit, F2 ≤ F2(x_R) and F3 < stroke_limit
 (falling back, with a note, to the lowest F1 meeting the last two). Each is re-evaluated
 with ``designs_of_interest.realizations`` time-domain realizations beside x_R (common random
@@ -22,20 +24,31 @@ numbers), and those means are the reported objectives.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from workbench.archive import Archive, ArchiveError, Record, move_aside
+from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
-from workbench.nsga import PaperVariation, SuspensionProblem, hypervolume, non_dominated
-from workbench.objectives import evaluate
+from workbench.indicators import hypervolume, non_dominated
+from workbench.modal import modal_analysis
+from workbench.nsga import PaperVariation, SuspensionProblem
+from workbench.objectives import OBJECTIVES
+from workbench.paper import paper_data
+from workbench.parallel import map_designs
 from workbench.study import Study
-from workbench.vehicle import DESIGN_NAMES, Design
+from workbench.timedomain import TimeResponse, simulate
+from workbench.vehicle import Design
+
+#: Seconds of the time histories kept for the figures (paper Figs. 4-7).
+HISTORY_WINDOW = 10.0
 
 Evaluator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None, list[dict], float]]
 
@@ -46,10 +59,6 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
     is split over its workers; the results are the same."""
     fidelity = fidelity or study.fidelity
     if pool is not None and pool.n_workers > 1:
-        from functools import partial
-
-        from workbench.parallel import map_designs
-
         def run_parallel(X: np.ndarray):
             t0 = time.perf_counter()
             parts = map_designs(partial(_evaluate_chunk, study=study, fidelity=fidelity), X, pool)
@@ -63,7 +72,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         t0 = time.perf_counter()
         if fidelity["method"] == "frequency":
             fe = frequency_evaluate(X, road=study.road, vehicle=study.vehicle,
-                                    discretisation=fidelity["discretisation"], stroke=study.stroke,
+                                    discretisation=fidelity["discretisation"], stroke_mode=study.stroke_mode,
                                     bounds=study.bounds)
             F = fe.objectives()
             rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
@@ -74,11 +83,10 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
             # give the same numbers), and 'auto' decides by batch size at one realization.
             engine = "recurrence" if fidelity["realizations"] == 1 else "auto"
             ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=fidelity["seed"],
-                          realizations=fidelity["realizations"], initial=fidelity["initial"], stroke=study.stroke,
-                          bounds=study.bounds, engine=engine)
+                          realizations=fidelity["realizations"], initial=fidelity["initial"],
+                          stroke_mode=study.stroke_mode, bounds=study.bounds, engine=engine)
             F = ev.objectives()
-            v = [ev.var(n) for n in ("F1", "F2", "F3")]
-            var = None if v[0] is None else np.stack(v, axis=-1)
+            var = ev.objective_variances()
             lift = ev.wheel_lift()
             rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
                     "zddot": ev.mean("rms_zddot")[i].tolist(), "stroke": ev.mean("rms_stroke")[i].tolist(),
@@ -137,34 +145,68 @@ class ArchivedEvaluator:
 
 @dataclass
 class StudyResult:
+    """Everything a finished (or resumed) study found, for the report, the figures and notebooks.
+
+    Attributes
+    ----------
+    study : Study
+    out : Path; the output folder (it holds the archive)
+    front_X, front_F : ndarray, shape (n, 6) and (n, 3); the final front, at the search fidelity
+    reference_F : ndarray, shape (3,); x_R at the search fidelity
+    interest : dict
+        name -> {"design", "objectives" (means at the designs-of-interest fidelity), "variance",
+        "rms", "front_index", "front_objectives"}
+    interest_note : str or None
+    hypervolume : dict; value, box and its definition
+    history : list of (generation, hypervolume, front size)
+    counter : EvaluationCounter
+    generations_run : int
+    stop_reason : str
+    archive_records : list of Record; every archived evaluation
+    natural_frequencies : dict; name -> ndarray (8,), Hz, of x_R and x_TP
+    time_histories : TimeResponse or None
+        x_R and x_TP (in ``time_history_names`` order) on realization 0 of the designs-of-interest
+        seed, first :data:`HISTORY_WINDOW` seconds.
+    time_history_names : tuple of str
+    paper_change_percent : dict; the paper's x_TP against x_R (Table 9), for comparison
+    surrogate_json : str or None; the last surrogate model (``surrogate.json``)
+    """
+
     study: Study
     out: Path
     front_X: np.ndarray
     front_F: np.ndarray
-    reference_F: np.ndarray  # x_R at the optimisation fidelity
-    interest: dict  # name -> {"design", "objectives" (50-realization means), "variance", "rms", "front_index"}
+    reference_F: np.ndarray
+    interest: dict
     interest_note: str | None
     hypervolume: dict
     history: list[tuple[int, float, int]]
     counter: EvaluationCounter
     generations_run: int
     stop_reason: str
-    archive_records: list = field(default_factory=list)  # every archived evaluation, set when outputs are written
+    archive_records: list[Record] = field(default_factory=list)
+    natural_frequencies: dict = field(default_factory=dict)
+    time_histories: TimeResponse | None = None
+    time_history_names: tuple[str, ...] = ()
+    paper_change_percent: dict = field(default_factory=dict)
+    surrogate_json: str | None = None
 
 
 def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
     """Fixed HV box: ideal 0, nadir = nadir_factor × the frequency-domain objectives of x_R.
 
-    Deterministic and independent of the run, so two studies of the same problem share it.
+    Deterministic and independent of the run, so two studies of the same problem share it. (The
+    frequency domain takes the exact road velocity, whatever the study's.)
     """
-    ref = frequency_evaluate(study.reference, road=study.road, vehicle=study.vehicle, stroke=study.stroke,
+    road = dataclasses.replace(study.road, velocity="analytic")
+    ref = frequency_evaluate(study.reference, road=road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
                              outputs="objectives").objectives()[0]
     return np.zeros(3), study.hypervolume["nadir_factor"] * ref
 
 
 def select_designs_of_interest(F: np.ndarray, F_ref: np.ndarray, *, comfort_limit: float,
                                stroke_limit: float) -> tuple[dict[str, int | None], str | None]:
-    """Front indices of x_T1, x_T2, x_T3 and x_TP (spec section 4), and a note when x_TP falls back."""
+    """Front indices of x_T1, x_T2, x_T3 and x_TP (paper section 4), and a note when x_TP falls back."""
     idx: dict[str, int | None] = {f"x_T{j + 1}": int(np.argmin(F[:, j])) for j in range(3)}
     ok = (F[:, 1] <= F_ref[1]) & (F[:, 2] < stroke_limit)
     comfy = ok & (F[:, 0] < comfort_limit)
@@ -263,8 +305,8 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
     from pymoo.optimize import minimize
     from tqdm import tqdm
 
-    from surrogates.gp import SurrogateModel
-    from surrogates.screening import lower_confidence_bound, select_infill, training_set
+    from surrogates.gp import SurrogateModel  # scikit-learn: imported only by surrogate studies
+    from surrogates.screening import lower_confidence_bound, select_infill
 
     opt, sur = study.optimizer, study.surrogate
     problem = SuspensionProblem(study.bounds)
@@ -277,7 +319,7 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
         if not use_trend:
             return None
         counter.trend_frequency += len(X)
-        return frequency_evaluate(X, road=study.road, vehicle=study.vehicle, stroke=study.stroke,
+        return frequency_evaluate(X, road=study.road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
                                   outputs="objectives").objectives()
 
     variation = PaperVariation(crossover_probability=opt["crossover_probability"], ratio=opt["crossover_ratio"],
@@ -291,7 +333,7 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
     model = None
     try:
         while True:
-            X, Y, var = training_set(evaluated)
+            X, Y, var = _training_set(evaluated)
             keep = non_dominated(Y)
             hv = hypervolume(Y[keep], ideal, nadir)
             history.append((iteration, hv, len(keep)))
@@ -332,25 +374,31 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
             bar.update(len(new))
     finally:
         bar.close()
-    X, Y, _ = training_set(evaluated)
+    X, Y, _ = _training_set(evaluated)
     keep = non_dominated(Y)
     if model is not None:
         counter.diagnostics = {k: v.to_dict() for k, v in model.diagnostics(warn=True).items()}
-        _save_surrogate(model, archive.path.parent)
     stop = f"spent the budget of {sur['budget']} simulated designs in {iteration} surrogate iterations"
-    return X[keep], Y[keep], history, iteration, stop
+    return X[keep], Y[keep], history, iteration, stop, model
 
 
-def _save_surrogate(model, folder: Path) -> None:
-    from workbench.report import atomic_write
-    atomic_write(folder / "surrogate.json", model.to_json())
+def _training_set(records: list[Record]):
+    """The GP training set of archived records (:func:`surrogates.screening.training_set`)."""
+    from surrogates.screening import training_set
+    if not records:
+        return training_set(np.empty((0, 6)), np.empty((0, 3)))
+    time_stats = all(r.variances is not None and r.realizations for r in records)
+    return training_set(np.stack([r.design for r in records]), np.stack([r.objectives for r in records]),
+                        np.stack([r.variances for r in records]) if time_stats else None,
+                        np.array([r.realizations for r in records]) if time_stats else None)
 
 
 def run_study(study: Study, *, out: str | Path | None = None, force: bool = False,
               progress: bool = True, log: Callable[[str], None] | None = None,
-              figures: bool = True, pool=None) -> StudyResult:
-    """Run (or resume) a study and write its outputs. See the module docstring.
+              pool=None) -> StudyResult:
+    """Run (or resume) a study; return its :class:`StudyResult`. See the module docstring.
 
+    It writes its archive, ``archive.sqlite`` in the output folder, and nothing else.
     ``pool``: a :mod:`workbench.parallel` executor for the population evaluations (default serial).
     """
     log = log or (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
@@ -368,9 +416,13 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         ideal, nadir = _normalisation(study)
         reference_F = evaluate_opt(study.reference.to_array(), generation=None, purpose="reference")[0].objectives
 
-        loop = _surrogate_loop if study.surrogate["enabled"] else _nsga_loop
-        front_X, front_F, history, generation, stop_reason = loop(
-            study, evaluate_opt, archive, ideal, nadir, counter, progress=progress)
+        model = None
+        if study.surrogate["enabled"]:
+            front_X, front_F, history, generation, stop_reason, model = _surrogate_loop(
+                study, evaluate_opt, archive, ideal, nadir, counter, progress=progress)
+        else:
+            front_X, front_F, history, generation, stop_reason = _nsga_loop(
+                study, evaluate_opt, archive, ideal, nadir, counter, progress=progress)
 
         doi = study.designs_of_interest
         picks, note = select_designs_of_interest(front_F, reference_F, comfort_limit=doi["comfort_limit"],
@@ -378,7 +430,7 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         log(f"re-evaluating x_R and the designs of interest with {doi['realizations']} realizations ...")
         doi_fidelity = {"method": "time", "realizations": doi["realizations"], "seed": doi["seed"],
                         "initial": study.fidelity.get("initial", "periodic")}
-        doi_key = {**doi_fidelity, "stroke": study.stroke, "road": study.settings["road"],
+        doi_key = {**doi_fidelity, "stroke": study.stroke_mode, "road": study.settings["road"],
                    "vehicle": study.vehicle.to_dict()}
         evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity,
                                          make_evaluator(study, fidelity=doi_fidelity, pool=pool), counter)
@@ -396,10 +448,22 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
                               "ideal": ideal.tolist(), "nadir": nadir.tolist(),
                               "normalisation": "(F - ideal) / (nadir - ideal); reference point (1, 1, 1); "
                                                "nadir = nadir_factor x frequency-domain F(x_R)"},
-                             history, counter, generation, stop_reason)
-        from workbench.report import write_outputs
-        write_outputs(result, archive, figures=figures)
+                             history, counter, generation, stop_reason, archive.records(),
+                             surrogate_json=None if model is None else model.to_json())
+    _analyse_designs_of_interest(result)
     return result
 
 
-__all__ = ["DESIGN_NAMES", "StudyResult", "run_study", "select_designs_of_interest"]
+def _analyse_designs_of_interest(result: StudyResult) -> None:
+    """Natural frequencies and time histories of x_R and x_TP, and the paper's changes, for the report."""
+    study = result.study
+    names = tuple(n for n in ("x_R", "x_TP") if n in result.interest)
+    designs = [Design(**result.interest[n]["design"]) for n in names]
+    result.natural_frequencies = {n: modal_analysis(d, study.vehicle).natural_frequencies for n, d in zip(names, designs)}
+    response = simulate(designs, road=study.road, vehicle=study.vehicle, seed=study.designs_of_interest["seed"],
+                        realizations=[0], initial=study.fidelity.get("initial", "periodic"))
+    result.time_histories = response.window(HISTORY_WINDOW)
+    result.time_history_names = names
+    headline = paper_data()["paper_headline"]
+    result.paper_change_percent = {n: headline[f"{n}_change_percent"] for n in OBJECTIVES}
+

@@ -3,7 +3,7 @@
 ``executor("local")`` starts a :class:`distributed.LocalCluster` of single-threaded worker
 processes on loopback; ``executor("tcp://host:8786")`` connects to an existing scheduler;
 ``executor(None)`` is serial. Work is split over designs in chunks whose size is a multiple of
-the frequency domain's internal batch (4 designs), so that every design is computed in the same
+the transfer functions' design batch (:data:`workbench.transfer.DESIGN_BATCH`), so that every design is computed in the same
 batch composition as in a serial run: a time-domain result does not depend on its batch at all,
 and the frequency domain's does not within aligned chunks. The same seed therefore gives the
 same numbers, bit for bit, serial or parallel, on one kind of machine (a cluster of different
@@ -16,13 +16,14 @@ tasks of a dead worker to the others (``retries`` covers tasks that raise).
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from workbench.errors import InputError
-
-ALIGN = 4  # frequency_evaluate's default design batch
+from workbench.frequency import frequency_evaluate
+from workbench.transfer import DESIGN_BATCH
 
 
 class SerialExecutor:
@@ -80,8 +81,8 @@ def executor(address: str | None):
 
 
 def design_chunks(n: int, n_workers: int) -> list[slice]:
-    """Split n designs into about one chunk per worker, each a multiple of :data:`ALIGN`."""
-    size = max(ALIGN, int(np.ceil(n / max(1, n_workers) / ALIGN)) * ALIGN)
+    """Split n designs into about one chunk per worker, each a multiple of :data:`DESIGN_BATCH`."""
+    size = max(DESIGN_BATCH, int(np.ceil(n / max(1, n_workers) / DESIGN_BATCH)) * DESIGN_BATCH)
     return [slice(i, min(n, i + size)) for i in range(0, n, size)]
 
 
@@ -93,11 +94,9 @@ def map_designs(fn: Callable[[np.ndarray], Any], X: np.ndarray, pool) -> list:
 
 def frequency_sweep(X: np.ndarray, pool, **kwargs) -> np.ndarray:
     """Frequency-domain objectives (n, 3) of many designs, chunked over the pool's workers."""
-    from functools import partial
     parts = map_designs(partial(_frequency_objectives, kwargs=kwargs), X, pool)
     return np.concatenate(parts, axis=0)
 
 
 def _frequency_objectives(X: np.ndarray, kwargs: dict) -> np.ndarray:
-    from workbench.frequency import frequency_evaluate
     return frequency_evaluate(X, outputs="objectives", **kwargs).objectives()

@@ -1,31 +1,32 @@
-"""Figures. The only module that imports matplotlib; it computes nothing of its own.
+"""Figures. The only module that imports matplotlib; it draws results and computes nothing.
 
-Functions return a :class:`matplotlib.figure.Figure` built without pyplot, so they work
-headless and in notebooks alike; :func:`write_frequency_figures` saves PNG files.
+Every function takes results of the workbench's analyses (transfer functions, time responses,
+what-if spectra, study and refinement results) and returns a :class:`matplotlib.figure.Figure`
+built without pyplot, so it works headless and in notebooks alike. :mod:`workbench.output` saves
+them.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from workbench.comfort import WK_BAND_CENTRES, WK_TABLE, band_rms_from_psd, wk_response
-from workbench.frequency import frequency_evaluate, transfer_functions
-from workbench.road import Road
-from workbench.vehicle import CORNERS, Design, Vehicle
+from workbench.comfort import wk_response
+from workbench.road import ROAD_CLASSES, Road, spatial_psd
+from workbench.vehicle import CORNERS, DOF_NAMES
+
+_OBJ_LABELS = ("F1 comfort (m/s²)", "F2 road holding (-)", "F3 stroke (mm)")
 
 
-def transmissibility_figure(designs: Sequence[Design], labels: Sequence[str] | None = None, *,
-                            vehicle: Vehicle | None = None, f: np.ndarray | None = None,
-                            discretisation: str = "exact", dt: float = 0.01) -> Figure:
+def transmissibility_figure(tf, labels: Sequence[str] | None = None) -> Figure:
     """|H| from a unit road displacement under the front-right wheel to the seat acceleration
-    and to the front-right dynamic wheel load, for one or more designs."""
-    f = np.geomspace(0.1, 50.0, 600) if f is None else f
-    labels = list(labels) if labels is not None else [f"design {i + 1}" for i in range(len(designs))]
-    tf = transfer_functions(list(designs), f, vehicle=vehicle, discretisation=discretisation, dt=dt)
+    and to the front-right dynamic wheel load, for the designs of a
+    :class:`~workbench.transfer.TransferFunctions`."""
+    f = tf.f
+    labels = list(labels) if labels is not None else [f"design {i + 1}" for i in range(tf.z.shape[0])]
+    discretisation = tf.discretisation
     fig = Figure(figsize=(10, 4.2), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     for i, label in enumerate(labels):
@@ -42,59 +43,8 @@ def transmissibility_figure(designs: Sequence[Design], labels: Sequence[str] | N
     return fig
 
 
-def seat_psd_figure(designs: Sequence[Design], labels: Sequence[str] | None = None, *,
-                    road: Road | None = None, vehicle: Vehicle | None = None) -> Figure:
-    """Seat-acceleration PSD with the Wk curve, and the one-third-octave band RMS bars weighted
-    by Wk (the terms of F1, Eqs. 23-24)."""
-    road = road or Road()
-    labels = list(labels) if labels is not None else [f"design {i + 1}" for i in range(len(designs))]
-    fe = frequency_evaluate(list(designs), road=road, vehicle=vehicle)
-    fig = Figure(figsize=(10, 4.2), layout="constrained")
-    ax1, ax2 = fig.subplots(1, 2)
-    for i, label in enumerate(labels):
-        ax1.loglog(fe.f, fe.seat_acceleration_psd[i], label=f"{label}: F1 = {fe.F1[i]:.3f} m/s²")
-    peak = fe.seat_acceleration_psd.max()
-    ax1.set_ylim(peak * 1e-8, peak * 3)  # the Newmark response vanishes at the Nyquist line; keep 8 decades
-    ax1.set(xlabel="frequency (Hz)", ylabel="seat acceleration PSD ((m/s²)²/Hz)",
-            title=f"Seat acceleration, class {road.road_class} at {road.speed:g} m/s")
-    ax1.grid(True, which="both", alpha=0.3)
-    wk = ax1.twinx()
-    wk.semilogx(fe.f, np.abs(wk_response(fe.f)), "k--", lw=1, label="Wk (ISO 2631-1)")
-    wk.set_ylabel("Wk weighting (-)")
-    wk.set_ylim(0, 1.2)
-    h1, l1 = ax1.get_legend_handles_labels()
-    h2, l2 = wk.get_legend_handles_labels()
-    ax1.legend(h1 + h2, l1 + l2, fontsize="small", loc="lower left")
-    width = 0.8 / len(labels)
-    x = np.arange(WK_BAND_CENTRES.size)
-    for i, label in enumerate(labels):
-        bands = band_rms_from_psd(fe.f, fe.seat_acceleration_psd[i], road.df)
-        ax2.bar(x + i * width, WK_TABLE * bands, width=width, label=label)
-    ax2.set_xticks(x[::3] + 0.4 - width / 2, [f"{c:g}" for c in WK_BAND_CENTRES[::3]])
-    ax2.set(xlabel="one-third-octave band centre (Hz)", ylabel="Wk-weighted band RMS (m/s²)",
-            title="F1 by bands: W_i a_i")
-    ax2.legend()
-    return fig
-
-
-def write_frequency_figures(design: Design, directory: str | Path, *, road: Road | None = None,
-                            vehicle: Vehicle | None = None) -> list[Path]:
-    """Transmissibility and seat-PSD figures of ``design`` beside x_R, as PNG files in ``directory``."""
-    out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    designs, labels = [Design.reference(), design], ["x_R", "design"]
-    paths = []
-    for name, fig in (("transmissibility.png", transmissibility_figure(designs, labels, vehicle=vehicle)),
-                      ("seat_psd.png", seat_psd_figure(designs, labels, road=road, vehicle=vehicle))):
-        path = out / name
-        fig.savefig(path, dpi=110)
-        paths.append(path)
-    return paths
-
-
 _INTEREST_STYLE = {"x_R": ("k", "*"), "x_T1": ("tab:blue", "s"), "x_T2": ("tab:green", "^"),
                    "x_T3": ("tab:purple", "v"), "x_TP": ("tab:red", "D")}
-_OBJ_LABELS = ("F1 comfort (m/s²)", "F2 road holding (-)", "F3 stroke (mm)")
 
 
 def front_figures(front_F: np.ndarray, interest: dict) -> tuple[Figure, Figure]:
@@ -128,61 +78,48 @@ def front_figures(front_F: np.ndarray, interest: dict) -> tuple[Figure, Figure]:
     return fig3, fig2
 
 
-def time_history_figures(designs: dict[str, Design], *, road: Road | None = None, vehicle: Vehicle | None = None,
-                         seed: int = 1, realization: int = 0, window: float = 10.0) -> dict[str, Figure]:
-    """Time histories (paper Figs. 4-7) of seat acceleration, wheel load factors F_di/G_i and relative
-    displacements f_di, for named designs on the same road realization, first ``window`` seconds."""
-    from workbench.timedomain import simulate
-    road = road or Road()
-    names = list(designs)
-    resp = simulate([designs[n] for n in names], road=road, vehicle=vehicle, seed=seed, realizations=[realization])
-    t = resp.time
-    n = int(np.searchsorted(t, window, side="right"))
+def time_history_figures(response, names: Sequence[str], *, realization: int = 0,
+                         seed: int | None = None) -> dict[str, Figure]:
+    """Time histories (paper Figs. 4-7) of a :class:`~workbench.timedomain.TimeResponse`: seat
+    acceleration, wheel load factors F_di/G_i and relative displacements f_di of the named designs
+    on realization ``realization`` of the response (its index ``response.realizations``)."""
+    t = response.time
+    k = realization
+    road_text = f"road realization {response.realizations[k]}" + (f" (seed {seed})" if seed is not None else "")
     figs = {}
     fig = Figure(figsize=(10, 3.6), layout="constrained")
     ax = fig.subplots()
     for i, name in enumerate(names):
-        ax.plot(t[:n], resp.seat_acceleration[i, 0, :n], lw=0.9, label=name)
-    ax.set(xlabel="time (s)", ylabel="seat acceleration z̈1 (m/s²)",
-           title=f"Seat acceleration, road realization {realization} (seed {seed})")
+        ax.plot(t, response.seat_acceleration[i, k], lw=0.9, label=name)
+    ax.set(xlabel="time (s)", ylabel="seat acceleration z̈1 (m/s²)", title=f"Seat acceleration, {road_text}")
     ax.grid(True, alpha=0.3)
     ax.legend()
     figs["time_seat_acceleration.png"] = fig
-    for key, series, ylabel, scale in (("time_load_factors.png", resp.load_factor, "F_d / G (-)", 1.0),
-                                       ("time_strokes.png", resp.stroke, "relative displacement f_d (mm)", 1000.0)):
+    for key, series, ylabel, scale in (("time_load_factors.png", response.load_factor, "F_d / G (-)", 1.0),
+                                       ("time_strokes.png", response.stroke, "relative displacement f_d (mm)", 1000.0)):
         fig = Figure(figsize=(11, 6), layout="constrained")
         axes = fig.subplots(2, 2, sharex=True).ravel()
         for w, ax in enumerate(axes):
             for i, name in enumerate(names):
-                ax.plot(t[:n], scale * series[i, 0, w, :n], lw=0.8, label=name)
+                ax.plot(t, scale * series[i, k, w], lw=0.8, label=name)
             ax.set(title=f"wheel {CORNERS[w]}", ylabel=ylabel)
             ax.grid(True, alpha=0.3)
         for ax in axes[2:]:
             ax.set_xlabel("time (s)")
         axes[0].legend()
-        fig.suptitle("Dynamic load factors" if "load" in key else "Suspension strokes")
+        fig.suptitle(("Dynamic load factors" if "load" in key else "Suspension strokes") + f", {road_text}")
         figs[key] = fig
     return figs
 
 
-def write_study_figures(result) -> list[Path]:
-    """All figures of a finished study, as PNG files in its output folder."""
-    out = Path(result.out)
-    paths = []
+def study_figures(result) -> dict[str, Figure]:
+    """Every figure of a :class:`~workbench.optimize.StudyResult`, by file name."""
     fig3, fig2 = front_figures(result.front_F, result.interest)
     figs = {"front_3d.png": fig3, "front_projections.png": fig2}
-    designs = {"x_R": Design(**result.interest["x_R"]["design"])}
-    if "x_TP" in result.interest:
-        designs["x_TP"] = Design(**result.interest["x_TP"]["design"])
-    figs.update(time_history_figures(designs, road=result.study.road, vehicle=result.study.vehicle,
-                                     seed=result.study.designs_of_interest["seed"]))
-    for name, fig in figs.items():
-        path = out / name
-        tmp = path.with_name(name + ".tmp.png")
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(path)
-        paths.append(path)
-    return paths
+    if result.time_histories is not None:
+        figs.update(time_history_figures(result.time_histories, result.time_history_names,
+                                         seed=result.study.designs_of_interest["seed"]))
+    return figs
 
 
 def refinement_figure(front_F: np.ndarray, points) -> Figure:
@@ -210,7 +147,6 @@ def refinement_figure(front_F: np.ndarray, points) -> Figure:
 
 def mode_shape_figure(modal) -> Figure:
     """Bars of each mass-normalised mode shape over the 8 DOFs, one panel per mode."""
-    from workbench.vehicle import DOF_NAMES
     fig = Figure(figsize=(13, 5.5), layout="constrained")
     axes = fig.subplots(2, 4, sharey=False).ravel()
     for j, ax in enumerate(axes):
@@ -227,21 +163,15 @@ def mode_shape_figure(modal) -> Figure:
     return fig
 
 
-def road_psd_figure(road: Road, profile) -> Figure:
-    """The right track of one realization: its spatial PSD against the ISO 8608 class levels."""
-    from workbench.road import ROAD_CLASSES, spatial_psd
-    N = road.period_samples or road.n_samples
-    x = profile.displacement[0, 0, :N]
-    X = np.fft.rfft(x)
-    f = np.fft.rfftfreq(N, road.dt)
-    psd_f = 2.0 * np.abs(X) ** 2 * road.dt / N  # one-sided, m² s
-    n = f / road.speed
-    keep = (f >= road.f_min) & (f <= min(road.f_max, road.nyquist))
+def road_psd_figure(road: Road, profile, n: np.ndarray, psd: np.ndarray) -> Figure:
+    """One realization's right track: its spatial PSD (``n``, ``psd`` from
+    :func:`workbench.road.profile_spatial_psd`) against the ISO 8608 class levels, and the
+    first 10 s of the four wheel inputs of ``profile``."""
     fig = Figure(figsize=(10, 4.2), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     # The periodogram of one period equals the target line by line (deterministic amplitudes);
     # it departs only where harmonics above the Nyquist frequency fold onto the same lines.
-    ax1.loglog(n[keep], psd_f[keep] * road.speed, lw=3, alpha=0.6, color="tab:blue",
+    ax1.loglog(n, psd, lw=3, alpha=0.6, color="tab:blue",
                label="one realization (right track): on its class line;\nabove 43 Hz the aliased lines fold in")
     grid = np.geomspace(0.011, 2.83, 50)
     for name in ROAD_CLASSES:
@@ -253,7 +183,7 @@ def road_psd_figure(road: Road, profile) -> Figure:
     ax1.legend(fontsize="small")
     t = profile.time
     m = int(np.searchsorted(t, 10.0, side="right"))
-    for j, name in enumerate(("FR", "FL", "RL", "RR")):
+    for j, name in enumerate(CORNERS):
         ax2.plot(t[:m], 1000 * profile.displacement[0, j, :m], lw=0.8, label=name)
     ax2.set(xlabel="time (s)", ylabel="road displacement (mm)",
             title=f"Wheel inputs at {road.speed:g} m/s (rear delayed by the wheelbase)")
@@ -262,15 +192,10 @@ def road_psd_figure(road: Road, profile) -> Figure:
     return fig
 
 
-def convergence_figure(per_realization: np.ndarray, frequency_value: float, label: str, unit: str) -> Figure:
-    """Running mean of a time-domain quantity over realizations, with its 95 % CI, against the
-    frequency-domain value."""
-    import scipy.stats
-    x = np.asarray(per_realization, dtype=float)
-    r = np.arange(1, x.size + 1)
-    mean = np.cumsum(x) / r
-    sd = np.array([x[:k].std(ddof=1) if k > 1 else np.nan for k in r])
-    half = scipy.stats.t.ppf(0.975, np.maximum(r - 1, 1)) * sd / np.sqrt(r)
+def convergence_figure(conv, frequency_value: float, label: str, unit: str) -> Figure:
+    """Running mean of a time-domain quantity with its 95 % CI (a :class:`~workbench.compare.Convergence`),
+    against the frequency-domain value."""
+    r, mean, half = conv.realizations, conv.mean, conv.half_width
     fig = Figure(figsize=(7, 4), layout="constrained")
     ax = fig.subplots()
     ax.plot(r, mean, label="time-domain running mean")
@@ -282,10 +207,10 @@ def convergence_figure(per_realization: np.ndarray, frequency_value: float, labe
     return fig
 
 
-def what_if_figure(current, reference=None) -> Figure:
+def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("design", "x_R")) -> Figure:
     """Seat-acceleration PSD with Wk, and Wk-weighted band RMS, of a :class:`~workbench.whatif.WhatIf`
     (beside a reference one)."""
-    items = [("design", current)] + ([("x_R", reference)] if reference is not None else [])
+    items = [(labels[0], current)] + ([(labels[1], reference)] if reference is not None else [])
     fig = Figure(figsize=(11, 4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     for label, w in items:
@@ -339,12 +264,11 @@ def parameter_sweep_figure(name: str, values, objectives: np.ndarray, unit: str,
     return fig
 
 
-def discretisation_figure(design: Design, *, dt: float = 0.01, vehicle: Vehicle | None = None) -> Figure:
+def discretisation_figure(exact, newmark, dt: float) -> Figure:
     """What the Newmark step costs: |H| from the FR road to the FR wheel acceleration and to the
-    seat acceleration, continuous model against the Newmark recurrence at ``dt``."""
-    f = np.linspace(0.5, 0.5 / dt, 800)
-    exact = transfer_functions(design, f, vehicle=vehicle, discretisation="exact")
-    newmark = transfer_functions(design, f, vehicle=vehicle, discretisation="newmark", dt=dt)
+    seat acceleration, continuous model (``exact``) against the Newmark recurrence at ``dt``
+    (``newmark``), both :class:`~workbench.transfer.TransferFunctions` of one design on one grid."""
+    f = exact.f
     fig = Figure(figsize=(11, 4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     for ax, key, title in ((ax1, 4, "FR wheel acceleration"), (ax2, 0, "seat acceleration")):

@@ -28,21 +28,17 @@ skipped: never a crash, never a silent point.
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
-import scipy.stats
 
 from workbench.errors import InputError, require_int
-from workbench.frequency import casadi_objectives
-from workbench.objectives import OBJECTIVES, evaluate
-from workbench.study import Study, study_from_mapping
+from workbench.evaluation import evaluate, mean_confidence
+from workbench.nlp import casadi_objectives
+from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
+from workbench.study import Study
 from workbench.vehicle import DESIGN_NAMES, Design
 
 #: casadi_objectives outputs [F1, F2, F3_smooth, F3]: the rows used for each objective in the NLP.
@@ -86,6 +82,35 @@ class RefinedPoint:
                 "dominates_start": self.dominates_start}
 
 
+@dataclass
+class Refinement:
+    """The refined points of a front, with the settings of their verification.
+
+    Attributes
+    ----------
+    points : list of RefinedPoint
+    minimise : str; the objective Ipopt minimised
+    realizations : int; time-domain realizations of the paired check
+    front_F : ndarray, shape (n, 3); the front that was refined (search fidelity)
+    """
+
+    points: list[RefinedPoint]
+    minimise: str
+    realizations: int
+    front_F: np.ndarray
+
+    @property
+    def dominating_fraction(self) -> float:
+        """Fraction of the verified refined points that dominate their start."""
+        checked = [p.dominates_start for p in self.points if p.dominates_start is not None]
+        return sum(map(bool, checked)) / max(1, len(checked))
+
+    def to_dict(self) -> dict:
+        """The content of ``refined.json``."""
+        return {"minimise": self.minimise, "realizations": self.realizations,
+                "points": [p.to_dict() for p in self.points], "dominating_fraction": self.dominating_fraction}
+
+
 class EpsilonConstraint:
     """One Ipopt solver for ``minimise F_a s.t. F_b ≤ ε_b, F_c ≤ ε_c`` over the design box."""
 
@@ -95,7 +120,7 @@ class EpsilonConstraint:
         self.study = study
         self.minimise = minimise
         self.constrained = tuple(n for n in OBJECTIVES if n != minimise)
-        self.fun = casadi_objectives(study.road, study.vehicle, stroke=study.stroke)
+        self.fun = casadi_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode)
         lo, hi = np.array(study.bounds.lower), np.array(study.bounds.upper)
         self.lo, self.hi = lo, hi
         self.scale = np.asarray(self.fun(study.reference.to_array())).ravel()[:3]  # F(x_R): F1, F2, F3_smooth
@@ -149,11 +174,15 @@ def _explain(status: str) -> str:
     return f"Ipopt stopped with status {status}"
 
 
-def refine_front(study: Study, front_X: np.ndarray, *, points: int = 5, minimise: str = "F1",
-                 realizations: int = 50, seed: int = 1, sensitivity_step: float = 1e-3,
-                 log=None) -> list[RefinedPoint]:
-    """Refine ``points`` front designs (spread along the front) and verify them in the time domain."""
-    points = require_int("--points", points, 1)
+def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None = None, *, points: int = 5,
+                 minimise: str = "F1", realizations: int = 50, seed: int = 1, sensitivity_step: float = 1e-3,
+                 log=None) -> Refinement:
+    """Refine ``points`` front designs (spread along the front) and verify them in the time domain.
+
+    ``front_F`` (the front's objectives at the search fidelity) is carried into the result for
+    the figure; it does not change the refinement.
+    """
+    points = require_int("points", points, 1)
     realizations = require_int("realizations", realizations, 2)
     front_X = np.atleast_2d(np.asarray(front_X, dtype=float))
     problem = EpsilonConstraint(study, minimise=minimise)
@@ -176,7 +205,7 @@ def refine_front(study: Study, front_X: np.ndarray, *, points: int = 5, minimise
             point.refined = sol["x"]
             point.frequency_refined = problem.objectives(sol["x"])
             point.multipliers = {n: float(v) for n, v in zip(eps_names, sol["lam"])}
-            units = {"F1": "m/s^2", "F2": "1", "F3": "mm"}
+            units = OBJECTIVE_UNITS
             point.trade_off = {f"d{minimise}_d{n}": float(s) for n, s in zip(eps_names, sol["slopes"])}
             point.trade_off["units"] = {f"d{minimise}_d{n}": f"{units[minimise]} per {units[n]}" for n in eps_names}
             for k, n in enumerate(eps_names):
@@ -190,7 +219,8 @@ def refine_front(study: Study, front_X: np.ndarray, *, points: int = 5, minimise
                     point.design_sensitivity[f"d_design_d{n}"] = f"not available: {re['status']}"
         results.append(point)
     _verify_in_time(study, results, minimise=minimise, realizations=realizations, seed=seed)
-    return results
+    F = np.empty((0, 3)) if front_F is None else np.atleast_2d(np.asarray(front_F, dtype=float))
+    return Refinement(results, minimise, realizations, F)
 
 
 def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, realizations: int,
@@ -200,13 +230,12 @@ def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, 
         return
     X = np.concatenate([np.stack([p.start for p in ok]), np.stack([p.refined for p in ok])])
     ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=seed, realizations=realizations,
-                  initial=study.fidelity.get("initial", "periodic"), stroke=study.stroke, bounds=study.bounds)
+                  initial=study.fidelity.get("initial", "periodic"), stroke_mode=study.stroke_mode,
+                  bounds=study.bounds)
     per = np.stack([ev.metrics.F1, ev.metrics.F2, ev.metrics.F3], axis=-1)  # (2n, R, 3)
     n = len(ok)
-    t = scipy.stats.t.ppf(0.975, realizations - 1)
     for i, p in enumerate(ok):
-        diff = per[n + i] - per[i]  # (R, 3) paired: the same roads
-        mean, half = diff.mean(axis=0), t * diff.std(axis=0, ddof=1) / np.sqrt(realizations)
+        mean, half = mean_confidence(per[n + i] - per[i])  # paired: the same roads
         p.time_start = dict(zip(OBJECTIVES, map(float, per[i].mean(axis=0))))
         p.time_refined = dict(zip(OBJECTIVES, map(float, per[n + i].mean(axis=0))))
         p.paired_difference = {name: {"mean": float(mean[j]), "ci95": [float(mean[j] - half[j]),
@@ -215,88 +244,3 @@ def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, 
         a = OBJECTIVES.index(minimise)
         others = [j for j in range(3) if j != a]
         p.dominates_start = bool(mean[a] < 0 and all(mean[j] - half[j] <= 0 for j in others))
-
-
-def load_study_output(out_dir: str | Path) -> tuple[Study, dict]:
-    """The study settings and summary written by ``workbench optimize`` into ``out_dir``."""
-    out = Path(out_dir)
-    settings_path, summary_path = out / "study.json", out / "summary.json"
-    for path in (settings_path, summary_path):
-        if not path.exists():
-            raise InputError("STUDY_OUT_DIR", str(out), f"a folder written by 'workbench optimize' (no {path.name})")
-    try:
-        settings = json.loads(settings_path.read_text())
-        summary = json.loads(summary_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise InputError("STUDY_OUT_DIR", str(out), f"readable study.json and summary.json ({exc})") from None
-    return study_from_mapping(settings, settings_path), summary
-
-
-def refined_csv(points: list[RefinedPoint], minimise: str) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    header = (["index", "status", "success", "iterations", "solve_time_s"]
-              + [f"start_{n}" for n in DESIGN_NAMES] + [f"refined_{n}" for n in DESIGN_NAMES]
-              + [f"eps_{n}" for n in points[0].epsilon] + [f"lambda_{n}" for n in points[0].epsilon]
-              + [f"freq_start_{n}" for n in OBJECTIVES] + [f"freq_refined_{n}" for n in OBJECTIVES]
-              + [f"time_start_{n}" for n in OBJECTIVES] + [f"time_refined_{n}" for n in OBJECTIVES]
-              + ["dominates_start"])
-    w.writerow(header)
-    for p in points:
-        refined = p.refined if p.refined is not None else [None] * 6
-        w.writerow([p.index, p.status, p.success, p.iterations, f"{p.solve_time:.4f}", *p.start, *refined,
-                    *p.epsilon.values(), *[p.multipliers.get(n, "") for n in p.epsilon],
-                    *[p.frequency_start.get(n, "") for n in OBJECTIVES],
-                    *[p.frequency_refined.get(n, "") for n in OBJECTIVES],
-                    *[p.time_start.get(n, "") for n in OBJECTIVES], *[p.time_refined.get(n, "") for n in OBJECTIVES],
-                    "" if p.dominates_start is None else p.dominates_start])
-    return buf.getvalue()
-
-
-REPORT_START = "<!-- refinement: start -->"
-REPORT_END = "<!-- refinement: end -->"
-
-
-def report_section(points: list[RefinedPoint], minimise: str, realizations: int) -> str:
-    ok = [p for p in points if p.dominates_start is not None]
-    dom = sum(p.dominates_start for p in ok)
-    lines = [REPORT_START, "## Ipopt refinement", "",
-             f"Minimise {minimise} subject to the other two objectives at most their start values (frequency "
-             f"domain, F3 as F3_smooth), by Ipopt from {len(points)} front points. Each refined design and its "
-             f"start re-evaluated with {realizations} time-domain realizations on the same roads: "
-             f"{dom} of {len(ok)} refined designs dominate their start (better {minimise}, others no worse beyond "
-             "the 95 % CI of the paired difference).", "",
-             "| point | Ipopt status | iterations | time (s) | time-domain start → refined "
-             "(F1, F2, F3) | trade-off rates | dominates start |", "|---|---|---|---|---|---|---|"]
-    for p in points:
-        if p.time_start:
-            objs = " / ".join(f"{p.time_start[n]:.4g} → {p.time_refined[n]:.4g}" for n in OBJECTIVES)
-            rates = ", ".join(f"{k} = {v:.4g}" for k, v in p.trade_off.items() if k != "units")
-        else:
-            objs, rates = p.explanation, ""
-        lines.append(f"| {p.index} | {p.status} | {p.iterations} | {p.solve_time:.2f} | {objs} | {rates} | "
-                     f"{'' if p.dominates_start is None else ('yes' if p.dominates_start else 'no')} |")
-    lines += ["", "Trade-off rates are the constraint multipliers: the change of the minimised objective per unit "
-              "of each constrained one (F2 dimensionless, F3 in mm), at the refined point.", REPORT_END, ""]
-    return "\n".join(lines)
-
-
-def write_refinement(out_dir: Path, points: list[RefinedPoint], minimise: str, realizations: int,
-                     front_F: np.ndarray | None = None) -> dict:
-    from workbench.report import atomic_write
-    out = Path(out_dir)
-    atomic_write(out / "refined.csv", refined_csv(points, minimise))
-    data = {"minimise": minimise, "realizations": realizations, "points": [p.to_dict() for p in points],
-            "dominating_fraction": (sum(bool(p.dominates_start) for p in points if p.dominates_start is not None)
-                                    / max(1, sum(p.dominates_start is not None for p in points)))}
-    atomic_write(out / "refined.json", json.dumps(data, indent=1) + "\n")
-    report = out / "report.md"
-    text = report.read_text() if report.exists() else ""
-    if REPORT_START in text:
-        text = text[:text.index(REPORT_START)] + text[text.index(REPORT_END) + len(REPORT_END):].lstrip("\n")
-    atomic_write(report, text.rstrip("\n") + "\n\n" + report_section(points, minimise, realizations))
-    if front_F is not None:
-        from workbench.plotting import refinement_figure
-        fig = refinement_figure(front_F, points)
-        fig.savefig(out / "refined.png", dpi=110)
-    return data

@@ -1,35 +1,33 @@
-"""Study outputs: summary.json, front.csv, evaluations.csv, report.md and the figures.
+"""Study and refinement reports rendered from results: JSON summaries, CSV tables, Markdown.
 
-Files are written to a temporary name and renamed into place, so an interrupted write never
-leaves a half-written output where a complete one stood.
+Every function takes a result (:class:`~workbench.optimize.StudyResult`,
+:class:`~workbench.refine.Refinement`) and returns text or a dict; nothing is computed and
+nothing is written here (:mod:`workbench.output` writes the files).
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import json
-import os
-from pathlib import Path
 
 import numpy as np
 
-from workbench.archive import Archive
-from workbench.modal import modal_analysis
-from workbench.objectives import OBJECTIVES
-from workbench.reference import paper_data
+from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.vehicle import DESIGN_NAMES, DESIGN_UNITS, DOF_LABELS, DOF_NAMES, Design
 
 INTEREST_ORDER = ("x_R", "x_T1", "x_T2", "x_T3", "x_TP")
 INTEREST_MEANING = {"x_R": "reference design (Table 6)", "x_T1": "best comfort (min F1)",
                     "x_T2": "best road holding (min F2)", "x_T3": "least stroke (min F3)",
-                    "x_TP": "weighted design of interest"}
-
-
-def atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+                    "x_TP": "trade-off: lowest F1 with F1 below the comfort limit, F2 <= F2(x_R), F3 below the "
+                            "stroke limit"}
+#: The study figures, with what each shows.
+STUDY_FIGURES = {
+    "front_3d.png": "the Pareto front with the designs of interest",
+    "front_projections.png": "its three pairwise projections",
+    "time_seat_acceleration.png": "seat acceleration of x_R and x_TP (paper Fig. 4)",
+    "time_load_factors.png": "wheel load factors of x_R and x_TP (paper Figs. 5-6)",
+    "time_strokes.png": "suspension strokes of x_R and x_TP (paper Fig. 7)",
+}
 
 
 def _obj(values) -> dict:
@@ -51,7 +49,6 @@ def summary(result) -> dict:
         tp = result.interest["x_TP"]["objectives"]
         changes = {n: 100.0 * (float(tp[j]) - float(ref["objectives"][j])) / float(ref["objectives"][j])
                    for j, n in enumerate(OBJECTIVES)}
-    headline = paper_data()["paper_headline"]
     return {
         "study": study.name,
         "description": study.description,
@@ -63,8 +60,7 @@ def summary(result) -> dict:
         "designs_of_interest": interest,
         "designs_of_interest_note": result.interest_note,
         "x_TP_change_percent": changes,
-        "paper_x_TP_change_percent": {"F1": headline["F1_change_percent"], "F2": headline["F2_change_percent"],
-                                      "F3": headline["F3_change_percent"]},
+        "paper_x_TP_change_percent": dict(result.paper_change_percent),
         "hypervolume": result.hypervolume,
         "hypervolume_history": [{"generation": g, "value": hv, "front_size": n} for g, hv, n in result.history],
         "evaluations": {"time_realizations": time_realizations, "frequency": frequency + result.counter.trend_frequency,
@@ -81,7 +77,7 @@ def summary(result) -> dict:
         "stop_reason": result.stop_reason,
         "designs_of_interest_settings": study.designs_of_interest,
         "surrogate": {**study.surrogate, "diagnostics": result.counter.diagnostics},
-        "units": {"F1": "m/s^2", "F2": "1", "F3": "mm", "design": dict(zip(DESIGN_NAMES, DESIGN_UNITS))},
+        "units": {**OBJECTIVE_UNITS, "design": dict(zip(DESIGN_NAMES, DESIGN_UNITS))},
     }
 
 
@@ -120,7 +116,8 @@ def _arrow(new: float, old: float) -> str:
     return "↑" if new > old else "↓"
 
 
-def report_markdown(result) -> str:
+def report_markdown(result, figures: list[str] | None = None) -> str:
+    """``report.md`` of a study; ``figures`` names the PNG files written beside it (None: none)."""
     study, interest = result.study, result.interest
     doi = study.designs_of_interest
     lines = [f"# Study `{study.name}`", ""]
@@ -130,9 +127,14 @@ def report_markdown(result) -> str:
     fid_text = (f"time domain, {fid['realizations']} realization(s) per design, seed {fid['seed']}, "
                 f"{fid['initial']} start" if fid["method"] == "time" else
                 f"frequency domain ({fid['discretisation']})")
+    opt, sur = study.optimizer, study.surrogate
+    search = (f"Surrogate-assisted NSGA-II (Gaussian-process screening): population {opt['population']}, budget "
+              f"{sur['budget']} simulated designs ({result.generations_run} iterations: {result.stop_reason})"
+              if sur["enabled"] else
+              f"NSGA-II: population {opt['population']}, up to {opt['generations']} generations "
+              f"({result.generations_run} run: {result.stop_reason})")
     lines += [
-        f"NSGA-II: population {study.optimizer['population']}, up to {study.optimizer['generations']} generations "
-        f"({result.generations_run} run: {result.stop_reason}), seed {study.optimizer['seed']}. "
+        f"{search}, seed {opt['seed']}. "
         f"Objectives during the search: {fid_text}. Road class {study.road.road_class} at {study.road.speed:g} m/s.",
         "",
         f"Front: {len(result.front_F)} non-dominated designs. Hypervolume {result.hypervolume['value']:.5f} "
@@ -157,19 +159,16 @@ def report_markdown(result) -> str:
     lines.append("")
     if "x_TP" in interest:
         ref, tp = interest["x_R"], interest["x_TP"]
-        headline = paper_data()["paper_headline"]
-        paper_change = {"F1": headline["F1_change_percent"], "F2": headline["F2_change_percent"],
-                        "F3": headline["F3_change_percent"]}
+        paper_change = result.paper_change_percent
         lines += ["## Objectives: x_TP against x_R", "",
                   "| objective | x_R | x_TP | change | paper's change |", "|---|---|---|---|---|"]
         for j, name in enumerate(OBJECTIVES):
             lines.append(f"| {name} | {ref['objectives'][j]:.5g} | {tp['objectives'][j]:.5g} | "
                          f"{_pct(tp['objectives'][j], ref['objectives'][j])} | {paper_change[name]:+.2f} % |")
         lines += ["", "The workbench's absolute F1 and F2 follow ISO 2631-1 and Eq. 25 as stated; the paper's "
-                  "absolute values do not reproduce (README, 'Reproducing the paper'), so the relative changes "
-                  "are the comparison to make.", ""]
-        f_ref = modal_analysis(Design(**ref["design"]), study.vehicle).natural_frequencies
-        f_tp = modal_analysis(Design(**tp["design"]), study.vehicle).natural_frequencies
+                  "absolute values do not reproduce (docs/paper.md), so the relative changes are the comparison "
+                  "to make.", ""]
+        f_ref, f_tp = result.natural_frequencies["x_R"], result.natural_frequencies["x_TP"]
         lines += ["## Natural frequencies before and after", "", "| mode | x_R (Hz) | x_TP (Hz) | change |",
                   "|---|---|---|---|"]
         for j in range(8):
@@ -184,21 +183,57 @@ def report_markdown(result) -> str:
                 cells += [f"{a:.4g}", f"{b:.4g}", _arrow(b, a)]
             lines.append(f"| {dof} {lab} | " + " | ".join(cells) + " |")
         lines += ["", "Units: m, m/s, m/s² (z3, z4: rad, rad/s, rad/s²). ↑ higher, ↓ lower, = within 0.1 %.", ""]
-    lines += ["## Figures", "", "- `front_3d.png`: the Pareto front with the designs of interest",
-              "- `front_projections.png`: its three pairwise projections",
-              "- `time_seat_acceleration.png`, `time_load_factors.png`, `time_strokes.png`: time histories of "
-              "x_R and x_TP (paper Figs. 4-7)", ""]
+    if figures:
+        lines += ["## Figures", ""] + [f"- `{name}`: {STUDY_FIGURES[name]}" for name in figures] + [""]
     return "\n".join(lines)
 
 
-def write_outputs(result, archive: Archive, *, figures: bool = True) -> None:
-    out = result.out
-    result.archive_records = archive.records()
-    atomic_write(out / "study.json", json.dumps(result.study.settings, indent=1) + "\n")
-    atomic_write(out / "summary.json", json.dumps(summary(result), indent=1, allow_nan=False) + "\n")
-    atomic_write(out / "front.csv", front_csv(result))
-    atomic_write(out / "evaluations.csv", evaluations_csv(result.archive_records))
-    atomic_write(out / "report.md", report_markdown(result))
-    if figures:
-        from workbench import plotting
-        plotting.write_study_figures(result)
+def refined_csv(refinement) -> str:
+    """``refined.csv``: one row per refined point of a :class:`~workbench.refine.Refinement`."""
+    points = refinement.points
+    header = (["index", "status", "success", "iterations", "solve_time_s"]
+              + [f"start_{n}" for n in DESIGN_NAMES] + [f"refined_{n}" for n in DESIGN_NAMES]
+              + [f"eps_{n}" for n in points[0].epsilon] + [f"lambda_{n}" for n in points[0].epsilon]
+              + [f"freq_start_{n}" for n in OBJECTIVES] + [f"freq_refined_{n}" for n in OBJECTIVES]
+              + [f"time_start_{n}" for n in OBJECTIVES] + [f"time_refined_{n}" for n in OBJECTIVES]
+              + ["dominates_start"])
+    rows = []
+    for p in points:
+        refined = p.refined if p.refined is not None else [None] * 6
+        rows.append([p.index, p.status, p.success, p.iterations, f"{p.solve_time:.4f}", *p.start, *refined,
+                    *p.epsilon.values(), *[p.multipliers.get(n, "") for n in p.epsilon],
+                    *[p.frequency_start.get(n, "") for n in OBJECTIVES],
+                    *[p.frequency_refined.get(n, "") for n in OBJECTIVES],
+                    *[p.time_start.get(n, "") for n in OBJECTIVES], *[p.time_refined.get(n, "") for n in OBJECTIVES],
+                    "" if p.dominates_start is None else p.dominates_start])
+    return _csv(rows, header)
+
+
+REPORT_START = "<!-- refinement: start -->"
+REPORT_END = "<!-- refinement: end -->"
+
+
+def refinement_section(refinement) -> str:
+    """The ``## Ipopt refinement`` section of ``report.md``, between :data:`REPORT_START` and :data:`REPORT_END`."""
+    points, minimise, realizations = refinement.points, refinement.minimise, refinement.realizations
+    ok = [p for p in points if p.dominates_start is not None]
+    dom = sum(p.dominates_start for p in ok)
+    lines = [REPORT_START, "## Ipopt refinement", "",
+             f"Minimise {minimise} subject to the other two objectives at most their start values (frequency "
+             f"domain, F3 as F3_smooth), by Ipopt from {len(points)} front points. Each refined design and its "
+             f"start re-evaluated with {realizations} time-domain realizations on the same roads: "
+             f"{dom} of {len(ok)} refined designs dominate their start (better {minimise}, others no worse beyond "
+             "the 95 % CI of the paired difference).", "",
+             "| point | Ipopt status | iterations | time (s) | time-domain start → refined "
+             "(F1, F2, F3) | trade-off rates | dominates start |", "|---|---|---|---|---|---|---|"]
+    for p in points:
+        if p.time_start:
+            objs = " / ".join(f"{p.time_start[n]:.4g} → {p.time_refined[n]:.4g}" for n in OBJECTIVES)
+            rates = ", ".join(f"{k} = {v:.4g}" for k, v in p.trade_off.items() if k != "units")
+        else:
+            objs, rates = p.explanation, ""
+        lines.append(f"| {p.index} | {p.status} | {p.iterations} | {p.solve_time:.2f} | {objs} | {rates} | "
+                     f"{'' if p.dominates_start is None else ('yes' if p.dominates_start else 'no')} |")
+    lines += ["", "Trade-off rates are the constraint multipliers: the change of the minimised objective per unit "
+              "of each constrained one (F2 dimensionless, F3 in mm), at the refined point.", REPORT_END, ""]
+    return "\n".join(lines)

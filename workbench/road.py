@@ -1,6 +1,6 @@
 """ISO 8608 random road: spectra, left/right coherence, harmonic synthesis, wheelbase delay.
 
-Spec section 2 (Fossati et al. 2019, Eqs. 1-9). A realization is the harmonic sum
+Fossati et al. 2019, Eqs. 1-9 (docs/method.md). A realization is the harmonic sum
 
     z(t) = Σ_k sqrt(2 G(f_k) Δf) cos(2π f_k t + ψ_k)                        (Eq. 8)
 
@@ -372,3 +372,23 @@ def road_profile(road: Road, *, wheelbase: float, seed: int,
     if zdot is None:
         zdot = np.gradient(z, road.dt, axis=-1, edge_order=2)
     return RoadProfile(road.time, z, zdot, indices)
+
+
+def profile_spatial_psd(road: Road, profile: RoadProfile, *, realization: int = 0,
+                        track: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided spatial PSD of one wheel input of a synthesized profile, from its periodogram.
+
+    One period of the record (the whole record on a non-periodic grid or one shorter than a
+    period), lines inside the road's band and below the Nyquist frequency.
+
+    Returns
+    -------
+    n : ndarray, cycles/m;  psd : ndarray, m³ (G_d(n) = v G_d(f))
+    """
+    n = profile.displacement.shape[-1]
+    N = road.period_samples if road.period_samples and road.period_samples <= n else n
+    x = profile.displacement[realization, track, :N]
+    f = np.fft.rfftfreq(N, road.dt)
+    psd_f = 2.0 * np.abs(np.fft.rfft(x)) ** 2 * road.dt / N  # one-sided, m² s
+    keep = (f >= road.f_min) & (f <= min(road.f_max, road.nyquist))
+    return f[keep] / road.speed, psd_f[keep] * road.speed

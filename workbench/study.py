@@ -85,16 +85,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "discretisation": Key((str,), "newmark", lambda v: v in ("newmark", "exact"), "'newmark' or 'exact'"),
     },
     "optimizer": {
-        "algorithm": Key((str,), "nsga2", lambda v: v == "nsga2", "'nsga2'"),
         "population": Key((int,), REQUIRED, lambda v: v >= 4, "an integer >= 4"),
         "generations": Key((int,), REQUIRED, lambda v: v >= 1, "an integer >= 1"),
         "seed": Key((int,), 1, lambda v: v >= 0, "an integer >= 0"),
-        "selection": Key((str,), "tournament", lambda v: v == "tournament", "'tournament'"),
-        "crossover": Key((str,), "intermediate", lambda v: v == "intermediate", "'intermediate'"),
+        # A child is made by crossover with this probability, else by Gaussian mutation of one parent
+        # (MATLAB gamultiobj's crossover fraction: mutation has probability 1 - crossover_probability).
         "crossover_probability": Key((int, float), 0.8, _num(0.0, 1.0, strict_lo=False), "a probability in [0, 1]"),
         "crossover_ratio": Key((int, float), 1.0, _num(0.0, 2.0), "a ratio in (0, 2]"),
-        "mutation": Key((str,), "gaussian", lambda v: v == "gaussian", "'gaussian'"),
-        "mutation_probability": Key((int, float), 0.2, _num(0.0, 1.0, strict_lo=False), "a probability in [0, 1]"),
         "mutation_scale": Key((int, float), 1.0, _num(0.0, 10.0), "a scale in (0, 10] (fraction of each range)"),
         "mutation_shrink": Key((int, float), 1.0, _num(0.0, 1.0, strict_lo=False), "a shrink in [0, 1]"),
         "stall_generations": Key((int,), 10, lambda v: v >= 1, "an integer >= 1"),
@@ -122,6 +119,22 @@ SCHEMA: dict[str, dict[str, Key]] = {
 }
 REQUIRED_SECTIONS = ("study", "fidelity", "optimizer")
 
+# Keys that apply only in some studies, with the condition in words. Given where they do not
+# apply, they are refused (a key that is accepted changes the result); not given, they are left out.
+_CONDITIONS: dict[str, tuple[Callable[[dict], bool], str]] = {
+    "time": (lambda s: s["fidelity"]["method"] == "time", "with fidelity.method = 'time'"),
+    "frequency": (lambda s: s["fidelity"]["method"] == "frequency", "with fidelity.method = 'frequency'"),
+    "plain": (lambda s: not s["surrogate"]["enabled"],
+              "to plain NSGA-II (a surrogate study runs until surrogate.budget is spent)"),
+    "surrogate": (lambda s: s["surrogate"]["enabled"], "with surrogate.enabled = true"),
+}
+APPLIES: dict[str, str] = {
+    "fidelity.realizations": "time", "fidelity.seed": "time", "fidelity.initial": "time",
+    "fidelity.discretisation": "frequency",
+    "optimizer.generations": "plain", "optimizer.stall_generations": "plain", "optimizer.tolerance": "plain",
+    **{f"surrogate.{k}": "surrogate" for k in SCHEMA["surrogate"] if k != "enabled"},
+}
+
 
 @dataclass(frozen=True)
 class Study:
@@ -135,7 +148,7 @@ class Study:
     reference: Design
     bounds: DesignBounds
     road: Road
-    stroke: str
+    stroke_mode: str
     fidelity: dict
     optimizer: dict
     designs_of_interest: dict
@@ -151,7 +164,7 @@ class Study:
     def fidelity_key(self) -> dict:
         """What an optimisation evaluation depends on, besides the design."""
         f = self.fidelity
-        key = {"method": f["method"], "stroke": self.stroke, "road": self.settings["road"],
+        key = {"method": f["method"], "stroke": self.stroke_mode, "road": self.settings["road"],
                "vehicle": self.vehicle.to_dict()}
         if f["method"] == "time":
             key.update(realizations=f["realizations"], seed=f["seed"], initial=f["initial"])
@@ -204,7 +217,7 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     for section in REQUIRED_SECTIONS:
         if section not in raw:
             raise StudyError(path, section, "(missing)", f"a [{section}] table")
-    settings: dict[str, dict] = {}
+    given_all: dict[str, dict] = {}
     for section, keys in SCHEMA.items():
         given = raw.get(section, {})
         if not isinstance(given, dict):
@@ -212,10 +225,24 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
         for name in given:
             if name not in keys:
                 raise StudyError(path, f"{section}.{name}", "(unknown key)", "one of " + ", ".join(keys))
+        given_all[section] = {name: _check(path, section, name, keys[name], value) for name, value in given.items()}
+    # The keys that decide which others apply: fidelity.method (required) and surrogate.enabled.
+    if "method" not in given_all["fidelity"]:
+        raise StudyError(path, "fidelity.method", "(missing)", "a value: " + SCHEMA["fidelity"]["method"].accepted)
+    deciding = {"fidelity": given_all["fidelity"], "surrogate": {"enabled": given_all["surrogate"].get("enabled", False)}}
+    settings: dict[str, dict] = {}
+    for section, keys in SCHEMA.items():
         out = {}
         for name, spec in keys.items():
-            if name in given:
-                out[name] = _check(path, section, name, spec, given[name])
+            condition = APPLIES.get(f"{section}.{name}")
+            applies = condition is None or _CONDITIONS[condition][0](deciding)
+            if name in given_all[section]:
+                if not applies:
+                    raise StudyError(path, f"{section}.{name}", given_all[section][name],
+                                     f"no value here: it applies only {_CONDITIONS[condition][1]}")
+                out[name] = given_all[section][name]
+            elif not applies:
+                continue
             elif spec.default is REQUIRED:
                 raise StudyError(path, f"{section}.{name}", "(missing)", "a value: " + (spec.accepted or "required"))
             elif spec.default is not None:
@@ -261,8 +288,9 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     sur = settings["surrogate"]
     if sur["enabled"] and sur["budget"] < settings["optimizer"]["population"]:
         raise StudyError(path, "surrogate.budget", sur["budget"], "at least optimizer.population (the initial designs)")
-    if settings["fidelity"]["method"] == "frequency" and road.velocity != "analytic":
-        raise StudyError(path, "road.velocity", road.velocity, "'analytic' with fidelity.method = 'frequency'")
+    if road.velocity != "analytic" and (settings["fidelity"]["method"] == "frequency" or sur["enabled"]):
+        raise StudyError(path, "road.velocity", road.velocity, "'analytic' with fidelity.method = 'frequency' or a "
+                         "surrogate (frequency-domain analyses use the exact road velocity)")
     settings["design"] = {"reference": reference.to_dict(), "bounds": bounds.to_dict()}
     settings["vehicle"] = vehicle.to_dict()
     study = settings["study"]

@@ -9,7 +9,7 @@ which is the textbook method step for step (Newmark 1959; average acceleration �
 γ = 1/2, unconditionally stable, no numerical damping). z̈_n then follows from equilibrium,
 M z̈_n = P_n − C ż_n − K z_n (Eq. 10), exactly as the method itself computes it.
 
-Initial states (spec section 3):
+Initial states (docs/method.md):
 
 * ``periodic`` (default): the road is periodic with N = 1/(Δf Δt) samples, so the recurrence
   has a periodic steady state. Its initial state solves s_0 = Φ^N s_0 + s_N^rest, i.e.
@@ -33,10 +33,22 @@ from typing import Literal, Sequence
 import numpy as np
 
 from workbench.errors import InputError, NumericalError
+from workbench.objectives import (
+    Metrics, StrokeMode, comfort_objective, rms, road_holding_objective, stroke_objective, wheel_peaks,
+)
 from workbench.road import Road, RoadProfile, road_profile
 from workbench.vehicle import Design, SystemMatrices, Vehicle, system_matrices
 
 InitialState = Literal["periodic", "rest"]
+_SIGNALS = ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor", "mean_load_factor")
+INITIAL_STATES: tuple[str, ...] = ("periodic", "rest")
+
+
+def check_initial(initial: str) -> str:
+    """Return ``initial`` if it is an initial state, else raise :class:`InputError` naming it."""
+    if initial not in INITIAL_STATES:
+        raise InputError("initial", initial, "'periodic' or 'rest'")
+    return initial
 BETA = 0.25
 GAMMA = 0.5
 
@@ -157,6 +169,8 @@ class TimeResponse:
         Dynamic wheel loads F_d1..F_d4 (Eqs. 26-29).
     load_factor : ndarray, shape (D, R, 4, n)
         F_di / G_i.
+    mean_load_factor : ndarray, shape (D, R, n)
+        The four-wheel mean of F_di / G_i (the signal of F2).
     designs : ndarray, shape (D, 6)
     realizations : tuple of int, length R
     initial : {'periodic', 'rest'}
@@ -171,6 +185,7 @@ class TimeResponse:
     stroke: np.ndarray
     wheel_load: np.ndarray
     load_factor: np.ndarray
+    mean_load_factor: np.ndarray
     designs: np.ndarray
     realizations: tuple[int, ...]
     initial: str
@@ -181,6 +196,12 @@ class TimeResponse:
         """z̈1, shape (D, R, n), m/s²."""
         return self.zddot[:, :, 0]
 
+    def window(self, t_end: float) -> "TimeResponse":
+        """The response up to ``t_end`` seconds (copies, so the full record can be freed)."""
+        n = int(np.searchsorted(self.time, t_end, side="right"))
+        return dataclasses.replace(self, time=self.time[:n].copy(),
+                                   **{f: getattr(self, f)[..., :n].copy() for f in _SIGNALS})
+
 
 def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,
                      initial: InitialState = "periodic", period: int | None = None) -> TimeResponse:
@@ -189,8 +210,7 @@ def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,
     ``period`` (samples) is required for ``initial='periodic'``; the profile must then hold at
     least ``period + 1`` samples.
     """
-    if initial not in ("periodic", "rest"):
-        raise InputError("initial", initial, "'periodic' or 'rest'")
+    check_initial(initial)
     B = np.concatenate([system.B_disp, system.B_vel], axis=-1)  # P = B u, u = (r, ṙ)
     Phi, G0, G1 = newmark_recurrence(system.M, system.C, system.K, B, dt)
     u = np.concatenate([profile.displacement, profile.velocity], axis=1)  # (R, 8, n)
@@ -217,8 +237,10 @@ def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,
     zddot = apply(np.linalg.inv(system.M), force - apply(system.C, zdot) - apply(system.K, z))
     stroke = apply(system.stroke, z)
     load = apply(system.load_z, z) + apply(system.load_v, zdot) + apply(system.load_a, zddot)
-    factor = load / system.static_load[:, None, :, None]
-    response = TimeResponse(profile.time, z, zdot, zddot, stroke, load, factor, system.designs,
+    factor = apply(system.factor_z, z) + apply(system.factor_v, zdot) + apply(system.factor_a, zddot)
+    mean_factor = (apply(system.mean_factor_z, z) + apply(system.mean_factor_v, zdot)
+                   + apply(system.mean_factor_a, zddot))[:, :, 0]
+    response = TimeResponse(profile.time, z, zdot, zddot, stroke, load, factor, mean_factor, system.designs,
                             profile.realizations, initial, period if initial == "periodic" else None)
     _check_finite(response)
     return response
@@ -276,7 +298,18 @@ def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     response = simulate_profile(system, profile, road.dt, initial=initial, period=sim_road.period_samples)
     if sim_road is not road:
         n = road.n_samples
-        response = dataclasses.replace(
-            response, time=response.time[:n],
-            **{f: getattr(response, f)[..., :n] for f in ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor")})
+        response = dataclasses.replace(response, time=response.time[:n],
+                                       **{f: getattr(response, f)[..., :n] for f in _SIGNALS})
     return response
+
+
+def record_metrics(response: TimeResponse, dt: float, *, stroke_mode: StrokeMode = "signed") -> Metrics:
+    """Objectives and RMS values of every design and realization of a :class:`TimeResponse`."""
+    return Metrics(
+        rms_z=rms(response.z), rms_zdot=rms(response.zdot), rms_zddot=rms(response.zddot),
+        F1=comfort_objective(response.seat_acceleration, dt, period=response.period),
+        F2=road_holding_objective(response.mean_load_factor),
+        F3=stroke_objective(wheel_peaks(response.stroke, stroke_mode)),
+        rms_stroke=rms(response.stroke),
+        peak_load_factor=np.abs(response.load_factor).max(axis=-1),
+    )

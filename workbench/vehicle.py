@@ -1,6 +1,6 @@
 """Vehicle parameters, the six-variable suspension design and the CasADi symbolic model.
 
-The 8-DOF full-car model (spec section 1; Fossati et al. 2019, Eqs. 10-15) is built **once**
+The 8-DOF full-car model (Fossati et al. 2019, Eqs. 10-15; docs/method.md) is built **once**
 as CasADi expressions of the design vector and the vehicle-parameter vector. Every numeric
 matrix used anywhere in the workbench is obtained by evaluating these functions, so that the
 time-domain, frequency-domain and optimisation code cannot disagree about the model.
@@ -28,18 +28,16 @@ DOF_LABELS: tuple[str, ...] = (
     "seat", "body heave", "body pitch", "body roll",
     "wheel FR", "wheel FL", "wheel RL", "wheel RR",
 )
-DOF_UNITS: tuple[str, ...] = ("m", "m", "rad", "rad", "m", "m", "m", "m")
 CORNERS: tuple[str, ...] = ("FR", "FL", "RL", "RR")
 DESIGN_NAMES: tuple[str, ...] = ("k_seat", "c_seat", "k_front", "c_front", "k_rear", "c_rear")
 DESIGN_UNITS: tuple[str, ...] = ("N/m", "N s/m", "N/m", "N s/m", "N/m", "N s/m")
-DESIGN_PAPER_NAMES: tuple[str, ...] = ("k1", "c1", "k2=k3", "c2=c3", "k4=k5", "c4=c5")
 
 
 @dataclass(frozen=True, slots=True)
 class Vehicle:
     """Fixed parameters of the full-car model (paper Table 5).
 
-    All values SI. Geometry follows spec section 1: ``l_*`` longitudinal distances from the
+    All values SI. Geometry (docs/method.md): ``l_*`` longitudinal distances from the
     centre of gravity, ``b_*`` lateral distances.
 
     ``b_r`` defaults to 0.5 m, not the 0.25 m printed in Table 5: only 0.5 m reproduces the
@@ -90,29 +88,6 @@ class Vehicle:
 VEHICLE_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Vehicle))
 
 
-def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[str], example: str,
-                      kind: str) -> dict[str, float]:
-    """Parse ``"name=value,name=value"`` (a CLI override) into floats, each name known and given once."""
-    accepted = f"name=value pairs separated by commas, e.g. {example}"
-    if not text.strip():
-        raise InputError(option, text, accepted)
-    values: dict[str, float] = {}
-    for item in text.split(","):
-        name, sep, raw = item.partition("=")
-        name, raw = name.strip(), raw.strip()
-        if not sep or not name or not raw:
-            raise InputError(option, text, accepted)
-        if name not in names:
-            raise InputError(kind, name, "one of " + ", ".join(names))
-        if name in values:
-            raise InputError(option, text, f"each name at most once ({name} repeated)")
-        try:
-            values[name] = float(raw)
-        except ValueError:
-            raise InputError(f"{prefix}.{name}", raw, "a finite number > 0") from None
-    return values
-
-
 @dataclass(frozen=True, slots=True)
 class Design:
     """The six suspension design variables (paper Eq. 18), SI units.
@@ -153,13 +128,6 @@ class Design:
             if name not in DESIGN_NAMES:
                 raise InputError("design variable", name, "one of " + ", ".join(DESIGN_NAMES))
         return dataclasses.replace(base, **{k: values[k] for k in values})
-
-    @classmethod
-    def parse(cls, text: str, base: "Design | None" = None) -> "Design":
-        """Parse ``"k_seat=12000,c_front=3000"`` into a design (unnamed entries from ``base``)."""
-        values = parse_assignments(text, option="--design", prefix="design", names=DESIGN_NAMES,
-                                   example="k_seat=12000,c_front=3000", kind="design variable")
-        return cls.from_mapping(values, base)
 
     def to_array(self) -> np.ndarray:
         """Design vector in :data:`DESIGN_NAMES` order, shape (6,)."""
@@ -270,10 +238,13 @@ class SymbolicModel:
         ``(x, p) -> (stroke, load_z, load_v, load_a, static_load)``: ``stroke`` (4×8) maps z to
         the relative displacements f_d1..f_d4 (Eqs. 35-38, m); ``load_z``, ``load_v``, ``load_a``
         (4×8) map z, ż, z̈ to the dynamic wheel loads F_d1..F_d4 (Eqs. 26-29, N);
-        ``static_load`` (4×1) the static wheel loads G_1..G_4 (Eqs. 30-33, N).
+        ``static_load`` (4×1) the static wheel loads G_1..G_4 (Eqs. 30-33, N); ``factor_z``,
+        ``factor_v``, ``factor_a`` (4×8) map z, ż, z̈ to the dynamic load factors F_di/G_i, and
+        ``mean_factor_z``, ``mean_factor_v``, ``mean_factor_a`` (1×8) to their mean over the four
+        wheels, the signal whose RMS is F2 (Eq. 25). The one definition of that mean.
     x, p : casadi.SX
         The symbols, for building further expressions (frequency response, NLPs).
-    M, C, K, B_disp, B_vel, stroke, load_z, load_v, load_a, static_load : casadi.SX
+    M, C, K, B_disp, B_vel, stroke, load_z, load_v, load_a, static_load, factor_*, mean_factor_* : casadi.SX
         The expressions themselves.
     """
 
@@ -289,6 +260,12 @@ class SymbolicModel:
     load_v: ca.SX
     load_a: ca.SX
     static_load: ca.SX
+    factor_z: ca.SX
+    factor_v: ca.SX
+    factor_a: ca.SX
+    mean_factor_z: ca.SX
+    mean_factor_v: ca.SX
+    mean_factor_a: ca.SX
     matrices: ca.Function = field(repr=False)
     outputs: ca.Function = field(repr=False)
 
@@ -303,7 +280,7 @@ def symbolic_model() -> SymbolicModel:
     l_s, l_f, l_r, b_s, b_l, b_r = (v[n] for n in ("l_s", "l_f", "l_r", "b_s", "b_l", "b_r"))
 
     # Attachment vectors on (z2, z3, z4): a body point at x (rear +) and y (right +) moves by
-    # z2 + x z3 + y z4 (Eqs. 35-38 fix the signs; spec section 1).
+    # z2 + x z3 + y z4 (Eqs. 35-38 fix the signs).
     seat_mount = (1, -l_s, -b_s)
     corner = {
         "FR": (1, -l_f, b_r),
@@ -362,13 +339,18 @@ def symbolic_model() -> SymbolicModel:
     front, rear = l_r / (l_f + l_r), l_f / (l_f + l_r)
     right, left = b_l / (b_l + b_r), b_r / (b_l + b_r)
     static_load = ca.vertcat(W * front * right, W * front * left, W * rear * left, W * rear * right)
+    # Dynamic load factors F_di / G_i, and their mean over the four wheels (the signal of F2, Eq. 25).
+    inv_g = 1.0 / static_load
+    factor = [load * ca.repmat(inv_g, 1, 8) for load in (load_z, load_v, load_a)]
+    mean_factor = [ca.sum1(rows) / 4 for rows in factor]
 
     matrices = ca.Function("matrices", [x, p], [M, C, K, B_disp, B_vel],
                            ["x", "p"], ["M", "C", "K", "B_disp", "B_vel"])
-    outputs = ca.Function("outputs", [x, p], [stroke, load_z, load_v, load_a, static_load],
-                          ["x", "p"], ["stroke", "load_z", "load_v", "load_a", "static_load"])
-    return SymbolicModel(x, p, M, C, K, B_disp, B_vel, stroke, load_z, load_v, load_a, static_load,
-                         matrices, outputs)
+    outputs = ca.Function("outputs", [x, p], [stroke, load_z, load_v, load_a, static_load, *factor, *mean_factor],
+                          ["x", "p"], ["stroke", "load_z", "load_v", "load_a", "static_load", "factor_z", "factor_v",
+                                       "factor_a", "mean_factor_z", "mean_factor_v", "mean_factor_a"])
+    return SymbolicModel(x, p, M, C, K, B_disp, B_vel, stroke, load_z, load_v, load_a, static_load, *factor,
+                         *mean_factor, matrices, outputs)
 
 
 @dataclass(frozen=True)
@@ -383,6 +365,9 @@ class SystemMatrices:
     stroke : ndarray, shape (n, 4, 8), maps z to relative displacements f_d (m)
     load_z, load_v, load_a : ndarray, shape (n, 4, 8), map z, ż, z̈ to dynamic wheel loads (N)
     static_load : ndarray, shape (n, 4), N
+    factor_z, factor_v, factor_a : ndarray, shape (n, 4, 8), map z, ż, z̈ to F_di / G_i
+    mean_factor_z, mean_factor_v, mean_factor_a : ndarray, shape (n, 1, 8), map z, ż, z̈ to the
+        four-wheel mean load factor (the signal of F2)
     """
 
     designs: np.ndarray
@@ -396,6 +381,12 @@ class SystemMatrices:
     load_v: np.ndarray
     load_a: np.ndarray
     static_load: np.ndarray
+    factor_z: np.ndarray
+    factor_v: np.ndarray
+    factor_a: np.ndarray
+    mean_factor_z: np.ndarray
+    mean_factor_v: np.ndarray
+    mean_factor_a: np.ndarray
 
     @property
     def n_designs(self) -> int:
@@ -440,9 +431,9 @@ def system_matrices(designs: Design | Sequence[Design] | np.ndarray,
     vehicle = vehicle or Vehicle()
     x = as_design_array(designs)
     M, C, K, Bd, Bv = _evaluate_mapped("matrices", x, vehicle)
-    stroke, lz, lv, la, g = _evaluate_mapped("outputs", x, vehicle)
+    stroke, lz, lv, la, g, *factors = _evaluate_mapped("outputs", x, vehicle)
     check_dynamics(x, M, K)
-    return SystemMatrices(x, M, C, K, Bd, Bv, stroke, lz, lv, la, g[:, :, 0])
+    return SystemMatrices(x, M, C, K, Bd, Bv, stroke, lz, lv, la, g[:, :, 0], *factors)
 
 
 #: Natural frequencies outside this band (Hz) mean a vanishing or absurd mass or spring: refused.

@@ -14,9 +14,10 @@ import numpy as np
 
 from workbench.comfort import WK_BAND_CENTRES, WK_TABLE, band_rms_from_psd, comfort_reaction
 from workbench.errors import InputError
-from workbench.frequency import alias_frequency, frequency_evaluate
-from workbench.objectives import Evaluation, evaluate
+from workbench.evaluation import Evaluation, evaluate
+from workbench.frequency import frequency_evaluate
 from workbench.road import ROAD_CLASSES, Road
+from workbench.transfer import alias_frequency
 from workbench.vehicle import DESIGN_NAMES, Design, Vehicle
 
 
@@ -57,8 +58,14 @@ class WhatIf:
 
 def what_if(design: Design, *, road_class: str = "C", speed: float = 20.0, vehicle: Vehicle | None = None,
             base_road: Road | None = None) -> WhatIf:
-    """Objectives, seat-acceleration PSD and band analysis of ``design`` on a class and speed."""
-    road = Road.at_speed(road_class, speed, base=base_road)
+    """Objectives, seat-acceleration PSD and band analysis of ``design`` on a class and speed
+    (the paper's spatial band at that speed, :meth:`Road.at_speed`)."""
+    return seat_spectrum(design, road=Road.at_speed(road_class, speed, base=base_road), vehicle=vehicle)
+
+
+def seat_spectrum(design: Design, *, road: Road | None = None, vehicle: Vehicle | None = None) -> WhatIf:
+    """Objectives, seat-acceleration PSD and band analysis of ``design`` on ``road`` (default the paper's)."""
+    road = road or Road()
     fe = frequency_evaluate(design, road=road, vehicle=vehicle, outputs="all")
     # Bands by alias frequency, as F1 counts them: the sampled record shows harmonics above the
     # Nyquist frequency at their alias.

@@ -1,48 +1,23 @@
-"""The paper's reference tables (Fossati et al. 2019, Tables 8-11) beside the workbench's values.
+"""Tables 8-11 of the paper reproduced: the workbench's values for x_R beside the paper's.
 
-The paper's figures are stored in ``workbench/data/paper_reference.json`` (facts copied from
-the paper). :func:`reproduce` computes the workbench's values for x_R with the same settings
-and pairs them row by row with the relative difference.
-
-What reproduces and what does not (spec section 5): the natural frequencies and mode shapes
-exactly, the RMS values of Table 8 within a few per cent, F3 and the variance of F2. The
-paper's absolute F1 (0.2625 m/s²) and F2 (0.1811) do not: implementing ISO 2631-1 and Eq. 25
-as stated gives about 0.51 m/s² and 0.107, and no PSD normalisation or weighting variant
-reproduces the paper's numbers. They rest on conventions the paper does not state. The
-workbench implements the standards and does not tune to them; relative changes between designs
-are the meaningful comparison.
+:func:`reproduce` computes the natural frequencies, mode shapes, RMS statistics and objectives
+of x_R with the paper's settings and pairs them row by row with :func:`workbench.paper.paper_data`,
+with the relative difference. The rows that do not reproduce carry the reason
+(:data:`workbench.paper.NOT_REPRODUCED`).
 """
 
 from __future__ import annotations
 
-import functools
-import json
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
 
+from workbench.evaluation import Evaluation, evaluate
 from workbench.modal import modal_analysis
-from workbench.objectives import Evaluation, evaluate
+from workbench.paper import NOT_REPRODUCED, paper_data
 from workbench.road import Road
 from workbench.timedomain import InitialState
 from workbench.vehicle import DOF_NAMES, Design, Vehicle
-
-NOT_REPRODUCED = {
-    "F1": ("the paper's absolute F1 does not follow from ISO 2631-1 as stated (Eqs. 23-24); an independent "
-           "implementation gives about 0.51 m/s²; compare relative changes between designs instead"),
-    "F2": ("the paper's absolute F2 does not follow from Eq. 25 as stated; an independent implementation gives "
-           "about 0.107; compare relative changes between designs instead"),
-    "F1_var": "follows from F1's level, which does not reproduce",
-}
-
-
-@functools.cache
-def paper_data() -> dict:
-    """The paper's reference values (``workbench/data/paper_reference.json``)."""
-    with resources.files("workbench").joinpath("data/paper_reference.json").open() as fh:
-        return json.load(fh)
-
 
 @dataclass(frozen=True)
 class Row:
@@ -89,7 +64,7 @@ class Reproduction:
     def to_dict(self) -> dict:
         return {
             "settings": {"realizations": self.evaluation.n_realizations, "seed": self.evaluation.seed,
-                         "initial": self.evaluation.initial, "stroke": self.evaluation.stroke,
+                         "initial": self.evaluation.initial, "stroke_mode": self.evaluation.stroke_mode,
                          "road": self.evaluation.road.to_dict(), "vehicle": self.evaluation.vehicle.to_dict()},
             "rows": [r.to_dict() for r in self.rows],
             "table_11_max_abs_error_per_mode": self.mode_shape_max_abs_error.tolist(),

@@ -1,7 +1,7 @@
-"""The spectral engine against the Newmark recurrence it replaces, on several grids.
+"""The periodic engine against the Newmark recurrence it replaces, on several grids.
 
 The second method is the recurrence itself (workbench.timedomain.simulate, periodic initial
-state) followed by the time-domain metrics: the spectral engine must give the same numbers
+state) followed by the time-domain metrics: the periodic engine must give the same numbers
 to rounding, whatever the aliasing pattern of the grid.
 """
 
@@ -14,10 +14,11 @@ from numpy.testing import assert_allclose
 
 from workbench import Design, InputError
 from workbench.comfort import WK_TABLE, third_octave_bands
-from workbench.objectives import RECURRENCE_MIN_DESIGNS, comfort_objective, evaluate, response_metrics
+from workbench.evaluation import RECURRENCE_MIN_DESIGNS, evaluate
+from workbench.objectives import comfort_objective
 from workbench.road import NyquistWarning, Road
-from workbench.spectral import spectral_metrics, spectral_plan, spectral_supported
-from workbench.timedomain import simulate
+from workbench.periodic import periodic_metrics, periodic_plan, periodic_supported
+from workbench.timedomain import record_metrics, simulate
 from workbench.vehicle import Vehicle
 
 DESIGNS = Design().to_array() * np.array([[1.0] * 6, [0.6, 1.4, 0.8, 1.3, 0.7, 1.2], [1.4, 0.6, 1.3, 0.7, 1.2, 0.8]])
@@ -40,28 +41,28 @@ GRIDS = {
 }
 
 
-def recurrence_metrics(x, road, stroke="signed"):
+def recurrence_metrics(x, road, stroke_mode="signed"):
     response = simulate(x, road=road, seed=5, realizations=REALIZATIONS)
-    return response_metrics(response, road.dt, stroke=stroke)
+    return record_metrics(response, road.dt, stroke_mode=stroke_mode)
 
 
 @pytest.mark.parametrize("grid", list(GRIDS))
-def test_spectral_metrics_equal_the_recurrence(grid):
+def test_periodic_metrics_equal_the_recurrence(grid):
     road = GRIDS[grid]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NyquistWarning)
         ref = recurrence_metrics(DESIGNS, road)
-        got = spectral_metrics(DESIGNS, road, Vehicle(), 5, REALIZATIONS)
+        got = periodic_metrics(DESIGNS, road, Vehicle(), 5, REALIZATIONS)
     for name in ref.__dataclass_fields__:
         assert_allclose(getattr(got, name), getattr(ref, name), rtol=RTOL, atol=0, err_msg=name)
 
 
-def test_spectral_absolute_stroke_equals_the_recurrence():
+def test_periodic_absolute_stroke_equals_the_recurrence():
     road = GRIDS["double-alias"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NyquistWarning)
         ref = recurrence_metrics(DESIGNS[:2], road, "absolute")
-        got = spectral_metrics(DESIGNS[:2], road, Vehicle(), 5, REALIZATIONS, "absolute")
+        got = periodic_metrics(DESIGNS[:2], road, Vehicle(), 5, REALIZATIONS, "absolute")
     assert_allclose(got.F3, ref.F3, rtol=RTOL)
     assert np.all(got.F3 >= recurrence_metrics(DESIGNS[:2], road).F3 - 1e-9)  # |max| >= signed max
 
@@ -70,7 +71,7 @@ def test_plan_pairs_cover_every_aliased_bin():
     # dt = 0.02: 2 820 lines on 1 251 bins. Each pair term joins two lines of one bin; every bin
     # holding k lines must have k(k-1)/2 line pairs (times 4 track combinations).
     road = GRIDS["double-alias"]
-    plan = spectral_plan(road)
+    plan = periodic_plan(road)
     counts = np.bincount(plan.bins, minlength=plan.N // 2 + 1)
     distinct = plan.pairs_i != plan.pairs_j
     expected = int((counts * (counts - 1) // 2).sum()) * 4
@@ -82,19 +83,19 @@ def test_plan_pairs_cover_every_aliased_bin():
 def test_evaluate_engines_agree_and_auto_chooses():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NyquistWarning)
-        spec = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="spectral")
+        per = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="periodic")
         rec = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="recurrence")
         auto_one = evaluate(DESIGNS[:1], realizations=1, seed=2)
         population = np.repeat(DESIGNS[:1], RECURRENCE_MIN_DESIGNS, axis=0)
         auto_population = evaluate(population, realizations=1, seed=2)
         auto_population_two = evaluate(population, realizations=2, seed=2)
         rest = evaluate(DESIGNS[:1], realizations=5, seed=2, initial="rest")
-    assert (spec.engine, rec.engine, rest.engine) == ("spectral", "recurrence", "recurrence")
+    assert (per.engine, rec.engine, rest.engine) == ("periodic", "recurrence", "recurrence")
     assert (auto_one.engine, auto_population.engine, auto_population_two.engine) == \
-        ("spectral", "recurrence", "spectral")
-    assert_allclose(spec.objectives(), rec.objectives(), rtol=RTOL)
-    assert_allclose(spec.var("F2"), rec.var("F2"), rtol=1e-8)  # a variance of nearly equal numbers
-    assert spec.to_dict()["engine"] == "spectral"
+        ("periodic", "recurrence", "periodic")
+    assert_allclose(per.objectives(), rec.objectives(), rtol=RTOL)
+    assert_allclose(per.var("F2"), rec.var("F2"), rtol=1e-8)  # a variance of nearly equal numbers
+    assert per.to_dict()["engine"] == "periodic"
 
 
 @pytest.mark.parametrize("road, initial, needle", [
@@ -103,15 +104,15 @@ def test_evaluate_engines_agree_and_auto_chooses():
     (Road(duration=60.0), "periodic", "whole number of periods"),
     (Road(df=0.03), "periodic", "not commensurate"),
 ])
-def test_spectral_engine_refuses_records_it_cannot_reproduce(road, initial, needle):
-    assert needle in spectral_supported(road, initial)
+def test_periodic_engine_refuses_records_it_cannot_reproduce(road, initial, needle):
+    assert needle in periodic_supported(road, initial)
     with pytest.raises(InputError, match="engine") as err:
-        evaluate(Design(), road=road, realizations=4, initial=initial, engine="spectral")
+        evaluate(Design(), road=road, realizations=4, initial=initial, engine="periodic")
     assert needle in str(err.value)
 
 
 def test_bad_engine_is_named():
-    with pytest.raises(InputError, match="engine.*'auto', 'spectral' or 'recurrence'"):
+    with pytest.raises(InputError, match="engine.*'auto', 'periodic' or 'recurrence'"):
         evaluate(Design(), realizations=2, engine="fast")
 
 
@@ -130,7 +131,7 @@ def test_band_method_over_whole_periods_is_the_line_spectrum():
     assert abs(comfort_objective(x, dt) / exact - 1) > 1e-4  # the whole 5 001 samples leak
 
 
-def test_spectral_engine_at_the_corners_of_the_bounds():
+def test_periodic_engine_at_the_corners_of_the_bounds():
     # Stiff, lightly damped and soft, heavily damped corners: the modal sums stay exact there, and
     # at the Nyquist line (infinite warped frequency) z̈ stays finite.
     road = Road()
@@ -138,7 +139,7 @@ def test_spectral_engine_at_the_corners_of_the_bounds():
                   [7500.0, 225.0, 7500.0, 3750.0, 8500.0, 3750.0]])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NyquistWarning)
-        got = spectral_metrics(x, road, Vehicle(), 5, REALIZATIONS)
+        got = periodic_metrics(x, road, Vehicle(), 5, REALIZATIONS)
         ref = recurrence_metrics(x, road)
     for name in ref.__dataclass_fields__:
         assert_allclose(getattr(got, name), getattr(ref, name), rtol=RTOL, atol=0, err_msg=name)
@@ -151,8 +152,8 @@ def test_two_period_road_has_the_same_metrics_as_one():
     two = dataclasses.replace(one, duration=100.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NyquistWarning)
-        a = spectral_metrics(DESIGNS[:1], one, Vehicle(), 1, (0,))
-        b = spectral_metrics(DESIGNS[:1], two, Vehicle(), 1, (0,))
+        a = periodic_metrics(DESIGNS[:1], one, Vehicle(), 1, (0,))
+        b = periodic_metrics(DESIGNS[:1], two, Vehicle(), 1, (0,))
     assert_allclose(b.F3, a.F3, rtol=1e-14)
     assert_allclose(b.F1, a.F1, rtol=1e-14)
     assert_allclose(b.rms_z, a.rms_z, rtol=2e-4)

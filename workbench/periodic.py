@@ -1,11 +1,11 @@
-"""Periodic Newmark records by the discrete Fourier transform: time-domain metrics without stepping.
+"""The periodic engine: Newmark records by the discrete Fourier transform, without stepping.
 
 On a commensurate road grid (:attr:`Road.period_samples` = N) every harmonic line m (f_m = mΔf)
 is periodic over N samples, and so is the Newmark recurrence's periodic steady state (the
 default ``initial='periodic'`` of :mod:`workbench.timedomain`). The recurrence is linear and
 time invariant, so its steady response to line m is the line's complex amplitude times the
 recurrence's transfer function at z_m = e^{iω_mΔt}: the Newmark-consistent transfer functions
-of :mod:`workbench.frequency`, which hold at aliased lines too (the warp tan(ωΔt/2) has the
+of :mod:`workbench.transfer`, which hold at aliased lines too (the warp tan(ωΔt/2) has the
 period of the sampling). Realization r of output y is therefore, sample by sample,
 
     y_n = Re Σ_m T_m z_m^n,    T_m = Σ_c Y_c(ω_m) a_{c,m},   a_{c,m} = A_{c,m} e^{iψ_{c,m}}
@@ -40,22 +40,16 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 
+from workbench.comfort import band_weight
 from workbench.errors import InputError, NumericalError
-from workbench.frequency import _responses, band_weights, road_lines
-from workbench.objectives import Metrics, StrokeMode
+from workbench.objectives import Metrics, StrokeMode, stroke_objective, wheel_peaks
 from workbench.road import Road, draw_phases
+from workbench.transfer import DESIGN_BATCH, responses, road_lines
 from workbench.vehicle import Vehicle, system_matrices
 
-# Row layout of the 'record' outputs of workbench.frequency._output_rows: z (8), ż (8), z̈ (8),
-# f_d (4), mean F_d/G (1), F_di/G_i (4). The first 29 rows need mean squares; f_d and F_di/G_i
-# need their records' maxima.
-MS_ROWS = 29
-PEAK_ROWS = (24, 25, 26, 27, 29, 30, 31, 32)
-SEAT_ROW = 16  # z̈1
 
-
-def spectral_supported(road: Road, initial: str) -> str | None:
-    """None when the spectral engine computes this record exactly, else the reason it cannot.
+def periodic_supported(road: Road, initial: str) -> str | None:
+    """None when the periodic engine computes this record exactly, else the reason it cannot.
 
     Needs the periodic initial state, a commensurate grid (period N samples), the analytic road
     velocity (finite differences at the record's ends are not periodic) and a record of whole
@@ -74,7 +68,7 @@ def spectral_supported(road: Road, initial: str) -> str | None:
 
 
 @dataclass(frozen=True, eq=False)
-class SpectralPlan:
+class PeriodicPlan:
     """Index tables of one road grid: lines, their DFT bins and the pair terms of the quadratic forms.
 
     Attributes
@@ -83,7 +77,7 @@ class SpectralPlan:
     periods : int; q, the record holds qN + 1 samples
     bins : ndarray, shape (F,); DFT bin r_m folded into [0, N/2] of each line
     folded : ndarray, shape (F,), bool; the line enters its bin conjugated (r_m > N/2)
-    fold_groups : list of (lines, bins, conjugate); bins unique within a group
+    fold_groups : tuple of (lines, bins, conjugate); bins unique within a group
     pairs_i, pairs_j : ndarray, shape (P,); lines of each random pair term
     pairs_ci, pairs_cj : ndarray, shape (P,); their tracks (0 right, 1 left)
     pairs_conj : ndarray, shape (P,), bool; the term is T_i T̄_j (else T_i T_j)
@@ -96,7 +90,7 @@ class SpectralPlan:
     periods: int
     bins: np.ndarray
     folded: np.ndarray
-    fold_groups: list
+    fold_groups: tuple
     pairs_i: np.ndarray
     pairs_j: np.ndarray
     pairs_ci: np.ndarray
@@ -108,12 +102,12 @@ class SpectralPlan:
 
 
 @functools.lru_cache(maxsize=16)
-def spectral_plan(road: Road) -> SpectralPlan:
-    """Index tables of the road's line grid (cached per road)."""
+def periodic_plan(road: Road) -> PeriodicPlan:
+    """Index tables of the road's line grid (cached per road; the arrays are read-only)."""
     N = road.period_samples
-    reason = spectral_supported(road, "periodic")
+    reason = periodic_supported(road, "periodic")
     if reason is not None:
-        raise InputError("road", road.to_dict(), f"a grid the spectral engine supports ({reason})")
+        raise InputError("road", road.to_dict(), f"a grid the periodic engine supports ({reason})")
     m = np.rint(road.frequencies / road.df).astype(np.int64)
     r = m % N
     folded = r > N // 2
@@ -150,10 +144,13 @@ def spectral_plan(road: Road) -> SpectralPlan:
                         pmult.append(1.0 if (i == j and ci == cj) else 2.0)
     band_f = bins / (N * road.dt)
     scale = np.where((bins == 0) | (2 * bins == N), float(N), N / 2.0)  # irfft weight of each line's bin
-    return SpectralPlan(N, (road.n_samples - 1) // N, bins, folded, groups,
-                        np.array(pi, dtype=np.int64), np.array(pj, dtype=np.int64),
-                        np.array(pci, dtype=np.int64), np.array(pcj, dtype=np.int64),
-                        np.array(pconj, dtype=bool), np.array(pmult), band_weights(band_f) ** 2, scale)
+    arrays = [bins, folded, np.array(pi, dtype=np.int64), np.array(pj, dtype=np.int64),
+              np.array(pci, dtype=np.int64), np.array(pcj, dtype=np.int64), np.array(pconj, dtype=bool),
+              np.array(pmult), band_weight(band_f) ** 2, scale]
+    for a in arrays:
+        a.setflags(write=False)
+    bins, folded, *pairs, weight2, scale = arrays
+    return PeriodicPlan(N, (road.n_samples - 1) // N, bins, folded, tuple(groups), *pairs, weight2, scale)
 
 
 def _index_group(lines: np.ndarray, bins: np.ndarray, conj: bool) -> tuple:
@@ -179,25 +176,25 @@ def realization_amplitudes(road: Road, seed: int, realizations: tuple[int, ...])
     return out
 
 
-def spectral_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, realizations: tuple[int, ...],
-                     stroke: StrokeMode = "signed", *, chunk: int = 8) -> Metrics:
-    """Time-domain :class:`Metrics` of the periodic Newmark records, computed spectrally.
+def periodic_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, realizations: tuple[int, ...],
+                     stroke_mode: StrokeMode = "signed", *, chunk: int = 8) -> Metrics:
+    """Time-domain :class:`Metrics` of the periodic Newmark records, computed by the DFT.
 
-    Equal to :func:`workbench.objectives.response_metrics` of
+    Equal to :func:`workbench.timedomain.record_metrics` of
     :func:`workbench.timedomain.simulate` (``initial='periodic'``) to rounding.
 
     Parameters
     ----------
     x : ndarray, shape (D, 6)
     road : Road
-        Must satisfy :func:`spectral_supported`.
+        Must satisfy :func:`periodic_supported`.
     realizations : tuple of int
-    stroke : {'signed', 'absolute'}
+    stroke_mode : {'signed', 'absolute'}
     chunk : int
         Design-realization pairs whose records are held at once (the FFT stage; small chunks
         stay in cache).
     """
-    plan = spectral_plan(road)  # refuses a road the engine cannot reproduce
+    plan = periodic_plan(road)  # refuses a road the engine cannot reproduce
     road.warn_nyquist()
     lines = road_lines(road, vehicle, "newmark")
     a = realization_amplitudes(road, seed, realizations)  # (R, 2, F)
@@ -213,47 +210,53 @@ def spectral_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
     # Re(Y a) = Σ Re Y Re a − Im Y Im a, on Y's interleaved (re, im) view: rows (Re a, −Im a) interleaved.
     a_flat = np.stack([a.real, -a.imag], axis=-1).reshape(R, 4 * F).T  # (4F, R)
     system = system_matrices(x, vehicle)  # one CasADi call for the batch
-    parts = [_design_block(system[d:d + 4], plan, lines, a, rho, A2, a_flat, stroke, chunk)
-             for d in range(0, x.shape[0], 4)]
+    parts = [_design_block(system[d:d + DESIGN_BATCH], plan, lines, a, rho, A2, a_flat, stroke_mode, chunk)
+             for d in range(0, x.shape[0], DESIGN_BATCH)]
     return Metrics.concatenate(parts, axis=0)
 
 
-def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke, chunk) -> Metrics:
+def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk) -> Metrics:
     x = system.designs
     D, R, F, N, q = x.shape[0], a.shape[0], a.shape[-1], plan.N, plan.periods
-    Y, _ = _responses(system, lines, "record")  # (D, 33, 2F), track-major columns
+    Y, rows = responses(system, lines, "record")  # (D, 33, 2F), track-major columns
+    # Rows with mean squares: z, ż, z̈, f_d and the mean load factor (contiguous, in this order);
+    # rows with maxima: f_d and F_di/G_i.
+    n_ms = rows["mean_load_factor"].stop
+    seat = rows["zddot"].start  # z̈1
+    stroke_rows, factor_rows = rows["stroke"], rows["load_factor"]
+    peak_rows = [*range(stroke_rows.start, stroke_rows.stop), *range(factor_rows.start, factor_rows.stop)]
     Yc = Y.reshape(D, -1, 2, F)
-    Ym = Yc[:, :MS_ROWS]
+    Ym = Yc[:, :n_ms]
     # Quadratic forms Q (module docstring): one per mean-square row (w = 1) and F1 from the seat
     # row (w = W_k², last). Pr holds each row's coefficients of the random terms, the cross-track
     # term Y_0 Ȳ_1 of every line, then the pair terms, as [Re P, −Im P] so that Pr @ rho = Re(P ρ).
-    nP, nQ = plan.pairs_i.size, MS_ROWS + 1
+    nP, nQ = plan.pairs_i.size, n_ms + 1
     Pr = np.empty((D, nQ, 2 * (F + nP)))
     cross = Ym[:, :, 0] * Ym[:, :, 1].conj()  # (D, 29, F)
-    Yflat = Y[:, :MS_ROWS]  # (D, 29, 2F): column c·F + k
+    Yflat = Y[:, :n_ms]  # (D, 29, 2F): column c·F + k
     Yi = Yflat[..., plan.pairs_ci * F + plan.pairs_i]  # (fancy indexing beats np.take here)
     Yj = Yflat[..., plan.pairs_cj * F + plan.pairs_j]
     np.conjugate(Yj, out=Yj, where=plan.pairs_conj)
     Yi *= Yj  # (D, 29, P): the pair terms
-    Pr[:, :MS_ROWS, :F] = cross.real
-    Pr[:, :MS_ROWS, F:F + nP] = Yi.real
-    np.negative(cross.imag, out=Pr[:, :MS_ROWS, F + nP:2 * F + nP])
-    np.negative(Yi.imag, out=Pr[:, :MS_ROWS, 2 * F + nP:])
+    Pr[:, :n_ms, :F] = cross.real
+    Pr[:, :n_ms, F:F + nP] = Yi.real
+    np.negative(cross.imag, out=Pr[:, :n_ms, F + nP:2 * F + nP])
+    np.negative(Yi.imag, out=Pr[:, :n_ms, 2 * F + nP:])
     w_pair = plan.band_weight2[plan.pairs_i]
-    Pr[:, -1] = Pr[:, SEAT_ROW] * np.concatenate([plan.band_weight2, w_pair, plan.band_weight2, w_pair])
+    Pr[:, -1] = Pr[:, seat] * np.concatenate([plan.band_weight2, w_pair, plan.band_weight2, w_pair])
     # The deterministic part Σ |Y_c|² A_c² w, on the interleaved (re, im) view of Y: one pass.
     Yf = Yflat.view(np.float64)  # (D, 29, 4F)
     Yf2 = np.square(Yf)
     det = np.empty((D, nQ))
-    det[:, :MS_ROWS] = Yf2 @ np.repeat(A2, 2)
-    det[:, -1] = Yf2[:, SEAT_ROW] @ np.repeat(A2 * np.tile(plan.band_weight2, 2), 2)
+    det[:, :n_ms] = Yf2 @ np.repeat(A2, 2)
+    det[:, -1] = Yf2[:, seat] @ np.repeat(A2 * np.tile(plan.band_weight2, 2), 2)
     Q = 0.5 * (det[..., None] + Pr @ rho)  # (D, 30, R)
     y0 = Yf @ a_flat  # first (and closing) sample Re Σ T, (D, 29, R)
-    ms = np.maximum((q * N * Q[:, :MS_ROWS] + y0**2) / (q * N + 1), 0.0)  # clip rounding below 0 (zero rows)
+    ms = np.maximum((q * N * Q[:, :n_ms] + y0**2) / (q * N + 1), 0.0)  # clip rounding below 0 (zero rows)
     rms = np.sqrt(ms).transpose(0, 2, 1)  # (D, R, 29)
     F1 = np.sqrt(np.maximum(Q[:, -1], 0.0))
     # Records of the strokes and wheel load factors, for their maxima: lines into bins, one irfft.
-    Yp = Yc[:, list(PEAK_ROWS)] * plan.scale  # (D, 8, 2, F), weighted for irfft
+    Yp = Yc[:, peak_rows] * plan.scale  # (D, 8, 2, F), weighted for irfft
     maxima = np.empty((D, R, 8))
     per = max(1, chunk // D)
     for r0 in range(0, R, per):
@@ -265,13 +268,13 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke, chunk) -> Met
             C[..., bins] += T.conj() if conj else T
         rec = scipy.fft.irfft(C, n=N, axis=-1, overwrite_x=True)  # (D, 8, r, N): one period
         part = maxima[:, r0:r0 + per]
-        part[..., :4] = (rec[:, :4] if stroke == "signed" else np.abs(rec[:, :4])).max(axis=-1).transpose(0, 2, 1)
+        part[..., :4] = wheel_peaks(rec[:, :4].transpose(0, 2, 1, 3), stroke_mode)
         part[..., 4:] = np.abs(rec[:, 4:]).max(axis=-1).transpose(0, 2, 1)
     if not (np.all(np.isfinite(rms)) and np.all(np.isfinite(maxima))):  # NaN and Inf propagate to here
         bad = int(np.argmax(~(np.isfinite(rms).all(axis=(1, 2)) & np.isfinite(maxima).all(axis=(1, 2)))))
         raise NumericalError(f"the periodic Newmark response is NaN or Inf for design "
                              f"{np.array2string(x[bad], separator=', ')}")
-    return Metrics(rms_z=rms[..., :8], rms_zdot=rms[..., 8:16], rms_zddot=rms[..., 16:24],
-                   F1=F1, F2=rms[..., 28], F3=1000.0 * maxima[..., :4].max(axis=-1),
-                   rms_stroke=rms[..., 24:28], peak_load_factor=maxima[..., 4:])
+    return Metrics(rms_z=rms[..., rows["z"]], rms_zdot=rms[..., rows["zdot"]], rms_zddot=rms[..., rows["zddot"]],
+                   F1=F1, F2=rms[..., rows["mean_load_factor"].start], F3=stroke_objective(maxima[..., :4]),
+                   rms_stroke=rms[..., stroke_rows], peak_load_factor=maxima[..., 4:])
 

@@ -1,0 +1,119 @@
+"""The one-way layout: definitions -> engines -> evaluation -> drivers -> faces, read from the code.
+
+Every import of every module of ``workbench/`` and ``surrogates/`` is collected from its syntax
+tree, at module level and inside functions alike, and checked against the layer of each module.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Each module's layer. A module imports only from its own layer or below, and never from a
+# module that imports it back (no cycle, not even through a function-level import).
+LAYERS = {
+    "definitions": ["errors", "blas", "vehicle", "road", "comfort", "objectives", "paper", "study", "indicators"],
+    "engines": ["timedomain", "transfer", "periodic", "frequency", "nlp", "modal"],
+    "evaluation": ["evaluation", "parallel"],
+    "surrogates": ["surrogates.gp", "surrogates.screening"],
+    "drivers": ["archive", "nsga", "optimize", "refine", "compare", "whatif", "reproduce"],
+    "faces": ["report", "plotting", "output", "cli", "__main__"],
+}
+ORDER = list(LAYERS)
+ENGINES = {"workbench." + m for m in LAYERS["engines"] + LAYERS["evaluation"]}
+DRIVERS = ["optimize", "refine", "compare", "whatif", "reproduce"]
+
+
+def module_name(path: Path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    return ".".join(rel.parts).removesuffix(".__init__")
+
+
+def sources() -> dict[str, ast.Module]:
+    files = sorted((ROOT / "workbench").glob("*.py")) + sorted((ROOT / "surrogates").glob("*.py"))
+    return {module_name(p): ast.parse(p.read_text()) for p in files}
+
+
+def imports(tree: ast.Module) -> set[str]:
+    """The project modules a module imports, anywhere in it."""
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            found.add(node.module)
+            found |= {f"{node.module}.{a.name}" for a in node.names}  # from workbench import plotting
+    return {m for m in found if m.split(".")[0] in ("workbench", "surrogates")}
+
+
+SOURCES = sources()
+MODULES = set(SOURCES)
+GRAPH = {m: {i for i in imports(t) if i in MODULES and i != m} for m, t in SOURCES.items()}
+
+
+def layer(module: str) -> int:
+    short = module.removeprefix("workbench.")
+    for i, name in enumerate(ORDER):
+        if short in LAYERS[name] or module in LAYERS[name]:
+            return i
+    raise AssertionError(f"{module} has no layer in tests/test_layout.py")
+
+
+def test_every_module_has_a_layer():
+    for module in MODULES - {"workbench", "surrogates"}:
+        layer(module)
+
+
+def test_no_import_points_up():
+    for module, targets in GRAPH.items():
+        if module in ("workbench", "surrogates"):
+            continue  # the package front doors re-export definitions
+        for target in targets - {"workbench", "surrogates"}:
+            assert layer(target) <= layer(module), f"{module} ({ORDER[layer(module)]}) imports {target} " \
+                                                   f"({ORDER[layer(target)]})"
+
+
+def test_no_import_cycle():
+    state: dict[str, int] = {}
+
+    def visit(m, stack):
+        state[m] = 1
+        for t in GRAPH.get(m, ()):
+            if state.get(t) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(t):] + [t]))
+            if t not in state:
+                visit(t, stack + [t])
+        state[m] = 2
+    for m in sorted(GRAPH):
+        if m not in state:
+            visit(m, [m])
+
+
+@pytest.mark.parametrize("face", ["workbench.plotting", "workbench.report"])
+def test_faces_import_no_engine(face):
+    assert not GRAPH[face] & ENGINES, GRAPH[face] & ENGINES
+
+
+def test_surrogates_import_only_definitions():
+    allowed = {"workbench." + m for m in LAYERS["definitions"]} | {"surrogates.gp", "surrogates.screening"}
+    for module in ("surrogates.gp", "surrogates.screening"):
+        assert GRAPH[module] <= allowed, GRAPH[module] - allowed
+
+
+@pytest.mark.parametrize("driver", DRIVERS)
+def test_drivers_write_no_files(driver):
+    # Drivers return results; workbench.output writes them (the archive of optimize is its store,
+    # written through workbench.archive).
+    writers = {"write_text", "write_bytes", "savefig", "atomic_write", "mkdtemp"}
+    for node in ast.walk(SOURCES[f"workbench.{driver}"]):
+        if isinstance(node, ast.Call):
+            name = node.func.attr if isinstance(node.func, ast.Attribute) else getattr(node.func, "id", "")
+            assert name not in writers | {"open"}, f"workbench.{driver} calls {name}"
+
+
+def test_plotting_alone_imports_matplotlib():
+    for module, tree in SOURCES.items():
+        uses = any(isinstance(n, (ast.Import, ast.ImportFrom)) and "matplotlib" in ast.unparse(n) for n in ast.walk(tree))
+        assert uses == (module == "workbench.plotting"), module

@@ -1,0 +1,88 @@
+"""Figures drawn from given results: axes, labels with units, the data drawn, and no analysis run."""
+
+import numpy as np
+import pytest
+
+from workbench import Design, plotting
+from workbench.compare import compare, convergence
+from workbench.modal import modal_analysis
+from workbench.road import Road, profile_spatial_psd, road_profile
+from workbench.timedomain import simulate
+from workbench.transfer import transfer_functions
+from workbench.whatif import what_if
+
+F = np.geomspace(0.5, 40.0, 60)
+
+
+@pytest.fixture(scope="module")
+def inputs():
+    road = Road(duration=10.0)
+    return {
+        "tf": transfer_functions([Design(), Design(k_seat=9000)], F),
+        "exact": transfer_functions(Design(), F, discretisation="exact"),
+        "newmark": transfer_functions(Design(), F, discretisation="newmark", dt=0.01),
+        "response": simulate([Design(), Design(k_seat=9000)], road=road, seed=1, realizations=[0]).window(5.0),
+        "what_if": (what_if(Design(k_seat=9000)), what_if(Design())),
+        "modal": modal_analysis(Design()),
+        "comparison": compare(Design(), road=road, realizations=4, seed=1),
+        "road": (road, road_profile(road, wheelbase=2.6, seed=1)),
+    }
+
+
+def labels(fig):
+    return [(ax.get_xlabel(), ax.get_ylabel()) for ax in fig.axes]
+
+
+def test_transmissibility_draws_the_given_transfer_functions(inputs, no_engines):
+    tf = inputs["tf"]
+    fig = plotting.transmissibility_figure(tf, ["x_R", "soft seat"])
+    ax = fig.axes[0]
+    assert [ln.get_label() for ln in ax.get_lines()] == ["x_R", "soft seat"]
+    np.testing.assert_array_equal(ax.get_lines()[1].get_ydata(), np.abs(tf.seat_acceleration[1, :, 0]))
+    assert labels(fig)[0] == ("frequency (Hz)", "|seat acceleration / road displacement| (m/s² per m)")
+    assert "(kN/m)" in labels(fig)[1][1]
+
+
+def test_time_histories_use_the_response_and_its_units(inputs, no_engines):
+    resp = inputs["response"]
+    figs = plotting.time_history_figures(resp, ["x_R", "soft seat"], seed=1)
+    assert set(figs) == {"time_seat_acceleration.png", "time_load_factors.png", "time_strokes.png"}
+    line = figs["time_strokes.png"].axes[0].get_lines()[0]
+    np.testing.assert_array_equal(line.get_ydata(), 1000 * resp.stroke[0, 0, 0])  # mm
+    assert figs["time_strokes.png"].axes[0].get_ylabel() == "relative displacement f_d (mm)"
+    assert figs["time_seat_acceleration.png"].axes[0].get_ylabel() == "seat acceleration z̈1 (m/s²)"
+    assert resp.time[-1] == pytest.approx(5.0)
+
+
+def test_what_if_and_discretisation_figures(inputs, no_engines):
+    current, ref = inputs["what_if"]
+    fig = plotting.what_if_figure(current, ref)
+    assert labels(fig)[0] == ("frequency (Hz)", "seat acceleration PSD ((m/s²)²/Hz)")
+    np.testing.assert_array_equal(fig.axes[0].get_lines()[0].get_ydata(), current.seat_psd)
+    bars = [p.get_height() for p in fig.axes[1].patches][:30]
+    np.testing.assert_array_equal(bars, current.weighted_band_rms)
+    fig = plotting.discretisation_figure(inputs["exact"], inputs["newmark"], 0.01)
+    np.testing.assert_array_equal(fig.axes[0].get_lines()[1].get_ydata(), np.abs(inputs["newmark"].zddot[0, :, 4, 0]))
+
+
+def test_convergence_road_and_mode_figures(inputs, no_engines):
+    comp = inputs["comparison"]
+    conv = convergence(comp.time.metrics.F1[0])
+    fig = plotting.convergence_figure(conv, comp.frequency.F1[0], "F1", "m/s²")
+    np.testing.assert_array_equal(fig.axes[0].get_lines()[0].get_ydata(), conv.mean)
+    assert fig.axes[0].get_ylabel() == "F1 (m/s²)"
+    road, profile = inputs["road"]
+    n, psd = profile_spatial_psd(road, profile)
+    fig = plotting.road_psd_figure(road, profile, n, psd)
+    assert labels(fig)[0] == ("spatial frequency n (cycles/m)", "displacement PSD G_d(n) (m³)")
+    fig = plotting.mode_shape_figure(inputs["modal"])
+    assert len(fig.axes) == 8 and "Hz" in fig.axes[0].get_title()
+
+
+def test_study_figures_from_a_result(small_result, no_engines):
+    figs = plotting.study_figures(small_result)
+    assert set(figs) == {"front_3d.png", "front_projections.png", "time_seat_acceleration.png",
+                         "time_load_factors.png", "time_strokes.png"}
+    proj = figs["front_projections.png"].axes[0]
+    np.testing.assert_array_equal(proj.collections[0].get_offsets()[:, 0], small_result.front_F[:, 0])
+    assert proj.get_xlabel() == "F1 comfort (m/s²)" and proj.get_ylabel() == "F2 road holding (-)"

@@ -1,0 +1,251 @@
+"""Time-domain evaluation: objectives and RMS statistics of designs over seeded road realizations.
+
+:func:`evaluate` chooses an engine, splits the work into blocks of designs × realizations and
+runs them serially or on a :mod:`workbench.parallel` pool. Two engines compute the same
+Newmark records to rounding:
+
+* ``recurrence`` (:mod:`workbench.timedomain`) steps the method; it handles every start and
+  road, and its cost per step is shared by a batch of designs;
+* ``periodic`` (:mod:`workbench.periodic`) computes the periodic records from the recurrence's
+  own transfer function; its cost is mostly per design and shared by realizations.
+
+Statistics are taken over R independent realizations with common random numbers: realization
+r is the same road for every design. Variances are sample variances (ddof = 1), undefined
+(``None``) for R = 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Literal, Sequence
+
+import numpy as np
+
+from workbench.blas import serial_blas
+from workbench.errors import InputError, require_int
+from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES, Metrics, StrokeMode, check_stroke_mode
+from workbench.periodic import periodic_metrics, periodic_supported
+from workbench.road import Road
+from workbench.timedomain import InitialState, check_initial, record_metrics, simulate
+from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array
+
+Engine = Literal["auto", "periodic", "recurrence"]
+ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence")
+# 'auto' steps the recurrence only for single realizations of more than this many designs, where
+# its batching beats the periodic engine's per-design cost (measured crossover, benchmarks/README.md).
+RECURRENCE_MIN_DESIGNS = 5
+# Realizations per periodic block: the per-design transfer functions are shared within a block
+# (about 7 % of its cost at this size), and blocks are the unit of work on a cluster.
+PERIODIC_REALIZATION_BLOCK = 128
+
+
+def mean_confidence(per_realization: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over realizations (axis 0) and the half-width of its 95 % confidence interval.
+
+    Student's t with R − 1 degrees of freedom on the sample standard deviation (ddof = 1); the
+    half-width is NaN for a single realization.
+    """
+    import scipy.stats  # a few hundred ms of import time, for this quantile only
+
+    x = np.asarray(per_realization, dtype=float)
+    R = x.shape[0]
+    mean = x.mean(axis=0)
+    if R < 2:
+        return mean, np.full(np.shape(mean), np.nan)
+    return mean, scipy.stats.t.ppf(0.975, R - 1) * x.std(axis=0, ddof=1) / np.sqrt(R)
+
+
+def _var(x: np.ndarray) -> np.ndarray | None:
+    return np.var(x, axis=1, ddof=1) if x.shape[1] > 1 else None
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Time-domain evaluation of D designs over R realizations, with the settings used.
+
+    Use :meth:`mean` and :meth:`var` for statistics over realizations and :meth:`to_dict`
+    for the CLI's JSON schema.
+    """
+
+    designs: np.ndarray
+    metrics: Metrics
+    road: Road
+    vehicle: Vehicle
+    seed: int
+    realizations: tuple[int, ...]
+    initial: str
+    stroke_mode: str
+    bounds: DesignBounds = field(default=PAPER_BOUNDS)
+    engine: str = "recurrence"
+
+    @property
+    def n_realizations(self) -> int:
+        return len(self.realizations)
+
+    def mean(self, name: str) -> np.ndarray:
+        """Mean over realizations of a :class:`Metrics` field, shape (D, ...)."""
+        return getattr(self.metrics, name).mean(axis=1)
+
+    def var(self, name: str) -> np.ndarray | None:
+        """Sample variance (ddof = 1) over realizations; None when R = 1."""
+        return _var(getattr(self.metrics, name))
+
+    def objectives(self) -> np.ndarray:
+        """Mean objectives, shape (D, 3): F1 (m/s²), F2, F3 (mm)."""
+        return np.stack([self.mean(n) for n in OBJECTIVES], axis=-1)
+
+    def objective_variances(self) -> np.ndarray | None:
+        """Sample variances of the objectives over realizations, shape (D, 3); None when R = 1."""
+        v = [self.var(n) for n in OBJECTIVES]
+        return None if v[0] is None else np.stack(v, axis=-1)
+
+    def wheel_lift(self) -> np.ndarray:
+        """Whether each wheel left the road in any realization, shape (D, 4), bool."""
+        return (self.metrics.peak_load_factor > 1.0).any(axis=1)
+
+    def to_dict(self, index: int = 0) -> dict:
+        """The ``workbench evaluate --json`` object for design ``index``."""
+        def stat(name: str) -> dict:
+            var = self.var(name)
+            return {"mean": _tolist(self.mean(name)[index]), "var": None if var is None else _tolist(var[index])}
+
+        design = Design.from_array(self.designs[index])
+        return {
+            "design": design.to_dict(),
+            "method": "time",
+            "realizations": self.n_realizations,
+            "seed": self.seed,
+            "initial": self.initial,
+            "engine": self.engine,
+            "stroke_mode": self.stroke_mode,
+            "road": self.road.to_dict(),
+            "objectives": {n: stat(n) for n in OBJECTIVES},
+            "rms": {"z": stat("rms_z"), "zdot": stat("rms_zdot"), "zddot": stat("rms_zddot"),
+                    "stroke": stat("rms_stroke")},
+            "wheel_lift": dict(zip(CORNERS, map(bool, self.wheel_lift()[index]))),
+            "peak_load_factor": {"max": dict(zip(CORNERS, self.metrics.peak_load_factor[index].max(axis=0).tolist()))},
+            "out_of_bounds": list(design.out_of_bounds(self.bounds)),
+            "units": {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)",
+                      "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
+        }
+
+
+def _tolist(x):
+    return x.tolist() if isinstance(x, np.ndarray) else float(x)
+
+
+def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
+             vehicle: Vehicle | None = None, seed: int = 0, realizations: int = 50,
+             initial: InitialState = "periodic", stroke_mode: StrokeMode = "signed",
+             bounds: DesignBounds | None = None, chunk: int = 64,
+             progress: "Callable[[int], None] | None" = None, engine: Engine = "auto",
+             pool=None) -> Evaluation:
+    """Time-domain objectives and RMS statistics of designs over seeded realizations.
+
+    Parameters
+    ----------
+    designs : Design, sequence of Design or array_like, shape (D, 6)
+    road, vehicle : optional
+        Defaults: the paper's road and vehicle.
+    seed : int
+        Realization r is drawn from (seed, r): common random numbers across designs.
+    realizations : int
+        R >= 1.
+    initial : {'periodic', 'rest'}
+    stroke_mode : {'signed', 'absolute'}
+        F3 variant.
+    bounds : DesignBounds, optional
+        For the out-of-bounds flag only; default the paper's.
+    chunk : int
+        Designs per block (the recurrence simulates about ``chunk`` design-realizations at once,
+        about 3 MB each on the paper's grid).
+    progress : callable, optional
+        Called with the number of design-realizations finished after each block (for a
+        progress bar).
+    engine : {'auto', 'periodic', 'recurrence'}
+        How the Newmark records are computed; both give the same numbers to rounding.
+        'recurrence' steps the method; 'periodic' computes the periodic records from the
+        recurrence's transfer function (periodic initial state on a commensurate grid only).
+        'auto' takes the periodic engine where it applies, except for one realization of
+        ``RECURRENCE_MIN_DESIGNS`` or more designs.
+    pool : executor, optional
+        Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel`
+        executor, e.g. a Dask cluster. The blocks do not depend on the pool, so the numbers
+        are the same as serial, bit for bit.
+
+    Returns
+    -------
+    Evaluation
+    """
+    road = road or Road()
+    vehicle = vehicle or Vehicle()
+    x = as_design_array(designs)
+    R = require_int("realizations", realizations, 1)
+    seed = require_int("seed", seed, 0)
+    chunk = require_int("chunk", chunk, 1)
+    check_stroke_mode(stroke_mode)
+    check_initial(initial)
+    engine = resolve_engine(engine, road, initial, x.shape[0], R)
+    design_blocks = [x[d0:d0 + chunk] for d0 in range(0, x.shape[0], chunk)]
+    plan = [_realization_batches(engine, R, xb.shape[0], chunk) for xb in design_blocks]
+    tasks = [_Block(xb, indices, road, vehicle, seed, initial, stroke_mode, engine)
+             for xb, batches in zip(design_blocks, plan) for indices in batches]
+    if pool is None:
+        results = []
+        for task in tasks:
+            results.append(_run_block(task))
+            if progress is not None:
+                progress(len(task.indices) * task.x.shape[0])
+    else:
+        results = pool.map(_run_block, tasks)
+        if progress is not None:
+            progress(x.shape[0] * R)
+    blocks, k = [], 0
+    for batches in plan:  # the realization batches of each design block, in order
+        blocks.append(Metrics.concatenate(results[k:k + len(batches)], axis=1))
+        k += len(batches)
+    return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
+                      stroke_mode, bounds or PAPER_BOUNDS, engine)
+
+
+def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int) -> str:
+    """The engine :func:`evaluate` uses: 'periodic' or 'recurrence' (see its ``engine``)."""
+    if engine not in ENGINES:
+        raise InputError("engine", engine, "'auto', 'periodic' or 'recurrence'")
+    reason = periodic_supported(road, initial)
+    if engine == "periodic" and reason is not None:
+        raise InputError("engine", engine, f"'recurrence' or 'auto' here: {reason}")
+    if engine == "auto":
+        pays = realizations >= 2 or n_designs < RECURRENCE_MIN_DESIGNS
+        return "periodic" if reason is None and pays else "recurrence"
+    return engine
+
+
+def _realization_batches(engine: str, R: int, n_designs: int, chunk: int) -> list[tuple[int, ...]]:
+    """Realization indices of each block of one design block (depends on the inputs only)."""
+    size = PERIODIC_REALIZATION_BLOCK if engine == "periodic" else max(1, chunk // n_designs)
+    return [tuple(range(r0, min(R, r0 + size))) for r0 in range(0, R, size)]
+
+
+@dataclass(frozen=True, eq=False)
+class _Block:
+    """One unit of work of :func:`evaluate`: designs × realization indices (picklable, for Dask)."""
+
+    x: np.ndarray
+    indices: tuple[int, ...]
+    road: Road
+    vehicle: Vehicle
+    seed: int
+    initial: str
+    stroke_mode: str
+    engine: str
+
+
+def _run_block(b: _Block) -> Metrics:
+    """Compute one block (module-level, so that Dask can ship it)."""
+    with serial_blas():  # the same bits here and on a Dask worker
+        if b.engine == "periodic":
+            return periodic_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode)
+        response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
+                            initial=b.initial)
+        return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode)

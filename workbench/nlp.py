@@ -1,0 +1,178 @@
+"""Differentiable frequency-domain objectives for NLP solvers (CasADi), with exact derivatives.
+
+``casadi_objectives(road, vehicle)`` is a CasADi function x -> [F1, F2, F3_smooth, F3] built from
+the same symbolic model, road lines, band weights and objective definitions as
+:func:`workbench.frequency.frequency_evaluate` (and tested equal to it). Two things make it cheap
+enough for Ipopt:
+
+* the complex response on each line is solved by eliminating the seat and the wheels, which
+  couple only to the body (an arrowhead matrix), leaving a 3×3 complex system per line; this
+  cut the expression graph from 9.6k to 2.8k instructions;
+* the per-line function is JIT-compiled to C by CasADi when a C compiler is on PATH, with its
+  derivatives, in a private temporary folder removed at exit.
+"""
+
+from __future__ import annotations
+
+import functools
+import shutil
+
+import casadi as ca
+
+from workbench.errors import NumericalError
+from workbench.objectives import StrokeMode, check_stroke_mode, peak_estimates, stroke_objective
+from workbench.road import Road
+from workbench.transfer import Discretisation, check_analytic_velocity, road_lines
+from workbench.vehicle import Vehicle, symbolic_model
+
+HUB = (1, 2, 3)  # body heave, pitch, roll: every element of the model joins one other DOF to these
+LEAVES = (0, 4, 5, 6, 7)  # seat and wheels
+
+
+def _check_arrow_structure(m) -> None:
+    """The elimination below needs leaf DOFs coupled only to the hub (true of this model)."""
+    total = m.K + m.C + m.M
+    for r in LEAVES:
+        for c in LEAVES:
+            if r != c and not total[r, c].is_zero():
+                raise NumericalError(f"DOFs z{r + 1} and z{c + 1} are coupled: the arrowhead elimination "
+                                     "does not apply")
+
+
+def _complex_solve_arrow(Ar, Ai, Pr, Pi):
+    """Solve (Ar + i Ai) Z = Pr + i Pi (8×8, 2 right-hand sides) by eliminating the leaf DOFs.
+
+    Each leaf i (seat, wheels) couples only to the hub (body): z_i = (p_i − a_ih z_h)/a_ii, and
+    the hub solves its 3×3 Schur complement S z_h = p_h − Σ_i a_hi p_i / a_ii. Exact algebra; a_ii
+    never vanishes because every element is damped (Im a_ii = ω c_ii > 0 for ω > 0, a_ii = k_ii > 0
+    at ω = 0). Far fewer operations than a symbolic QR of the 16×16 real block form.
+    """
+    def cmul(ar, ai, br, bi):
+        return ar * br - ai * bi, ar * bi + ai * br
+
+    h = list(HUB)
+    Sr, Si = Ar[h, h], Ai[h, h]
+    rr, ri = Pr[h, :], Pi[h, :]
+    inv = {}
+    for i in LEAVES:
+        den = Ar[i, i] ** 2 + Ai[i, i] ** 2
+        ir, ii = Ar[i, i] / den, -Ai[i, i] / den  # 1 / a_ii
+        inv[i] = (ir, ii)
+        # column a_hi times 1/a_ii
+        cr, ci = cmul(Ar[h, i], Ai[h, i], ir, ii)
+        # S -= (a_hi / a_ii) a_ih
+        tr, ti = cmul(ca.repmat(cr, 1, 3), ca.repmat(ci, 1, 3), ca.repmat(Ar[i, h], 3, 1), ca.repmat(Ai[i, h], 3, 1))
+        Sr, Si = Sr - tr, Si - ti
+        pr, pi = cmul(ca.repmat(cr, 1, Pr.shape[1]), ca.repmat(ci, 1, Pr.shape[1]),
+                      ca.repmat(Pr[i, :], 3, 1), ca.repmat(Pi[i, :], 3, 1))
+        rr, ri = rr - pr, ri - pi
+    # Hub: 3×3 complex system in the real block form (6×6), small enough for a dense solve.
+    zh = ca.solve(ca.blockcat([[Sr, -Si], [Si, Sr]]), ca.vertcat(rr, ri))
+    zhr, zhi = zh[:3, :], zh[3:, :]
+    Zr = [None] * 8
+    Zi = [None] * 8
+    for j, k in enumerate(h):
+        Zr[k], Zi[k] = zhr[j, :], zhi[j, :]
+    for i in LEAVES:
+        ar, ai = Ar[i, h], Ai[i, h]  # (1, 3)
+        sr = Pr[i, :] - (ar @ zhr - ai @ zhi)
+        si = Pi[i, :] - (ar @ zhi + ai @ zhr)
+        Zr[i], Zi[i] = cmul(inv[i][0], inv[i][1], sr, si)
+    return ca.vertcat(*Zr), ca.vertcat(*Zi)
+
+
+def compiler_available() -> bool:
+    """Whether a C compiler for CasADi's JIT is on PATH (gcc or cc)."""
+    return shutil.which("gcc") is not None or shutil.which("cc") is not None
+
+
+@functools.cache
+def _jit_directory() -> str:
+    """A private folder for the JIT's C files and shared objects, removed when the process exits."""
+    import atexit
+    import tempfile
+    path = tempfile.mkdtemp(prefix="workbench-jit-")
+    atexit.register(shutil.rmtree, path, ignore_errors=True)
+    return path
+
+
+@functools.cache
+def _casadi_line_compiled(jit: bool) -> ca.Function:
+    """:func:`_casadi_line`, compiled to C by CasADi's JIT (with its derivatives) when ``jit``."""
+    line = _casadi_line()
+    if not jit:
+        return line
+    base = {"jit": True, "compiler": "shell", "jit_temp_suffix": True, "jit_name": "workbench_line", "jit_cleanup": False,
+            "jit_options": {"flags": ["-O2"], "directory": _jit_directory(), "verbose": False,
+                                "cleanup": False}}
+    xin = line.sx_in()
+    return ca.Function("workbench_line", xin, [line(*xin)], {**base, "der_options": base})
+
+
+@functools.cache
+def _casadi_line() -> ca.Function:
+    """Per-line contributions, before the Δf factor: [W²·S_seat, S_F2, S_stroke (4), S_stroke_rate (4)]."""
+    m = symbolic_model()
+    w, ws = ca.SX.sym("omega"), ca.SX.sym("omega_sys")
+    Gr, Gl, c, sn, W = ca.SX.sym("G_right"), ca.SX.sym("G_left"), ca.SX.sym("cos_wT"), ca.SX.sym("sin_wT"), ca.SX.sym("W")
+    D = m.K - ws**2 * m.M
+    # Force of each track, P = (B_disp + iωB_vel) v, with e^{-iωT} = c − i sn on the delayed wheel.
+    v_re = ca.horzcat(ca.vertcat(1, 0, 0, c), ca.vertcat(0, 1, c, 0))
+    v_im = ca.horzcat(ca.vertcat(0, 0, 0, -sn), ca.vertcat(0, 0, -sn, 0))
+    P_re = m.B_disp @ v_re - w * m.B_vel @ v_im
+    P_im = m.B_disp @ v_im + w * m.B_vel @ v_re
+    _check_arrow_structure(m)
+    Zr, Zi = _complex_solve_arrow(D, ws * m.C, P_re, P_im)  # (8, 2) each: Re and Im of Z per track
+    Vr, Vi = -ws * Zi, ws * Zr  # ż = iω_s z
+    Minv = ca.inv(m.M)  # diagonal
+    Ar = Minv @ (P_re - m.K @ Zr - m.C @ Vr)  # z̈ from equilibrium (well conditioned at Nyquist)
+    Ai = Minv @ (P_im - m.K @ Zi - m.C @ Vi)
+    G = ca.horzcat(Gr, Gl)  # (1, 2)
+
+    def power(yr, yi):  # track-PSD-weighted |y|² per output row
+        return (yr**2 + yi**2) @ G.T
+
+    seat = power(Ar[0, :], Ai[0, :])
+    # The model's four-wheel mean load factor (the signal of F2)
+    Fr = m.mean_factor_z @ Zr + m.mean_factor_v @ Vr + m.mean_factor_a @ Ar
+    Fi = m.mean_factor_z @ Zi + m.mean_factor_v @ Vi + m.mean_factor_a @ Ai
+    S_f2 = power(Fr, Fi)
+    S_stroke = power(m.stroke @ Zr, m.stroke @ Zi)
+    S_stroke_rate = power(m.stroke @ Vr, m.stroke @ Vi)
+    out = ca.vertcat(W**2 * seat, S_f2, S_stroke, S_stroke_rate)
+    return ca.Function("line", [m.x, m.p, w, ws, Gr, Gl, c, sn, W], [out])
+
+
+def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, *,
+                      discretisation: Discretisation = "newmark", stroke_mode: StrokeMode = "signed",
+                      jit: bool | None = None) -> ca.Function:
+    """CasADi function ``x -> [F1, F2, F3_smooth, F3]`` of the frequency-domain objectives.
+
+    Exact derivatives by algorithmic differentiation (``F3`` — Davenport's maximum over the
+    wheels — is only piecewise smooth; NLP solvers should use ``F3_smooth``). Same lines, weights
+    and formulas as :func:`frequency_evaluate`. The per-line function is compiled by CasADi's JIT
+    when a C compiler is available (``jit=None``): about 10× faster evaluations and gradients,
+    after a compilation of about half a second. Built functions are cached per road and vehicle.
+    """
+    if jit is None:
+        jit = compiler_available()
+    road = check_analytic_velocity(road or Road())
+    return _casadi_objectives(road, vehicle or Vehicle(), discretisation, check_stroke_mode(stroke_mode), bool(jit))
+
+
+@functools.lru_cache(maxsize=16)
+def _casadi_objectives(road: Road, vehicle: Vehicle, discretisation: str, stroke_mode: str, jit: bool) -> ca.Function:
+    lines = road_lines(road, vehicle, discretisation)
+    F = lines.f.size
+    line = _casadi_line_compiled(jit).map(F, "serial")
+    data = [ca.DM(a).T for a in (lines.omega, lines.omega_sys, lines.G_right, lines.G_left,
+                                 lines.delay_phase.real, -lines.delay_phase.imag, lines.band_weight)]
+    x = ca.MX.sym("x", 6)
+    contrib = line(x, ca.DM(vehicle.to_array()), *data)  # (10, F)
+    sums = ca.sum2(contrib) * lines.df
+    F1 = ca.sqrt(sums[0])
+    F2 = ca.sqrt(sums[1])
+    m0, m2 = sums[2:6], sums[6:10]
+    dav, smooth, _ = peak_estimates(m0, m2, lines.duration, stroke_mode)
+    F3 = stroke_objective(dav)
+    return ca.Function("objectives", [x], [ca.vertcat(F1, F2, 1000 * smooth, F3)], ["x"], ["F"])

@@ -1,0 +1,88 @@
+"""The output folder of a study: every file ``workbench optimize`` and ``workbench refine`` write,
+and the validated reading of what a later command reads back.
+
+Files are written to a temporary name and renamed into place, so an interrupted write never
+leaves a half-written output where a complete one stood. The content comes from
+:mod:`workbench.report` (text) and :mod:`workbench.plotting` (figures).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from workbench import plotting, report
+from workbench.errors import InputError
+from workbench.study import Study, study_from_mapping
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and an atomic rename."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Save a figure as PNG through a temporary file and an atomic rename."""
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+    return path
+
+
+def write_study(result, *, figures: bool = True) -> list[Path]:
+    """Write a :class:`~workbench.optimize.StudyResult` into its output folder; return the paths.
+
+    ``study.json``, ``summary.json``, ``front.csv``, ``evaluations.csv``, ``report.md``,
+    ``surrogate.json`` (surrogate studies) and, with ``figures``, the PNG figures.
+    """
+    out = Path(result.out)
+    written = []
+    texts = {"study.json": json.dumps(result.study.settings, indent=1) + "\n",
+             "summary.json": json.dumps(report.summary(result), indent=1, allow_nan=False) + "\n",
+             "front.csv": report.front_csv(result),
+             "evaluations.csv": report.evaluations_csv(result.archive_records)}
+    if result.surrogate_json is not None:
+        texts["surrogate.json"] = result.surrogate_json
+    pictures = plotting.study_figures(result) if figures else {}
+    texts["report.md"] = report.report_markdown(result, list(pictures) if figures else None)
+    for name, text in texts.items():
+        atomic_write(out / name, text)
+        written.append(out / name)
+    for name, fig in pictures.items():
+        written.append(save_figure(fig, out / name))
+    return written
+
+
+def write_refinement(out_dir: str | Path, refinement, *, figure: bool = True) -> list[Path]:
+    """Write ``refined.csv``, ``refined.json``, ``refined.png`` and the report section of a refinement."""
+    out = Path(out_dir)
+    atomic_write(out / "refined.csv", report.refined_csv(refinement))
+    atomic_write(out / "refined.json", json.dumps(refinement.to_dict(), indent=1) + "\n")
+    path = out / "report.md"
+    text = path.read_text(encoding="utf-8") if path.exists() else ""
+    if report.REPORT_START in text and report.REPORT_END in text:
+        start, end = text.index(report.REPORT_START), text.index(report.REPORT_END) + len(report.REPORT_END)
+        text = text[:start] + text[end:].lstrip("\n")
+    atomic_write(path, text.rstrip("\n") + "\n\n" + report.refinement_section(refinement))
+    written = [out / "refined.csv", out / "refined.json", path]
+    if figure:
+        written.append(save_figure(plotting.refinement_figure(refinement.front_F, refinement.points), out / "refined.png"))
+    return written
+
+
+def load_study_output(out_dir: str | Path) -> tuple[Study, dict]:
+    """The study settings and summary written by ``workbench optimize`` into ``out_dir``."""
+    out = Path(out_dir)
+    settings_path, summary_path = out / "study.json", out / "summary.json"
+    for path in (settings_path, summary_path):
+        if not path.exists():
+            raise InputError("STUDY_OUT_DIR", str(out), f"a folder written by 'workbench optimize' (no {path.name})")
+    try:
+        settings = json.loads(settings_path.read_text(encoding="utf-8"))
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError("STUDY_OUT_DIR", str(out), f"readable study.json and summary.json ({exc})") from None
+    return study_from_mapping(settings, settings_path), summary
