@@ -54,8 +54,9 @@ def emit_json(obj: dict) -> None:
 # -- option parsing --------------------------------------------------------------------------
 
 def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[str], example: str,
-                      kind: str) -> dict[str, float]:
-    """Parse ``"name=value,name=value"`` (a CLI override) into floats, each name known and given once."""
+                      kind: str, strings: Sequence[str] = ()) -> dict[str, float | str]:
+    """Parse ``"name=value,name=value"`` (a CLI override) into floats (``strings``: kept as text),
+    each name known and given once."""
     accepted = f"name=value pairs separated by commas, e.g. {example}"
     if not text.strip():
         raise InputError(option, text, accepted)
@@ -69,6 +70,9 @@ def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[st
             raise InputError(kind, name, "one of " + ", ".join(names))
         if name in values:
             raise InputError(option, text, f"each name at most once ({name} repeated)")
+        if name in strings:
+            values[name] = raw
+            continue
         try:
             values[name] = float(raw)
         except ValueError:
@@ -85,11 +89,11 @@ def _design(args):
 
 
 def _vehicle(args):
-    from workbench.vehicle import VEHICLE_FIELDS, Vehicle
+    from workbench.vehicle import ALL_VEHICLE_FIELDS, Vehicle
     if args.vehicle is None:
         return Vehicle()
-    return Vehicle(**parse_assignments(args.vehicle, option="--vehicle", prefix="vehicle", names=VEHICLE_FIELDS,
-                                       example="b_r=0.25", kind="vehicle parameter"))
+    return Vehicle(**parse_assignments(args.vehicle, option="--vehicle", prefix="vehicle", names=ALL_VEHICLE_FIELDS,
+                                       example="b_r=0.25", kind="vehicle parameter", strings=("tyre_contact",)))
 
 
 def _road(args):
@@ -130,9 +134,10 @@ def _add_statistics_options(p: argparse.ArgumentParser, realizations: int, seed:
 
 
 def _add_engine_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--engine", choices=("auto", "periodic", "recurrence"), default="auto",
-                   help="time method: how the Newmark records are computed (same numbers to rounding): "
-                        "periodic records by the DFT, or stepping the recurrence; auto (default) picks the faster")
+    p.add_argument("--engine", choices=("auto", "periodic", "recurrence", "nonlinear"), default="auto",
+                   help="time method: how the Newmark records are computed (the same numbers to rounding on the "
+                        "linear car): periodic records by the DFT, stepping the recurrence, or the compiled "
+                        "Newmark-Newton stepper (the only one for nonlinear elements); auto (default) picks")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -275,6 +280,15 @@ def cmd_evaluate(args) -> int:
     print(f"ISO 2631-1 comfort reaction: {comfort_reaction(out['objectives']['F1']['mean'])}")
     lift = [c for c in CORNERS if out["wheel_lift"][c]]
     print("wheel lift (|F_d|/G > 1): " + (", ".join(lift) if lift else "none"))
+    if "contacts" in out:
+        con = out["contacts"]
+        print(f"{'nonlinear elements':<28} " + " ".join(f"{c:>7}" for c in CORNERS) + "   (means over realizations)")
+        for key, label in (("airborne_fraction", "airborne fraction"), ("lift_offs", "lift-offs"),
+                           ("bump_fraction", "bump-stop contact fraction"),
+                           ("rebound_fraction", "rebound-stop contact fraction"),
+                           ("peak_stop_force", "peak stop force (N)")):
+            print(f"{label:<28} " + " ".join(f"{con[key][c]:7.4g}" for c in CORNERS))
+        print(f"Newton iterations per step: {con['newton_iterations_per_step']:.3f}")
     print()
     _print_rms_table(out)
     return 0

@@ -54,6 +54,18 @@ def require_positive(name: str, value: Any) -> float:
     return number
 
 
+def require_nonnegative(name: str, value: Any, *, strict: bool = False) -> float:
+    """Return ``value`` as a float, or raise :class:`InputError` unless it is finite and >= 0 (> 0 if ``strict``)."""
+    accepted = "a finite number > 0" if strict else "a finite number >= 0"
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputError(name, value, accepted) from None
+    if isinstance(value, bool) or not math.isfinite(number) or number < 0.0 or (strict and number == 0.0):
+        raise InputError(name, value, accepted)
+    return number
+
+
 def require_int(name: str, value: Any, minimum: int) -> int:
     """Return ``value`` as an int, or raise :class:`InputError` unless it is an integer >= minimum."""
     if isinstance(value, bool):

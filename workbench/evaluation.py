@@ -7,7 +7,10 @@ Newmark records to rounding:
 * ``recurrence`` (:mod:`workbench.timedomain`) steps the method; it handles every start and
   road, and its cost per step is shared by a batch of designs;
 * ``periodic`` (:mod:`workbench.periodic`) computes the periodic records from the recurrence's
-  own transfer function; its cost is mostly per design and shared by realizations.
+  own transfer function; its cost is mostly per design and shared by realizations;
+* ``nonlinear`` (:mod:`workbench.nonlinear`) is implicit Newmark with Newton iterations on the
+  element laws, compiled: the only engine for a nonlinear vehicle (bump and rebound stops,
+  asymmetric or digressive dampers, unilateral tyres), and equal to the recurrence on the linear car.
 
 Statistics are taken over R independent realizations with common random numbers: realization
 r is the same road for every design. Variances are sample variances (ddof = 1), undefined
@@ -22,6 +25,7 @@ from typing import Callable, Literal, Sequence
 import numpy as np
 
 from workbench.blas import serial_blas
+from workbench.nonlinear import Contacts, simulate_nonlinear
 from workbench.errors import InputError, require_int
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES, Metrics, StrokeMode, check_stroke_mode
 from workbench.periodic import periodic_metrics, periodic_supported
@@ -29,8 +33,8 @@ from workbench.road import Road
 from workbench.timedomain import InitialState, check_initial, record_metrics, simulate
 from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array
 
-Engine = Literal["auto", "periodic", "recurrence"]
-ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence")
+Engine = Literal["auto", "periodic", "recurrence", "nonlinear"]
+ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "nonlinear")
 # 'auto' steps the recurrence only for single realizations of more than this many designs, where
 # its batching beats the periodic engine's per-design cost (measured crossover, benchmarks/README.md).
 RECURRENCE_MIN_DESIGNS = 5
@@ -77,6 +81,7 @@ class Evaluation:
     stroke_mode: str
     bounds: DesignBounds = field(default=PAPER_BOUNDS)
     engine: str = "recurrence"
+    contacts: Contacts | None = None  # what the nonlinear elements did (engine 'nonlinear')
 
     @property
     def n_realizations(self) -> int:
@@ -125,6 +130,7 @@ class Evaluation:
             "wheel_lift": dict(zip(CORNERS, map(bool, self.wheel_lift()[index]))),
             "peak_load_factor": {"max": dict(zip(CORNERS, self.metrics.peak_load_factor[index].max(axis=0).tolist()))},
             "out_of_bounds": list(design.out_of_bounds(self.bounds)),
+            **({"contacts": self.contacts.to_dict(index)} if self.contacts is not None else {}),
             "units": {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)",
                       "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
         }
@@ -165,8 +171,10 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     engine : {'auto', 'periodic', 'recurrence'}
         How the Newmark records are computed; both give the same numbers to rounding.
         'recurrence' steps the method; 'periodic' computes the periodic records from the
-        recurrence's transfer function (periodic initial state on a commensurate grid only).
-        'auto' takes the periodic engine where it applies, except for one realization of
+        recurrence's transfer function (periodic initial state on a commensurate grid only);
+        'nonlinear' steps implicit Newmark with Newton iterations on the element laws (the only
+        engine for a nonlinear vehicle). 'auto' takes 'nonlinear' for a nonlinear vehicle, else
+        the periodic engine where it applies, except for one realization of
         ``RECURRENCE_MIN_DESIGNS`` or more designs.
     pool : executor, optional
         Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel`
@@ -185,7 +193,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     chunk = require_int("chunk", chunk, 1)
     check_stroke_mode(stroke_mode)
     check_initial(initial)
-    engine = resolve_engine(engine, road, initial, x.shape[0], R)
+    engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle)
     design_blocks = [x[d0:d0 + chunk] for d0 in range(0, x.shape[0], chunk)]
     plan = [_realization_batches(engine, R, xb.shape[0], chunk) for xb in design_blocks]
     tasks = [_Block(xb, indices, road, vehicle, seed, initial, stroke_mode, engine)
@@ -200,18 +208,28 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         results = pool.map(_run_block, tasks)
         if progress is not None:
             progress(x.shape[0] * R)
-    blocks, k = [], 0
+    blocks, contacts, k = [], [], 0
     for batches in plan:  # the realization batches of each design block, in order
-        blocks.append(Metrics.concatenate(results[k:k + len(batches)], axis=1))
+        blocks.append(Metrics.concatenate([m for m, _ in results[k:k + len(batches)]], axis=1))
+        if engine == "nonlinear":
+            contacts.append(Contacts.concatenate([c for _, c in results[k:k + len(batches)]], axis=1))
         k += len(batches)
     return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
-                      stroke_mode, bounds or PAPER_BOUNDS, engine)
+                      stroke_mode, bounds or PAPER_BOUNDS, engine,
+                      Contacts.concatenate(contacts, axis=0) if contacts else None)
 
 
-def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int) -> str:
-    """The engine :func:`evaluate` uses: 'periodic' or 'recurrence' (see its ``engine``)."""
+def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
+                   vehicle: Vehicle | None = None) -> str:
+    """The engine :func:`evaluate` uses: 'periodic', 'recurrence' or 'nonlinear' (see its ``engine``)."""
     if engine not in ENGINES:
-        raise InputError("engine", engine, "'auto', 'periodic' or 'recurrence'")
+        raise InputError("engine", engine, "'auto', 'periodic', 'recurrence' or 'nonlinear'")
+    if vehicle is not None and not vehicle.is_linear:
+        if engine not in ("auto", "nonlinear"):
+            raise InputError("engine", engine, "'nonlinear' or 'auto' for a vehicle with nonlinear elements")
+        return "nonlinear"
+    if engine == "nonlinear":
+        return engine
     reason = periodic_supported(road, initial)
     if engine == "periodic" and reason is not None:
         raise InputError("engine", engine, f"'recurrence' or 'auto' here: {reason}")
@@ -241,11 +259,15 @@ class _Block:
     engine: str
 
 
-def _run_block(b: _Block) -> Metrics:
+def _run_block(b: _Block) -> tuple[Metrics, Contacts | None]:
     """Compute one block (module-level, so that Dask can ship it)."""
     with serial_blas():  # the same bits here and on a Dask worker
         if b.engine == "periodic":
-            return periodic_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode)
+            return periodic_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode), None
+        if b.engine == "nonlinear":
+            response, contacts = simulate_nonlinear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed,
+                                                    realizations=list(b.indices), initial=b.initial)
+            return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), contacts
         response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                             initial=b.initial)
-        return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode)
+        return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None

@@ -31,7 +31,9 @@ from workbench.road import Road
 from workbench.transfer import (
     DESIGN_BATCH, Discretisation, RoadLines, check_analytic_velocity, responses, road_lines,
 )
-from workbench.vehicle import CORNERS, Design, DesignBounds, PAPER_BOUNDS, SystemMatrices, Vehicle, as_design_array, system_matrices
+from workbench.vehicle import (
+    CORNERS, PAPER_BOUNDS, Design, DesignBounds, SystemMatrices, Vehicle, as_design_array, check_linear, system_matrices,
+)
 
 
 @dataclass(frozen=True)
@@ -131,7 +133,7 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         batches stay in cache).
     """
     road = check_analytic_velocity(road or Road())
-    vehicle = vehicle or Vehicle()
+    vehicle = check_linear(vehicle or Vehicle(), "the frequency-domain estimate")
     check_stroke_mode(stroke_mode)
     x = as_design_array(designs)
     lines = road_lines(road, vehicle, discretisation)

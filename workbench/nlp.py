@@ -23,7 +23,7 @@ from workbench.errors import NumericalError
 from workbench.objectives import StrokeMode, check_stroke_mode, peak_estimates, stroke_objective
 from workbench.road import Road
 from workbench.transfer import Discretisation, check_analytic_velocity, road_lines
-from workbench.vehicle import Vehicle, symbolic_model
+from workbench.vehicle import Vehicle, check_linear, symbolic_model
 
 HUB = (1, 2, 3)  # body heave, pitch, roll: every element of the model joins one other DOF to these
 LEAVES = (0, 4, 5, 6, 7)  # seat and wheels
@@ -157,7 +157,8 @@ def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, 
     if jit is None:
         jit = compiler_available()
     road = check_analytic_velocity(road or Road())
-    return _casadi_objectives(road, vehicle or Vehicle(), discretisation, check_stroke_mode(stroke_mode), bool(jit))
+    vehicle = check_linear(vehicle or Vehicle(), "the CasADi frequency-domain objectives")
+    return _casadi_objectives(road, vehicle, discretisation, check_stroke_mode(stroke_mode), bool(jit))
 
 
 @functools.lru_cache(maxsize=16)

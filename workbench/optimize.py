@@ -39,6 +39,7 @@ from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.indicators import hypervolume, non_dominated
 from workbench.modal import modal_analysis
+from workbench.nonlinear import simulate_nonlinear
 from workbench.nsga import PaperVariation, SuspensionProblem
 from workbench.objectives import OBJECTIVES
 from workbench.paper import paper_data
@@ -81,7 +82,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         else:
             # The engine must not depend on how a batch is split over workers (serial and Dask
             # give the same numbers), and 'auto' decides by batch size at one realization.
-            engine = "recurrence" if fidelity["realizations"] == 1 else "auto"
+            engine = "recurrence" if fidelity["realizations"] == 1 and study.vehicle.is_linear else "auto"
             ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=fidelity["seed"],
                           realizations=fidelity["realizations"], initial=fidelity["initial"],
                           stroke_mode=study.stroke_mode, bounds=study.bounds, engine=engine)
@@ -195,12 +196,12 @@ class StudyResult:
 def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
     """Fixed HV box: ideal 0, nadir = nadir_factor × the frequency-domain objectives of x_R.
 
-    Deterministic and independent of the run, so two studies of the same problem share it. (The
-    frequency domain takes the exact road velocity, whatever the study's.)
+    Deterministic and independent of the run, so two studies of the same problem share it. (It
+    takes the exact road velocity, whatever the study's, and the linear part of the vehicle.)
     """
     road = dataclasses.replace(study.road, velocity="analytic")
-    ref = frequency_evaluate(study.reference, road=road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
-                             outputs="objectives").objectives()[0]
+    ref = frequency_evaluate(study.reference, road=road, vehicle=study.vehicle.linear_part(),
+                             stroke_mode=study.stroke_mode, outputs="objectives").objectives()[0]
     return np.zeros(3), study.hypervolume["nadir_factor"] * ref
 
 
@@ -460,8 +461,9 @@ def _analyse_designs_of_interest(result: StudyResult) -> None:
     names = tuple(n for n in ("x_R", "x_TP") if n in result.interest)
     designs = [Design(**result.interest[n]["design"]) for n in names]
     result.natural_frequencies = {n: modal_analysis(d, study.vehicle).natural_frequencies for n, d in zip(names, designs)}
-    response = simulate(designs, road=study.road, vehicle=study.vehicle, seed=study.designs_of_interest["seed"],
-                        realizations=[0], initial=study.fidelity.get("initial", "periodic"))
+    kwargs = dict(road=study.road, vehicle=study.vehicle, seed=study.designs_of_interest["seed"], realizations=[0],
+                  initial=study.fidelity.get("initial", "periodic"))
+    response = simulate(designs, **kwargs) if study.vehicle.is_linear else simulate_nonlinear(designs, **kwargs)[0]
     result.time_histories = response.window(HISTORY_WINDOW)
     result.time_history_names = names
     headline = paper_data()["paper_headline"]

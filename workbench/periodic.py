@@ -45,7 +45,7 @@ from workbench.errors import InputError, NumericalError
 from workbench.objectives import Metrics, StrokeMode, stroke_objective, wheel_peaks
 from workbench.road import Road, draw_phases
 from workbench.transfer import DESIGN_BATCH, responses, road_lines
-from workbench.vehicle import Vehicle, system_matrices
+from workbench.vehicle import Vehicle, check_linear, system_matrices
 
 
 def periodic_supported(road: Road, initial: str) -> str | None:
@@ -194,6 +194,7 @@ def periodic_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
         Design-realization pairs whose records are held at once (the FFT stage; small chunks
         stay in cache).
     """
+    check_linear(vehicle, "the periodic engine (a linear time-invariant recurrence)")
     plan = periodic_plan(road)  # refuses a road the engine cannot reproduce
     road.warn_nyquist()
     lines = road_lines(road, vehicle, "newmark")

@@ -59,7 +59,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "description": Key((str,), ""),
         "output": Key((str,), None, lambda v: bool(v.strip()), "a folder path"),
     },
-    "vehicle": {name: POSITIVE for name in VEHICLE_FIELDS},
+    "vehicle": {**{name: POSITIVE for name in VEHICLE_FIELDS},
+                "damper_ratio": POSITIVE, "damper_knee_velocity": POSITIVE, "damper_knee_slope": POSITIVE,
+                **{name: Key((int, float), None, _num(0.0, strict_lo=False), "a finite number >= 0")
+                   for name in ("bump_gap", "bump_stiffness", "bump_stiffness_cubic", "rebound_gap",
+                                "rebound_stiffness")},
+                "tyre_contact": Key((str,), None, lambda v: v in ("bilateral", "unilateral"),
+                                    "'bilateral' or 'unilateral'")},
     "design": {
         "reference": Key((dict,), None),
         "bounds": Key((dict,), None),
@@ -292,7 +298,7 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
         raise StudyError(path, "road.velocity", road.velocity, "'analytic' with fidelity.method = 'frequency' or a "
                          "surrogate (frequency-domain analyses use the exact road velocity)")
     settings["design"] = {"reference": reference.to_dict(), "bounds": bounds.to_dict()}
-    settings["vehicle"] = vehicle.to_dict()
+    settings["vehicle"] = {k: v for k, v in vehicle.to_dict().items() if v is not None}
     study = settings["study"]
     return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
                  bounds, road, settings["objectives"]["stroke"], settings["fidelity"], settings["optimizer"],

@@ -37,7 +37,7 @@ from workbench.objectives import (
     Metrics, StrokeMode, comfort_objective, rms, road_holding_objective, stroke_objective, wheel_peaks,
 )
 from workbench.road import Road, RoadProfile, road_profile
-from workbench.vehicle import Design, SystemMatrices, Vehicle, system_matrices
+from workbench.vehicle import Design, SystemMatrices, Vehicle, check_linear, system_matrices
 
 InitialState = Literal["periodic", "rest"]
 _SIGNALS = ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor", "mean_load_factor")
@@ -291,7 +291,7 @@ def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     TimeResponse
     """
     road = road or Road()
-    vehicle = vehicle or Vehicle()
+    vehicle = check_linear(vehicle or Vehicle(), "the linear Newmark recurrence (use workbench.nonlinear)")
     system = system_matrices(designs, vehicle)
     sim_road = simulation_road(road, initial)
     profile = road_profile(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)

@@ -21,7 +21,7 @@ from typing import Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.errors import InputError, OutOfBoundsWarning, require_positive
+from workbench.errors import InputError, OutOfBoundsWarning, require_nonnegative, require_positive
 
 DOF_NAMES: tuple[str, ...] = ("z1", "z2", "z3", "z4", "z5", "z6", "z7", "z8")
 DOF_LABELS: tuple[str, ...] = (
@@ -43,6 +43,15 @@ class Vehicle:
     ``b_r`` defaults to 0.5 m, not the 0.25 m printed in Table 5: only 0.5 m reproduces the
     paper's own natural frequencies and mode shapes (Tables 10-11), so the paper's
     computations used it. Pass ``b_r=0.25`` to get the printed value.
+
+    The nonlinear elements (the same laws at all four corners; defaults: the paper's linear car,
+    docs/method.md "The nonlinear car"): ``damper_ratio`` r = c_rebound / c_compression, the
+    design's damping being their mean; ``damper_knee_velocity`` v_k (m/s) above which the damper
+    slope is ``damper_knee_slope`` times its own (digressive for < 1); a bump stop
+    ``bump_gap`` (m of compression from static) with ``bump_stiffness`` (N/m) and
+    ``bump_stiffness_cubic`` (N/m³); a rebound stop ``rebound_gap`` (m of extension) with
+    ``rebound_stiffness`` (N/m); ``tyre_contact`` ``"bilateral"`` (the paper: the tyre can pull)
+    or ``"unilateral"`` (the total tyre force is clipped at zero: the wheel lifts off).
     """
 
     seat_mass: float = 90.0            # m1, kg (seat and driver)
@@ -60,10 +69,62 @@ class Vehicle:
     b_l: float = 1.0                   # left wheels from the CG, m
     b_r: float = 0.5                   # right wheels from the CG, m (see class docstring)
     g: float = 9.807                   # gravitational acceleration, m/s²
+    damper_ratio: float = 1.0                   # r = c_rebound / c_compression, -
+    damper_knee_velocity: float | None = None   # v_k, m/s (None: no knee)
+    damper_knee_slope: float = 1.0              # p, slope above the knee / below, -
+    bump_gap: float | None = None               # g_b, m of compression from static (None: no bump stop)
+    bump_stiffness: float = 0.0                 # k_b, N/m
+    bump_stiffness_cubic: float = 0.0           # k_b3, N/m³
+    rebound_gap: float | None = None            # g_r, m of extension from static (None: no rebound stop)
+    rebound_stiffness: float = 0.0              # k_r, N/m
+    tyre_contact: str = "bilateral"             # 'bilateral' (the paper) or 'unilateral' (lift-off)
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            object.__setattr__(self, f.name, require_positive(f"vehicle.{f.name}", getattr(self, f.name)))
+        for name in VEHICLE_FIELDS:
+            object.__setattr__(self, name, require_positive(f"vehicle.{name}", getattr(self, name)))
+        set_ = object.__setattr__
+        set_(self, "damper_ratio", require_positive("vehicle.damper_ratio", self.damper_ratio))
+        set_(self, "damper_knee_slope", require_positive("vehicle.damper_knee_slope", self.damper_knee_slope))
+        for name in ("damper_knee_velocity", "bump_gap", "rebound_gap"):
+            value = getattr(self, name)
+            if value is not None:
+                set_(self, name, require_nonnegative(f"vehicle.{name}", value, strict=name == "damper_knee_velocity"))
+        for name in ("bump_stiffness", "bump_stiffness_cubic", "rebound_stiffness"):
+            set_(self, name, require_nonnegative(f"vehicle.{name}", getattr(self, name)))
+        if self.tyre_contact not in ("bilateral", "unilateral"):
+            raise InputError("vehicle.tyre_contact", self.tyre_contact, "'bilateral' or 'unilateral'")
+        # Every accepted parameter acts: a stop needs both its gap and a stiffness, a knee slope its knee.
+        if (self.bump_gap is None) != (self.bump_stiffness == 0 and self.bump_stiffness_cubic == 0):
+            raise InputError("vehicle.bump_gap", self.bump_gap, "a gap together with bump_stiffness or "
+                             "bump_stiffness_cubic > 0 (a bump stop needs both), or neither")
+        if (self.rebound_gap is None) != (self.rebound_stiffness == 0):
+            raise InputError("vehicle.rebound_gap", self.rebound_gap, "a gap together with rebound_stiffness > 0 "
+                             "(a rebound stop needs both), or neither")
+        if self.damper_knee_velocity is None and self.damper_knee_slope != 1.0:
+            raise InputError("vehicle.damper_knee_slope", self.damper_knee_slope,
+                             "1 unless damper_knee_velocity is given (the slope applies above the knee)")
+
+    @property
+    def is_linear(self) -> bool:
+        """True for the paper's linear car: no nonlinear element active."""
+        return (self.damper_ratio == 1.0 and self.damper_knee_velocity is None and self.bump_gap is None
+                and self.rebound_gap is None and self.tyre_contact == "bilateral")
+
+    def element_array(self) -> np.ndarray:
+        """Parameters of the nonlinear element laws in :data:`ELEMENT_PARAMETERS` order, shape (9,).
+
+        An absent knee or stop is an infinite knee velocity or gap; ``unilateral`` is 1 or 0.
+        """
+        inf = np.inf
+        return np.array([self.damper_ratio, inf if self.damper_knee_velocity is None else self.damper_knee_velocity,
+                         self.damper_knee_slope, inf if self.bump_gap is None else self.bump_gap,
+                         self.bump_stiffness, self.bump_stiffness_cubic,
+                         inf if self.rebound_gap is None else self.rebound_gap, self.rebound_stiffness,
+                         1.0 if self.tyre_contact == "unilateral" else 0.0])
+
+    def linear_part(self) -> "Vehicle":
+        """The same vehicle with every nonlinear element removed (the paper's linear car)."""
+        return dataclasses.replace(self, **{f: ELEMENT_DEFAULTS[f] for f in ELEMENT_FIELDS})
 
     @property
     def wheelbase(self) -> float:
@@ -71,21 +132,30 @@ class Vehicle:
         return self.l_f + self.l_r
 
     def to_array(self) -> np.ndarray:
-        """Parameter vector in :data:`VEHICLE_FIELDS` order, shape (15,)."""
+        """The linear model's parameter vector in :data:`VEHICLE_FIELDS` order, shape (15,)."""
         return np.array([getattr(self, n) for n in VEHICLE_FIELDS], dtype=float)
 
-    def to_dict(self) -> dict[str, float]:
-        return {n: getattr(self, n) for n in VEHICLE_FIELDS}
+    def to_dict(self) -> dict[str, float | str | None]:
+        """Every field, the nonlinear elements included."""
+        return {n: getattr(self, n) for n in ALL_VEHICLE_FIELDS}
 
-    def replace(self, **changes: float) -> "Vehicle":
-        unknown = set(changes) - set(VEHICLE_FIELDS)
+    def replace(self, **changes) -> "Vehicle":
+        unknown = set(changes) - set(ALL_VEHICLE_FIELDS)
         if unknown:
             name = sorted(unknown)[0]
-            raise InputError("vehicle parameter", name, f"one of {', '.join(VEHICLE_FIELDS)}")
+            raise InputError("vehicle parameter", name, f"one of {', '.join(ALL_VEHICLE_FIELDS)}")
         return dataclasses.replace(self, **changes)
 
 
-VEHICLE_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Vehicle))
+ALL_VEHICLE_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Vehicle))
+#: The nonlinear element fields (defaults: the linear car) and the linear model's parameters.
+ELEMENT_FIELDS: tuple[str, ...] = ALL_VEHICLE_FIELDS[ALL_VEHICLE_FIELDS.index("damper_ratio"):]
+ELEMENT_DEFAULTS: dict = {f.name: f.default for f in dataclasses.fields(Vehicle) if f.name in ELEMENT_FIELDS}
+VEHICLE_FIELDS: tuple[str, ...] = ALL_VEHICLE_FIELDS[:ALL_VEHICLE_FIELDS.index("damper_ratio")]
+#: Order of :meth:`Vehicle.element_array`.
+ELEMENT_PARAMETERS: tuple[str, ...] = ("damper_ratio", "damper_knee_velocity", "damper_knee_slope", "bump_gap",
+                                       "bump_stiffness", "bump_stiffness_cubic", "rebound_gap", "rebound_stiffness",
+                                       "unilateral")
 
 
 @dataclass(frozen=True, slots=True)
@@ -351,6 +421,62 @@ def symbolic_model() -> SymbolicModel:
                                        "factor_a", "mean_factor_z", "mean_factor_v", "mean_factor_a"])
     return SymbolicModel(x, p, M, C, K, B_disp, B_vel, stroke, load_z, load_v, load_a, static_load, *factor,
                          *mean_factor, matrices, outputs)
+
+
+@dataclass(frozen=True)
+class ElementLaws:
+    """The nonlinear force laws of a corner (CasADi), with their exact tangents.
+
+    Attributes
+    ----------
+    suspension : casadi.Function
+        ``(f, v, k, c, q) -> (F, dF_df, dF_dv)``: the force F (N) of the suspension element,
+        positive when it resists extension (pulls body corner and wheel together), at stroke
+        f = f_d (m, Eqs. 35-38) and stroke rate v (m/s, > 0 in rebound); k, c the design's spring
+        and mean damping; q the first eight entries of :meth:`Vehicle.element_array`. With the
+        defaults F = k f + c v, the paper's linear element.
+    tyre : casadi.Function
+        ``(delta, delta_dot, k_t, c_t, G, unilateral) -> (T, dT_ddelta, dT_ddelta_dot)``: the
+        dynamic tyre force T (N, upwards on the wheel) at tyre compression delta = z_road − z_wheel;
+        the total force G + T is clipped at zero when ``unilateral`` is 1.
+    """
+
+    suspension: ca.Function
+    tyre: ca.Function
+
+
+@functools.cache
+def element_laws() -> ElementLaws:
+    """Build (once per process) the CasADi expressions of the element laws (the single definition)."""
+    f, v, k, c = ca.SX.sym("f"), ca.SX.sym("v"), ca.SX.sym("k"), ca.SX.sym("c")
+    q = ca.SX.sym("q", 8)
+    r, v_k, p, g_b, k_b, k_b3, g_r, k_r = ca.vertsplit(q)
+    c_comp, c_reb = 2 * c / (1 + r), 2 * r * c / (1 + r)  # the design's c is their mean
+    c_v = ca.if_else(v > 0, c_reb, c_comp)  # rebound is extension, v > 0
+    speed = ca.fabs(v)
+    damper = c_v * ca.if_else(speed > v_k, ca.sign(v) * (v_k + p * (speed - v_k)), v)  # continuous at the knee
+    e_b = ca.fmax(0, -f - g_b)  # bump-stop compression beyond its gap
+    bump = -(k_b * e_b + k_b3 * e_b**3)  # pushes the body up and the wheel down
+    rebound = k_r * ca.fmax(0, f - g_r)  # pulls them together
+    F = k * f + damper + bump + rebound
+    suspension = ca.Function("suspension_element", [f, v, k, c, q], [F, ca.jacobian(F, f), ca.jacobian(F, v)],
+                             ["f", "v", "k", "c", "q"], ["F", "dF_df", "dF_dv"])
+    d, dd, k_t, c_t, G, uni = (ca.SX.sym(n) for n in ("delta", "delta_dot", "k_t", "c_t", "G", "unilateral"))
+    linear = k_t * d + c_t * dd
+    T = ca.if_else(uni > 0, ca.fmax(-G, linear), linear)  # a tyre cannot pull: G + T >= 0
+    tyre = ca.Function("tyre", [d, dd, k_t, c_t, G, uni], [T, ca.jacobian(T, d), ca.jacobian(T, dd)],
+                       ["delta", "delta_dot", "k_t", "c_t", "G", "unilateral"], ["T", "dT_ddelta", "dT_ddelta_dot"])
+    return ElementLaws(suspension, tyre)
+
+
+def check_linear(vehicle: "Vehicle", analysis: str) -> "Vehicle":
+    """Refuse a nonlinear vehicle in an analysis that holds only for the linear car."""
+    if not vehicle.is_linear:
+        active = [n for n in ELEMENT_FIELDS if getattr(vehicle, n) != ELEMENT_DEFAULTS[n]]
+        raise InputError("vehicle", ", ".join(f"{n}={getattr(vehicle, n)}" for n in active),
+                         f"the linear car for {analysis} (a nonlinear vehicle runs in the time domain, "
+                         "engine 'nonlinear')")
+    return vehicle
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,211 @@
+"""The nonlinear car: element laws, the compiled Newmark-Newton stepper against the recurrence and
+against an independent integrator (scipy's Radau), and the physics the elements must show."""
+
+import numpy as np
+import pytest
+import scipy.integrate
+from numpy.testing import assert_allclose
+
+from workbench import Design, InputError, Vehicle
+from workbench.evaluation import evaluate
+from workbench.frequency import frequency_evaluate
+from workbench.nonlinear import _linear_part, simulate_nonlinear, step_records, suspension_force, tyre_force
+from workbench.road import Road
+from workbench.timedomain import simulate
+from workbench.vehicle import element_laws, system_matrices
+
+STOPS = dict(bump_gap=0.03, bump_stiffness=1e5, bump_stiffness_cubic=2e7, rebound_gap=0.04, rebound_stiffness=8e4)
+FULL = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.25, damper_knee_slope=0.4, tyre_contact="unilateral", **STOPS)
+
+
+def test_compiled_laws_equal_the_casadi_laws():
+    # The kernel transcribes the CasADi expressions by hand: forces and tangents must agree on a grid
+    # of states spanning every branch (rebound/compression, knee, both stops, lift-off). 1e-12
+    # relative: the same arithmetic in another order. The grid avoids the kinks themselves, where a
+    # tangent is a convention (CasADi takes the mean of both sides, the kernel the outer one).
+    laws = element_laws()
+    q = FULL.element_array()
+    for f in np.linspace(-0.08, 0.08, 33) + 1e-4 * np.pi:
+        for v in np.linspace(-1.2, 1.2, 25) + 1e-3 * np.e:
+            want = [float(x) for x in laws.suspension(f, v, 15000.0, 2500.0, q[:8])]
+            got = suspension_force(f, v, 15000.0, 2500.0, q[:8])
+            assert_allclose(got, want, rtol=1e-12, atol=1e-9, err_msg=f"f={f}, v={v}")
+    for d in np.linspace(-0.03, 0.03, 41) + 1e-5 * np.pi:
+        for dd in (-0.5, 0.0, 0.7):
+            want = [float(x) for x in laws.tyre(d, dd, 250e3, 150.0, 3000.0, 1.0)]
+            assert_allclose(tyre_force(d, dd, 250e3, 150.0, 3000.0, 1.0), want, rtol=1e-12, atol=1e-9)
+
+
+def test_default_laws_are_the_linear_elements():
+    q = Vehicle().element_array()
+    F, df, dv = suspension_force(0.012, -0.3, 15000.0, 2500.0, q[:8])
+    assert (F, df, dv) == pytest.approx((15000 * 0.012 - 2500 * 0.3, 15000, 2500), rel=1e-15)
+
+
+def test_linear_car_equals_the_recurrence():
+    # Newton on linear laws is one exact solve per step: the same Newmark records as the recurrence,
+    # to rounding (1e-10 relative leaves room for the other order of operations; observed 2e-14).
+    x = [Design(), Design(k_seat=9000, c_front=1500)]
+    for initial in ("periodic", "rest"):
+        resp, contacts = simulate_nonlinear(x, seed=3, realizations=2, initial=initial)
+        ref = simulate(x, seed=3, realizations=2, initial=initial)
+        for name in ("z", "zdot", "zddot", "stroke", "load_factor"):
+            a, b = getattr(resp, name), getattr(ref, name)
+            assert_allclose(a, b, rtol=0, atol=1e-10 * np.abs(b).max(), err_msg=f"{name}, {initial}")
+        assert np.all(contacts.airborne_fraction == 0) and np.all(contacts.bump_fraction == 0)
+    ev = evaluate(x, seed=3, realizations=2, engine="nonlinear")
+    ref = evaluate(x, seed=3, realizations=2, engine="recurrence")
+    assert_allclose(ev.objectives(), ref.objectives(), rtol=1e-10)
+
+
+# -- an independent integrator ---------------------------------------------------------------------
+
+T_END = 1.0
+FREQS = np.array([0.9, 1.7, 3.1, 11.0, 15.5])
+AMPS = np.array([0.035, 0.02, 0.01, 0.0015, 0.001])
+PHASES = np.random.default_rng(7).uniform(0, 2 * np.pi, (4, FREQS.size))
+
+
+def road(t):
+    arg = 2 * np.pi * FREQS[None, :, None] * np.atleast_1d(t)[None, None, :] + PHASES[:, :, None]
+    return (AMPS[None, :, None] * np.cos(arg)).sum(axis=1), \
+        (-AMPS[None, :, None] * 2 * np.pi * FREQS[None, :, None] * np.sin(arg)).sum(axis=1)
+
+
+def radau(vehicle, design=Design()):
+    """The equation of motion with the CasADi laws, integrated by Radau at tight tolerances (with
+    the exact Jacobian of the same CasADi expression)."""
+    import casadi as ca
+    system = system_matrices(design, vehicle)
+    C0, K0, S, k, c = _linear_part(system, vehicle)
+    M, C0, K0, S, k, c, G = np.diag(system.M[0]), C0[0], K0[0], S[0], k[0], c[0], system.static_load[0]
+    q = vehicle.element_array()
+    laws = element_laws()
+    y, r, rd = ca.SX.sym("y", 16), ca.SX.sym("r", 4), ca.SX.sym("rd", 4)
+    z, v = y[:8], y[8:]
+    force = -ca.DM(C0) @ v - ca.DM(K0) @ z
+    for i in range(4):
+        s_i = ca.DM(S[i]).T
+        F = laws.suspension(s_i @ z, s_i @ v, float(k[i]), float(c[i]), ca.DM(q[:8]))[0]
+        T = laws.tyre(r[i] - z[4 + i], rd[i] - v[4 + i], vehicle.tyre_stiffness, vehicle.tyre_damping, float(G[i]),
+                      float(q[8]))[0]
+        force = force - s_i.T * F
+        force[4 + i] += T
+    ydot = ca.vertcat(v, force / ca.DM(M))
+    f = ca.Function("rhs", [y, r, rd], [ydot])
+    jac = ca.Function("rhs_jacobian", [y, r, rd], [ca.jacobian(ydot, y)])
+
+    def rhs(t, y):
+        r, rd = road(t)
+        return np.asarray(f(y, r[:, 0], rd[:, 0])).ravel()
+
+    def jacobian(t, y):
+        r, rd = road(t)
+        return np.asarray(jac(y, r[:, 0], rd[:, 0]))
+
+    t = np.linspace(0, T_END, 201)  # every 5 ms: a multiple of each Newmark step below
+    sol = scipy.integrate.solve_ivp(rhs, (0, T_END), np.zeros(16), method="Radau", t_eval=t, rtol=1e-9,
+                                    atol=1e-12, jac=jacobian)  # far below Newmark's error (1e-4 of the motion)
+    assert sol.success
+    return t, sol.y[:8]
+
+
+def newmark(vehicle, dt, design=Design()):
+    n = int(round(T_END / dt)) + 1
+    r, rd = road(np.arange(n) * dt)
+    rec = step_records(system_matrices(design, vehicle), vehicle, r[None], rd[None], dt)
+    every = int(round((T_END / 200) / dt))
+    return rec.z[0, 0][:, ::every]
+
+
+def test_second_order_convergence_where_the_forces_are_smooth():
+    # A symmetric damper and a purely cubic bump stop (a C² force law): Newmark's error falls with
+    # dt², so halving dt divides it by 4 (3.5-4.5 allows the next term of the expansion).
+    smooth = Vehicle(bump_gap=0.02, bump_stiffness_cubic=3e7)
+    t, ref = radau(smooth)
+    e1 = np.abs(newmark(smooth, 1e-3) - ref).max()
+    e2 = np.abs(newmark(smooth, 5e-4) - ref).max()
+    assert 3.5 < e1 / e2 < 4.5, (e1, e2)
+
+
+def test_every_element_against_radau():
+    # Asymmetric digressive dampers, both stops and lift-off, all engaged by this input (bump 14 %,
+    # rebound 5 %, airborne 4 % of the samples). Newmark's dt² phase error accumulates to
+    # ω t (ω dt)²/12 ≈ 6e-3 rad on the 16 Hz wheel hop over the second at dt = 2.5e-4 s, a small share
+    # of each DOF's motion: 5e-4 of the largest excursion bounds it (observed at most 8e-5), and the
+    # elements change the response by far more (checked last).
+    t, ref = radau(FULL)
+    got = newmark(FULL, 2.5e-4)
+    scale = np.abs(ref).max(axis=1, keepdims=True)
+    assert np.all(np.abs(got - ref) <= 5e-4 * scale), (np.abs(got - ref) / scale).max(axis=1)
+    lin_t, lin = radau(Vehicle())
+    assert np.abs(lin - ref).max() > 50 * np.abs(got - ref).max()  # the elements matter far beyond the error
+
+
+# -- physics ---------------------------------------------------------------------------------------
+
+def test_a_unilateral_tyre_never_pulls():
+    resp, contacts = simulate_nonlinear(Design(), road=Road(road_class="E", speed=30.0, duration=10.0),
+                                        vehicle=Vehicle(tyre_contact="unilateral"), seed=1, realizations=2)
+    G = system_matrices(Design()).static_load[0]
+    assert np.all(resp.wheel_load + G[None, None, :, None] >= -1e-9 * G.max())  # total tyre force >= 0
+    assert resp.load_factor.min() >= -1 - 1e-12 and resp.load_factor.min() == pytest.approx(-1.0)
+    assert contacts.airborne_fraction.max() > 0 and contacts.lift_offs.max() >= 1
+
+
+def test_rough_roads_lift_wheels_and_smooth_ones_do_not():
+    v = Vehicle(tyre_contact="unilateral")
+    rough = evaluate(Design(), road=Road(road_class="E", speed=30.0), vehicle=v, realizations=2, seed=1)
+    smooth = evaluate(Design(), road=Road(road_class="A", speed=10.0), vehicle=v, realizations=2, seed=1)
+    assert rough.contacts.airborne_fraction.sum() > 0 and rough.contacts.lift_offs.sum() > 0
+    assert smooth.contacts.airborne_fraction.sum() == 0 and smooth.contacts.lift_offs.sum() == 0
+
+
+def test_a_stop_beyond_the_largest_stroke_changes_nothing():
+    road = Road(road_class="C", duration=10.0)
+    lin, _ = simulate_nonlinear(Design(), road=road, seed=2, realizations=1)
+    far = Vehicle(bump_gap=1.0, bump_stiffness=1e6, rebound_gap=1.0, rebound_stiffness=1e6)
+    got, contacts = simulate_nonlinear(Design(), road=road, vehicle=far, seed=2, realizations=1)
+    assert np.abs(lin.stroke).max() < 0.2  # far inside the 1 m gaps
+    assert np.array_equal(got.z, lin.z) and contacts.bump_fraction.max() == 0
+
+
+def test_asymmetric_dampers_pull_the_body_down():
+    # Rebound stiffer than compression: the damper force averages to a pull on extension, which
+    # the springs balance with a lower mean body position (jacking down); r < 1 jacks up.
+    road = Road(road_class="D", duration=20.0)
+    means = {}
+    for r in (1 / 3, 1.0, 3.0):
+        resp, _ = simulate_nonlinear(Design(), road=road, vehicle=Vehicle(damper_ratio=r), seed=4, realizations=2,
+                                     initial="rest")
+        means[r] = resp.z[0, :, 1, 500:].mean()  # heave, after the first 5 s
+    spread = abs(means[3.0] - means[1 / 3])
+    assert means[3.0] < means[1.0] < means[1 / 3] and spread > 1e-3, means  # millimetres, not noise
+
+
+def test_stops_limit_the_stroke_on_class_d():
+    road = Road(road_class="D", duration=20.0)
+    lin, _ = simulate_nonlinear(Design(), road=road, seed=5, realizations=2)
+    stops, contacts = simulate_nonlinear(Design(), road=road, vehicle=Vehicle(**STOPS), seed=5, realizations=2)
+    assert stops.stroke.min() > lin.stroke.min() and stops.stroke.max() < lin.stroke.max()
+    assert contacts.bump_fraction.max() > 0 and contacts.rebound_fraction.max() > 0
+
+
+# -- where the nonlinear car goes, and where it may not ---------------------------------------------
+
+def test_linear_analyses_refuse_a_nonlinear_vehicle():
+    for call in (lambda: frequency_evaluate(Design(), vehicle=FULL), lambda: simulate(Design(), vehicle=FULL),
+                 lambda: evaluate(Design(), vehicle=FULL, engine="periodic", realizations=2)):
+        with pytest.raises(InputError, match="vehicle|engine"):
+            call()
+    assert evaluate(Design(), vehicle=FULL, realizations=2, road=Road(duration=5.0)).engine == "nonlinear"
+
+
+@pytest.mark.parametrize("changes, key", [
+    (dict(bump_gap=0.03), "bump_gap"), (dict(rebound_stiffness=1e5), "rebound_gap"),
+    (dict(damper_knee_slope=0.5), "damper_knee_slope"), (dict(tyre_contact="sticky"), "tyre_contact"),
+    (dict(damper_ratio=0.0), "damper_ratio"), (dict(bump_gap=-0.01, bump_stiffness=1e5), "bump_gap"),
+])
+def test_element_parameters_are_validated(changes, key):
+    with pytest.raises(InputError, match=key):
+        Vehicle(**changes)
