@@ -21,6 +21,11 @@ scaling
     records of 10, 50, 200 s.
 memory
     peak RSS of the 10 000-design sweep (a fresh process; the sweep is chunked).
+nonlinear
+    the compiled Newmark-Newton stepper of the nonlinear car (class D at 20 m/s, asymmetric
+    dampers, both stops, unilateral tyres) against ``scipy.integrate.solve_ivp`` (LSODA, rtol 1e-6)
+    on the same model and input; ms per design-realization in a batch of 16 × 4; and the linear
+    car's population (20 × 1) and 50 realizations from rest, against the recurrence.
 surrogate
     plain against surrogate-assisted NSGA-II over 5 seeds (minutes; run only when named).
 what_if
@@ -259,6 +264,77 @@ def bench_memory() -> dict:
     return {"sweep_10000_peak_rss_mib": peak / 1024, "before_sweep_rss_mib": base / 1024, "target_mib": 1024}
 
 
+def _nonlinear_rhs(design, vehicle, road, profile):
+    """solve_ivp's right-hand side of the nonlinear car: the CasADi laws in one Function, the sampled
+    road of ``profile`` (realization 0) interpolated linearly."""
+    import casadi as ca
+
+    from workbench.nonlinear import _linear_part
+    from workbench.vehicle import element_laws, system_matrices
+    system = system_matrices(design, vehicle)
+    C0, K0, S, k, c = (a[0] for a in _linear_part(system, vehicle))
+    M, G, q = np.diag(system.M[0]), system.static_load[0], vehicle.element_array()
+    laws = element_laws()
+    y, r, rd = ca.SX.sym("y", 16), ca.SX.sym("r", 4), ca.SX.sym("rd", 4)
+    z, v = y[:8], y[8:]
+    force = -ca.DM(C0) @ v - ca.DM(K0) @ z
+    for i in range(4):
+        s_i = ca.DM(S[i]).T
+        force = force - s_i.T * laws.suspension(s_i @ z, s_i @ v, float(k[i]), float(c[i]), ca.DM(q[:8]))[0]
+        force[4 + i] += laws.tyre(r[i] - z[4 + i], rd[i] - v[4 + i], vehicle.tyre_stiffness, vehicle.tyre_damping,
+                                  float(G[i]), float(q[8]))[0]
+    f = ca.Function("rhs", [y, r, rd], [ca.vertcat(v, force / ca.DM(M))])
+    t_grid, disp, vel = profile.time, profile.displacement[0], profile.velocity[0]
+
+    def rhs(t, state):
+        ri = np.array([np.interp(t, t_grid, disp[j]) for j in range(4)])
+        rdi = np.array([np.interp(t, t_grid, vel[j]) for j in range(4)])
+        return np.asarray(f(state, ri, rdi)).ravel()
+    return rhs
+
+
+def bench_nonlinear() -> dict:
+    """The nonlinear car (class D at 20 m/s; asymmetric dampers, both stops, unilateral tyres)."""
+    import scipy.integrate
+
+    from workbench.evaluation import evaluate
+    from workbench.nonlinear import simulate_nonlinear
+    from workbench.road import Road, road_profile
+    from workbench.vehicle import Design, Vehicle
+    vehicle = Vehicle(damper_ratio=3.0, bump_gap=0.03, bump_stiffness=1e5, rebound_gap=0.04, rebound_stiffness=8e4,
+                      tyre_contact="unilateral")
+    road = Road(road_class="D")
+    X = Design().to_array() * np.random.default_rng(0).uniform(0.8, 1.2, (16, 6))
+    short = Road(road_class="D", duration=5.0)  # LSODA on the same model and input, over 5 s
+    profile = road_profile(short, wheelbase=vehicle.wheelbase, seed=1)
+    rhs = _nonlinear_rhs(Design(), vehicle, short, profile)
+    lsoda = best_time(lambda: scipy.integrate.solve_ivp(rhs, (0, short.duration), np.zeros(16), method="LSODA",
+                                                        rtol=1e-6, atol=1e-9, t_eval=profile.time), repeat=1)
+    one_short = best_time(lambda: simulate_nonlinear(Design(), road=short, vehicle=vehicle, seed=1, initial="rest"),
+                          repeat=3)
+    batch = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4), repeat=2)
+    contacts = evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4).contacts
+    pop = Design().to_array() * np.random.default_rng(1).uniform(0.6, 1.4, (20, 6))
+    linear_rec = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="recurrence"), repeat=3)
+    linear_nl = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="nonlinear"), repeat=3)
+    rest_rec = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="recurrence"),
+                         repeat=2)
+    rest_nl = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="nonlinear"),
+                        repeat=2)
+    return {
+        "lsoda_5s_ms": 1e3 * lsoda, "workbench_5s_one_realization_ms": 1e3 * one_short,
+        "speedup_vs_lsoda": lsoda / one_short, "target_speedup_vs_lsoda": 100,
+        "batch_16x4_ms_per_design_realization": 1e3 * batch / 64, "target_ms_per_design_realization": 1.0,
+        "batch_airborne_fraction": float(contacts.airborne_fraction.mean()),
+        "batch_bump_fraction": float(contacts.bump_fraction.mean()),
+        "batch_newton_iterations_per_step": float(contacts.newton_iterations.mean()),
+        "linear_population_20x1_recurrence_ms_per_design": 1e3 * linear_rec / 20,
+        "linear_population_20x1_nonlinear_engine_ms_per_design": 1e3 * linear_nl / 20,
+        "rest_50_recurrence_ms": 1e3 * rest_rec, "rest_50_nonlinear_engine_ms": 1e3 * rest_nl,
+        "rest_speedup": rest_rec / rest_nl,
+    }
+
+
 def bench_surrogate() -> dict:
     """Plain against surrogate-assisted NSGA-II over 5 seeds (several minutes; see benchmarks/surrogate.py)."""
     from benchmarks.surrogate import run
@@ -273,6 +349,7 @@ SECTIONS: dict[str, Callable[[], dict]] = {
     "study": bench_study,
     "scaling": bench_scaling,
     "memory": bench_memory,
+    "nonlinear": bench_nonlinear,
     "surrogate": bench_surrogate,
 }
 

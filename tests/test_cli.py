@@ -190,3 +190,18 @@ def test_evaluate_realization_batches_on_dask_local():
     assert dask.returncode == 0, dask.stderr
     assert "Dask" in dask.stderr
     assert json.loads(dask.stdout)["objectives"] == json.loads(serial.stdout)["objectives"]
+
+
+def test_evaluate_a_nonlinear_vehicle():
+    elements = "damper_ratio=3,bump_gap=0.03,bump_stiffness=1e5,tyre_contact=unilateral"
+    out = run("evaluate", "--vehicle", elements, "--road-class", "E", "--speed", "30", "--duration", "10",
+              "--realizations", "2", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["engine"] == "nonlinear" and data["road"]["road_class"] == "E"
+    assert set(data["contacts"]) >= {"airborne_fraction", "lift_offs", "bump_fraction", "peak_stop_force"}
+    assert max(data["contacts"]["airborne_fraction"].values()) > 0  # class E at 30 m/s lifts wheels
+    for extra in (["--engine", "periodic"], ["--method", "frequency"]):
+        refused = run("evaluate", "--vehicle", elements, "--realizations", "2", *extra)
+        assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) <= 2, refused.stderr
+        assert "nonlinear" in refused.stderr

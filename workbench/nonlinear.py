@@ -33,9 +33,11 @@ import numba
 import numpy as np
 
 from workbench.errors import NumericalError
+from workbench.periodic import periodic_supported, realization_amplitudes
 from workbench.road import Road, road_profile
 from workbench.timedomain import InitialState, TimeResponse, check_initial, newmark_recurrence, \
     periodic_initial_state, simulation_road
+from workbench.transfer import responses, road_lines
 from workbench.vehicle import CORNERS, Design, SystemMatrices, Vehicle, system_matrices
 
 BETA, GAMMA = 0.25, 0.5
@@ -111,7 +113,7 @@ def tyre_force(delta, delta_dot, k_t, c_t, G, unilateral):
     return linear, k_t, c_t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _factor4(A, perm):
     """LU factors of a 4×4 matrix in place, with partial pivoting (row order in ``perm``)."""
     for j in range(4):
@@ -132,7 +134,7 @@ def _factor4(A, perm):
                 A[row, j] -= A[row, col] * A[col, j]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _lu_solve4(LU, perm, b, x, y):
     """x = A⁻¹ b from the factors of :func:`_factor4` (y: work space of 4)."""
     for row in range(4):
@@ -147,7 +149,7 @@ def _lu_solve4(LU, perm, b, x, y):
         x[row] = acc / LU[row, row]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _regimes(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
     """The branch of every element law at (z, ż): 5 bits per corner. Returns True if a cubic bump
     stop is engaged (the law is then not linear within its branch)."""
@@ -171,7 +173,7 @@ def _regimes(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
     return cubic
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral, res, kappa, tau, Fs, Ts, b1):
     """Residual of the equation of motion at (z, ż, z̈) into ``res``; element tangents into kappa, tau.
     Returns its largest magnitude.
@@ -213,8 +215,8 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
 
     M (D, 8) diagonal masses; C0, K0 (D, 8, 8) the linear part (non-zero on DOFs 0-3 only); S (D, 4, 8)
     stroke rows; k, c (D, 4); G (D, 4); q (8,) element parameters; r, rd (R, n, 4) road; z0, v0
-    (D, R, 8). Outputs: z, ż, z̈ (D, R, n, 8), tyre forces T (D, R, n, 4), signed stop forces
-    (D, R, n, 4), iterations (D, R). Returns, per pair, the first step that did not converge (-1: none).
+    (D, R, 8). Outputs: z, ż, z̈ (D, R, 8, n), tyre forces T (D, R, 4, n), signed stop forces
+    (D, R, 4, n), iterations (D, R). Returns, per pair, the first step that did not converge (-1: none).
     """
     D, R, n = M.shape[0], r.shape[0], r.shape[1]
     fail = np.full((D * R, 1), -1, dtype=np.int64)
@@ -335,17 +337,17 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                     fail[pair, 0] = step
                     break
             for j in range(8):
-                z_out[d, rr, step, j] = z[j]
-                v_out[d, rr, step, j] = v[j]
-                a_out[d, rr, step, j] = a[j]
+                z_out[d, rr, j, step] = z[j]
+                v_out[d, rr, j, step] = v[j]
+                a_out[d, rr, j, step] = a[j]
             for i in range(4):
-                tyre_out[d, rr, step, i] = Ts[i]
+                tyre_out[d, rr, i, step] = Ts[i]
                 f = sw[i] * z[4 + i]  # the stops' share of the element force, for contact statistics
                 for m in range(4):
                     f += Sh[i, m] * z[m]
                 e_b = -f - q[3]
                 e_r = f - q[6]
-                stop_out[d, rr, step, i] = (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) \
+                stop_out[d, rr, i, step] = (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) \
                     + (q[7] * e_r if e_r > 0.0 else 0.0)
         iterations[d, rr] = total
     return fail
@@ -392,8 +394,8 @@ def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
     v0 = np.zeros((D, R, 8)) if v0 is None else v0
     C0, K0, S, k, c = _linear_part(system, vehicle)
     M = np.ascontiguousarray(np.einsum("dii->di", system.M))
-    z_out, v_out, a_out = (np.empty((D, R, n, 8)) for _ in range(3))
-    tyre, stops = np.empty((D, R, n, 4)), np.empty((D, R, n, 4))
+    z_out, v_out, a_out = (np.empty((D, R, 8, n)) for _ in range(3))
+    tyre, stops = np.empty((D, R, 4, n)), np.empty((D, R, 4, n))
     iterations = np.zeros((D, R), dtype=np.int64)
     q = vehicle.element_array()
     fail = newmark_newton(M, C0, K0, S, k, c, np.ascontiguousarray(system.static_load), vehicle.tyre_stiffness,
@@ -410,7 +412,6 @@ def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
         d = int(np.argmax(~np.isfinite(z_out).all(axis=(1, 2, 3))))
         raise NumericalError(f"the nonlinear Newmark simulation produced NaN or Inf for design "
                              f"{np.array2string(system.designs[d], separator=', ')}")
-    z_out, v_out, a_out, tyre, stops = (np.swapaxes(x, -1, -2) for x in (z_out, v_out, a_out, tyre, stops))
     return Records(z_out, v_out, a_out, tyre, stops, iterations / max(1, n - 1))
 
 
@@ -433,7 +434,16 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     n = road.n_samples
     r, rd = profile.displacement[..., :n], profile.velocity[..., :n]
     D, R = system.n_designs, r.shape[0]
-    if initial == "periodic":
+    if initial == "periodic" and periodic_supported(road, "periodic") is None:
+        # The periodic steady state at t = 0 is the first sample of the periodic record: the road's
+        # seeded line amplitudes through the recurrence's transfer function (workbench.periodic).
+        lines = road_lines(road, vehicle.linear_part(), "newmark")
+        Y, rows = responses(system, lines, "state")  # (D, 16, 2F), track-major columns
+        a = realization_amplitudes(road, seed, profile.realizations)  # (R, 2, F)
+        a = a.reshape(R, -1).T  # (2F, R)
+        s0 = np.concatenate([(Y[:, rows["z"]] @ a).real, (Y[:, rows["zdot"]] @ a).real], axis=1)  # (D, 16, R)
+        s0 = np.ascontiguousarray(s0.transpose(0, 2, 1))
+    elif initial == "periodic":
         B = np.concatenate([system.B_disp, system.B_vel], axis=-1)
         Phi, G0, G1 = newmark_recurrence(system.M, system.C, system.K, B, road.dt)
         u = np.concatenate([profile.displacement, profile.velocity], axis=1)

@@ -279,17 +279,20 @@ def output_rows(system: SystemMatrices, outputs: str) -> OutputRows:
     ``objectives``: seat acceleration, the four strokes, the mean load factor (6 rows);
     ``all`` adds every DOF displacement and acceleration and each wheel's load factor (25 rows);
     ``record`` (the records of :mod:`workbench.periodic`): every DOF displacement, velocity and
-    acceleration, the strokes, the mean load factor and each wheel's (33 rows, in this order).
+    acceleration, the strokes, the mean load factor and each wheel's (33 rows, in this order);
+    ``state``: every DOF displacement and velocity (16 rows).
     """
-    if outputs not in ("objectives", "all", "record"):
-        raise InputError("outputs", outputs, "'objectives', 'all' or 'record'")
+    if outputs not in ("objectives", "all", "record", "state"):
+        raise InputError("outputs", outputs, "'objectives', 'all', 'record' or 'state'")
     D = system.n_designs
     factor = (system.factor_z, system.factor_v, system.factor_a)  # F_di / G_i rows
     mean_factor = (system.mean_factor_z, system.mean_factor_v, system.mean_factor_a)
     zero = lambda n: np.zeros((D, n, 8))  # noqa: E731
     eye = np.broadcast_to(np.eye(8), (D, 8, 8))
     stroke = ("stroke", (system.stroke, zero(4), zero(4)))
-    if outputs == "record":
+    if outputs == "state":
+        blocks = [("z", (eye, zero(8), zero(8))), ("zdot", (zero(8), eye, zero(8)))]
+    elif outputs == "record":
         blocks = [("z", (eye, zero(8), zero(8))), ("zdot", (zero(8), eye, zero(8))), ("zddot", (zero(8), zero(8), eye)),
                   stroke, ("mean_load_factor", mean_factor), ("load_factor", factor)]
     else:
