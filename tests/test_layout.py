@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # module that imports it back (no cycle, not even through a function-level import).
 LAYERS = {
     "definitions": ["errors", "blas", "vehicle", "road", "comfort", "objectives", "paper", "study", "indicators"],
-    "engines": ["timedomain", "transfer", "periodic", "nonlinear", "frequency", "nlp", "modal"],
+    "engines": ["timedomain", "transfer", "periodic", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
     "evaluation": ["evaluation", "parallel"],
     "surrogates": ["surrogates.gp", "surrogates.screening"],
     "drivers": ["archive", "nsga", "optimize", "refine", "compare", "whatif", "reproduce"],

@@ -311,6 +311,8 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
     print(f"F1 comfort (m/s²)          {o['F1']['mean']:12.4f}   {comfort_reaction(o['F1']['mean'])}")
     print(f"F2 road holding (-)        {o['F2']['mean']:12.5f}")
     print(f"F3 stroke, {args.stroke} (mm)   {o['F3']['mean']:12.3f}   (smooth variant {o['F3_smooth']['mean']:.3f})")
+    if "equivalent_linear" in out:
+        _print_equivalent(out["equivalent_linear"])
     print()
     _print_rms_table(out)
     return 0
@@ -337,7 +339,18 @@ def cmd_compare(args) -> int:
     print("diff: (time − frequency)/frequency. Newmark vs exact: what dt = "
           f"{road.dt:g} s costs (frequency domain, Newmark recurrence against the continuous model).")
     print("F3 in the frequency domain is an extreme-value estimate (Davenport's expected peak over the record).")
+    if comp.frequency.equivalent:
+        _print_equivalent(comp.frequency.equivalent[0].to_dict())
+        print("The vehicle is nonlinear: the time domain is the truth and 'diff' the error of the equivalent-linear "
+              "estimate.")
     return 0
+
+
+def _print_equivalent(eq: dict) -> None:
+    from workbench.vehicle import CORNERS
+    print(f"equivalent-linear car ({eq['iterations']} fixed-point iterations): " + "; ".join(
+        f"{c} k_eq {eq['k_eq'][c]:.0f} N/m, c_eq {eq['c_eq'][c]:.0f} N s/m, mean stroke "
+        f"{1000 * eq['mean_stroke_m'][c]:.2f} mm, P(lift-off) {eq['lift_probability'][c]:.3g}" for c in CORNERS))
 
 
 def _write_frequency_figures(design, folder: Path, *, road, vehicle) -> list[Path]:

@@ -1,5 +1,9 @@
 """Time domain beside frequency domain for one design: every RMS value and objective.
 
+For a vehicle with nonlinear elements the time domain (the compiled Newmark-Newton stepper) is
+the truth and the frequency-domain value the equivalent-linear estimate (:mod:`workbench.equivalent`);
+their difference is that estimate's error.
+
 The time-domain mean over R realizations carries a 95 % confidence interval from Student's t
 (R − 1 degrees of freedom). The frequency-domain value is the stationary expectation of the
 Newmark recurrence (``newmark``) or of the continuous model (``exact``); their difference is the
@@ -85,6 +89,8 @@ class Comparison:
                 "initial": self.time.initial, "engine": self.time.engine, "stroke_mode": self.time.stroke_mode,
                 "discretisation": "newmark", "road": self.time.road.to_dict(),
                 "rows": [r.to_dict() for r in self.rows],
+                **({"contacts": self.time.contacts.to_dict()} if self.time.contacts is not None else {}),
+                **({"equivalent_linear": self.frequency.equivalent[0].to_dict()} if self.frequency.equivalent else {}),
                 "F3_smooth": {"frequency": float(self.frequency.F3_smooth[0]),
                               "frequency_exact": float(self.exact.F3_smooth[0])}}
 

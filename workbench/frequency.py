@@ -23,6 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from workbench.blas import serial_blas
+from workbench.equivalent import equivalent_linearization
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
     OBJECTIVE_UNITS, StrokeMode, check_stroke_mode, peak_estimates, stroke_objective,
@@ -32,7 +33,7 @@ from workbench.transfer import (
     DESIGN_BATCH, Discretisation, RoadLines, check_analytic_velocity, responses, road_lines,
 )
 from workbench.vehicle import (
-    CORNERS, PAPER_BOUNDS, Design, DesignBounds, SystemMatrices, Vehicle, as_design_array, check_linear, system_matrices,
+    CORNERS, PAPER_BOUNDS, Design, DesignBounds, SystemMatrices, Vehicle, as_design_array, system_matrices,
 )
 
 
@@ -75,6 +76,7 @@ class FrequencyEvaluation:
     discretisation: str
     stroke_mode: str
     bounds: DesignBounds = PAPER_BOUNDS
+    equivalent: list | None = None  # per design, the EquivalentLinear car of a nonlinear vehicle
 
     def objectives(self) -> np.ndarray:
         """(D, 3): F1 (m/s²), F2, F3 (mm)."""
@@ -104,6 +106,7 @@ class FrequencyEvaluation:
             "peak_stroke_mm": dict(zip(CORNERS, self.peak_stroke[index].tolist())),
             "crossing_rate_hz": dict(zip(CORNERS, self.crossing_rate[index].tolist())),
             "out_of_bounds": list(design.out_of_bounds(self.bounds)),
+            **({"equivalent_linear": self.equivalent[index].to_dict()} if self.equivalent else {}),
             "units": {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)",
                       "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
         }
@@ -133,22 +136,36 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         batches stay in cache).
     """
     road = check_analytic_velocity(road or Road())
-    vehicle = check_linear(vehicle or Vehicle(), "the frequency-domain estimate")
+    vehicle = vehicle or Vehicle()
     check_stroke_mode(stroke_mode)
     x = as_design_array(designs)
-    lines = road_lines(road, vehicle, discretisation)
+    lines = road_lines(road, vehicle.linear_part(), discretisation)
     if outputs not in ("all", "objectives"):
         raise InputError("outputs", outputs, "'all' or 'objectives'")
     system = system_matrices(x, vehicle)  # one CasADi call for the batch (per chunk it costs 3x more)
     with serial_blas():  # the same bits here and on a Dask worker
-        parts = [_evaluate_block(system[i:i + chunk], lines, stroke_mode, outputs) for i in range(0, x.shape[0], chunk)]
+        if vehicle.is_linear:
+            parts = [_evaluate_block(system[i:i + chunk], lines, stroke_mode, outputs)
+                     for i in range(0, x.shape[0], chunk)]
+            equivalent = None
+        else:  # the equivalent-linear car, design by design (each has its own fixed point)
+            equivalent = [equivalent_linearization(system[i:i + 1], road, vehicle, discretisation)
+                          for i in range(x.shape[0])]
+            parts = [_evaluate_block(eq.system, lines, stroke_mode, outputs, eq) for eq in equivalent]
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
-                               stroke_mode=stroke_mode, bounds=bounds or PAPER_BOUNDS, **fields)
+                               stroke_mode=stroke_mode, bounds=bounds or PAPER_BOUNDS, equivalent=equivalent,
+                               **fields)
 
 
-def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: StrokeMode, outputs: str) -> dict:
+def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: StrokeMode, outputs: str,
+                    equivalent=None) -> dict:
+    """Objectives and RMS values of a block of designs; with ``equivalent`` (the equivalent-linear
+    car of one design) the mean state is added to the fluctuations (RMS² = mean² + variance)."""
     x = system.designs
+    mean = (lambda name, default: default) if equivalent is None else {  # noqa: E731
+        "stroke": equivalent.mean_stroke, "z": equivalent.mean_state, "load_factor": equivalent.mean_load_factor,
+        "mean_load_factor": equivalent.mean_load_factor.mean(axis=-1)}.get
     Y, rows = responses(system, lines, outputs)  # (D, r, 2·F)
     F, df = lines.f.size, lines.df
     G = np.concatenate([lines.G_right, lines.G_left])  # track PSD of each (track-major) column
@@ -160,21 +177,22 @@ def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: Strok
     seat2 = Y2[:, rows["seat_acceleration"].start]
     S2 = Y2[:, rows["stroke"]]
     m0, m2 = S2 @ w_ms, S2 @ w_rate
-    dav, smooth, nu = peak_estimates(m0, m2, lines.duration, stroke_mode)
+    dav, smooth, nu = peak_estimates(m0, m2, lines.duration, stroke_mode,
+                                     None if equivalent is None else equivalent.mean_stroke)
     out = {
         "F1": np.sqrt(seat2 @ w_f1),
-        "F2": np.sqrt(Y2[:, rows["mean_load_factor"].start] @ w_ms),
+        "F2": np.sqrt(Y2[:, rows["mean_load_factor"].start] @ w_ms + np.square(mean("mean_load_factor", 0.0))),
         "F3": stroke_objective(dav), "F3_smooth": 1000.0 * smooth, "peak_stroke": 1000.0 * dav,
-        "crossing_rate": nu, "rms_stroke": np.sqrt(m0),
+        "crossing_rate": nu, "rms_stroke": np.sqrt(m0 + np.square(mean("stroke", 0.0))),
         "seat_acceleration_psd": None,
         "rms_z": None, "rms_zdot": None, "rms_zddot": None, "rms_load_factor": None,
     }
     if outputs == "all":  # per-line spectra and the RMS table; 'objectives' keeps a sweep's memory small
         out["seat_acceleration_psd"] = (seat2 * G).reshape(-1, 2, F).sum(axis=-2)
         Z2 = Y2[:, rows["z"]]
-        out.update(rms_z=np.sqrt(Z2 @ w_ms), rms_zdot=np.sqrt(Z2 @ w_rate),
+        out.update(rms_z=np.sqrt(Z2 @ w_ms + np.square(mean("z", 0.0))), rms_zdot=np.sqrt(Z2 @ w_rate),
                    rms_zddot=np.sqrt(Y2[:, rows["zddot"]] @ w_ms),
-                   rms_load_factor=np.sqrt(Y2[:, rows["load_factor"]] @ w_ms))
+                   rms_load_factor=np.sqrt(Y2[:, rows["load_factor"]] @ w_ms + np.square(mean("load_factor", 0.0))))
     for name in ("F1", "F2", "F3", "F3_smooth"):
         bad = ~np.isfinite(out[name])
         if bad.any():

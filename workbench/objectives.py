@@ -140,7 +140,7 @@ def _ops(m0):
     return _CasadiOps if isinstance(m0, (ca.SX, ca.MX, ca.DM)) else _NumpyOps
 
 
-def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed"):
+def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed", mean=None):
     """Expected peaks of the four relative displacements from their spectral moments.
 
     Parameters
@@ -151,6 +151,9 @@ def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed"):
         Record length T_r.
     mode : {'signed', 'absolute'}
         ``absolute`` counts crossings of ±u (twice the rate).
+    mean : ndarray, shape (..., 4), m, optional (numpy only)
+        Mean of each process (a settled body): the level u is crossed at the rate of u − mean
+        (and of u + mean for ``absolute``), and Davenport's peak is mean + peak (|mean| + peak).
 
     Returns
     -------
@@ -165,17 +168,30 @@ def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed"):
         ν of each wheel (2ν for ``absolute``).
     """
     ops = _ops(m0)
-    rate_factor = 2.0 if check_stroke_mode(mode) == "absolute" else 1.0
+    absolute = check_stroke_mode(mode) == "absolute"
+    rate_factor = 2.0 if absolute else 1.0
     nu = rate_factor * ops.sqrt(m2 / m0) / (2 * np.pi)
     a = ops.sqrt(2 * ops.log(ops.fmax(nu * duration, np.e)))  # the expansion needs νT > 1: floor at e
     davenport = ops.sqrt(m0) * (a + EULER_GAMMA / a)
     sigma_ref = ops.sqrt(ops.mean_wheels(m0))  # scale of the integration nodes
-    u = ops.nodes(sigma_ref)
+    if mean is None:
+        u = ops.nodes(sigma_ref)
+        rate = 0.0
+        for i in range(4):
+            rate = rate + ops.wheel(nu, i) * ops.exp(-u**2 / (2 * ops.wheel(m0, i)))
+        smooth = ops.trapezoid(1.0 - ops.exp(-duration * rate), sigma_ref * float(SMOOTH_NODES[1] - SMOOTH_NODES[0]))
+        return davenport, smooth, nu
+    mean = np.asarray(mean, dtype=float)
+    reach = sigma_ref + np.max(np.abs(mean), axis=-1, keepdims=True) / SMOOTH_NODES[-1]  # nodes cover the mean
+    u = ops.nodes(reach)
     rate = 0.0
     for i in range(4):
-        rate = rate + ops.wheel(nu, i) * ops.exp(-u**2 / (2 * ops.wheel(m0, i)))
-    smooth = ops.trapezoid(1.0 - ops.exp(-duration * rate), sigma_ref * float(SMOOTH_NODES[1] - SMOOTH_NODES[0]))
-    return davenport, smooth, nu
+        up = np.exp(-(u - ops.wheel(mean, i)) ** 2 / (2 * ops.wheel(m0, i)))
+        if absolute:  # the two-sided rate shared by the crossings of +u and of −u
+            up = 0.5 * (up + np.exp(-(u + ops.wheel(mean, i)) ** 2 / (2 * ops.wheel(m0, i))))
+        rate = rate + ops.wheel(nu, i) * up
+    smooth = ops.trapezoid(1.0 - ops.exp(-duration * rate), reach * float(SMOOTH_NODES[1] - SMOOTH_NODES[0]))
+    return (np.abs(mean) if absolute else mean) + davenport, smooth, nu
 
 
 def stroke_objective(peaks):
