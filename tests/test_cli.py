@@ -201,7 +201,10 @@ def test_evaluate_a_nonlinear_vehicle():
     assert data["engine"] == "nonlinear" and data["road"]["road_class"] == "E"
     assert set(data["contacts"]) >= {"airborne_fraction", "lift_offs", "bump_fraction", "peak_stop_force"}
     assert max(data["contacts"]["airborne_fraction"].values()) > 0  # class E at 30 m/s lifts wheels
-    for extra in (["--engine", "periodic"], ["--method", "frequency"]):
-        refused = run("evaluate", "--vehicle", elements, "--realizations", "2", *extra)
-        assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) <= 2, refused.stderr
-        assert "nonlinear" in refused.stderr
+    refused = run("evaluate", "--vehicle", elements, "--realizations", "2", "--engine", "periodic")
+    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) <= 2, refused.stderr
+    assert "nonlinear" in refused.stderr
+    freq = json.loads(run("evaluate", "--vehicle", elements, "--method", "frequency", "--json").stdout)
+    eq = freq["equivalent_linear"]  # the equivalent-linear car: settled corners, a lift-off probability
+    assert eq["iterations"] >= 1 and all(v < 0 for v in eq["mean_stroke_m"].values())
+    assert all(0 <= p <= 1 for p in eq["lift_probability"].values())

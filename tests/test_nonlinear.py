@@ -8,7 +8,6 @@ from numpy.testing import assert_allclose
 
 from workbench import Design, InputError, Vehicle
 from workbench.evaluation import evaluate
-from workbench.frequency import frequency_evaluate
 from workbench.nonlinear import _linear_part, simulate_nonlinear, step_records, suspension_force, tyre_force
 from workbench.road import Road
 from workbench.timedomain import simulate
@@ -194,7 +193,8 @@ def test_stops_limit_the_stroke_on_class_d():
 # -- where the nonlinear car goes, and where it may not ---------------------------------------------
 
 def test_linear_analyses_refuse_a_nonlinear_vehicle():
-    for call in (lambda: frequency_evaluate(Design(), vehicle=FULL), lambda: simulate(Design(), vehicle=FULL),
+    from workbench.nlp import casadi_objectives
+    for call in (lambda: casadi_objectives(vehicle=FULL), lambda: simulate(Design(), vehicle=FULL),
                  lambda: evaluate(Design(), vehicle=FULL, engine="periodic", realizations=2)):
         with pytest.raises(InputError, match="vehicle|engine"):
             call()
