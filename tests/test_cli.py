@@ -208,3 +208,31 @@ def test_evaluate_a_nonlinear_vehicle():
     eq = freq["equivalent_linear"]  # the equivalent-linear car: settled corners, a lift-off probability
     assert eq["iterations"] >= 1 and all(v < 0 for v in eq["mean_stroke_m"].values())
     assert all(0 <= p <= 1 for p in eq["lift_probability"].values())
+
+
+@pytest.mark.parametrize("argv, option", [
+    (["--method", "frequency", "--realizations", "5"], "--realizations"),
+    (["--method", "frequency", "--initial", "rest"], "--initial"),
+    (["--method", "frequency", "--seed", "3"], "--seed"),
+    (["--method", "frequency", "--engine", "recurrence"], "--engine"),
+    (["--discretisation", "exact", "--realizations", "2"], "--discretisation"),
+])
+def test_options_of_the_other_method_are_refused(argv, option, capsys):
+    assert main(["evaluate", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and option in err[0] and "applies to --method" in err[0]
+
+
+def test_a_misspelt_name_gets_the_nearest_valid_one(capsys):
+    from workbench import Design
+    with pytest.raises(ValueError, match="did you mean k_seat"):
+        Design(k_sseat=1)
+    assert main(["evaluate", "--method", "frequency", "--vehicle", "body_mas=1000"]) == 2
+    assert "did you mean body_mass?" in capsys.readouterr().err
+
+
+def test_the_nyquist_warning_is_said_once_and_truly():
+    paper = run("evaluate", "--realizations", "3", "--json")
+    assert paper.stderr.count("Nyquist") == 1 and "the paper's setting" in paper.stderr
+    other = run("evaluate", "--realizations", "3", "--dt", "0.02", "--duration", "50", "--json")
+    assert other.stderr.count("Nyquist") == 1 and "paper" not in other.stderr

@@ -112,7 +112,7 @@ def test_periodic_engine_refuses_records_it_cannot_reproduce(road, initial, need
 
 
 def test_bad_engine_is_named():
-    with pytest.raises(InputError, match="engine.*'auto', 'periodic' or 'recurrence'"):
+    with pytest.raises(InputError, match="engine.*'auto', 'periodic', 'recurrence' or 'nonlinear'"):
         evaluate(Design(), realizations=2, engine="fast")
 
 

@@ -84,9 +84,11 @@ def test_road_parameters_are_valid_or_refused(speed, dt, duration, f_min, f_max,
     assert 0 < road.f_min <= road.f_max and road.f_min < road.nyquist
 
 
-def test_band_beyond_nyquist_warns_and_meaningless_band_is_refused():
+def test_band_beyond_nyquist_warns_and_meaningless_band_is_refused(monkeypatch):
+    import workbench.road
     from workbench.errors import NyquistWarning
     from workbench.road import road_profile
+    monkeypatch.setattr(workbench.road, "_WARNED_GRIDS", set())  # as in a fresh process
     with pytest.warns(NyquistWarning):
         road_profile(Road(duration=1.0), wheelbase=2.6, seed=0)
     with pytest.raises(InputError, match="road.f_min"):

@@ -159,13 +159,20 @@ def test_common_random_numbers():
     assert not np.allclose(other.displacement, one.displacement)
 
 
-def test_nyquist_warning():
-    with pytest.warns(NyquistWarning, match="56.6 Hz exceed the Nyquist frequency 50 Hz"):
-        road_profile(Road(duration=1.0), wheelbase=WHEELBASE, seed=0)
+def test_nyquist_warning_once_per_grid_and_true_to_it(monkeypatch):
     import warnings
+
+    import workbench.road
+    monkeypatch.setattr(workbench.road, "_WARNED_GRIDS", set())  # a fresh process
+    with pytest.warns(NyquistWarning, match="56.6 Hz exceed the Nyquist frequency 50 Hz.*the paper's setting"):
+        road_profile(Road(duration=1.0), wheelbase=WHEELBASE, seed=0)
     with warnings.catch_warnings():
         warnings.simplefilter("error", NyquistWarning)
-        road_profile(Road(duration=1.0, f_max=40.0), wheelbase=WHEELBASE, seed=0)
+        road_profile(Road(duration=1.0), wheelbase=WHEELBASE, seed=1)  # the same grid: said once
+        road_profile(Road(duration=1.0, f_max=40.0), wheelbase=WHEELBASE, seed=0)  # below Nyquist: nothing
+    with pytest.warns(NyquistWarning) as record:
+        road_profile(Road(duration=1.0, dt=0.02), wheelbase=WHEELBASE, seed=0)  # another grid: not the paper's
+    assert "paper" not in str(record[0].message)
 
 
 @pytest.mark.parametrize("kwargs, parameter", [

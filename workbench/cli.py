@@ -16,7 +16,7 @@ import warnings
 from pathlib import Path
 from typing import Sequence
 
-from workbench.errors import InputError, NumericalError, require_int, require_positive
+from workbench.errors import InputError, NumericalError, one_of, require_int, require_positive
 
 
 class _Parser(argparse.ArgumentParser):
@@ -67,7 +67,7 @@ def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[st
         if not sep or not name or not raw:
             raise InputError(option, text, accepted)
         if name not in names:
-            raise InputError(kind, name, "one of " + ", ".join(names))
+            raise InputError(kind, name, one_of(names, name))
         if name in values:
             raise InputError(option, text, f"each name at most once ({name} repeated)")
         if name in strings:
@@ -125,16 +125,35 @@ def _add_road_options(p: argparse.ArgumentParser) -> None:
                    help="road velocity at the tyre dampers: exact derivative (default) or finite differences")
 
 
-def _add_statistics_options(p: argparse.ArgumentParser, realizations: int, seed: int) -> None:
-    p.add_argument("--realizations", default=str(realizations), metavar="R",
+def _add_statistics_options(p: argparse.ArgumentParser, realizations: int, seed: int, *, unset: bool = False) -> None:
+    """``unset``: the options default to None, so that a command can tell which were given."""
+    p.add_argument("--realizations", default=None if unset else str(realizations), metavar="R",
                    help=f"independent road realizations (default {realizations})")
-    p.add_argument("--seed", default=str(seed), metavar="S", help=f"random seed, integer >= 0 (default {seed})")
-    p.add_argument("--initial", choices=("periodic", "rest"), default="periodic",
+    p.add_argument("--seed", default=None if unset else str(seed), metavar="S",
+                   help=f"random seed, integer >= 0 (default {seed})")
+    p.add_argument("--initial", choices=("periodic", "rest"), default=None if unset else "periodic",
                    help="initial state: periodic steady state (default) or rest")
 
 
-def _add_engine_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--engine", choices=("auto", "periodic", "recurrence", "nonlinear"), default="auto",
+#: evaluate's options that belong to one method only, with the default of the method they belong to.
+_TIME_ONLY = {"realizations": "50", "seed": "1", "initial": "periodic", "engine": "auto", "dask": None}
+_FREQUENCY_ONLY = {"discretisation": "newmark"}
+
+
+def _method_options(args) -> None:
+    """Refuse an option of the other method (one line, exit 2); fill in the defaults of this one."""
+    mine, other = (_TIME_ONLY, _FREQUENCY_ONLY) if args.method == "time" else (_FREQUENCY_ONLY, _TIME_ONLY)
+    for name in other:
+        if getattr(args, name) is not None:
+            raise InputError(f"--{name}", getattr(args, name), f"no value with --method {args.method} (it applies "
+                             f"to --method {'frequency' if args.method == 'time' else 'time'} only)")
+    for name, default in mine.items():
+        if getattr(args, name) is None:
+            setattr(args, name, default)
+
+
+def _add_engine_option(p: argparse.ArgumentParser, *, unset: bool = False) -> None:
+    p.add_argument("--engine", choices=("auto", "periodic", "recurrence", "nonlinear"), default=None if unset else "auto",
                    help="time method: how the Newmark records are computed (the same numbers to rounding on the "
                         "linear car): periodic records by the DFT, stepping the recurrence, or the compiled "
                         "Newmark-Newton stepper (the only one for nonlinear elements); auto (default) picks")
@@ -151,14 +170,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="objectives F1, F2, F3 and RMS statistics of one design")
     _add_design_options(p)
     _add_road_options(p)
-    _add_statistics_options(p, realizations=50, seed=1)
+    _add_statistics_options(p, realizations=50, seed=1, unset=True)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed",
                    help="F3 variant: the paper's signed maximum (default) or the absolute stroke")
     p.add_argument("--method", choices=("time", "frequency"), default="time",
                    help="time: Newmark over road realizations (default); frequency: stationary PSD estimate")
-    p.add_argument("--discretisation", choices=("newmark", "exact"), default="newmark",
+    p.add_argument("--discretisation", choices=("newmark", "exact"), default=None,
                    help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
-    _add_engine_option(p)
+    _add_engine_option(p, unset=True)
     p.add_argument("--dask", metavar="ADDRESS",
                    help="time method: run the realization batches on a dask.distributed cluster, 'local' or a "
                         "scheduler address (same numbers as serial)")
@@ -247,11 +266,14 @@ def _analysis_inputs(args, min_realizations: int):
 
 def cmd_evaluate(args) -> int:
     from workbench.comfort import comfort_reaction
-    from workbench.evaluation import evaluate
     from workbench.vehicle import CORNERS
-    design, vehicle, road, realizations, seed = _analysis_inputs(args, 1)
+    _method_options(args)
     if args.method == "frequency":
+        design, vehicle, road = _design(args), _vehicle(args), _road(args)
+        design.warn_if_out_of_bounds()
         return _evaluate_frequency(args, design, vehicle, road)
+    design, vehicle, road, realizations, seed = _analysis_inputs(args, 1)
+    from workbench.evaluation import evaluate
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples ...", file=sys.stderr)
     from workbench.parallel import executor
     pool = executor(args.dask)

@@ -43,6 +43,33 @@ class OutOfBoundsWarning(UserWarning):
     """A design lies outside the optimisation bounds; it is analysed, but flagged."""
 
 
+def one_of(names, given: str | None = None) -> str:
+    """``"one of a, b, c"``, with ``" (did you mean b?)"`` when ``given`` is close to a name."""
+    import difflib
+    text = "one of " + ", ".join(names)
+    close = difflib.get_close_matches(str(given), list(names), n=1) if given is not None else []
+    return text + (f" (did you mean {close[0]}?)" if close else "")
+
+
+def keyword_checked(kind: str):
+    """Class decorator for a dataclass: an unknown keyword argument raises :class:`InputError`
+    naming it, the accepted names and the closest one (instead of a bare ``TypeError``)."""
+    def decorate(cls):
+        import dataclasses
+        init = cls.__init__
+        names = tuple(f.name for f in dataclasses.fields(cls))
+
+        def __init__(self, *args, **kwargs):
+            for key in kwargs:
+                if key not in names:
+                    raise InputError(kind, key, one_of(names, key))
+            init(self, *args, **kwargs)
+        __init__.__doc__ = init.__doc__
+        cls.__init__ = __init__
+        return cls
+    return decorate
+
+
 def require_positive(name: str, value: Any) -> float:
     """Return ``value`` as a float, or raise :class:`InputError` unless it is finite and > 0."""
     try:

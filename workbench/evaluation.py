@@ -19,19 +19,22 @@ r is the same road for every design. Variances are sample variances (ddof = 1), 
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
-from typing import Callable, Literal, Sequence
+from typing import TYPE_CHECKING, Callable, Literal, Sequence
 
 import numpy as np
 
 from workbench.blas import serial_blas
-from workbench.nonlinear import Contacts, simulate_nonlinear
-from workbench.errors import InputError, require_int
+from workbench.errors import InputError, NyquistWarning, require_int
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES, Metrics, StrokeMode, check_stroke_mode
 from workbench.periodic import periodic_metrics, periodic_supported
 from workbench.road import Road
 from workbench.timedomain import InitialState, check_initial, record_metrics, simulate
 from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array
+
+if TYPE_CHECKING:
+    from workbench.nonlinear import Contacts
 
 Engine = Literal["auto", "periodic", "recurrence", "nonlinear"]
 ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "nonlinear")
@@ -81,7 +84,7 @@ class Evaluation:
     stroke_mode: str
     bounds: DesignBounds = field(default=PAPER_BOUNDS)
     engine: str = "recurrence"
-    contacts: Contacts | None = None  # what the nonlinear elements did (engine 'nonlinear')
+    contacts: "Contacts | None" = None  # what the nonlinear elements did (engine 'nonlinear'; workbench.nonlinear)
 
     @property
     def n_realizations(self) -> int:
@@ -194,6 +197,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     check_stroke_mode(stroke_mode)
     check_initial(initial)
     engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle)
+    road.warn_nyquist()  # once, from the driving process; the blocks (and Dask workers) stay quiet
     design_blocks = [x[d0:d0 + chunk] for d0 in range(0, x.shape[0], chunk)]
     plan = [_realization_batches(engine, R, xb.shape[0], chunk) for xb in design_blocks]
     tasks = [_Block(xb, indices, road, vehicle, seed, initial, stroke_mode, engine)
@@ -209,6 +213,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         if progress is not None:
             progress(x.shape[0] * R)
     blocks, contacts, k = [], [], 0
+    if engine == "nonlinear":
+        from workbench.nonlinear import Contacts  # numba: imported only where the compiled stepper runs
     for batches in plan:  # the realization batches of each design block, in order
         blocks.append(Metrics.concatenate([m for m, _ in results[k:k + len(batches)]], axis=1))
         if engine == "nonlinear":
@@ -259,12 +265,14 @@ class _Block:
     engine: str
 
 
-def _run_block(b: _Block) -> tuple[Metrics, Contacts | None]:
+def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None"]:
     """Compute one block (module-level, so that Dask can ship it)."""
-    with serial_blas():  # the same bits here and on a Dask worker
+    with serial_blas(), warnings.catch_warnings():  # the same bits here and on a Dask worker
+        warnings.simplefilter("ignore", NyquistWarning)  # evaluate() said it once
         if b.engine == "periodic":
             return periodic_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode), None
         if b.engine == "nonlinear":
+            from workbench.nonlinear import simulate_nonlinear  # numba: imported only when it runs
             response, contacts = simulate_nonlinear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed,
                                                     realizations=list(b.indices), initial=b.initial)
             return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), contacts

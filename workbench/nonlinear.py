@@ -225,7 +225,9 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
     for pair in numba.prange(D * R):
         d = pair // R
         rr = pair % R
-        Md, C0d, K0d, kd, cd, Gd = M[d], C0[d, :4, :4], K0[d, :4, :4], k[d], c[d], G[d]
+        Md, kd, cd, Gd = M[d].copy(), k[d].copy(), c[d].copy(), G[d].copy()
+        C0d = np.ascontiguousarray(C0[d, :4, :4])
+        K0d = np.ascontiguousarray(K0[d, :4, :4])
         Sh = np.empty((4, 4))
         sw = np.empty(4)
         for i in range(4):

@@ -39,7 +39,6 @@ from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.indicators import hypervolume, non_dominated
 from workbench.modal import modal_analysis
-from workbench.nonlinear import simulate_nonlinear
 from workbench.nsga import PaperVariation, SuspensionProblem
 from workbench.objectives import OBJECTIVES
 from workbench.paper import paper_data
@@ -60,6 +59,8 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
     is split over its workers; the results are the same."""
     fidelity = fidelity or study.fidelity
     if pool is not None and pool.n_workers > 1:
+        study.road.warn_nyquist()  # once, here: the workers stay quiet
+
         def run_parallel(X: np.ndarray):
             t0 = time.perf_counter()
             parts = map_designs(partial(_evaluate_chunk, study=study, fidelity=fidelity), X, pool)
@@ -99,7 +100,12 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
 
 def _evaluate_chunk(X: np.ndarray, *, study: Study, fidelity: dict):
     """Worker task: evaluate a chunk of designs (module-level, so that Dask can ship it)."""
-    return make_evaluator(study, fidelity=fidelity)(X)
+    import warnings
+
+    from workbench.errors import NyquistWarning
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NyquistWarning)  # the driving process warns
+        return make_evaluator(study, fidelity=fidelity)(X)
 
 
 @dataclass
@@ -463,7 +469,11 @@ def _analyse_designs_of_interest(result: StudyResult) -> None:
     result.natural_frequencies = {n: modal_analysis(d, study.vehicle).natural_frequencies for n, d in zip(names, designs)}
     kwargs = dict(road=study.road, vehicle=study.vehicle, seed=study.designs_of_interest["seed"], realizations=[0],
                   initial=study.fidelity.get("initial", "periodic"))
-    response = simulate(designs, **kwargs) if study.vehicle.is_linear else simulate_nonlinear(designs, **kwargs)[0]
+    if study.vehicle.is_linear:
+        response = simulate(designs, **kwargs)
+    else:
+        from workbench.nonlinear import simulate_nonlinear  # numba: imported only for the nonlinear car
+        response = simulate_nonlinear(designs, **kwargs)[0]
     result.time_histories = response.window(HISTORY_WINDOW)
     result.time_history_names = names
     headline = paper_data()["paper_headline"]

@@ -38,6 +38,7 @@ SPATIAL_BAND = (0.011, 2.83)  # ISO 8608 band used by the paper, cycles/m
 TRACKS: tuple[str, ...] = ("FR", "FL", "RL", "RR")
 
 VelocityMethod = Literal["analytic", "difference"]
+_WARNED_GRIDS: set[tuple[float, float]] = set()  # (f_max, dt) already warned about in this process
 SynthesisMethod = Literal["auto", "fft", "direct"]
 
 
@@ -203,14 +204,19 @@ class Road:
         return np.sqrt(2.0 * self.psd_right() * self.df), np.sqrt(2.0 * self.psd_left() * self.df)
 
     def warn_nyquist(self) -> bool:
-        """Warn (:class:`NyquistWarning`) and return True when f_max exceeds the Nyquist frequency."""
-        if self.f_max > self.nyquist:
+        """Return True when f_max exceeds the Nyquist frequency, and warn (:class:`NyquistWarning`)
+        the first time this process meets that grid (once per f_max and dt)."""
+        if self.f_max <= self.nyquist:
+            return False
+        key = (self.f_max, self.dt)
+        if key not in _WARNED_GRIDS:
+            _WARNED_GRIDS.add(key)
+            paper = " (the paper's setting, reproduced on purpose)" if key == (56.6, 0.01) else ""
             warnings.warn(
                 f"road harmonics up to {self.f_max:g} Hz exceed the Nyquist frequency "
-                f"{self.nyquist:g} Hz of dt = {self.dt:g} s: components above it alias when sampled "
-                "(the paper's setting, reproduced on purpose)", NyquistWarning, stacklevel=3)
-            return True
-        return False
+                f"{self.nyquist:g} Hz of dt = {self.dt:g} s: components above it alias when sampled{paper}",
+                NyquistWarning, stacklevel=3)
+        return True
 
     def to_dict(self) -> dict[str, float | str]:
         return {n: getattr(self, n) for n in self.__slots__}

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from workbench.errors import InputError
+from workbench.errors import InputError, one_of
 from workbench.road import ROAD_CLASSES, Road
 from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
 
@@ -230,7 +230,7 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
             raise StudyError(path, section, given, "a table")
         for name in given:
             if name not in keys:
-                raise StudyError(path, f"{section}.{name}", "(unknown key)", "one of " + ", ".join(keys))
+                raise StudyError(path, f"{section}.{name}", "(unknown key)", one_of(keys, name))
         given_all[section] = {name: _check(path, section, name, keys[name], value) for name, value in given.items()}
     # The keys that decide which others apply: fidelity.method (required) and surrogate.enabled.
     if "method" not in given_all["fidelity"]:
@@ -268,7 +268,7 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     for sub in ("reference", "bounds"):
         for name in design.get(sub, {}) or {}:
             if name not in DESIGN_NAMES:
-                raise StudyError(path, f"design.{sub}.{name}", "(unknown key)", "one of " + ", ".join(DESIGN_NAMES))
+                raise StudyError(path, f"design.{sub}.{name}", "(unknown key)", one_of(DESIGN_NAMES, name))
     for name, value in (design.get("reference") or {}).items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise StudyError(path, f"design.reference.{name}", value, "a finite number > 0")

@@ -21,7 +21,9 @@ from typing import Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.errors import InputError, OutOfBoundsWarning, require_nonnegative, require_positive
+from workbench.errors import (
+    InputError, OutOfBoundsWarning, keyword_checked, one_of, require_nonnegative, require_positive,
+)
 
 DOF_NAMES: tuple[str, ...] = ("z1", "z2", "z3", "z4", "z5", "z6", "z7", "z8")
 DOF_LABELS: tuple[str, ...] = (
@@ -33,6 +35,7 @@ DESIGN_NAMES: tuple[str, ...] = ("k_seat", "c_seat", "k_front", "c_front", "k_re
 DESIGN_UNITS: tuple[str, ...] = ("N/m", "N s/m", "N/m", "N s/m", "N/m", "N s/m")
 
 
+@keyword_checked("vehicle parameter")
 @dataclass(frozen=True, slots=True)
 class Vehicle:
     """Fixed parameters of the full-car model (paper Table 5).
@@ -143,7 +146,7 @@ class Vehicle:
         unknown = set(changes) - set(ALL_VEHICLE_FIELDS)
         if unknown:
             name = sorted(unknown)[0]
-            raise InputError("vehicle parameter", name, f"one of {', '.join(ALL_VEHICLE_FIELDS)}")
+            raise InputError("vehicle parameter", name, one_of(ALL_VEHICLE_FIELDS, name))
         return dataclasses.replace(self, **changes)
 
 
@@ -158,6 +161,7 @@ ELEMENT_PARAMETERS: tuple[str, ...] = ("damper_ratio", "damper_knee_velocity", "
                                        "unilateral")
 
 
+@keyword_checked("design variable")
 @dataclass(frozen=True, slots=True)
 class Design:
     """The six suspension design variables (paper Eq. 18), SI units.
@@ -196,7 +200,7 @@ class Design:
         base = base or cls()
         for name in values:
             if name not in DESIGN_NAMES:
-                raise InputError("design variable", name, "one of " + ", ".join(DESIGN_NAMES))
+                raise InputError("design variable", name, one_of(DESIGN_NAMES, name))
         return dataclasses.replace(base, **{k: values[k] for k in values})
 
     def to_array(self) -> np.ndarray:
@@ -249,7 +253,7 @@ class DesignBounds:
         lower, upper = list(base.lower), list(base.upper)
         for name, pair in values.items():
             if name not in DESIGN_NAMES:
-                raise InputError("bounds", name, "one of " + ", ".join(DESIGN_NAMES))
+                raise InputError("bounds", name, one_of(DESIGN_NAMES, name))
             if len(pair) != 2:
                 raise InputError(f"bounds.{name}", pair, "[lower, upper]")
             i = DESIGN_NAMES.index(name)
