@@ -236,3 +236,23 @@ def test_the_nyquist_warning_is_said_once_and_truly():
     assert paper.stderr.count("Nyquist") == 1 and "the paper's setting" in paper.stderr
     other = run("evaluate", "--realizations", "3", "--dt", "0.02", "--duration", "50", "--json")
     assert other.stderr.count("Nyquist") == 1 and "paper" not in other.stderr
+
+
+def test_time_and_frequency_json_share_their_schema():
+    time = json.loads(run("evaluate", "--realizations", "2", "--json").stdout)
+    freq = json.loads(run("evaluate", "--method", "frequency", "--json").stdout)
+    shared = set(time) - {"contacts"}
+    assert shared <= set(freq), shared - set(freq)
+    assert set(freq) - set(time) == {"discretisation", "peak_stroke_mm", "crossing_rate_hz"}  # documented in README
+    assert freq["initial"] is None and freq["engine"] is None and freq["wheel_lift"] == dict.fromkeys(time["wheel_lift"])
+    assert time["warnings"] == [] == freq["warnings"]
+
+
+def test_inputs_outside_the_models_range_are_flagged():
+    out = run("evaluate", "--method", "frequency", "--speed", "72", "--json")
+    assert out.returncode == 0
+    notes = json.loads(out.stdout)["warnings"]
+    assert len(notes) == 1 and "km/h" in notes[0]
+    assert len([ln for ln in out.stderr.splitlines() if ln.startswith("workbench: warning: speed")]) == 1
+    huge = json.loads(run("evaluate", "--method", "frequency", "--speed", "1e9", "--json").stdout)
+    assert any("suspension travel" in n for n in huge["warnings"])

@@ -52,3 +52,25 @@ def test_output_writes_what_the_report_lists(small_result, tmp_path, no_engines)
     text = (tmp_path / "report.md").read_text()
     assert all(f"`{n}`" in text for n in pngs)
     assert json.loads((tmp_path / "summary.json").read_text()) == report.summary(result)
+
+
+def test_the_archive_front_is_reported_beside_the_final_population(small_result, no_engines):
+    s = report.summary(small_result)
+    A, P = small_result.archive_front_F, small_result.front_F
+    # Every final-population point is in the archive; the archive's non-dominated set dominates or
+    # equals each of them, so its hypervolume is at least the population's.
+    assert all(np.any(np.all(A <= p, axis=1)) for p in P)
+    assert s["hypervolume"]["archive_value"] >= s["hypervolume"]["value"]
+    assert len(s["archive_front"]) == len(A) and "archive_front.csv" in report.report_markdown(small_result)
+
+
+def test_a_resumed_study_keeps_its_refinement_section(small_result, tmp_path, no_engines):
+    import dataclasses
+    result = dataclasses.replace(small_result, out=tmp_path)
+    write_study(result, figures=False)
+    section = f"{report.REPORT_START}\n## Ipopt refinement\n\nrefined points\n{report.REPORT_END}\n"
+    (tmp_path / "report.md").write_text((tmp_path / "report.md").read_text() + "\n" + section)
+    (tmp_path / "refined.json").write_text("{}")
+    write_study(result, figures=False)  # the resume rewrites the report
+    text = (tmp_path / "report.md").read_text()
+    assert text.count("## Ipopt refinement") == 1 and "refined points" in text

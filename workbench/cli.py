@@ -47,6 +47,15 @@ def _finite_json(obj):
     return obj
 
 
+def _with_range_notes(out: dict, speed: float) -> dict:
+    """Warn (one line each) where an input or result leaves the model's range; list them in the JSON."""
+    from workbench.objectives import range_notes
+    notes = range_notes(speed, out["objectives"]["F3"]["mean"])
+    for note in notes:
+        print(f"workbench: warning: {note}", file=sys.stderr)
+    return {**out, "warnings": notes}
+
+
 def emit_json(obj: dict) -> None:
     sys.stdout.write(json.dumps(_finite_json(obj), default=_json_default, allow_nan=False) + "\n")
 
@@ -285,7 +294,7 @@ def cmd_evaluate(args) -> int:
                       pool=pool if args.dask else None)
     finally:
         pool.close()
-    out = ev.to_dict()
+    out = _with_range_notes(ev.to_dict(), road.speed)
     if args.json:
         emit_json(out)
         return 0
@@ -321,7 +330,7 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
     from workbench.frequency import frequency_evaluate
     fe = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=args.discretisation,
                             stroke_mode=args.stroke)
-    out = fe.to_dict()
+    out = _with_range_notes(fe.to_dict(), road.speed)
     if args.json:
         emit_json(out)
         return 0
@@ -418,8 +427,10 @@ def cmd_optimize(args) -> int:
         return 0
     print(f"Study '{study.name}': {len(result.front_F)} front designs after {result.generations_run} generations "
           f"({result.stop_reason}); outputs in {out}/")
-    print(f"hypervolume {result.hypervolume['value']:.5f}; time-domain realizations "
-          f"{data['evaluations']['time_realizations']}, frequency evaluations {data['evaluations']['frequency']}")
+    print(f"hypervolume {result.hypervolume['value']:.5f} (final population), "
+          f"{result.hypervolume['archive_value']:.5f} (the {len(result.archive_front_F)} non-dominated designs of all "
+          f"evaluated); time-domain realizations {data['evaluations']['time_realizations']}, frequency evaluations "
+          f"{data['evaluations']['frequency']}")
     if result.interest_note:
         print(f"note: {result.interest_note}")
     print(f"{'design':<6} {'F1 (m/s²)':>10} {'F2':>9} {'F3 (mm)':>9}   ({study.designs_of_interest['realizations']}"

@@ -41,6 +41,24 @@ EULER_GAMMA = 0.5772156649015329
 SMOOTH_NODES = np.linspace(0.0, 12.0, 481)
 
 
+#: The model's intended range: above this speed (m/s) the input is more likely km/h than a car.
+SPEED_LIMIT = 70.0
+#: Beyond this F3 (mm) no real suspension travels: the linear car has no stops to hold it.
+STROKE_LIMIT = 250.0
+
+
+def range_notes(speed: float, F3: float | None = None) -> list[str]:
+    """One line for each input or result outside the range the model is meant for (empty if none)."""
+    notes = []
+    if speed > SPEED_LIMIT:
+        notes.append(f"speed = {speed:g} m/s ({3.6 * speed:g} km/h) is above {SPEED_LIMIT:g} m/s, beyond a passenger "
+                     "car's range (speeds are in m/s: did you give km/h?)")
+    if F3 is not None and F3 > STROKE_LIMIT:
+        notes.append(f"F3 = {F3:.4g} mm is beyond any real suspension travel ({STROKE_LIMIT:g} mm); the linear car has "
+                     "no bump stops: add them (--vehicle bump_gap=...,bump_stiffness=...) or check the inputs")
+    return notes
+
+
 def check_stroke_mode(mode: str) -> str:
     """Return ``mode`` if it is a stroke mode, else raise :class:`InputError` naming ``stroke_mode``."""
     if mode not in STROKE_MODES:

@@ -175,6 +175,10 @@ class StudyResult:
         x_R and x_TP (in ``time_history_names`` order) on realization 0 of the designs-of-interest
         seed, first :data:`HISTORY_WINDOW` seconds.
     time_history_names : tuple of str
+    archive_front_X, archive_front_F : ndarray
+        The non-dominated set of every design the search evaluated (the archive at the search
+        fidelity); ``front_X, front_F`` are the final population's non-dominated designs (the paper's
+        semantics, which crowding truncation can leave smaller). ``hypervolume`` holds both values.
     paper_change_percent : dict; the paper's x_TP against x_R (Table 9), for comparison
     surrogate_json : str or None; the last surrogate model (``surrogate.json``)
     """
@@ -197,6 +201,8 @@ class StudyResult:
     time_history_names: tuple[str, ...] = ()
     paper_change_percent: dict = field(default_factory=dict)
     surrogate_json: str | None = None
+    archive_front_X: np.ndarray | None = None
+    archive_front_F: np.ndarray | None = None
 
 
 def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
@@ -279,7 +285,7 @@ def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive
             hv = hypervolume(front_F, ideal, nadir)
             history.append((generation, hv, len(front_F)))
             archive.record_generation(generation, hv, len(front_F))
-            bar.set_postfix(hv=f"{hv:.4f}", front=len(front_F))
+            bar.set_postfix(population_hv=f"{hv:.4f}", front=len(front_F))  # the final population's front
             bar.update(1)
             stall = opt["stall_generations"]
             if generation > stall:
@@ -457,6 +463,12 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
                                                "nadir = nadir_factor x frequency-domain F(x_R)"},
                              history, counter, generation, stop_reason, archive.records(),
                              surrogate_json=None if model is None else model.to_json())
+    searched = [r for r in result.archive_records if r.purpose == "optimisation"]
+    F_all = np.stack([r.objectives for r in searched])
+    keep = non_dominated(F_all)
+    result.archive_front_X = np.stack([searched[i].design for i in keep])
+    result.archive_front_F = F_all[keep]
+    result.hypervolume["archive_value"] = hypervolume(result.archive_front_F, ideal, nadir)
     _analyse_designs_of_interest(result)
     return result
 

@@ -35,7 +35,7 @@ def save_figure(fig, path: Path) -> Path:
 def write_study(result, *, figures: bool = True) -> list[Path]:
     """Write a :class:`~workbench.optimize.StudyResult` into its output folder; return the paths.
 
-    ``study.json``, ``summary.json``, ``front.csv``, ``evaluations.csv``, ``report.md``,
+    ``study.json``, ``summary.json``, ``front.csv``, ``archive_front.csv``, ``evaluations.csv``, ``report.md``,
     ``surrogate.json`` (surrogate studies) and, with ``figures``, the PNG figures.
     """
     out = Path(result.out)
@@ -43,11 +43,18 @@ def write_study(result, *, figures: bool = True) -> list[Path]:
     texts = {"study.json": json.dumps(result.study.settings, indent=1) + "\n",
              "summary.json": json.dumps(report.summary(result), indent=1, allow_nan=False) + "\n",
              "front.csv": report.front_csv(result),
+             "archive_front.csv": report.front_csv(result, archive=True),
              "evaluations.csv": report.evaluations_csv(result.archive_records)}
     if result.surrogate_json is not None:
         texts["surrogate.json"] = result.surrogate_json
     pictures = plotting.study_figures(result) if figures else {}
     texts["report.md"] = report.report_markdown(result, list(pictures) if figures else None)
+    previous = out / "report.md"  # a resumed study keeps what `workbench refine` added
+    if previous.exists():
+        old = previous.read_text(encoding="utf-8")
+        if report.REPORT_START in old and report.REPORT_END in old and (out / "refined.json").exists():
+            section = old[old.index(report.REPORT_START):old.index(report.REPORT_END) + len(report.REPORT_END)]
+            texts["report.md"] = texts["report.md"].rstrip("\n") + "\n\n" + section + "\n"
     for name, text in texts.items():
         atomic_write(out / name, text)
         written.append(out / name)

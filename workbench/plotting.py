@@ -47,18 +47,21 @@ _INTEREST_STYLE = {"x_R": ("k", "*"), "x_T1": ("tab:blue", "s"), "x_T2": ("tab:g
                    "x_T3": ("tab:purple", "v"), "x_TP": ("tab:red", "D")}
 
 
-def front_figures(front_F: np.ndarray, interest: dict) -> tuple[Figure, Figure]:
+def front_figures(front_F: np.ndarray, interest: dict, *, front_label: str = "Pareto front",
+                  interest_label: str = "") -> tuple[Figure, Figure]:
     """The 3-D Pareto front with the designs of interest, and its three pairwise projections.
 
-    Designs of interest are drawn at their re-evaluated (many-realization) objectives.
+    Designs of interest are drawn at their re-evaluated objectives; ``front_label`` and
+    ``interest_label`` say at which fidelity each marker set was computed.
     """
     fig3 = Figure(figsize=(7, 6), layout="constrained")
     ax = fig3.add_subplot(projection="3d")
-    ax.scatter(front_F[:, 0], front_F[:, 1], front_F[:, 2], c="0.55", s=18, label="Pareto front")
+    ax.scatter(front_F[:, 0], front_F[:, 1], front_F[:, 2], c="0.55", s=18, label=front_label)
     for name, item in interest.items():
         colour, marker = _INTEREST_STYLE.get(name, ("tab:orange", "o"))
         f = item["objectives"]
-        ax.scatter([f[0]], [f[1]], [f[2]], c=colour, marker=marker, s=80, label=name, depthshade=False)
+        ax.scatter([f[0]], [f[1]], [f[2]], c=colour, marker=marker, s=80, label=f"{name}{interest_label}",
+                   depthshade=False)
     ax.set_xlabel(_OBJ_LABELS[0])
     ax.set_ylabel(_OBJ_LABELS[1])
     ax.set_zlabel(_OBJ_LABELS[2])
@@ -67,10 +70,11 @@ def front_figures(front_F: np.ndarray, interest: dict) -> tuple[Figure, Figure]:
     fig2 = Figure(figsize=(13, 4.2), layout="constrained")
     axes = fig2.subplots(1, 3)
     for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2))):
-        ax.scatter(front_F[:, i], front_F[:, j], c="0.55", s=18, label="Pareto front")
+        ax.scatter(front_F[:, i], front_F[:, j], c="0.55", s=18, label=front_label)
         for name, item in interest.items():
             colour, marker = _INTEREST_STYLE.get(name, ("tab:orange", "o"))
-            ax.scatter(item["objectives"][i], item["objectives"][j], c=colour, marker=marker, s=70, label=name)
+            ax.scatter(item["objectives"][i], item["objectives"][j], c=colour, marker=marker, s=70,
+                       label=f"{name}{interest_label}")
         ax.set(xlabel=_OBJ_LABELS[i], ylabel=_OBJ_LABELS[j], title=f"{_OBJ_LABELS[i].split()[0]} against "
                f"{_OBJ_LABELS[j].split()[0]}")
         ax.grid(True, alpha=0.3)
@@ -98,15 +102,18 @@ def time_history_figures(response, names: Sequence[str], *, realization: int = 0
     for key, series, ylabel, scale in (("time_load_factors.png", response.load_factor, "F_d / G (-)", 1.0),
                                        ("time_strokes.png", response.stroke, "relative displacement f_d (mm)", 1000.0)):
         fig = Figure(figsize=(11, 6), layout="constrained")
-        axes = fig.subplots(2, 2, sharex=True).ravel()
+        axes = fig.subplots(2, 2, sharex=True, sharey=True).ravel()  # one y-range for the four wheels
         for w, ax in enumerate(axes):
             for i, name in enumerate(names):
                 ax.plot(t, scale * series[i, k, w], lw=0.8, label=name)
-            ax.set(title=f"wheel {CORNERS[w]}", ylabel=ylabel)
+            if len(names) == 2:  # close designs hide each other: draw their difference too
+                ax.plot(t, scale * (series[1, k, w] - series[0, k, w]), lw=0.8, color="0.35",
+                        label=f"{names[1]} − {names[0]}")
+            ax.set(title=f"wheel {CORNERS[w]}", ylabel=ylabel if w % 2 == 0 else "")
             ax.grid(True, alpha=0.3)
         for ax in axes[2:]:
             ax.set_xlabel("time (s)")
-        axes[0].legend()
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3)
         fig.suptitle(("Dynamic load factors" if "load" in key else "Suspension strokes") + f", {road_text}")
         figs[key] = fig
     return figs
@@ -114,7 +121,11 @@ def time_history_figures(response, names: Sequence[str], *, realization: int = 0
 
 def study_figures(result) -> dict[str, Figure]:
     """Every figure of a :class:`~workbench.optimize.StudyResult`, by file name."""
-    fig3, fig2 = front_figures(result.front_F, result.interest)
+    fid, doi = result.study.fidelity, result.study.designs_of_interest
+    search = (f"{fid['realizations']}-realization means" if fid["method"] == "time"
+              else f"frequency domain ({fid['discretisation']})")
+    fig3, fig2 = front_figures(result.front_F, result.interest, front_label=f"Pareto front ({search})",
+                               interest_label=f" ({doi['realizations']}-realization means)")
     figs = {"front_3d.png": fig3, "front_projections.png": fig2}
     if result.time_histories is not None:
         figs.update(time_history_figures(result.time_histories, result.time_history_names,

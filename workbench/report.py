@@ -57,6 +57,8 @@ def summary(result) -> dict:
                       "front_fidelity_objectives": _obj(result.reference_F)},
         "front": [{"design": Design.from_array(x).to_dict(), "objectives": _obj(f)}
                   for x, f in zip(result.front_X, result.front_F)],
+        "archive_front": [{"design": Design.from_array(x).to_dict(), "objectives": _obj(f)}
+                          for x, f in zip(result.archive_front_X, result.archive_front_F)],
         "designs_of_interest": interest,
         "designs_of_interest_note": result.interest_note,
         "x_TP_change_percent": changes,
@@ -89,8 +91,10 @@ def _csv(rows: list[list], header: list[str]) -> str:
     return buf.getvalue()
 
 
-def front_csv(result) -> str:
-    rows = [[*map(repr, map(float, x)), *map(repr, map(float, f))] for x, f in zip(result.front_X, result.front_F)]
+def front_csv(result, *, archive: bool = False) -> str:
+    """``front.csv`` (the final population's front) or, with ``archive``, ``archive_front.csv``."""
+    X, F = (result.archive_front_X, result.archive_front_F) if archive else (result.front_X, result.front_F)
+    rows = [[*map(repr, map(float, x)), *map(repr, map(float, f))] for x, f in zip(X, F)]
     return _csv(rows, [*DESIGN_NAMES, "F1_m_per_s2", "F2", "F3_mm"])
 
 
@@ -137,9 +141,11 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
         f"{search}, seed {opt['seed']}. "
         f"Objectives during the search: {fid_text}. Road class {study.road.road_class} at {study.road.speed:g} m/s.",
         "",
-        f"Front: {len(result.front_F)} non-dominated designs. Hypervolume {result.hypervolume['value']:.5f} "
-        f"(normalised box from 0 to nadir = {np.array2string(np.array(result.hypervolume['nadir']), precision=4)}, "
-        "reference point (1, 1, 1)).",
+        f"Front: {len(result.front_F)} non-dominated designs of the final population (the paper's front; "
+        f"`front.csv`), hypervolume {result.hypervolume['value']:.5f}. Every design the search evaluated: "
+        f"{len(result.archive_front_F)} non-dominated (`archive_front.csv`), hypervolume "
+        f"{result.hypervolume['archive_value']:.5f}. Both in the normalised box from 0 to nadir = "
+        f"{np.array2string(np.array(result.hypervolume['nadir']), precision=4)}, reference point (1, 1, 1).",
         "",
         f"Designs of interest were re-evaluated with {doi['realizations']} time-domain realizations (seed "
         f"{doi['seed']}, common random numbers); the tables below show those means.",

@@ -1,0 +1,36 @@
+"""The README's code runs as written: its Python block as a script, its CLI commands' options."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def test_the_python_block_runs_as_a_script(tmp_path):
+    pytest.importorskip("distributed", reason="install the dask extra: pip install '.[dask]'")
+    blocks = re.findall(r"```python\n(.*?)```", README, flags=re.S)
+    assert len(blocks) == 1
+    script = tmp_path / "quick_start.py"
+    script.write_text(blocks[0])
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    # the shapes the comment promises: (D, R, 8, n) (D, R, n) (D, R, 4, n)
+    assert "(1, 3, 8, 5001) (1, 3, 5001) (1, 3, 4, 5001)" in out.stdout
+    assert "Traceback" not in out.stderr
+
+
+def test_every_cli_command_of_the_readme_parses():
+    # Each `.venv/bin/workbench ...` line of the README, parsed by the real parser (running them all
+    # would take minutes; the quick-start commands are run by test_cli.py).
+    from workbench.cli import build_parser
+    text = README.replace("\\\n", " ")
+    commands = re.findall(r"^\.venv/bin/workbench (.+?)(?:\s+#.*)?$", text, flags=re.M)
+    assert len(commands) >= 8
+    parser = build_parser()
+    for line in commands:
+        parser.parse_args(line.split())
