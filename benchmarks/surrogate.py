@@ -1,7 +1,7 @@
 """Benchmark study: plain against surrogate-assisted NSGA-II on the paper problem, over 5 seeds.
 
 For each seed, the paper study (20 × 30, 1 realization per design) and the same study with
-``[surrogate]`` (budget 180 designs, 30 % of 600) run from scratch in temporary folders. Both
+``[surrogate]`` (studies/paper-surrogate.toml: budget 60 designs) run from scratch in temporary folders. Both
 fronts are measured with the same fixed hypervolume box (0 to 2 × the frequency-domain objectives
 of x_R), so the numbers compare. Reports the hypervolume against the number of simulated designs
 (JSON, and a PNG figure), and the acceptance figure: the median over seeds of the surrogate's
@@ -51,8 +51,11 @@ def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None) -> dict:
                 res = run_study(study, out=out, progress=False, log=lambda m: None)
                 hist = _history(out)
                 row[name] = {"hypervolume": res.hypervolume["value"], "designs": hist[-1][0],
+                             "archive_hypervolume": res.hypervolume["archive_value"],
                              "history": hist, "wall_s": time.perf_counter() - t0}
             row["hv_fraction"] = row["surrogate"]["hypervolume"] / row["plain"]["hypervolume"]
+            # against every design plain NSGA-II evaluated, not only its final population
+            row["hv_fraction_of_plain_archive"] = row["surrogate"]["hypervolume"] / row["plain"]["archive_hypervolume"]
             row["evaluation_fraction"] = row["surrogate"]["designs"] / row["plain"]["designs"]
             result["runs"].append(row)
     summarise(result)
@@ -95,6 +98,8 @@ def summarise(result: dict) -> dict:
         fr.append(r["hv_fraction"])
         reach.append(np.inf if n is None else n / r["plain"]["designs"])
     result["median_hv_fraction"] = float(np.median(fr))
+    result["median_hv_fraction_of_plain_archive"] = float(np.median([r["hv_fraction_of_plain_archive"]
+                                                                     for r in result["runs"]]))
     result["median_fraction_of_plain_designs_to_98pct"] = float(np.median(reach))
     result["median_final_evaluation_fraction"] = float(np.median([r["evaluation_fraction"] for r in result["runs"]]))
     result["acceptance"] = {"target": "98 % of plain NSGA-II's final hypervolume with at most 30 % of its "

@@ -58,9 +58,11 @@ def test_what_if_and_discretisation_figures(inputs, no_engines):
     current, ref = inputs["what_if"]
     fig = plotting.what_if_figure(current, ref)
     assert labels(fig)[0] == ("frequency (Hz)", "seat acceleration PSD ((m/s²)²/Hz)")
-    np.testing.assert_array_equal(fig.axes[0].get_lines()[0].get_ydata(), current.seat_psd)
-    bars = [p.get_height() for p in fig.axes[1].patches][:30]
-    np.testing.assert_array_equal(bars, current.weighted_band_rms)
+    # the reference first (it keeps the first colour, as x_R does in the time histories), then the design
+    np.testing.assert_array_equal(fig.axes[0].get_lines()[0].get_ydata(), ref.seat_psd)
+    np.testing.assert_array_equal(fig.axes[0].get_lines()[1].get_ydata(), current.seat_psd)
+    bars = [p.get_height() for p in fig.axes[1].patches]
+    np.testing.assert_array_equal(bars[30:60], current.weighted_band_rms)
     fig = plotting.discretisation_figure(inputs["exact"], inputs["newmark"], 0.01)
     np.testing.assert_array_equal(fig.axes[0].get_lines()[1].get_ydata(), np.abs(inputs["newmark"].zddot[0, :, 4, 0]))
 

@@ -213,3 +213,17 @@ def test_defaults_are_the_papers_tables(paper):
     assert list(DESIGN_NAMES) == dv["order"]
     assert Design().to_array().tolist() == dv["reference_x_R"]
     assert list(PAPER_BOUNDS.lower) == dv["lower"] and list(PAPER_BOUNDS.upper) == dv["upper"]
+
+
+def test_reproduction_flags_exactly_the_rows_outside_their_tolerance():
+    # Against the paper's Tables 8-11: at the acceptance settings only the two aliased wheel-
+    # acceleration variances fall outside their sampling tolerance, and they say why; F1 and F2 do
+    # not reproduce (their note says so); every other row is within its stated tolerance.
+    from workbench.reproduce import reproduce
+    rep = reproduce(realizations=50, seed=1)
+    outside = {r.quantity for r in rep.rows if r.within is False}
+    assert outside == {"RMS zddot z5 var", "RMS zddot z8 var"}
+    assert all("Nyquist" in r.note for r in rep.rows if r.within is False)
+    assert {r.quantity for r in rep.rows if r.within is None} == {"F1 mean", "F1 var", "F2 mean"}
+    table = rep.to_markdown()
+    assert table.count("✘ outside") == 2 and table.count("**does not reproduce**") == 3

@@ -504,12 +504,14 @@ def cmd_reference(args) -> int:
         print(titles[table])
         print(f"  {'quantity':<34} {'paper':>12} {'workbench':>12} {'diff':>9}")
         for r in rep.table(table):
-            mark = " *" if r.note else ""
+            mark = " *" if r.within is None else ("" if r.within else " !")
             print(f"  {r.quantity:<34} {r.paper:12.5g} {r.workbench:12.5g} {100 * r.relative_difference:8.2f}%{mark}")
     print()
     print("Table 11: mode shapes, largest |workbench - paper| per mode after sign alignment")
     print("  " + "  ".join(f"mode {j + 1}: {e:.1e}" for j, e in enumerate(rep.mode_shape_max_abs_error)))
     print()
+    print("! outside its tolerance: the wheel-acceleration variances, from the aliasing of the paper's grid "
+          "(docs/paper.md)")
     print("* does not reproduce:")
     for key in ("F1", "F2"):
         print(f"  {key}: {NOT_REPRODUCED[key]}")

@@ -221,7 +221,8 @@ def convergence_figure(conv, frequency_value: float, label: str, unit: str) -> F
 def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("design", "x_R")) -> Figure:
     """Seat-acceleration PSD with Wk, and Wk-weighted band RMS, of a :class:`~workbench.whatif.WhatIf`
     (beside a reference one)."""
-    items = [(labels[0], current)] + ([(labels[1], reference)] if reference is not None else [])
+    # the reference first, so that it keeps the first colour as in the time-history figures
+    items = ([(labels[1], reference)] if reference is not None else []) + [(labels[0], current)]
     fig = Figure(figsize=(11, 4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     for label, w in items:
@@ -238,7 +239,7 @@ def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("desig
     wk.set(ylim=(0, 1.2), ylabel="Wk (-), dashed")
     ax1.legend(fontsize="small", loc="lower left")
     x = np.arange(current.band_centre.size)
-    width = 0.8 / len(items)
+    width = 0.8 / len(items)  # bars in the same order and colours as the spectra
     for k, (label, w) in enumerate(items):
         ax2.bar(x + k * width, w.weighted_band_rms, width=width, label=label)
     ax2.set_xticks(x[::3], [f"{c:g}" for c in current.band_centre[::3]])
@@ -261,8 +262,10 @@ def road_sweep_figure(values: np.ndarray, classes, speeds) -> Figure:
     return fig
 
 
-def parameter_sweep_figure(name: str, values, objectives: np.ndarray, unit: str, current: float | None = None) -> Figure:
-    """Objectives against one design variable (from :func:`workbench.whatif.sweep_parameter`)."""
+def parameter_sweep_figure(name: str, values, objectives: np.ndarray, unit: str, current: float | None = None,
+                           road: Road | None = None) -> Figure:
+    """Objectives against one design variable (from :func:`workbench.whatif.sweep_parameter`), on ``road``
+    (named in the title)."""
     fig = Figure(figsize=(13, 3.6), layout="constrained")
     axes = fig.subplots(1, 3)
     for k, ax in enumerate(axes):
@@ -271,7 +274,8 @@ def parameter_sweep_figure(name: str, values, objectives: np.ndarray, unit: str,
             ax.axvline(current, color="k", ls=":", lw=1)
         ax.set(xlabel=f"{name} ({unit})", ylabel=_OBJ_LABELS[k])
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"One parameter at a time: {name}")
+    where = f", class {road.road_class} at {road.speed:g} m/s (frequency domain)" if road is not None else ""
+    fig.suptitle(f"One parameter at a time: {name}{where}")
     return fig
 
 
@@ -285,6 +289,8 @@ def discretisation_figure(exact, newmark, dt: float) -> Figure:
     for ax, key, title in ((ax1, 4, "FR wheel acceleration"), (ax2, 0, "seat acceleration")):
         ax.semilogy(f, np.abs(exact.zddot[0, :, key, 0]), label="continuous model")
         ax.semilogy(f, np.abs(newmark.zddot[0, :, key, 0]), "--", label=f"Newmark, dt = {dt:g} s")
+        peak = np.abs(exact.zddot[0, :, key, 0]).max()
+        ax.set_ylim(peak * 1e-4, peak * 3)  # four decades: the Newmark response vanishes at the Nyquist line
         ax.set(xlabel="frequency (Hz)", ylabel="|acceleration / road displacement| (m/s² per m)", title=title)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()

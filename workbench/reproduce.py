@@ -8,6 +8,7 @@ with the relative difference. The rows that do not reproduce carry the reason
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,22 +22,47 @@ from workbench.vehicle import DOF_NAMES, Design, Vehicle
 
 @dataclass(frozen=True)
 class Row:
-    """One compared quantity."""
+    """One compared quantity, with the tolerance it is held to (see :data:`TOLERANCES`)."""
 
     table: str
     quantity: str
     paper: float
     workbench: float
     note: str = ""
+    tolerance: str = ""
+    bound: float = 0.0  # relative difference, or for a "factor" tolerance the largest ratio either way
 
     @property
     def relative_difference(self) -> float:
         return (self.workbench - self.paper) / self.paper if self.paper else float("nan")
 
+    @property
+    def within(self) -> bool | None:
+        """Whether the row is within its tolerance (None: a row that does not reproduce, see ``note``)."""
+        if not self.tolerance:
+            return None
+        if self.tolerance.startswith("factor"):
+            return abs(math.log(self.workbench / self.paper)) <= math.log(self.bound)
+        return abs(self.relative_difference) <= self.bound
+
     def to_dict(self) -> dict:
         return {"table": self.table, "quantity": self.quantity, "paper": self.paper,
                 "workbench": self.workbench, "relative_difference": self.relative_difference,
-                "note": self.note}
+                "tolerance": self.tolerance, "within_tolerance": self.within, "note": self.note}
+
+
+# What each row is held to, and why: the paper's printed digits for Table 10 (1e-4); the acceptance
+# figures for means (8 %: rounding and the paper's own realization scatter; 10 % for a maximum); for
+# variances, four standard deviations of the log ratio of two sample variances, the paper's over 50
+# realizations and the workbench's over R (√(2/49 + 2/(R − 1)): a factor of 3.1 at R = 50).
+
+
+def _variance_factor(realizations: int) -> float:
+    return math.exp(4 * math.sqrt(2 / 49 + 2 / max(1, realizations - 1)))
+ALIASED = ("the paper's grid folds the harmonics above the 50 Hz Nyquist frequency onto 43-50 Hz; their "
+           "random interference scatters the wheel accelerations' power from one realization to the next. "
+           "Without the fold (Road(dt=0.005)) var z̈5 = 5.8e-6 and var z̈8 = 1.95e-5 (paper 4.4e-6, 1.97e-5): "
+           "the paper's record did not fold them (docs/paper.md)")
 
 
 @dataclass(frozen=True)
@@ -51,14 +77,17 @@ class Reproduction:
         return [r for r in self.rows if r.table == name]
 
     def to_markdown(self) -> str:
-        """Tables 8-11, workbench beside the paper, as a Markdown table (notebooks, reports)."""
-        lines = ["| table | quantity | paper | workbench | difference |", "|---|---|---|---|---|"]
+        """Tables 8-11, workbench beside the paper, as a Markdown table (notebooks, reports): every
+        row with its tolerance, flagged where it is outside, with the reason."""
+        lines = ["| table | quantity | paper | workbench | difference | tolerance | |", "|---|---|---|---|---|---|---|"]
         for row in self.rows:
-            note = " (does not reproduce: see notes)" if row.note else ""
+            flag = {True: "✔", False: "**✘ outside**", None: "**does not reproduce**"}[row.within]
             lines.append(f"| {row.table} | {row.quantity} | {row.paper:.5g} | {row.workbench:.5g} | "
-                         f"{100 * row.relative_difference:+.2f} %{note} |")
+                         f"{100 * row.relative_difference:+.2f} % | {row.tolerance or '-'} | {flag}"
+                         + (f": {row.note}" if row.note and row.within is not True else "") + " |")
         lines.append("| 11 | mode shapes, largest abs. difference per mode | | "
-                     + ", ".join(f"{e:.1e}" for e in self.mode_shape_max_abs_error) + " | |")
+                     + ", ".join(f"{e:.1e}" for e in self.mode_shape_max_abs_error) + " | | 1e-4 (4 decimals) | "
+                     + ("✔" if np.all(self.mode_shape_max_abs_error <= 1e-4) else "**✘ outside**") + " |")
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
@@ -88,26 +117,33 @@ def reproduce(*, realizations: int = 50, seed: int = 1, initial: InitialState = 
     modes = modal_analysis(design, vehicle)
     rows: list[Row] = []
     for i, (p, w) in enumerate(zip(data["table_10_natural_frequencies_hz"], modes.natural_frequencies)):
-        rows.append(Row("10", f"f{i + 1} (Hz)", p, float(w)))
+        rows.append(Row("10", f"f{i + 1} (Hz)", p, float(w), tolerance="1e-4", bound=1e-4))
     ref_shapes = np.array(data["table_11_mode_shapes_columns"])
     aligned = align_mode_shapes(modes.mode_shapes, ref_shapes)
     shape_err = np.abs(aligned - ref_shapes).max(axis=1)
 
     ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations, initial=initial)
+    factor = _variance_factor(realizations)
+    var_tol = dict(tolerance=f"factor {factor:.2g}", bound=factor)
     t8 = data["table_8_reference_rms"]
     for key, field, unit in (("z", "rms_z", "m|rad"), ("zdot", "rms_zdot", "m/s|rad/s"),
                              ("zddot", "rms_zddot", "m/s²|rad/s²")):
         mean, var = ev.mean(field)[0], ev.var(field)
         for i, dof in enumerate(DOF_NAMES):
             u = unit.split("|")[1 if i in (2, 3) else 0]
-            rows.append(Row("8", f"RMS {key} {dof} ({u}) mean", t8["mean"][key][i], float(mean[i])))
+            rows.append(Row("8", f"RMS {key} {dof} ({u}) mean", t8["mean"][key][i], float(mean[i]),
+                            tolerance="8 %", bound=0.08))
             if var is not None:
-                rows.append(Row("8", f"RMS {key} {dof} var", t8["var"][key][i], float(var[0, i])))
+                rows.append(Row("8", f"RMS {key} {dof} var", t8["var"][key][i], float(var[0, i]),
+                                ALIASED if key == "zddot" and i >= 4 else "", **var_tol))
     t9 = data["table_9_reference_objectives"]
     for name, key in (("F1", "F1_m_per_s2"), ("F2", "F2"), ("F3", "F3_mm")):
-        rows.append(Row("9", f"{name} mean", t9[key]["mean"], float(ev.mean(name)[0]), NOT_REPRODUCED.get(name, "")))
+        rows.append(Row("9", f"{name} mean", t9[key]["mean"], float(ev.mean(name)[0]), NOT_REPRODUCED.get(name, ""),
+                        "" if name in NOT_REPRODUCED else "10 %", 0.10))
         var = ev.var(name)
         if var is not None:
-            note = NOT_REPRODUCED["F1_var"] if name == "F1" else ""
-            rows.append(Row("9", f"{name} var", t9[key]["var"], float(var[0]), note))
+            if name == "F1":
+                rows.append(Row("9", f"{name} var", t9[key]["var"], float(var[0]), NOT_REPRODUCED["F1_var"]))
+            else:
+                rows.append(Row("9", f"{name} var", t9[key]["var"], float(var[0]), **var_tol))
     return Reproduction(tuple(rows), shape_err, ev)
