@@ -14,6 +14,8 @@ from workbench.frequency import frequency_evaluate
 from workbench.evaluation import evaluate
 from workbench.vehicle import PAPER_BOUNDS
 
+ROOT = Path(__file__).resolve().parents[1]
+
 LO, HI = np.array(PAPER_BOUNDS.lower), np.array(PAPER_BOUNDS.upper)
 
 
@@ -161,3 +163,19 @@ def test_surrogate_study_is_seeded_and_resumable(tmp_path, trend):
     assert summary["evaluations"]["surrogate"] > 20  # screening predicted many more than it simulated
     assert (tmp_path / "a" / "surrogate.json").exists()
     SurrogateModel.load(tmp_path / "a" / "surrogate.json")  # the saved model loads
+
+
+def test_the_shipped_surrogate_study_matches_plain_nsga_ii_with_a_fraction_of_its_designs(paper_run, tmp_path):
+    # studies/paper-surrogate.toml against studies/paper.toml (same seed, same hypervolume box): the
+    # claim of its budget. 98 % of plain's hypervolume with at most 30 % of plain's time-domain designs.
+    from workbench.optimize import run_study
+    from workbench.output import write_study
+    from workbench.study import load_study
+    _, plain = paper_run
+    result = run_study(load_study(ROOT / "studies" / "paper-surrogate.toml"), out=tmp_path / "sur", progress=False,
+                       log=lambda m: None)
+    write_study(result, figures=False)
+    sur = json.loads((tmp_path / "sur" / "summary.json").read_text())
+    assert sur["hypervolume"]["nadir"] == plain["hypervolume"]["nadir"]  # the same box
+    assert sur["hypervolume"]["value"] >= 0.98 * plain["hypervolume"]["archive_value"]
+    assert sur["evaluations"]["optimisation_designs"] <= 0.30 * plain["evaluations"]["optimisation_designs"]
