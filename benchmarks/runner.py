@@ -21,6 +21,9 @@ scaling
     records of 10, 50, 200 s.
 memory
     peak RSS of the 10 000-design sweep (a fresh process; the sweep is chunked).
+startup
+    the process wall time of CLI commands (``--help``, ``modal``, ``evaluate --method frequency``)
+    beside ``python -c "import numpy"``.
 nonlinear
     the compiled Newmark-Newton stepper of the nonlinear car (class D at 20 m/s, asymmetric
     dampers, both stops, unilateral tyres) against ``scipy.integrate.solve_ivp`` (LSODA, rtol 1e-6)
@@ -335,6 +338,32 @@ def bench_nonlinear() -> dict:
     }
 
 
+def bench_startup() -> dict:
+    """What a CLI user waits for: the process wall time of each command (best of 5), beside
+    ``python -c "import numpy"`` run the same way (the floor of any numpy program)."""
+    import subprocess
+    import time as _time
+
+    def wall(argv: list[str]) -> float:
+        best = np.inf
+        for _ in range(5):
+            t0 = _time.perf_counter()
+            subprocess.run(argv, capture_output=True, check=True)
+            best = min(best, _time.perf_counter() - t0)
+        return best
+    cli = [sys.executable, "-m", "workbench"]
+    base = wall([sys.executable, "-c", "import numpy"])
+    out = {"import_numpy_s": base}
+    for name, args in (("help", ["--help"]), ("modal", ["modal", "--json"]), ("reference_help", ["reference", "--help"]),
+                       ("evaluate_frequency", ["evaluate", "--method", "frequency", "--json"])):
+        t = wall(cli + args)
+        out[f"{name}_s"] = t
+        out[f"{name}_over_numpy"] = t / base
+    out["target_start_s"] = 0.5
+    out["target_evaluate_frequency_s"] = 0.6
+    return out
+
+
 def bench_surrogate() -> dict:
     """Plain against surrogate-assisted NSGA-II over 5 seeds (several minutes; see benchmarks/surrogate.py)."""
     from benchmarks.surrogate import run
@@ -350,6 +379,7 @@ SECTIONS: dict[str, Callable[[], dict]] = {
     "scaling": bench_scaling,
     "memory": bench_memory,
     "nonlinear": bench_nonlinear,
+    "startup": bench_startup,
     "surrogate": bench_surrogate,
 }
 
