@@ -267,26 +267,11 @@ def bench_memory() -> dict:
     return {"sweep_10000_peak_rss_mib": peak / 1024, "before_sweep_rss_mib": base / 1024, "target_mib": 1024}
 
 
-def _nonlinear_rhs(design, vehicle, road, profile):
-    """solve_ivp's right-hand side of the nonlinear car: the CasADi laws in one Function, the sampled
-    road of ``profile`` (realization 0) interpolated linearly."""
-    import casadi as ca
-
-    from workbench.nonlinear import _linear_part
-    from workbench.vehicle import element_laws, system_matrices
-    system = system_matrices(design, vehicle)
-    C0, K0, S, k, c = (a[0] for a in _linear_part(system, vehicle))
-    M, G, q = np.diag(system.M[0]), system.static_load[0], vehicle.element_array()
-    laws = element_laws()
-    y, r, rd = ca.SX.sym("y", 16), ca.SX.sym("r", 4), ca.SX.sym("rd", 4)
-    z, v = y[:8], y[8:]
-    force = -ca.DM(C0) @ v - ca.DM(K0) @ z
-    for i in range(4):
-        s_i = ca.DM(S[i]).T
-        force = force - s_i.T * laws.suspension(s_i @ z, s_i @ v, float(k[i]), float(c[i]), ca.DM(q[:8]))[0]
-        force[4 + i] += laws.tyre(r[i] - z[4 + i], rd[i] - v[4 + i], vehicle.tyre_stiffness, vehicle.tyre_damping,
-                                  float(G[i]), float(q[8]))[0]
-    f = ca.Function("rhs", [y, r, rd], [ca.vertcat(v, force / ca.DM(M))])
+def _nonlinear_rhs(design, vehicle, profile):
+    """solve_ivp's right-hand side of the nonlinear car (the CasADi equation of motion), on the
+    sampled road of ``profile`` (realization 0) interpolated linearly."""
+    from workbench.nonlinear import casadi_equation_of_motion
+    f, _ = casadi_equation_of_motion(design, vehicle)
     t_grid, disp, vel = profile.time, profile.displacement[0], profile.velocity[0]
 
     def rhs(t, state):
@@ -310,7 +295,7 @@ def bench_nonlinear() -> dict:
     X = Design().to_array() * np.random.default_rng(0).uniform(0.8, 1.2, (16, 6))
     short = Road(road_class="D", duration=5.0)  # LSODA on the same model and input, over 5 s
     profile = road_profile(short, wheelbase=vehicle.wheelbase, seed=1)
-    rhs = _nonlinear_rhs(Design(), vehicle, short, profile)
+    rhs = _nonlinear_rhs(Design(), vehicle, profile)
     lsoda = best_time(lambda: scipy.integrate.solve_ivp(rhs, (0, short.duration), np.zeros(16), method="LSODA",
                                                         rtol=1e-6, atol=1e-9, t_eval=profile.time), repeat=1)
     one_short = best_time(lambda: simulate_nonlinear(Design(), road=short, vehicle=vehicle, seed=1, initial="rest"),

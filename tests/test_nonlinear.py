@@ -8,7 +8,9 @@ from numpy.testing import assert_allclose
 
 from workbench import Design, InputError, Vehicle
 from workbench.evaluation import evaluate
-from workbench.nonlinear import _linear_part, simulate_nonlinear, step_records, suspension_force, tyre_force
+from workbench.nonlinear import (
+    casadi_equation_of_motion, simulate_nonlinear, step_records, suspension_force, tyre_force,
+)
 from workbench.road import Road
 from workbench.timedomain import simulate
 from workbench.vehicle import element_laws, system_matrices
@@ -74,25 +76,7 @@ def road(t):
 def radau(vehicle, design=Design()):
     """The equation of motion with the CasADi laws, integrated by Radau at tight tolerances (with
     the exact Jacobian of the same CasADi expression)."""
-    import casadi as ca
-    system = system_matrices(design, vehicle)
-    C0, K0, S, k, c = _linear_part(system, vehicle)
-    M, C0, K0, S, k, c, G = np.diag(system.M[0]), C0[0], K0[0], S[0], k[0], c[0], system.static_load[0]
-    q = vehicle.element_array()
-    laws = element_laws()
-    y, r, rd = ca.SX.sym("y", 16), ca.SX.sym("r", 4), ca.SX.sym("rd", 4)
-    z, v = y[:8], y[8:]
-    force = -ca.DM(C0) @ v - ca.DM(K0) @ z
-    for i in range(4):
-        s_i = ca.DM(S[i]).T
-        F = laws.suspension(s_i @ z, s_i @ v, float(k[i]), float(c[i]), ca.DM(q[:8]))[0]
-        T = laws.tyre(r[i] - z[4 + i], rd[i] - v[4 + i], vehicle.tyre_stiffness, vehicle.tyre_damping, float(G[i]),
-                      float(q[8]))[0]
-        force = force - s_i.T * F
-        force[4 + i] += T
-    ydot = ca.vertcat(v, force / ca.DM(M))
-    f = ca.Function("rhs", [y, r, rd], [ydot])
-    jac = ca.Function("rhs_jacobian", [y, r, rd], [ca.jacobian(ydot, y)])
+    f, jac = casadi_equation_of_motion(design, vehicle)
 
     def rhs(t, y):
         r, rd = road(t)

@@ -150,17 +150,24 @@ def _lu_solve4(LU, perm, b, x, y):
 
 
 @numba.njit(cache=True, inline="always")
+def _stroke(z, v, Sh, sw, i):
+    """Stroke f_d and stroke rate of corner i: its row Sh[i] on DOFs 0-3 and sw[i] on wheel 4 + i."""
+    f = sw[i] * z[4 + i]
+    fd = sw[i] * v[4 + i]
+    for m in range(4):
+        f += Sh[i, m] * z[m]
+        fd += Sh[i, m] * v[m]
+    return f, fd
+
+
+@numba.njit(cache=True, inline="always")
 def _regimes(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
     """The branch of every element law at (z, ż): 5 bits per corner. Returns True if a cubic bump
     stop is engaged (the law is then not linear within its branch)."""
     cubic = False
     for i in range(4):
         w = 4 + i
-        f = sw[i] * z[w]
-        fd = sw[i] * v[w]
-        for m in range(4):
-            f += Sh[i, m] * z[m]
-            fd += Sh[i, m] * v[m]
+        f, fd = _stroke(z, v, Sh, sw, i)
         code = (1 if fd > 0.0 else 0) + (2 if abs(fd) > q[1] else 0)
         if -f - q[3] > 0.0:
             code += 4
@@ -189,11 +196,7 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral,
         res[j] = acc
     for i in range(4):
         w = 4 + i
-        f = sw[i] * z[w]
-        fd = sw[i] * v[w]
-        for m in range(4):
-            f += Sh[i, m] * z[m]
-            fd += Sh[i, m] * v[m]
+        f, fd = _stroke(z, v, Sh, sw, i)
         F, df, dv = suspension_force(f, fd, k[i], c[i], q)
         T, dd, ddd = tyre_force(r[i] - z[w], rd[i] - v[w], kt, ct, G[i], unilateral)
         Fs[i] = F
@@ -236,23 +239,16 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
             sw[i] = S[d, i, 4 + i]
         z = z0[d, rr].copy()
         v = v0[d, rr].copy()
-        a = np.zeros(8)
-        res = np.zeros(8)
-        kappa = np.zeros(4)
-        tau = np.zeros(4)
-        Fs = np.zeros(4)
-        Ts = np.zeros(4)
+        per_dof = np.zeros((5, 8))  # z̈, residual, predictor, previous z̈ and ż
+        a, res, zp, ap, vn = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4]
+        per_corner = np.zeros((7, 4))  # tangents, forces, Newton work space
+        kappa, tau, Fs, Ts, rhs, work, dz = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
+                                             per_corner[4], per_corner[5], per_corner[6])
         A = np.empty((4, 4))
         perm = np.zeros(4, dtype=np.int64)
         cached = np.full(8, np.nan)  # kappa and tau of the factors in A
-        rhs = np.empty(4)
-        work = np.empty(4)
-        dz = np.zeros(4)
-        zp = np.empty(8)
-        ap = np.empty(8)
-        vn = np.empty(8)
-        before = np.zeros(4, dtype=np.int64)
-        after = np.zeros(4, dtype=np.int64)
+        codes = np.zeros((2, 4), dtype=np.int64)  # element branches before and after a Newton step
+        before, after = codes[0], codes[1]
         scale = TOL_FORCE * max(Gd[0], Gd[1], Gd[2], Gd[3])
         # z̈_0 from equilibrium: the residual at a = 0 is the force to balance
         _residual(z, v, a, r[rr, 0], rd[rr, 0], Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, q, unilateral,
@@ -344,15 +340,38 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                 a_out[d, rr, j, step] = a[j]
             for i in range(4):
                 tyre_out[d, rr, i, step] = Ts[i]
-                f = sw[i] * z[4 + i]  # the stops' share of the element force, for contact statistics
-                for m in range(4):
-                    f += Sh[i, m] * z[m]
+                f = _stroke(z, v, Sh, sw, i)[0]  # the stops' share of the element force, for contact statistics
                 e_b = -f - q[3]
                 e_r = f - q[6]
                 stop_out[d, rr, i, step] = (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) \
                     + (q[7] * e_r if e_r > 0.0 else 0.0)
         iterations[d, rr] = total
     return fail
+
+
+def casadi_equation_of_motion(design: Design, vehicle: Vehicle):
+    """The equation of motion of one design as one CasADi function ``(y, r, ṙ) -> ẏ`` (y = (z, ż), 16;
+    r, ṙ the four road inputs), built from the CasADi element laws: the reference for an independent
+    integrator (``scipy.integrate.solve_ivp`` in the tests and the benchmarks), with ``jacobian``
+    its exact Jacobian in y."""
+    import casadi as ca
+
+    from workbench.vehicle import element_laws
+    system = system_matrices(design, vehicle)
+    C0, K0, S, k, c = (a[0] for a in _linear_part(system, vehicle))
+    M, G, q = np.diag(system.M[0]), system.static_load[0], vehicle.element_array()
+    laws = element_laws()
+    y, r, rd = ca.SX.sym("y", 16), ca.SX.sym("r", 4), ca.SX.sym("rd", 4)
+    z, v = y[:8], y[8:]
+    force = -ca.DM(C0) @ v - ca.DM(K0) @ z
+    for i in range(4):
+        s_i = ca.DM(S[i]).T
+        force = force - s_i.T * laws.suspension(s_i @ z, s_i @ v, float(k[i]), float(c[i]), ca.DM(q[:8]))[0]
+        force[4 + i] += laws.tyre(r[i] - z[4 + i], rd[i] - v[4 + i], vehicle.tyre_stiffness, vehicle.tyre_damping,
+                                  float(G[i]), float(q[8]))[0]
+    ydot = ca.vertcat(v, force / ca.DM(M))
+    return ca.Function("equation_of_motion", [y, r, rd], [ydot]), \
+        ca.Function("equation_of_motion_jacobian", [y, r, rd], [ca.jacobian(ydot, y)])
 
 
 def _linear_part(system: SystemMatrices, vehicle: Vehicle):
