@@ -192,10 +192,29 @@ def bench_what_if() -> dict:
     from workbench.evaluation import evaluate
     from workbench.vehicle import Design
     from workbench.whatif import what_if
+    import io
+
+    from workbench import plotting
     update = best_time(lambda: what_if(Design(k_seat=12000), road_class="D", speed=25.0), repeat=10)
     one_time = best_time(lambda: evaluate(Design(), realizations=1, seed=1), repeat=5)
+    # slider to image, in the kernel: the analysis and a new figure rendered to PNG (what the
+    # notebook did) against the analysis and the blitted WhatIfView (what it does)
+    reference = what_if(Design(), road_class="D", speed=25.0)
+    values = iter(np.linspace(9000, 20000, 1000))
+
+    def full():
+        fig = plotting.what_if_figure(what_if(Design(k_seat=next(values)), road_class="D", speed=25.0), reference)
+        fig.savefig(io.BytesIO(), format="png", dpi=80)
+    view = plotting.WhatIfView(what_if(Design(k_seat=12000), road_class="D", speed=25.0), reference)
+
+    def blitted():
+        view.update(what_if(Design(k_seat=next(values)), road_class="D", speed=25.0), reference)
+        view.png()
+    full_s, blit_s = best_time(full, repeat=5), best_time(blitted, repeat=10)
     return {"ms_per_update": 1e3 * update, "target_ms": 200.0,
-            "time_domain_ms_one_realization": 1e3 * one_time, "speedup_vs_one_realization": one_time / update}
+            "time_domain_ms_one_realization": 1e3 * one_time, "speedup_vs_one_realization": one_time / update,
+            "slider_to_png_new_figure_ms": 1e3 * full_s, "slider_to_png_blitted_view_ms": 1e3 * blit_s,
+            "blit_speedup": full_s / blit_s, "target_slider_to_screen_ms": 250.0}
 
 
 def bench_study() -> dict:

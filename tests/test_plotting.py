@@ -88,3 +88,19 @@ def test_study_figures_from_a_result(small_result, no_engines):
     proj = figs["front_projections.png"].axes[0]
     np.testing.assert_array_equal(proj.collections[0].get_offsets()[:, 0], small_result.front_F[:, 0])
     assert proj.get_xlabel() == "F1 comfort (m/s²)" and proj.get_ylabel() == "F2 road holding (-)"
+
+
+def test_what_if_view_updates_its_artists_and_redraws_in_full_on_a_new_road():
+    from workbench.whatif import what_if
+    ref, a, b = what_if(Design()), what_if(Design(k_seat=9000)), what_if(Design(k_seat=12000))
+    view = plotting.WhatIfView(a, ref)
+    first = view.png()
+    view.update(b, ref)
+    assert view.full_draws == 1  # the same road and reference: blitted
+    np.testing.assert_array_equal(view.figure.axes[0].get_lines()[1].get_ydata(), b.seat_psd)
+    assert [p.get_height() for p in view.figure.axes[1].patches[30:]] == list(b.weighted_band_rms)
+    assert "F1 %.3f" % b.objectives["F1"] in view.figure.axes[0].get_legend().get_texts()[1].get_text()
+    assert view.png() != first and view.png()[:8] == b"\x89PNG\r\n\x1a\n"
+    rough_ref, rough = what_if(Design(), road_class="D"), what_if(Design(k_seat=9000), road_class="D")
+    view.update(rough, rough_ref)
+    assert view.full_draws == 2 and "Class D" in view.figure.axes[0].get_title()

@@ -248,6 +248,65 @@ def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("desig
     return fig
 
 
+class WhatIfView:
+    """:func:`what_if_figure` for a slider: drawn in full once, then only what a design change moves
+    (its spectrum, its bars, the legend and the title) is redrawn over the cached rest of the figure
+    (blitting), and :meth:`png` encodes it. A change of road or reference, or bars outside the
+    drawn range, redraws in full. The image is the same as :func:`what_if_figure` draws."""
+
+    def __init__(self, current, reference, *, dpi: int = 80) -> None:
+        self.dpi = dpi
+        self.full_draws = 0  # how often the whole figure was drawn (the first time included)
+        self._full(current, reference)
+
+    def _full(self, current, reference) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        self.figure = what_if_figure(current, reference)
+        self.figure.set_dpi(self.dpi)
+        self._canvas = FigureCanvasAgg(self.figure)
+        ax1, ax2 = self.figure.axes[0], self.figure.axes[1]
+        self._line = ax1.get_lines()[1]
+        self._bars = ax2.patches[current.band_centre.size:]
+        self._legend, self._title = ax1.get_legend(), ax1.title
+        self._animated = [self._line, *self._bars, self._legend, self._title]
+        for artist in self._animated:
+            artist.set_animated(True)
+        self._canvas.draw()  # everything but the animated artists
+        self.figure.set_layout_engine("none")  # keep the laid-out positions for the redraws
+        self._background = self._canvas.copy_from_bbox(self.figure.bbox)
+        self._reference, self._road = reference, current.road
+        self.full_draws += 1
+        self._blit(current)
+
+    def _blit(self, current) -> None:
+        o = current.objectives
+        self._line.set_ydata(current.seat_psd)
+        self._legend.get_texts()[1].set_text(f"design: F1 {o['F1']:.3f} m/s², F2 {o['F2']:.4f}, F3 {o['F3']:.1f} mm")
+        self._title.set_text(f"Class {current.road.road_class} at {current.road.speed:g} m/s: {current.comfort}")
+        for bar, height in zip(self._bars, current.weighted_band_rms):
+            bar.set_height(height)
+        self._canvas.restore_region(self._background)
+        for artist in self._animated:
+            self.figure.draw_artist(artist)
+
+    def update(self, current, reference) -> None:
+        """Show ``current`` beside ``reference`` (what-if results on one road)."""
+        same = reference is self._reference and current.road == self._road
+        if not same or current.weighted_band_rms.max() > self.figure.axes[1].get_ylim()[1]:
+            self._full(current, reference)
+        else:
+            self._blit(current)
+
+    def png(self) -> bytes:
+        """The figure as it stands, PNG."""
+        import io
+
+        from PIL import Image
+        buf = io.BytesIO()
+        Image.fromarray(np.asarray(self._canvas.buffer_rgba())).save(buf, format="png", compress_level=1)
+        return buf.getvalue()
+
+
 def road_sweep_figure(values: np.ndarray, classes, speeds) -> Figure:
     """Objectives over road class × speed (from :func:`workbench.whatif.sweep_road`)."""
     fig = Figure(figsize=(13, 4), layout="constrained")
