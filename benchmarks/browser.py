@@ -1,0 +1,155 @@
+"""Benchmark with a real browser: the notebooks in JupyterLab, driven by headless Chromium.
+
+``python -m benchmarks.browser [--json]`` starts JupyterLab on loopback (a temporary copy of the
+notebooks and studies, a random token), opens each notebook in headless Chromium through
+selenium, runs all its cells, and reports what a user sees: whether any cell shows an error,
+how many widgets rendered as controls, and for ``04_what_if`` the time from a slider key press
+to the what-if image changing on screen (the kernel idle before each press).
+
+Needs Debian's ``chromium`` and ``chromium-driver`` (``apt-get install chromium chromium-driver``)
+and ``pip install selenium``; run on demand, never as a timed test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = ("01_reference_vehicle.ipynb", "02_time_vs_frequency.ipynb", "03_design_session.ipynb",
+             "04_what_if.ipynb")
+_READY = """const app = window.jupyterapp; if (!app) return 'loading'; const w = app.shell.currentWidget;
+  if (!w || !w.sessionContext || !w.sessionContext.session || !w.sessionContext.session.kernel) return 'loading';
+  return w.sessionContext.session.kernel.status;"""
+_STATE = """const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
+  if (!w || !w.content || !w.sessionContext || !w.sessionContext.session || !w.sessionContext.session.kernel)
+    return {idle: false, pending: -1, errors: 0, widgets: 0, broken: false};
+  const cells = w.content.widgets;
+  const pending = cells.filter(c => c.model.type === 'code'
+    && (c.model.executionCount === null || c.promptNode.textContent.includes('*'))).length;
+  const errors = cells.filter(c => c.model.type === 'code'
+    && c.model.outputs.toJSON().some(o => o.output_type === 'error')).length;
+  return {idle: w.sessionContext.session.kernel.status === 'idle', pending: pending, errors: errors,
+          widgets: document.querySelectorAll('.jupyter-widgets').length,
+          broken: document.body.innerText.includes('Error displaying widget')
+                  || document.body.innerText.includes('could not be displayed')};"""
+_IMAGE = "const i = document.querySelector('.widget-image'); return i ? i.src : null;"
+
+
+class Lab:
+    """JupyterLab on loopback with a headless Chromium attached (a context manager)."""
+
+    def __init__(self, *, timeout: float = 300.0) -> None:
+        self.timeout = timeout
+        self.folder = Path(tempfile.mkdtemp(prefix="workbench-lab-"))
+        shutil.copytree(ROOT / "notebooks", self.folder / "notebooks")
+        shutil.copytree(ROOT / "studies", self.folder / "studies")
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            self.port = s.getsockname()[1]
+        self.token = os.urandom(12).hex()
+
+    def __enter__(self) -> "Lab":
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+        env = {k: v for k, v in os.environ.items() if k != "WORKBENCH_NOTEBOOK_FAST"}  # as a user runs them
+        self.server = subprocess.Popen(
+            [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", "--expose-app-in-browser",
+             f"--ServerApp.port={self.port}", "--ServerApp.port_retries=0", "--ServerApp.ip=127.0.0.1",
+             f"--IdentityProvider.token={self.token}", f"--ServerApp.root_dir={self.folder / 'notebooks'}"],
+            stdout=subprocess.DEVNULL, stderr=open(self.folder / "server.log", "w"), env=env)
+        self._wait(lambda: self._status_ok(), "the JupyterLab server to answer")
+        options = webdriver.ChromeOptions()
+        options.binary_location = shutil.which("chromium") or "/usr/bin/chromium"
+        for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,1000"):
+            options.add_argument(arg)
+        self.driver = webdriver.Chrome(service=Service(shutil.which("chromedriver") or "/usr/bin/chromedriver"),
+                                       options=options)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.driver.quit()
+        self.server.terminate()
+        self.server.wait(timeout=30)
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def _status_ok(self) -> bool:
+        try:
+            urllib.request.urlopen(f"http://127.0.0.1:{self.port}/api/status?token={self.token}", timeout=1)
+            return True
+        except OSError:
+            return False
+
+    def _wait(self, condition, what: str, timeout: float | None = None) -> None:
+        deadline = time.time() + (timeout or self.timeout)
+        while not condition():
+            if time.time() > deadline:
+                raise TimeoutError(f"waited {timeout or self.timeout:g} s for {what}")
+            time.sleep(0.1)
+
+    def run_notebook(self, name: str) -> dict:
+        """Open a notebook, run all its cells, return what the page shows (errors, widgets)."""
+        # a workspace of its own (no tab restored from the previous notebook)
+        self.driver.get(f"http://127.0.0.1:{self.port}/lab/workspaces/{name.split('_')[0]}/tree/{name}"
+                        f"?reset&token={self.token}")
+        self._wait(lambda: self.driver.execute_script(_READY) == "idle", f"the kernel of {name}")
+        t0 = time.perf_counter()
+        self.driver.execute_script("window.jupyterapp.commands.execute('notebook:run-all-cells')")
+        time.sleep(0.5)
+        self._wait(lambda: (lambda s: s["idle"] and s["pending"] == 0)(self.driver.execute_script(_STATE)),
+                   f"every cell of {name}")
+        state = self.driver.execute_script(_STATE)
+        state["run_all_s"] = time.perf_counter() - t0
+        return state
+
+    def slider_to_image(self, presses: int = 10) -> list[float]:
+        """Seconds from a key press on the first slider to the what-if image changing (04_what_if)."""
+        from selenium.webdriver.common.by import By
+        from selenium.webdriver.common.keys import Keys
+        handle = self.driver.find_elements(By.CSS_SELECTOR, ".widget-slider .noUi-handle")[0]
+        self.driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", handle)
+        times = []
+        for _ in range(presses):
+            self._wait(lambda: self.driver.execute_script(_STATE)["idle"], "the kernel to be idle")
+            time.sleep(0.3)
+            before = self.driver.execute_script(_IMAGE)
+            t0 = time.perf_counter()
+            handle.send_keys(Keys.ARROW_RIGHT)
+            self._wait(lambda: self.driver.execute_script(_IMAGE) != before, "the what-if image", timeout=30)
+            times.append(time.perf_counter() - t0)
+        return times
+
+
+def run(presses: int = 10) -> dict:
+    import numpy as np
+    out = {}
+    with Lab() as lab:
+        for name in NOTEBOOKS:
+            out[name] = lab.run_notebook(name)
+            if name == "04_what_if.ipynb":
+                t = lab.slider_to_image(presses)
+                out["slider_to_image_s"] = {"median": float(np.median(t)), "min": min(t), "max": max(t),
+                                            "presses": t, "target": 0.25}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.browser", description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    args = parser.parse_args(argv)
+    result = run()
+    print(json.dumps(result) if args.json else json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

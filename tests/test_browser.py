@@ -1,0 +1,37 @@
+"""The notebooks as a user meets them: JupyterLab in a real headless Chromium (selenium).
+
+Marker ``browser``: left out of a plain ``python -m pytest`` (pyproject's ``-m "not browser"``) and
+run by CI with ``python -m pytest -m browser`` after ``apt-get install chromium chromium-driver``
+(``.ci/run``). The driver is ``benchmarks/browser.py``, which also measures slider to screen.
+"""
+
+import shutil
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+NOTEBOOKS = ("01_reference_vehicle.ipynb", "02_time_vs_frequency.ipynb", "03_design_session.ipynb",
+             "04_what_if.ipynb")
+
+
+@pytest.fixture(scope="module")
+def lab():
+    if not (shutil.which("chromium") and shutil.which("chromedriver")):
+        pytest.fail("the browser tests need Debian's chromium and chromium-driver (apt-get install chromium "
+                    "chromium-driver); deselect them with -m 'not browser'")
+    from benchmarks.browser import Lab
+    with Lab() as running:
+        yield running
+
+
+@pytest.mark.parametrize("name", NOTEBOOKS)
+def test_every_cell_runs_without_error_and_widgets_render(lab, name):
+    state = lab.run_notebook(name)
+    assert state["pending"] == 0 and state["errors"] == 0, state
+    assert not state["broken"], state  # no "Error displaying widget"
+    if name in ("03_design_session.ipynb", "04_what_if.ipynb"):
+        assert state["widgets"] >= 2, state  # rendered as controls, not as text
+    if name == "04_what_if.ipynb":
+        # moving a slider changes the what-if figure on screen
+        assert len(lab.slider_to_image(presses=2)) == 2
