@@ -65,6 +65,8 @@ def test_what_if_and_discretisation_figures(inputs, no_engines):
     np.testing.assert_array_equal(bars[30:60], current.weighted_band_rms)
     fig = plotting.discretisation_figure(inputs["exact"], inputs["newmark"], 0.01)
     np.testing.assert_array_equal(fig.axes[0].get_lines()[1].get_ydata(), np.abs(inputs["newmark"].zddot[0, :, 4, 0]))
+    low, high = fig.axes[0].get_ylim()  # four decades below the peak, not down to rounding (1e-32)
+    assert high / low == pytest.approx(3e4)
 
 
 def test_convergence_road_and_mode_figures(inputs, no_engines):
@@ -88,6 +90,13 @@ def test_study_figures_from_a_result(small_result, no_engines):
     proj = figs["front_projections.png"].axes[0]
     np.testing.assert_array_equal(proj.collections[0].get_offsets()[:, 0], small_result.front_F[:, 0])
     assert proj.get_xlabel() == "F1 comfort (m/s²)" and proj.get_ylabel() == "F2 road holding (-)"
+    # every marker set names the fidelity it was computed at (search: 1 realization; designs of interest: 4)
+    labels = [c.get_label() for c in proj.collections]
+    assert labels[0] == "Pareto front (1-realization means)" and "x_TP (4-realization means)" in labels
+    # two close designs: one y-range for the four wheels, one legend, and their difference drawn
+    loads = figs["time_load_factors.png"]
+    assert len({ax.get_ylim() for ax in loads.axes}) == 1 and len(loads.legends) == 1
+    assert [ln.get_label() for ln in loads.axes[0].get_lines()] == ["x_R", "x_TP", "x_TP − x_R"]
 
 
 def test_what_if_view_updates_its_artists_and_redraws_in_full_on_a_new_road():
