@@ -515,7 +515,7 @@ def cmd_reference(args) -> int:
     print("* does not reproduce:")
     for key in ("F1", "F2"):
         print(f"  {key}: {NOT_REPRODUCED[key]}")
-    print("  Starting from rest (--initial rest) adds a start-up transient: see docs/paper.md, 'Initial state'.")
+    print("  Starting from rest (--initial rest) adds a start-up transient: see docs/method.md, 'Time integration'.")
     return 0
 
 
