@@ -257,3 +257,78 @@ def test_no_module_unpickles_or_evaluates():
                 assert not any(n.split(".")[0] in ("pickle", "dill", "joblib", "shelve", "marshal") for n in names), path
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
                 assert node.func.id not in ("eval", "exec"), f"{path}:{node.lineno}"
+
+
+# -- outputs read back ------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def written_study(tmp_path_factory, small_result):
+    import dataclasses
+
+    from workbench.output import write_study
+    out = tmp_path_factory.mktemp("written")
+    write_study(dataclasses.replace(small_result, out=out), figures=False)
+    return out
+
+
+def _paths(node, prefix=()):
+    """Every path into a JSON document (containers and leaves)."""
+    yield prefix
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from _paths(v, prefix + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _paths(v, prefix + (i,))
+
+
+def _replaced(doc, path, value):
+    if not path:
+        return value
+    doc = json.loads(json.dumps(doc))
+    node = doc
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return doc
+
+
+JSON_VALUES = st.one_of(st.none(), st.booleans(), st.integers(-5, 5), st.floats(allow_nan=True, allow_infinity=True),
+                        st.text(max_size=4), st.lists(st.integers(), max_size=2),
+                        st.dictionaries(st.text(max_size=3), st.integers(), max_size=2))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_a_hand_edited_output_is_named_never_an_internal_error(written_study, tmp_path_factory, data):
+    # A value anywhere in summary.json or study.json replaced by any JSON value: either the folder
+    # still reads as a valid study (finite front) or InputError names the file and the key.
+    import shutil
+
+    from workbench.output import load_study_output
+    name = data.draw(st.sampled_from(["summary.json", "study.json"]))
+    doc = json.loads((written_study / name).read_text())
+    paths = list(_paths(doc))
+    path = paths[data.draw(st.integers(0, len(paths) - 1))]
+    folder = tmp_path_factory.mktemp("edited")
+    for f in ("summary.json", "study.json"):
+        shutil.copy(written_study / f, folder / f)
+    (folder / name).write_text(json.dumps(_replaced(doc, path, data.draw(JSON_VALUES))))
+    try:
+        saved = load_study_output(folder)
+    except InputError as exc:
+        assert name in str(exc) or "STUDY_OUT_DIR" in str(exc), str(exc)
+        return
+    assert np.all(np.isfinite(saved.front_X)) and np.all(saved.front_X > 0) and np.all(np.isfinite(saved.front_F))
+
+
+def test_refine_on_a_broken_summary_exits_2_naming_the_file_and_key(written_study, tmp_path, capsys):
+    import shutil
+    shutil.copy(written_study / "study.json", tmp_path / "study.json")
+    (tmp_path / "summary.json").write_text('{"front": "x"}')
+    assert main(["refine", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "summary.json: front" in err[0] and "internal error" not in err[0]
+    (tmp_path / "summary.json").write_text('{"front": [{"design": {"k_seat": "soft"}}]}')
+    assert main(["refine", str(tmp_path)]) == 2
+    assert "front[0].design" in capsys.readouterr().err

@@ -446,20 +446,13 @@ def cmd_optimize(args) -> int:
 
 
 def cmd_refine(args) -> int:
-    import numpy as np
-
     from workbench.output import load_study_output, write_refinement
     from workbench.refine import refine_front
-    from workbench.vehicle import DESIGN_NAMES
     points = require_int("--points", args.points, 1)
-    study, summary_data = load_study_output(args.out_dir)
+    saved = load_study_output(args.out_dir)
+    study, front_X, front_F = saved.study, saved.front_X, saved.front_F
     realizations = (study.designs_of_interest["realizations"] if args.realizations is None
                     else require_int("--realizations", args.realizations, 2))
-    front = summary_data.get("front") or []
-    if not front:
-        raise InputError("STUDY_OUT_DIR", args.out_dir, "a finished study with a non-empty front")
-    front_X = np.array([[p["design"][n] for n in DESIGN_NAMES] for p in front])
-    front_F = np.array([[p["objectives"][n] for n in ("F1", "F2", "F3")] for p in front])
     log = (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
     log(f"refining {min(points, len(front_X))} front point(s) of '{study.name}' by Ipopt ...")
     refinement = refine_front(study, front_X, front_F, points=points, minimise=args.minimise,

@@ -9,12 +9,18 @@ leaves a half-written output where a complete one stood. The content comes from
 from __future__ import annotations
 
 import json
+import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from workbench import plotting, report
 from workbench.errors import InputError
+from workbench.objectives import OBJECTIVES
 from workbench.study import Study, study_from_mapping
+from workbench.vehicle import DESIGN_NAMES
 
 
 def atomic_write(path: Path, text: str) -> None:
@@ -80,16 +86,69 @@ def write_refinement(out_dir: str | Path, refinement, *, figure: bool = True) ->
     return written
 
 
-def load_study_output(out_dir: str | Path) -> tuple[Study, dict]:
-    """The study settings and summary written by ``workbench optimize`` into ``out_dir``."""
+@dataclass(frozen=True)
+class StudyOutput:
+    """What a later command reads back from a study folder, validated.
+
+    Attributes
+    ----------
+    study : Study; from ``study.json`` (validated like a study file)
+    front_X : ndarray, shape (n, 6);  front_F : ndarray, shape (n, 3); the front of ``summary.json``
+    summary : dict; the whole of ``summary.json``
+    """
+
+    study: Study
+    front_X: np.ndarray
+    front_F: np.ndarray
+    summary: dict
+
+
+def _read_json(path: Path) -> object:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(str(path), f"(unreadable: {exc})", "the JSON that 'workbench optimize' wrote") from None
+
+
+def _number(path: Path, key: str, value, *, positive: bool) -> float:
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) \
+        and (value > 0 if positive else value >= 0)
+    if not ok:
+        raise InputError(f"{path}: {key}", value, "a finite number > 0" if positive else "a finite number >= 0")
+    return float(value)
+
+
+def _front(path: Path, summary: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The front of a ``summary.json``: every entry checked, the first bad one named by its key."""
+    front = summary.get("front")
+    if not isinstance(front, list) or not front:
+        raise InputError(f"{path}: front", front, "a non-empty list of {design, objectives} (a finished study)")
+    X, F = [], []
+    for i, point in enumerate(front):
+        for part, names in (("design", DESIGN_NAMES), ("objectives", OBJECTIVES)):
+            entry = point.get(part) if isinstance(point, dict) else None
+            if not isinstance(entry, dict):
+                raise InputError(f"{path}: front[{i}].{part}", entry, "a table of " + ", ".join(names))
+            for name in names:
+                if name not in entry:
+                    raise InputError(f"{path}: front[{i}].{part}.{name}", "(missing)", "a number")
+            values = [_number(path, f"front[{i}].{part}.{n}", entry[n], positive=part == "design") for n in names]
+            (X if part == "design" else F).append(values)
+    return np.array(X), np.array(F)
+
+
+def load_study_output(out_dir: str | Path) -> StudyOutput:
+    """The study settings and front that ``workbench optimize`` wrote into ``out_dir``, validated:
+    a damaged or hand-edited file raises :class:`InputError` naming the file and the key."""
     out = Path(out_dir)
     settings_path, summary_path = out / "study.json", out / "summary.json"
     for path in (settings_path, summary_path):
         if not path.exists():
             raise InputError("STUDY_OUT_DIR", str(out), f"a folder written by 'workbench optimize' (no {path.name})")
-    try:
-        settings = json.loads(settings_path.read_text(encoding="utf-8"))
-        summary = json.loads(summary_path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError("STUDY_OUT_DIR", str(out), f"readable study.json and summary.json ({exc})") from None
-    return study_from_mapping(settings, settings_path), summary
+    settings, summary = _read_json(settings_path), _read_json(summary_path)
+    for path, data in ((settings_path, settings), (summary_path, summary)):
+        if not isinstance(data, dict):
+            raise InputError(str(path), type(data).__name__, "a JSON object, as 'workbench optimize' wrote it")
+    study = study_from_mapping(settings, settings_path)
+    front_X, front_F = _front(summary_path, summary)
+    return StudyOutput(study, front_X, front_F, summary)
