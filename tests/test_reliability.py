@@ -332,3 +332,30 @@ def test_refine_on_a_broken_summary_exits_2_naming_the_file_and_key(written_stud
     (tmp_path / "summary.json").write_text('{"front": [{"design": {"k_seat": "soft"}}]}')
     assert main(["refine", str(tmp_path)]) == 2
     assert "front[0].design" in capsys.readouterr().err
+
+
+# -- inputs too big for the machine -----------------------------------------------------------------
+
+def test_work_that_cannot_fit_in_memory_is_refused_with_the_estimate(tmp_path, capsys):
+    assert main(["evaluate", "--realizations", "100000000"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "realizations = 100000000" in err[0] and "GiB" in err[0]
+    study = tmp_path / "big.toml"
+    study.write_text('[study]\nname = "big"\n[fidelity]\nmethod = "frequency"\n'
+                     '[optimizer]\npopulation = 100000000\ngenerations = 3\n')
+    assert main(["optimize", str(study), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "optimizer.population" in err[0] and "GiB" in err[0]
+    assert not (tmp_path / "out").exists()  # refused before anything was written
+
+
+def test_a_long_evaluate_shows_progress_and_stops_cleanly_on_ctrl_c():
+    cmd = [sys.executable, "-m", "workbench", "evaluate", "--realizations", "20000"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(6)  # started, the bar running (estimated at about 24 s)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    assert "realization" in err and "%" in err and out == ""  # tqdm's bar on stderr, nothing on stdout
+    quiet = subprocess.run(cmd[:-1] + ["1500", "--no-progress"], capture_output=True, text=True, timeout=120)
+    assert quiet.returncode == 0 and "%|" not in quiet.stderr

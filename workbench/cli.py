@@ -56,6 +56,14 @@ def _with_range_notes(out: dict, speed: float) -> dict:
     return {**out, "warnings": notes}
 
 
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.2g} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.3g} min"
+    return f"{seconds / 3600:.3g} h"
+
+
 def emit_json(obj: dict) -> None:
     sys.stdout.write(json.dumps(_finite_json(obj), default=_json_default, allow_nan=False) + "\n")
 
@@ -190,6 +198,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dask", metavar="ADDRESS",
                    help="time method: run the realization batches on a dask.distributed cluster, 'local' or a "
                         "scheduler address (same numbers as serial)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar on stderr (shown for work estimated above a second)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("compare", help="time-domain mean (95%% CI) beside the frequency-domain value, per quantity")
@@ -283,16 +293,25 @@ def cmd_evaluate(args) -> int:
         return _evaluate_frequency(args, design, vehicle, road)
     design, vehicle, road, realizations, seed = _analysis_inputs(args, 1)
     from workbench.evaluation import evaluate
-    print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples ...", file=sys.stderr)
+    from workbench.evaluation import check_size, estimate_seconds, resolve_engine
+    check_size(1, realizations)
+    engine = resolve_engine(args.engine, road, args.initial, 1, realizations, vehicle)
+    seconds = estimate_seconds(engine, 1, realizations)
+    print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples "
+          f"(about {_duration(seconds)}) ...", file=sys.stderr)
     from workbench.parallel import executor
     pool = executor(args.dask)
     if args.dask:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
+    from tqdm import tqdm
+    bar = tqdm(total=realizations, desc="evaluate", unit="realization", file=sys.stderr,
+               disable=args.no_progress or seconds < 1.0)
     try:
         ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
                       initial=args.initial, stroke_mode=args.stroke, engine=args.engine,
-                      pool=pool if args.dask else None)
+                      pool=pool if args.dask else None, progress=bar.update)
     finally:
+        bar.close()
         pool.close()
     out = _with_range_notes(ev.to_dict(), road.speed)
     if args.json:

@@ -43,6 +43,28 @@ class OutOfBoundsWarning(UserWarning):
     """A design lies outside the optimisation bounds; it is analysed, but flagged."""
 
 
+def available_memory() -> int:
+    """Bytes of memory this process may plan to use: the machine's available physical memory
+    (``/proc/meminfo``; the physical size where that is not readable)."""
+    import os
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def require_fits(parameter: str, value, need_bytes: float, what: str) -> None:
+    """Refuse work whose results cannot fit in half the available memory: one line with the estimate."""
+    limit = available_memory() / 2
+    if need_bytes > limit:
+        raise InputError(parameter, value, f"a smaller value: {what} would need {need_bytes / 2**30:.3g} GiB of "
+                         f"memory, and this machine has {limit / 2**30:.3g} GiB to spare (half of what is available)")
+
+
 def one_of(names, given: str | None = None) -> str:
     """``"one of a, b, c"``, with ``" (did you mean b?)"`` when ``given`` is close to a name."""
     import difflib

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Callable, Literal, Sequence
 import numpy as np
 
 from workbench.blas import serial_blas
-from workbench.errors import InputError, NyquistWarning, require_int
+from workbench.errors import InputError, NyquistWarning, require_fits, require_int
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES, Metrics, StrokeMode, check_stroke_mode
 from workbench.periodic import periodic_metrics, periodic_supported
 from workbench.road import Road
@@ -44,6 +44,22 @@ RECURRENCE_MIN_DESIGNS = 5
 # Realizations per periodic block: the per-design transfer functions are shared within a block
 # (about 7 % of its cost at this size), and blocks are the unit of work on a cluster.
 PERIODIC_REALIZATION_BLOCK = 128
+#: Bytes a design-realization's results take (the Metrics fields, and the contacts), for refusing
+#: an evaluation that cannot fit in memory before it starts.
+RESULT_BYTES = 8 * (8 * 3 + 3 + 4 + 4 + 5 * 4 + 1)
+#: Measured seconds per design-realization of each engine (benchmarks/README.md), for estimates.
+SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1.2e-3, "recurrence": 5e-3, "nonlinear": 4e-3}
+
+
+def check_size(n_designs: int, realizations: int) -> None:
+    """Refuse an evaluation whose results cannot fit in memory (one line, with the estimate)."""
+    require_fits("realizations", realizations, RESULT_BYTES * n_designs * realizations,
+                 f"the results of {n_designs} design(s) × {realizations} realizations")
+
+
+def estimate_seconds(engine: str, n_designs: int, realizations: int) -> float:
+    """About how long :func:`evaluate` takes with ``engine`` on the paper's grid (seconds)."""
+    return SECONDS_PER_DESIGN_REALIZATION[engine] * n_designs * realizations
 
 
 def mean_confidence(per_realization: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -197,6 +213,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     check_stroke_mode(stroke_mode)
     check_initial(initial)
     engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle)
+    check_size(x.shape[0], R)
     road.warn_nyquist()  # once, from the driving process; the blocks (and Dask workers) stay quiet
     design_blocks = [x[d0:d0 + chunk] for d0 in range(0, x.shape[0], chunk)]
     plan = [_realization_batches(engine, R, xb.shape[0], chunk) for xb in design_blocks]

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from workbench.errors import InputError, one_of
+from workbench.errors import InputError, one_of, require_fits
 from workbench.road import ROAD_CLASSES, Road
 from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
 
@@ -291,6 +291,11 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
             and road.period_samples is None:
         raise StudyError(path, "fidelity.initial", "periodic", "'rest' on a road grid that is not periodic "
                          "(periodic needs road.f_min/df and 1/(df dt) integers)")
+    population = settings["optimizer"]["population"]
+    try:  # a pymoo individual and its archive record take about 4 KiB
+        require_fits("optimizer.population", population, 4096.0 * population, f"a population of {population}")
+    except InputError as exc:
+        raise StudyError(path, "optimizer.population", population, exc.accepted) from None
     sur = settings["surrogate"]
     if sur["enabled"] and sur["budget"] < settings["optimizer"]["population"]:
         raise StudyError(path, "surrogate.budget", sur["budget"], "at least optimizer.population (the initial designs)")
