@@ -359,3 +359,103 @@ def test_a_long_evaluate_shows_progress_and_stops_cleanly_on_ctrl_c():
     assert "realization" in err and "%" in err and out == ""  # tqdm's bar on stderr, nothing on stdout
     quiet = subprocess.run(cmd[:-1] + ["1500", "--no-progress"], capture_output=True, text=True, timeout=120)
     assert quiet.returncode == 0 and "%|" not in quiet.stderr
+
+
+# -- damaged archives and full disks ----------------------------------------------------------------
+
+TINY = ('[study]\nname = "tiny"\n[fidelity]\nmethod = "frequency"\n[optimizer]\npopulation = 8\n'
+        'generations = 4\nseed = 5\n[designs_of_interest]\nrealizations = 2\n')
+
+
+def _same_front(a: list, b: list) -> bool:
+    """The same front to rounding: a design recomputed after a salvage runs in another batch
+    composition, whose BLAS products can round the last bit differently (1e-12 is far above that
+    and far below any value a damaged byte would leave)."""
+    flat = lambda front: np.array([[*p["design"].values(), *p["objectives"].values()] for p in front])  # noqa: E731
+    return len(a) == len(b) and np.allclose(flat(a), flat(b), rtol=1e-12, atol=0)
+
+
+def _optimize(study: Path, out: Path, capsys) -> tuple[int, dict | None, str]:
+    code = main(["optimize", str(study), "--out", str(out), "--no-progress", "--no-figures", "--json"])
+    captured = capsys.readouterr()
+    return code, (json.loads(captured.out) if code == 0 else None), captured.err
+
+
+@pytest.fixture(scope="module")
+def tiny_reference(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("tiny")
+    study = folder / "tiny.toml"
+    study.write_text(TINY)
+    code = main(["optimize", str(study), "--out", str(folder / "reference"), "--no-progress", "--no-figures"])
+    assert code == 0
+    return study, folder / "reference", json.loads((folder / "reference" / "summary.json").read_text())["front"]
+
+
+def test_seeded_damage_is_detected_or_salvaged_never_used(tiny_reference, tmp_path, capsys):
+    # 24 trials: 8 KiB zeroed at a random page, or one random bit flipped, anywhere in the file.
+    # Each ends with the uncorrupted front (damage in free space, or salvaged and resumed) or a
+    # one-line refusal (exit 2); never an internal error, never a front from a corrupted value.
+    import random
+    import shutil
+    capsys.readouterr()  # what the fixture printed
+    study, reference, front = tiny_reference
+    rng = random.Random(18)
+    size = (reference / "archive.sqlite").stat().st_size
+    outcomes = {"unharmed": 0, "salvaged": 0, "refused": 0}
+    for trial in range(24):
+        out = tmp_path / f"trial{trial}"
+        shutil.copytree(reference, out)
+        data = bytearray((out / "archive.sqlite").read_bytes())
+        if trial % 2 == 0:
+            start = rng.randrange(0, size // 4096) * 4096
+            data[start:start + 8192] = bytes(min(8192, size - start))
+        else:
+            byte = rng.randrange(size)
+            data[byte] ^= 1 << rng.randrange(8)
+        (out / "archive.sqlite").write_bytes(bytes(data))
+        code, summary, err = _optimize(study, out, capsys)
+        if code == 0:
+            assert _same_front(summary["front"], front), f"trial {trial}: a front from a damaged archive"
+            outcomes["unharmed"] += 1
+            continue
+        last = err.strip().splitlines()[-1]  # after at most the "resuming from ..." log line
+        assert code == 2 and last.startswith("workbench: error: archive") and "Traceback" not in err, (trial, err)
+        assert main(["archive", "check", str(out)]) == 2
+        salvaged = main(["archive", "salvage", str(out)])
+        capsys.readouterr()
+        if salvaged != 0:
+            outcomes["refused"] += 1  # the study's own record is unreadable: nothing to salvage
+            continue
+        code, summary, err = _optimize(study, out, capsys)
+        assert code == 0 and _same_front(summary["front"], front), (trial, err)
+        assert main(["archive", "check", str(out)]) == 0
+        capsys.readouterr()
+        outcomes["salvaged"] += 1
+    capsys.readouterr()
+    assert outcomes["salvaged"] >= 5, outcomes  # the salvage path is exercised, not only refusals
+
+
+def test_a_full_disk_ends_cleanly_and_the_study_resumes(tiny_reference, tmp_path, monkeypatch, capsys):
+    import sqlite3
+
+    import workbench.archive
+    capsys.readouterr()
+    study, reference, front = tiny_reference
+    pages = (reference / "archive.sqlite").stat().st_size // 4096
+    real = sqlite3.connect
+
+    def small_disk(*args, **kwargs):  # SQLite's max_page_count stands for a full filesystem
+        db = real(*args, **kwargs)
+        db.execute(f"PRAGMA max_page_count = {max(3, pages // 2)}")
+        return db
+    monkeypatch.setattr(workbench.archive.sqlite3, "connect", small_disk)
+    out = tmp_path / "full"
+    code, _, err = _optimize(study, out, capsys)
+    assert code == 4, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "disk is full" in lines[0] and "kept" in lines[0] and "free some space" in lines[0]
+    monkeypatch.setattr(workbench.archive.sqlite3, "connect", real)
+    with sqlite3.connect(out / "archive.sqlite") as db:
+        assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    code, summary, err = _optimize(study, out, capsys)
+    assert code == 0 and _same_front(summary["front"], front), err

@@ -8,10 +8,19 @@ deterministic for a seed, and archived results are returned bit for bit (floats 
 
 Writes are batched per generation in one ``BEGIN IMMEDIATE`` transaction: a crash loses at most
 the batch in flight, never a stored record, and SQLite's journal keeps the file consistent.
+
+Damage is found, never used. Every archive is opened with SQLite's ``quick_check``; a damaged
+one raises :class:`ArchiveDamaged` naming the file and the problem, and is not written to. Every
+record carries a SHA-256 checksum of its payload, verified on every read, so a value changed on
+disk (a flipped bit inside a row, which SQLite does not detect) is refused too.
+:func:`salvage` copies every intact record into a fresh archive and moves the damaged file aside;
+the study then resumes from what survived. A write that fails for lack of space raises
+:class:`ArchiveFull` after the transaction rolled back: the archive stays consistent.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import sqlite3
@@ -25,7 +34,7 @@ import numpy as np
 
 from workbench.errors import InputError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: every record carries the checksum of its payload
 
 _DDL = """
 BEGIN IMMEDIATE;
@@ -46,6 +55,7 @@ CREATE TABLE IF NOT EXISTS evaluations (
     generation INTEGER,
     purpose TEXT NOT NULL,
     created REAL NOT NULL,
+    checksum TEXT NOT NULL,
     UNIQUE (fidelity_id, design_key)
 );
 CREATE TABLE IF NOT EXISTS generations (
@@ -60,6 +70,28 @@ COMMIT;
 
 class ArchiveError(InputError):
     """An archive that does not belong to this study, or cannot be opened."""
+
+
+class ArchiveDamaged(ArchiveError):
+    """An archive whose file or records are damaged: nothing is read from it or written to it."""
+
+
+class ArchiveFull(OSError):
+    """A write that failed for lack of space; the transaction rolled back, the archive is consistent."""
+
+
+_COLUMNS = ("fidelity_id, design_key, design, method, seed, realizations, F1, F2, F3, F1_var, F2_var, F3_var, rms, "
+            "wall_time, generation, purpose")
+
+
+def _checksum(row: Sequence) -> str:
+    """SHA-256 of a record's payload (the columns of :data:`_COLUMNS`, in order, as JSON)."""
+    return hashlib.sha256(json.dumps([None if v is None else v for v in row]).encode()).hexdigest()
+
+
+def _damaged(path: Path, what: str) -> ArchiveDamaged:
+    return ArchiveDamaged("archive", str(path), f"an undamaged archive; this one is damaged ({what}). Run "
+                          f"'workbench archive salvage {path.parent}' to keep every intact record and resume")
 
 
 def design_key(x: np.ndarray) -> str:
@@ -90,14 +122,23 @@ class Archive:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._lock = _exclusive_lock(self.path.with_name(self.path.name + ".lock"))
+        existed = self.path.exists() and self.path.stat().st_size > 0
         try:
             self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+            if existed:  # a damaged file is found before anything is written to it
+                problems = [r[0] for r in self.db.execute("PRAGMA quick_check").fetchall()]
+                if problems != ["ok"]:
+                    self.db.close()
+                    self._lock.close()
+                    raise _damaged(self.path, "; ".join(problems[:2]))
             self.db.execute("PRAGMA journal_mode=WAL")
             self.db.execute("PRAGMA synchronous=FULL")
             self.db.executescript(_DDL)
+            self._claim(signature, study_name)
         except sqlite3.DatabaseError as exc:
-            raise ArchiveError("archive", str(self.path), f"a readable SQLite study archive ({exc})") from None
-        self._claim(signature, study_name)
+            self.db.close()
+            self._lock.close()
+            raise _damaged(self.path, str(exc)) from None
         self._fidelity_ids: dict[str, int] = {}
 
     @contextmanager
@@ -109,9 +150,12 @@ class Archive:
         try:
             yield
             self.db.execute("COMMIT")
-        except BaseException:
+        except BaseException as exc:
             if self.db.in_transaction:
                 self.db.execute("ROLLBACK")
+            if isinstance(exc, sqlite3.OperationalError) and "full" in str(exc):
+                raise ArchiveFull(28, f"the disk is full: {self.count()} evaluations are kept in {self.path}; "
+                                      "free some space and run the same command again to resume") from None
             raise
 
     def _claim(self, signature: str, study_name: str) -> None:
@@ -146,33 +190,48 @@ class Archive:
             self._fidelity_ids[text] = fid
         return self._fidelity_ids[text]
 
+    def _verified(self, rows) -> list[Record]:
+        """Records of ``(id, *_COLUMNS, checksum)`` rows, each checked against its checksum."""
+        out = []
+        for row in rows:
+            if _checksum(row[1:-1]) != row[-1]:
+                raise _damaged(self.path, f"record {row[0]} fails its checksum: a value changed on disk")
+            out.append(_record(row[3:-1]))
+        return out
+
+    def _select(self, where: str = "", args: tuple = ()) -> list[Record]:
+        try:
+            rows = self.db.execute(f"SELECT id, {_COLUMNS}, checksum FROM evaluations {where} ORDER BY id",
+                                   args).fetchall()
+        except sqlite3.DatabaseError as exc:
+            raise _damaged(self.path, str(exc)) from None
+        return self._verified(rows)
+
     def lookup(self, fidelity: dict, designs: np.ndarray) -> list[Record | None]:
         """Archived records of the designs at this fidelity (None where missing)."""
         fid = self.fidelity_id(fidelity)
         out: list[Record | None] = []
         for x in np.atleast_2d(designs):
-            row = self.db.execute(
-                "SELECT design, F1, F2, F3, F1_var, F2_var, F3_var, rms, method, seed, realizations, wall_time, "
-                "generation, purpose FROM evaluations WHERE fidelity_id = ? AND design_key = ?",
-                (fid, design_key(x))).fetchone()
-            out.append(None if row is None else _record(row))
+            found = self._select("WHERE fidelity_id = ? AND design_key = ?", (fid, design_key(x)))
+            out.append(found[0] if found else None)
         return out
 
     def store(self, fidelity: dict, records: Sequence[Record]) -> None:
         """Store records in one transaction (existing keys are kept, never overwritten)."""
-        fid = self.fidelity_id(fidelity)
         now = time.time()
         rows = []
-        for r in records:
-            var = r.variances if r.variances is not None else [None] * 3
-            rows.append((fid, design_key(r.design), json.dumps([float(v) for v in r.design]), r.method, r.seed,
-                         r.realizations, *map(float, r.objectives), *(None if v is None else float(v) for v in var),
-                         json.dumps(r.rms), r.wall_time, r.generation, r.purpose, now))
         with self._transaction():
+            fid = self.fidelity_id(fidelity)
+            for r in records:
+                var = r.variances if r.variances is not None else [None] * 3
+                payload = (fid, design_key(r.design), json.dumps([float(v) for v in r.design]), r.method, r.seed,
+                           r.realizations, *map(float, r.objectives),
+                           *(None if v is None else float(v) for v in var), json.dumps(r.rms), float(r.wall_time),
+                           r.generation, r.purpose)
+                rows.append((*payload, now, _checksum(payload)))
             self.db.executemany(
-                "INSERT OR IGNORE INTO evaluations (fidelity_id, design_key, design, method, seed, realizations, "
-                "F1, F2, F3, F1_var, F2_var, F3_var, rms, wall_time, generation, purpose, created) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
+                f"INSERT OR IGNORE INTO evaluations ({_COLUMNS}, created, checksum) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
 
     def record_generation(self, generation: int, hypervolume: float, front_size: int) -> None:
         self.db.execute("INSERT OR REPLACE INTO generations VALUES (?, ?, ?, ?)",
@@ -183,13 +242,10 @@ class Archive:
                                "ORDER BY generation").fetchall()
 
     def records(self, purpose: str | None = None) -> list[Record]:
-        sql = ("SELECT design, F1, F2, F3, F1_var, F2_var, F3_var, rms, method, seed, realizations, wall_time, "
-               "generation, purpose FROM evaluations")
-        args: tuple = ()
-        if purpose is not None:
-            sql += " WHERE purpose = ?"
-            args = (purpose,)
-        return [_record(row) for row in self.db.execute(sql + " ORDER BY id", args)]
+        """Every archived record (of one ``purpose``), each verified against its checksum."""
+        if purpose is None:
+            return self._select()
+        return self._select("WHERE purpose = ?", (purpose,))
 
     def count(self, purpose: str | None = None) -> int:
         if purpose is None:
@@ -222,10 +278,103 @@ def _exclusive_lock(path: Path):
 
 
 def _record(row: Iterable) -> Record:
-    design, f1, f2, f3, v1, v2, v3, rms, method, seed, realizations, wall, generation, purpose = row
+    """A record of the columns of :data:`_COLUMNS` from ``design`` on."""
+    design, method, seed, realizations, f1, f2, f3, v1, v2, v3, rms, wall, generation, purpose = row
     var = None if v1 is None else np.array([v1, v2, v3])
     return Record(np.array(json.loads(design)), np.array([f1, f2, f3]), var, json.loads(rms), method, seed,
                   realizations, wall, generation, purpose)
+
+
+def check(folder: str | Path) -> dict:
+    """Integrity of a study folder's archive: SQLite's check and every record's checksum."""
+    path = Path(folder) / "archive.sqlite"
+    if not path.exists():
+        raise ArchiveError("STUDY_OUT_DIR", str(folder), "a study folder with an archive.sqlite")
+    report = {"archive": str(path), "sqlite": "unreadable", "records": 0, "intact": 0, "damaged": []}
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        report["sqlite"] = "; ".join(r[0] for r in db.execute("PRAGMA integrity_check").fetchall()[:3])
+        rows = _readable_rows(db)
+        db.close()
+    except sqlite3.DatabaseError as exc:
+        report["sqlite"] = str(exc)
+        return report
+    report["records"] = len(rows)
+    for row in rows:
+        if _checksum(row[1:-2]) == row[-1]:
+            report["intact"] += 1
+        else:
+            report["damaged"].append(row[0])
+    return report
+
+
+def _readable_rows(db) -> list[tuple]:
+    """Every evaluation row that SQLite can still read, one by one (a damaged page loses its rows only)."""
+    try:
+        ids = [r[0] for r in db.execute("SELECT id FROM evaluations ORDER BY id")]
+    except sqlite3.DatabaseError:
+        try:
+            (top,) = db.execute("SELECT MAX(id) FROM evaluations").fetchone()
+        except sqlite3.DatabaseError:
+            top = 100_000
+        ids = range(1, (top or 0) + 1)
+    rows = []
+    for i in ids:
+        try:
+            row = db.execute(f"SELECT id, {_COLUMNS}, created, checksum FROM evaluations WHERE id = ?",
+                             (i,)).fetchone()
+        except sqlite3.DatabaseError:
+            continue
+        if row is not None:
+            rows.append(row)
+    return rows
+
+
+def salvage(folder: str | Path) -> dict:
+    """Copy every intact record of a damaged archive into a fresh one; move the damaged file aside.
+
+    The study's identity (its signature) and the fidelities must still be readable; records that
+    SQLite cannot read or that fail their checksum are left behind. Returns what was kept.
+    """
+    folder = Path(folder)
+    path = folder / "archive.sqlite"
+    if not path.exists():
+        raise ArchiveError("STUDY_OUT_DIR", str(folder), "a study folder with an archive.sqlite")
+    lock = _exclusive_lock(path.with_name(path.name + ".lock"))
+    try:
+        try:
+            old = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+            meta = dict(old.execute("SELECT key, value FROM meta").fetchall())
+            fidelities = old.execute("SELECT id, key FROM fidelities").fetchall()
+        except sqlite3.DatabaseError as exc:
+            raise ArchiveError("archive", str(path), f"an archive whose study record is readable ({exc}); nothing "
+                               "can be salvaged: move the folder aside and run the study again") from None
+        if "signature" not in meta:
+            raise ArchiveError("archive", str(path), "an archive with its study signature; nothing can be salvaged")
+        rows = _readable_rows(old)
+        old.close()
+        intact = [r for r in rows if _checksum(r[1:-2]) == r[-1]]
+        fresh = path.with_name("archive.sqlite.salvaged")
+        fresh.unlink(missing_ok=True)
+        db = sqlite3.connect(fresh, isolation_level=None)
+        db.executescript(_DDL)
+        db.execute("BEGIN IMMEDIATE")
+        db.executemany("INSERT INTO meta VALUES (?, ?)", list(meta.items()))
+        db.executemany("INSERT INTO fidelities (id, key) VALUES (?, ?)", fidelities)
+        db.executemany(f"INSERT OR IGNORE INTO evaluations (id, {_COLUMNS}, created, checksum) VALUES "
+                       f"({', '.join('?' * 19)})", intact)
+        db.execute("COMMIT")
+        db.close()
+        aside = path.with_name(f"archive.sqlite.damaged-{time.strftime('%Y%m%d-%H%M%S')}")
+        for suffix in ("-wal", "-shm"):  # the damaged file's journal goes with it
+            journal = path.with_name(path.name + suffix)
+            if journal.exists():
+                journal.rename(aside.with_name(aside.name + suffix))
+        path.rename(aside)
+        fresh.rename(path)
+    finally:
+        lock.close()
+    return {"archive": str(path), "kept": len(intact), "lost": len(rows) - len(intact), "damaged_file": str(aside)}
 
 
 def move_aside(folder: Path) -> Path:

@@ -1,8 +1,8 @@
 """Command-line interface: ``workbench <command>`` (also ``python -m workbench``).
 
 Conventions: ``--json`` prints exactly one JSON object on stdout; progress, warnings and logs go
-to stderr. Bad input exits with status 2 and one line naming the parameter; a numerical failure
-exits with status 3. No traceback reaches the user unless ``WORKBENCH_DEBUG=1`` is set.
+to stderr. Bad input (and a damaged archive) exits with status 2 and one line naming the parameter;
+a numerical failure exits with status 3; a full disk with status 4, saying what was kept. No traceback reaches the user unless ``WORKBENCH_DEBUG=1`` is set.
 """
 
 from __future__ import annotations
@@ -230,6 +230,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="objective to minimise; the other two are constrained to their start values (default F1)")
     p.add_argument("--realizations", default=None, metavar="R",
                    help="time-domain realizations of the paired check (default: the study's designs_of_interest)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+    p = sub.add_parser("archive", help="check a study's archive, or salvage the intact records of a damaged one")
+    p.add_argument("action", choices=("check", "salvage"),
+                   help="check: SQLite's integrity check and every record's checksum; salvage: copy every intact "
+                        "record into a fresh archive and move the damaged file aside")
+    p.add_argument("out_dir", metavar="STUDY_OUT_DIR", help="output folder of 'workbench optimize'")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
@@ -531,8 +538,31 @@ def cmd_reference(args) -> int:
     return 0
 
 
+def cmd_archive(args) -> int:
+    from workbench.archive import check, salvage
+    if args.action == "check":
+        report = check(args.out_dir)
+        ok = report["sqlite"] == "ok" and not report["damaged"]
+        if args.json:
+            emit_json({**report, "ok": ok})
+        else:
+            print(f"{report['archive']}: SQLite {report['sqlite']}; {report['intact']} of {report['records']} readable "
+                  f"records intact" + (f"; damaged records {report['damaged']}" if report["damaged"] else ""))
+            if not ok:
+                print(f"run 'workbench archive salvage {args.out_dir}' to keep the intact records and resume")
+        return 0 if ok else 2
+    kept = salvage(args.out_dir)
+    if args.json:
+        emit_json(kept)
+    else:
+        print(f"kept {kept['kept']} intact records in {kept['archive']} ({kept['lost']} readable but damaged "
+              f"left behind); the damaged file is {kept['damaged_file']}. Run the same 'workbench optimize' "
+              "command to resume.")
+    return 0
+
+
 COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "optimize": cmd_optimize,
-            "refine": cmd_refine, "reference": cmd_reference}
+            "refine": cmd_refine, "archive": cmd_archive, "reference": cmd_reference}
 
 
 def run() -> None:
@@ -565,6 +595,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("workbench: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # noqa: BLE001 - no traceback for CLI users
+        if isinstance(exc, OSError) and exc.errno == 28:  # ENOSPC: the disk is full (archive or outputs)
+            text = exc.strerror or str(exc)
+            print(f"workbench: {text}" + ("" if "free some space" in text else
+                                          "; free some space and run the same command again"), file=sys.stderr)
+            return 4
         if os.environ.get("WORKBENCH_DEBUG"):
             raise
         print(f"workbench: internal error: {type(exc).__name__}: {exc} (set WORKBENCH_DEBUG=1 for a traceback)",
