@@ -256,3 +256,14 @@ def test_inputs_outside_the_models_range_are_flagged():
     assert len([ln for ln in out.stderr.splitlines() if ln.startswith("workbench: warning: speed")]) == 1
     huge = json.loads(run("evaluate", "--method", "frequency", "--speed", "1e9", "--json").stdout)
     assert any("suspension travel" in n for n in huge["warnings"])
+
+
+def test_dask_tls_options_are_validated(tmp_path, capsys):
+    assert main(["evaluate", "--realizations", "2", "--dask-tls", "a,b"]) == 2
+    assert "CA,CERT,KEY" in capsys.readouterr().err
+    files = []
+    for name in ("ca.pem", "cert.pem", "key.pem"):
+        (tmp_path / name).write_text("-")
+        files.append(str(tmp_path / name))
+    assert main(["evaluate", "--realizations", "2", "--dask", "local", "--dask-tls", ",".join(files)]) == 2
+    assert "tls://" in capsys.readouterr().err

@@ -112,3 +112,33 @@ def test_realization_batches_on_dask_equal_serial(pool):
         assert dask_ev.engine == serial_ev.engine
         for name in serial_ev.metrics.__dataclass_fields__:
             assert np.array_equal(getattr(dask_ev.metrics, name), getattr(serial_ev.metrics, name)), name
+
+
+def test_a_study_on_a_tls_cluster_equals_serial(study, serial, tmp_path):
+    # Encrypted and authenticated scale-out: a LocalCluster on loopback with temporary TLS
+    # credentials (Dask's Security.temporary) gives the serial front bit for bit.
+    pool = DaskExecutor("local-tls", n_workers=2)
+    try:
+        assert pool.address.startswith("tls://127.0.0.1:")
+        par = run_study(study, out=tmp_path / "tls", progress=False, pool=pool)
+    finally:
+        pool.close()
+    assert np.array_equal(par.front_X, serial.front_X) and np.array_equal(par.front_F, serial.front_F)
+
+
+def test_plain_tcp_beyond_loopback_is_warned_about(monkeypatch):
+    # The warning comes before any connection; the client is replaced so that no traffic leaves
+    # this machine (only loopback is ever contacted in these tests).
+    import distributed
+
+    from workbench import InputError
+    from workbench.parallel import SecurityWarning, _loopback
+
+    def refuse(*args, **kwargs):
+        raise OSError("not contacted in a test")
+    monkeypatch.setattr(distributed, "Client", refuse)
+    with pytest.warns(SecurityWarning, match="neither encrypted nor authenticated"):
+        with pytest.raises(InputError, match="--dask"):
+            DaskExecutor("tcp://192.0.2.7:8786")  # TEST-NET-1: never routed
+    assert _loopback("tcp://127.0.0.1:8786") and _loopback("tcp://localhost:8786") and _loopback("tcp://[::1]:1")
+    assert not _loopback("tcp://192.0.2.7:8786")

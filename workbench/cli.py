@@ -176,6 +176,32 @@ def _add_engine_option(p: argparse.ArgumentParser, *, unset: bool = False) -> No
                         "Newmark-Newton stepper (the only one for nonlinear elements); auto (default) picks")
 
 
+def _add_dask_options(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help=what + "'local' (a LocalCluster on loopback), 'local-tls' (the same, encrypted and "
+                        "authenticated with temporary TLS credentials), tls://HOST:PORT (certificates from the Dask "
+                        "configuration or --dask-tls) or tcp://HOST:PORT (plain: warned about unless on loopback)")
+    p.add_argument("--dask-tls", metavar="CA,CERT,KEY",
+                   help="certificate files for a tls:// scheduler: the CA, this client's certificate and its key")
+
+
+def _pool(args):
+    """The executor of --dask (and --dask-tls), validated."""
+    from workbench.parallel import executor
+    tls = None
+    if args.dask_tls is not None:
+        parts = [x.strip() for x in args.dask_tls.split(",")]
+        if len(parts) != 3 or not all(parts):
+            raise InputError("--dask-tls", args.dask_tls, "three comma-separated paths: CA,CERT,KEY")
+        for part in parts:
+            if not Path(part).is_file():
+                raise InputError("--dask-tls", part, "an existing certificate or key file")
+        if not (args.dask or "").startswith("tls://"):
+            raise InputError("--dask-tls", args.dask_tls, "no value unless --dask is a tls:// address")
+        tls = tuple(parts)
+    return executor(args.dask, tls=tls)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="workbench", description="Suspension design workbench (8-DOF full-car model).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
@@ -195,9 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--discretisation", choices=("newmark", "exact"), default=None,
                    help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
     _add_engine_option(p, unset=True)
-    p.add_argument("--dask", metavar="ADDRESS",
-                   help="time method: run the realization batches on a dask.distributed cluster, 'local' or a "
-                        "scheduler address (same numbers as serial)")
+    _add_dask_options(p, "time method: run the realization batches on a dask.distributed cluster (same numbers "
+                         "as serial): ")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar on stderr (shown for work estimated above a second)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -218,9 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="move an existing output folder of a different configuration aside and start over")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    p.add_argument("--dask", metavar="ADDRESS",
-                   help="evaluate populations on a dask.distributed cluster: 'local' (a LocalCluster on this "
-                        "machine) or a scheduler address such as tcp://10.0.0.5:8786")
+    _add_dask_options(p, "evaluate populations on a dask.distributed cluster (same front as serial): ")
     p.add_argument("--json", action="store_true", help="print summary.json on stdout")
 
     p = sub.add_parser("refine", help="refine front points of a finished study by Ipopt (epsilon constraints)")
@@ -306,8 +329,7 @@ def cmd_evaluate(args) -> int:
     seconds = estimate_seconds(engine, 1, realizations)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples "
           f"(about {_duration(seconds)}) ...", file=sys.stderr)
-    from workbench.parallel import executor
-    pool = executor(args.dask)
+    pool = _pool(args)
     if args.dask:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
     from tqdm import tqdm
@@ -430,12 +452,11 @@ def _write_frequency_figures(design, folder: Path, *, road, vehicle) -> list[Pat
 def cmd_optimize(args) -> int:
     from workbench.optimize import run_study
     from workbench.output import write_study
-    from workbench.parallel import executor
     from workbench.report import summary
     from workbench.study import load_study
     study = load_study(args.study)
     out = Path(args.out or study.output or Path("out") / study.name)
-    pool = executor(args.dask)
+    pool = _pool(args)
     if args.dask:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
     try:

@@ -1,7 +1,10 @@
 """Scale-out on Dask: population evaluations and sweeps on a ``dask.distributed`` cluster.
 
 ``executor("local")`` starts a :class:`distributed.LocalCluster` of single-threaded worker
-processes on loopback; ``executor("tcp://host:8786")`` connects to an existing scheduler;
+processes on loopback (``"local-tls"``: with temporary TLS credentials);
+``executor("tls://host:8786")`` connects to an existing scheduler over TLS (certificates from the
+Dask configuration, or given); ``executor("tcp://host:8786")`` over plain TCP, with a warning
+unless on loopback;
 ``executor(None)`` is serial. Work is split over designs in chunks whose size is a multiple of
 the transfer functions' design batch (:data:`workbench.transfer.DESIGN_BATCH`), so that every design is computed in the same
 batch composition as in a serial run: a time-domain result does not depend on its batch at all,
@@ -16,6 +19,7 @@ tasks of a dead worker to the others (``retries`` covers tasks that raise).
 
 from __future__ import annotations
 
+import warnings
 from functools import partial
 from typing import Any, Callable, Sequence
 
@@ -40,23 +44,50 @@ class SerialExecutor:
 
 
 class DaskExecutor:
-    """Runs chunks on a dask.distributed cluster (started here for ``"local"``)."""
+    """Runs chunks on a dask.distributed cluster.
 
-    def __init__(self, address: str, *, n_workers: int | None = None, retries: int = 2) -> None:
+    ``address``: ``"local"`` (a LocalCluster on loopback), ``"local-tls"`` (the same with temporary
+    TLS credentials: encrypted and authenticated), ``"tls://host:port"`` (a scheduler reached over
+    TLS, with the certificates of the Dask configuration or of ``tls``) or ``"tcp://host:port"``
+    (plain TCP: warned about unless on loopback). ``tls``: optional paths ``(ca, cert, key)``.
+    """
+
+    def __init__(self, address: str, *, n_workers: int | None = None, retries: int = 2,
+                 tls: tuple[str, str, str] | None = None) -> None:
         try:
             from distributed import Client, LocalCluster
+            from distributed.security import Security
         except ImportError:
             raise InputError("--dask", address, "an installed dask.distributed (pip install '.[dask]')") from None
         self.retries = retries
         self._cluster = None
-        if address == "local":
+        if address in ("local", "local-tls"):
             import os
+            secure = {}
+            if address == "local-tls":
+                try:
+                    secure = {"security": Security.temporary(), "protocol": "tls://"}
+                except ImportError:
+                    raise InputError("--dask", address, "the cryptography package for temporary TLS credentials "
+                                     "(pip install '.[dask]')") from None
             self._cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
-                                         processes=True, host="127.0.0.1", dashboard_address=None)
+                                         processes=True, host="127.0.0.1", dashboard_address=None, **secure)
             self.client = Client(self._cluster)
         else:
+            scheme = address.split("://", 1)[0] if "://" in address else "tcp"
+            if scheme not in ("tcp", "tls"):
+                raise InputError("--dask", address, "'local', 'local-tls', tls://HOST:PORT or tcp://HOST:PORT")
+            security = None
+            if tls is not None:
+                ca, cert, key = tls
+                security = Security(tls_ca_file=ca, tls_client_cert=cert, tls_client_key=key,
+                                    require_encryption=True)
+            elif scheme == "tcp" and not _loopback(address):
+                warnings.warn(f"the traffic to {address} is neither encrypted nor authenticated: anyone on the "
+                              "network can read it or send the workers code; use a tls:// scheduler", SecurityWarning,
+                              stacklevel=2)
             try:
-                self.client = Client(address, timeout=20)
+                self.client = Client(address, timeout=20, security=security)
             except (OSError, TimeoutError) as exc:
                 raise InputError("--dask", address, f"the address of a reachable Dask scheduler ({exc})") from None
         self.address = self.client.scheduler.address
@@ -75,9 +106,24 @@ class DaskExecutor:
             self._cluster.close()
 
 
-def executor(address: str | None):
-    """Serial for None, else a :class:`DaskExecutor` (``"local"`` or a scheduler address)."""
-    return SerialExecutor() if address in (None, "", "serial") else DaskExecutor(address)
+class SecurityWarning(UserWarning):
+    """Traffic to a cluster that is neither encrypted nor authenticated."""
+
+
+def _loopback(address: str) -> bool:
+    import ipaddress
+    host = address.split("://", 1)[-1].rsplit(":", 1)[0].strip("[]")
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def executor(address: str | None, *, tls: tuple[str, str, str] | None = None):
+    """Serial for None, else a :class:`DaskExecutor` (``"local"``, ``"local-tls"`` or a scheduler address)."""
+    return SerialExecutor() if address in (None, "", "serial") else DaskExecutor(address, tls=tls)
 
 
 def design_chunks(n: int, n_workers: int) -> list[slice]:
