@@ -225,8 +225,13 @@ class SurrogateModel:
             _check(isinstance(state, dict), source, f"models[{j}]", state, "a table")
             theta = _array(state, "kernel_theta", source, (8,), prefix=f"models[{j}].")
             gp = ObjectiveGP(lower, upper)
-            kernel = gp._kernel(1e-4).clone_with_theta(theta)
-            gp.fit(X, Y[:, j], trend=None if trend is None else trend[:, j], kernel=kernel)
+            try:  # stored data that no longer fit (an altered bound, kernel or value) are refused, not crashed on
+                with np.errstate(over="raise", invalid="raise", divide="raise"):
+                    kernel = gp._kernel(1e-4).clone_with_theta(theta)
+                    gp.fit(X, Y[:, j], trend=None if trend is None else trend[:, j], kernel=kernel)
+            except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+                raise SurrogateFileError(f"{source}: models[{j}]", "(does not fit its training data)",
+                                         f"the kernel and data that 'workbench optimize' saved ({exc})") from None
             for key in ("y_mean", "y_std"):
                 value = state.get(key)
                 _check(isinstance(value, (int, float)) and math.isfinite(value), source, f"models[{j}].{key}", value,

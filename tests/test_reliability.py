@@ -459,3 +459,72 @@ def test_a_full_disk_ends_cleanly_and_the_study_resumes(tiny_reference, tmp_path
         assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     code, summary, err = _optimize(study, out, capsys)
     assert code == 0 and _same_front(summary["front"], front), err
+
+
+@pytest.fixture(scope="module")
+def surrogate_text():
+    from surrogates.gp import SurrogateModel
+    from workbench.vehicle import PAPER_BOUNDS
+    rng = np.random.default_rng(3)
+    lo, hi = np.array(PAPER_BOUNDS.lower), np.array(PAPER_BOUNDS.upper)
+    X = lo + rng.random((12, 6)) * (hi - lo)
+    Y = np.column_stack([X[:, 0] / 3e4, X[:, 1] / 2e3, X[:, 2] / 5e2]) + rng.normal(0, 1e-3, (12, 3))
+    return SurrogateModel(lo, hi, n_restarts=0, random_state=0).fit(X, Y).to_json()
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_a_hand_edited_surrogate_file_is_refused_or_predicts_finitely(surrogate_text, data):
+    # surrogate.json is read back by later processes (no pickle): any value anywhere replaced by any
+    # JSON value is either refused by SurrogateFileError (an InputError: exit 2) or still predicts
+    # finite values.
+    from surrogates.gp import SurrogateFileError, SurrogateModel
+    doc = json.loads(surrogate_text)
+    paths = list(_paths(doc))
+    path = paths[data.draw(st.integers(0, len(paths) - 1))]
+    text = json.dumps(_replaced(doc, path, data.draw(JSON_VALUES)))
+    try:
+        model = SurrogateModel.from_json(text, source="surrogate.json")
+    except SurrogateFileError:
+        return
+    mean, std = model.predict(np.array(model.X_[:2]) if hasattr(model, "X_") else json.loads(text)["X"][:2])
+    assert np.all(np.isfinite(mean)) and np.all(np.isfinite(std))
+
+
+@pytest.fixture(scope="module")
+def refined_folder(small_result, tmp_path_factory):
+    import dataclasses
+
+    from workbench.output import write_refinement, write_study
+    from workbench.refine import refine_front
+    out = tmp_path_factory.mktemp("refined")
+    result = dataclasses.replace(small_result, out=out)
+    write_study(result, figures=False)
+    refinement = refine_front(result.study, result.front_X, result.front_F, points=2, realizations=3)
+    write_refinement(out, refinement, figure=False)
+    return out
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_a_hand_edited_refinement_is_named_never_a_crash(refined_folder, tmp_path_factory, data):
+    # refined.json, which the design-session notebook reads back: any value anywhere replaced by any
+    # JSON value is read as a valid refinement or refused with the file and the key.
+    import shutil
+
+    from workbench.output import load_refinement
+    doc = json.loads((refined_folder / "refined.json").read_text())
+    assert load_refinement(refined_folder) == doc  # the file as written reads back whole
+    paths = list(_paths(doc))
+    path = paths[data.draw(st.integers(0, len(paths) - 1))]
+    folder = tmp_path_factory.mktemp("edited-refined")
+    shutil.copy(refined_folder / "refined.json", folder / "refined.json")
+    (folder / "refined.json").write_text(json.dumps(_replaced(doc, path, data.draw(JSON_VALUES))))
+    try:
+        loaded = load_refinement(folder)
+    except InputError as exc:
+        assert "refined.json" in str(exc), str(exc)
+        return
+    for p in loaded["points"]:  # what the notebook formats is there and numeric
+        for side in ("start", "refined"):
+            assert all(math.isfinite(v) for v in p["time_objectives"][side].values())

@@ -152,3 +152,49 @@ def load_study_output(out_dir: str | Path) -> StudyOutput:
     study = study_from_mapping(settings, settings_path)
     front_X, front_F = _front(summary_path, summary)
     return StudyOutput(study, front_X, front_F, summary)
+
+
+def load_refinement(out_dir: str | Path) -> dict:
+    """``refined.json`` of a study folder (written by ``workbench refine``), validated: a damaged or
+    hand-edited file raises :class:`InputError` naming the file and the key."""
+    path = Path(out_dir) / "refined.json"
+    if not path.exists():
+        raise InputError("STUDY_OUT_DIR", str(out_dir), "a folder refined by 'workbench refine' (no refined.json)")
+    data = _read_json(path)
+    if not isinstance(data, dict):
+        raise InputError(str(path), type(data).__name__, "a JSON object, as 'workbench refine' wrote it")
+    if data.get("minimise") not in OBJECTIVES:
+        raise InputError(f"{path}: minimise", data.get("minimise"), "one of F1, F2, F3")
+    realizations = data.get("realizations")
+    if isinstance(realizations, bool) or not isinstance(realizations, int) or realizations < 2:
+        raise InputError(f"{path}: realizations", realizations, "an integer >= 2")
+    points = data.get("points")
+    if not isinstance(points, list):
+        raise InputError(f"{path}: points", points, "a list of refined points")
+    for i, p in enumerate(points):
+        key = f"points[{i}]"
+        if not isinstance(p, dict):
+            raise InputError(f"{path}: {key}", p, "a table")
+        if isinstance(p.get("index"), bool) or not isinstance(p.get("index"), int) or p["index"] < 0:
+            raise InputError(f"{path}: {key}.index", p.get("index"), "an integer >= 0")
+        if not isinstance(p.get("status"), str):
+            raise InputError(f"{path}: {key}.status", p.get("status"), "Ipopt's status, a string")
+        if p.get("dominates_start") not in (True, False, None):
+            raise InputError(f"{path}: {key}.dominates_start", p.get("dominates_start"), "true, false or null")
+        times = p.get("time_objectives")
+        if not isinstance(times, dict):
+            raise InputError(f"{path}: {key}.time_objectives", times, "a table with start and refined")
+        for side in ("start", "refined"):
+            values = times.get(side)
+            if not isinstance(values, dict) or (values and set(values) != set(OBJECTIVES)):
+                raise InputError(f"{path}: {key}.time_objectives.{side}", values, "a table of F1, F2, F3 (or empty)")
+            for name, value in values.items():
+                _number(path, f"{key}.time_objectives.{side}.{name}", value, positive=False)
+        trade = p.get("trade_off")
+        if not isinstance(trade, dict):
+            raise InputError(f"{path}: {key}.trade_off", trade, "a table of trade-off rates")
+        for name, value in trade.items():
+            if name != "units" and not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                        and math.isfinite(value)):
+                raise InputError(f"{path}: {key}.trade_off.{name}", value, "a finite number")
+    return data
