@@ -449,6 +449,21 @@ def _write_frequency_figures(design, folder: Path, *, road, vehicle) -> list[Pat
             save_figure(plotting.what_if_figure(spectra[1], spectra[0]), folder / "seat_psd.png")]
 
 
+def _study_estimate(study) -> str:
+    """At most how many designs a study evaluates, and about how long that takes (serially)."""
+    from workbench.evaluation import estimate_seconds
+    opt, fid = study.optimizer, study.fidelity
+    designs = study.surrogate["budget"] if study.surrogate["enabled"] else opt["population"] * opt["generations"]
+    if fid["method"] == "time":
+        engine = "nonlinear" if not study.vehicle.is_linear else ("recurrence" if fid["realizations"] == 1 else "periodic")
+        seconds = estimate_seconds(engine, designs, fid["realizations"])
+    else:
+        seconds = 1.2e-3 * designs  # the frequency-domain objectives, per design
+    note = ("plus the Gaussian-process screening, about 2 s per iteration" if study.surrogate["enabled"]
+            else "the stall criterion may stop it sooner")
+    return f"at most {designs} designs to evaluate, about {_duration(seconds)} of simulation ({note})"
+
+
 def cmd_optimize(args) -> int:
     from workbench.optimize import run_study
     from workbench.output import write_study
@@ -456,6 +471,7 @@ def cmd_optimize(args) -> int:
     from workbench.study import load_study
     study = load_study(args.study)
     out = Path(args.out or study.output or Path("out") / study.name)
+    print(f"workbench: {_study_estimate(study)}", file=sys.stderr)
     pool = _pool(args)
     if args.dask:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
