@@ -452,8 +452,8 @@ def test_a_full_disk_ends_cleanly_and_the_study_resumes(tiny_reference, tmp_path
     out = tmp_path / "full"
     code, _, err = _optimize(study, out, capsys)
     assert code == 4, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "disk is full" in lines[0] and "kept" in lines[0] and "free some space" in lines[0]
+    last = err.strip().splitlines()[-1]  # after the study's estimate line
+    assert "disk is full" in last and "kept" in last and "free some space" in last and "Traceback" not in err
     monkeypatch.setattr(workbench.archive.sqlite3, "connect", real)
     with sqlite3.connect(out / "archive.sqlite") as db:
         assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
