@@ -30,7 +30,7 @@ import numpy as np
 from workbench.errors import NumericalError
 from workbench.road import Road
 from workbench.transfer import Discretisation, responses, road_lines
-from workbench.vehicle import CORNERS, SystemMatrices, Vehicle
+from workbench.vehicle import CORNERS, SystemMatrices, Vehicle, corner_elements
 
 MAX_ITERATIONS = 200
 TOLERANCE = 1e-9
@@ -135,17 +135,10 @@ class EquivalentLinear:
                 "units": {"k_eq": "N/m", "c_eq": "N s/m"}}
 
 
-def _corner_parameters(system: SystemMatrices) -> tuple[np.ndarray, np.ndarray]:
-    x = system.designs
-    return (np.stack([x[:, 2], x[:, 2], x[:, 4], x[:, 4]], axis=1),
-            np.stack([x[:, 3], x[:, 3], x[:, 5], x[:, 5]], axis=1))
-
-
-def _with_elements(system: SystemMatrices, k: np.ndarray, c: np.ndarray, k_eq: np.ndarray,
+def _with_elements(system: SystemMatrices, outer: np.ndarray, k: np.ndarray, c: np.ndarray, k_eq: np.ndarray,
                    c_eq: np.ndarray) -> SystemMatrices:
-    """The linear model with each corner's spring and damper replaced by (k_eq, c_eq)."""
-    S = system.stroke  # (D, 4, 8); s_iᵀ s_i = d dᵀ of the element
-    outer = np.einsum("dij,dik->dijk", S, S)
+    """The linear model with each corner's spring and damper replaced by (k_eq, c_eq); ``outer`` the
+    s_iᵀ s_i of the corners (:func:`workbench.vehicle.corner_elements`)."""
     K = system.K + np.einsum("di,dijk->djk", k_eq - k, outer)
     C = system.C + np.einsum("di,dijk->djk", c_eq - c, outer)
     # Dynamic wheel loads F_di = k (z_w − z_corner) + c (...) + m z̈_w: rows scale with the element.
@@ -162,17 +155,16 @@ def equivalent_linearization(system: SystemMatrices, road: Road, vehicle: Vehicl
     """The equivalent-linear car of the designs in ``system`` (see the module docstring)."""
     lines = road_lines(road, vehicle.linear_part(), discretisation)
     q = vehicle.element_array()
-    k, c = _corner_parameters(system)
+    _, K0, outer, k, c = corner_elements(system, vehicle)  # K0: the seat element only
     D = system.n_designs
     S = system.stroke
     W = np.zeros((8, 8))
     W[np.arange(4, 8), np.arange(4, 8)] = vehicle.tyre_stiffness
-    K0 = system.K - np.einsum("di,dijk->djk", k, np.einsum("dij,dik->dijk", S, S)) - W  # seat element only
     G = np.concatenate([lines.G_right, lines.G_left]) * lines.df
     w_rate = G * np.tile(lines.omega_sys, 2) ** 2
     k_eq, c_eq, mu = k.copy(), c.copy(), np.zeros((D, 8))
     for iteration in range(1, MAX_ITERATIONS + 1):
-        eq = _with_elements(system, k, c, k_eq, c_eq)
+        eq = _with_elements(system, outer, k, c, k_eq, c_eq)
         Y, rows = responses(eq, lines, "objectives")
         S2 = np.abs(Y[:, rows["stroke"]]) ** 2
         sigma_f, sigma_v = np.sqrt(S2 @ G), np.sqrt(S2 @ w_rate)
@@ -180,7 +172,7 @@ def equivalent_linearization(system: SystemMatrices, road: Road, vehicle: Vehicl
             mu_f = np.einsum("dij,dj->di", S, mu)
             mean_F, k_new, c_new, P_b, P_r = element_expectations(mu_f, sigma_f, sigma_v, k, c, q[:8])
             residual = np.einsum("djk,dk->dj", K0, mu) + np.einsum("dij,di->dj", S, mean_F) + mu @ W
-            J = K0 + np.einsum("di,dij,dik->djk", k_new, S, S) + W
+            J = K0 + np.einsum("di,dijk->djk", k_new, outer) + W
             step = np.linalg.solve(J, residual[..., None])[..., 0]
             mu = mu - step
             if np.all(np.abs(step) <= 1e-13 + 1e-10 * np.abs(mu)):
@@ -195,7 +187,7 @@ def equivalent_linearization(system: SystemMatrices, road: Road, vehicle: Vehicl
         raise NumericalError(f"the equivalent linearization did not reach a fixed point in {MAX_ITERATIONS} "
                              f"iterations (relative change {change:.2e}) for design "
                              f"{np.array2string(system.designs[0], separator=', ')}")
-    eq = _with_elements(system, k, c, k_eq, c_eq)
+    eq = _with_elements(system, outer, k, c, k_eq, c_eq)
     Y, rows = responses(eq, lines, "all")
     sigma_lf = np.sqrt(np.abs(Y[:, rows["load_factor"]]) ** 2 @ G)
     mean_tyre = -vehicle.tyre_stiffness * mu[:, 4:]  # the road's mean is zero

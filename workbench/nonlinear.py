@@ -38,7 +38,7 @@ from workbench.road import Road, road_profile
 from workbench.timedomain import InitialState, TimeResponse, check_initial, newmark_recurrence, \
     periodic_initial_state, simulation_road
 from workbench.transfer import responses, road_lines
-from workbench.vehicle import CORNERS, Design, SystemMatrices, Vehicle, system_matrices
+from workbench.vehicle import CORNERS, Design, SystemMatrices, Vehicle, corner_elements, system_matrices
 
 BETA, GAMMA = 0.25, 0.5
 MAX_ITERATIONS = 50
@@ -181,7 +181,7 @@ def _regimes(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
 
 
 @numba.njit(cache=True, inline="always")
-def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral, res, kappa, tau, Fs, Ts, b1):
+def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral, res, kappa, tau, Ts, b1):
     """Residual of the equation of motion at (z, ż, z̈) into ``res``; element tangents into kappa, tau.
     Returns its largest magnitude.
 
@@ -199,7 +199,6 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral,
         f, fd = _stroke(z, v, Sh, sw, i)
         F, df, dv = suspension_force(f, fd, k[i], c[i], q)
         T, dd, ddd = tyre_force(r[i] - z[w], rd[i] - v[w], kt, ct, G[i], unilateral)
-        Fs[i] = F
         Ts[i] = T
         kappa[i] = df + b1 * dv
         tau[i] = dd + b1 * ddd
@@ -241,9 +240,9 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
         v = v0[d, rr].copy()
         per_dof = np.zeros((5, 8))  # z̈, residual, predictor, previous z̈ and ż
         a, res, zp, ap, vn = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4]
-        per_corner = np.zeros((7, 4))  # tangents, forces, Newton work space
-        kappa, tau, Fs, Ts, rhs, work, dz = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
-                                             per_corner[4], per_corner[5], per_corner[6])
+        per_corner = np.zeros((6, 4))  # tangents, tyre forces, Newton work space
+        kappa, tau, Ts, rhs, work, dz = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
+                                         per_corner[4], per_corner[5])
         A = np.empty((4, 4))
         perm = np.zeros(4, dtype=np.int64)
         cached = np.full(8, np.nan)  # kappa and tau of the factors in A
@@ -252,7 +251,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
         scale = TOL_FORCE * max(Gd[0], Gd[1], Gd[2], Gd[3])
         # z̈_0 from equilibrium: the residual at a = 0 is the force to balance
         _residual(z, v, a, r[rr, 0], rd[rr, 0], Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, q, unilateral,
-                  res, kappa, tau, Fs, Ts, b1)
+                  res, kappa, tau, Ts, b1)
         for j in range(8):
             a[j] = -res[j] / Md[j]
         total = 0
@@ -271,7 +270,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                         a[j] = b0 * (z[j] - zp[j])
                         v[j] = vn[j] + dt * ((1.0 - GAMMA) * ap[j] + GAMMA * a[j])
                     worst = _residual(z, v, a, r[rr, step], rd[rr, step], Md, C0d, K0d, Sh, sw, kd, cd, kt,
-                                      ct, Gd, q, unilateral, res, kappa, tau, Fs, Ts, b1)
+                                      ct, Gd, q, unilateral, res, kappa, tau, Ts, b1)
                     if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
                         converged = True
                         break
@@ -376,17 +375,8 @@ def casadi_equation_of_motion(design: Design, vehicle: Vehicle):
 
 def _linear_part(system: SystemMatrices, vehicle: Vehicle):
     """C₀, K₀ (the model without suspension elements and tyres), corner rows, springs and dampings."""
-    x = system.designs
-    k = np.stack([x[:, 2], x[:, 2], x[:, 4], x[:, 4]], axis=1)  # FR, FL: front; RL, RR: rear
-    c = np.stack([x[:, 3], x[:, 3], x[:, 5], x[:, 5]], axis=1)
-    S = system.stroke
-    outer = np.einsum("dij,dik->dijk", S, S)  # s_iᵀ s_i per corner
-    W = np.zeros((4, 8, 8))
-    for i in range(4):
-        W[i, 4 + i, 4 + i] = 1.0
-    C0 = system.C - np.einsum("di,dijk->djk", c, outer) - vehicle.tyre_damping * W.sum(axis=0)
-    K0 = system.K - np.einsum("di,dijk->djk", k, outer) - vehicle.tyre_stiffness * W.sum(axis=0)
-    return np.ascontiguousarray(C0), np.ascontiguousarray(K0), np.ascontiguousarray(S), k, c
+    C0, K0, _, k, c = corner_elements(system, vehicle)
+    return np.ascontiguousarray(C0), np.ascontiguousarray(K0), np.ascontiguousarray(system.stroke), k, c
 
 
 @dataclass(frozen=True)

@@ -529,6 +529,24 @@ class SystemMatrices:
         return SystemMatrices(*(getattr(self, f.name)[index] for f in dataclasses.fields(self)))
 
 
+def corner_elements(system: SystemMatrices, vehicle: "Vehicle") -> tuple[np.ndarray, ...]:
+    """The model split at its corners: what the suspension elements and tyres leave, and theirs.
+
+    Returns C₀, K₀ (D, 8, 8): the model without the four suspension elements and tyres (the seat
+    element); the s_iᵀ s_i of each corner's stroke row (D, 4, 8, 8); and each corner's spring and
+    damping k, c (D, 4) from the design (FR, FL front; RL, RR rear).
+    """
+    x = system.designs
+    k = np.stack([x[:, 2], x[:, 2], x[:, 4], x[:, 4]], axis=1)
+    c = np.stack([x[:, 3], x[:, 3], x[:, 5], x[:, 5]], axis=1)
+    outer = np.einsum("dij,dik->dijk", system.stroke, system.stroke)
+    wheels = np.zeros((8, 8))
+    wheels[np.arange(4, 8), np.arange(4, 8)] = 1.0
+    C0 = system.C - np.einsum("di,dijk->djk", c, outer) - vehicle.tyre_damping * wheels
+    K0 = system.K - np.einsum("di,dijk->djk", k, outer) - vehicle.tyre_stiffness * wheels
+    return C0, K0, outer, k, c
+
+
 @functools.lru_cache(maxsize=32)
 def _mapped(name: str, n: int) -> ca.Function:
     """``symbolic_model().<name>`` mapped over n designs (building a map costs more than calling it)."""
