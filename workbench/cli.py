@@ -452,11 +452,11 @@ def _write_frequency_figures(design, folder: Path, *, road, vehicle) -> list[Pat
 def _study_estimate(study) -> str:
     """At most how many designs a study evaluates, and about how long that takes (serially)."""
     from workbench.evaluation import estimate_seconds
+    from workbench.optimize import time_engine
     opt, fid = study.optimizer, study.fidelity
     designs = study.surrogate["budget"] if study.surrogate["enabled"] else opt["population"] * opt["generations"]
     if fid["method"] == "time":
-        engine = "nonlinear" if not study.vehicle.is_linear else ("recurrence" if fid["realizations"] == 1 else "periodic")
-        seconds = estimate_seconds(engine, designs, fid["realizations"])
+        seconds = estimate_seconds(time_engine(study), designs, fid["realizations"])
     else:
         seconds = 1.2e-3 * designs  # the frequency-domain objectives, per design
     note = ("plus the Gaussian-process screening, about 2 s per iteration" if study.surrogate["enabled"]

@@ -35,7 +35,7 @@ from typing import Callable
 import numpy as np
 
 from workbench.archive import Archive, ArchiveError, Record, move_aside
-from workbench.evaluation import evaluate
+from workbench.evaluation import evaluate, resolve_engine
 from workbench.frequency import frequency_evaluate
 from workbench.indicators import hypervolume, non_dominated
 from workbench.modal import modal_analysis
@@ -51,6 +51,18 @@ from workbench.vehicle import Design
 HISTORY_WINDOW = 10.0
 
 Evaluator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None, list[dict], float]]
+
+
+def time_engine(study: Study, fidelity: dict | None = None) -> str:
+    """The time-domain engine of the study's evaluations at ``fidelity`` (the study's by default).
+
+    It must not depend on how a batch is split over workers (serial and Dask give the same
+    numbers), so one realization of the linear car always takes the recurrence: 'auto' would
+    decide by batch size there.
+    """
+    f = study.fidelity if fidelity is None else fidelity
+    preferred = "recurrence" if f["realizations"] == 1 and study.vehicle.is_linear else "auto"
+    return resolve_engine(preferred, study.road, f["initial"], 1, f["realizations"], study.vehicle)
 
 
 def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> Evaluator:
@@ -81,9 +93,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
                     "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
             var = None
         else:
-            # The engine must not depend on how a batch is split over workers (serial and Dask
-            # give the same numbers), and 'auto' decides by batch size at one realization.
-            engine = "recurrence" if fidelity["realizations"] == 1 and study.vehicle.is_linear else "auto"
+            engine = time_engine(study, fidelity)
             ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=fidelity["seed"],
                           realizations=fidelity["realizations"], initial=fidelity["initial"],
                           stroke_mode=study.stroke_mode, bounds=study.bounds, engine=engine)
