@@ -162,10 +162,13 @@ def test_compare_json(tmp_path):
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     names = {(r["group"], r["name"]) for r in data["rows"]}
-    assert ("objective", "F1") in names and ("rms zddot", "z5") in names and len(data["rows"]) == 31
+    assert ("objective", "F1") in names and ("rms zddot", "z5") in names and ("iso 2631", "vdv") in names
+    assert len(data["rows"]) == 31 + 8  # 3 objectives, 3 × 8 DOF, 4 strokes; 8 ISO 2631-1 quantities
     for r in data["rows"]:
         lo, hi = r["time_ci95"]
         assert lo <= r["time_mean"] <= hi
+    no_estimate = {r["name"] for r in data["rows"] if r["frequency"] is None}
+    assert no_estimate == {"vdv", "mtvv"}  # they need the record
     assert (tmp_path / "seat_psd.png").stat().st_size > 10_000
     assert (tmp_path / "transmissibility.png").stat().st_size > 10_000
 

@@ -1,4 +1,5 @@
-"""ISO 2631-1 comfort: the Wk table and filter, the band and filter methods, the comfort scale."""
+"""ISO 2631-1 comfort: the Wk table and filter, the band and filter methods, the comfort scale, VDV, MTVV,
+crest factor, We and the total value, and the health guidance."""
 
 import numpy as np
 import pytest
@@ -6,8 +7,9 @@ from numpy.testing import assert_allclose
 
 from workbench import InputError
 from workbench.comfort import (
-    WK_BAND_CENTRES, WK_TABLE, band_rms, comfort_reaction, third_octave_bands, weighted_rms_bands,
-    weighted_rms_filter, wk_filter, wk_response,
+    A8_ACTION, A8_LIMIT, K_FACTORS, WK_BAND_CENTRES, WK_TABLE, ComfortMetrics, assessment, band_rms, comfort_reaction,
+    crest_factor, daily_exposure, exposure_vdv, mtvv, record_rms, third_octave_bands, total_value,
+    vibration_dose_value, weighted_rms_bands, weighted_rms_filter, weighting_response, wk_filter, wk_response,
 )
 
 DT = 0.01
@@ -107,3 +109,87 @@ def test_comfort_scale_rejects_bad_values():
     for bad in (-0.1, float("nan")):
         with pytest.raises(InputError):
             comfort_reaction(bad)
+
+
+# ISO 2631-1 beyond the weighted RMS: closed forms of a sinusoid, the standard's formulas.
+
+
+def test_a_sinusoids_vdv_mtvv_and_crest_factor_are_their_closed_forms():
+    A, T = 1.3, 50.0
+    t = np.arange(0.0, T + DT / 2, DT)
+    x = A * np.sin(2 * np.pi * 2.5 * t)  # 125 whole periods, the peaks on samples
+    # Over whole periods the trapezoid sums of sin² and sin⁴ are exact (discrete orthogonality,
+    # 40 samples a period): rounding only.
+    assert_allclose(record_rms(x, DT), A / np.sqrt(2), rtol=1e-12)
+    assert_allclose(vibration_dose_value(x, DT), A * (3 * T / 8) ** 0.25, rtol=1e-12)  # ∫ sin⁴ = 3T/8
+    assert_allclose(crest_factor(x, DT), np.sqrt(2), rtol=1e-12)
+    y = A * np.sin(2 * np.pi * 2.0 * t)  # 2 whole periods in every 1 s window
+    assert_allclose(mtvv(y, DT), A / np.sqrt(2), rtol=1e-12)
+    burst = y * (np.abs(t - 20.0) < 0.5)  # one second of the sinusoid in silence: MTVV/a_w = √T
+    assert_allclose(mtvv(burst, DT) / record_rms(burst, DT), np.sqrt(T), rtol=2e-2)  # the burst's 1 s ± a sample
+    with pytest.raises(InputError, match="signal length"):
+        mtvv(y[:50], DT)  # half a second cannot hold a 1 s window
+
+
+def test_weighted_vdv_of_a_sinusoid_follows_the_filter_gain():
+    f, A = 8.0, 2.0
+    t = np.arange(0.0, 10.0 + DT / 2, DT)
+    aw = wk_filter(A * np.sin(2 * np.pi * f * t), DT)
+    gain = np.abs(wk_response(f))
+    # 6e-3: the filter method's discretisation at this rate (test_filter_method above)
+    assert_allclose(vibration_dose_value(aw, DT), gain * A * (3 * 10.0 / 8) ** 0.25, rtol=6e-3)
+    assert_allclose(crest_factor(aw, DT), np.sqrt(2), rtol=6e-3)
+
+
+def test_we_is_a_velocity_weighting_above_one_hertz():
+    # ISO 2631-1 Table A.2: We has f3 = f4 = 1 Hz and no upward step, so above a few hertz its
+    # gain falls as f4²/(f3 f) = 1/f (f in Hz); at 10 Hz the exact transition term is
+    # |1 + 10j| / |1 − 100 + 10j/0.63| = 0.1002 and the band limits cost 5e-5.
+    assert_allclose(10.0 * np.abs(weighting_response(10.0, "We")), 1.002, rtol=1e-3)
+    f = np.array([12.5, 16.0, 20.0, 25.0])
+    assert_allclose(f * np.abs(weighting_response(f, "We")), 1.0, rtol=5e-3)  # 1/f within the Q4 term
+    with pytest.raises(InputError, match="weighting"):
+        weighting_response(1.0, "Wz")
+
+
+def test_total_value_and_health_guidance_are_the_formulas():
+    assert_allclose(total_value(1.0, 1.0, 1.0), np.sqrt(1 + 0.63 ** 2 + 0.40 ** 2), rtol=1e-15)
+    assert K_FACTORS == {"vertical": 1.0, "roll": 0.63, "pitch": 0.40}  # ISO 2631-1 8.2.3, seat surface
+    assert_allclose(daily_exposure(0.6, 2.0), 0.3, rtol=1e-15)  # A(8) = a_w (T/8 h)^(1/2)
+    assert_allclose(exposure_vdv(2.0, 50.0, 8.0), 2.0 * (8 * 3600 / 50.0) ** 0.25, rtol=1e-15)
+    quiet = assessment(0.4, 0.4, 1.0, 0.5, 3.0, 50.0, 8.0)
+    assert quiet["basic_method_sufficient"] and "below the action value 0.5" in quiet["health"]
+    loud = assessment(1.2, 1.3, 5.0, 1.5, 3.0, 50.0, 8.0)
+    assert f"above the limit value {A8_LIMIT:g}" in loud["health"] and A8_ACTION == 0.5
+    shock = assessment(0.4, 0.4, 1.0, 0.5, 9.5, 50.0, 8.0)  # crest factor above 9
+    assert not shock["basic_method_sufficient"] and "shocks" in shock["method"]
+
+
+def test_time_domain_iso_quantities_match_the_frequency_domain():
+    from workbench.evaluation import evaluate
+    from workbench.frequency import frequency_evaluate
+    from workbench.road import Road
+    from workbench.vehicle import Design
+    road = Road(duration=50.0)
+    ev = evaluate(Design(), road=road, realizations=16, seed=3, comfort=True)
+    fe = frequency_evaluate(Design(), road=road)
+    for key in ("a_w", "a_roll", "a_pitch", "a_v"):
+        # 2 %: the 16-realization mean's 95 % interval is about ±1.2 % (compare), plus the filter
+        # method's discretisation (< 0.2 % at 800 Hz)
+        assert_allclose(getattr(ev.comfort, key).mean(), fe.comfort[key][0], rtol=2e-2)
+    # 5 %: Davenport's expected peak is an asymptotic estimate; sampling at 100 Hz also misses the
+    # true peak by up to 1 − cos(π f dt) (0.2 % at 2 Hz)
+    assert_allclose(ev.comfort.peak.mean(), fe.comfort["peak"][0], rtol=5e-2)
+    data = ev.to_dict()["comfort"]
+    assert set(data) >= {"a_w", "vdv", "mtvv", "crest_factor", "a_v", "peak", "verdicts"}
+    assert data["vdv"]["mean"] == pytest.approx(ev.comfort.vdv.mean(), rel=1e-12)
+
+
+def test_comfort_metrics_from_records_take_the_seat_and_the_rotations():
+    t = np.arange(0.0, 20.0 + DT / 2, DT)
+    seat = np.sin(2 * np.pi * 4.0 * t)[None]
+    zero = np.zeros_like(seat)
+    m = ComfortMetrics.from_records(seat, zero, zero, DT, periodic=True)
+    # 6e-3: the filter method's discretisation (test_filter_method above)
+    assert_allclose(m.a_w, np.abs(wk_response(4.0)) / np.sqrt(2), rtol=6e-3)
+    assert_allclose(m.a_v, m.a_w, rtol=1e-15) and m.duration == pytest.approx(20.0)

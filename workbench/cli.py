@@ -220,6 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="time: Newmark over road realizations (default); frequency: stationary PSD estimate")
     p.add_argument("--discretisation", choices=("newmark", "exact"), default=None,
                    help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
+    p.add_argument("--exposure", type=float, default=8.0, metavar="HOURS",
+                   help="time method: daily exposure of the ISO 2631-1 / 2002/44/EC health guidance (default 8 h)")
     _add_engine_option(p, unset=True)
     _add_dask_options(p, "time method: run the realization batches on a dask.distributed cluster (same numbers "
                          "as serial): ")
@@ -325,8 +327,8 @@ def cmd_evaluate(args) -> int:
     from workbench.evaluation import evaluate
     from workbench.evaluation import check_size, estimate_seconds, resolve_engine
     check_size(1, realizations)
-    engine = resolve_engine(args.engine, road, args.initial, 1, realizations, vehicle)
-    seconds = estimate_seconds(engine, 1, realizations)
+    engine = resolve_engine(args.engine, road, args.initial, 1, realizations, vehicle, comfort=True)
+    seconds = estimate_seconds(engine, 1, realizations, comfort=True)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples "
           f"(about {_duration(seconds)}) ...", file=sys.stderr)
     pool = _pool(args)
@@ -338,7 +340,8 @@ def cmd_evaluate(args) -> int:
     try:
         ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
                       initial=args.initial, stroke_mode=args.stroke, engine=args.engine,
-                      pool=pool if args.dask else None, progress=bar.update)
+                      pool=pool if args.dask else None, progress=bar.update, comfort=True,
+                      exposure_hours=args.exposure)
     finally:
         bar.close()
         pool.close()
@@ -368,9 +371,27 @@ def cmd_evaluate(args) -> int:
                            ("peak_stop_force", "peak stop force (N)")):
             print(f"{label:<28} " + " ".join(f"{con[key][c]:7.4g}" for c in CORNERS))
         print(f"Newton iterations per step: {con['newton_iterations_per_step']:.3f}")
+    _print_iso2631(out["comfort"])
     print()
     _print_rms_table(out)
     return 0
+
+
+def _print_iso2631(comfort: dict) -> None:
+    """The ISO 2631-1 block of ``evaluate``: every quantity with its unit, then the verdicts."""
+    labels = {"a_w": "a_w, Wk filter method", "a_roll": "roll, We", "a_pitch": "pitch, We",
+              "a_v": "total value a_v", "vdv": "VDV", "mtvv": "MTVV (1 s)", "crest_factor": "crest factor",
+              "peak": "peak |a_w|"}
+    print()
+    print(f"{'ISO 2631-1 at the seat':<28} {'mean':>12} {'variance':>12}")
+    for key, label in labels.items():
+        o = comfort[key]
+        var = "n/a" if o["var"] is None else f"{o['var']:.4e}"
+        print(f"{label + ' (' + comfort['units'][key] + ')':<28} {o['mean']:12.4f} {var:>12}")
+    v = comfort["verdicts"]
+    print(f"method: {v['method']}")
+    print(f"comfort (total value, Annex C): {v['comfort']}")
+    print(f"health, {v['exposure_hours']:g} h a day: {v['health']}")
 
 
 def _evaluate_frequency(args, design, vehicle, road) -> int:
@@ -411,13 +432,17 @@ def cmd_compare(args) -> int:
         return 0
     print(f"Time domain ({realizations} realizations, seed {seed}, {args.initial} start) beside frequency domain "
           f"for {_design_text(design)}")
-    print(f"{'quantity':<18} {'time mean':>11} {'95% CI':>25} {'frequency':>11} {'diff':>8} {'Newmark vs exact':>17}")
+    print(f"{'quantity':<21} {'time mean':>11} {'95% CI':>25} {'frequency':>11} {'diff':>8} {'Newmark vs exact':>17}")
     for r in comp.rows:
-        print(f"{r.group + ' ' + r.name:<18} {r.time_mean:11.4e} [{r.ci_low:11.4e}, {r.ci_high:11.4e}] "
-              f"{r.frequency:11.4e} {100 * r.relative_difference:7.2f}% {100 * r.discretisation_error:16.2f}%")
+        head = f"{r.group + ' ' + r.name:<21} {r.time_mean:11.4e} [{r.ci_low:11.4e}, {r.ci_high:11.4e}] "
+        if r.frequency != r.frequency:  # NaN: no frequency-domain estimate
+            print(head + "  no frequency-domain estimate (it needs the record)")
+            continue
+        print(head + f"{r.frequency:11.4e} {100 * r.relative_difference:7.2f}% {100 * r.discretisation_error:16.2f}%")
     print("diff: (time − frequency)/frequency. Newmark vs exact: what dt = "
           f"{road.dt:g} s costs (frequency domain, Newmark recurrence against the continuous model).")
-    print("F3 in the frequency domain is an extreme-value estimate (Davenport's expected peak over the record).")
+    print("F3 and the ISO 2631-1 peak in the frequency domain are extreme-value estimates (Davenport's expected "
+          "peak over the record); iso 2631: a_w by the Wk filter method, roll and pitch by We (rad/s²).")
     if comp.frequency.equivalent:
         _print_equivalent(comp.frequency.equivalent[0].to_dict())
         print("The vehicle is nonlinear: the time domain is the truth and 'diff' the error of the equivalent-linear "

@@ -16,6 +16,8 @@ vibration - Part 1: General requirements. Table 3 (Wk), Annex A (filter), Annex 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from workbench.errors import InputError, require_positive
@@ -31,8 +33,11 @@ WK_TABLE = np.array([
 #: Band indices n of the exact base-10 centres 10^(n/10) Hz behind the nominal ones.
 _BAND_INDEX = np.arange(-10, 20)
 
-#: ISO 2631-1 Annex A parameters of Wk (f in Hz).
+#: ISO 2631-1 Annex A (Table A.1) parameters of Wk (f in Hz).
 WK_FILTER = dict(f1=0.4, f2=100.0, f3=12.5, f4=12.5, Q4=0.63, f5=2.37, Q5=0.91, f6=3.35, Q6=0.91)
+#: The same for We (rotational vibration at the seat): no upward step.
+WE_FILTER = dict(f1=0.4, f2=100.0, f3=1.0, f4=1.0, Q4=0.63)
+WEIGHTINGS = {"Wk": WK_FILTER, "We": WE_FILTER}
 
 #: Comfort reactions of ISO 2631-1 Annex C (paper Table 3): (lower, upper, label), m/s².
 COMFORT_SCALE: tuple[tuple[float, float, str], ...] = (
@@ -58,52 +63,58 @@ def third_octave_bands() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return centre, 10.0 ** ((_BAND_INDEX - 0.5) / 10.0), 10.0 ** ((_BAND_INDEX + 0.5) / 10.0)
 
 
-def wk_response(f: np.ndarray) -> np.ndarray:
-    """Complex frequency response of the analytic Wk filter (ISO 2631-1 Annex A).
+def weighting_response(f: np.ndarray, weighting: str = "Wk") -> np.ndarray:
+    """Complex frequency response of the analytic Wk or We filter (ISO 2631-1 Annex A).
 
     Parameters
     ----------
     f : ndarray, Hz
+    weighting : {'Wk', 'We'}
+        Wk: vertical acceleration at the seat; We: rotational acceleration (rad/s²) at the seat.
 
     Returns
     -------
     ndarray, complex, same shape as ``f``
         Product of the band-limiting high-pass (f1, Q = 1/√2) and low-pass (f2, Q = 1/√2), the
-        acceleration-velocity transition (f3, f4, Q4) and the upward step (f5, Q5, f6, Q6).
+        acceleration-velocity transition (f3, f4, Q4) and, for Wk, the upward step (f5, Q5, f6, Q6).
     """
-    p = WK_FILTER
     s = 2j * np.pi * np.asarray(f, dtype=float)
-    w = {k: 2 * np.pi * p[k] for k in ("f1", "f2", "f3", "f4", "f5", "f6")}
-    q = 1 / np.sqrt(2.0)
-    h_high = s**2 / (s**2 + w["f1"] * s / q + w["f1"] ** 2)
-    h_low = w["f2"] ** 2 / (s**2 + w["f2"] * s / q + w["f2"] ** 2)
-    h_trans = (1 + s / w["f3"]) / (1 + s / (p["Q4"] * w["f4"]) + s**2 / w["f4"] ** 2)
-    h_step = ((1 + s / (p["Q5"] * w["f5"]) + s**2 / w["f5"] ** 2)
-              / (1 + s / (p["Q6"] * w["f6"]) + s**2 / w["f6"] ** 2)) * (w["f5"] / w["f6"]) ** 2
-    return h_high * h_low * h_trans * h_step
+    h = np.ones_like(s)
+    for num, den in _sections(weighting):
+        h = h * np.polyval(num, s) / np.polyval(den, s)
+    return h
 
 
-def _wk_sections() -> list[tuple[np.ndarray, np.ndarray]]:
-    """The four analog second-order sections of Wk as (num, den) in s (rad/s), highest power first."""
-    p = WK_FILTER
-    w = {k: 2 * np.pi * p[k] for k in ("f1", "f2", "f3", "f4", "f5", "f6")}
+def wk_response(f: np.ndarray) -> np.ndarray:
+    """Complex frequency response of the analytic Wk filter (:func:`weighting_response`)."""
+    return weighting_response(f, "Wk")
+
+
+def _sections(weighting: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The analog second-order sections of a weighting as (num, den) in s (rad/s), highest power first."""
+    if weighting not in WEIGHTINGS:
+        raise InputError("weighting", weighting, "'Wk' or 'We'")
+    p = WEIGHTINGS[weighting]
+    w = {k: 2 * np.pi * v for k, v in p.items() if k.startswith("f")}
     q = 1 / np.sqrt(2.0)
-    return [
+    sections = [
         (np.array([1.0, 0.0, 0.0]), np.array([1.0, w["f1"] / q, w["f1"] ** 2])),            # high-pass
         (np.array([0.0, 0.0, w["f2"] ** 2]), np.array([1.0, w["f2"] / q, w["f2"] ** 2])),   # low-pass
         (np.array([0.0, 1 / w["f3"], 1.0]),
          np.array([1 / w["f4"] ** 2, 1 / (p["Q4"] * w["f4"]), 1.0])),                        # a-v transition
-        (np.array([1 / w["f5"] ** 2, 1 / (p["Q5"] * w["f5"]), 1.0]) * (w["f5"] / w["f6"]) ** 2,
-         np.array([1 / w["f6"] ** 2, 1 / (p["Q6"] * w["f6"]), 1.0])),                        # upward step
     ]
+    if "f5" in p:
+        sections.append((np.array([1 / w["f5"] ** 2, 1 / (p["Q5"] * w["f5"]), 1.0]) * (w["f5"] / w["f6"]) ** 2,
+                         np.array([1 / w["f6"] ** 2, 1 / (p["Q6"] * w["f6"]), 1.0])))        # upward step
+    return sections
 
 
 #: The filter method runs at a sampling rate of at least this (Hz), see :func:`wk_filter`.
 FILTER_RATE = 800.0
 
 
-def wk_sos(dt: float) -> np.ndarray:
-    """Second-order sections of Wk discretised for sample step ``dt`` (s).
+def wk_sos(dt: float, weighting: str = "Wk") -> np.ndarray:
+    """Second-order sections of Wk (or We) discretised for sample step ``dt`` (s).
 
     Each analog section is discretised on its own by first-order hold (exact for a
     piecewise-linear input). Discretising the 8th-order product in one piece is numerically
@@ -113,7 +124,7 @@ def wk_sos(dt: float) -> np.ndarray:
 
     dt = require_positive("dt", dt)
     rows = []
-    for num, den in _wk_sections():
+    for num, den in _sections(weighting):
         numd, dend, _ = scipy.signal.cont2discrete((np.trim_zeros(num, "f"), den), dt, method="foh")
         numd = np.ravel(numd)
         rows.append(np.concatenate([numd / dend[0], dend / dend[0]]))
@@ -221,8 +232,8 @@ def weighted_rms_bands(x: np.ndarray, dt: float) -> np.ndarray:
     return np.sqrt(((WK_TABLE * a) ** 2).sum(axis=-1))
 
 
-def wk_filter(x: np.ndarray, dt: float, *, periodic: bool = True) -> np.ndarray:
-    """Pass a signal through the analytic Wk filter in the time domain.
+def wk_filter(x: np.ndarray, dt: float, *, periodic: bool = True, weighting: str = "Wk") -> np.ndarray:
+    """Pass a signal through the analytic Wk (or We) filter in the time domain.
 
     The record is interpolated to at least :data:`FILTER_RATE` Hz by polyphase FIR
     interpolation (``scipy.signal.resample_poly``), filtered by the first-order-hold
@@ -240,6 +251,7 @@ def wk_filter(x: np.ndarray, dt: float, *, periodic: bool = True) -> np.ndarray:
         (exact when the record is one period of a periodic signal, as the workbench's default
         steady-state records are: t = 0..T inclusive, last sample = first). With False, the
         filter starts at rest and its start-up transient stays in the output.
+    weighting : {'Wk', 'We'}
 
     Returns
     -------
@@ -257,7 +269,7 @@ def wk_filter(x: np.ndarray, dt: float, *, periodic: bool = True) -> np.ndarray:
     import scipy.signal
 
     fine = scipy.signal.resample_poly(signal, up, 1, axis=-1) if up > 1 else signal
-    y = scipy.signal.sosfilt(wk_sos(dt / up), fine, axis=-1)[..., ::up]
+    y = scipy.signal.sosfilt(wk_sos(dt / up, weighting), fine, axis=-1)[..., ::up]
     start = n - 1 if periodic else 0
     return y[..., start:start + n]
 
@@ -279,3 +291,180 @@ def comfort_reaction(a_w: float) -> str:
         raise InputError("a_w", a_w, "a finite acceleration >= 0 m/s²")
     labels = [label for lo, hi, label in COMFORT_SCALE if lo <= a < hi]
     return " / ".join(labels)
+
+
+# ISO 2631-1 beyond the weighted RMS: shocks (6.3), rotations and the total value (8.2), and
+# the health guidance of Directive 2002/44/EC.
+
+#: 6.2.1: up to this crest factor the basic evaluation method (the weighted RMS) is normally enough.
+CREST_FACTOR_LIMIT = 9.0
+#: 6.3.3, Eqs. 9 and 10: above these ratios the additional methods (MTVV, VDV) shall be used too.
+MTVV_RATIO_LIMIT = 1.5
+VDV_RATIO_LIMIT = 1.75
+#: 6.3.1: integration time of the running RMS behind the MTVV, s (the standard recommends 1 s).
+MTVV_INTEGRATION = 1.0
+#: 8.2.3: multiplying factors of the seat surface for comfort; the rotations' factors are in m/rad.
+K_FACTORS = {"vertical": 1.0, "roll": 0.63, "pitch": 0.40}
+#: Directive 2002/44/EC, Article 3(2): daily exposure action and limit values, A(8) in m/s²
+#: and VDV in m/s^1.75.
+A8_ACTION, A8_LIMIT = 0.5, 1.15
+VDV_ACTION, VDV_LIMIT = 9.1, 21.0
+#: The keys of :class:`ComfortMetrics` that are per-record statistics (units in COMFORT_UNITS).
+COMFORT_KEYS = ("a_w", "a_roll", "a_pitch", "a_v", "vdv", "mtvv", "crest_factor", "peak")
+COMFORT_UNITS = {"a_w": "m/s^2", "a_roll": "rad/s^2", "a_pitch": "rad/s^2", "a_v": "m/s^2",
+                 "vdv": "m/s^1.75", "mtvv": "m/s^2", "crest_factor": "1", "peak": "m/s^2"}
+
+
+def _check_record(x: np.ndarray, dt: float, need: float = 0.0) -> tuple[np.ndarray, float]:
+    dt = require_positive("dt", dt)
+    x = np.asarray(x, dtype=float)
+    if x.shape[-1] < 2 or (x.shape[-1] - 1) * dt < need - 1e-12:
+        raise InputError("signal length", x.shape[-1], f"at least 2 samples and {need:g} s at dt = {dt:g} s")
+    return x, dt
+
+
+def _integral(y: np.ndarray, dt: float) -> np.ndarray:
+    """∫ y dt over the record by the trapezoid rule (exact mean over whole periods of a periodic
+    record, whose closing sample equals the first)."""
+    return dt * (y.sum(axis=-1) - 0.5 * (y[..., 0] + y[..., -1]))
+
+
+def record_rms(a: np.ndarray, dt: float) -> np.ndarray:
+    """RMS over the record's duration T = (n − 1) dt, ``sqrt(∫ a² dt / T)`` (trapezoid)."""
+    a, dt = _check_record(a, dt)
+    return np.sqrt(_integral(a * a, dt) / ((a.shape[-1] - 1) * dt))
+
+
+def vibration_dose_value(a_w: np.ndarray, dt: float) -> np.ndarray:
+    """VDV = (∫ a_w⁴ dt)^(1/4) over the record (ISO 2631-1 6.3.2, Eq. 8), m/s^1.75."""
+    a_w, dt = _check_record(a_w, dt)
+    return _integral(a_w ** 4, dt) ** 0.25
+
+
+def mtvv(a_w: np.ndarray, dt: float, *, integration: float = MTVV_INTEGRATION) -> np.ndarray:
+    """Maximum transient vibration value: the largest running RMS with linear integration over
+    ``integration`` seconds (ISO 2631-1 6.3.1, Eqs. 6-7), m/s².
+
+    The running mean square at t0 is (1/τ) ∫_{t0−τ}^{t0} a_w² dt (trapezoid), for every t0 from τ
+    to the record's end (τ rounded to whole samples).
+    """
+    a_w, dt = _check_record(a_w, dt, integration)
+    m = max(1, int(round(integration / dt)))
+    sq = a_w * a_w
+    cum = np.concatenate([np.zeros(sq.shape[:-1] + (1,)), np.cumsum(0.5 * (sq[..., 1:] + sq[..., :-1]), axis=-1)],
+                         axis=-1) * dt
+    window = (cum[..., m:] - cum[..., :-m]) / (m * dt)
+    return np.sqrt(np.maximum(window, 0.0).max(axis=-1))
+
+
+def crest_factor(a_w: np.ndarray, dt: float) -> np.ndarray:
+    """max |a_w| / a_w,rms of the weighted signal (ISO 2631-1 6.2.1)."""
+    return np.abs(a_w).max(axis=-1) / record_rms(a_w, dt)
+
+
+def total_value(vertical: np.ndarray, roll: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    """a_v = (Σ k_j² a_wj²)^(1/2) over the seat's vertical, roll and pitch (ISO 2631-1 8.2.3, Eq. 11),
+    with the comfort factors :data:`K_FACTORS` (roll and pitch weighted RMS in rad/s²), m/s²."""
+    k = K_FACTORS
+    return np.sqrt((k["vertical"] * vertical) ** 2 + (k["roll"] * roll) ** 2 + (k["pitch"] * pitch) ** 2)
+
+
+def daily_exposure(a_w: np.ndarray, hours: float) -> np.ndarray:
+    """A(8) = a_w (T/8 h)^(1/2) for ``hours`` of exposure a day (Directive 2002/44/EC, Annex B), m/s²."""
+    hours = require_positive("exposure hours", hours)
+    return np.asarray(a_w) * np.sqrt(hours / 8.0)
+
+
+def exposure_vdv(vdv: np.ndarray, record_seconds: float, hours: float) -> np.ndarray:
+    """The VDV of ``hours`` of the same (stationary) vibration, VDV (T/T_record)^(1/4) (ISO 2631-1
+    6.3.2: doses add in the fourth power), m/s^1.75."""
+    hours = require_positive("exposure hours", hours)
+    return np.asarray(vdv) * (3600.0 * hours / require_positive("record duration", record_seconds)) ** 0.25
+
+
+@dataclass(frozen=True)
+class ComfortMetrics:
+    """ISO 2631-1 quantities of seat records, each of shape (...) (designs × realizations).
+
+    Attributes
+    ----------
+    a_w : Wk-weighted RMS of the seat's vertical acceleration by the filter method, m/s²
+    a_roll, a_pitch : We-weighted RMS of the body's roll and pitch acceleration, rad/s²
+    a_v : total value of vertical, roll and pitch (:func:`total_value`), m/s²
+    vdv : vibration dose value of the record, m/s^1.75
+    mtvv : maximum transient vibration value (1 s running RMS), m/s²
+    crest_factor : max |a_w| / a_w
+    peak : max |a_w|, m/s²
+    duration : the record's duration T, s
+    """
+
+    a_w: np.ndarray
+    a_roll: np.ndarray
+    a_pitch: np.ndarray
+    a_v: np.ndarray
+    vdv: np.ndarray
+    mtvv: np.ndarray
+    crest_factor: np.ndarray
+    peak: np.ndarray
+    duration: float
+
+    @classmethod
+    def from_records(cls, seat: np.ndarray, pitch: np.ndarray, roll: np.ndarray, dt: float, *,
+                     periodic: bool) -> "ComfortMetrics":
+        """From the seat's vertical (m/s²), the body's pitch and roll (rad/s²) acceleration records,
+        shape (..., n). ``periodic``: the records are periodic (the filters start in their
+        periodic state, see :func:`wk_filter`), else they start from rest."""
+        aw = wk_filter(seat, dt, periodic=periodic)
+        a_w = record_rms(aw, dt)
+        a_pitch = record_rms(wk_filter(pitch, dt, periodic=periodic, weighting="We"), dt)
+        a_roll = record_rms(wk_filter(roll, dt, periodic=periodic, weighting="We"), dt)
+        peak = np.abs(aw).max(axis=-1)
+        return cls(a_w=a_w, a_roll=a_roll, a_pitch=a_pitch, a_v=total_value(a_w, a_roll, a_pitch),
+                   vdv=vibration_dose_value(aw, dt), mtvv=mtvv(aw, dt), crest_factor=peak / a_w, peak=peak,
+                   duration=(seat.shape[-1] - 1) * dt)
+
+    @classmethod
+    def concatenate(cls, parts: "list[ComfortMetrics]", *, axis: int) -> "ComfortMetrics":
+        return cls(**{k: np.concatenate([getattr(p, k) for p in parts], axis=axis) for k in COMFORT_KEYS},
+                   duration=parts[0].duration)
+
+    def to_dict(self, index: int = 0, *, exposure_hours: float = 8.0) -> dict:
+        """Mean and variance over realizations of design ``index``, with the standard's verdicts."""
+        def stat(values: np.ndarray) -> dict:  # variance None for one realization, as the objectives
+            return {"mean": float(values.mean()), "var": float(values.var(ddof=1)) if values.size > 1 else None}
+        out = {k: stat(getattr(self, k)[index]) for k in COMFORT_KEYS}
+        out["units"] = dict(COMFORT_UNITS)
+        out["verdicts"] = assessment(out["a_w"]["mean"], out["a_v"]["mean"], out["vdv"]["mean"],
+                                     out["mtvv"]["mean"], float(self.crest_factor[index].max()), self.duration,
+                                     exposure_hours)
+        return out
+
+
+def assessment(a_w: float, a_v: float, vdv: float, mtvv_value: float, crest: float, duration: float,
+               exposure_hours: float) -> dict:
+    """The standard's verdicts in plain language: is the RMS method enough, the comfort reaction
+    (Annex C, to the total value), and the health guidance for ``exposure_hours`` a day."""
+    mtvv_ratio = mtvv_value / a_w
+    vdv_ratio = vdv / (a_w * duration ** 0.25)
+    shocks = crest > CREST_FACTOR_LIMIT or mtvv_ratio > MTVV_RATIO_LIMIT or vdv_ratio > VDV_RATIO_LIMIT
+    method = (f"largest crest factor {crest:.2f} (limit {CREST_FACTOR_LIMIT:g}), MTVV/a_w {mtvv_ratio:.2f} "
+              f"(limit {MTVV_RATIO_LIMIT:g}), VDV/(a_w T^1/4) {vdv_ratio:.2f} (limit {VDV_RATIO_LIMIT:g}): ")
+    method += ("shocks: judge by the VDV and the MTVV as well as by the RMS" if shocks
+               else "the weighted RMS describes this vibration (no shocks)")
+    A8 = float(daily_exposure(a_w, exposure_hours))
+    VDV8 = float(exposure_vdv(vdv, duration, exposure_hours))
+
+    def against(value, action, limit, unit):
+        if value > limit:
+            return f"above the limit value {limit:g} {unit}"
+        if value > action:
+            return f"above the action value {action:g} {unit}, below the limit value {limit:g} {unit}"
+        return f"below the action value {action:g} {unit}"
+    return {
+        "mtvv_ratio": mtvv_ratio, "vdv_ratio": vdv_ratio, "basic_method_sufficient": not shocks, "method": method,
+        "comfort": comfort_reaction(a_v),
+        "exposure_hours": exposure_hours, "A8": A8, "vdv_exposure": VDV8,
+        "health": f"A(8) = {A8:.3g} m/s^2 is {against(A8, A8_ACTION, A8_LIMIT, 'm/s^2')}; VDV over {exposure_hours:g} h "
+                  f"= {VDV8:.3g} m/s^1.75 is {against(VDV8, VDV_ACTION, VDV_LIMIT, 'm/s^1.75')} "
+                  "(Directive 2002/44/EC)",
+    }

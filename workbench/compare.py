@@ -33,6 +33,13 @@ QUANTITIES: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
     ("rms zddot", "rms_zddot", DOF_NAMES, "m/s²|rad/s²"),
     ("rms stroke", "rms_stroke", CORNERS, "m"),
 )
+#: ISO 2631-1 rows (workbench.comfort.ComfortMetrics); the VDV and the MTVV have no frequency-domain
+#: estimate (they need the record), so their frequency columns are empty.
+COMFORT_ROWS: tuple[str, ...] = ("a_w", "a_roll", "a_pitch", "a_v", "peak", "crest_factor", "vdv", "mtvv")
+
+
+def _number(x: float) -> float | None:
+    return None if not np.isfinite(x) else x
 
 
 @dataclass(frozen=True)
@@ -60,10 +67,12 @@ class ComparisonRow:
         return self.ci_low <= self.frequency <= self.ci_high
 
     def to_dict(self) -> dict:
+        """JSON row; the frequency columns are null where the quantity has no frequency-domain estimate."""
         return {"group": self.group, "name": self.name, "time_mean": self.time_mean,
-                "time_ci95": [self.ci_low, self.ci_high], "frequency": self.frequency,
-                "frequency_exact": self.exact, "relative_difference": self.relative_difference,
-                "newmark_vs_exact": self.discretisation_error, "frequency_within_ci": self.within_ci}
+                "time_ci95": [_number(self.ci_low), _number(self.ci_high)], "frequency": _number(self.frequency),
+                "frequency_exact": _number(self.exact), "relative_difference": _number(self.relative_difference),
+                "newmark_vs_exact": _number(self.discretisation_error),
+                "frequency_within_ci": self.within_ci if np.isfinite(self.frequency) else None}
 
 
 @dataclass(frozen=True)
@@ -78,6 +87,10 @@ class Comparison:
         lines = ["| quantity | time mean | 95 % CI | frequency (Newmark) | difference | Newmark vs exact |",
                  "|---|---|---|---|---|---|"]
         for r in self.rows:
+            if not np.isfinite(r.frequency):
+                lines.append(f"| {r.group} {r.name} | {r.time_mean:.4g} | [{r.ci_low:.4g}, {r.ci_high:.4g}] | "
+                             "no frequency-domain estimate (needs the record) | | |")
+                continue
             lines.append(f"| {r.group} {r.name} | {r.time_mean:.4g} | [{r.ci_low:.4g}, {r.ci_high:.4g}] | "
                          f"{r.frequency:.4g} | {100 * r.relative_difference:+.2f} % | "
                          f"{100 * r.discretisation_error:+.2f} % |")
@@ -106,7 +119,7 @@ def compare(design: Design | None = None, *, road: Road | None = None, vehicle: 
     road = road or Road()
     vehicle = vehicle or Vehicle()
     time = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, initial=initial,
-                    stroke_mode=stroke_mode, engine=engine)
+                    stroke_mode=stroke_mode, engine=engine, comfort=True)
     freq = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="newmark", stroke_mode=stroke_mode)
     exact = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="exact", stroke_mode=stroke_mode)
     rows = []
@@ -117,6 +130,10 @@ def compare(design: Design | None = None, *, road: Road | None = None, vehicle: 
         for i, label in enumerate(labels):
             m, h = np.atleast_1d(mean)[i], np.atleast_1d(half)[i]
             rows.append(ComparisonRow(group, label, float(m), float(m - h), float(m + h), float(fv[i]), float(ev[i])))
+    for key in COMFORT_ROWS:
+        m, h = mean_confidence(getattr(time.comfort, key)[0])
+        fv, ev = (float(f.comfort[key][0]) if key in f.comfort else np.nan for f in (freq, exact))
+        rows.append(ComparisonRow("iso 2631", key, float(m), float(m - h), float(m + h), fv, ev))
     return Comparison(tuple(rows), time, freq, exact)
 
 

@@ -26,7 +26,8 @@ from typing import TYPE_CHECKING, Callable, Literal, Sequence
 import numpy as np
 
 from workbench.blas import serial_blas
-from workbench.errors import InputError, NyquistWarning, require_fits, require_int
+from workbench.comfort import ComfortMetrics
+from workbench.errors import InputError, NyquistWarning, require_fits, require_int, require_positive
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES, Metrics, StrokeMode, check_stroke_mode
 from workbench.periodic import periodic_metrics, periodic_supported
 from workbench.road import Road
@@ -57,9 +58,15 @@ def check_size(n_designs: int, realizations: int) -> None:
                  f"the results of {n_designs} design(s) × {realizations} realizations")
 
 
-def estimate_seconds(engine: str, n_designs: int, realizations: int) -> float:
+#: Measured seconds per design-realization of the ISO 2631-1 quantities (``comfort=True``: three
+#: records through the Wk and We filters at 800 Hz), on the paper's grid.
+COMFORT_SECONDS_PER_DESIGN_REALIZATION = 1.8e-2
+
+
+def estimate_seconds(engine: str, n_designs: int, realizations: int, *, comfort: bool = False) -> float:
     """About how long :func:`evaluate` takes with ``engine`` on the paper's grid (seconds)."""
-    return SECONDS_PER_DESIGN_REALIZATION[engine] * n_designs * realizations
+    per = SECONDS_PER_DESIGN_REALIZATION[engine] + (COMFORT_SECONDS_PER_DESIGN_REALIZATION if comfort else 0.0)
+    return per * n_designs * realizations
 
 
 def mean_confidence(per_realization: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -101,6 +108,8 @@ class Evaluation:
     bounds: DesignBounds = field(default=PAPER_BOUNDS)
     engine: str = "recurrence"
     contacts: "Contacts | None" = None  # what the nonlinear elements did (engine 'nonlinear'; workbench.nonlinear)
+    comfort: ComfortMetrics | None = None  # ISO 2631-1 beyond F1 (evaluate(comfort=True))
+    exposure_hours: float = 8.0  # daily exposure of the health guidance in ``comfort``
 
     @property
     def n_realizations(self) -> int:
@@ -150,6 +159,8 @@ class Evaluation:
             "peak_load_factor": {"max": dict(zip(CORNERS, self.metrics.peak_load_factor[index].max(axis=0).tolist()))},
             "out_of_bounds": list(design.out_of_bounds(self.bounds)),
             **({"contacts": self.contacts.to_dict(index)} if self.contacts is not None else {}),
+            **({"comfort": self.comfort.to_dict(index, exposure_hours=self.exposure_hours)}
+               if self.comfort is not None else {}),
             "units": {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)",
                       "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
         }
@@ -164,7 +175,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
              initial: InitialState = "periodic", stroke_mode: StrokeMode = "signed",
              bounds: DesignBounds | None = None, chunk: int = 64,
              progress: "Callable[[int], None] | None" = None, engine: Engine = "auto",
-             pool=None) -> Evaluation:
+             pool=None, comfort: bool = False, exposure_hours: float = 8.0) -> Evaluation:
     """Time-domain objectives and RMS statistics of designs over seeded realizations.
 
     Parameters
@@ -199,6 +210,14 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel`
         executor, e.g. a Dask cluster. The blocks do not depend on the pool, so the numbers
         are the same as serial, bit for bit.
+    comfort : bool
+        Also compute the ISO 2631-1 quantities beyond F1 (:class:`workbench.comfort.ComfortMetrics`:
+        filter-method a_w, VDV, MTVV, crest factor, roll and pitch, total value) from the seat's
+        records. They need the records themselves: 'auto' then takes the recurrence rather than
+        the periodic engine, and an explicit 'periodic' engine gets them from the recurrence's
+        records (the same records to rounding).
+    exposure_hours : float
+        Daily exposure (h, up to 24) of the health guidance reported with ``comfort``.
 
     Returns
     -------
@@ -212,12 +231,15 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     chunk = require_int("chunk", chunk, 1)
     check_stroke_mode(stroke_mode)
     check_initial(initial)
-    engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle)
+    engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle, comfort=comfort)
+    exposure_hours = require_positive("exposure_hours", exposure_hours)
+    if exposure_hours > 24.0:
+        raise InputError("exposure_hours", exposure_hours, "at most 24 hours a day")
     check_size(x.shape[0], R)
     road.warn_nyquist()  # once, from the driving process; the blocks (and Dask workers) stay quiet
     design_blocks = [x[d0:d0 + chunk] for d0 in range(0, x.shape[0], chunk)]
     plan = [_realization_batches(engine, R, xb.shape[0], chunk) for xb in design_blocks]
-    tasks = [_Block(xb, indices, road, vehicle, seed, initial, stroke_mode, engine)
+    tasks = [_Block(xb, indices, road, vehicle, seed, initial, stroke_mode, engine, bool(comfort))
              for xb, batches in zip(design_blocks, plan) for indices in batches]
     if pool is None:
         results = []
@@ -229,22 +251,33 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         results = pool.map(_run_block, tasks)
         if progress is not None:
             progress(x.shape[0] * R)
-    blocks, contacts, k = [], [], 0
+    blocks, contacts, comforts, k = [], [], [], 0
     if engine == "nonlinear":
         from workbench.nonlinear import Contacts  # numba: imported only where the compiled stepper runs
     for batches in plan:  # the realization batches of each design block, in order
-        blocks.append(Metrics.concatenate([m for m, _ in results[k:k + len(batches)]], axis=1))
+        part = results[k:k + len(batches)]
+        blocks.append(Metrics.concatenate([m for m, _, _ in part], axis=1))
         if engine == "nonlinear":
-            contacts.append(Contacts.concatenate([c for _, c in results[k:k + len(batches)]], axis=1))
+            contacts.append(Contacts.concatenate([c for _, c, _ in part], axis=1))
+        if comfort:
+            comforts.append(ComfortMetrics.concatenate([c for _, _, c in part], axis=1))
         k += len(batches)
     return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
                       stroke_mode, bounds or PAPER_BOUNDS, engine,
-                      Contacts.concatenate(contacts, axis=0) if contacts else None)
+                      Contacts.concatenate(contacts, axis=0) if contacts else None,
+                      ComfortMetrics.concatenate(comforts, axis=0) if comforts else None, exposure_hours)
 
 
 def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
-                   vehicle: Vehicle | None = None) -> str:
-    """The engine :func:`evaluate` uses: 'periodic', 'recurrence' or 'nonlinear' (see its ``engine``)."""
+                   vehicle: Vehicle | None = None, *, comfort: bool = False) -> str:
+    """The engine :func:`evaluate` uses: 'periodic', 'recurrence' or 'nonlinear' (see its ``engine``).
+    With ``comfort`` (records needed) 'auto' takes the recurrence where it would take the periodic engine."""
+    chosen = _resolve_engine(engine, road, initial, n_designs, realizations, vehicle)
+    return "recurrence" if comfort and engine == "auto" and chosen == "periodic" else chosen
+
+
+def _resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
+                    vehicle: Vehicle | None) -> str:
     if engine not in ENGINES:
         raise InputError("engine", engine, "'auto', 'periodic', 'recurrence' or 'nonlinear'")
     if vehicle is not None and not vehicle.is_linear:
@@ -280,19 +313,35 @@ class _Block:
     initial: str
     stroke_mode: str
     engine: str
+    comfort: bool = False
 
 
-def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None"]:
+def _comfort(response, dt: float, b: _Block) -> ComfortMetrics | None:
+    """The ISO 2631-1 quantities of a block's records (seat z̈1, pitch z̈3, roll z̈4), if asked for.
+    Only the linear car's periodic records are periodic (the nonlinear response is not)."""
+    if not b.comfort:
+        return None
+    return ComfortMetrics.from_records(response.seat_acceleration, response.zddot[:, :, 2], response.zddot[:, :, 3],
+                                       dt, periodic=b.initial == "periodic" and b.engine != "nonlinear")
+
+
+def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | None]:
     """Compute one block (module-level, so that Dask can ship it)."""
     with serial_blas(), warnings.catch_warnings():  # the same bits here and on a Dask worker
         warnings.simplefilter("ignore", NyquistWarning)  # evaluate() said it once
         if b.engine == "periodic":
-            return periodic_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode), None
+            metrics = periodic_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode)
+            if not b.comfort:
+                return metrics, None, None
+            response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
+                                initial=b.initial)
+            return metrics, None, _comfort(response, b.road.dt, b)
         if b.engine == "nonlinear":
             from workbench.nonlinear import simulate_nonlinear  # numba: imported only when it runs
             response, contacts = simulate_nonlinear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed,
                                                     realizations=list(b.indices), initial=b.initial)
-            return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), contacts
+            return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), contacts,
+                    _comfort(response, b.road.dt, b))
         response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                             initial=b.initial)
-        return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None
+        return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None, _comfort(response, b.road.dt, b)

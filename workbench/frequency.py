@@ -23,10 +23,11 @@ from typing import Sequence
 import numpy as np
 
 from workbench.blas import serial_blas
+from workbench.comfort import COMFORT_KEYS, COMFORT_UNITS, comfort_reaction, total_value, weighting_response
 from workbench.equivalent import equivalent_linearization
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
-    OBJECTIVE_UNITS, StrokeMode, check_stroke_mode, peak_estimates, stroke_objective,
+    OBJECTIVE_UNITS, StrokeMode, check_stroke_mode, davenport_peak, peak_estimates, stroke_objective,
 )
 from workbench.road import Road
 from workbench.transfer import (
@@ -55,6 +56,10 @@ class FrequencyEvaluation:
     f : ndarray, shape (F,), Hz
     seat_acceleration_psd : ndarray, shape (D, F), (m/s²)²/Hz (one-sided, at the true line frequency),
         or None with ``outputs='objectives'``
+    comfort : dict of ndarray, shape (D,), or None with ``outputs='objectives'``
+        ISO 2631-1 estimates: a_w (Wk filter method), a_roll and a_pitch (We), a_v (total value),
+        peak (Davenport's expected largest |a_w|) and crest_factor (peak / a_w). The VDV and the
+        MTVV have no frequency-domain estimate (they need the record).
     """
 
     designs: np.ndarray
@@ -77,6 +82,7 @@ class FrequencyEvaluation:
     stroke_mode: str
     bounds: DesignBounds = PAPER_BOUNDS
     equivalent: list | None = None  # per design, the EquivalentLinear car of a nonlinear vehicle
+    comfort: dict | None = None
 
     def objectives(self) -> np.ndarray:
         """(D, 3): F1 (m/s²), F2, F3 (mm)."""
@@ -111,9 +117,20 @@ class FrequencyEvaluation:
             "crossing_rate_hz": dict(zip(CORNERS, self.crossing_rate[index].tolist())),
             "out_of_bounds": list(design.out_of_bounds(self.bounds)),
             **({"equivalent_linear": self.equivalent[index].to_dict()} if self.equivalent else {}),
+            **({"comfort": self._comfort_dict(index)} if self.comfort is not None else {}),
             "units": {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)",
                       "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
         }
+
+
+    def _comfort_dict(self, index: int) -> dict:
+        out = {k: ({"mean": float(self.comfort[k][index]), "var": 0.0} if k in self.comfort else None)
+               for k in COMFORT_KEYS}
+        out["units"] = dict(COMFORT_UNITS)
+        out["verdicts"] = {"comfort": comfort_reaction(float(self.comfort["a_v"][index]))}
+        out["note"] = ("stationary Gaussian estimates; the VDV and the MTVV have no frequency-domain estimate "
+                       "(they need the record: use the time method)")
+        return out
 
 
 def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
@@ -156,7 +173,10 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
             equivalent = [equivalent_linearization(system[i:i + 1], road, vehicle, discretisation)
                           for i in range(x.shape[0])]
             parts = [_evaluate_block(eq.system, lines, stroke_mode, outputs, eq) for eq in equivalent]
-    fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
+    fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)
+              for k in parts[0] if k != "comfort"}
+    fields["comfort"] = None if parts[0]["comfort"] is None else {
+        k: np.concatenate([p["comfort"][k] for p in parts]) for k in parts[0]["comfort"]}
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
                                stroke_mode=stroke_mode, bounds=bounds or PAPER_BOUNDS, equivalent=equivalent,
                                **fields)
@@ -188,12 +208,13 @@ def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: Strok
         "F2": np.sqrt(Y2[:, rows["mean_load_factor"].start] @ w_ms + np.square(mean("mean_load_factor", 0.0))),
         "F3": stroke_objective(dav), "F3_smooth": 1000.0 * smooth, "peak_stroke": 1000.0 * dav,
         "crossing_rate": nu, "rms_stroke": np.sqrt(m0 + np.square(mean("stroke", 0.0))),
-        "seat_acceleration_psd": None,
+        "seat_acceleration_psd": None, "comfort": None,
         "rms_z": None, "rms_zdot": None, "rms_zddot": None, "rms_load_factor": None,
     }
     if outputs == "all":  # per-line spectra and the RMS table; 'objectives' keeps a sweep's memory small
         out["seat_acceleration_psd"] = (seat2 * G).reshape(-1, 2, F).sum(axis=-2)
         Z2 = Y2[:, rows["z"]]
+        out["comfort"] = _comfort_estimates(Y2, rows, lines, G, w_rate / w_ms, lines.duration)
         out.update(rms_z=np.sqrt(Z2 @ w_ms + np.square(mean("z", 0.0))), rms_zdot=np.sqrt(Z2 @ w_rate),
                    rms_zddot=np.sqrt(Y2[:, rows["zddot"]] @ w_ms),
                    rms_load_factor=np.sqrt(Y2[:, rows["load_factor"]] @ w_ms + np.square(mean("load_factor", 0.0))))
@@ -203,3 +224,18 @@ def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: Strok
             raise NumericalError(f"the frequency-domain {name} is NaN or Inf for design "
                                  f"{np.array2string(x[np.argmax(bad)], separator=', ')}")
     return out
+
+
+def _comfort_estimates(Y2: np.ndarray, rows: dict, lines: RoadLines, G: np.ndarray, omega2: np.ndarray,
+                       duration: float) -> dict:
+    """ISO 2631-1 quantities of the seat from the line spectra (``FrequencyEvaluation.comfort``):
+    each weighted mean square is Σ |W(f)|² S Δf over the lines, at the lines' true frequencies."""
+    wk2 = np.tile(np.abs(weighting_response(lines.f, "Wk")) ** 2, 2) * G * lines.df
+    we2 = np.tile(np.abs(weighting_response(lines.f, "We")) ** 2, 2) * G * lines.df
+    seat = Y2[:, rows["seat_acceleration"].start]
+    zddot = Y2[:, rows["zddot"]]
+    m0, m2 = seat @ wk2, seat @ (wk2 * omega2)
+    peak, _ = davenport_peak(m0, m2, duration, two_sided=True)
+    a_w, a_pitch, a_roll = np.sqrt(m0), np.sqrt(zddot[:, 2] @ we2), np.sqrt(zddot[:, 3] @ we2)
+    return {"a_w": a_w, "a_roll": a_roll, "a_pitch": a_pitch, "a_v": total_value(a_w, a_roll, a_pitch),
+            "peak": peak, "crest_factor": peak / a_w}

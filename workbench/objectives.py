@@ -158,6 +158,17 @@ def _ops(m0):
     return _CasadiOps if isinstance(m0, (ca.SX, ca.MX, ca.DM)) else _NumpyOps
 
 
+def davenport_peak(m0, m2, duration: float, *, two_sided: bool = False):
+    """Davenport's expected largest peak of a zero-mean Gaussian process over ``duration`` s,
+    σ (√(2 ln νT) + γ/√(2 ln νT)), from its spectral moments m0 = Σ S Δf and m2 = Σ ω² S Δf;
+    ν = √(m2/m0)/2π is Rice's zero up-crossing rate, doubled for the peaks of |x| (``two_sided``).
+    Returns (peak, ν) for numpy arrays or CasADi expressions."""
+    ops = _ops(m0)
+    nu = (2.0 if two_sided else 1.0) * ops.sqrt(m2 / m0) / (2 * np.pi)
+    a = ops.sqrt(2 * ops.log(ops.fmax(nu * duration, np.e)))  # the expansion needs νT > 1: floor at e
+    return ops.sqrt(m0) * (a + EULER_GAMMA / a), nu
+
+
 def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed", mean=None):
     """Expected peaks of the four relative displacements from their spectral moments.
 
@@ -187,10 +198,7 @@ def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed", mean=No
     """
     ops = _ops(m0)
     absolute = check_stroke_mode(mode) == "absolute"
-    rate_factor = 2.0 if absolute else 1.0
-    nu = rate_factor * ops.sqrt(m2 / m0) / (2 * np.pi)
-    a = ops.sqrt(2 * ops.log(ops.fmax(nu * duration, np.e)))  # the expansion needs νT > 1: floor at e
-    davenport = ops.sqrt(m0) * (a + EULER_GAMMA / a)
+    davenport, nu = davenport_peak(m0, m2, duration, two_sided=absolute)
     sigma_ref = ops.sqrt(ops.mean_wheels(m0))  # scale of the integration nodes
     if mean is None:
         u = ops.nodes(sigma_ref)
