@@ -119,3 +119,52 @@ def test_bad_evaluation_input():
         evaluate(Design(), seed=-1)
     with pytest.raises(InputError, match="stroke"):
         evaluate(Design(), stroke_mode="max")
+
+
+# The F2 convention of Eq. 25 read with magnitudes (issue 17, part 5): the mean of |F_di/G_i|.
+
+def test_gaussian_absolute_f2_is_the_expectation_of_correlated_samples():
+    from workbench.objectives import road_holding_absolute_gaussian
+    rng = np.random.default_rng(11)
+    A = rng.normal(size=(4, 4)) * [1.0, 0.5, 2.0, 0.8]
+    cov = A @ A.T
+    x = rng.multivariate_normal(np.zeros(4), cov, size=2_000_000)
+    sample = np.sqrt(np.mean(np.abs(x).mean(axis=1) ** 2))
+    # 2e-3: about six standard errors of a root mean square over 2e6 samples (std error ~3e-4)
+    assert_allclose(road_holding_absolute_gaussian(cov), sample, rtol=2e-3)
+    # Perfectly correlated equal wheels: the mean of |x| is |x|, so F2 = σ exactly (ρ = 1: arcsin = π/2)
+    assert_allclose(road_holding_absolute_gaussian(np.full((4, 4), 4.0)), 2.0, rtol=1e-12)
+
+
+def test_absolute_f2_time_domain_equals_frequency_domain_and_casadi():
+    import casadi as ca
+
+    from workbench.frequency import frequency_evaluate
+    from workbench.nlp import casadi_objectives
+    ev = {e: evaluate(Design(), realizations=30, seed=1, engine=e, load_factor="absolute")
+          for e in ("periodic", "recurrence")}
+    # the two engines compute the same records: rounding
+    assert_allclose(ev["periodic"].metrics.F2_absolute, ev["recurrence"].metrics.F2_absolute, rtol=1e-11)
+    fe = frequency_evaluate(Design(), load_factor="absolute")
+    time_mean = ev["periodic"].objectives()[0, 1]
+    # 1 %: the 30-realization mean's 95 % interval is about ±0.2 % (var 3.9e-7 around 0.178)
+    assert_allclose(time_mean, fe.objectives()[0, 1], rtol=1e-2)
+    assert ev["periodic"].objectives()[0, 1] == pytest.approx(ev["periodic"].mean("F2_absolute")[0], rel=1e-15)
+    assert ev["periodic"].to_dict()["load_factor"] == "absolute"
+    f = casadi_objectives(load_factor="absolute", jit=False)
+    assert_allclose(float(f(Design().to_array())[1]), fe.F2_absolute[0], rtol=1e-10)  # the same lines and formula
+    x = ca.MX.sym("x", 6)
+    grad = np.array(ca.Function("g", [x], [ca.jacobian(f(x)[1], x)])(Design().to_array())).ravel()
+    x0, h = Design().to_array(), 1e-4 * Design().to_array()
+    fd = [(float(f(x0 + h[i] * np.eye(6)[i])[1]) - float(f(x0 - h[i] * np.eye(6)[i])[1])) / (2 * h[i])
+          for i in range(6)]
+    assert_allclose(grad, fd, rtol=1e-5)  # central differences: O(h²) ≈ 1e-8 relative, plus rounding / h
+
+
+def test_absolute_f2_refuses_what_it_cannot_compute():
+    from workbench.frequency import frequency_evaluate
+    from workbench.vehicle import Vehicle
+    with pytest.raises(InputError, match="load_factor"):
+        evaluate(Design(), realizations=2, load_factor="magnitude")
+    with pytest.raises(InputError, match="zero-mean load factors"):
+        frequency_evaluate(Design(), vehicle=Vehicle(damper_ratio=2.0), load_factor="absolute")

@@ -3,7 +3,9 @@
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
+from numpy.testing import assert_allclose
 
 from workbench.study import StudyError, load_study
 
@@ -247,3 +249,25 @@ def test_keys_that_do_not_apply_are_refused(tmp_path):
                       (TINY_SURROGATE.replace("seed = 5", "seed = 5\ngenerations = 4"), "optimizer.generations")):
         with pytest.raises(StudyError, match=key.replace(".", r"\.") + ".*applies only"):
             load_study(write(tmp_path, text))
+
+
+def test_the_f2_convention_is_part_of_a_study_and_its_keys(tmp_path):
+    signed = load_study(write(tmp_path, BASE))
+    explicit = load_study(write(tmp_path, BASE + "[objectives]\nload_factor = 'signed'\n"))
+    absolute = load_study(write(tmp_path, BASE + "[objectives]\nload_factor = 'absolute'\n"))
+    # the default keeps the signature and archive keys of studies written before the convention existed
+    assert signed.signature() == explicit.signature() != absolute.signature()
+    assert "load_factor" not in signed.fidelity_key() and absolute.fidelity_key()["load_factor"] == "absolute"
+    with pytest.raises(StudyError, match="objectives.load_factor"):
+        load_study(write(tmp_path, BASE + "[objectives]\nload_factor = 'mean'\n"))
+
+
+def test_a_study_in_the_absolute_convention_optimises_that_f2(tmp_path):
+    from workbench.frequency import frequency_evaluate
+    from workbench.optimize import run_study
+    study = load_study(write(tmp_path, BASE + "[objectives]\nload_factor = 'absolute'\n"))
+    result = run_study(study, out=tmp_path / "out", progress=False, log=lambda line: None)
+    fe = frequency_evaluate(result.front_X, load_factor="absolute")
+    # the front's F2 is the absolute-convention value (0.14-0.2), not Eq. 25's (about 0.1)
+    assert_allclose(result.front_F[:, 1], fe.F2_absolute, rtol=1e-12)
+    assert np.all(fe.F2_absolute > 1.3 * fe.F2)

@@ -217,13 +217,16 @@ def test_defaults_are_the_papers_tables(paper):
 
 def test_reproduction_flags_exactly_the_rows_outside_their_tolerance():
     # Against the paper's Tables 8-11: at the acceptance settings only the two aliased wheel-
-    # acceleration variances fall outside their sampling tolerance, and they say why; F1 and F2 do
-    # not reproduce (their note says so); every other row is within its stated tolerance.
+    # acceleration variances and the absolute-convention F2 variance fall outside their sampling
+    # tolerance, and they say why; F1 and the signed F2 do not reproduce (their note says so); every
+    # other row is within its stated tolerance, the absolute-convention F2 mean within 3 %.
     from workbench.reproduce import reproduce
     rep = reproduce(realizations=50, seed=1)
     outside = {r.quantity for r in rep.rows if r.within is False}
-    assert outside == {"RMS zddot z5 var", "RMS zddot z8 var"}
-    assert all("Nyquist" in r.note for r in rep.rows if r.within is False)
-    assert {r.quantity for r in rep.rows if r.within is None} == {"F1 mean", "F1 var", "F2 mean"}
+    assert outside == {"RMS zddot z5 var", "RMS zddot z8 var", "F2 (absolute |F_di/G_i|) var"}
+    assert all("Nyquist" in r.note or "signed convention" in r.note for r in rep.rows if r.within is False)
+    assert {r.quantity for r in rep.rows if r.within is None} == {"F1 mean", "F1 var", "F2 (signed, Eq. 25) mean"}
+    absolute = next(r for r in rep.rows if r.quantity == "F2 (absolute |F_di/G_i|) mean")
+    assert absolute.within and abs(absolute.relative_difference) < 0.03  # Table 9: 0.1811
     table = rep.to_markdown()
-    assert table.count("✘ outside") == 2 and table.count("**does not reproduce**") == 3
+    assert table.count("✘ outside") == 3 and table.count("**does not reproduce**") == 3

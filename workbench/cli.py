@@ -214,6 +214,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_design_options(p)
     _add_road_options(p)
     _add_statistics_options(p, realizations=50, seed=1, unset=True)
+    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
+                   help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed",
                    help="F3 variant: the paper's signed maximum (default) or the absolute stroke")
     p.add_argument("--method", choices=("time", "frequency"), default="time",
@@ -234,6 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_road_options(p)
     _add_statistics_options(p, realizations=50, seed=1)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed", help="F3 variant")
+    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
+                   help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
     _add_engine_option(p)
     p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -266,6 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
     _add_statistics_options(p, realizations=50, seed=1)
+    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
+                   help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     return parser
 
@@ -341,7 +347,7 @@ def cmd_evaluate(args) -> int:
         ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
                       initial=args.initial, stroke_mode=args.stroke, engine=args.engine,
                       pool=pool if args.dask else None, progress=bar.update, comfort=True,
-                      exposure_hours=args.exposure)
+                      exposure_hours=args.exposure, load_factor=args.load_factor)
     finally:
         bar.close()
         pool.close()
@@ -354,7 +360,8 @@ def cmd_evaluate(args) -> int:
           f"{realizations} realization(s), seed {seed}, initial state {args.initial}")
     print()
     print(f"{'objective':<28} {'mean':>12} {'variance':>12}")
-    labels = {"F1": "F1 comfort (m/s²)", "F2": "F2 road holding (-)", "F3": f"F3 stroke, {args.stroke} (mm)"}
+    labels = {"F1": "F1 comfort (m/s²)", "F2": f"F2 road holding, {args.load_factor}",
+              "F3": f"F3 stroke, {args.stroke} (mm)"}
     for name, label in labels.items():
         o = out["objectives"][name]
         var = "n/a" if o["var"] is None else f"{o['var']:.4e}"
@@ -398,6 +405,7 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
     from workbench.comfort import comfort_reaction
     from workbench.frequency import frequency_evaluate
     fe = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=args.discretisation,
+                            load_factor=args.load_factor,
                             stroke_mode=args.stroke)
     out = _with_range_notes(fe.to_dict(), road.speed)
     if args.json:
@@ -409,7 +417,7 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
     print()
     o = out["objectives"]
     print(f"F1 comfort (m/s²)          {o['F1']['mean']:12.4f}   {comfort_reaction(o['F1']['mean'])}")
-    print(f"F2 road holding (-)        {o['F2']['mean']:12.5f}")
+    print(f"F2 road holding ({args.load_factor:<8}) {o['F2']['mean']:12.5f}")
     print(f"F3 stroke, {args.stroke} (mm)   {o['F3']['mean']:12.3f}   (smooth variant {o['F3_smooth']['mean']:.3f})")
     if "equivalent_linear" in out:
         _print_equivalent(out["equivalent_linear"])
@@ -423,7 +431,7 @@ def cmd_compare(args) -> int:
     design, vehicle, road, realizations, seed = _analysis_inputs(args, 2)
     print(f"workbench: simulating {realizations} realization(s) and the frequency-domain estimate ...", file=sys.stderr)
     comp = compare(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed,
-                   initial=args.initial, stroke_mode=args.stroke, engine=args.engine)
+                   initial=args.initial, stroke_mode=args.stroke, engine=args.engine, load_factor=args.load_factor)
     if args.plot:
         for path in _write_frequency_figures(design, Path(args.plot), road=road, vehicle=vehicle):
             print(f"workbench: wrote {path}", file=sys.stderr)
@@ -571,7 +579,7 @@ def cmd_reference(args) -> int:
     realizations = require_int("--realizations", args.realizations, 1)
     seed = require_int("--seed", args.seed, 0)
     print(f"workbench: reproducing Tables 8-11 with {realizations} realization(s) ...", file=sys.stderr)
-    rep = reproduce(realizations=realizations, seed=seed, initial=args.initial)
+    rep = reproduce(realizations=realizations, seed=seed, initial=args.initial, load_factor=args.load_factor)
     if args.json:
         emit_json(rep.to_dict())
         return 0
@@ -592,7 +600,7 @@ def cmd_reference(args) -> int:
     print("  " + "  ".join(f"mode {j + 1}: {e:.1e}" for j, e in enumerate(rep.mode_shape_max_abs_error)))
     print()
     print("! outside its tolerance: the wheel-acceleration variances, from the aliasing of the paper's grid "
-          "(docs/paper.md)")
+          "(docs/paper.md); the absolute-convention F2 variance: the paper's F2 variance is the signed convention's")
     print("* does not reproduce:")
     for key in ("F1", "F2"):
         print(f"  {key}: {NOT_REPRODUCED[key]}")

@@ -18,7 +18,7 @@ import numpy as np
 
 from workbench.evaluation import Evaluation, evaluate, mean_confidence
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
-from workbench.objectives import StrokeMode
+from workbench.objectives import LoadFactorMode, StrokeMode
 from workbench.road import Road
 from workbench.timedomain import InitialState
 from workbench.vehicle import CORNERS, DOF_NAMES, Design, Vehicle
@@ -100,6 +100,7 @@ class Comparison:
         return {"design": Design.from_array(self.time.designs[0]).to_dict(),
                 "realizations": self.time.n_realizations, "seed": self.time.seed,
                 "initial": self.time.initial, "engine": self.time.engine, "stroke_mode": self.time.stroke_mode,
+                "load_factor": self.time.load_factor,
                 "discretisation": "newmark", "road": self.time.road.to_dict(),
                 "rows": [r.to_dict() for r in self.rows],
                 **({"contacts": self.time.contacts.to_dict()} if self.time.contacts is not None else {}),
@@ -110,20 +111,25 @@ class Comparison:
 
 def compare(design: Design | None = None, *, road: Road | None = None, vehicle: Vehicle | None = None,
             realizations: int = 50, seed: int = 1, initial: InitialState = "periodic",
-            stroke_mode: StrokeMode = "signed", engine: str = "auto") -> Comparison:
+            stroke_mode: StrokeMode = "signed", engine: str = "auto",
+            load_factor: LoadFactorMode = "signed") -> Comparison:
     """Time-domain statistics beside the frequency-domain values for one design.
 
-    ``engine`` chooses how the time-domain records are computed (:func:`workbench.evaluation.evaluate`).
+    ``engine`` chooses how the time-domain records are computed (:func:`workbench.evaluation.evaluate`);
+    ``load_factor`` the F2 convention of the F2 row (the frequency domain's absolute F2 is its exact
+    Gaussian value).
     """
     design = design or Design()
     road = road or Road()
     vehicle = vehicle or Vehicle()
     time = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, initial=initial,
-                    stroke_mode=stroke_mode, engine=engine, comfort=True)
-    freq = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="newmark", stroke_mode=stroke_mode)
-    exact = frequency_evaluate(design, road=road, vehicle=vehicle, discretisation="exact", stroke_mode=stroke_mode)
+                    stroke_mode=stroke_mode, engine=engine, comfort=True, load_factor=load_factor)
+    freq, exact = (frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=d, stroke_mode=stroke_mode,
+                                      load_factor=load_factor) for d in ("newmark", "exact"))
     rows = []
     for group, field, labels, _ in QUANTITIES:
+        if field == "F2" and load_factor == "absolute":
+            field = "F2_absolute"
         mean, half = mean_confidence(getattr(time.metrics, field)[0])  # per realization: (R,) or (R, n)
         fv = np.atleast_1d(getattr(freq, field)[0])
         ev = np.atleast_1d(getattr(exact, field)[0])

@@ -28,7 +28,9 @@ import numpy as np
 from workbench.blas import serial_blas
 from workbench.comfort import ComfortMetrics
 from workbench.errors import InputError, NyquistWarning, require_fits, require_int, require_positive
-from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES, Metrics, StrokeMode, check_stroke_mode
+from workbench.objectives import (
+    OBJECTIVE_UNITS, OBJECTIVES, LoadFactorMode, Metrics, StrokeMode, check_load_factor, check_stroke_mode,
+)
 from workbench.periodic import periodic_metrics, periodic_supported
 from workbench.road import Road
 from workbench.timedomain import InitialState, check_initial, record_metrics, simulate
@@ -47,7 +49,7 @@ RECURRENCE_MIN_DESIGNS = 5
 PERIODIC_REALIZATION_BLOCK = 128
 #: Bytes a design-realization's results take (the Metrics fields, and the contacts), for refusing
 #: an evaluation that cannot fit in memory before it starts.
-RESULT_BYTES = 8 * (8 * 3 + 3 + 4 + 4 + 5 * 4 + 1)
+RESULT_BYTES = 8 * (8 * 3 + 4 + 4 + 4 + 5 * 4 + 1)
 #: Measured seconds per design-realization of each engine (benchmarks/README.md), for estimates.
 SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1.2e-3, "recurrence": 5e-3, "nonlinear": 4e-3}
 
@@ -110,6 +112,11 @@ class Evaluation:
     contacts: "Contacts | None" = None  # what the nonlinear elements did (engine 'nonlinear'; workbench.nonlinear)
     comfort: ComfortMetrics | None = None  # ISO 2631-1 beyond F1 (evaluate(comfort=True))
     exposure_hours: float = 8.0  # daily exposure of the health guidance in ``comfort``
+    load_factor: str = "signed"  # F2 convention of objectives() (workbench.objectives.LOAD_FACTOR_MODES)
+
+    def _field(self, objective: str) -> str:
+        """The Metrics field behind an objective name in this evaluation's F2 convention."""
+        return "F2_absolute" if objective == "F2" and self.load_factor == "absolute" else objective
 
     @property
     def n_realizations(self) -> int:
@@ -124,12 +131,12 @@ class Evaluation:
         return _var(getattr(self.metrics, name))
 
     def objectives(self) -> np.ndarray:
-        """Mean objectives, shape (D, 3): F1 (m/s²), F2, F3 (mm)."""
-        return np.stack([self.mean(n) for n in OBJECTIVES], axis=-1)
+        """Mean objectives, shape (D, 3): F1 (m/s²), F2 (in the ``load_factor`` convention), F3 (mm)."""
+        return np.stack([self.mean(self._field(n)) for n in OBJECTIVES], axis=-1)
 
     def objective_variances(self) -> np.ndarray | None:
         """Sample variances of the objectives over realizations, shape (D, 3); None when R = 1."""
-        v = [self.var(n) for n in OBJECTIVES]
+        v = [self.var(self._field(n)) for n in OBJECTIVES]
         return None if v[0] is None else np.stack(v, axis=-1)
 
     def wheel_lift(self) -> np.ndarray:
@@ -151,8 +158,9 @@ class Evaluation:
             "initial": self.initial,
             "engine": self.engine,
             "stroke_mode": self.stroke_mode,
+            "load_factor": self.load_factor,
             "road": self.road.to_dict(),
-            "objectives": {n: stat(n) for n in OBJECTIVES},
+            "objectives": {n: stat(self._field(n)) for n in OBJECTIVES},
             "rms": {"z": stat("rms_z"), "zdot": stat("rms_zdot"), "zddot": stat("rms_zddot"),
                     "stroke": stat("rms_stroke")},
             "wheel_lift": dict(zip(CORNERS, map(bool, self.wheel_lift()[index]))),
@@ -175,7 +183,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
              initial: InitialState = "periodic", stroke_mode: StrokeMode = "signed",
              bounds: DesignBounds | None = None, chunk: int = 64,
              progress: "Callable[[int], None] | None" = None, engine: Engine = "auto",
-             pool=None, comfort: bool = False, exposure_hours: float = 8.0) -> Evaluation:
+             pool=None, comfort: bool = False, exposure_hours: float = 8.0,
+             load_factor: LoadFactorMode = "signed") -> Evaluation:
     """Time-domain objectives and RMS statistics of designs over seeded realizations.
 
     Parameters
@@ -218,6 +227,9 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         records (the same records to rounding).
     exposure_hours : float
         Daily exposure (h, up to 24) of the health guidance reported with ``comfort``.
+    load_factor : {'signed', 'absolute'}
+        The F2 convention of :meth:`Evaluation.objectives`: Eq. 25 as printed, or the mean of
+        |F_di/G_i| (docs/method.md). Both are always computed (``Metrics.F2``, ``F2_absolute``).
 
     Returns
     -------
@@ -230,6 +242,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     seed = require_int("seed", seed, 0)
     chunk = require_int("chunk", chunk, 1)
     check_stroke_mode(stroke_mode)
+    check_load_factor(load_factor)
     check_initial(initial)
     engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle, comfort=comfort)
     exposure_hours = require_positive("exposure_hours", exposure_hours)
@@ -265,7 +278,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
                       stroke_mode, bounds or PAPER_BOUNDS, engine,
                       Contacts.concatenate(contacts, axis=0) if contacts else None,
-                      ComfortMetrics.concatenate(comforts, axis=0) if comforts else None, exposure_hours)
+                      ComfortMetrics.concatenate(comforts, axis=0) if comforts else None, exposure_hours,
+                      load_factor)
 
 
 def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,

@@ -27,7 +27,8 @@ from workbench.comfort import COMFORT_KEYS, COMFORT_UNITS, comfort_reaction, tot
 from workbench.equivalent import equivalent_linearization
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
-    OBJECTIVE_UNITS, StrokeMode, check_stroke_mode, davenport_peak, peak_estimates, stroke_objective,
+    OBJECTIVE_UNITS, LoadFactorMode, StrokeMode, check_load_factor, check_stroke_mode, davenport_peak,
+    peak_estimates, road_holding_absolute_gaussian, stroke_objective,
 )
 from workbench.road import Road
 from workbench.transfer import (
@@ -83,10 +84,12 @@ class FrequencyEvaluation:
     bounds: DesignBounds = PAPER_BOUNDS
     equivalent: list | None = None  # per design, the EquivalentLinear car of a nonlinear vehicle
     comfort: dict | None = None
+    F2_absolute: np.ndarray | None = None  # F2 in the 'absolute' convention (linear vehicle, outputs='all')
+    load_factor: str = "signed"  # the F2 convention of objectives()
 
     def objectives(self) -> np.ndarray:
-        """(D, 3): F1 (m/s²), F2, F3 (mm)."""
-        return np.stack([self.F1, self.F2, self.F3], axis=-1)
+        """(D, 3): F1 (m/s²), F2 (in the ``load_factor`` convention), F3 (mm)."""
+        return np.stack([self.F1, self.F2_absolute if self.load_factor == "absolute" else self.F2, self.F3], axis=-1)
 
     def to_dict(self, index: int = 0) -> dict:
         """The ``workbench evaluate --method frequency --json`` object (same schema as the time method)."""
@@ -107,7 +110,8 @@ class FrequencyEvaluation:
             "engine": None,
             "stroke_mode": self.stroke_mode,
             "road": self.road.to_dict(),
-            "objectives": {"F1": stat(self.F1), "F2": stat(self.F2), "F3": stat(self.F3),
+            "load_factor": self.load_factor,
+            "objectives": {"F1": stat(self.F1), "F2": stat(self.objectives()[:, 1]), "F3": stat(self.F3),
                            "F3_smooth": stat(self.F3_smooth)},
             "rms": {"z": stat(self.rms_z), "zdot": stat(self.rms_zdot), "zddot": stat(self.rms_zddot),
                     "stroke": stat(self.rms_stroke), "load_factor": stat(self.rms_load_factor)},
@@ -136,7 +140,8 @@ class FrequencyEvaluation:
 def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                        vehicle: Vehicle | None = None, discretisation: Discretisation = "newmark",
                        stroke_mode: StrokeMode = "signed", bounds: DesignBounds | None = None,
-                       outputs: str = "all", chunk: int = DESIGN_BATCH) -> FrequencyEvaluation:
+                       outputs: str = "all", chunk: int = DESIGN_BATCH,
+                       load_factor: LoadFactorMode = "signed") -> FrequencyEvaluation:
     """Frequency-domain RMS values and objectives of a batch of designs.
 
     Parameters
@@ -155,9 +160,19 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     chunk : int
         Designs per batch (about 4 MB of work arrays per design on the paper's grid; small
         batches stay in cache).
+    load_factor : {'signed', 'absolute'}
+        The F2 convention of :meth:`FrequencyEvaluation.objectives`. The absolute one is the
+        exact Gaussian value (:func:`workbench.objectives.road_holding_absolute_gaussian`) from the
+        covariance of the four load factors; it needs zero-mean load factors, so a linear vehicle,
+        and their rows (it computes ``outputs='all'``).
     """
     road = check_analytic_velocity(road or Road())
     vehicle = vehicle or Vehicle()
+    if check_load_factor(load_factor) == "absolute":
+        if not vehicle.is_linear:
+            raise InputError("load_factor", load_factor, "'signed' in the frequency domain for a vehicle with nonlinear "
+                             "elements (the Gaussian |x||y| formula needs zero-mean load factors; use the time domain)")
+        outputs = "all"
     check_stroke_mode(stroke_mode)
     x = as_design_array(designs)
     lines = road_lines(road, vehicle.linear_part(), discretisation)
@@ -179,7 +194,7 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         k: np.concatenate([p["comfort"][k] for p in parts]) for k in parts[0]["comfort"]}
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
                                stroke_mode=stroke_mode, bounds=bounds or PAPER_BOUNDS, equivalent=equivalent,
-                               **fields)
+                               load_factor=load_factor, **fields)
 
 
 def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: StrokeMode, outputs: str,
@@ -208,13 +223,17 @@ def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: Strok
         "F2": np.sqrt(Y2[:, rows["mean_load_factor"].start] @ w_ms + np.square(mean("mean_load_factor", 0.0))),
         "F3": stroke_objective(dav), "F3_smooth": 1000.0 * smooth, "peak_stroke": 1000.0 * dav,
         "crossing_rate": nu, "rms_stroke": np.sqrt(m0 + np.square(mean("stroke", 0.0))),
-        "seat_acceleration_psd": None, "comfort": None,
+        "seat_acceleration_psd": None, "comfort": None, "F2_absolute": None,
         "rms_z": None, "rms_zdot": None, "rms_zddot": None, "rms_load_factor": None,
     }
     if outputs == "all":  # per-line spectra and the RMS table; 'objectives' keeps a sweep's memory small
         out["seat_acceleration_psd"] = (seat2 * G).reshape(-1, 2, F).sum(axis=-2)
         Z2 = Y2[:, rows["z"]]
         out["comfort"] = _comfort_estimates(Y2, rows, lines, G, w_rate / w_ms, lines.duration)
+        if equivalent is None:  # zero-mean load factors: the exact Gaussian absolute-convention F2
+            L = Y[:, rows["load_factor"]]  # (D, 4, 2F)
+            cov = np.einsum("dic,djc,c->dij", L, L.conj(), w_ms).real
+            out["F2_absolute"] = road_holding_absolute_gaussian(cov)
         out.update(rms_z=np.sqrt(Z2 @ w_ms + np.square(mean("z", 0.0))), rms_zdot=np.sqrt(Z2 @ w_rate),
                    rms_zddot=np.sqrt(Y2[:, rows["zddot"]] @ w_ms),
                    rms_load_factor=np.sqrt(Y2[:, rows["load_factor"]] @ w_ms + np.square(mean("load_factor", 0.0))))

@@ -20,7 +20,10 @@ import shutil
 import casadi as ca
 
 from workbench.errors import NumericalError
-from workbench.objectives import StrokeMode, check_stroke_mode, peak_estimates, stroke_objective
+from workbench.objectives import (
+    LoadFactorMode, StrokeMode, check_load_factor, check_stroke_mode, peak_estimates, road_holding_absolute_gaussian,
+    stroke_objective,
+)
 from workbench.road import Road
 from workbench.transfer import Discretisation, check_analytic_velocity, road_lines
 from workbench.vehicle import Vehicle, check_linear, symbolic_model
@@ -97,21 +100,27 @@ def _jit_directory() -> str:
 
 
 @functools.cache
-def _casadi_line_compiled(jit: bool) -> ca.Function:
+def _casadi_line_compiled(jit: bool, load_factor: str = "signed") -> ca.Function:
     """:func:`_casadi_line`, compiled to C by CasADi's JIT (with its derivatives) when ``jit``."""
-    line = _casadi_line()
+    line = _casadi_line(load_factor)
     if not jit:
         return line
-    base = {"jit": True, "compiler": "shell", "jit_temp_suffix": True, "jit_name": "workbench_line", "jit_cleanup": False,
+    name = "workbench_line" if load_factor == "signed" else "workbench_line_absolute"
+    base = {"jit": True, "compiler": "shell", "jit_temp_suffix": True, "jit_name": name, "jit_cleanup": False,
             "jit_options": {"flags": ["-O2"], "directory": _jit_directory(), "verbose": False,
                                 "cleanup": False}}
     xin = line.sx_in()
-    return ca.Function("workbench_line", xin, [line(*xin)], {**base, "der_options": base})
+    return ca.Function(name, xin, [line(*xin)], {**base, "der_options": base})
+
+
+#: The (i, j), i <= j, load-factor cross-spectra of the absolute-convention F2, in line-output order.
+_PAIRS = [(i, j) for i in range(4) for j in range(i, 4)]
 
 
 @functools.cache
-def _casadi_line() -> ca.Function:
-    """Per-line contributions, before the Δf factor: [W²·S_seat, S_F2, S_stroke (4), S_stroke_rate (4)]."""
+def _casadi_line(load_factor: str = "signed") -> ca.Function:
+    """Per-line contributions, before the Δf factor: [W²·S_seat, S_F2, S_stroke (4), S_stroke_rate (4)],
+    and for the ``absolute`` F2 convention the ten cross-spectra Re S_ij of the wheels' load factors."""
     m = symbolic_model()
     w, ws = ca.SX.sym("omega"), ca.SX.sym("omega_sys")
     Gr, Gl, c, sn, W = ca.SX.sym("G_right"), ca.SX.sym("G_left"), ca.SX.sym("cos_wT"), ca.SX.sym("sin_wT"), ca.SX.sym("W")
@@ -140,12 +149,16 @@ def _casadi_line() -> ca.Function:
     S_stroke = power(m.stroke @ Zr, m.stroke @ Zi)
     S_stroke_rate = power(m.stroke @ Vr, m.stroke @ Vi)
     out = ca.vertcat(W**2 * seat, S_f2, S_stroke, S_stroke_rate)
+    if load_factor == "absolute":
+        Lr = m.factor_z @ Zr + m.factor_v @ Vr + m.factor_a @ Ar  # (4, 2): each wheel's F_di/G_i per track
+        Li = m.factor_z @ Zi + m.factor_v @ Vi + m.factor_a @ Ai
+        out = ca.vertcat(out, *[(Lr[i, :] * Lr[j, :] + Li[i, :] * Li[j, :]) @ G.T for i, j in _PAIRS])
     return ca.Function("line", [m.x, m.p, w, ws, Gr, Gl, c, sn, W], [out])
 
 
 def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, *,
                       discretisation: Discretisation = "newmark", stroke_mode: StrokeMode = "signed",
-                      jit: bool | None = None) -> ca.Function:
+                      jit: bool | None = None, load_factor: LoadFactorMode = "signed") -> ca.Function:
     """CasADi function ``x -> [F1, F2, F3_smooth, F3]`` of the frequency-domain objectives.
 
     Exact derivatives by algorithmic differentiation (``F3`` — Davenport's maximum over the
@@ -153,19 +166,23 @@ def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, 
     and formulas as :func:`frequency_evaluate`. The per-line function is compiled by CasADi's JIT
     when a C compiler is available (``jit=None``): about 10× faster evaluations and gradients,
     after a compilation of about half a second. Built functions are cached per road and vehicle.
+    ``load_factor='absolute'`` gives F2 in the absolute convention (its exact Gaussian value, as
+    :func:`frequency_evaluate`).
     """
     if jit is None:
         jit = compiler_available()
     road = check_analytic_velocity(road or Road())
     vehicle = check_linear(vehicle or Vehicle(), "the CasADi frequency-domain objectives")
-    return _casadi_objectives(road, vehicle, discretisation, check_stroke_mode(stroke_mode), bool(jit))
+    return _casadi_objectives(road, vehicle, discretisation, check_stroke_mode(stroke_mode), bool(jit),
+                              check_load_factor(load_factor))
 
 
 @functools.lru_cache(maxsize=16)
-def _casadi_objectives(road: Road, vehicle: Vehicle, discretisation: str, stroke_mode: str, jit: bool) -> ca.Function:
+def _casadi_objectives(road: Road, vehicle: Vehicle, discretisation: str, stroke_mode: str, jit: bool,
+                       load_factor: str = "signed") -> ca.Function:
     lines = road_lines(road, vehicle, discretisation)
     F = lines.f.size
-    line = _casadi_line_compiled(jit).map(F, "serial")
+    line = _casadi_line_compiled(jit, load_factor).map(F, "serial")
     data = [ca.DM(a).T for a in (lines.omega, lines.omega_sys, lines.G_right, lines.G_left,
                                  lines.delay_phase.real, -lines.delay_phase.imag, lines.band_weight)]
     x = ca.MX.sym("x", 6)
@@ -173,6 +190,12 @@ def _casadi_objectives(road: Road, vehicle: Vehicle, discretisation: str, stroke
     sums = ca.sum2(contrib) * lines.df
     F1 = ca.sqrt(sums[0])
     F2 = ca.sqrt(sums[1])
+    if load_factor == "absolute":
+        cov = ca.MX(4, 4)
+        for k, (i, j) in enumerate(_PAIRS):
+            cov[i, j] = sums[10 + k]
+            cov[j, i] = sums[10 + k]
+        F2 = road_holding_absolute_gaussian(cov)
     m0, m2 = sums[2:6], sums[6:10]
     dav, smooth, _ = peak_estimates(m0, m2, lines.duration, stroke_mode)
     F3 = stroke_objective(dav)

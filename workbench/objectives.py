@@ -7,6 +7,9 @@
 * F2, road holding (Eqs. 25-33): RMS over time of the four-wheel mean of the dynamic load factor
   F_di/G_i. The mean is a row of the symbolic model (``mean_factor_*`` in
   :func:`workbench.vehicle.symbolic_model`); F2 is its RMS (:func:`road_holding_objective`).
+  The ``absolute`` convention (a reading of Eq. 25 that reproduces the paper's Table 9) takes the
+  mean of the magnitudes |F_di/G_i| instead (:func:`road_holding_absolute`); the frequency domain
+  gives its exact Gaussian value (:func:`road_holding_absolute_gaussian`).
 * F3, suspension stroke (Eqs. 34-38), mm: 1000 × the largest per-wheel peak of the relative
   displacement f_di (:func:`stroke_objective`). Per-wheel peaks of records come from
   :func:`wheel_peaks` (signed as in the paper, or absolute); the frequency domain estimates
@@ -34,6 +37,10 @@ from workbench.errors import InputError
 
 StrokeMode = Literal["signed", "absolute"]
 STROKE_MODES: tuple[str, ...] = ("signed", "absolute")
+LoadFactorMode = Literal["signed", "absolute"]
+#: F2 conventions: ``signed``, Eq. 25 as printed (the mean of the signed F_di/G_i); ``absolute``,
+#: the mean of |F_di/G_i| (within 2 % of the paper's Table 9 for x_R).
+LOAD_FACTOR_MODES: tuple[str, ...] = ("signed", "absolute")
 OBJECTIVES: tuple[str, ...] = ("F1", "F2", "F3")
 OBJECTIVE_UNITS: dict[str, str] = {"F1": "m/s^2", "F2": "1", "F3": "mm"}
 EULER_GAMMA = 0.5772156649015329
@@ -66,6 +73,13 @@ def check_stroke_mode(mode: str) -> str:
     return mode
 
 
+def check_load_factor(mode: str) -> str:
+    """Return ``mode`` if it is an F2 convention, else raise :class:`InputError` naming ``load_factor``."""
+    if mode not in LOAD_FACTOR_MODES:
+        raise InputError("load_factor", mode, "'signed' or 'absolute'")
+    return mode
+
+
 def rms(x: np.ndarray) -> np.ndarray:
     """Root mean square over the last (time) axis (Eqs. 19-21)."""
     return np.sqrt(np.mean(np.square(x), axis=-1))
@@ -89,6 +103,36 @@ def comfort_objective(seat_acceleration: np.ndarray, dt: float, *, period: int |
 def road_holding_objective(mean_load_factor: np.ndarray) -> np.ndarray:
     """F2 of records of the four-wheel mean load factor, shape (..., n): their RMS (Eq. 25)."""
     return rms(mean_load_factor)
+
+
+def road_holding_absolute(load_factor: np.ndarray) -> np.ndarray:
+    """F2 in the ``absolute`` convention from records of F_di/G_i, shape (..., 4, n): the RMS over
+    time of the four-wheel mean of |F_di/G_i|."""
+    return rms(np.abs(load_factor).mean(axis=-2))
+
+
+def road_holding_absolute_gaussian(cov):
+    """F2 in the ``absolute`` convention for zero-mean jointly Gaussian load factors with
+    covariance ``cov`` (numpy (..., 4, 4), or a CasADi 4×4 matrix).
+
+    F2² = E[(Σ|x_i|/4)²] = Σ_ij E|x_i||x_j| / 16, with E|x_i|² = σ_i² and, for i ≠ j,
+    E|x_i||x_j| = (2σ_iσ_j/π)(√(1 − ρ²) + ρ arcsin ρ) (ρ the correlation of x_i and x_j).
+    """
+    if isinstance(cov, (ca.SX, ca.MX, ca.DM)):
+        sqrt, asin, fmin, fmax = ca.sqrt, ca.asin, ca.fmin, ca.fmax
+        entry = lambda i, j: cov[i, j]  # noqa: E731
+    else:
+        cov = np.asarray(cov, dtype=float)
+        sqrt, asin, fmin, fmax = np.sqrt, np.arcsin, np.fmin, np.fmax
+        entry = lambda i, j: cov[..., i, j]  # noqa: E731
+    total = 0.0
+    for i in range(4):
+        total = total + entry(i, i)
+        for j in range(i + 1, 4):
+            si, sj = sqrt(entry(i, i)), sqrt(entry(j, j))
+            rho = fmax(fmin(entry(i, j) / (si * sj), 1.0), -1.0)  # rounding can step just past ±1
+            total = total + 2.0 * (2.0 * si * sj / np.pi) * (sqrt(1.0 - rho * rho) + rho * asin(rho))
+    return sqrt(total / 16.0)
 
 
 def wheel_peaks(stroke: np.ndarray, mode: StrokeMode = "signed") -> np.ndarray:
@@ -234,11 +278,12 @@ class Metrics:
     rms_z, rms_zdot, rms_zddot : ndarray, shape (D, R, 8)
         RMS of each DOF's displacement (m, rad), velocity and acceleration.
     F1 : ndarray, shape (D, R), m/s²
-    F2 : ndarray, shape (D, R)
+    F2 : ndarray, shape (D, R); Eq. 25 as printed (``signed`` convention)
     F3 : ndarray, shape (D, R), mm
     rms_stroke : ndarray, shape (D, R, 4), m
     peak_load_factor : ndarray, shape (D, R, 4)
         max over time of |F_di|/G_i; above 1 the wheel leaves the road.
+    F2_absolute : ndarray, shape (D, R); F2 in the ``absolute`` convention
     """
 
     rms_z: np.ndarray
@@ -249,6 +294,7 @@ class Metrics:
     F3: np.ndarray
     rms_stroke: np.ndarray
     peak_load_factor: np.ndarray
+    F2_absolute: np.ndarray
 
     @classmethod
     def concatenate(cls, parts: Sequence["Metrics"], *, axis: int) -> "Metrics":

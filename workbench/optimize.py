@@ -87,7 +87,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         if fidelity["method"] == "frequency":
             fe = frequency_evaluate(X, road=study.road, vehicle=study.vehicle,
                                     discretisation=fidelity["discretisation"], stroke_mode=study.stroke_mode,
-                                    bounds=study.bounds)
+                                    bounds=study.bounds, load_factor=study.load_factor)
             F = fe.objectives()
             rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
                     "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
@@ -96,7 +96,8 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
             engine = time_engine(study, fidelity)
             ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=fidelity["seed"],
                           realizations=fidelity["realizations"], initial=fidelity["initial"],
-                          stroke_mode=study.stroke_mode, bounds=study.bounds, engine=engine)
+                          stroke_mode=study.stroke_mode, bounds=study.bounds, engine=engine,
+                          load_factor=study.load_factor)
             F = ev.objectives()
             var = ev.objective_variances()
             lift = ev.wheel_lift()
@@ -223,7 +224,8 @@ def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
     """
     road = dataclasses.replace(study.road, velocity="analytic")
     ref = frequency_evaluate(study.reference, road=road, vehicle=study.vehicle.linear_part(),
-                             stroke_mode=study.stroke_mode, outputs="objectives").objectives()[0]
+                             stroke_mode=study.stroke_mode, outputs="objectives",
+                             load_factor=study.load_factor).objectives()[0]
     return np.zeros(3), study.hypervolume["nadir_factor"] * ref
 
 
@@ -343,7 +345,7 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
             return None
         counter.trend_frequency += len(X)
         return frequency_evaluate(X, road=study.road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
-                                  outputs="objectives").objectives()
+                                  outputs="objectives", load_factor=study.load_factor).objectives()
 
     variation = PaperVariation(crossover_probability=opt["crossover_probability"], ratio=opt["crossover_ratio"],
                                scale=opt["mutation_scale"], shrink=opt["mutation_shrink"],
@@ -454,7 +456,8 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         doi_fidelity = {"method": "time", "realizations": doi["realizations"], "seed": doi["seed"],
                         "initial": study.fidelity.get("initial", "periodic")}
         doi_key = {**doi_fidelity, "stroke": study.stroke_mode, "road": study.settings["road"],
-                   "vehicle": study.vehicle.to_dict()}
+                   "vehicle": study.vehicle.to_dict(),
+                   **({"load_factor": study.load_factor} if study.load_factor != "signed" else {})}
         evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity,
                                          make_evaluator(study, fidelity=doi_fidelity, pool=pool), counter)
         names = ["x_R"] + [n for n, i in picks.items() if i is not None]

@@ -21,7 +21,8 @@ NOT_REPRODUCED = {
     "F1": ("the paper's absolute F1 does not follow from ISO 2631-1 as stated (Eqs. 23-24); an independent "
            "implementation gives about 0.51 m/s²; compare relative changes between designs instead"),
     "F2": ("the paper's absolute F2 does not follow from Eq. 25 as stated; an independent implementation gives "
-           "about 0.107; compare relative changes between designs instead"),
+           "about 0.107; the mean of the magnitudes |F_di/G_i| (--load-factor absolute) gives about 0.178, within "
+           "2 % of the paper: a reading of Eq. 25, not a fit"),
     "F1_var": "follows from F1's level, which does not reproduce",
 }
 

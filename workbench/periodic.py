@@ -259,6 +259,7 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk) -
     # Records of the strokes and wheel load factors, for their maxima: lines into bins, one irfft.
     Yp = Yc[:, peak_rows] * plan.scale  # (D, 8, 2, F), weighted for irfft
     maxima = np.empty((D, R, 8))
+    ms_absolute = np.empty((D, R))  # F2 in the absolute convention, from the load-factor records
     per = max(1, chunk // D)
     for r0 in range(0, R, per):
         ar = a[r0:r0 + per]  # (r, 2, F)
@@ -271,11 +272,15 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk) -
         part = maxima[:, r0:r0 + per]
         part[..., :4] = wheel_peaks(rec[:, :4].transpose(0, 2, 1, 3), stroke_mode)
         part[..., 4:] = np.abs(rec[:, 4:]).max(axis=-1).transpose(0, 2, 1)
+        m = np.abs(rec[:, 4:]).mean(axis=1)  # (D, r, N): the four-wheel mean of |F_di/G_i| over one period
+        # q periods and the closing sample (= the first), as the record of record_metrics
+        ms_absolute[:, r0:r0 + per] = (q * np.square(m).sum(axis=-1) + np.square(m[..., 0])) / (q * N + 1)
     if not (np.all(np.isfinite(rms)) and np.all(np.isfinite(maxima))):  # NaN and Inf propagate to here
         bad = int(np.argmax(~(np.isfinite(rms).all(axis=(1, 2)) & np.isfinite(maxima).all(axis=(1, 2)))))
         raise NumericalError(f"the periodic Newmark response is NaN or Inf for design "
                              f"{np.array2string(x[bad], separator=', ')}")
     return Metrics(rms_z=rms[..., rows["z"]], rms_zdot=rms[..., rows["zdot"]], rms_zddot=rms[..., rows["zddot"]],
                    F1=F1, F2=rms[..., rows["mean_load_factor"].start], F3=stroke_objective(maxima[..., :4]),
-                   rms_stroke=rms[..., stroke_rows], peak_load_factor=maxima[..., 4:])
+                   rms_stroke=rms[..., stroke_rows], peak_load_factor=maxima[..., 4:],
+                   F2_absolute=np.sqrt(ms_absolute))
 

@@ -120,7 +120,8 @@ class EpsilonConstraint:
         self.study = study
         self.minimise = minimise
         self.constrained = tuple(n for n in OBJECTIVES if n != minimise)
-        self.fun = casadi_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode)
+        self.fun = casadi_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode,
+                                     load_factor=study.load_factor)
         lo, hi = np.array(study.bounds.lower), np.array(study.bounds.upper)
         self.lo, self.hi = lo, hi
         self.scale = np.asarray(self.fun(study.reference.to_array())).ravel()[:3]  # F(x_R): F1, F2, F3_smooth
@@ -231,8 +232,9 @@ def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, 
     X = np.concatenate([np.stack([p.start for p in ok]), np.stack([p.refined for p in ok])])
     ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=seed, realizations=realizations,
                   initial=study.fidelity.get("initial", "periodic"), stroke_mode=study.stroke_mode,
-                  bounds=study.bounds)
-    per = np.stack([ev.metrics.F1, ev.metrics.F2, ev.metrics.F3], axis=-1)  # (2n, R, 3)
+                  bounds=study.bounds, load_factor=study.load_factor)
+    F2 = ev.metrics.F2_absolute if study.load_factor == "absolute" else ev.metrics.F2  # the study's convention
+    per = np.stack([ev.metrics.F1, F2, ev.metrics.F3], axis=-1)  # (2n, R, 3)
     n = len(ok)
     for i, p in enumerate(ok):
         mean, half = mean_confidence(per[n + i] - per[i])  # paired: the same roads

@@ -15,6 +15,7 @@ import numpy as np
 
 from workbench.evaluation import Evaluation, evaluate
 from workbench.modal import modal_analysis
+from workbench.objectives import LoadFactorMode, check_load_factor
 from workbench.paper import NOT_REPRODUCED, paper_data
 from workbench.road import Road
 from workbench.timedomain import InitialState
@@ -94,6 +95,7 @@ class Reproduction:
         return {
             "settings": {"realizations": self.evaluation.n_realizations, "seed": self.evaluation.seed,
                          "initial": self.evaluation.initial, "stroke_mode": self.evaluation.stroke_mode,
+                         "load_factor": self.evaluation.load_factor,
                          "road": self.evaluation.road.to_dict(), "vehicle": self.evaluation.vehicle.to_dict()},
             "rows": [r.to_dict() for r in self.rows],
             "table_11_max_abs_error_per_mode": self.mode_shape_max_abs_error.tolist(),
@@ -108,9 +110,21 @@ def align_mode_shapes(shapes: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return shapes * signs[:, None]
 
 
+#: The absolute-convention F2 against Table 9: the 50-realization mean scatters by about 0.2 % and
+#: the paper's record has details it does not state (its aliasing, its realizations); 3 % is the
+#: acceptance figure of this reading of Eq. 25, which is not fitted to the paper.
+F2_ABSOLUTE_TOLERANCE = 0.03
+F2_ABSOLUTE_VARIANCE = ("the paper's F2 variance (2.7e-6) is that of the signed convention (2.0e-6), not of the "
+                        "absolute one (3.9e-7): its mean reads as the absolute convention, its variance as the signed")
+
+
 def reproduce(*, realizations: int = 50, seed: int = 1, initial: InitialState = "periodic",
-              road: Road | None = None, vehicle: Vehicle | None = None) -> Reproduction:
-    """Compute Tables 8-11 for x_R and pair them with the paper's values."""
+              road: Road | None = None, vehicle: Vehicle | None = None,
+              load_factor: LoadFactorMode = "signed") -> Reproduction:
+    """Compute Tables 8-11 for x_R and pair them with the paper's values.
+
+    Table 9's F2 is shown in both conventions (Eq. 25 as printed, and the mean of |F_di/G_i|);
+    ``load_factor`` chooses which comes first and which the evaluation's objectives use."""
     data = paper_data()
     vehicle = vehicle or Vehicle()
     design = Design.reference()
@@ -122,7 +136,8 @@ def reproduce(*, realizations: int = 50, seed: int = 1, initial: InitialState = 
     aligned = align_mode_shapes(modes.mode_shapes, ref_shapes)
     shape_err = np.abs(aligned - ref_shapes).max(axis=1)
 
-    ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations, initial=initial)
+    ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations, initial=initial,
+                  load_factor=check_load_factor(load_factor))
     factor = _variance_factor(realizations)
     var_tol = dict(tolerance=f"factor {factor:.2g}", bound=factor)
     t8 = data["table_8_reference_rms"]
@@ -137,13 +152,22 @@ def reproduce(*, realizations: int = 50, seed: int = 1, initial: InitialState = 
                 rows.append(Row("8", f"RMS {key} {dof} var", t8["var"][key][i], float(var[0, i]),
                                 ALIASED if key == "zddot" and i >= 4 else "", **var_tol))
     t9 = data["table_9_reference_objectives"]
-    for name, key in (("F1", "F1_m_per_s2"), ("F2", "F2"), ("F3", "F3_mm")):
-        rows.append(Row("9", f"{name} mean", t9[key]["mean"], float(ev.mean(name)[0]), NOT_REPRODUCED.get(name, ""),
-                        "" if name in NOT_REPRODUCED else "10 %", 0.10))
-        var = ev.var(name)
+    f2_rows = {"signed": ("F2", "F2 (signed, Eq. 25)"), "absolute": ("F2_absolute", "F2 (absolute |F_di/G_i|)")}
+    order = [load_factor, "absolute" if load_factor == "signed" else "signed"]
+    objectives = [("F1", "F1", "F1_m_per_s2")] + [(f2_rows[m][0], f2_rows[m][1], "F2") for m in order] \
+        + [("F3", "F3", "F3_mm")]
+    for field, label, key in objectives:
+        if field == "F2_absolute":
+            rows.append(Row("9", f"{label} mean", t9[key]["mean"], float(ev.mean(field)[0]), "",
+                            f"{100 * F2_ABSOLUTE_TOLERANCE:g} %", F2_ABSOLUTE_TOLERANCE))
+        else:
+            rows.append(Row("9", f"{label} mean", t9[key]["mean"], float(ev.mean(field)[0]),
+                            NOT_REPRODUCED.get(field, ""), "" if field in NOT_REPRODUCED else "10 %", 0.10))
+        var = ev.var(field)
         if var is not None:
-            if name == "F1":
-                rows.append(Row("9", f"{name} var", t9[key]["var"], float(var[0]), NOT_REPRODUCED["F1_var"]))
+            if field == "F1":
+                rows.append(Row("9", f"{label} var", t9[key]["var"], float(var[0]), NOT_REPRODUCED["F1_var"]))
             else:
-                rows.append(Row("9", f"{name} var", t9[key]["var"], float(var[0]), **var_tol))
+                note = F2_ABSOLUTE_VARIANCE if field == "F2_absolute" else ""
+                rows.append(Row("9", f"{label} var", t9[key]["var"], float(var[0]), note, **var_tol))
     return Reproduction(tuple(rows), shape_err, ev)

@@ -82,6 +82,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "objectives": {
         "stroke": Key((str,), "signed", lambda v: v in ("signed", "absolute"), "'signed' or 'absolute'"),
+        "load_factor": Key((str,), "signed", lambda v: v in ("signed", "absolute"), "'signed' or 'absolute'"),
     },
     "fidelity": {
         "method": Key((str,), REQUIRED, lambda v: v in ("time", "frequency"), "'time' or 'frequency'"),
@@ -155,6 +156,7 @@ class Study:
     bounds: DesignBounds
     road: Road
     stroke_mode: str
+    load_factor: str  # the F2 convention (workbench.objectives.LOAD_FACTOR_MODES)
     fidelity: dict
     optimizer: dict
     designs_of_interest: dict
@@ -165,6 +167,8 @@ class Study:
     def signature(self) -> str:
         """Hash of everything that determines the results (not the name, description or output)."""
         keep = {k: v for k, v in self.settings.items() if k != "study"}
+        if keep["objectives"].get("load_factor") == "signed":  # the default, absent from archives before it existed
+            keep["objectives"] = {k: v for k, v in keep["objectives"].items() if k != "load_factor"}
         return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()
 
     def fidelity_key(self) -> dict:
@@ -172,6 +176,8 @@ class Study:
         f = self.fidelity
         key = {"method": f["method"], "stroke": self.stroke_mode, "road": self.settings["road"],
                "vehicle": self.vehicle.to_dict()}
+        if self.load_factor != "signed":  # keys of the default convention stay those of older archives
+            key["load_factor"] = self.load_factor
         if f["method"] == "time":
             key.update(realizations=f["realizations"], seed=f["seed"], initial=f["initial"])
         else:
@@ -306,7 +312,8 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     settings["vehicle"] = {k: v for k, v in vehicle.to_dict().items() if v is not None}
     study = settings["study"]
     return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
-                 bounds, road, settings["objectives"]["stroke"], settings["fidelity"], settings["optimizer"],
+                 bounds, road, settings["objectives"]["stroke"], settings["objectives"]["load_factor"],
+                 settings["fidelity"], settings["optimizer"],
                  settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings)
 
 

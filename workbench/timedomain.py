@@ -34,7 +34,8 @@ import numpy as np
 
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
-    Metrics, StrokeMode, comfort_objective, rms, road_holding_objective, stroke_objective, wheel_peaks,
+    Metrics, StrokeMode, comfort_objective, rms, road_holding_absolute, road_holding_objective, stroke_objective,
+    wheel_peaks,
 )
 from workbench.road import Road, RoadProfile, road_profile
 from workbench.vehicle import Design, SystemMatrices, Vehicle, check_linear, system_matrices
@@ -312,4 +313,5 @@ def record_metrics(response: TimeResponse, dt: float, *, stroke_mode: StrokeMode
         F3=stroke_objective(wheel_peaks(response.stroke, stroke_mode)),
         rms_stroke=rms(response.stroke),
         peak_load_factor=np.abs(response.load_factor).max(axis=-1),
+        F2_absolute=road_holding_absolute(response.load_factor),
     )
