@@ -182,3 +182,46 @@ def test_bad_study_file_exits_2_naming_the_key(tmp_path):
     assert proc.returncode == 2
     assert "optimizer.population" in proc.stderr and str(p) in proc.stderr
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_constrained_study_keeps_the_feasible_front(tmp_path):
+    from workbench.report import front_csv, report_markdown, summary
+    free = run_study(small_study(tmp_path), out=tmp_path / "free", progress=False, log=lambda m: None)
+    limit = float(np.median(free.front_F[:, 0]))  # half the unconstrained front is too uncomfortable
+    p = tmp_path / "constrained.toml"
+    p.write_text(small_text() + f'[constraints]\nF1 = "<= {limit!r}"\na_v = "<= 0.8"\n')
+    study = load_study(p)
+    result = run_study(study, out=tmp_path / "c", progress=False, log=lambda m: None)
+    assert result.front_feasible is not None and result.front_feasible.all()
+    assert np.all(result.front_F[:, 0] <= limit) and np.all(result.front_constraints[:, 0] == result.front_F[:, 0])
+    from workbench.frequency import frequency_evaluate
+    fe = frequency_evaluate(result.front_X)  # the archived a_v is the frequency-domain total value
+    np.testing.assert_allclose(result.front_constraints[:, 1], fe.comfort["a_v"], rtol=1e-12)
+    text = front_csv(result)
+    assert text.splitlines()[0].endswith("F1,a_v,feasible") and text.count(",true") == len(result.front_F)
+    assert summary(result)["front"][0]["feasible"] is True
+    assert "## Constraints" in report_markdown(result) and "front designs meet them all" in report_markdown(result)
+
+
+def test_infeasible_constraints_give_the_least_violation(tmp_path):
+    p = tmp_path / "impossible.toml"
+    p.write_text(small_text() + '[constraints]\nF1 = "<= 0.01"\n')  # no car is that comfortable
+    result = run_study(load_study(p), out=tmp_path / "x", progress=False, log=lambda m: None)
+    assert not result.front_feasible.any() and len(result.front_F) >= 1
+    # pymoo's constrained domination: the least infeasible, i.e. the lowest F1 ever evaluated
+    searched = [r for r in result.archive_records if r.purpose == "optimisation"]
+    assert result.front_F[:, 0].min() == pytest.approx(min(r.objectives[0] for r in searched), rel=1e-12)
+
+
+def test_time_domain_constraints_read_the_records(tmp_path):
+    from workbench.evaluation import evaluate
+    p = tmp_path / "time.toml"
+    p.write_text(small_text("time", 2) + '[constraints]\nvdv = "<= 3.0"\npeak_load_factor = "<= 1.5"\n')
+    study = load_study(p)
+    result = run_study(study, out=tmp_path / "t", progress=False, log=lambda m: None)
+    X = result.front_X[:2]
+    ev = evaluate(X, road=study.road, seed=3, realizations=1, comfort=True)  # the search fidelity, again
+    np.testing.assert_allclose(result.front_constraints[:2, 0], ev.comfort.vdv[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(result.front_constraints[:2, 1], ev.metrics.peak_load_factor[:, 0].max(axis=-1),
+                               rtol=1e-12)
+    assert result.front_feasible.tolist() == [bool(v <= 3.0 and pk <= 1.5) for v, pk in result.front_constraints]

@@ -271,3 +271,28 @@ def test_a_study_in_the_absolute_convention_optimises_that_f2(tmp_path):
     # the front's F2 is the absolute-convention value (0.14-0.2), not Eq. 25's (about 0.1)
     assert_allclose(result.front_F[:, 1], fe.F2_absolute, rtol=1e-12)
     assert np.all(fe.F2_absolute > 1.3 * fe.F2)
+
+
+@pytest.mark.parametrize("text, key, words", [
+    ("[constraints]\nF1 = '< 0.3'\n", "constraints.F1", "<= 0.315"),
+    ("[constraints]\nvdv = '<= 9'\n", "constraints.vdv", "needs the time records"),  # frequency fidelity
+    ("[constraints]\nlift = 0.01\n", "constraints.lift", "airborne_fraction"),
+    ("[fidelity]\nmethod='time'\n[constraints]\nairborne_fraction = 0.01\n", "constraints.airborne_fraction",
+     "unilateral"),
+    ("[surrogate]\nenabled = true\nbudget = 20\n[constraints]\nF3 = 127\n", "constraints.F3", "plain NSGA-II"),
+])
+def test_constraints_are_refused_where_they_cannot_be_computed(tmp_path, text, key, words):
+    base = BASE if "[fidelity]" not in text else BASE.replace('[fidelity]\nmethod = "frequency"\n', "")
+    if "[surrogate]" in text:  # a surrogate study has a budget, not generations
+        base = base.replace("generations = 3\n", "")
+    with pytest.raises(StudyError, match=re.escape(key)) as err:
+        load_study(write(tmp_path, base + text))
+    assert words in str(err.value)
+
+
+def test_constraints_parse_both_directions_and_bare_numbers(tmp_path):
+    s = load_study(write(tmp_path, BASE + "[constraints]\nF1 = '<= 0.315'\nF3 = 127\na_w = '>= 1e-3'\n"))
+    assert [c.text() for c in s.constraints] == ["F1 <= 0.315", "F3 <= 127", "a_w >= 0.001"]
+    assert s.constraints[0].violation(0.63) == pytest.approx(1.0)  # scaled by the limit: 100 % over
+    assert s.constraints[2].violation(2e-3) == pytest.approx(-1.0)
+    assert load_study(write(tmp_path, BASE)).signature() != s.signature()

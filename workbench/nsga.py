@@ -54,10 +54,12 @@ class PaperVariation(Crossover):
 
 
 class SuspensionProblem(Problem):
-    """Minimise (F1, F2, F3) over the six design variables within the bounds (Eqs. 39-44).
+    """Minimise (F1, F2, F3) over the six design variables within the bounds (Eqs. 39-44), subject
+    to ``n_constraints`` inequalities g <= 0 (a study's ``[constraints]``).
 
     Evaluation happens outside pymoo (ask/tell), against the study archive.
     """
 
-    def __init__(self, bounds: DesignBounds) -> None:
-        super().__init__(n_var=6, n_obj=3, xl=np.array(bounds.lower), xu=np.array(bounds.upper))
+    def __init__(self, bounds: DesignBounds, *, n_constraints: int = 0) -> None:
+        super().__init__(n_var=6, n_obj=3, n_ieq_constr=n_constraints, xl=np.array(bounds.lower),
+                         xu=np.array(bounds.upper))

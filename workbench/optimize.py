@@ -35,6 +35,7 @@ from typing import Callable
 import numpy as np
 
 from workbench.archive import Archive, ArchiveError, Record, move_aside
+from workbench.comfort import COMFORT_KEYS
 from workbench.evaluation import evaluate, resolve_engine
 from workbench.frequency import frequency_evaluate
 from workbench.indicators import hypervolume, non_dominated
@@ -82,6 +83,9 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
             return F, var, rms, (time.perf_counter() - t0) / len(X)
         return run_parallel
 
+    quantities = sorted({c.quantity for c in study.constraints})
+    comfort = any(q in COMFORT_KEYS for q in quantities)
+
     def run(X: np.ndarray):
         t0 = time.perf_counter()
         if fidelity["method"] == "frequency":
@@ -92,21 +96,45 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
             rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
                     "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
             var = None
+            value = lambda q, i: float(F[i, OBJECTIVES.index(q)] if q in OBJECTIVES else fe.comfort[q][i])  # noqa: E731
         else:
             engine = time_engine(study, fidelity)
             ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=fidelity["seed"],
                           realizations=fidelity["realizations"], initial=fidelity["initial"],
                           stroke_mode=study.stroke_mode, bounds=study.bounds, engine=engine,
-                          load_factor=study.load_factor)
+                          load_factor=study.load_factor, comfort=comfort)
             F = ev.objectives()
             var = ev.objective_variances()
             lift = ev.wheel_lift()
             rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
                     "zddot": ev.mean("rms_zddot")[i].tolist(), "stroke": ev.mean("rms_stroke")[i].tolist(),
                     "wheel_lift": lift[i].tolist()} for i in range(len(X))]
+            value = partial(_time_quantity, ev, F)
+        if quantities:  # archived with the record: feasibility is read back, never recomputed
+            for i, r in enumerate(rms):
+                r["constraints"] = {q: value(q, i) for q in quantities}
         return F, var, rms, (time.perf_counter() - t0) / len(X)
 
     return run
+
+
+def _time_quantity(ev, F: np.ndarray, quantity: str, i: int) -> float:
+    """The value of a constraint quantity (:data:`workbench.study.CONSTRAINT_QUANTITIES`) for design i
+    of a time-domain evaluation: a mean over realizations, the worst wheel where there are four."""
+    if quantity in OBJECTIVES:
+        return float(F[i, OBJECTIVES.index(quantity)])
+    if quantity in COMFORT_KEYS:
+        return float(getattr(ev.comfort, quantity)[i].mean())
+    if quantity == "peak_load_factor":
+        return float(ev.metrics.peak_load_factor[i].max())
+    return float(getattr(ev.contacts, quantity)[i].mean(axis=0).max())
+
+
+def constraint_violations(study: Study, records) -> np.ndarray | None:
+    """pymoo's G (n, k) of archived records (None without constraints): feasible where every g <= 0."""
+    if not study.constraints:
+        return None
+    return np.array([[c.violation(r.rms["constraints"][c.quantity]) for c in study.constraints] for r in records])
 
 
 def _evaluate_chunk(X: np.ndarray, *, study: Study, fidelity: dict):
@@ -192,6 +220,10 @@ class StudyResult:
         semantics, which crowding truncation can leave smaller). ``hypervolume`` holds both values.
     paper_change_percent : dict; the paper's x_TP against x_R (Table 9), for comparison
     surrogate_json : str or None; the last surrogate model (``surrogate.json``)
+    front_constraints, front_feasible : ndarray or None
+        With ``[constraints]``: each front design's constrained quantities (the study's order)
+        and whether it meets them all. The front is the feasible one when any design is feasible
+        (pymoo's constrained domination), else the least infeasible designs.
     """
 
     study: Study
@@ -214,6 +246,8 @@ class StudyResult:
     surrogate_json: str | None = None
     archive_front_X: np.ndarray | None = None
     archive_front_F: np.ndarray | None = None
+    front_constraints: np.ndarray | None = None  # (n, k): each front design's constraint quantities (study order)
+    front_feasible: np.ndarray | None = None  # (n,) bool: every constraint met
 
 
 def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
@@ -274,7 +308,7 @@ def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive
     from tqdm import tqdm
 
     opt = study.optimizer
-    problem = SuspensionProblem(study.bounds)
+    problem = SuspensionProblem(study.bounds, n_constraints=len(study.constraints))
     algorithm = NSGA2(pop_size=opt["population"], sampling=FloatRandomSampling(),
                       crossover=PaperVariation(crossover_probability=opt["crossover_probability"],
                                                ratio=opt["crossover_ratio"], scale=opt["mutation_scale"],
@@ -291,7 +325,8 @@ def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive
             generation += 1
             records = evaluate_opt(pop.get("X"), generation=generation, purpose="optimisation")
             F = np.stack([r.objectives for r in records])
-            PymooEvaluator().eval(StaticProblem(problem, F=F), pop)
+            G = constraint_violations(study, records)  # pymoo's constrained domination: feasible first
+            PymooEvaluator().eval(StaticProblem(problem, F=F, **({} if G is None else {"G": G})), pop)
             algorithm.tell(infills=pop)
             front_F = algorithm.opt.get("F")
             hv = hypervolume(front_F, ideal, nadir)
@@ -308,7 +343,7 @@ def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive
                     break
     finally:
         bar.close()
-    opt_pop = algorithm.opt
+    opt_pop = algorithm.opt  # with constraints: the feasible front, or the least infeasible if none is feasible
     return opt_pop.get("X"), opt_pop.get("F"), history, generation, stop_reason
 
 
@@ -477,6 +512,16 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
                              history, counter, generation, stop_reason, archive.records(),
                              surrogate_json=None if model is None else model.to_json())
     searched = [r for r in result.archive_records if r.purpose == "optimisation"]
+    if study.constraints:  # the archive's front among the feasible designs, if any is feasible
+        G = constraint_violations(study, searched)
+        feasible = np.all(G <= 0.0, axis=1)
+        if feasible.any():
+            searched = [r for r, ok in zip(searched, feasible) if ok]
+        by_design = {r.design.tobytes(): r for r in result.archive_records if r.purpose == "optimisation"}
+        front_records = [by_design[np.asarray(x, dtype=float).tobytes()] for x in result.front_X]
+        result.front_constraints = np.array([[r.rms["constraints"][c.quantity] for c in study.constraints]
+                                             for r in front_records])
+        result.front_feasible = np.all(constraint_violations(study, front_records) <= 0.0, axis=1)
     F_all = np.stack([r.objectives for r in searched])
     keep = non_dominated(F_all)
     result.archive_front_X = np.stack([searched[i].design for i in keep])

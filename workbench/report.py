@@ -55,8 +55,14 @@ def summary(result) -> dict:
         "reference": {"design": ref["design"], "objectives": _obj(ref["objectives"]),
                       "variance": None if ref["variance"] is None else _obj(ref["variance"]),
                       "front_fidelity_objectives": _obj(result.reference_F)},
-        "front": [{"design": Design.from_array(x).to_dict(), "objectives": _obj(f)}
-                  for x, f in zip(result.front_X, result.front_F)],
+        "front": [{"design": Design.from_array(x).to_dict(), "objectives": _obj(f),
+                   **({} if result.front_feasible is None else
+                      {"feasible": bool(result.front_feasible[i]),
+                       "constraints": dict(zip([c.quantity for c in study.constraints],
+                                               map(float, result.front_constraints[i])))})}
+                  for i, (x, f) in enumerate(zip(result.front_X, result.front_F))],
+        "constraints": [c.text() for c in study.constraints],
+        "load_factor": study.load_factor,
         "archive_front": [{"design": Design.from_array(x).to_dict(), "objectives": _obj(f)}
                           for x, f in zip(result.archive_front_X, result.archive_front_F)],
         "designs_of_interest": interest,
@@ -92,10 +98,16 @@ def _csv(rows: list[list], header: list[str]) -> str:
 
 
 def front_csv(result, *, archive: bool = False) -> str:
-    """``front.csv`` (the final population's front) or, with ``archive``, ``archive_front.csv``."""
+    """``front.csv`` (the final population's front) or, with ``archive``, ``archive_front.csv``.
+    With constraints the final front also carries each constraint's quantity and ``feasible``."""
     X, F = (result.archive_front_X, result.archive_front_F) if archive else (result.front_X, result.front_F)
     rows = [[*map(repr, map(float, x)), *map(repr, map(float, f))] for x, f in zip(X, F)]
-    return _csv(rows, [*DESIGN_NAMES, "F1_m_per_s2", "F2", "F3_mm"])
+    header = [*DESIGN_NAMES, "F1_m_per_s2", "F2", "F3_mm"]
+    if not archive and result.front_feasible is not None:
+        header += [c.quantity for c in result.study.constraints] + ["feasible"]
+        rows = [row + [*map(repr, map(float, values)), str(bool(ok)).lower()]
+                for row, values, ok in zip(rows, result.front_constraints, result.front_feasible)]
+    return _csv(rows, header)
 
 
 def evaluations_csv(records) -> str:
@@ -139,7 +151,8 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
               f"({result.generations_run} run: {result.stop_reason})")
     lines += [
         f"{search}, seed {opt['seed']}. "
-        f"Objectives during the search: {fid_text}. Road class {study.road.road_class} at {study.road.speed:g} m/s.",
+        f"Objectives during the search: {fid_text}. Road class {study.road.road_class} at {study.road.speed:g} m/s."
+        + (" F2 in the absolute convention (the mean of |F_di/G_i|)." if study.load_factor == "absolute" else ""),
         "",
         f"Front: {len(result.front_F)} non-dominated designs of the final population (the paper's front; "
         f"`front.csv`), hypervolume {result.hypervolume['value']:.5f}. Every design the search evaluated: "
@@ -151,6 +164,18 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
         f"{doi['seed']}, common random numbers); the tables below show those means.",
         "",
     ]
+    if study.constraints:
+        n_ok = int(result.front_feasible.sum())
+        lines += ["## Constraints", "",
+                  "Handled by pymoo's constrained domination (feasible designs first, then the least violation): "
+                  + ", ".join(f"`{c.text()}`" for c in study.constraints) + f". {n_ok} of the {len(result.front_F)} "
+                  "front designs meet them all" + ("" if n_ok else ": **no design found is feasible**; the front "
+                                                   "is the least infeasible") + ".", "",
+                  "| front design | " + " | ".join(c.text() for c in study.constraints) + " | feasible |",
+                  "|---|" + "---|" * (len(study.constraints) + 1)]
+        for i, (values, ok) in enumerate(zip(result.front_constraints, result.front_feasible)):
+            lines.append(f"| {i} | " + " | ".join(f"{v:.4g}" for v in values) + f" | {'yes' if ok else 'no'} |")
+        lines.append("")
     if result.interest_note:
         lines += [f"**Note:** {result.interest_note}.", ""]
     names = [n for n in INTEREST_ORDER if n in interest]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,6 +53,60 @@ def _num(lo: float | None = None, hi: float | None = None, *, strict_lo: bool = 
 
 
 POSITIVE = Key((int, float), None, _num(0.0), "a finite number > 0")
+
+#: What a ``[constraints]`` key may limit: the quantity, with its unit and how it is taken over
+#: realizations and wheels. Each is the value the study reports for a design.
+CONSTRAINT_QUANTITIES: dict[str, str] = {
+    "F1": "F1, m/s² (the comfort objective)", "F2": "F2 (in the study's load_factor convention)",
+    "F3": "F3, mm (the stroke objective)",
+    "a_w": "ISO 2631-1 Wk filter-method RMS, m/s²", "a_v": "ISO 2631-1 total value, m/s²",
+    "vdv": "vibration dose value, m/s^1.75", "mtvv": "maximum transient vibration value, m/s²",
+    "crest_factor": "crest factor of the weighted seat acceleration", "peak": "peak |a_w|, m/s²",
+    "airborne_fraction": "fraction of the time a wheel is airborne (the worst wheel)",
+    "bump_fraction": "fraction of the time a bump stop is in contact (the worst wheel)",
+    "rebound_fraction": "fraction of the time a rebound stop is in contact (the worst wheel)",
+    "peak_load_factor": "largest |F_di|/G_i over wheels and realizations",
+}
+#: Constraint quantities that only the time domain gives (they need the records).
+TIME_ONLY_QUANTITIES = frozenset({"vdv", "mtvv", "airborne_fraction", "bump_fraction", "rebound_fraction",
+                                  "peak_load_factor"})
+_LIMIT = re.compile(r"^\s*(<=|>=)\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*$")
+_LIMIT_WORDS = "a limit such as \"<= 0.315\" or \">= 0.1\" (a bare number means <=)"
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """``quantity op limit`` from a study's ``[constraints]`` (op '<=' or '>=')."""
+
+    quantity: str
+    op: str
+    limit: float
+
+    def violation(self, value: float) -> float:
+        """pymoo's inequality g (feasible when g <= 0), scaled by the limit so that constraints of
+        different units weigh alike in constrained domination."""
+        g = value - self.limit if self.op == "<=" else self.limit - value
+        return g / (abs(self.limit) if self.limit != 0 else 1.0)
+
+    def text(self) -> str:
+        return f"{self.quantity} {self.op} {self.limit:g}"
+
+
+def _limit_ok(value: Any) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, (int, float)):
+        return math.isfinite(value)
+    match = _LIMIT.match(value)
+    return match is not None and math.isfinite(float(match.group(2)))
+
+
+def parse_constraint(quantity: str, value: Any) -> Constraint:
+    """A constraint from a ``[constraints]`` entry (already checked by :data:`SCHEMA`)."""
+    if isinstance(value, (int, float)):
+        return Constraint(quantity, "<=", float(value))
+    match = _LIMIT.match(value)
+    return Constraint(quantity, match.group(1), float(match.group(2)))
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "study": {
@@ -124,6 +179,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "restarts": Key((int,), 2, lambda v: 0 <= v <= 20, "an integer in [0, 20]"),
     },
 }
+SCHEMA["constraints"] = {q: Key((str, int, float), None, _limit_ok, _LIMIT_WORDS) for q in CONSTRAINT_QUANTITIES}
 REQUIRED_SECTIONS = ("study", "fidelity", "optimizer")
 
 # Keys that apply only in some studies, with the condition in words. Given where they do not
@@ -157,6 +213,7 @@ class Study:
     road: Road
     stroke_mode: str
     load_factor: str  # the F2 convention (workbench.objectives.LOAD_FACTOR_MODES)
+    constraints: tuple[Constraint, ...]  # from [constraints], in file order
     fidelity: dict
     optimizer: dict
     designs_of_interest: dict
@@ -169,6 +226,8 @@ class Study:
         keep = {k: v for k, v in self.settings.items() if k != "study"}
         if keep["objectives"].get("load_factor") == "signed":  # the default, absent from archives before it existed
             keep["objectives"] = {k: v for k, v in keep["objectives"].items() if k != "load_factor"}
+        if not keep.get("constraints"):  # likewise no constraints
+            keep.pop("constraints", None)
         return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()
 
     def fidelity_key(self) -> dict:
@@ -178,6 +237,8 @@ class Study:
                "vehicle": self.vehicle.to_dict()}
         if self.load_factor != "signed":  # keys of the default convention stay those of older archives
             key["load_factor"] = self.load_factor
+        if self.constraints:  # their quantities are part of each record
+            key["constraint_quantities"] = sorted({c.quantity for c in self.constraints})
         if f["method"] == "time":
             key.update(realizations=f["realizations"], seed=f["seed"], initial=f["initial"])
         else:
@@ -313,8 +374,27 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     study = settings["study"]
     return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
                  bounds, road, settings["objectives"]["stroke"], settings["objectives"]["load_factor"],
+                 _constraints(path, settings, vehicle),
                  settings["fidelity"], settings["optimizer"],
                  settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings)
+
+
+def _constraints(path: Path, settings: dict, vehicle: Vehicle) -> tuple[Constraint, ...]:
+    """The study's constraints, refused where the study cannot compute their quantity."""
+    out = tuple(parse_constraint(q, v) for q, v in settings["constraints"].items())
+    needs = {"airborne_fraction": (vehicle.tyre_contact == "unilateral", "vehicle.tyre_contact = 'unilateral'"),
+             "bump_fraction": (vehicle.bump_gap is not None, "a bump stop (vehicle.bump_gap)"),
+             "rebound_fraction": (vehicle.rebound_gap is not None, "a rebound stop (vehicle.rebound_gap)")}
+    for c in out:
+        key, value = f"constraints.{c.quantity}", settings["constraints"][c.quantity]
+        if settings["surrogate"].get("enabled"):
+            raise StudyError(path, key, value, "no constraint with surrogate.enabled = true (the screening "
+                             "models the objectives only); run the constrained study as plain NSGA-II")
+        if settings["fidelity"]["method"] == "frequency" and c.quantity in TIME_ONLY_QUANTITIES:
+            raise StudyError(path, key, value, f"fidelity.method = 'time': {c.quantity} needs the time records")
+        if c.quantity in needs and not needs[c.quantity][0]:
+            raise StudyError(path, key, value, f"a vehicle with {needs[c.quantity][1]}")
+    return out
 
 
 def replace_settings(study: Study, **sections: dict) -> Study:
