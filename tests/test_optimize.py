@@ -225,3 +225,25 @@ def test_time_domain_constraints_read_the_records(tmp_path):
     np.testing.assert_allclose(result.front_constraints[:2, 1], ev.metrics.peak_load_factor[:, 0].max(axis=-1),
                                rtol=1e-12)
     assert result.front_feasible.tolist() == [bool(v <= 3.0 and pk <= 1.5) for v, pk in result.front_constraints]
+
+
+def test_the_comfort_objective_of_a_study(tmp_path):
+    from workbench.evaluation import evaluate
+    from workbench.frequency import frequency_evaluate
+    from workbench.refine import refine_front
+    from workbench.report import report_markdown
+    p = tmp_path / "vdv.toml"
+    p.write_text(small_text("time", 2).replace("[fidelity]", '[objectives]\ncomfort = "vdv"\n[fidelity]'))
+    study = load_study(p)
+    result = run_study(study, out=tmp_path / "v", progress=False, log=lambda m: None)
+    ev = evaluate(result.front_X, road=study.road, seed=3, realizations=1, comfort=True)
+    np.testing.assert_allclose(result.front_F[:, 0], ev.comfort.vdv[:, 0], rtol=1e-12)  # F1's column is the VDV
+    assert "vibration dose value" in report_markdown(result)
+    from workbench.errors import InputError
+    with pytest.raises(InputError, match="objectives.comfort"):
+        refine_front(study, result.front_X, points=1)
+    q = tmp_path / "av.toml"
+    q.write_text(small_text().replace("[fidelity]", '[objectives]\ncomfort = "a_v"\n[fidelity]'))
+    av = run_study(load_study(q), out=tmp_path / "a", progress=False, log=lambda m: None)
+    np.testing.assert_allclose(av.front_F[:, 0], frequency_evaluate(av.front_X, road=study.road).comfort["a_v"],
+                               rtol=1e-12)

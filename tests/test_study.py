@@ -296,3 +296,13 @@ def test_constraints_parse_both_directions_and_bare_numbers(tmp_path):
     assert s.constraints[0].violation(0.63) == pytest.approx(1.0)  # scaled by the limit: 100 % over
     assert s.constraints[2].violation(2e-3) == pytest.approx(-1.0)
     assert load_study(write(tmp_path, BASE)).signature() != s.signature()
+
+
+def test_the_vdv_objective_needs_the_time_domain(tmp_path):
+    with pytest.raises(StudyError, match="objectives.comfort") as err:
+        load_study(write(tmp_path, BASE + "[objectives]\ncomfort = 'vdv'\n"))
+    assert "needs the time records" in str(err.value)
+    a = load_study(write(tmp_path, BASE))
+    b = load_study(write(tmp_path, BASE + "[objectives]\ncomfort = 'a_w'\n"))
+    c = load_study(write(tmp_path, BASE + "[objectives]\ncomfort = 'a_v'\n"))
+    assert a.signature() == b.signature() != c.signature() and c.fidelity_key()["comfort"] == "a_v"

@@ -46,6 +46,7 @@ from workbench.paper import paper_data
 from workbench.parallel import map_designs
 from workbench.study import Study
 from workbench.timedomain import TimeResponse, simulate
+from workbench.errors import InputError
 from workbench.vehicle import Design
 
 #: Seconds of the time histories kept for the figures (paper Figs. 4-7).
@@ -84,7 +85,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         return run_parallel
 
     quantities = sorted({c.quantity for c in study.constraints})
-    comfort = any(q in COMFORT_KEYS for q in quantities)
+    comfort = study.comfort != "a_w" or any(q in COMFORT_KEYS for q in quantities)
 
     def run(X: np.ndarray):
         t0 = time.perf_counter()
@@ -92,7 +93,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
             fe = frequency_evaluate(X, road=study.road, vehicle=study.vehicle,
                                     discretisation=fidelity["discretisation"], stroke_mode=study.stroke_mode,
                                     bounds=study.bounds, load_factor=study.load_factor)
-            F = fe.objectives()
+            F = frequency_objectives(study, fe)
             rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
                     "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
             var = None
@@ -105,6 +106,11 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
                           load_factor=study.load_factor, comfort=comfort)
             F = ev.objectives()
             var = ev.objective_variances()
+            if study.comfort != "a_w":  # the study's comfort objective in F1's place
+                per = getattr(ev.comfort, study.comfort)
+                F[:, 0] = per.mean(axis=1)
+                if var is not None:
+                    var[:, 0] = per.var(axis=1, ddof=1)
             lift = ev.wheel_lift()
             rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
                     "zddot": ev.mean("rms_zddot")[i].tolist(), "stroke": ev.mean("rms_stroke")[i].tolist(),
@@ -116,6 +122,17 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         return F, var, rms, (time.perf_counter() - t0) / len(X)
 
     return run
+
+
+def frequency_objectives(study: Study, fe) -> np.ndarray:
+    """(D, 3) objectives of a frequency evaluation in the study's conventions: F1 is the study's
+    comfort objective (a_v from the We/Wk-weighted spectra; the VDV has no frequency-domain value)."""
+    F = fe.objectives()
+    if study.comfort == "a_v":
+        F[:, 0] = fe.comfort["a_v"]
+    elif study.comfort == "vdv":
+        raise InputError("objectives.comfort", study.comfort, "'a_w' or 'a_v' in the frequency domain")
+    return F
 
 
 def _time_quantity(ev, F: np.ndarray, quantity: str, i: int) -> float:
@@ -257,9 +274,14 @@ def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
     takes the exact road velocity, whatever the study's, and the linear part of the vehicle.)
     """
     road = dataclasses.replace(study.road, velocity="analytic")
-    ref = frequency_evaluate(study.reference, road=road, vehicle=study.vehicle.linear_part(),
-                             stroke_mode=study.stroke_mode, outputs="objectives",
-                             load_factor=study.load_factor).objectives()[0]
+    fe = frequency_evaluate(study.reference, road=road, vehicle=study.vehicle.linear_part(),
+                            stroke_mode=study.stroke_mode, outputs="objectives" if study.comfort == "a_w" else "all",
+                            load_factor=study.load_factor)
+    ref = fe.objectives()[0]
+    if study.comfort == "a_v":
+        ref[0] = fe.comfort["a_v"][0]
+    elif study.comfort == "vdv":  # the Gaussian VDV of x_R, (3 σ⁴ T)^(1/4) with σ = a_w: a scale only
+        ref[0] = (3.0 * road.duration) ** 0.25 * fe.comfort["a_w"][0]
     return np.zeros(3), study.hypervolume["nadir_factor"] * ref
 
 
@@ -379,8 +401,9 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
         if not use_trend:
             return None
         counter.trend_frequency += len(X)
-        return frequency_evaluate(X, road=study.road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
-                                  outputs="objectives", load_factor=study.load_factor).objectives()
+        return frequency_objectives(study, frequency_evaluate(
+            X, road=study.road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
+            outputs="objectives" if study.comfort == "a_w" else "all", load_factor=study.load_factor))
 
     variation = PaperVariation(crossover_probability=opt["crossover_probability"], ratio=opt["crossover_ratio"],
                                scale=opt["mutation_scale"], shrink=opt["mutation_shrink"],
@@ -485,14 +508,17 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
                 study, evaluate_opt, archive, ideal, nadir, counter, progress=progress)
 
         doi = study.designs_of_interest
-        picks, note = select_designs_of_interest(front_F, reference_F, comfort_limit=doi["comfort_limit"],
+        # comfort_limit is an acceleration (m/s²): it applies to a_w and a_v, not to a dose in m/s^1.75
+        limit = doi["comfort_limit"] if study.comfort != "vdv" else np.inf
+        picks, note = select_designs_of_interest(front_F, reference_F, comfort_limit=limit,
                                                  stroke_limit=doi["stroke_limit_mm"])
         log(f"re-evaluating x_R and the designs of interest with {doi['realizations']} realizations ...")
         doi_fidelity = {"method": "time", "realizations": doi["realizations"], "seed": doi["seed"],
                         "initial": study.fidelity.get("initial", "periodic")}
         doi_key = {**doi_fidelity, "stroke": study.stroke_mode, "road": study.settings["road"],
-                   "vehicle": study.vehicle.to_dict(),
-                   **({"load_factor": study.load_factor} if study.load_factor != "signed" else {})}
+                   "vehicle": study.vehicle.to_dict(),  # and the conventions that are not the defaults:
+                   **{k: v for k, v in study.fidelity_key().items()
+                      if k in ("load_factor", "comfort", "constraint_quantities")}}
         evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity,
                                          make_evaluator(study, fidelity=doi_fidelity, pool=pool), counter)
         names = ["x_R"] + [n for n, i in picks.items() if i is not None]

@@ -117,6 +117,9 @@ class EpsilonConstraint:
     def __init__(self, study: Study, *, minimise: str = "F1", max_iter: int = 200, tol: float = 1e-8) -> None:
         if minimise not in OBJECTIVES:
             raise InputError("minimise", minimise, "one of F1, F2, F3")
+        if study.comfort != "a_w":
+            raise InputError("objectives.comfort", study.comfort, "'a_w' for Ipopt refinement (the CasADi objectives "
+                             "carry the band-method F1 only)")
         self.study = study
         self.minimise = minimise
         self.constrained = tuple(n for n in OBJECTIVES if n != minimise)

@@ -152,7 +152,9 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
     lines += [
         f"{search}, seed {opt['seed']}. "
         f"Objectives during the search: {fid_text}. Road class {study.road.road_class} at {study.road.speed:g} m/s."
-        + (" F2 in the absolute convention (the mean of |F_di/G_i|)." if study.load_factor == "absolute" else ""),
+        + (" F2 in the absolute convention (the mean of |F_di/G_i|)." if study.load_factor == "absolute" else "")
+        + ({"a_v": " Comfort objective (the F1 column): the ISO 2631-1 total value a_v (m/s²).",
+            "vdv": " Comfort objective (the F1 column): the vibration dose value VDV (m/s^1.75)."}.get(study.comfort, "")),
         "",
         f"Front: {len(result.front_F)} non-dominated designs of the final population (the paper's front; "
         f"`front.csv`), hypervolume {result.hypervolume['value']:.5f}. Every design the search evaluated: "

@@ -54,6 +54,10 @@ def _num(lo: float | None = None, hi: float | None = None, *, strict_lo: bool = 
 
 POSITIVE = Key((int, float), None, _num(0.0), "a finite number > 0")
 
+#: The comfort objective of a study (``[objectives] comfort``): the paper's F1 (the band-method Wk RMS,
+#: m/s²), the ISO 2631-1 total value a_v (m/s²) or the vibration dose value (m/s^1.75).
+COMFORT_OBJECTIVES = ("a_w", "a_v", "vdv")
+
 #: What a ``[constraints]`` key may limit: the quantity, with its unit and how it is taken over
 #: realizations and wheels. Each is the value the study reports for a design.
 CONSTRAINT_QUANTITIES: dict[str, str] = {
@@ -138,6 +142,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "objectives": {
         "stroke": Key((str,), "signed", lambda v: v in ("signed", "absolute"), "'signed' or 'absolute'"),
         "load_factor": Key((str,), "signed", lambda v: v in ("signed", "absolute"), "'signed' or 'absolute'"),
+        "comfort": Key((str,), "a_w", lambda v: v in COMFORT_OBJECTIVES, "'a_w' (the paper's F1), 'a_v' or 'vdv'"),
     },
     "fidelity": {
         "method": Key((str,), REQUIRED, lambda v: v in ("time", "frequency"), "'time' or 'frequency'"),
@@ -213,6 +218,7 @@ class Study:
     road: Road
     stroke_mode: str
     load_factor: str  # the F2 convention (workbench.objectives.LOAD_FACTOR_MODES)
+    comfort: str  # the comfort objective behind F1 (COMFORT_OBJECTIVES)
     constraints: tuple[Constraint, ...]  # from [constraints], in file order
     fidelity: dict
     optimizer: dict
@@ -228,6 +234,8 @@ class Study:
             keep["objectives"] = {k: v for k, v in keep["objectives"].items() if k != "load_factor"}
         if not keep.get("constraints"):  # likewise no constraints
             keep.pop("constraints", None)
+        if keep["objectives"].get("comfort") == "a_w":  # and the paper's comfort objective
+            keep["objectives"] = {k: v for k, v in keep["objectives"].items() if k != "comfort"}
         return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()
 
     def fidelity_key(self) -> dict:
@@ -237,6 +245,8 @@ class Study:
                "vehicle": self.vehicle.to_dict()}
         if self.load_factor != "signed":  # keys of the default convention stay those of older archives
             key["load_factor"] = self.load_factor
+        if self.comfort != "a_w":
+            key["comfort"] = self.comfort
         if self.constraints:  # their quantities are part of each record
             key["constraint_quantities"] = sorted({c.quantity for c in self.constraints})
         if f["method"] == "time":
@@ -374,9 +384,21 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     study = settings["study"]
     return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
                  bounds, road, settings["objectives"]["stroke"], settings["objectives"]["load_factor"],
-                 _constraints(path, settings, vehicle),
+                 _comfort(path, settings), _constraints(path, settings, vehicle),
                  settings["fidelity"], settings["optimizer"],
                  settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings)
+
+
+def _comfort(path: Path, settings: dict) -> str:
+    """The comfort objective, refused where the study cannot compute it."""
+    comfort = settings["objectives"]["comfort"]
+    if comfort == "vdv" and settings["fidelity"]["method"] == "frequency":
+        raise StudyError(path, "objectives.comfort", comfort, "'a_w' or 'a_v' with fidelity.method = 'frequency' "
+                         "(the VDV needs the time records)")
+    if comfort == "vdv" and settings["surrogate"].get("enabled") and settings["surrogate"].get("trend") == "frequency":
+        raise StudyError(path, "objectives.comfort", comfort, "'a_w' or 'a_v' with surrogate.trend = 'frequency' "
+                         "(the VDV has no frequency-domain trend; set surrogate.trend = 'none')")
+    return comfort
 
 
 def _constraints(path: Path, settings: dict, vehicle: Vehicle) -> tuple[Constraint, ...]:
