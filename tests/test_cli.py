@@ -270,3 +270,28 @@ def test_dask_tls_options_are_validated(tmp_path, capsys):
         files.append(str(tmp_path / name))
     assert main(["evaluate", "--realizations", "2", "--dask", "local", "--dask-tls", ",".join(files)]) == 2
     assert "tls://" in capsys.readouterr().err
+
+
+def test_road_command_reports_class_limits_statistics_and_iri():
+    data = json.loads(run("road", "--class", "C", "--length", "500", "--json").stdout)
+    assert data["class_limits_m3"] == [128e-6, 512e-6] and data["roughness_m3"] == 256e-6  # ISO 8608 class C
+    assert data["spatial_band_cycles_per_m"] == pytest.approx([0.011, 2.83])
+    # 3 %: a 500 m profile's IRI scatters by about 1.5 % around the closed form
+    assert data["iri_simulated"] == pytest.approx(data["iri"], rel=3e-2)
+    by_iri = json.loads(run("road", "--iri", "2.5", "--length", "100", "--json").stdout)
+    assert by_iri["iri"] == pytest.approx(2.5, rel=1e-12) and by_iri["road"]["road_class"] == "A"
+    both = run("road", "--iri", "2.5", "--class", "B")
+    assert both.returncode == 2 and "--iri" in both.stderr
+    ev = json.loads(run("evaluate", "--iri", "2.5", "--method", "frequency", "--json").stdout)
+    assert ev["road"]["roughness"] == pytest.approx(by_iri["roughness_m3"], rel=1e-12)
+
+
+def test_evaluate_drives_a_measured_profile(tmp_path):
+    x = np.arange(0.0, 300.0, 0.05)
+    path = tmp_path / "road.csv"
+    path.write_text("distance,elevation\n" + "".join(f"{a:.2f},{0.005 * np.sin(0.8 * a):.6f}\n" for a in x))
+    data = json.loads(run("evaluate", "--profile", str(path), "--json").stdout)
+    assert data["road"]["profile"] == str(path) and data["initial"] == "rest" and data["realizations"] == 1
+    assert data["objectives"]["F3"]["mean"] > 0 and data["comfort"]["vdv"]["mean"] > 0
+    refused = run("evaluate", "--profile", str(path), "--realizations", "4")
+    assert refused.returncode == 2 and "--realizations" in refused.stderr

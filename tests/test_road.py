@@ -199,3 +199,60 @@ def test_direct_sum_on_a_non_commensurate_grid():
     assert p.displacement.shape == (1, 4, 201)
     with pytest.raises(InputError, match="FFT"):
         road_profile(road, wheelbase=WHEELBASE, seed=0, method="fft")
+
+
+# IRI: the Golden Car by simulation and in closed form (issue 17, part 3).
+
+def test_iri_of_a_sinusoid_is_the_golden_cars_gain():
+    from workbench.iri import BASE, SPEED, golden_car_response, profile_iri
+    x = np.arange(0.0, 400.0 + 0.0125, 0.025)
+    for n, A in ((0.1, 0.01), (0.5, 0.002)):
+        y = A * np.sin(2 * np.pi * n * x)
+        # mean |Δż| of a sinusoid is (2/π) × its amplitude |H| |sinc(n b)| A; the 250 mm average of a
+        # sampled sinusoid is sinc(n b) to 1e-4 at 10 samples per base
+        expected = 1000 * (2 / np.pi) * abs(golden_car_response(n)) * abs(np.sinc(n * BASE)) * A / SPEED
+        # 1 %: the 11 m start-up transient (time constant 1/c = 0.17 s, 3.7 m) over 400 m, and the
+        # non-whole number of periods of |Δż|
+        assert profile_iri(x, y) == pytest.approx(expected, rel=1e-2)
+
+
+def test_iri_simulated_over_generated_profiles_matches_the_closed_form():
+    from workbench.iri import generated_profile, iri_from_psd, profile_iri
+    road = Road(road_class="D")
+    runs = [profile_iri(*generated_profile(road, length=1000.0, seed=s)) for s in (1, 2, 3)]
+    closed = iri_from_psd(road.level)
+    # 3 %: each 1 km profile's IRI scatters by about 1 % around the Gaussian expectation (its
+    # |Δż| is a time average), and E|x| = σ √(2/π) holds for the Gaussian sum of 2 820 harmonics
+    assert np.mean(runs) == pytest.approx(closed, rel=3e-2)
+    assert iri_from_psd(4 * road.level) == pytest.approx(2 * closed, rel=1e-12)  # IRI ∝ √G_d(n0)
+
+
+def test_an_iri_stands_for_its_roughness_and_class():
+    from workbench.iri import iri_from_psd, roughness_for_iri
+    level = roughness_for_iri(2.5)
+    assert iri_from_psd(level) == pytest.approx(2.5, rel=1e-12)
+    road = Road(roughness=level)
+    assert road.road_class == "A" and road.level == level and road.label.startswith("G_d(n0)")
+    assert Road(roughness=300e-6).road_class == "C" and Road(roughness=600e-6).road_class == "D"
+    with pytest.raises(InputError, match="iri"):
+        roughness_for_iri(500.0)
+
+
+def test_measured_profiles_are_read_as_data_and_drive_the_car(tmp_path):
+    from workbench.evaluation import evaluate_profile
+    from workbench.road import profile_inputs, read_profile_csv
+    from workbench.vehicle import Design, Vehicle
+    path = tmp_path / "flat.csv"
+    path.write_text("distance_m,elevation_m\n" + "".join(f"{0.1 * i:.1f},0.05\n" for i in range(2000)))
+    x, y = read_profile_csv(path)
+    profile = profile_inputs(x, y, speed=20.0, dt=0.01, wheelbase=Vehicle().wheelbase)
+    ev = evaluate_profile(Design(), profile, dt=0.01, speed=20.0)
+    # a level profile is a rigid offset: nothing moves (exactly, from rest)
+    assert ev.objectives().tolist() == [[0.0, 0.0, 0.0]] and ev.to_dict()["road"]["profile"] == "profile"
+    bad = tmp_path / "bad.csv"
+    bad.write_text("0,0\n1,0\n1,2\n")
+    with pytest.raises(InputError, match="line 3"):
+        read_profile_csv(bad)
+    bad.write_text("0,0\n1,x\n")
+    with pytest.raises(InputError, match="line 2"):
+        read_profile_csv(bad)

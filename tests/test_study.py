@@ -306,3 +306,11 @@ def test_the_vdv_objective_needs_the_time_domain(tmp_path):
     b = load_study(write(tmp_path, BASE + "[objectives]\ncomfort = 'a_w'\n"))
     c = load_study(write(tmp_path, BASE + "[objectives]\ncomfort = 'a_v'\n"))
     assert a.signature() == b.signature() != c.signature() and c.fidelity_key()["comfort"] == "a_v"
+
+
+def test_a_study_road_may_be_given_by_its_iri(tmp_path):
+    from workbench.iri import iri_from_psd
+    s = load_study(write(tmp_path, BASE + "[road]\niri = 3.0\nspeed = 25.0\n"))
+    assert iri_from_psd(s.road.level) == pytest.approx(3.0, rel=1e-12) and s.road.road_class == "A"
+    with pytest.raises(StudyError, match="road.iri"):
+        load_study(write(tmp_path, BASE + "[road]\niri = 3.0\nclass = 'B'\n"))

@@ -115,9 +115,15 @@ def _vehicle(args):
 
 def _road(args):
     from workbench.road import ROAD_CLASSES, Road
-    if args.road_class.strip().upper() not in ROAD_CLASSES:
-        raise InputError("--road-class", args.road_class, "one of " + ", ".join(ROAD_CLASSES))
-    kwargs = {"road_class": args.road_class, "speed": require_positive("--speed", args.speed)}
+    road_class = args.road_class or "C"
+    if road_class.strip().upper() not in ROAD_CLASSES:
+        raise InputError("--road-class", road_class, "one of " + ", ".join(ROAD_CLASSES))
+    kwargs = {"road_class": road_class, "speed": require_positive("--speed", args.speed)}
+    if getattr(args, "iri", None) is not None:
+        from workbench.iri import roughness_for_iri
+        if args.road_class is not None:
+            raise InputError("--iri", args.iri, "no value with a road class (the IRI stands for a class)")
+        kwargs["roughness"] = roughness_for_iri(args.iri)
     if args.duration is not None:
         kwargs["duration"] = require_positive("--duration", args.duration)
     if args.dt is not None:
@@ -134,7 +140,10 @@ def _add_design_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_road_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--road-class", default="C", metavar="A..H", help="ISO 8608 road class (default C)")
+    p.add_argument("--road-class", default=None, metavar="A..H", help="ISO 8608 road class (default C)")
+    p.add_argument("--iri", type=float, default=None, metavar="M_PER_KM",
+                   help="the road by its International Roughness Index instead of a class: the ISO 8608 G_d(n0) "
+                        "(w = 2) whose IRI this is")
     p.add_argument("--speed", type=float, default=20.0, metavar="M_PER_S", help="vehicle speed, m/s (default 20)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="record length, s (default 50)")
     p.add_argument("--dt", type=float, default=None, metavar="S", help="time step, s (default 0.01)")
@@ -224,6 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
     p.add_argument("--exposure", type=float, default=8.0, metavar="HOURS",
                    help="time method: daily exposure of the ISO 2631-1 / 2002/44/EC health guidance (default 8 h)")
+    p.add_argument("--profile", default=None, metavar="FILE.csv",
+                   help="time method: drive a measured profile (CSV of distance m, elevation m; both tracks) from "
+                        "rest instead of a random road")
     _add_engine_option(p, unset=True)
     _add_dask_options(p, "time method: run the realization batches on a dask.distributed cluster (same numbers "
                          "as serial): ")
@@ -266,6 +278,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="check: SQLite's integrity check and every record's checksum; salvage: copy every intact "
                         "record into a fresh archive and move the damaged file aside")
     p.add_argument("out_dir", metavar="STUDY_OUT_DIR", help="output folder of 'workbench optimize'")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+    p = sub.add_parser("road", help="an ISO 8608 road: class limits, profile statistics and its IRI")
+    p.add_argument("--class", dest="road_class", default=None, metavar="A..H", help="ISO 8608 road class (default C)")
+    p.add_argument("--iri", type=float, default=None, metavar="M_PER_KM",
+                   help="the road by its IRI instead of a class (the G_d(n0) whose closed-form IRI this is)")
+    p.add_argument("--speed", type=float, default=20.0, metavar="M_PER_S",
+                   help="the speed whose harmonic grid spans the band (default 20 m/s: 0.011-2.83 cycles/m)")
+    p.add_argument("--length", type=float, default=1000.0, metavar="M",
+                   help="length of the generated profile whose IRI is simulated (default 1000 m)")
+    p.add_argument("--seed", default="1", metavar="S", help="seed of the generated profile (default 1)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
@@ -321,9 +344,34 @@ def _analysis_inputs(args, min_realizations: int):
     return design, vehicle, road, realizations, seed
 
 
+def _evaluate_profile(args):
+    """``evaluate --profile FILE``: the design from rest over a measured profile (one run)."""
+    from workbench.evaluation import evaluate_profile
+    from workbench.road import profile_inputs, read_profile_csv
+    given = [f"--{n.replace('_', '-')}" for n in ("realizations", "seed", "initial", "engine", "road_class", "iri",
+                                                   "duration", "discretisation") if getattr(args, n) is not None]
+    if args.method != "time" or args.dask or given:
+        raise InputError("--profile", args.profile, "no --method frequency, --dask or "
+                         + (", ".join(given) if given else "road-realization options") + " with a measured profile "
+                         "(one run from rest over it)")
+    design, vehicle = _design(args), _vehicle(args)
+    design.warn_if_out_of_bounds()
+    dt = 0.01 if args.dt is None else require_positive("--dt", args.dt)
+    x, y = read_profile_csv(args.profile)
+    profile = profile_inputs(x, y, speed=require_positive("--speed", args.speed), dt=dt, wheelbase=vehicle.wheelbase)
+    print(f"workbench: driving {args.profile} ({x[-1] - x[0]:g} m) at {args.speed:g} m/s ...", file=sys.stderr)
+    ev = evaluate_profile(design, profile, dt=dt, speed=args.speed, vehicle=vehicle, stroke_mode=args.stroke,
+                          load_factor=args.load_factor, comfort=True, exposure_hours=args.exposure,
+                          source=str(args.profile))
+    return design, ev
+
+
 def cmd_evaluate(args) -> int:
     from workbench.comfort import comfort_reaction
     from workbench.vehicle import CORNERS
+    if args.profile is not None:
+        design, ev = _evaluate_profile(args)
+        return _print_evaluation(args, design, ev, ev.road, 1, 0)
     _method_options(args)
     if args.method == "frequency":
         design, vehicle, road = _design(args), _vehicle(args), _road(args)
@@ -351,13 +399,23 @@ def cmd_evaluate(args) -> int:
     finally:
         bar.close()
         pool.close()
+    return _print_evaluation(args, design, ev, road, realizations, seed)
+
+
+def _print_evaluation(args, design, ev, road, realizations: int, seed: int) -> int:
+    from workbench.comfort import comfort_reaction
+    from workbench.vehicle import CORNERS
     out = _with_range_notes(ev.to_dict(), road.speed)
     if args.json:
         emit_json(out)
         return 0
     print(f"Time-domain evaluation of {_design_text(design)}")
-    print(f"road class {road.road_class} at {road.speed:g} m/s, {road.duration:g} s at dt = {road.dt:g} s; "
-          f"{realizations} realization(s), seed {seed}, initial state {args.initial}")
+    if ev.profile is not None:
+        print(f"measured profile {ev.profile['profile']}: {ev.profile['distance_m']:.1f} m at {road.speed:g} m/s "
+              f"from rest, dt = {road.dt:g} s (the same profile under both tracks)")
+    else:
+        print(f"road {road.label} at {road.speed:g} m/s, {road.duration:g} s at dt = {road.dt:g} s; "
+              f"{realizations} realization(s), seed {seed}, initial state {args.initial}")
     print()
     print(f"{'objective':<28} {'mean':>12} {'variance':>12}")
     labels = {"F1": "F1 comfort (m/s²)", "F2": f"F2 road holding, {args.load_factor}",
@@ -394,7 +452,8 @@ def _print_iso2631(comfort: dict) -> None:
     for key, label in labels.items():
         o = comfort[key]
         var = "n/a" if o["var"] is None else f"{o['var']:.4e}"
-        print(f"{label + ' (' + comfort['units'][key] + ')':<28} {o['mean']:12.4f} {var:>12}")
+        mean = "n/a" if o["mean"] is None else f"{o['mean']:.4f}"
+        print(f"{label + ' (' + comfort['units'][key] + ')':<28} {mean:>12} {var:>12}")
     v = comfort["verdicts"]
     print(f"method: {v['method']}")
     print(f"comfort (total value, Annex C): {v['comfort']}")
@@ -412,7 +471,7 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
         emit_json(out)
         return 0
     print(f"Frequency-domain evaluation ({args.discretisation}) of {_design_text(design)}")
-    print(f"road class {road.road_class} at {road.speed:g} m/s, {road.n_harmonics} lines of {road.df:g} Hz; "
+    print(f"road {road.label} at {road.speed:g} m/s, {road.n_harmonics} lines of {road.df:g} Hz; "
           f"F3 over {road.duration:g} s")
     print()
     o = out["objectives"]
@@ -631,8 +690,35 @@ def cmd_archive(args) -> int:
     return 0
 
 
+def cmd_road(args) -> int:
+    from workbench.iri import summarize_road
+    from workbench.road import Road
+    args.duration = args.dt = None
+    args.road_velocity = "analytic"
+    road = Road.at_speed(_road(args).road_class, require_positive("--speed", args.speed), base=_road(args))
+    length = require_positive("--length", args.length)
+    if length > 100_000:
+        raise InputError("--length", length, "at most 100000 m")
+    summary = summarize_road(road, seed=require_int("--seed", args.seed, 0), length=length)
+    out = summary.to_dict()
+    if args.json:
+        emit_json(out)
+        return 0
+    lo, hi = out["class_limits_m3"]
+    n_lo, n_hi = out["spatial_band_cycles_per_m"]
+    print(f"ISO 8608 road {road.label}, waviness w = {road.waviness:g}")
+    upper = "" if hi is None else f" to {1e6 * hi:g}e-6"
+    print(f"class {road.road_class} limits: G_d(n0) from {1e6 * lo:g}e-6{upper} m³ "
+          f"(n0 = 0.1 cycles/m); this road: {1e6 * summary.roughness:.4g}e-6 m³")
+    print(f"band {n_lo:.4g}-{n_hi:.4g} cycles/m (wavelengths {1 / n_hi:.3g}-{1 / n_lo:.3g} m)")
+    print(f"RMS elevation {1000 * summary.rms_elevation:.2f} mm, RMS slope {1000 * summary.rms_slope:.2f} mm/m")
+    print(f"IRI {summary.iri:.3f} m/km (closed form, Golden Car at 80 km/h); {summary.iri_simulated:.3f} m/km "
+          f"simulated over {length:g} m of a generated profile (seed {args.seed})")
+    return 0
+
+
 COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "optimize": cmd_optimize,
-            "refine": cmd_refine, "archive": cmd_archive, "reference": cmd_reference}
+            "refine": cmd_refine, "archive": cmd_archive, "reference": cmd_reference, "road": cmd_road}
 
 
 def run() -> None:

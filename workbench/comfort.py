@@ -419,8 +419,10 @@ class ComfortMetrics:
         a_pitch = record_rms(wk_filter(pitch, dt, periodic=periodic, weighting="We"), dt)
         a_roll = record_rms(wk_filter(roll, dt, periodic=periodic, weighting="We"), dt)
         peak = np.abs(aw).max(axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):  # no vibration: no crest factor (NaN)
+            crest = np.where(a_w > 0, peak / a_w, np.nan)
         return cls(a_w=a_w, a_roll=a_roll, a_pitch=a_pitch, a_v=total_value(a_w, a_roll, a_pitch),
-                   vdv=vibration_dose_value(aw, dt), mtvv=mtvv(aw, dt), crest_factor=peak / a_w, peak=peak,
+                   vdv=vibration_dose_value(aw, dt), mtvv=mtvv(aw, dt), crest_factor=crest, peak=peak,
                    duration=(seat.shape[-1] - 1) * dt)
 
     @classmethod
@@ -431,12 +433,14 @@ class ComfortMetrics:
     def to_dict(self, index: int = 0, *, exposure_hours: float = 8.0) -> dict:
         """Mean and variance over realizations of design ``index``, with the standard's verdicts."""
         def stat(values: np.ndarray) -> dict:  # variance None for one realization, as the objectives
+            if not np.all(np.isfinite(values)):  # the crest factor of no vibration
+                return {"mean": None, "var": None}
             return {"mean": float(values.mean()), "var": float(values.var(ddof=1)) if values.size > 1 else None}
         out = {k: stat(getattr(self, k)[index]) for k in COMFORT_KEYS}
         out["units"] = dict(COMFORT_UNITS)
         out["verdicts"] = assessment(out["a_w"]["mean"], out["a_v"]["mean"], out["vdv"]["mean"],
-                                     out["mtvv"]["mean"], float(self.crest_factor[index].max()), self.duration,
-                                     exposure_hours)
+                                     out["mtvv"]["mean"], float(np.nan_to_num(self.crest_factor[index]).max()),
+                                     self.duration, exposure_hours)
         return out
 
 
@@ -444,13 +448,18 @@ def assessment(a_w: float, a_v: float, vdv: float, mtvv_value: float, crest: flo
                exposure_hours: float) -> dict:
     """The standard's verdicts in plain language: is the RMS method enough, the comfort reaction
     (Annex C, to the total value), and the health guidance for ``exposure_hours`` a day."""
-    mtvv_ratio = mtvv_value / a_w
-    vdv_ratio = vdv / (a_w * duration ** 0.25)
-    shocks = crest > CREST_FACTOR_LIMIT or mtvv_ratio > MTVV_RATIO_LIMIT or vdv_ratio > VDV_RATIO_LIMIT
-    method = (f"largest crest factor {crest:.2f} (limit {CREST_FACTOR_LIMIT:g}), MTVV/a_w {mtvv_ratio:.2f} "
-              f"(limit {MTVV_RATIO_LIMIT:g}), VDV/(a_w T^1/4) {vdv_ratio:.2f} (limit {VDV_RATIO_LIMIT:g}): ")
-    method += ("shocks: judge by the VDV and the MTVV as well as by the RMS" if shocks
-               else "the weighted RMS describes this vibration (no shocks)")
+    if not a_w > 0:  # nothing moves: no ratios, no shocks
+        mtvv_ratio = vdv_ratio = None
+        shocks = False
+        method = "no vibration at the seat"
+    else:
+        mtvv_ratio = mtvv_value / a_w
+        vdv_ratio = vdv / (a_w * duration ** 0.25)
+        shocks = crest > CREST_FACTOR_LIMIT or mtvv_ratio > MTVV_RATIO_LIMIT or vdv_ratio > VDV_RATIO_LIMIT
+        method = (f"largest crest factor {crest:.2f} (limit {CREST_FACTOR_LIMIT:g}), MTVV/a_w {mtvv_ratio:.2f} "
+                  f"(limit {MTVV_RATIO_LIMIT:g}), VDV/(a_w T^1/4) {vdv_ratio:.2f} (limit {VDV_RATIO_LIMIT:g}): ")
+        method += ("shocks: judge by the VDV and the MTVV as well as by the RMS" if shocks
+                   else "the weighted RMS describes this vibration (no shocks)")
     A8 = float(daily_exposure(a_w, exposure_hours))
     VDV8 = float(exposure_vdv(vdv, duration, exposure_hours))
 

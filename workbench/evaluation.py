@@ -32,9 +32,9 @@ from workbench.objectives import (
     OBJECTIVE_UNITS, OBJECTIVES, LoadFactorMode, Metrics, StrokeMode, check_load_factor, check_stroke_mode,
 )
 from workbench.periodic import periodic_metrics, periodic_supported
-from workbench.road import Road
-from workbench.timedomain import InitialState, check_initial, record_metrics, simulate
-from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array
+from workbench.road import Road, RoadProfile
+from workbench.timedomain import InitialState, check_initial, record_metrics, simulate, simulate_profile
+from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array, system_matrices
 
 if TYPE_CHECKING:
     from workbench.nonlinear import Contacts
@@ -113,6 +113,7 @@ class Evaluation:
     comfort: ComfortMetrics | None = None  # ISO 2631-1 beyond F1 (evaluate(comfort=True))
     exposure_hours: float = 8.0  # daily exposure of the health guidance in ``comfort``
     load_factor: str = "signed"  # F2 convention of objectives() (workbench.objectives.LOAD_FACTOR_MODES)
+    profile: dict | None = None  # a given road profile (evaluate_profile): its source and length, in place of ``road``
 
     def _field(self, objective: str) -> str:
         """The Metrics field behind an objective name in this evaluation's F2 convention."""
@@ -159,7 +160,7 @@ class Evaluation:
             "engine": self.engine,
             "stroke_mode": self.stroke_mode,
             "load_factor": self.load_factor,
-            "road": self.road.to_dict(),
+            "road": self.road.to_dict() if self.profile is None else self.profile,
             "objectives": {n: stat(self._field(n)) for n in OBJECTIVES},
             "rms": {"z": stat("rms_z"), "zdot": stat("rms_zdot"), "zddot": stat("rms_zddot"),
                     "stroke": stat("rms_stroke")},
@@ -280,6 +281,38 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
                       Contacts.concatenate(contacts, axis=0) if contacts else None,
                       ComfortMetrics.concatenate(comforts, axis=0) if comforts else None, exposure_hours,
                       load_factor)
+
+
+def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: RoadProfile, *, dt: float,
+                     speed: float, vehicle: Vehicle | None = None, stroke_mode: StrokeMode = "signed",
+                     load_factor: LoadFactorMode = "signed", comfort: bool = True, exposure_hours: float = 8.0,
+                     source: str = "profile", bounds: DesignBounds | None = None) -> Evaluation:
+    """Objectives, RMS values and (``comfort``) ISO 2631-1 quantities of designs driven from rest
+    over one given road profile (:func:`workbench.road.profile_inputs` of a measured profile, or a
+    road event): one realization, the recurrence (linear car) or the nonlinear stepper.
+
+    ``source`` names the profile in the results (``to_dict()['road']``).
+    """
+    vehicle = vehicle or Vehicle()
+    x = as_design_array(designs)
+    check_stroke_mode(stroke_mode)
+    check_load_factor(load_factor)
+    dt = require_positive("dt", dt)
+    system = system_matrices(x, vehicle)
+    block = _Block(x, (0,), Road(speed=speed, dt=dt, duration=max(dt, (profile.time.size - 1) * dt)), vehicle, 0,
+                   "rest", stroke_mode, "recurrence" if vehicle.is_linear else "nonlinear", comfort)
+    with serial_blas():
+        if vehicle.is_linear:
+            response, contacts = simulate_profile(system, profile, dt, initial="rest"), None
+        else:
+            from workbench.nonlinear import respond_nonlinear  # numba: imported only where it runs
+            response, contacts = respond_nonlinear(system, vehicle, profile, dt)
+        metrics = record_metrics(response, dt, stroke_mode=stroke_mode)
+        iso = _comfort(response, dt, block)
+    info = {"profile": source, "speed": speed, "dt": dt, "duration": float(profile.time[-1]),
+            "distance_m": float(profile.time[-1] * speed)}
+    return Evaluation(x, metrics, block.road, vehicle, 0, (0,), "rest", stroke_mode, bounds or PAPER_BOUNDS,
+                      block.engine, contacts, iso, exposure_hours, load_factor, info)
 
 
 def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,

@@ -463,13 +463,26 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     else:
         s0 = np.zeros((D, R, 16))
     rec = step_records(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:])
+    return _response(system, vehicle, rec, profile.time[:n], profile.realizations, initial,
+                     sim_road.period_samples if initial == "periodic" else None)
+
+
+def respond_nonlinear(system: SystemMatrices, vehicle: Vehicle, profile, dt: float) -> tuple[TimeResponse, Contacts]:
+    """The nonlinear car from rest over a given :class:`~workbench.road.RoadProfile` (a measured
+    profile, a road event): the compiled stepper on any input."""
+    rec = step_records(system, vehicle, profile.displacement, profile.velocity, dt)
+    return _response(system, vehicle, rec, profile.time, profile.realizations, "rest", None)
+
+
+def _response(system: SystemMatrices, vehicle: Vehicle, rec: Records, time: np.ndarray, realizations, initial: str,
+              period: int | None) -> tuple[TimeResponse, Contacts]:
+    """The :class:`TimeResponse` and :class:`Contacts` of the stepper's records."""
     z_out, v_out, a_out, tyre, stops = rec.z, rec.zdot, rec.zddot, rec.tyre, rec.stops
     q = vehicle.element_array()
     factor = tyre / system.static_load[:, None, :, None]
     stroke = np.matmul(system.stroke[:, None], z_out)
-    response = TimeResponse(profile.time[:n], z_out, v_out, a_out, stroke, tyre, factor, factor.mean(axis=-2),
-                            system.designs, profile.realizations, initial,
-                            sim_road.period_samples if initial == "periodic" else None)
+    response = TimeResponse(time, z_out, v_out, a_out, stroke, tyre, factor, factor.mean(axis=-2),
+                            system.designs, realizations, initial, period)
     airborne = (tyre <= -system.static_load[:, None, :, None]) if q[8] > 0 else np.zeros(tyre.shape, dtype=bool)
     contacts = Contacts(
         airborne_fraction=airborne.mean(axis=-1),

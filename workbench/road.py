@@ -50,6 +50,15 @@ def class_level(road_class: str) -> float:
     return ROAD_CLASSES[key]
 
 
+def class_of(level: float) -> str:
+    """The ISO 8608 class whose range holds G_d(n0) = ``level`` (m³): each class spans a factor of 4
+    around its geometric mean (A below 32e-6, H above 131 072e-6)."""
+    for name, mean in ROAD_CLASSES.items():
+        if level < 2.0 * mean:
+            return name
+    return "H"
+
+
 def spatial_psd(n: np.ndarray, road_class: str = "C", *, waviness: float = 2.0) -> np.ndarray:
     """Displacement PSD ``G_d(n) = G_d(n0) (n/n0)^(-w)`` (Eq. 1).
 
@@ -107,6 +116,9 @@ class Road:
         ISO 8608 exponent w.
     coherence_cutoff : float, 1/m
         v_l in the coherence function.
+    roughness : float, m³, optional
+        G_d(n0) in place of the class's geometric mean (for a road given by its IRI:
+        :func:`workbench.iri.roughness_for_iri`); ``road_class`` then names the class it falls in.
     velocity : {'analytic', 'difference'}
         Road velocity fed to the tyre dampers: the exact derivative of the harmonic sum
         (default), or the paper's finite differences of the sampled displacement
@@ -123,10 +135,15 @@ class Road:
     waviness: float = 2.0
     coherence_cutoff: float = 0.2
     velocity: VelocityMethod = "analytic"
+    roughness: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "road_class", str(self.road_class).strip().upper())
         class_level(self.road_class)
+        if self.roughness is not None:
+            level = require_positive("road.roughness", self.roughness)
+            object.__setattr__(self, "roughness", level)
+            object.__setattr__(self, "road_class", class_of(level))
         for name in ("speed", "f_min", "f_max", "df", "duration", "dt", "waviness", "coherence_cutoff"):
             object.__setattr__(self, name, require_positive(f"road.{name}", getattr(self, name)))
         if self.f_max < self.f_min:
@@ -189,10 +206,23 @@ class Road:
         return require_positive("wheelbase", wheelbase) / self.speed
 
     # -- spectra -----------------------------------------------------------------------------
+    @property
+    def label(self) -> str:
+        """The road in words: its class, or its G_d(n0) and the class that holds it."""
+        if self.roughness is None:
+            return f"class {self.road_class}"
+        return f"G_d(n0) = {self.roughness:.3g} m³ (in class {self.road_class})"
+
+    @property
+    def level(self) -> float:
+        """G_d(n0), m³: ``roughness`` if given, else the class's geometric mean."""
+        return self.roughness if self.roughness is not None else class_level(self.road_class)
+
     def psd_right(self, f: np.ndarray | None = None) -> np.ndarray:
         """Right-track displacement PSD G_d(f), m² s (on the harmonic grid by default)."""
         f = self.frequencies if f is None else np.asarray(f, dtype=float)
-        return temporal_psd(f, self.road_class, self.speed, waviness=self.waviness)
+        return temporal_psd(f, self.road_class, self.speed, waviness=self.waviness) * (self.level
+                                                                                      / class_level(self.road_class))
 
     def psd_left(self, f: np.ndarray | None = None) -> np.ndarray:
         """Left-track displacement PSD γ(f) G_d(f) (Eq. 6), m² s."""
@@ -398,3 +428,78 @@ def profile_spatial_psd(road: Road, profile: RoadProfile, *, realization: int = 
     psd_f = 2.0 * np.abs(np.fft.rfft(x)) ** 2 * road.dt / N  # one-sided, m² s
     keep = (f >= road.f_min) & (f <= min(road.f_max, road.nyquist))
     return f[keep] / road.speed, psd_f[keep] * road.speed
+
+
+#: A measured profile's largest size, in points (about 10 km at 1 cm).
+PROFILE_MAX_POINTS = 1_000_000
+
+
+def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
+    """A measured longitudinal profile from a two-column CSV: distance (m), elevation (m).
+
+    A first line that is not numbers is taken as a header; '#' starts a comment. The file is
+    data only (read by numpy, nothing executed). Distances must increase strictly and both
+    columns be finite; the error names the file, the line and the value otherwise.
+    """
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        raise InputError("profile", str(path), "an existing CSV file") from None
+    except (IsADirectoryError, UnicodeDecodeError):
+        raise InputError("profile", str(path), "a UTF-8 CSV file of distance, elevation") from None
+    x, y = [], []
+    header_allowed = True  # only the first non-empty line may be a header
+    for number, line in enumerate(lines, start=1):
+        text = line.split("#", 1)[0].strip()
+        if not text:
+            continue
+        cells = [c.strip() for c in text.split(",")]
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            if header_allowed:
+                header_allowed = False
+                continue
+            raise InputError(f"{path}: line {number}", line, "two numbers: distance (m), elevation (m)") from None
+        header_allowed = False
+        if len(values) != 2 or not all(math.isfinite(v) for v in values):
+            raise InputError(f"{path}: line {number}", line, "two finite numbers: distance (m), elevation (m)")
+        if x and values[0] <= x[-1]:
+            raise InputError(f"{path}: line {number}", values[0], f"a distance above the previous {x[-1]:g} m")
+        x.append(values[0])
+        y.append(values[1])
+        if len(x) > PROFILE_MAX_POINTS:
+            raise InputError("profile", str(path), f"at most {PROFILE_MAX_POINTS} points")
+    if len(x) < 3:
+        raise InputError("profile", str(path), "at least 3 points of distance, elevation")
+    return np.array(x), np.array(y)
+
+
+def profile_inputs(x: np.ndarray, y: np.ndarray, *, speed: float, dt: float, wheelbase: float) -> RoadProfile:
+    """The wheel inputs of a measured profile driven at ``speed``: the same profile under both
+    tracks (a single measured line), the rear wheels on it a wheelbase behind the front.
+
+    The car starts with its rear axle at the first point (front axle a wheelbase ahead) and
+    stops when the front axle reaches the last point; the elevation is taken relative to the
+    first point (a rigid offset, which changes no response). The profile is interpolated
+    linearly, and the road velocity is v dy/dx of that interpolation's central differences.
+    """
+    speed, dt, wheelbase = (require_positive(n, v) for n, v in (("speed", speed), ("dt", dt),
+                                                                 ("wheelbase", wheelbase)))
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float) - float(y[0])
+    span = x[-1] - x[0] - wheelbase
+    if span <= 10 * speed * dt:
+        raise InputError("profile length", x[-1] - x[0], f"more than the wheelbase {wheelbase:g} m plus ten steps")
+    t = dt * np.arange(int(math.floor(span / (speed * dt) + 1e-9)) + 1)
+    rear = x[0] + speed * t
+    front = rear + wheelbase
+    slope = np.gradient(y, x)
+    zf, zr = np.interp(front, x, y), np.interp(rear, x, y)
+    vf, vr = speed * np.interp(front, x, slope), speed * np.interp(rear, x, slope)
+    disp = np.stack([zf, zf, zr, zr])[None]  # FR, FL, RL, RR
+    vel = np.stack([vf, vf, vr, vr])[None]
+    return RoadProfile(t, disp, vel, (0,))

@@ -131,6 +131,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "road": {
         "class": Key((str,), "C", lambda v: v.strip().upper() in ROAD_CLASSES, "one of " + ", ".join(ROAD_CLASSES)),
+        "iri": Key((int, float), None, _num(0.0, 100.0), "an IRI in m/km, > 0 and at most 100 (instead of class)"),
         "speed": Key((int, float), 20.0, _num(0.0), "a speed > 0 m/s"),
         "duration": Key((int, float), 50.0, _num(0.0), "a duration > 0 s"),
         "dt": Key((int, float), 0.01, _num(0.0), "a time step > 0 s"),
@@ -362,8 +363,15 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
         raise StudyError(path, f"design.reference.{outside[0]}", getattr(reference, outside[0]),
                          "a reference design inside design.bounds")
     r = settings["road"]
+    if "iri" in r and "class" in given_all["road"]:
+        raise StudyError(path, "road.iri", r["iri"], "no value with road.class (the IRI stands for a class)")
+    roughness = None
+    if "iri" in r:
+        from workbench.iri import roughness_for_iri
+        roughness = roughness_for_iri(r["iri"])
     road = build("road", lambda: Road(road_class=r["class"], speed=r["speed"], f_min=r["f_min"], f_max=r["f_max"],
-                                      df=r["df"], duration=r["duration"], dt=r["dt"], velocity=r["velocity"]))
+                                      df=r["df"], duration=r["duration"], dt=r["dt"], velocity=r["velocity"],
+                                      roughness=roughness))
     if settings["fidelity"]["method"] == "time" and settings["fidelity"]["initial"] == "periodic" \
             and road.period_samples is None:
         raise StudyError(path, "fidelity.initial", "periodic", "'rest' on a road grid that is not periodic "
