@@ -367,8 +367,6 @@ def _evaluate_profile(args):
 
 
 def cmd_evaluate(args) -> int:
-    from workbench.comfort import comfort_reaction
-    from workbench.vehicle import CORNERS
     if args.profile is not None:
         design, ev = _evaluate_profile(args)
         return _print_evaluation(args, design, ev, ev.road, 1, 0)
