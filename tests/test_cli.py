@@ -295,3 +295,16 @@ def test_evaluate_drives_a_measured_profile(tmp_path):
     assert data["objectives"]["F3"]["mean"] > 0 and data["comfort"]["vdv"]["mean"] > 0
     refused = run("evaluate", "--profile", str(path), "--realizations", "4")
     assert refused.returncode == 2 and "--realizations" in refused.stderr
+
+
+def test_road_events_from_the_command_line():
+    out = run("evaluate", "--event", "hump:height=0.075,length=3.7,at=20", "--event", "cleat:height=0.02,length=0.05,at=40",
+              "--flat", "--duration", "5", "--realizations", "1", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert [e["kind"] for e in data["road"]["events"]] == ["hump", "cleat"] and data["road"]["random"] is False
+    assert data["engine"] == "recurrence" and data["peaks"]["seat_acceleration"]["max"] > 0
+    bad = run("evaluate", "--event", "hump:height=0.075,at=20")
+    assert bad.returncode == 2 and "hump.length" in bad.stderr and bad.stderr.count("\n") <= 3
+    freq = run("evaluate", "--event", "bump:height=0.05,length=0.5,at=10", "--method", "frequency")
+    assert freq.returncode == 2 and "time domain" in freq.stderr

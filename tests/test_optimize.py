@@ -247,3 +247,16 @@ def test_the_comfort_objective_of_a_study(tmp_path):
     av = run_study(load_study(q), out=tmp_path / "a", progress=False, log=lambda m: None)
     np.testing.assert_allclose(av.front_F[:, 0], frequency_evaluate(av.front_X, road=study.road).comfort["a_v"],
                                rtol=1e-12)
+
+
+def test_the_speed_hump_study_optimises_the_vdv_over_the_hump(tmp_path):
+    from workbench.evaluation import evaluate
+    from workbench.study import replace_settings
+    study = load_study(ROOT / "studies" / "speed-hump.toml")
+    assert study.comfort == "vdv" and study.road.events[0].kind == "hump" and study.constraints[0].text() == "F3 <= 127"
+    small = replace_settings(study, optimizer={"population": 8, "generations": 2}, designs_of_interest={"realizations": 2},
+                             fidelity={"realizations": 1}, road={"duration": 20.0})
+    result = run_study(small, out=tmp_path / "hump", progress=False, log=lambda m: None)
+    ev = evaluate(result.front_X[:2], road=small.road, seed=1, realizations=1, comfort=True)
+    np.testing.assert_allclose(result.front_F[:2, 0], ev.comfort.vdv[:, 0], rtol=1e-12)  # F1's column: the VDV
+    assert result.front_feasible.all() and np.all(result.front_F[:, 2] <= 127)

@@ -256,3 +256,61 @@ def test_measured_profiles_are_read_as_data_and_drive_the_car(tmp_path):
     bad.write_text("0,0\n1,x\n")
     with pytest.raises(InputError, match="line 2"):
         read_profile_csv(bad)
+
+
+# Road events (issue 17, part 2).
+
+def test_event_shapes_and_the_rear_axles_delay():
+    from workbench.road import RoadEvent, parse_event, road_profile
+    bump = RoadEvent("bump", at=10.0, height=0.05, length=0.8)
+    s = np.linspace(9.0, 12.0, 30001)
+    y, dy = bump.elevation(s)
+    assert y.max() == pytest.approx(0.05, rel=1e-6) and y[0] == y[-1] == 0.0
+    # up and down again; the slope jumps by hπ/L = 0.196 at both ends, where the trapezoid rule on
+    # a 1e-4 m grid errs by about 0.196 × 1e-4
+    assert trapezoid(dy, s) == pytest.approx(0.0, abs=4e-5)
+    assert trapezoid(y, s) == pytest.approx(2 * 0.05 * 0.8 / np.pi, rel=1e-6)  # ∫ h sin(πs/L) = 2hL/π
+    hump = parse_event("hump:height=0.075,length=3.7,at=20")
+    assert hump.ramp == pytest.approx(3.7 / 3) and hump.elevation(np.array([21.85]))[0][0] == pytest.approx(0.075)
+    pothole = parse_event("pothole:depth=0.08,length=0.6,at=5,track=left")
+    assert pothole.elevation(np.array([5.3]))[0][0] == pytest.approx(-0.08)
+    road = Road(duration=5.0, events=(hump, pothole), random=False)
+    p = road_profile(road, wheelbase=2.6, seed=0)
+    lag = int(round(2.6 / (road.speed * road.dt)))  # 13 samples: the rear meets it a wheelbase later
+    assert_allclose(p.displacement[0, 3, lag:], p.displacement[0, 0, :-lag], atol=1e-15)  # RR after FR
+    assert p.displacement[0, 1].min() == pytest.approx(-0.08) and p.displacement[0, 0].min() == 0.0  # left only
+    with pytest.raises(InputError, match="hump.length"):
+        parse_event("hump:height=0.075,at=20")
+    with pytest.raises(InputError, match="ramp"):
+        parse_event("cleat:height=0.02,length=0.02,at=1,ramp=0.02")
+
+
+def test_events_superpose_on_the_random_road_and_need_the_time_domain():
+    from workbench.evaluation import evaluate
+    from workbench.frequency import frequency_evaluate
+    from workbench.nonlinear import simulate_nonlinear
+    from workbench.road import parse_event
+    from workbench.timedomain import simulate
+    from workbench.vehicle import Design, Vehicle
+    hump = parse_event("hump:height=0.075,length=3.7,at=20,track=right")
+    both = simulate(Design(), road=Road(events=(hump,)), seed=2, realizations=2)
+    alone = simulate(Design(), road=Road(events=(hump,), random=False), seed=2, realizations=2)
+    rand = simulate(Design(), road=Road(), seed=2, realizations=2)
+    # the linear car: the periodic random response plus the event's response from rest, to rounding
+    assert_allclose(both.zddot, rand.zddot + alone.zddot, rtol=0, atol=1e-12 * np.abs(both.zddot).max())
+    stepped, _ = simulate_nonlinear(Design(), road=Road(events=(hump,)), seed=2, realizations=2)
+    assert_allclose(stepped.zddot, both.zddot, rtol=0, atol=1e-12 * np.abs(both.zddot).max())  # a second method
+    with pytest.raises(InputError, match="events"):
+        frequency_evaluate(Design(), road=Road(events=(hump,)))
+    with pytest.raises(InputError, match="events"):
+        evaluate(Design(), road=Road(events=(hump,)), realizations=2, engine="periodic")
+    pothole = parse_event("pothole:depth=0.08,length=0.6,at=30")
+    ev = evaluate(Design(), road=Road(events=(pothole,), random=False, duration=5.0), realizations=1,
+                  vehicle=Vehicle(tyre_contact="unilateral"), comfort=True)
+    # an 8 cm pothole at 20 m/s throws every wheel off the road (bilateral tyres would pull)
+    assert (ev.contacts.lift_offs[0, 0] >= 1).all() and (ev.contacts.airborne_fraction[0, 0] > 0).all()
+    peaks = ev.to_dict()["peaks"]
+    records, _ = simulate_nonlinear(Design(), road=Road(events=(pothole,), random=False, duration=5.0),
+                                    vehicle=Vehicle(tyre_contact="unilateral"))
+    assert peaks["seat_acceleration"]["max"] == pytest.approx(np.abs(records.seat_acceleration).max(), rel=1e-12)
+    assert peaks["tyre_force"]["max"]["FR"] == pytest.approx(np.abs(records.wheel_load[0, 0, 0]).max(), rel=1e-12)

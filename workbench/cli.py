@@ -129,6 +129,10 @@ def _road(args):
     if args.dt is not None:
         kwargs["dt"] = require_positive("--dt", args.dt)
     kwargs["velocity"] = args.road_velocity
+    if getattr(args, "event", None) or getattr(args, "flat", False):
+        from workbench.road import parse_event
+        kwargs["events"] = tuple(parse_event(text) for text in (args.event or []))
+        kwargs["random"] = not args.flat
     return Road(**kwargs)
 
 
@@ -149,6 +153,11 @@ def _add_road_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dt", type=float, default=None, metavar="S", help="time step, s (default 0.01)")
     p.add_argument("--road-velocity", choices=("analytic", "difference"), default="analytic",
                    help="road velocity at the tyre dampers: exact derivative (default) or finite differences")
+    p.add_argument("--event", action="append", default=None, metavar="KIND:NAME=VALUE,...",
+                   help="a road event on top of the random road, repeatable (time domain): bump:height,length; "
+                        "hump:height,length[,ramp]; pothole:depth,length[,ramp]; cleat:height,length[,ramp]; each "
+                        "with at= (m along the road) and track=both|right|left, e.g. hump:height=0.075,length=3.7,at=20")
+    p.add_argument("--flat", action="store_true", help="no random road under the events: the events alone")
 
 
 def _add_statistics_options(p: argparse.ArgumentParser, realizations: int, seed: int, *, unset: bool = False) -> None:
@@ -586,15 +595,22 @@ def cmd_optimize(args) -> int:
           f"{data['evaluations']['frequency']}")
     if result.interest_note:
         print(f"note: {result.interest_note}")
-    print(f"{'design':<6} {'F1 (m/s²)':>10} {'F2':>9} {'F3 (mm)':>9}   ({study.designs_of_interest['realizations']}"
-          "-realization means)")
+    comfort_head = {"a_w": "F1 (m/s²)", "a_v": "a_v (m/s²)", "vdv": "VDV"}[study.comfort]
+    units = {"vdv": "; VDV in m/s^1.75"}.get(study.comfort, "")
+    print(f"{'design':<6} {comfort_head:>10} {'F2':>9} {'F3 (mm)':>9}   ({study.designs_of_interest['realizations']}"
+          f"-realization means{units})")
     for name in ("x_R", "x_T1", "x_T2", "x_T3", "x_TP"):
         if name in result.interest:
             f = result.interest[name]["objectives"]
             print(f"{name:<6} {f[0]:10.4f} {f[1]:9.5f} {f[2]:9.2f}")
     if data["x_TP_change_percent"]:
         ch, paper = data["x_TP_change_percent"], data["paper_x_TP_change_percent"]
-        print("x_TP against x_R: " + ", ".join(f"{k} {ch[k]:+.2f} % (paper {paper[k]:+.2f} %)" for k in ch))
+        same_problem = study.comfort == "a_w" and study.load_factor == "signed" and study.road.stationary
+        print("x_TP against x_R: " + ", ".join(f"{k} {ch[k]:+.2f} %" + (f" (paper {paper[k]:+.2f} %)" if same_problem
+                                                                          else "") for k in ch))
+    if result.front_feasible is not None:
+        print(f"constraints {', '.join(c.text() for c in study.constraints)}: {int(result.front_feasible.sum())} of "
+              f"{len(result.front_F)} front designs feasible")
     return 0
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.errors import InputError
 from workbench.evaluation import Evaluation, evaluate, mean_confidence
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
 from workbench.objectives import LoadFactorMode, StrokeMode
@@ -121,6 +122,9 @@ def compare(design: Design | None = None, *, road: Road | None = None, vehicle: 
     """
     design = design or Design()
     road = road or Road()
+    if not road.stationary:
+        raise InputError("road.events", [e.to_dict() for e in road.events], "none in compare (the frequency domain "
+                         "has no discrete obstacles: use evaluate)")
     vehicle = vehicle or Vehicle()
     time = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, initial=initial,
                     stroke_mode=stroke_mode, engine=engine, comfort=True, load_factor=load_factor)

@@ -29,11 +29,14 @@ from workbench.blas import serial_blas
 from workbench.comfort import ComfortMetrics
 from workbench.errors import InputError, NyquistWarning, require_fits, require_int, require_positive
 from workbench.objectives import (
-    OBJECTIVE_UNITS, OBJECTIVES, LoadFactorMode, Metrics, StrokeMode, check_load_factor, check_stroke_mode,
+    OBJECTIVE_UNITS, OBJECTIVES, LoadFactorMode, Metrics, PeakMetrics, StrokeMode, check_load_factor,
+    check_stroke_mode,
 )
 from workbench.periodic import periodic_metrics, periodic_supported
 from workbench.road import Road, RoadProfile
-from workbench.timedomain import InitialState, check_initial, record_metrics, simulate, simulate_profile
+from workbench.timedomain import (
+    InitialState, check_initial, record_metrics, record_peaks, simulate, simulate_profile,
+)
 from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array, system_matrices
 
 if TYPE_CHECKING:
@@ -114,6 +117,7 @@ class Evaluation:
     exposure_hours: float = 8.0  # daily exposure of the health guidance in ``comfort``
     load_factor: str = "signed"  # F2 convention of objectives() (workbench.objectives.LOAD_FACTOR_MODES)
     profile: dict | None = None  # a given road profile (evaluate_profile): its source and length, in place of ``road``
+    peaks: PeakMetrics | None = None  # the records' largest values (a road with events, or a given profile)
 
     def _field(self, objective: str) -> str:
         """The Metrics field behind an objective name in this evaluation's F2 convention."""
@@ -170,6 +174,7 @@ class Evaluation:
             **({"contacts": self.contacts.to_dict(index)} if self.contacts is not None else {}),
             **({"comfort": self.comfort.to_dict(index, exposure_hours=self.exposure_hours)}
                if self.comfort is not None else {}),
+            **({"peaks": self.peaks.to_dict(index, CORNERS)} if self.peaks is not None else {}),
             "units": {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)",
                       "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
         }
@@ -265,22 +270,24 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         results = pool.map(_run_block, tasks)
         if progress is not None:
             progress(x.shape[0] * R)
-    blocks, contacts, comforts, k = [], [], [], 0
+    blocks, contacts, comforts, peaks, k = [], [], [], [], 0
     if engine == "nonlinear":
         from workbench.nonlinear import Contacts  # numba: imported only where the compiled stepper runs
     for batches in plan:  # the realization batches of each design block, in order
         part = results[k:k + len(batches)]
-        blocks.append(Metrics.concatenate([m for m, _, _ in part], axis=1))
+        blocks.append(Metrics.concatenate([m for m, _, _, _ in part], axis=1))
         if engine == "nonlinear":
-            contacts.append(Contacts.concatenate([c for _, c, _ in part], axis=1))
+            contacts.append(Contacts.concatenate([c for _, c, _, _ in part], axis=1))
         if comfort:
-            comforts.append(ComfortMetrics.concatenate([c for _, _, c in part], axis=1))
+            comforts.append(ComfortMetrics.concatenate([c for _, _, c, _ in part], axis=1))
+        if not road.stationary:
+            peaks.append(PeakMetrics.concatenate([p for _, _, _, p in part], axis=1))
         k += len(batches)
     return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
                       stroke_mode, bounds or PAPER_BOUNDS, engine,
                       Contacts.concatenate(contacts, axis=0) if contacts else None,
                       ComfortMetrics.concatenate(comforts, axis=0) if comforts else None, exposure_hours,
-                      load_factor)
+                      load_factor, None, PeakMetrics.concatenate(peaks, axis=0) if peaks else None)
 
 
 def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: RoadProfile, *, dt: float,
@@ -312,7 +319,7 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
     info = {"profile": source, "speed": speed, "dt": dt, "duration": float(profile.time[-1]),
             "distance_m": float(profile.time[-1] * speed)}
     return Evaluation(x, metrics, block.road, vehicle, 0, (0,), "rest", stroke_mode, bounds or PAPER_BOUNDS,
-                      block.engine, contacts, iso, exposure_hours, load_factor, info)
+                      block.engine, contacts, iso, exposure_hours, load_factor, info, record_peaks(response))
 
 
 def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
@@ -369,26 +376,32 @@ def _comfort(response, dt: float, b: _Block) -> ComfortMetrics | None:
     if not b.comfort:
         return None
     return ComfortMetrics.from_records(response.seat_acceleration, response.zddot[:, :, 2], response.zddot[:, :, 3],
-                                       dt, periodic=b.initial == "periodic" and b.engine != "nonlinear")
+                                       dt, periodic=response.period is not None and b.engine != "nonlinear")
 
 
-def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | None]:
+def _peaks(response, b: _Block) -> PeakMetrics | None:
+    """The records' largest values, for a road with events."""
+    return None if b.road.stationary else record_peaks(response)
+
+
+def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | None, PeakMetrics | None]:
     """Compute one block (module-level, so that Dask can ship it)."""
     with serial_blas(), warnings.catch_warnings():  # the same bits here and on a Dask worker
         warnings.simplefilter("ignore", NyquistWarning)  # evaluate() said it once
         if b.engine == "periodic":
             metrics = periodic_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode)
             if not b.comfort:
-                return metrics, None, None
+                return metrics, None, None, None
             response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                                 initial=b.initial)
-            return metrics, None, _comfort(response, b.road.dt, b)
+            return metrics, None, _comfort(response, b.road.dt, b), None
         if b.engine == "nonlinear":
             from workbench.nonlinear import simulate_nonlinear  # numba: imported only when it runs
             response, contacts = simulate_nonlinear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed,
                                                     realizations=list(b.indices), initial=b.initial)
             return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), contacts,
-                    _comfort(response, b.road.dt, b))
+                    _comfort(response, b.road.dt, b), _peaks(response, b))
         response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                             initial=b.initial)
-        return record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None, _comfort(response, b.road.dt, b)
+        return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None, _comfort(response, b.road.dt, b),
+                _peaks(response, b))

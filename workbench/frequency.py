@@ -167,6 +167,9 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         and their rows (it computes ``outputs='all'``).
     """
     road = check_analytic_velocity(road or Road())
+    if not road.stationary:
+        raise InputError("road.events", [e.to_dict() for e in road.events], "none in the frequency domain (a discrete "
+                         "obstacle is not a stationary random process: use the time domain)")
     vehicle = vehicle or Vehicle()
     if check_load_factor(load_factor) == "absolute":
         if not vehicle.is_linear:

@@ -445,26 +445,32 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     n = road.n_samples
     r, rd = profile.displacement[..., :n], profile.velocity[..., :n]
     D, R = system.n_designs, r.shape[0]
-    if initial == "periodic" and periodic_supported(road, "periodic") is None:
+    base = dataclasses.replace(road, events=(), random=True)  # the random part, whose periodic state starts
+    if initial == "periodic" and not road.random:  # a flat road: its periodic state is rest
+        s0 = np.zeros((D, R, 16))
+    elif initial == "periodic" and periodic_supported(base, "periodic") is None:
         # The periodic steady state at t = 0 is the first sample of the periodic record: the road's
         # seeded line amplitudes through the recurrence's transfer function (workbench.periodic).
-        lines = road_lines(road, vehicle.linear_part(), "newmark")
+        lines = road_lines(base, vehicle.linear_part(), "newmark")
         Y, rows = responses(system, lines, "state")  # (D, 16, 2F), track-major columns
-        a = realization_amplitudes(road, seed, profile.realizations)  # (R, 2, F)
+        a = realization_amplitudes(base, seed, profile.realizations)  # (R, 2, F)
         a = a.reshape(R, -1).T  # (2F, R)
         s0 = np.concatenate([(Y[:, rows["z"]] @ a).real, (Y[:, rows["zdot"]] @ a).real], axis=1)  # (D, 16, R)
         s0 = np.ascontiguousarray(s0.transpose(0, 2, 1))
     elif initial == "periodic":
         B = np.concatenate([system.B_disp, system.B_vel], axis=-1)
         Phi, G0, G1 = newmark_recurrence(system.M, system.C, system.K, B, road.dt)
-        u = np.concatenate([profile.displacement, profile.velocity], axis=1)
+        random = profile if road.stationary else road_profile(dataclasses.replace(sim_road, events=()),
+                                                                 wheelbase=vehicle.wheelbase, seed=seed,
+                                                                 realizations=realizations)
+        u = np.concatenate([random.displacement, random.velocity], axis=1)
         N = sim_road.period_samples
         s0 = periodic_initial_state(Phi, G0, G1, u[..., :N + 1])
     else:
         s0 = np.zeros((D, R, 16))
     rec = step_records(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:])
     return _response(system, vehicle, rec, profile.time[:n], profile.realizations, initial,
-                     sim_road.period_samples if initial == "periodic" else None)
+                     sim_road.period_samples if initial == "periodic" and road.stationary else None)
 
 
 def respond_nonlinear(system: SystemMatrices, vehicle: Vehicle, profile, dt: float) -> tuple[TimeResponse, Contacts]:

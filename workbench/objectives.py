@@ -300,3 +300,32 @@ class Metrics:
     def concatenate(cls, parts: Sequence["Metrics"], *, axis: int) -> "Metrics":
         """Join metrics of chunks along the design (0) or realization (1) axis."""
         return cls(**{n: np.concatenate([getattr(p, n) for p in parts], axis=axis) for n in cls.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class PeakMetrics:
+    """The largest values of the records (what a road event is judged by), per design and realization.
+
+    Attributes
+    ----------
+    seat_acceleration : ndarray, shape (D, R); max |z̈1|, m/s² (unweighted)
+    stroke : ndarray, shape (D, R, 4); max |f_di|, m
+    tyre_force : ndarray, shape (D, R, 4); max |F_di|, N (the dynamic wheel load)
+    """
+
+    seat_acceleration: np.ndarray
+    stroke: np.ndarray
+    tyre_force: np.ndarray
+
+    @classmethod
+    def concatenate(cls, parts: Sequence["PeakMetrics"], *, axis: int) -> "PeakMetrics":
+        return cls(**{n: np.concatenate([getattr(p, n) for p in parts], axis=axis) for n in cls.__dataclass_fields__})
+
+    def to_dict(self, index: int, corners: Sequence[str]) -> dict:
+        """Means over realizations and the largest value, for design ``index``."""
+        def stat(a: np.ndarray) -> dict:
+            return {"mean": a.mean(axis=0).tolist(), "max": a.max(axis=0).tolist()}
+        return {"seat_acceleration": stat(self.seat_acceleration[index]),
+                "stroke": {k: dict(zip(corners, v)) for k, v in stat(self.stroke[index]).items()},
+                "tyre_force": {k: dict(zip(corners, v)) for k, v in stat(self.tyre_force[index]).items()},
+                "units": {"seat_acceleration": "m/s^2", "stroke": "m", "tyre_force": "N"}}

@@ -273,7 +273,7 @@ def _normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
     Deterministic and independent of the run, so two studies of the same problem share it. (It
     takes the exact road velocity, whatever the study's, and the linear part of the vehicle.)
     """
-    road = dataclasses.replace(study.road, velocity="analytic")
+    road = dataclasses.replace(study.road, velocity="analytic", events=(), random=True)  # the random road's scale
     fe = frequency_evaluate(study.reference, road=road, vehicle=study.vehicle.linear_part(),
                             stroke_mode=study.stroke_mode, outputs="objectives" if study.comfort == "a_w" else "all",
                             load_factor=study.load_factor)
@@ -401,8 +401,9 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
         if not use_trend:
             return None
         counter.trend_frequency += len(X)
-        return frequency_objectives(study, frequency_evaluate(
-            X, road=study.road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
+        return frequency_objectives(study, frequency_evaluate(  # the trend of a road with events: its random part
+            X, road=dataclasses.replace(study.road, events=(), random=True), vehicle=study.vehicle,
+            stroke_mode=study.stroke_mode,
             outputs="objectives" if study.comfort == "a_w" else "all", load_factor=study.load_factor))
 
     variation = PaperVariation(crossover_probability=opt["crossover_probability"], ratio=opt["crossover_ratio"],

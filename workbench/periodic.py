@@ -57,6 +57,8 @@ def periodic_supported(road: Road, initial: str) -> str | None:
     """
     if initial != "periodic":
         return "the record starts from rest (a transient is not periodic)"
+    if not road.stationary:
+        return "the road has events (a discrete obstacle is not periodic)"
     N = road.period_samples
     if N is None:
         return "the road grid is not commensurate (no period)"

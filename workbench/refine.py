@@ -117,6 +117,9 @@ class EpsilonConstraint:
     def __init__(self, study: Study, *, minimise: str = "F1", max_iter: int = 200, tol: float = 1e-8) -> None:
         if minimise not in OBJECTIVES:
             raise InputError("minimise", minimise, "one of F1, F2, F3")
+        if not study.road.stationary:
+            raise InputError("road.event", [e.to_dict() for e in study.road.events], "none for Ipopt refinement (the "
+                             "CasADi objectives are frequency-domain: the random road only)")
         if study.comfort != "a_w":
             raise InputError("objectives.comfort", study.comfort, "'a_w' for Ipopt refinement (the CasADi objectives "
                              "carry the band-method F1 only)")

@@ -193,11 +193,14 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
     if "x_TP" in interest:
         ref, tp = interest["x_R"], interest["x_TP"]
         paper_change = result.paper_change_percent
+        same_problem = study.comfort == "a_w" and study.load_factor == "signed" and study.road.stationary
         lines += ["## Objectives: x_TP against x_R", "",
-                  "| objective | x_R | x_TP | change | paper's change |", "|---|---|---|---|---|"]
+                  "| objective | x_R | x_TP | change | paper's change |" if same_problem else
+                  "| objective | x_R | x_TP | change |", "|---|---|---|---|---|" if same_problem else "|---|---|---|---|"]
         for j, name in enumerate(OBJECTIVES):
             lines.append(f"| {name} | {ref['objectives'][j]:.5g} | {tp['objectives'][j]:.5g} | "
-                         f"{_pct(tp['objectives'][j], ref['objectives'][j])} | {paper_change[name]:+.2f} % |")
+                         f"{_pct(tp['objectives'][j], ref['objectives'][j])} |"
+                         + (f" {paper_change[name]:+.2f} % |" if same_problem else ""))
         lines += ["", "The workbench's absolute F1 and F2 follow ISO 2631-1 and Eq. 25 as stated; the paper's "
                   "absolute values do not reproduce (docs/paper.md), so the relative changes are the comparison "
                   "to make.", ""]

@@ -100,6 +100,119 @@ def coherence(f: np.ndarray, speed: float = 20.0, *, cutoff: float = 0.2) -> np.
     return cutoff**2 / (cutoff**2 + (f / speed) ** 2)
 
 
+#: Road events (ISO 8608 roads carry none): each kind's parameters, with their defaults (None:
+#: required). Lengths in m; ``at`` is where the obstacle starts, measured from the front axle's
+#: position at t = 0; ``track`` is 'both', 'right' or 'left'.
+EVENT_KINDS: dict[str, dict[str, float | None]] = {
+    "bump": {"height": None, "length": None},                        # half-sine
+    "hump": {"height": None, "length": None, "ramp": None},           # trapezoid; ramp default length/3
+    "pothole": {"depth": None, "length": None, "ramp": 0.05},         # trapezoidal dip, ramp each side
+    "cleat": {"height": None, "length": None, "ramp": 0.005},         # a short sharp bar
+}
+
+
+@dataclass(frozen=True)
+class RoadEvent:
+    """One discrete obstacle on the road (docs/method.md, "Road events").
+
+    ``bump``: y = h sin(π s/L) for 0 <= s <= L. ``hump`` and ``cleat``: linear ramps of ``ramp``
+    up to h, a plateau, and back down, over L in all. ``pothole``: the same shape downwards, depth
+    d. s is the distance from ``at``; the rear wheels meet it a wheelbase later, as the random road.
+    """
+
+    kind: str
+    at: float
+    height: float  # m; for a pothole its depth (the surface drops by it)
+    length: float
+    ramp: float | None = None
+    track: str = "both"
+
+    def __post_init__(self) -> None:
+        if self.kind not in EVENT_KINDS:
+            raise InputError("event kind", self.kind, "one of " + ", ".join(EVENT_KINDS))
+        name = "depth" if self.kind == "pothole" else "height"
+        for key, value in ((name, self.height), ("length", self.length)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+                raise InputError(f"{self.kind}.{key}", value, "a finite length > 0 m")
+        if self.height > 0.5:
+            raise InputError(f"{self.kind}.{name}", self.height, "at most 0.5 m (an obstacle, not a wall)")
+        if isinstance(self.at, bool) or not isinstance(self.at, (int, float)) or not math.isfinite(self.at) \
+                or self.at < 0:
+            raise InputError(f"{self.kind}.at", self.at, "a distance >= 0 m")
+        if self.track not in ("both", "right", "left"):
+            raise InputError(f"{self.kind}.track", self.track, "'both', 'right' or 'left'")
+        if self.kind == "bump":
+            if self.ramp is not None:
+                raise InputError("bump.ramp", self.ramp, "no value (a half-sine bump has no ramps)")
+            return
+        ramp = self.length / 3.0 if self.ramp is None else self.ramp
+        if isinstance(ramp, bool) or not isinstance(ramp, (int, float)) or not 0 < ramp <= self.length / 2:
+            raise InputError(f"{self.kind}.ramp", ramp, f"a ramp in (0, length/2 = {self.length / 2:g}] m")
+        object.__setattr__(self, "ramp", float(ramp))
+
+    def elevation(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Elevation (m) and its slope dy/ds at distances ``s`` (m) from the road's start."""
+        u = np.asarray(s, dtype=float) - self.at
+        inside = (u >= 0) & (u <= self.length)
+        if self.kind == "bump":
+            k = np.pi / self.length
+            return (np.where(inside, self.height * np.sin(k * u), 0.0),
+                    np.where(inside, self.height * k * np.cos(k * u), 0.0))
+        sign = -1.0 if self.kind == "pothole" else 1.0
+        up = (u >= 0) & (u < self.ramp)
+        down = (u > self.length - self.ramp) & (u <= self.length)
+        y = np.where(up, u / self.ramp, np.where(down, (self.length - u) / self.ramp, np.where(inside, 1.0, 0.0)))
+        dy = np.where(up, 1.0 / self.ramp, np.where(down, -1.0 / self.ramp, 0.0))
+        return sign * self.height * y, sign * self.height * dy
+
+    def to_dict(self) -> dict:
+        out = {"kind": self.kind, "at": self.at, "depth" if self.kind == "pothole" else "height": self.height,
+               "length": self.length, "track": self.track}
+        if self.ramp is not None:
+            out["ramp"] = self.ramp
+        return out
+
+    @classmethod
+    def from_mapping(cls, values: dict, *, where: str = "event") -> "RoadEvent":
+        """From ``{kind, at, height|depth, length, ramp, track}`` (a study table or a parsed --event)."""
+        values = dict(values)
+        kind = values.pop("kind", None)
+        if kind not in EVENT_KINDS:
+            raise InputError(f"{where}.kind", kind, "one of " + ", ".join(EVENT_KINDS))
+        allowed = set(EVENT_KINDS[kind]) | {"at", "track"}
+        for key in values:
+            if key not in allowed:
+                raise InputError(f"{where}.{key}", values[key], f"a parameter of {kind}: " + ", ".join(sorted(allowed)))
+        for key, default in EVENT_KINDS[kind].items():
+            if default is None and key not in values and not (kind == "hump" and key == "ramp"):
+                raise InputError(f"{where}.{key}", "(missing)", f"a value: {kind} needs " + ", ".join(
+                    k for k, d in EVENT_KINDS[kind].items() if d is None and not (kind == "hump" and k == "ramp")))
+        if "at" not in values:
+            raise InputError(f"{where}.at", "(missing)", "where the obstacle starts, m along the road")
+        size = values.pop("depth" if kind == "pothole" else "height")
+        ramp = values.pop("ramp", EVENT_KINDS[kind].get("ramp"))
+        return cls(kind, values.pop("at"), size, values.pop("length"), ramp, values.pop("track", "both"))
+
+
+def parse_event(text: str) -> RoadEvent:
+    """``KIND:name=value,...`` (the CLI's ``--event``), e.g. ``hump:height=0.075,length=3.7,at=20``."""
+    kind, _, rest = str(text).partition(":")
+    values: dict = {"kind": kind.strip()}
+    for item in filter(None, (p.strip() for p in rest.split(","))):
+        name, eq, value = item.partition("=")
+        if not eq:
+            raise InputError("--event", text, "KIND:name=value,... (for example hump:height=0.075,length=3.7,at=20)")
+        name = name.strip()
+        if name == "track":
+            values[name] = value.strip()
+            continue
+        try:
+            values[name] = float(value)
+        except ValueError:
+            raise InputError(f"--event {kind}.{name}", value, "a number (m)") from None
+    return RoadEvent.from_mapping(values, where=f"--event {kind.strip()}")
+
+
 @dataclass(frozen=True, slots=True)
 class Road:
     """Road and record settings (paper §3.1 defaults: class C at 20 m/s, 0.22-56.6 Hz, 50 s).
@@ -119,6 +232,10 @@ class Road:
     roughness : float, m³, optional
         G_d(n0) in place of the class's geometric mean (for a road given by its IRI:
         :func:`workbench.iri.roughness_for_iri`); ``road_class`` then names the class it falls in.
+    events : tuple of RoadEvent
+        Discrete obstacles on top of the random road (time domain only).
+    random : bool
+        False: a flat road, the events alone.
     velocity : {'analytic', 'difference'}
         Road velocity fed to the tyre dampers: the exact derivative of the harmonic sum
         (default), or the paper's finite differences of the sampled displacement
@@ -136,8 +253,16 @@ class Road:
     coherence_cutoff: float = 0.2
     velocity: VelocityMethod = "analytic"
     roughness: float | None = None
+    events: tuple = ()
+    random: bool = True
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "events", tuple(self.events))
+        if not all(isinstance(e, RoadEvent) for e in self.events):
+            raise InputError("road.events", self.events, "RoadEvent values (workbench.road.parse_event)")
+        if not self.random and not self.events:
+            raise InputError("road.random", self.random, "True unless the road has events (a flat road alone "
+                             "excites nothing)")
         object.__setattr__(self, "road_class", str(self.road_class).strip().upper())
         class_level(self.road_class)
         if self.roughness is not None:
@@ -249,7 +374,14 @@ class Road:
         return True
 
     def to_dict(self) -> dict[str, float | str]:
-        return {n: getattr(self, n) for n in self.__slots__}
+        out = {n: getattr(self, n) for n in self.__slots__}
+        out["events"] = [e.to_dict() for e in self.events]
+        return out
+
+    @property
+    def stationary(self) -> bool:
+        """The random road alone (no events): what the periodic and frequency-domain engines need."""
+        return self.random and not self.events
 
     @classmethod
     def at_speed(cls, road_class: str, speed: float, *, base: "Road | None" = None) -> "Road":
@@ -407,7 +539,24 @@ def road_profile(road: Road, *, wheelbase: float, seed: int,
                          axis=1) if road.velocity == "analytic" else None)
     if zdot is None:
         zdot = np.gradient(z, road.dt, axis=-1, edge_order=2)
+    if not road.random:
+        z, zdot = np.zeros_like(z), np.zeros_like(zdot)
+    if road.events:
+        add_events(road, z, zdot, wheelbase)
     return RoadProfile(road.time, z, zdot, indices)
+
+
+def add_events(road: Road, z: np.ndarray, zdot: np.ndarray, wheelbase: float) -> None:
+    """Add the road's events to wheel inputs z, ż of shape (R, 4, n) in place: the front axle is at
+    v t, the rear a wheelbase behind; right-track events under FR and RR, left under FL and RL."""
+    x_front = road.speed * road.time[:z.shape[-1]]
+    for e in road.events:
+        for wheels, x in (((0, 1), x_front), ((3, 2), x_front - wheelbase)):  # (right, left) of each axle
+            y, slope = e.elevation(x)
+            for side, wheel in zip(("right", "left"), wheels):
+                if e.track in ("both", side):
+                    z[:, wheel] += y
+                    zdot[:, wheel] += road.speed * slope
 
 
 def profile_spatial_psd(road: Road, profile: RoadProfile, *, realization: int = 0,

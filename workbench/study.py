@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from workbench.errors import InputError, one_of, require_fits
-from workbench.road import ROAD_CLASSES, Road
+from workbench.road import ROAD_CLASSES, Road, RoadEvent
 from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
 
 
@@ -139,6 +139,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "f_max": Key((int, float), 56.6, _num(0.0), "a frequency > 0 Hz"),
         "df": Key((int, float), 0.02, _num(0.0), "a frequency step > 0 Hz"),
         "velocity": Key((str,), "analytic", lambda v: v in ("analytic", "difference"), "'analytic' or 'difference'"),
+        "event": Key((list,), None, lambda v: all(isinstance(e, dict) for e in v),
+                     "an array of tables [[road.event]] with kind, at and the kind's sizes"),
+        "random": Key((bool,), None, accepted="true or false (false: the events alone on a flat road)"),
     },
     "objectives": {
         "stroke": Key((str,), "signed", lambda v: v in ("signed", "absolute"), "'signed' or 'absolute'"),
@@ -369,9 +372,12 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     if "iri" in r:
         from workbench.iri import roughness_for_iri
         roughness = roughness_for_iri(r["iri"])
+    events = []
+    for i, table in enumerate(r.get("event") or []):
+        events.append(build(f"road.event[{i}]", lambda t=table, i=i: RoadEvent.from_mapping(t, where=f"event[{i}]")))
     road = build("road", lambda: Road(road_class=r["class"], speed=r["speed"], f_min=r["f_min"], f_max=r["f_max"],
                                       df=r["df"], duration=r["duration"], dt=r["dt"], velocity=r["velocity"],
-                                      roughness=roughness))
+                                      roughness=roughness, events=tuple(events), random=r.get("random", True)))
     if settings["fidelity"]["method"] == "time" and settings["fidelity"]["initial"] == "periodic" \
             and road.period_samples is None:
         raise StudyError(path, "fidelity.initial", "periodic", "'rest' on a road grid that is not periodic "
@@ -384,6 +390,9 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     sur = settings["surrogate"]
     if sur["enabled"] and sur["budget"] < settings["optimizer"]["population"]:
         raise StudyError(path, "surrogate.budget", sur["budget"], "at least optimizer.population (the initial designs)")
+    if not road.stationary and settings["fidelity"]["method"] == "frequency":
+        raise StudyError(path, "road.event", settings["road"].get("event"), "no events with fidelity.method = "
+                         "'frequency' (a discrete obstacle is time domain only)")
     if road.velocity != "analytic" and (settings["fidelity"]["method"] == "frequency" or sur["enabled"]):
         raise StudyError(path, "road.velocity", road.velocity, "'analytic' with fidelity.method = 'frequency' or a "
                          "surrogate (frequency-domain analyses use the exact road velocity)")

@@ -34,7 +34,7 @@ import numpy as np
 
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
-    Metrics, StrokeMode, comfort_objective, rms, road_holding_absolute, road_holding_objective, stroke_objective,
+    Metrics, PeakMetrics, StrokeMode, comfort_objective, rms, road_holding_absolute, road_holding_objective, stroke_objective,
     wheel_peaks,
 )
 from workbench.road import Road, RoadProfile, road_profile
@@ -205,18 +205,27 @@ class TimeResponse:
 
 
 def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,
-                     initial: InitialState = "periodic", period: int | None = None) -> TimeResponse:
+                     initial: InitialState = "periodic", period: int | None = None,
+                     stationary: RoadProfile | None = None) -> TimeResponse:
     """Newmark response of the designs in ``system`` to a sampled road ``profile``.
 
     ``period`` (samples) is required for ``initial='periodic'``; the profile must then hold at
-    least ``period + 1`` samples.
+    least ``period + 1`` samples. ``stationary``: for a road with events, its random part alone,
+    whose periodic state starts the record (the events come later); the record is then stepped
+    whole, not repeated.
     """
     check_initial(initial)
     B = np.concatenate([system.B_disp, system.B_vel], axis=-1)  # P = B u, u = (r, ṙ)
     Phi, G0, G1 = newmark_recurrence(system.M, system.C, system.K, B, dt)
     u = np.concatenate([profile.displacement, profile.velocity], axis=1)  # (R, 8, n)
     D, R, n = system.n_designs, u.shape[0], u.shape[-1]
-    if initial == "periodic":
+    if initial == "periodic" and stationary is not None:
+        if period is None or period + 1 > n:
+            raise InputError("initial", initial, "'rest' unless the road is periodic and the profile spans a period")
+        us = np.concatenate([stationary.displacement, stationary.velocity], axis=1)
+        s0 = periodic_initial_state(Phi, G0, G1, us[..., :period + 1])
+        steps = n
+    elif initial == "periodic":
         if period is None or period + 1 > n:
             raise InputError("initial", initial, "'rest' unless the road is periodic and the profile spans a period")
         s0 = periodic_initial_state(Phi, G0, G1, u[..., :period + 1])
@@ -242,7 +251,8 @@ def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,
     mean_factor = (apply(system.mean_factor_z, z) + apply(system.mean_factor_v, zdot)
                    + apply(system.mean_factor_a, zddot))[:, :, 0]
     response = TimeResponse(profile.time, z, zdot, zddot, stroke, load, factor, mean_factor, system.designs,
-                            profile.realizations, initial, period if initial == "periodic" else None)
+                            profile.realizations, initial,
+                            period if initial == "periodic" and stationary is None else None)
     _check_finite(response)
     return response
 
@@ -296,7 +306,15 @@ def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     system = system_matrices(designs, vehicle)
     sim_road = simulation_road(road, initial)
     profile = road_profile(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
-    response = simulate_profile(system, profile, road.dt, initial=initial, period=sim_road.period_samples)
+    stationary = None
+    if initial == "periodic" and not road.stationary:  # the periodic state of the random part starts the record
+        stationary = road_profile(dataclasses.replace(sim_road, events=(), random=True), wheelbase=vehicle.wheelbase,
+                                  seed=seed, realizations=realizations)
+        if not road.random:
+            stationary = dataclasses.replace(stationary, displacement=0 * stationary.displacement,
+                                             velocity=0 * stationary.velocity)
+    response = simulate_profile(system, profile, road.dt, initial=initial, period=sim_road.period_samples,
+                                stationary=stationary)
     if sim_road is not road:
         n = road.n_samples
         response = dataclasses.replace(response, time=response.time[:n],
@@ -315,3 +333,9 @@ def record_metrics(response: TimeResponse, dt: float, *, stroke_mode: StrokeMode
         peak_load_factor=np.abs(response.load_factor).max(axis=-1),
         F2_absolute=road_holding_absolute(response.load_factor),
     )
+
+
+def record_peaks(response: TimeResponse) -> PeakMetrics:
+    """The largest |z̈1|, |f_di| and |F_di| of every design and realization (road events)."""
+    return PeakMetrics(seat_acceleration=np.abs(response.seat_acceleration).max(axis=-1),
+                       stroke=np.abs(response.stroke).max(axis=-1), tyre_force=np.abs(response.wheel_load).max(axis=-1))
