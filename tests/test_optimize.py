@@ -200,6 +200,9 @@ def test_constrained_study_keeps_the_feasible_front(tmp_path):
     text = front_csv(result)
     assert text.splitlines()[0].endswith("F1,a_v,feasible") and text.count(",true") == len(result.front_F)
     assert summary(result)["front"][0]["feasible"] is True
+    from workbench.report import evaluations_csv
+    table = evaluations_csv(result.archive_records, study.constraints).splitlines()
+    assert table[0].endswith("F1,a_v,feasible") and any(line.endswith(",false") for line in table[1:])
     assert "## Constraints" in report_markdown(result) and "front designs meet them all" in report_markdown(result)
 
 

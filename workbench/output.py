@@ -50,7 +50,7 @@ def write_study(result, *, figures: bool = True) -> list[Path]:
              "summary.json": json.dumps(report.summary(result), indent=1, allow_nan=False) + "\n",
              "front.csv": report.front_csv(result),
              "archive_front.csv": report.front_csv(result, archive=True),
-             "evaluations.csv": report.evaluations_csv(result.archive_records)}
+             "evaluations.csv": report.evaluations_csv(result.archive_records, result.study.constraints)}
     if result.surrogate_json is not None:
         texts["surrogate.json"] = result.surrogate_json
     pictures = plotting.study_figures(result) if figures else {}

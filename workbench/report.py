@@ -110,16 +110,29 @@ def front_csv(result, *, archive: bool = False) -> str:
     return _csv(rows, header)
 
 
-def evaluations_csv(records) -> str:
+def evaluations_csv(records, constraints=()) -> str:
+    """``evaluations.csv``: every archived evaluation; with ``constraints`` (a study's), each
+    record's constrained quantities and whether it meets them all (``feasible``)."""
     rows = []
     for i, r in enumerate(records):
         var = r.variances if r.variances is not None else [None] * 3
-        rows.append([i + 1, r.purpose, "" if r.generation is None else r.generation, r.method,
-                     "" if r.seed is None else r.seed, "" if r.realizations is None else r.realizations,
-                     *map(repr, map(float, r.design)), *map(repr, map(float, r.objectives)),
-                     *("" if v is None else repr(float(v)) for v in var), f"{r.wall_time:.6f}"])
-    return _csv(rows, ["index", "purpose", "generation", "method", "seed", "realizations", *DESIGN_NAMES,
-                       "F1_m_per_s2", "F2", "F3_mm", "F1_var", "F2_var", "F3_var", "wall_time_s"])
+        row = [i + 1, r.purpose, "" if r.generation is None else r.generation, r.method,
+               "" if r.seed is None else r.seed, "" if r.realizations is None else r.realizations,
+               *map(repr, map(float, r.design)), *map(repr, map(float, r.objectives)),
+               *("" if v is None else repr(float(v)) for v in var), f"{r.wall_time:.6f}"]
+        values = (r.rms or {}).get("constraints")
+        if constraints:
+            if values is None:  # x_R and the designs of interest at their fidelity carry them too
+                row += [""] * (len(constraints) + 1)
+            else:
+                row += [repr(float(values[c.quantity])) for c in constraints]
+                row.append(str(all(c.violation(values[c.quantity]) <= 0 for c in constraints)).lower())
+        rows.append(row)
+    header = ["index", "purpose", "generation", "method", "seed", "realizations", *DESIGN_NAMES,
+              "F1_m_per_s2", "F2", "F3_mm", "F1_var", "F2_var", "F3_var", "wall_time_s"]
+    if constraints:
+        header += [c.quantity for c in constraints] + ["feasible"]
+    return _csv(rows, header)
 
 
 def _pct(new: float, old: float) -> str:
