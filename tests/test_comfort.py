@@ -193,3 +193,19 @@ def test_comfort_metrics_from_records_take_the_seat_and_the_rotations():
     # 6e-3: the filter method's discretisation (test_filter_method above)
     assert_allclose(m.a_w, np.abs(wk_response(4.0)) / np.sqrt(2), rtol=6e-3)
     assert_allclose(m.a_v, m.a_w, rtol=1e-15) and m.duration == pytest.approx(20.0)
+
+
+def test_periodic_records_are_weighted_exactly_line_by_line():
+    from workbench.comfort import weighted_periodic
+    t = np.arange(0.0, 10.0 + DT / 2, DT)  # 10 s: 0.1 Hz lines, the closing sample included
+    freqs, amps = (0.5, 4.0, 12.3), (0.3, 1.0, 0.2)
+    x = sum(a * np.sin(2 * np.pi * f * t) for f, a in zip(freqs, amps))
+    got = weighted_periodic(x, DT)
+    H = wk_response(np.array(freqs))
+    exact = sum(a * np.abs(h) * np.sin(2 * np.pi * f * t + np.angle(h)) for f, a, h in zip(freqs, amps, H))
+    assert_allclose(got, exact, rtol=0, atol=1e-12)  # the analog filter's steady state, to rounding
+    # the time-domain filter method approaches it (its discretisation, test_filter_method above: 6e-3)
+    assert_allclose(record_rms(wk_filter(x, DT), DT), record_rms(exact, DT), rtol=6e-3)
+    we = weighted_periodic(x, DT, "We")
+    assert_allclose(record_rms(we, DT), np.sqrt(sum((a * abs(weighting_response(f, "We"))) ** 2 / 2
+                                                    for f, a in zip(freqs, amps))), rtol=1e-12)

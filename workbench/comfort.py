@@ -274,6 +274,23 @@ def wk_filter(x: np.ndarray, dt: float, *, periodic: bool = True, weighting: str
     return y[..., start:start + n]
 
 
+def weighted_periodic(x: np.ndarray, dt: float, weighting: str = "Wk") -> np.ndarray:
+    """The Wk (or We) weighted signal of a periodic record, exactly: each DFT line of its whole
+    periods times the analog weighting at its frequency (the filter's steady state).
+
+    ``x`` holds whole periods plus the closing sample (t = 0 .. T inclusive, last = first), as the
+    workbench's periodic records; so does the result.
+    """
+    dt = require_positive("dt", dt)
+    x = np.asarray(x, dtype=float)
+    N = x.shape[-1] - 1
+    if N < 2:
+        raise InputError("signal length", x.shape[-1], "at least 3 samples (two and the closing one)")
+    X = np.fft.rfft(x[..., :N], axis=-1) * weighting_response(np.fft.rfftfreq(N, dt), weighting)
+    y = np.fft.irfft(X, n=N, axis=-1)
+    return np.concatenate([y, y[..., :1]], axis=-1)
+
+
 def weighted_rms_filter(x: np.ndarray, dt: float, *, periodic: bool = True) -> np.ndarray:
     """Wk-weighted RMS by the filter method: RMS of :func:`wk_filter` output, m/s²."""
     y = wk_filter(x, dt, periodic=periodic)
@@ -412,12 +429,16 @@ class ComfortMetrics:
     def from_records(cls, seat: np.ndarray, pitch: np.ndarray, roll: np.ndarray, dt: float, *,
                      periodic: bool) -> "ComfortMetrics":
         """From the seat's vertical (m/s²), the body's pitch and roll (rad/s²) acceleration records,
-        shape (..., n). ``periodic``: the records are periodic (the filters start in their
-        periodic state, see :func:`wk_filter`), else they start from rest."""
-        aw = wk_filter(seat, dt, periodic=periodic)
+        shape (..., n). ``periodic``: the records are whole periods plus the closing sample, weighted
+        exactly line by line (:func:`weighted_periodic`); else the filters run from rest over the
+        record (:func:`wk_filter`)."""
+        def weigh(x, weighting):
+            return (weighted_periodic(x, dt, weighting) if periodic
+                    else wk_filter(x, dt, periodic=False, weighting=weighting))
+        aw = weigh(seat, "Wk")
         a_w = record_rms(aw, dt)
-        a_pitch = record_rms(wk_filter(pitch, dt, periodic=periodic, weighting="We"), dt)
-        a_roll = record_rms(wk_filter(roll, dt, periodic=periodic, weighting="We"), dt)
+        a_pitch = record_rms(weigh(pitch, "We"), dt)
+        a_roll = record_rms(weigh(roll, "We"), dt)
         peak = np.abs(aw).max(axis=-1)
         with np.errstate(invalid="ignore", divide="ignore"):  # no vibration: no crest factor (NaN)
             crest = np.where(a_w > 0, peak / a_w, np.nan)

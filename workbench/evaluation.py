@@ -32,7 +32,7 @@ from workbench.objectives import (
     OBJECTIVE_UNITS, OBJECTIVES, LoadFactorMode, Metrics, PeakMetrics, StrokeMode, check_load_factor,
     check_stroke_mode,
 )
-from workbench.periodic import periodic_metrics, periodic_supported
+from workbench.periodic import periodic_evaluation, periodic_supported
 from workbench.road import Road, RoadProfile
 from workbench.timedomain import (
     InitialState, check_initial, record_metrics, record_peaks, simulate, simulate_profile,
@@ -64,13 +64,14 @@ def check_size(n_designs: int, realizations: int) -> None:
 
 
 #: Measured seconds per design-realization of the ISO 2631-1 quantities (``comfort=True``: three
-#: records through the Wk and We filters at 800 Hz), on the paper's grid.
-COMFORT_SECONDS_PER_DESIGN_REALIZATION = 1.8e-2
+#: records weighted by FFT when periodic, through the Wk and We filters at 800 Hz otherwise), on
+#: the paper's grid.
+COMFORT_SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1e-3, "recurrence": 1e-3, "nonlinear": 1.8e-2}
 
 
 def estimate_seconds(engine: str, n_designs: int, realizations: int, *, comfort: bool = False) -> float:
     """About how long :func:`evaluate` takes with ``engine`` on the paper's grid (seconds)."""
-    per = SECONDS_PER_DESIGN_REALIZATION[engine] + (COMFORT_SECONDS_PER_DESIGN_REALIZATION if comfort else 0.0)
+    per = SECONDS_PER_DESIGN_REALIZATION[engine] + (COMFORT_SECONDS_PER_DESIGN_REALIZATION[engine] if comfort else 0.0)
     return per * n_designs * realizations
 
 
@@ -228,9 +229,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     comfort : bool
         Also compute the ISO 2631-1 quantities beyond F1 (:class:`workbench.comfort.ComfortMetrics`:
         filter-method a_w, VDV, MTVV, crest factor, roll and pitch, total value) from the seat's
-        records. They need the records themselves: 'auto' then takes the recurrence rather than
-        the periodic engine, and an explicit 'periodic' engine gets them from the recurrence's
-        records (the same records to rounding).
+        records: periodic records weighted exactly line by line, the others (from rest, the
+        nonlinear car, road events) through the filters in the time domain.
     exposure_hours : float
         Daily exposure (h, up to 24) of the health guidance reported with ``comfort``.
     load_factor : {'signed', 'absolute'}
@@ -325,9 +325,8 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
 def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
                    vehicle: Vehicle | None = None, *, comfort: bool = False) -> str:
     """The engine :func:`evaluate` uses: 'periodic', 'recurrence' or 'nonlinear' (see its ``engine``).
-    With ``comfort`` (records needed) 'auto' takes the recurrence where it would take the periodic engine."""
-    chosen = _resolve_engine(engine, road, initial, n_designs, realizations, vehicle)
-    return "recurrence" if comfort and engine == "auto" and chosen == "periodic" else chosen
+    (``comfort`` changes nothing: every engine gives the ISO 2631-1 quantities.)"""
+    return _resolve_engine(engine, road, initial, n_designs, realizations, vehicle)
 
 
 def _resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
@@ -389,12 +388,9 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
     with serial_blas(), warnings.catch_warnings():  # the same bits here and on a Dask worker
         warnings.simplefilter("ignore", NyquistWarning)  # evaluate() said it once
         if b.engine == "periodic":
-            metrics = periodic_metrics(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode)
-            if not b.comfort:
-                return metrics, None, None, None
-            response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
-                                initial=b.initial)
-            return metrics, None, _comfort(response, b.road.dt, b), None
+            metrics, iso = periodic_evaluation(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode,
+                                               comfort=b.comfort)
+            return metrics, None, iso, None
         if b.engine == "nonlinear":
             from workbench.nonlinear import simulate_nonlinear  # numba: imported only when it runs
             response, contacts = simulate_nonlinear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed,

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 
-from workbench.comfort import band_weight
+from workbench.comfort import ComfortMetrics, band_weight
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import Metrics, StrokeMode, stroke_objective, wheel_peaks
 from workbench.road import Road, draw_phases
@@ -180,6 +180,13 @@ def realization_amplitudes(road: Road, seed: int, realizations: tuple[int, ...])
 
 def periodic_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, realizations: tuple[int, ...],
                      stroke_mode: StrokeMode = "signed", *, chunk: int = 8) -> Metrics:
+    """:func:`periodic_evaluation` without the ISO 2631-1 quantities."""
+    return periodic_evaluation(x, road, vehicle, seed, realizations, stroke_mode, chunk=chunk)[0]
+
+
+def periodic_evaluation(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, realizations: tuple[int, ...],
+                        stroke_mode: StrokeMode = "signed", *, chunk: int = 8,
+                        comfort: bool = False) -> tuple[Metrics, ComfortMetrics | None]:
     """Time-domain :class:`Metrics` of the periodic Newmark records, computed by the DFT.
 
     Equal to :func:`workbench.timedomain.record_metrics` of
@@ -195,6 +202,9 @@ def periodic_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
     chunk : int
         Design-realization pairs whose records are held at once (the FFT stage; small chunks
         stay in cache).
+    comfort : bool
+        Also the ISO 2631-1 quantities (:class:`workbench.comfort.ComfortMetrics`) from the
+        periodic records of the seat's vertical and the body's pitch and roll acceleration.
     """
     check_linear(vehicle, "the periodic engine (a linear time-invariant recurrence)")
     plan = periodic_plan(road)  # refuses a road the engine cannot reproduce
@@ -213,12 +223,14 @@ def periodic_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, rea
     # Re(Y a) = Σ Re Y Re a − Im Y Im a, on Y's interleaved (re, im) view: rows (Re a, −Im a) interleaved.
     a_flat = np.stack([a.real, -a.imag], axis=-1).reshape(R, 4 * F).T  # (4F, R)
     system = system_matrices(x, vehicle)  # one CasADi call for the batch
-    parts = [_design_block(system[d:d + DESIGN_BATCH], plan, lines, a, rho, A2, a_flat, stroke_mode, chunk)
-             for d in range(0, x.shape[0], DESIGN_BATCH)]
-    return Metrics.concatenate(parts, axis=0)
+    parts = [_design_block(system[d:d + DESIGN_BATCH], plan, lines, a, rho, A2, a_flat, stroke_mode, chunk, comfort,
+                           road.dt) for d in range(0, x.shape[0], DESIGN_BATCH)]
+    metrics = Metrics.concatenate([m for m, _ in parts], axis=0)
+    return metrics, ComfortMetrics.concatenate([c for _, c in parts], axis=0) if comfort else None
 
 
-def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk) -> Metrics:
+def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk, comfort=False,
+                  dt=None) -> tuple[Metrics, ComfortMetrics | None]:
     x = system.designs
     D, R, F, N, q = x.shape[0], a.shape[0], a.shape[-1], plan.N, plan.periods
     Y, rows = responses(system, lines, "record")  # (D, 33, 2F), track-major columns
@@ -228,6 +240,9 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk) -
     seat = rows["zddot"].start  # z̈1
     stroke_rows, factor_rows = rows["stroke"], rows["load_factor"]
     peak_rows = [*range(stroke_rows.start, stroke_rows.stop), *range(factor_rows.start, factor_rows.stop)]
+    if comfort:  # the records of the seat's z̈1 and the body's pitch z̈3 and roll z̈4, for ISO 2631-1
+        peak_rows += [seat, seat + 2, seat + 3]
+    n_rec = len(peak_rows)
     Yc = Y.reshape(D, -1, 2, F)
     Ym = Yc[:, :n_ms]
     # Quadratic forms Q (module docstring): one per mean-square row (w = 1) and F1 from the seat
@@ -261,11 +276,12 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk) -
     # Records of the strokes and wheel load factors, for their maxima: lines into bins, one irfft.
     Yp = Yc[:, peak_rows] * plan.scale  # (D, 8, 2, F), weighted for irfft
     maxima = np.empty((D, R, 8))
+    iso = []
     ms_absolute = np.empty((D, R))  # F2 in the absolute convention, from the load-factor records
     per = max(1, chunk // D)
     for r0 in range(0, R, per):
         ar = a[r0:r0 + per]  # (r, 2, F)
-        C = np.zeros((D, 8, ar.shape[0], N // 2 + 1), dtype=complex)
+        C = np.zeros((D, n_rec, ar.shape[0], N // 2 + 1), dtype=complex)
         for sel, bins, conj in plan.fold_groups:
             T = Yp[:, :, None, 0, sel] * ar[None, None, :, 0, sel]
             T += Yp[:, :, None, 1, sel] * ar[None, None, :, 1, sel]
@@ -273,16 +289,20 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk) -
         rec = scipy.fft.irfft(C, n=N, axis=-1, overwrite_x=True)  # (D, 8, r, N): one period
         part = maxima[:, r0:r0 + per]
         part[..., :4] = wheel_peaks(rec[:, :4].transpose(0, 2, 1, 3), stroke_mode)
-        part[..., 4:] = np.abs(rec[:, 4:]).max(axis=-1).transpose(0, 2, 1)
-        m = np.abs(rec[:, 4:]).mean(axis=1)  # (D, r, N): the four-wheel mean of |F_di/G_i| over one period
+        part[..., 4:] = np.abs(rec[:, 4:8]).max(axis=-1).transpose(0, 2, 1)
+        if comfort:  # q periods and the closing sample: the record record_metrics would see
+            full = np.concatenate([np.tile(rec[:, 8:], q), rec[:, 8:, :, :1]], axis=-1).transpose(0, 2, 1, 3)
+            iso.append(ComfortMetrics.from_records(full[:, :, 0], full[:, :, 1], full[:, :, 2], dt, periodic=True))
+        m = np.abs(rec[:, 4:8]).mean(axis=1)  # (D, r, N): the four-wheel mean of |F_di/G_i| over one period
         # q periods and the closing sample (= the first), as the record of record_metrics
         ms_absolute[:, r0:r0 + per] = (q * np.square(m).sum(axis=-1) + np.square(m[..., 0])) / (q * N + 1)
     if not (np.all(np.isfinite(rms)) and np.all(np.isfinite(maxima))):  # NaN and Inf propagate to here
         bad = int(np.argmax(~(np.isfinite(rms).all(axis=(1, 2)) & np.isfinite(maxima).all(axis=(1, 2)))))
         raise NumericalError(f"the periodic Newmark response is NaN or Inf for design "
                              f"{np.array2string(x[bad], separator=', ')}")
-    return Metrics(rms_z=rms[..., rows["z"]], rms_zdot=rms[..., rows["zdot"]], rms_zddot=rms[..., rows["zddot"]],
-                   F1=F1, F2=rms[..., rows["mean_load_factor"].start], F3=stroke_objective(maxima[..., :4]),
-                   rms_stroke=rms[..., stroke_rows], peak_load_factor=maxima[..., 4:],
-                   F2_absolute=np.sqrt(ms_absolute))
+    metrics = Metrics(rms_z=rms[..., rows["z"]], rms_zdot=rms[..., rows["zdot"]], rms_zddot=rms[..., rows["zddot"]],
+                      F1=F1, F2=rms[..., rows["mean_load_factor"].start], F3=stroke_objective(maxima[..., :4]),
+                      rms_stroke=rms[..., stroke_rows], peak_load_factor=maxima[..., 4:],
+                      F2_absolute=np.sqrt(ms_absolute))
+    return metrics, ComfortMetrics.concatenate(iso, axis=1) if comfort else None
 
