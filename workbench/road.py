@@ -19,6 +19,7 @@ J. Sound Vib. 25 (1972) 111-128.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import warnings
 from dataclasses import dataclass
@@ -469,24 +470,68 @@ def harmonic_sum_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray,
     m_k mod N with m_k = f_k/Δf, so aliasing above the Nyquist frequency is reproduced exactly.
     ``phase`` has shape (..., K); the result has shape (..., n_samples).
     """
+    return harmonic_sums_fft(road, amplitude, phase, derivative=derivative)[int(derivative)]
+
+
+@functools.lru_cache(maxsize=32)
+def _fold_plan(road: Road) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray]], int]:
+    """Where each harmonic's coefficient goes in the half spectrum of a real inverse FFT.
+
+    The sampled sum is Re Σ_k c_k e^{2πi m_k t/N}, m_k = f_k/Δf mod N. Bin m > N/2 is the
+    conjugate of bin N − m, so each harmonic adds c_k/2 (or its conjugate, folded) to one bin
+    0 < b < N/2, and its real part to bin 0 or N/2: then irfft(Z)·N is that real sum exactly.
+    Returns the weights (1/2 or 1), the folded harmonics (conjugated), the layers of
+    (harmonics, bins) in which no bin repeats (aliasing puts up to a few harmonics on one bin:
+    they are added layer by layer, never overwritten) and N.
+    """
     N = road.period_samples
-    if N is None:
+    bins = np.rint(road.frequencies / road.df).astype(np.int64) % N
+    conj = np.flatnonzero(bins > N // 2)
+    target = np.where(bins > N // 2, N - bins, bins)
+    weight = np.where((target == 0) | (2 * target == N), 1.0, 0.5)
+    order = np.argsort(target, kind="stable")
+    sorted_target = target[order]
+    start = np.r_[True, sorted_target[1:] != sorted_target[:-1]]
+    rank = np.arange(order.size) - np.maximum.accumulate(np.where(start, np.arange(order.size), 0))
+    layers = [(order[rank == j], sorted_target[rank == j]) for j in range(int(rank.max()) + 1)]
+    for array in (weight, conj, *[a for pair in layers for a in pair]):
+        array.setflags(write=False)
+    return weight, conj, layers, N
+
+
+def harmonic_sums_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray | None = None, *,
+                      derivative: bool = True, phasor: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray | None]:
+    """The sampled harmonic sum and, with ``derivative``, its time derivative, exactly: one real
+    inverse FFT per record of the folded half spectrum (:func:`_fold_plan`). ``phasor`` may give
+    e^{iψ} directly instead of ``phase``. Shapes as :func:`harmonic_sum_fft`."""
+    if road.period_samples is None:
         raise InputError("road grid", (road.f_min, road.df, road.dt),
                          "f_min/df and 1/(df dt) integers for the FFT synthesis (use method='direct')")
-    f = road.frequencies
-    coef = amplitude * np.exp(1j * np.asarray(phase))
+    weight, conj, layers, N = _fold_plan(road)
+    if phasor is None:
+        phase = np.asarray(phase, dtype=float)
+        phasor = np.cos(phase) + 1j * np.sin(phase)
+    parts = np.empty((1 + bool(derivative),) + np.broadcast_shapes(phasor.shape, amplitude.shape), dtype=complex)
+    np.multiply(phasor, amplitude * weight, out=parts[0])
     if derivative:
-        coef = coef * (2j * np.pi * f)
-    bins = np.rint(f / road.df).astype(np.int64) % N
-    spectrum = np.zeros(coef.shape[:-1] + (N,), dtype=complex)
-    # Several harmonics can fold onto one bin (aliasing): accumulate, never overwrite.
-    order = np.argsort(bins, kind="stable")
-    b_sorted = bins[order]
-    uniq, first = np.unique(b_sorted, return_index=True)
-    spectrum[..., uniq] = np.add.reduceat(coef[..., order], first, axis=-1)
-    period = np.fft.ifft(spectrum, axis=-1).real * N
-    reps = -(-road.n_samples // N)
-    return np.tile(period, (1,) * (period.ndim - 1) + (reps,))[..., :road.n_samples]
+        np.multiply(parts[0], 2j * np.pi * road.frequencies, out=parts[1])
+    parts[..., conj] = parts[..., conj].conj()
+    half = np.zeros(parts.shape[:-1] + (N // 2 + 1,), dtype=complex)
+    for harmonics, bins in layers:
+        half[..., bins] += parts[..., harmonics]
+    half[..., 0] = half[..., 0].real  # bins 0 and N/2 carry real parts only (the conjugate pair is one bin)
+    if N % 2 == 0:
+        half[..., -1] = half[..., -1].real
+    period = np.fft.irfft(half, n=N, axis=-1)
+    period *= N
+    n = road.n_samples
+    if n <= N:
+        records = period[..., :n]
+    else:  # whole periods, then the samples beyond them (the closing sample of a periodic record)
+        reps, rest = divmod(n, N)
+        records = np.concatenate([period] * reps + [period[..., :rest]], axis=-1)
+    return records[0], (records[1] if derivative else None)
 
 
 def road_profile(road: Road, *, wheelbase: float, seed: int,
@@ -530,8 +575,10 @@ def road_profile(road: Road, *, wheelbase: float, seed: int,
     amps = np.stack([amp_right, amp_left, amp_left, amp_right])  # (4, K)
     use_fft = method == "fft" or (method == "auto" and road.period_samples is not None)
     if use_fft:
-        z = harmonic_sum_fft(road, amps, phases)
-        zdot = harmonic_sum_fft(road, amps, phases, derivative=True) if road.velocity == "analytic" else None
+        front = np.cos(psi) + 1j * np.sin(psi)  # (R, 2, K): e^{iψ} of the two tracks, once
+        behind = front * (np.cos(lag) - 1j * np.sin(lag))  # e^{i(ψ − 2πfT)}: the rear wheels
+        phasor = np.stack([front[:, 0], front[:, 1], behind[:, 1], behind[:, 0]], axis=1)
+        z, zdot = harmonic_sums_fft(road, amps, phasor=phasor, derivative=road.velocity == "analytic")
     else:
         t = road.time
         z = np.stack([harmonic_sum_direct(f, amps[j], phases[:, j], t) for j in range(4)], axis=1)
