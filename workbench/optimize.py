@@ -396,14 +396,16 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
     X0 = FloatRandomSampling()(problem, opt["population"], random_state=rng_sampling).get("X")
     records = evaluate_opt(X0, generation=0, purpose="optimisation")
     use_trend = sur["trend"] == "frequency"
+    # The trend's road: the random part of the study's road (events have no frequency domain), on
+    # every trend_line_step-th line; the same at training and prediction, so the GP stays consistent.
+    trend_road = dataclasses.replace(study.road, events=(), random=True, df=study.road.df * sur["trend_line_step"])
 
     def trend(X: np.ndarray) -> np.ndarray | None:
         if not use_trend:
             return None
         counter.trend_frequency += len(X)
-        return frequency_objectives(study, frequency_evaluate(  # the trend of a road with events: its random part
-            X, road=dataclasses.replace(study.road, events=(), random=True), vehicle=study.vehicle,
-            stroke_mode=study.stroke_mode,
+        return frequency_objectives(study, frequency_evaluate(
+            X, road=trend_road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
             outputs="objectives" if study.comfort == "a_w" else "all", load_factor=study.load_factor))
 
     variation = PaperVariation(crossover_probability=opt["crossover_probability"], ratio=opt["crossover_ratio"],

@@ -185,6 +185,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "screening_generations": Key((int,), 25, lambda v: v >= 1, "an integer >= 1"),
         "kappa": Key((int, float), 1.0, _num(0.0, 10.0, strict_lo=False), "a number in [0, 10]"),
         "trend": Key((str,), "frequency", lambda v: v in ("frequency", "none"), "'frequency' or 'none'"),
+        # The frequency trend on every trend_line_step-th line of the road's grid (df × step): the
+        # GP models truth − trend with the same trend at training and prediction, so a coarser,
+        # cheaper trend is consistent; 5 cuts the screening's trend cost fivefold.
+        "trend_line_step": Key((int,), 5, lambda v: 1 <= v <= 50, "an integer in [1, 50]"),
         "restarts": Key((int,), 2, lambda v: 0 <= v <= 20, "an integer in [0, 20]"),
     },
 }
