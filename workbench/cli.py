@@ -444,6 +444,11 @@ def _print_evaluation(args, design, ev, road, realizations: int, seed: int) -> i
             print(f"{label:<28} " + " ".join(f"{con[key][c]:7.4g}" for c in CORNERS))
         print(f"Newton iterations per step: {con['newton_iterations_per_step']:.3f}")
     _print_iso2631(out["comfort"])
+    if "peaks" in out:
+        pk = out["peaks"]
+        print(f"peaks (largest over realizations): seat acceleration {pk['seat_acceleration']['max']:.4g} m/s²; "
+              "stroke (mm) " + ", ".join(f"{c} {1000 * pk['stroke']['max'][c]:.1f}" for c in CORNERS)
+              + "; tyre force (N) " + ", ".join(f"{c} {pk['tyre_force']['max'][c]:.0f}" for c in CORNERS))
     print()
     _print_rms_table(out)
     return 0
