@@ -299,7 +299,12 @@ class Metrics:
     @classmethod
     def concatenate(cls, parts: Sequence["Metrics"], *, axis: int) -> "Metrics":
         """Join metrics of chunks along the design (0) or realization (1) axis."""
-        return cls(**{n: np.concatenate([getattr(p, n) for p in parts], axis=axis) for n in cls.__dataclass_fields__})
+        return concatenate_fields(cls, parts, axis)
+
+
+def concatenate_fields(cls, parts, axis: int):
+    """A dataclass of arrays joined field by field along ``axis`` (chunks of designs or realizations)."""
+    return cls(**{n: np.concatenate([getattr(p, n) for p in parts], axis=axis) for n in cls.__dataclass_fields__})
 
 
 @dataclass(frozen=True)
@@ -317,9 +322,7 @@ class PeakMetrics:
     stroke: np.ndarray
     tyre_force: np.ndarray
 
-    @classmethod
-    def concatenate(cls, parts: Sequence["PeakMetrics"], *, axis: int) -> "PeakMetrics":
-        return cls(**{n: np.concatenate([getattr(p, n) for p in parts], axis=axis) for n in cls.__dataclass_fields__})
+    concatenate = classmethod(concatenate_fields)
 
     def to_dict(self, index: int, corners: Sequence[str]) -> dict:
         """Means over realizations and the largest value, for design ``index``."""
