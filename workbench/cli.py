@@ -160,6 +160,11 @@ def _add_road_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--flat", action="store_true", help="no random road under the events: the events alone")
 
 
+def _add_load_factor_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
+                   help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
+
+
 def _add_statistics_options(p: argparse.ArgumentParser, realizations: int, seed: int, *, unset: bool = False) -> None:
     """``unset``: the options default to None, so that a command can tell which were given."""
     p.add_argument("--realizations", default=None if unset else str(realizations), metavar="R",
@@ -232,8 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_design_options(p)
     _add_road_options(p)
     _add_statistics_options(p, realizations=50, seed=1, unset=True)
-    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
-                   help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
+    _add_load_factor_option(p)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed",
                    help="F3 variant: the paper's signed maximum (default) or the absolute stroke")
     p.add_argument("--method", choices=("time", "frequency"), default="time",
@@ -257,8 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_road_options(p)
     _add_statistics_options(p, realizations=50, seed=1)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed", help="F3 variant")
-    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
-                   help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
+    _add_load_factor_option(p)
     _add_engine_option(p)
     p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -302,8 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
     _add_statistics_options(p, realizations=50, seed=1)
-    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
-                   help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
+    _add_load_factor_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     return parser
 
@@ -388,7 +390,7 @@ def cmd_evaluate(args) -> int:
     from workbench.evaluation import evaluate
     from workbench.evaluation import check_size, estimate_seconds, resolve_engine
     check_size(1, realizations)
-    engine = resolve_engine(args.engine, road, args.initial, 1, realizations, vehicle, comfort=True)
+    engine = resolve_engine(args.engine, road, args.initial, 1, realizations, vehicle)
     seconds = estimate_seconds(engine, 1, realizations, comfort=True)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples "
           f"(about {_duration(seconds)}) ...", file=sys.stderr)
@@ -610,7 +612,7 @@ def cmd_optimize(args) -> int:
             print(f"{name:<6} {f[0]:10.4f} {f[1]:9.5f} {f[2]:9.2f}")
     if data["x_TP_change_percent"]:
         ch, paper = data["x_TP_change_percent"], data["paper_x_TP_change_percent"]
-        same_problem = study.comfort == "a_w" and study.load_factor == "signed" and study.road.stationary
+        same_problem = study.is_paper_problem
         print("x_TP against x_R: " + ", ".join(f"{k} {ch[k]:+.2f} %" + (f" (paper {paper[k]:+.2f} %)" if same_problem
                                                                           else "") for k in ch))
     if result.front_feasible is not None:
@@ -714,7 +716,8 @@ def cmd_road(args) -> int:
     from workbench.road import Road
     args.duration = args.dt = None
     args.road_velocity = "analytic"
-    road = Road.at_speed(_road(args).road_class, require_positive("--speed", args.speed), base=_road(args))
+    given = _road(args)
+    road = Road.at_speed(given.road_class, given.speed, base=given)
     length = require_positive("--length", args.length)
     if length > 100_000:
         raise InputError("--length", length, "at most 100000 m")

@@ -250,7 +250,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     check_stroke_mode(stroke_mode)
     check_load_factor(load_factor)
     check_initial(initial)
-    engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle, comfort=comfort)
+    engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle)
     exposure_hours = require_positive("exposure_hours", exposure_hours)
     if exposure_hours > 24.0:
         raise InputError("exposure_hours", exposure_hours, "at most 24 hours a day")
@@ -306,8 +306,6 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
     check_load_factor(load_factor)
     dt = require_positive("dt", dt)
     system = system_matrices(x, vehicle)
-    block = _Block(x, (0,), Road(speed=speed, dt=dt, duration=max(dt, (profile.time.size - 1) * dt)), vehicle, 0,
-                   "rest", stroke_mode, "recurrence" if vehicle.is_linear else "nonlinear", comfort)
     with serial_blas():
         if vehicle.is_linear:
             response, contacts = simulate_profile(system, profile, dt, initial="rest"), None
@@ -315,22 +313,19 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
             from workbench.nonlinear import respond_nonlinear  # numba: imported only where it runs
             response, contacts = respond_nonlinear(system, vehicle, profile, dt)
         metrics = record_metrics(response, dt, stroke_mode=stroke_mode)
-        iso = _comfort(response, dt, block)
+        iso = _comfort(response, dt) if comfort else None
+    road = Road(speed=speed, dt=dt, duration=max(dt, (profile.time.size - 1) * dt))  # the record's grid
     info = {"profile": source, "speed": speed, "dt": dt, "duration": float(profile.time[-1]),
             "distance_m": float(profile.time[-1] * speed)}
-    return Evaluation(x, metrics, block.road, vehicle, 0, (0,), "rest", stroke_mode, bounds or PAPER_BOUNDS,
-                      block.engine, contacts, iso, exposure_hours, load_factor, info, record_peaks(response))
+    return Evaluation(x, metrics, road, vehicle, 0, (0,), "rest", stroke_mode, bounds or PAPER_BOUNDS,
+                      "recurrence" if vehicle.is_linear else "nonlinear", contacts, iso, exposure_hours, load_factor,
+                      info, record_peaks(response))
 
 
 def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
-                   vehicle: Vehicle | None = None, *, comfort: bool = False) -> str:
-    """The engine :func:`evaluate` uses: 'periodic', 'recurrence' or 'nonlinear' (see its ``engine``).
-    (``comfort`` changes nothing: every engine gives the ISO 2631-1 quantities.)"""
-    return _resolve_engine(engine, road, initial, n_designs, realizations, vehicle)
-
-
-def _resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
-                    vehicle: Vehicle | None) -> str:
+                   vehicle: Vehicle | None = None) -> str:
+    """The engine :func:`evaluate` uses: 'periodic', 'recurrence' or 'nonlinear' (see its ``engine``);
+    every engine gives the ISO 2631-1 quantities (``comfort``)."""
     if engine not in ENGINES:
         raise InputError("engine", engine, "'auto', 'periodic', 'recurrence' or 'nonlinear'")
     if vehicle is not None and not vehicle.is_linear:
@@ -369,13 +364,11 @@ class _Block:
     comfort: bool = False
 
 
-def _comfort(response, dt: float, b: _Block) -> ComfortMetrics | None:
-    """The ISO 2631-1 quantities of a block's records (seat z̈1, pitch z̈3, roll z̈4), if asked for.
-    Only the linear car's periodic records are periodic (the nonlinear response is not)."""
-    if not b.comfort:
-        return None
+def _comfort(response, dt: float, *, nonlinear: bool = False) -> ComfortMetrics:
+    """The ISO 2631-1 quantities of records (seat z̈1, pitch z̈3, roll z̈4). Only the linear car's
+    periodic records are periodic (the nonlinear response is not)."""
     return ComfortMetrics.from_records(response.seat_acceleration, response.zddot[:, :, 2], response.zddot[:, :, 3],
-                                       dt, periodic=response.period is not None and b.engine != "nonlinear")
+                                       dt, periodic=response.period is not None and not nonlinear)
 
 
 def _peaks(response, b: _Block) -> PeakMetrics | None:
@@ -396,8 +389,8 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
             response, contacts = simulate_nonlinear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed,
                                                     realizations=list(b.indices), initial=b.initial)
             return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), contacts,
-                    _comfort(response, b.road.dt, b), _peaks(response, b))
+                    _comfort(response, b.road.dt, nonlinear=True) if b.comfort else None, _peaks(response, b))
         response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                             initial=b.initial)
-        return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None, _comfort(response, b.road.dt, b),
-                _peaks(response, b))
+        return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None,
+                _comfort(response, b.road.dt) if b.comfort else None, _peaks(response, b))

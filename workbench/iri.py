@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError, require_positive
-from workbench.road import N0, ROAD_CLASSES, SPATIAL_BAND, Road
+from workbench.road import ROAD_CLASSES, SPATIAL_BAND, Road, spatial_psd
 
 #: The Golden Car (Sayers 1995): spring rates and damping per unit sprung mass, and μ = m_u/m_s.
 K1, K2, C, MU = 653.0, 63.3, 6.0, 0.15
@@ -62,11 +62,8 @@ def golden_car_response(n: np.ndarray, speed: float = SPEED) -> np.ndarray:
     frequency n (cycles/m) at ``speed`` (m/s), (m/s)/m."""
     A, B = _matrices()
     s = 2j * np.pi * np.asarray(n, dtype=float) * speed
-    out = np.empty(s.shape, dtype=complex)
-    for idx, si in np.ndenumerate(s):
-        x = np.linalg.solve(si * np.eye(4) - A, B)
-        out[idx] = x[1] - x[3]
-    return out
+    x = np.linalg.solve(s[..., None, None] * np.eye(4) - A, np.broadcast_to(B[:, None], s.shape + (4, 1)))[..., 0]
+    return x[..., 1] - x[..., 3]
 
 
 def iri_from_psd(roughness: float, *, waviness: float = 2.0, band: tuple[float, float] = SPATIAL_BAND,
@@ -77,7 +74,7 @@ def iri_from_psd(roughness: float, *, waviness: float = 2.0, band: tuple[float, 
     edges = np.geomspace(band[0], band[1], lines + 1)
     n = np.sqrt(edges[1:] * edges[:-1])
     dn = np.diff(edges)
-    G = roughness * (n / N0) ** (-waviness)
+    G = spatial_psd(n, waviness=waviness, level=roughness)
     sigma2 = np.sum(np.abs(golden_car_response(n)) ** 2 * np.sinc(n * BASE) ** 2 * G * dn)
     return 1000.0 * math.sqrt(2.0 / math.pi) * math.sqrt(sigma2) / SPEED
 
@@ -192,7 +189,7 @@ def summarize_road(road: Road, *, seed: int = 1, length: float = 1000.0) -> Road
     band = (road.f_min / road.speed, road.f_max / road.speed)
     n = road.frequencies / road.speed
     dn = road.df / road.speed
-    G = level * (n / N0) ** (-road.waviness)
+    G = spatial_psd(n, waviness=road.waviness, level=level)
     x, y = generated_profile(road, length=length, seed=seed)
     limits = (0.0 if road.road_class == "A" else geometric / 2.0, math.inf if road.road_class == "H" else 2.0 * geometric)
     return RoadSummary(road, level, limits, float(np.sqrt(np.sum(G * dn))),

@@ -33,8 +33,9 @@ import numba
 import numpy as np
 
 from workbench.errors import NumericalError
+from workbench.objectives import concatenate_fields
 from workbench.periodic import periodic_supported, realization_amplitudes
-from workbench.road import Road, road_profile
+from workbench.road import Road, road_profile_parts
 from workbench.timedomain import InitialState, TimeResponse, check_initial, newmark_recurrence, \
     periodic_initial_state, simulation_road
 from workbench.transfer import responses, road_lines
@@ -65,10 +66,7 @@ class Contacts:
     peak_stop_force: np.ndarray
     newton_iterations: np.ndarray
 
-    @classmethod
-    def concatenate(cls, parts: Sequence["Contacts"], *, axis: int) -> "Contacts":
-        return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts], axis=axis)
-                      for f in dataclasses.fields(cls)})
+    concatenate = classmethod(concatenate_fields)
 
     def to_dict(self, index: int = 0) -> dict:
         """Means over realizations for design ``index``, per wheel."""
@@ -441,7 +439,7 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     check_initial(initial)
     system = system_matrices(designs, vehicle)
     sim_road = simulation_road(road, initial)
-    profile = road_profile(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
+    profile, random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
     n = road.n_samples
     r, rd = profile.displacement[..., :n], profile.velocity[..., :n]
     D, R = system.n_designs, r.shape[0]
@@ -460,10 +458,7 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     elif initial == "periodic":
         B = np.concatenate([system.B_disp, system.B_vel], axis=-1)
         Phi, G0, G1 = newmark_recurrence(system.M, system.C, system.K, B, road.dt)
-        random = profile if road.stationary else road_profile(dataclasses.replace(sim_road, events=()),
-                                                                 wheelbase=vehicle.wheelbase, seed=seed,
-                                                                 realizations=realizations)
-        u = np.concatenate([random.displacement, random.velocity], axis=1)
+        u = np.concatenate([random.displacement, random.velocity], axis=1)  # the random part's periodic state
         N = sim_road.period_samples
         s0 = periodic_initial_state(Phi, G0, G1, u[..., :N + 1])
     else:

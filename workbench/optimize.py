@@ -44,7 +44,7 @@ from workbench.nsga import PaperVariation, SuspensionProblem
 from workbench.objectives import OBJECTIVES
 from workbench.paper import paper_data
 from workbench.parallel import map_designs
-from workbench.study import Study
+from workbench.study import Study, violations
 from workbench.timedomain import TimeResponse, simulate
 from workbench.errors import InputError
 from workbench.vehicle import Design
@@ -151,7 +151,7 @@ def constraint_violations(study: Study, records) -> np.ndarray | None:
     """pymoo's G (n, k) of archived records (None without constraints): feasible where every g <= 0."""
     if not study.constraints:
         return None
-    return np.array([[c.violation(r.rms["constraints"][c.quantity]) for c in study.constraints] for r in records])
+    return np.array([violations(study.constraints, r.rms["constraints"]) for r in records])
 
 
 def _evaluate_chunk(X: np.ndarray, *, study: Study, fidelity: dict):

@@ -13,6 +13,7 @@ import io
 import numpy as np
 
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
+from workbench.study import is_feasible
 from workbench.vehicle import DESIGN_NAMES, DESIGN_UNITS, DOF_LABELS, DOF_NAMES, Design
 
 INTEREST_ORDER = ("x_R", "x_T1", "x_T2", "x_T3", "x_TP")
@@ -126,7 +127,7 @@ def evaluations_csv(records, constraints=()) -> str:
                 row += [""] * (len(constraints) + 1)
             else:
                 row += [repr(float(values[c.quantity])) for c in constraints]
-                row.append(str(all(c.violation(values[c.quantity]) <= 0 for c in constraints)).lower())
+                row.append(str(is_feasible(constraints, values)).lower())
         rows.append(row)
     header = ["index", "purpose", "generation", "method", "seed", "realizations", *DESIGN_NAMES,
               "F1_m_per_s2", "F2", "F3_mm", "F1_var", "F2_var", "F3_var", "wall_time_s"]
@@ -206,7 +207,7 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
     if "x_TP" in interest:
         ref, tp = interest["x_R"], interest["x_TP"]
         paper_change = result.paper_change_percent
-        same_problem = study.comfort == "a_w" and study.load_factor == "signed" and study.road.stationary
+        same_problem = study.is_paper_problem
         lines += ["## Objectives: x_TP against x_R", "",
                   "| objective | x_R | x_TP | change | paper's change |" if same_problem else
                   "| objective | x_R | x_TP | change |", "|---|---|---|---|---|" if same_problem else "|---|---|---|---|"]

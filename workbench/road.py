@@ -60,7 +60,8 @@ def class_of(level: float) -> str:
     return "H"
 
 
-def spatial_psd(n: np.ndarray, road_class: str = "C", *, waviness: float = 2.0) -> np.ndarray:
+def spatial_psd(n: np.ndarray, road_class: str = "C", *, waviness: float = 2.0,
+                level: float | None = None) -> np.ndarray:
     """Displacement PSD ``G_d(n) = G_d(n0) (n/n0)^(-w)`` (Eq. 1).
 
     Parameters
@@ -69,17 +70,19 @@ def spatial_psd(n: np.ndarray, road_class: str = "C", *, waviness: float = 2.0) 
     road_class : {'A', ..., 'H'}
     waviness : float
         Exponent w (ISO 8608: 2).
+    level : float, m³, optional
+        G_d(n0) in place of the class's geometric mean.
 
     Returns
     -------
     ndarray, same shape as ``n``, m³
     """
     n = np.asarray(n, dtype=float)
-    return class_level(road_class) * (n / N0) ** (-waviness)
+    return (class_level(road_class) if level is None else level) * (n / N0) ** (-waviness)
 
 
 def temporal_psd(f: np.ndarray, road_class: str = "C", speed: float = 20.0, *,
-                 waviness: float = 2.0) -> np.ndarray:
+                 waviness: float = 2.0, level: float | None = None) -> np.ndarray:
     """Displacement PSD in temporal frequency at speed v, ``G_d(f) = G_d(n)/v`` with n = f/v (Eqs. 2-5).
 
     Returns
@@ -88,7 +91,7 @@ def temporal_psd(f: np.ndarray, road_class: str = "C", speed: float = 20.0, *,
     """
     speed = require_positive("speed", speed)
     f = np.asarray(f, dtype=float)
-    return spatial_psd(f / speed, road_class, waviness=waviness) / speed
+    return spatial_psd(f / speed, road_class, waviness=waviness, level=level) / speed
 
 
 def coherence(f: np.ndarray, speed: float = 20.0, *, cutoff: float = 0.2) -> np.ndarray:
@@ -347,8 +350,7 @@ class Road:
     def psd_right(self, f: np.ndarray | None = None) -> np.ndarray:
         """Right-track displacement PSD G_d(f), m² s (on the harmonic grid by default)."""
         f = self.frequencies if f is None else np.asarray(f, dtype=float)
-        return temporal_psd(f, self.road_class, self.speed, waviness=self.waviness) * (self.level
-                                                                                      / class_level(self.road_class))
+        return temporal_psd(f, self.road_class, self.speed, waviness=self.waviness, level=self.roughness)
 
     def psd_left(self, f: np.ndarray | None = None) -> np.ndarray:
         """Left-track displacement PSD γ(f) G_d(f) (Eq. 6), m² s."""
@@ -554,7 +556,16 @@ def road_profile(road: Road, *, wheelbase: float, seed: int,
     Returns
     -------
     RoadProfile
+        The random road (zero on a flat road) plus the road's events.
     """
+    return road_profile_parts(road, wheelbase=wheelbase, seed=seed, realizations=realizations, method=method)[0]
+
+
+def road_profile_parts(road: Road, *, wheelbase: float, seed: int, realizations: int | Sequence[int] = 1,
+                       method: SynthesisMethod = "auto") -> tuple[RoadProfile, RoadProfile]:
+    """:func:`road_profile` and its random part alone (zero on a flat road; the same profile when
+    the road has no events), synthesized once: the random part's periodic state starts a record
+    with events."""
     if isinstance(realizations, (int, np.integer)):
         indices = tuple(range(require_int("realizations", realizations, 1)))
     else:
@@ -564,6 +575,22 @@ def road_profile(road: Road, *, wheelbase: float, seed: int,
     seed = require_int("seed", seed, 0)
     if method not in ("auto", "fft", "direct"):
         raise InputError("method", method, "'auto', 'fft' or 'direct'")
+    if road.random:
+        z, zdot = _random_inputs(road, wheelbase, seed, indices, method)
+    else:  # a flat road: the events alone
+        z = np.zeros((len(indices), 4, road.n_samples))
+        zdot = np.zeros_like(z)
+    random = RoadProfile(road.time, z, zdot, indices)
+    if not road.events:
+        return random, random
+    z, zdot = z.copy(), zdot.copy()
+    add_events(road, z, zdot, wheelbase)
+    return RoadProfile(road.time, z, zdot, indices), random
+
+
+def _random_inputs(road: Road, wheelbase: float, seed: int, indices: tuple[int, ...],
+                   method: str) -> tuple[np.ndarray, np.ndarray]:
+    """The random road's displacements and velocities at the four wheels, (R, 4, n) each."""
     road.warn_nyquist()
     T = road.delay(wheelbase)
     f = road.frequencies
@@ -571,7 +598,6 @@ def road_profile(road: Road, *, wheelbase: float, seed: int,
     psi = draw_phases(road, seed, indices)  # (R, 2, K)
     # Tracks FR, FL, RL, RR: z_d(t), z_dc(t), z_dc(t - T), z_d(t - T).
     lag = 2.0 * np.pi * f * T
-    phases = np.stack([psi[:, 0], psi[:, 1], psi[:, 1] - lag, psi[:, 0] - lag], axis=1)  # (R, 4, K)
     amps = np.stack([amp_right, amp_left, amp_left, amp_right])  # (4, K)
     use_fft = method == "fft" or (method == "auto" and road.period_samples is not None)
     if use_fft:
@@ -581,16 +607,13 @@ def road_profile(road: Road, *, wheelbase: float, seed: int,
         z, zdot = harmonic_sums_fft(road, amps, phasor=phasor, derivative=road.velocity == "analytic")
     else:
         t = road.time
+        phases = np.stack([psi[:, 0], psi[:, 1], psi[:, 1] - lag, psi[:, 0] - lag], axis=1)  # (R, 4, K)
         z = np.stack([harmonic_sum_direct(f, amps[j], phases[:, j], t) for j in range(4)], axis=1)
         zdot = (np.stack([harmonic_sum_direct(f, amps[j], phases[:, j], t, derivative=True) for j in range(4)],
                          axis=1) if road.velocity == "analytic" else None)
     if zdot is None:
         zdot = np.gradient(z, road.dt, axis=-1, edge_order=2)
-    if not road.random:
-        z, zdot = np.zeros_like(z), np.zeros_like(zdot)
-    if road.events:
-        add_events(road, z, zdot, wheelbase)
-    return RoadProfile(road.time, z, zdot, indices)
+    return z, zdot
 
 
 def add_events(road: Road, z: np.ndarray, zdot: np.ndarray, wheelbase: float) -> None:

@@ -96,6 +96,16 @@ class Constraint:
         return f"{self.quantity} {self.op} {self.limit:g}"
 
 
+def violations(constraints: "tuple[Constraint, ...]", values: dict) -> list[float]:
+    """pymoo's g of each constraint for a design's constrained ``values`` (quantity -> value)."""
+    return [c.violation(values[c.quantity]) for c in constraints]
+
+
+def is_feasible(constraints: "tuple[Constraint, ...]", values: dict) -> bool:
+    """Whether a design's constrained ``values`` meet every constraint (g <= 0)."""
+    return all(g <= 0.0 for g in violations(constraints, values))
+
+
 def _limit_ok(value: Any) -> bool:
     if isinstance(value, bool):
         return False
@@ -245,6 +255,12 @@ class Study:
         if keep["objectives"].get("comfort") == "a_w":  # and the paper's comfort objective
             keep["objectives"] = {k: v for k, v in keep["objectives"].items() if k != "comfort"}
         return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()
+
+    @property
+    def is_paper_problem(self) -> bool:
+        """The paper's objectives on a random road (its F1, Eq. 25's F2, no events): only then do the
+        paper's changes of x_TP compare."""
+        return self.comfort == "a_w" and self.load_factor == "signed" and self.road.stationary
 
     def fidelity_key(self) -> dict:
         """What an optimisation evaluation depends on, besides the design."""

@@ -37,7 +37,7 @@ from workbench.objectives import (
     Metrics, PeakMetrics, StrokeMode, comfort_objective, rms, road_holding_absolute, road_holding_objective, stroke_objective,
     wheel_peaks,
 )
-from workbench.road import Road, RoadProfile, road_profile
+from workbench.road import Road, RoadProfile, road_profile_parts
 from workbench.vehicle import Design, SystemMatrices, Vehicle, check_linear, system_matrices
 
 InitialState = Literal["periodic", "rest"]
@@ -305,14 +305,9 @@ def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     vehicle = check_linear(vehicle or Vehicle(), "the linear Newmark recurrence (use workbench.nonlinear)")
     system = system_matrices(designs, vehicle)
     sim_road = simulation_road(road, initial)
-    profile = road_profile(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
-    stationary = None
-    if initial == "periodic" and not road.stationary:  # the periodic state of the random part starts the record
-        stationary = road_profile(dataclasses.replace(sim_road, events=(), random=True), wheelbase=vehicle.wheelbase,
-                                  seed=seed, realizations=realizations)
-        if not road.random:
-            stationary = dataclasses.replace(stationary, displacement=0 * stationary.displacement,
-                                             velocity=0 * stationary.velocity)
+    profile, random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
+    # with events, the periodic state of the random part alone starts the record
+    stationary = random if initial == "periodic" and not road.stationary else None
     response = simulate_profile(system, profile, road.dt, initial=initial, period=sim_road.period_samples,
                                 stationary=stationary)
     if sim_road is not road:
