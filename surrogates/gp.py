@@ -69,12 +69,12 @@ class Diagnostics:
 
 
 class ObjectiveGP:
-    """GP of one objective over the six design variables.
+    """GP of one objective over the design variables.
 
     Parameters
     ----------
-    lower, upper : array_like, shape (6,)
-        The design box; inputs are mapped to [0, 1] on a log scale.
+    lower, upper : array_like, shape (d,)
+        The design box (d = 6, or more with vehicle variables); inputs are mapped to [0, 1] on a log scale.
     n_restarts : int
         Restarts of the marginal-likelihood optimiser.
     random_state : int
@@ -92,7 +92,7 @@ class ObjectiveGP:
         return (np.log(X) - np.log(self.lower)) / (np.log(self.upper) - np.log(self.lower))
 
     def _kernel(self, noise: float):
-        return (ConstantKernel(1.0, (1e-3, 1e3)) * Matern(length_scale=np.full(6, 0.5), length_scale_bounds=(1e-2, 1e2),
+        return (ConstantKernel(1.0, (1e-3, 1e3)) * Matern(length_scale=np.full(self.lower.size, 0.5), length_scale_bounds=(1e-2, 1e2),
                                                            nu=2.5)
                 + WhiteKernel(noise_level=max(noise, 1e-6), noise_level_bounds=(1e-8, 1e1)))
 
@@ -151,22 +151,24 @@ class ObjectiveGP:
                 "trend": self.trend_}
 
 
-OBJECTIVE_NAMES = ("F1", "F2", "F3")
-
-
 class SurrogateModel:
-    """Three GPs, one per objective (scikit-learn style: ``fit`` returns self, state ends in ``_``)."""
+    """One GP per output (scikit-learn style: ``fit`` returns self, state ends in ``_``): by default the
+    three objectives; ``names`` other outputs, for example a study's constrained quantities."""
 
-    def __init__(self, lower, upper, *, n_restarts: int = 2, random_state: int = 0) -> None:
+    def __init__(self, lower, upper, *, n_restarts: int = 2, random_state: int = 0,
+                 names: tuple[str, ...] = ("F1", "F2", "F3")) -> None:
         self.lower, self.upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
         self.n_restarts = n_restarts
         self.random_state = random_state
+        self.names = tuple(names)
 
     def fit(self, X, Y, *, noise_var=None, trend=None) -> "SurrogateModel":
-        """X (n, 6), Y (n, 3); noise_var and trend (n, 3) or None."""
+        """X (n, d), Y (n, k) with k = len(names); noise_var and trend (n, k) or None."""
         Y = np.asarray(Y, dtype=float)
+        if Y.ndim != 2 or Y.shape[1] != len(self.names):
+            raise InputError("Y", f"array of shape {Y.shape}", f"shape (n, {len(self.names)}): " + ", ".join(self.names))
         self.models_ = []
-        for j in range(3):
+        for j in range(len(self.names)):
             gp = ObjectiveGP(self.lower, self.upper, n_restarts=self.n_restarts, random_state=self.random_state + j)
             gp.fit(X, Y[:, j], noise_var=None if noise_var is None else np.asarray(noise_var)[:, j],
                    trend=None if trend is None else np.asarray(trend)[:, j])
@@ -174,12 +176,12 @@ class SurrogateModel:
         return self
 
     def predict(self, X, *, trend=None) -> tuple[np.ndarray, np.ndarray]:
-        """Means and standard deviations, each (n, 3)."""
+        """Means and standard deviations, each (n, k)."""
         out = [m.predict(X, trend=None if trend is None else np.asarray(trend)[:, j]) for j, m in enumerate(self.models_)]
         return np.stack([o[0] for o in out], -1), np.stack([o[1] for o in out], -1)
 
     def diagnostics(self, *, warn: bool = True) -> dict[str, Diagnostics]:
-        diag = {n: m.diagnostics() for n, m in zip(OBJECTIVE_NAMES, self.models_)}
+        diag = {n: m.diagnostics() for n, m in zip(self.names, self.models_)}
         if warn:
             for n, d in diag.items():
                 if not d.trustworthy:
@@ -211,10 +213,12 @@ class SurrogateModel:
         _check(isinstance(data, dict) and data.get("format") == FORMAT, source, "format", data if not isinstance(
             data, dict) else data.get("format"), f"'{FORMAT}'")
         _check(data.get("version") == VERSION, source, "version", data.get("version"), f"{VERSION}")
-        lower, upper = _array(data, "lower", source, (6,)), _array(data, "upper", source, (6,))
+        lower = _array(data, "lower", source, (None,))
+        _check(6 <= lower.size <= 64, source, "lower", f"{lower.size} values", "6 to 64 design variables")
+        upper = _array(data, "upper", source, (lower.size,))
         _check(bool(np.all(lower > 0) and np.all(upper > lower)), source, "lower/upper", [lower.tolist(), upper.tolist()],
                "0 < lower < upper")
-        X = _array(data, "X", source, (None, 6))
+        X = _array(data, "X", source, (None, lower.size))
         Y = _array(data, "Y", source, (X.shape[0], 3))
         trend = None if data.get("trend") is None else _array(data, "trend", source, (X.shape[0], 3))
         models = data.get("models")
@@ -223,7 +227,7 @@ class SurrogateModel:
         model.models_ = []
         for j, state in enumerate(models):
             _check(isinstance(state, dict), source, f"models[{j}]", state, "a table")
-            theta = _array(state, "kernel_theta", source, (8,), prefix=f"models[{j}].")
+            theta = _array(state, "kernel_theta", source, (lower.size + 2,), prefix=f"models[{j}].")
             gp = ObjectiveGP(lower, upper)
             try:  # stored data that no longer fit (an altered bound, kernel or value) are refused, not crashed on
                 with np.errstate(over="raise", invalid="raise", divide="raise"):

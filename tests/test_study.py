@@ -279,12 +279,9 @@ def test_a_study_in_the_absolute_convention_optimises_that_f2(tmp_path):
     ("[constraints]\nlift = 0.01\n", "constraints.lift", "airborne_fraction"),
     ("[fidelity]\nmethod='time'\n[constraints]\nairborne_fraction = 0.01\n", "constraints.airborne_fraction",
      "unilateral"),
-    ("[surrogate]\nenabled = true\nbudget = 20\n[constraints]\nF3 = 127\n", "constraints.F3", "plain NSGA-II"),
 ])
 def test_constraints_are_refused_where_they_cannot_be_computed(tmp_path, text, key, words):
     base = BASE if "[fidelity]" not in text else BASE.replace('[fidelity]\nmethod = "frequency"\n', "")
-    if "[surrogate]" in text:  # a surrogate study has a budget, not generations
-        base = base.replace("generations = 3\n", "")
     with pytest.raises(StudyError, match=re.escape(key)) as err:
         load_study(write(tmp_path, base + text))
     assert words in str(err.value)

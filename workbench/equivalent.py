@@ -65,39 +65,43 @@ def element_expectations(mu_f, sigma_f, sigma_v, k, c, q):
     mu_f, sigma_f : ndarray; mean and standard deviation of the stroke f_d, m
     sigma_v : ndarray; standard deviation of the stroke rate, m/s (its mean is zero)
     k, c : ndarray; the design's spring (N/m) and mean damping (N s/m)
-    q : ndarray, shape (8,); the element parameters (:meth:`Vehicle.element_array`)
+    q : ndarray, shape (8,) or (D, 8); the element parameters (:meth:`Vehicle.element_array`), one
+        set for all or one per design (row d applies to row d of ``mu_f``, shape (D, 4))
 
     Returns
     -------
     mean_force, k_eq, c_eq : ndarray; E[F] (N), E[∂F/∂f] (N/m), E[∂F/∂ḟ] (N s/m)
     bump_probability, rebound_probability : ndarray; P(stop in contact)
     """
-    r, v_k, p, g_b, k_b, k_b3, g_r, k_r = q
+    q = np.asarray(q, dtype=float)
+    r, v_k, p, g_b, k_b, k_b3, g_r, k_r = (q[j] if q.ndim == 1 else q[:, j, None] for j in range(8))
+    shape = np.shape(mu_f)
     c_comp, c_reb = 2 * c / (1 + r), 2 * r * c / (1 + r)
     sv = np.maximum(sigma_v, 1e-300)
     # Damper: D(v) = c_v v below |v| = v_k, slope p c_v above (continuous), c_v = c_reb for v > 0.
-    if math.isinf(v_k):
-        tail, half = 0.0, sv / _SQRT2PI  # P(v > v_k); E[D⁺]/c_v = E[v; v > 0]
-    else:
-        a = v_k / sv
-        tail = 1.0 - _cdf(a)
-        half = sv * (_pdf(0.0) - _pdf(a)) + (1 - p) * v_k * tail + p * sv * _pdf(a)
+    # Without a knee (v_k infinite): P(v > v_k) = 0 and E[D⁺]/c_v = E[v; v > 0] = σ_v/√(2π).
+    knee = np.isfinite(v_k)
+    vk = np.where(knee, v_k, 0.0)
+    a = vk / sv
+    tail = np.where(knee, 1.0 - _cdf(a), 0.0)
+    half = np.where(knee, sv * (_pdf(0.0) - _pdf(a)) + (1 - p) * vk * tail + p * sv * _pdf(a), sv / _SQRT2PI)
     c_eq = 0.5 * (c_comp + c_reb) * ((1 - 2 * tail) + 2 * p * tail)
     mean_damper = (c_reb - c_comp) * half  # rebound minus compression: the jacking force
     sf = np.maximum(sigma_f, 1e-300)
     mean_force = k * mu_f + mean_damper
-    k_eq = np.broadcast_to(np.asarray(k, dtype=float), np.shape(mu_f)).copy()
-    P_bump = np.zeros(np.shape(mu_f))
-    P_reb = np.zeros(np.shape(mu_f))
-    if not math.isinf(g_b):  # e = max(0, −f − g_b): force −(k_b e + k_b3 e³)
-        e1, e2, e3, P_bump = _ramp_moments(-mu_f - g_b, sf)
-        mean_force = mean_force - (k_b * e1 + k_b3 * e3)
-        k_eq = k_eq + k_b * P_bump + 3 * k_b3 * e2
-    if not math.isinf(g_r):  # e = max(0, f − g_r): force k_r e
-        e1, _, _, P_reb = _ramp_moments(mu_f - g_r, sf)
-        mean_force = mean_force + k_r * e1
-        k_eq = k_eq + k_r * P_reb
-    return mean_force, k_eq, np.broadcast_to(c_eq, np.shape(mu_f)).copy(), P_bump, P_reb
+    k_eq = np.broadcast_to(np.asarray(k, dtype=float), shape).copy()
+    # Stops (absent: an infinite gap, no contribution): e = max(0, −f − g_b) with force −(k_b e + k_b3 e³),
+    # and e = max(0, f − g_r) with force k_r e.
+    bump, rebound = np.isfinite(g_b), np.isfinite(g_r)
+    e1, e2, e3, P = _ramp_moments(-mu_f - np.where(bump, g_b, 0.0), sf)
+    P_bump = np.broadcast_to(np.where(bump, P, 0.0), shape).copy()
+    mean_force = mean_force - np.where(bump, k_b * e1 + k_b3 * e3, 0.0)
+    k_eq = k_eq + np.where(bump, k_b * P + 3 * k_b3 * e2, 0.0)
+    e1, _, _, P = _ramp_moments(mu_f - np.where(rebound, g_r, 0.0), sf)
+    P_reb = np.broadcast_to(np.where(rebound, P, 0.0), shape).copy()
+    mean_force = mean_force + np.where(rebound, k_r * e1, 0.0)
+    k_eq = k_eq + np.where(rebound, k_r * P, 0.0)
+    return mean_force, k_eq, np.broadcast_to(c_eq, shape).copy(), P_bump, P_reb
 
 
 @dataclass(frozen=True)
@@ -112,7 +116,7 @@ class EquivalentLinear:
     mean_stroke : ndarray, shape (D, 4), m;  mean_load_factor : ndarray, shape (D, 4)
     bump_probability, rebound_probability : ndarray, shape (D, 4); Gaussian P(stop in contact)
     lift_probability : ndarray, shape (D, 4); Gaussian P(F_d/G < −1)
-    iterations : int; fixed-point iterations to :data:`TOLERANCE`
+    iterations : ndarray, shape (D,), int; fixed-point iterations of each design to :data:`TOLERANCE`
     """
 
     system: SystemMatrices
@@ -124,14 +128,19 @@ class EquivalentLinear:
     bump_probability: np.ndarray
     rebound_probability: np.ndarray
     lift_probability: np.ndarray
-    iterations: int
+    iterations: np.ndarray
+
+    def design(self, index: int) -> "EquivalentLinear":
+        """The equivalent-linear car of design ``index`` alone (a batch of one)."""
+        sl = slice(index, index + 1)
+        return EquivalentLinear(self.system[sl], *(getattr(self, f.name)[sl] for f in dataclasses.fields(self)[1:]))
 
     def to_dict(self, index: int = 0) -> dict:
         per = lambda a: dict(zip(CORNERS, np.asarray(a)[index].tolist()))  # noqa: E731
         return {"k_eq": per(self.k_eq), "c_eq": per(self.c_eq), "mean_stroke_m": per(self.mean_stroke),
                 "mean_body_heave_m": float(self.mean_state[index, 1]),
                 "bump_probability": per(self.bump_probability), "rebound_probability": per(self.rebound_probability),
-                "lift_probability": per(self.lift_probability), "iterations": self.iterations,
+                "lift_probability": per(self.lift_probability), "iterations": int(self.iterations[index]),
                 "units": {"k_eq": "N/m", "c_eq": "N s/m"}}
 
 
@@ -151,46 +160,71 @@ def _with_elements(system: SystemMatrices, outer: np.ndarray, k: np.ndarray, c: 
 
 
 def equivalent_linearization(system: SystemMatrices, road: Road, vehicle: Vehicle,
-                             discretisation: Discretisation = "newmark") -> EquivalentLinear:
-    """The equivalent-linear car of the designs in ``system`` (see the module docstring)."""
+                             discretisation: Discretisation = "newmark",
+                             elements: np.ndarray | None = None) -> EquivalentLinear:
+    """The equivalent-linear car of the designs in ``system`` (see the module docstring).
+
+    The designs are iterated together, each to its own fixed point: a design leaves the batch when
+    it has converged, so its result does not depend on the others in the batch. ``elements``
+    (D, 9): per-design element parameters (:func:`workbench.vehicle.vehicle_batch`) in place of
+    ``vehicle``'s.
+    """
     lines = road_lines(road, vehicle.linear_part(), discretisation)
-    q = vehicle.element_array()
-    _, K0, outer, k, c = corner_elements(system, vehicle)  # K0: the seat element only
     D = system.n_designs
+    q = np.tile(vehicle.element_array(), (D, 1)) if elements is None else np.asarray(elements, dtype=float)
+    _, K0, outer, k, c = corner_elements(system, vehicle)  # K0: the seat element only
     S = system.stroke
     W = np.zeros((8, 8))
     W[np.arange(4, 8), np.arange(4, 8)] = vehicle.tyre_stiffness
     G = np.concatenate([lines.G_right, lines.G_left]) * lines.df
     w_rate = G * np.tile(lines.omega_sys, 2) ** 2
     k_eq, c_eq, mu = k.copy(), c.copy(), np.zeros((D, 8))
+    P_b, P_r, iterations = np.zeros((D, 4)), np.zeros((D, 4)), np.zeros(D, dtype=int)
+    active = np.arange(D)
     for iteration in range(1, MAX_ITERATIONS + 1):
-        eq = _with_elements(system, outer, k, c, k_eq, c_eq)
+        a = active
+        eq = _with_elements(system[a], outer[a], k[a], c[a], k_eq[a], c_eq[a])
         Y, rows = responses(eq, lines, "objectives")
         S2 = np.abs(Y[:, rows["stroke"]]) ** 2
         sigma_f, sigma_v = np.sqrt(S2 @ G), np.sqrt(S2 @ w_rate)
-        for _ in range(20):  # the mean equation, by Newton (its Jacobian is the equivalent stiffness)
-            mu_f = np.einsum("dij,dj->di", S, mu)
-            mean_F, k_new, c_new, P_b, P_r = element_expectations(mu_f, sigma_f, sigma_v, k, c, q[:8])
-            residual = np.einsum("djk,dk->dj", K0, mu) + np.einsum("dij,di->dj", S, mean_F) + mu @ W
-            J = K0 + np.einsum("di,dijk->djk", k_new, outer) + W
-            step = np.linalg.solve(J, residual[..., None])[..., 0]
-            mu = mu - step
-            if np.all(np.abs(step) <= 1e-13 + 1e-10 * np.abs(mu)):
-                break
-        mu_f = np.einsum("dij,dj->di", S, mu)
-        _, k_new, c_new, P_b, P_r = element_expectations(mu_f, sigma_f, sigma_v, k, c, q[:8])
-        change = max(np.max(np.abs(k_new - k_eq) / k_eq), np.max(np.abs(c_new - c_eq) / c_eq))
-        k_eq, c_eq = k_new, c_new
-        if change <= TOLERANCE:
+        m = _mean_state(mu[a], sigma_f, sigma_v, K0[a], S[a], outer[a], W, k[a], c[a], q[a, :8])
+        _, k_new, c_new, P_b[a], P_r[a] = element_expectations(np.einsum("dij,dj->di", S[a], m), sigma_f, sigma_v,
+                                                               k[a], c[a], q[a, :8])
+        change = np.maximum(np.max(np.abs(k_new - k_eq[a]) / k_eq[a], axis=1),
+                            np.max(np.abs(c_new - c_eq[a]) / c_eq[a], axis=1))
+        k_eq[a], c_eq[a], mu[a], iterations[a] = k_new, c_new, m, iteration
+        active = a[change > TOLERANCE]
+        if active.size == 0:
             break
     else:
+        worst = active[0]
         raise NumericalError(f"the equivalent linearization did not reach a fixed point in {MAX_ITERATIONS} "
-                             f"iterations (relative change {change:.2e}) for design "
-                             f"{np.array2string(system.designs[0], separator=', ')}")
+                             f"iterations (relative change {change.max():.2e}) for design "
+                             f"{np.array2string(system.designs[worst], separator=', ')}")
     eq = _with_elements(system, outer, k, c, k_eq, c_eq)
     Y, rows = responses(eq, lines, "all")
     sigma_lf = np.sqrt(np.abs(Y[:, rows["load_factor"]]) ** 2 @ G)
     mean_tyre = -vehicle.tyre_stiffness * mu[:, 4:]  # the road's mean is zero
     mean_lf = mean_tyre / system.static_load
     lift = _cdf((-1.0 - mean_lf) / np.maximum(sigma_lf, 1e-300))
-    return EquivalentLinear(eq, k_eq, c_eq, mu, mu_f, mean_lf, P_b, P_r, lift, iteration)
+    mu_f = np.einsum("dij,dj->di", S, mu)
+    return EquivalentLinear(eq, k_eq, c_eq, mu, mu_f, mean_lf, P_b, P_r, lift, iterations)
+
+
+def _mean_state(mu, sigma_f, sigma_v, K0, S, outer, W, k, c, q) -> np.ndarray:
+    """The mean DOF positions of the equation K₀ μ + Σ sᵢᵀ E[Fᵢ] + W μ = 0, by Newton's method (its
+    Jacobian is the equivalent stiffness), each design to its own convergence."""
+    mu = mu.copy()
+    todo = np.arange(mu.shape[0])
+    for _ in range(20):
+        t = todo
+        mean_F, k_new, _, _, _ = element_expectations(np.einsum("dij,dj->di", S[t], mu[t]), sigma_f[t], sigma_v[t],
+                                                      k[t], c[t], q[t])
+        residual = np.einsum("djk,dk->dj", K0[t], mu[t]) + np.einsum("dij,di->dj", S[t], mean_F) + mu[t] @ W
+        J = K0[t] + np.einsum("di,dijk->djk", k_new, outer[t]) + W
+        step = np.linalg.solve(J, residual[..., None])[..., 0]
+        mu[t] = mu[t] - step
+        todo = t[~np.all(np.abs(step) <= 1e-13 + 1e-10 * np.abs(mu[t]), axis=1)]
+        if todo.size == 0:
+            break
+    return mu

@@ -37,7 +37,9 @@ from workbench.road import Road, RoadProfile
 from workbench.timedomain import (
     InitialState, check_initial, record_metrics, record_peaks, simulate, simulate_profile,
 )
-from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array, system_matrices
+from workbench.vehicle import (
+    CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array, system_matrices, vehicle_batch,
+)
 
 if TYPE_CHECKING:
     from workbench.nonlinear import Contacts
@@ -119,6 +121,7 @@ class Evaluation:
     load_factor: str = "signed"  # F2 convention of objectives() (workbench.objectives.LOAD_FACTOR_MODES)
     profile: dict | None = None  # a given road profile (evaluate_profile): its source and length, in place of ``road``
     peaks: PeakMetrics | None = None  # the records' largest values (a road with events, or a given profile)
+    vehicles: tuple[Vehicle, ...] | None = None  # one per design, when they differ (``vehicle`` is then a nonlinear one)
 
     def _field(self, objective: str) -> str:
         """The Metrics field behind an objective name in this evaluation's F2 convention."""
@@ -186,7 +189,7 @@ def _tolist(x):
 
 
 def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-             vehicle: Vehicle | None = None, seed: int = 0, realizations: int = 50,
+             vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = 0, realizations: int = 50,
              initial: InitialState = "periodic", stroke_mode: StrokeMode = "signed",
              bounds: DesignBounds | None = None, chunk: int = 64,
              progress: "Callable[[int], None] | None" = None, engine: Engine = "auto",
@@ -198,7 +201,9 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     ----------
     designs : Design, sequence of Design or array_like, shape (D, 6)
     road, vehicle : optional
-        Defaults: the paper's road and vehicle.
+        Defaults: the paper's road and vehicle. ``vehicle`` may be one per design if they differ in
+        their nonlinear elements only (a study with vehicle fields among its design variables,
+        :func:`workbench.vehicle.vehicle_batch`): they run together on the nonlinear engine.
     seed : int
         Realization r is drawn from (seed, r): common random numbers across designs.
     realizations : int
@@ -242,8 +247,10 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     Evaluation
     """
     road = road or Road()
-    vehicle = vehicle or Vehicle()
     x = as_design_array(designs)
+    vehicle_in = vehicle
+    vehicle, elements = vehicle_batch(vehicle, x.shape[0])
+    per_design = None if elements is None else tuple(vehicle_in)
     R = require_int("realizations", realizations, 1)
     seed = require_int("seed", seed, 0)
     chunk = require_int("chunk", chunk, 1)
@@ -256,10 +263,12 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         raise InputError("exposure_hours", exposure_hours, "at most 24 hours a day")
     check_size(x.shape[0], R)
     road.warn_nyquist()  # once, from the driving process; the blocks (and Dask workers) stay quiet
-    design_blocks = [x[d0:d0 + chunk] for d0 in range(0, x.shape[0], chunk)]
+    starts = range(0, x.shape[0], chunk)
+    design_blocks = [x[d0:d0 + chunk] for d0 in starts]
+    block_vehicles = [vehicle if per_design is None else per_design[d0:d0 + chunk] for d0 in starts]
     plan = [_realization_batches(engine, R, xb.shape[0], chunk) for xb in design_blocks]
-    tasks = [_Block(xb, indices, road, vehicle, seed, initial, stroke_mode, engine, bool(comfort))
-             for xb, batches in zip(design_blocks, plan) for indices in batches]
+    tasks = [_Block(xb, indices, road, vb, seed, initial, stroke_mode, engine, bool(comfort))
+             for xb, vb, batches in zip(design_blocks, block_vehicles, plan) for indices in batches]
     if pool is None:
         results = []
         for task in tasks:
@@ -287,7 +296,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
                       stroke_mode, bounds or PAPER_BOUNDS, engine,
                       Contacts.concatenate(contacts, axis=0) if contacts else None,
                       ComfortMetrics.concatenate(comforts, axis=0) if comforts else None, exposure_hours,
-                      load_factor, None, PeakMetrics.concatenate(peaks, axis=0) if peaks else None)
+                      load_factor, None, PeakMetrics.concatenate(peaks, axis=0) if peaks else None, per_design)
 
 
 def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: RoadProfile, *, dt: float,
@@ -356,7 +365,7 @@ class _Block:
     x: np.ndarray
     indices: tuple[int, ...]
     road: Road
-    vehicle: Vehicle
+    vehicle: "Vehicle | tuple[Vehicle, ...]"  # one, or one per design of x
     seed: int
     initial: str
     stroke_mode: str

@@ -36,6 +36,7 @@ from workbench.transfer import (
 )
 from workbench.vehicle import (
     CORNERS, PAPER_BOUNDS, Design, DesignBounds, SystemMatrices, Vehicle, as_design_array, system_matrices,
+    vehicle_batch,
 )
 
 
@@ -138,7 +139,7 @@ class FrequencyEvaluation:
 
 
 def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-                       vehicle: Vehicle | None = None, discretisation: Discretisation = "newmark",
+                       vehicle: Vehicle | Sequence[Vehicle] | None = None, discretisation: Discretisation = "newmark",
                        stroke_mode: StrokeMode = "signed", bounds: DesignBounds | None = None,
                        outputs: str = "all", chunk: int = DESIGN_BATCH,
                        load_factor: LoadFactorMode = "signed") -> FrequencyEvaluation:
@@ -148,7 +149,8 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     ----------
     designs : Design, sequence of Design or array_like, shape (D, 6)
     road, vehicle : optional
-        Defaults: the paper's. The road velocity must be ``analytic``.
+        Defaults: the paper's. The road velocity must be ``analytic``. ``vehicle`` may be one per
+        design if they differ in their nonlinear elements only (:func:`workbench.vehicle.vehicle_batch`).
     discretisation : {'newmark', 'exact'}
         'newmark' (default) equals the expected time-domain value at the road's Δt;
         'exact' is the continuous response.
@@ -170,14 +172,14 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     if not road.stationary:
         raise InputError("road.events", [e.to_dict() for e in road.events], "none in the frequency domain (a discrete "
                          "obstacle is not a stationary random process: use the time domain)")
-    vehicle = vehicle or Vehicle()
+    x = as_design_array(designs)
+    vehicle, elements = vehicle_batch(vehicle, x.shape[0])
     if check_load_factor(load_factor) == "absolute":
         if not vehicle.is_linear:
             raise InputError("load_factor", load_factor, "'signed' in the frequency domain for a vehicle with nonlinear "
                              "elements (the Gaussian |x||y| formula needs zero-mean load factors; use the time domain)")
         outputs = "all"
     check_stroke_mode(stroke_mode)
-    x = as_design_array(designs)
     lines = road_lines(road, vehicle.linear_part(), discretisation)
     if outputs not in ("all", "objectives"):
         raise InputError("outputs", outputs, "'all' or 'objectives'")
@@ -187,10 +189,12 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
             parts = [_evaluate_block(system[i:i + chunk], lines, stroke_mode, outputs)
                      for i in range(0, x.shape[0], chunk)]
             equivalent = None
-        else:  # the equivalent-linear car, design by design (each has its own fixed point)
-            equivalent = [equivalent_linearization(system[i:i + 1], road, vehicle, discretisation)
-                          for i in range(x.shape[0])]
-            parts = [_evaluate_block(eq.system, lines, stroke_mode, outputs, eq) for eq in equivalent]
+        else:  # the equivalent-linear car, in batches (each design to its own fixed point)
+            batches = [equivalent_linearization(system[i:i + chunk], road, vehicle, discretisation,
+                                                None if elements is None else elements[i:i + chunk])
+                       for i in range(0, x.shape[0], chunk)]
+            parts = [_evaluate_block(eq.system, lines, stroke_mode, outputs, eq) for eq in batches]
+            equivalent = [eq.design(i) for eq in batches for i in range(eq.system.n_designs)]
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)
               for k in parts[0] if k != "comfort"}
     fields["comfort"] = None if parts[0]["comfort"] is None else {

@@ -39,7 +39,9 @@ from workbench.road import Road, road_profile_parts
 from workbench.timedomain import InitialState, TimeResponse, check_initial, newmark_recurrence, \
     periodic_initial_state, simulation_road
 from workbench.transfer import responses, road_lines
-from workbench.vehicle import CORNERS, Design, SystemMatrices, Vehicle, corner_elements, system_matrices
+from workbench.vehicle import (
+    CORNERS, Design, SystemMatrices, Vehicle, as_design_array, corner_elements, system_matrices, vehicle_batch,
+)
 
 BETA, GAMMA = 0.25, 0.5
 MAX_ITERATIONS = 50
@@ -214,7 +216,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
     """Step D designs × R realizations (in parallel over the pairs).
 
     M (D, 8) diagonal masses; C0, K0 (D, 8, 8) the linear part (non-zero on DOFs 0-3 only); S (D, 4, 8)
-    stroke rows; k, c (D, 4); G (D, 4); q (8,) element parameters; r, rd (R, n, 4) road; z0, v0
+    stroke rows; k, c (D, 4); G (D, 4); q (D, 8) element parameters; r, rd (R, n, 4) road; z0, v0
     (D, R, 8). Outputs: z, ż, z̈ (D, R, 8, n), tyre forces T (D, R, 4, n), signed stop forces
     (D, R, 4, n), iterations (D, R). Returns, per pair, the first step that did not converge (-1: none).
     """
@@ -225,7 +227,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
     for pair in numba.prange(D * R):
         d = pair // R
         rr = pair % R
-        Md, kd, cd, Gd = M[d].copy(), k[d].copy(), c[d].copy(), G[d].copy()
+        Md, kd, cd, Gd, qd = M[d].copy(), k[d].copy(), c[d].copy(), G[d].copy(), q[d].copy()
         C0d = np.ascontiguousarray(C0[d, :4, :4])
         K0d = np.ascontiguousarray(K0[d, :4, :4])
         Sh = np.empty((4, 4))
@@ -248,7 +250,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
         before, after = codes[0], codes[1]
         scale = TOL_FORCE * max(Gd[0], Gd[1], Gd[2], Gd[3])
         # z̈_0 from equilibrium: the residual at a = 0 is the force to balance
-        _residual(z, v, a, r[rr, 0], rd[rr, 0], Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, q, unilateral,
+        _residual(z, v, a, r[rr, 0], rd[rr, 0], Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, unilateral,
                   res, kappa, tau, Ts, b1)
         for j in range(8):
             a[j] = -res[j] / Md[j]
@@ -268,11 +270,11 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                         a[j] = b0 * (z[j] - zp[j])
                         v[j] = vn[j] + dt * ((1.0 - GAMMA) * ap[j] + GAMMA * a[j])
                     worst = _residual(z, v, a, r[rr, step], rd[rr, step], Md, C0d, K0d, Sh, sw, kd, cd, kt,
-                                      ct, Gd, q, unilateral, res, kappa, tau, Ts, b1)
+                                      ct, Gd, qd, unilateral, res, kappa, tau, Ts, b1)
                     if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
                         converged = True
                         break
-                    cubic = _regimes(z, v, r[rr, step], rd[rr, step], Sh, sw, kt, ct, Gd, q, unilateral, before)
+                    cubic = _regimes(z, v, r[rr, step], rd[rr, step], Sh, sw, kt, ct, Gd, qd, unilateral, before)
                     # Newton: J dz = -res. The wheels couple to DOFs 0-3 only through their stroke rows:
                     # eliminate them (a Schur complement), solve 4×4, then back-substitute. The factors
                     # are kept while the tangents are unchanged (piecewise-linear laws within a branch).
@@ -316,7 +318,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                         for j in range(8):
                             a[j] = b0 * (z[j] - zp[j])
                             v[j] = vn[j] + dt * ((1.0 - GAMMA) * ap[j] + GAMMA * a[j])
-                        if not _regimes(z, v, r[rr, step], rd[rr, step], Sh, sw, kt, ct, Gd, q, unilateral,
+                        if not _regimes(z, v, r[rr, step], rd[rr, step], Sh, sw, kt, ct, Gd, qd, unilateral,
                                         after):
                             stay = True
                             for i in range(4):
@@ -338,10 +340,10 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
             for i in range(4):
                 tyre_out[d, rr, i, step] = Ts[i]
                 f = _stroke(z, v, Sh, sw, i)[0]  # the stops' share of the element force, for contact statistics
-                e_b = -f - q[3]
-                e_r = f - q[6]
-                stop_out[d, rr, i, step] = (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) \
-                    + (q[7] * e_r if e_r > 0.0 else 0.0)
+                e_b = -f - qd[3]
+                e_r = f - qd[6]
+                stop_out[d, rr, i, step] = (-(qd[4] * e_b + qd[5] * e_b ** 3) if e_b > 0.0 else 0.0) \
+                    + (qd[7] * e_r if e_r > 0.0 else 0.0)
         iterations[d, rr] = total
     return fail
 
@@ -371,6 +373,15 @@ def casadi_equation_of_motion(design: Design, vehicle: Vehicle):
         ca.Function("equation_of_motion_jacobian", [y, r, rd], [ca.jacobian(ydot, y)])
 
 
+def _element_rows(vehicle: Vehicle, elements: np.ndarray | None, n_designs: int) -> np.ndarray:
+    """The (D, 9) element parameters of a batch: ``elements`` or ``vehicle``'s for every design."""
+    if elements is None:
+        return np.tile(vehicle.element_array(), (n_designs, 1))
+    if elements.shape != (n_designs, 9):
+        raise ValueError(f"elements of shape {elements.shape} for {n_designs} designs")
+    return np.asarray(elements, dtype=float)
+
+
 def _linear_part(system: SystemMatrices, vehicle: Vehicle):
     """C₀, K₀ (the model without suspension elements and tyres), corner rows, springs and dampings."""
     C0, K0, _, k, c = corner_elements(system, vehicle)
@@ -391,8 +402,12 @@ class Records:
 
 
 def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.ndarray, dt: float,
-                 z0: np.ndarray | None = None, v0: np.ndarray | None = None) -> Records:
+                 z0: np.ndarray | None = None, v0: np.ndarray | None = None,
+                 elements: np.ndarray | None = None) -> Records:
     """Step the designs of ``system`` over road inputs r, ṙ (R, 4, n) from z0, ż0 (D, R, 8; default rest).
+
+    ``elements`` (D, 9): per-design element parameters (:func:`workbench.vehicle.vehicle_batch`)
+    in place of ``vehicle``'s; their tyre contact is ``vehicle``'s.
 
     The compiled Newmark-Newton kernel on any input (a sampled road, a road event, a test signal).
     Raises :class:`NumericalError` naming the design, the input and the time of a step that does
@@ -406,9 +421,9 @@ def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
     z_out, v_out, a_out = (np.empty((D, R, 8, n)) for _ in range(3))
     tyre, stops = np.empty((D, R, 4, n)), np.empty((D, R, 4, n))
     iterations = np.zeros((D, R), dtype=np.int64)
-    q = vehicle.element_array()
+    q = _element_rows(vehicle, elements, D)
     fail = newmark_newton(M, C0, K0, S, k, c, np.ascontiguousarray(system.static_load), vehicle.tyre_stiffness,
-                          vehicle.tyre_damping, q[:8], q[8], np.ascontiguousarray(np.swapaxes(r, 1, 2)),
+                          vehicle.tyre_damping, np.ascontiguousarray(q[:, :8]), q[0, 8], np.ascontiguousarray(np.swapaxes(r, 1, 2)),
                           np.ascontiguousarray(np.swapaxes(rd, 1, 2)), np.ascontiguousarray(z0),
                           np.ascontiguousarray(v0), float(dt), z_out, v_out, a_out, tyre, stops, iterations)
     bad = np.flatnonzero(fail[:, 0] >= 0)
@@ -425,19 +440,22 @@ def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
 
 
 def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-                       vehicle: Vehicle | None = None, seed: int = 0, realizations: int | Sequence[int] = 1,
+                       vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = 0,
+                       realizations: int | Sequence[int] = 1,
                        initial: InitialState = "periodic") -> tuple[TimeResponse, Contacts]:
     """Time histories of designs on a (possibly nonlinear) vehicle over seeded road realizations.
 
     ``initial='periodic'`` starts from the periodic steady state of the linear part of the vehicle
     (:meth:`Vehicle.linear_part`; exact for the linear car), ``'rest'`` from zero. The response's
     ``wheel_load`` is the dynamic tyre force (for the linear car it equals Eqs. 26-29 by the
-    wheel's equilibrium) and ``load_factor`` that over G_i.
+    wheel's equilibrium) and ``load_factor`` that over G_i. ``vehicle`` may be one per design, if
+    they differ in their nonlinear elements only (:func:`workbench.vehicle.vehicle_batch`).
     """
     road = road or Road()
-    vehicle = vehicle or Vehicle()
     check_initial(initial)
-    system = system_matrices(designs, vehicle)
+    x = as_design_array(designs)
+    vehicle, elements = vehicle_batch(vehicle, x.shape[0])
+    system = system_matrices(x, vehicle)
     sim_road = simulation_road(road, initial)
     profile, random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
     n = road.n_samples
@@ -463,15 +481,16 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
         s0 = periodic_initial_state(Phi, G0, G1, u[..., :N + 1])
     else:
         s0 = np.zeros((D, R, 16))
-    rec = step_records(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:])
+    rec = step_records(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:], elements)
     return _response(system, vehicle, rec, profile.time[:n], profile.realizations, initial,
                      sim_road.period_samples if initial == "periodic" and road.stationary else None)
 
 
-def respond_nonlinear(system: SystemMatrices, vehicle: Vehicle, profile, dt: float) -> tuple[TimeResponse, Contacts]:
+def respond_nonlinear(system: SystemMatrices, vehicle: Vehicle, profile, dt: float,
+                      elements: np.ndarray | None = None) -> tuple[TimeResponse, Contacts]:
     """The nonlinear car from rest over a given :class:`~workbench.road.RoadProfile` (a measured
-    profile, a road event): the compiled stepper on any input."""
-    rec = step_records(system, vehicle, profile.displacement, profile.velocity, dt)
+    profile, a road event): the compiled stepper on any input (``elements``: as :func:`step_records`)."""
+    rec = step_records(system, vehicle, profile.displacement, profile.velocity, dt, elements=elements)
     return _response(system, vehicle, rec, profile.time, profile.realizations, "rest", None)
 
 
@@ -479,7 +498,7 @@ def _response(system: SystemMatrices, vehicle: Vehicle, rec: Records, time: np.n
               period: int | None) -> tuple[TimeResponse, Contacts]:
     """The :class:`TimeResponse` and :class:`Contacts` of the stepper's records."""
     z_out, v_out, a_out, tyre, stops = rec.z, rec.zdot, rec.zddot, rec.tyre, rec.stops
-    q = vehicle.element_array()
+    q = vehicle.element_array()  # the tyre contact, shared by the batch
     factor = tyre / system.static_load[:, None, :, None]
     stroke = np.matmul(system.stroke[:, None], z_out)
     response = TimeResponse(time, z_out, v_out, a_out, stroke, tyre, factor, factor.mean(axis=-2),

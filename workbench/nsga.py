@@ -23,6 +23,7 @@ import numpy as np
 from pymoo.core.crossover import Crossover
 from pymoo.core.problem import Problem
 
+from workbench.space import DesignSpace
 from workbench.vehicle import DesignBounds
 
 
@@ -54,12 +55,13 @@ class PaperVariation(Crossover):
 
 
 class SuspensionProblem(Problem):
-    """Minimise (F1, F2, F3) over the six design variables within the bounds (Eqs. 39-44), subject
-    to ``n_constraints`` inequalities g <= 0 (a study's ``[constraints]``).
+    """Minimise (F1, F2, F3) over a study's design space (the six design variables within the
+    bounds of Eqs. 39-44, and any vehicle variables), subject to ``n_constraints`` inequalities
+    g <= 0 (a study's ``[constraints]``).
 
     Evaluation happens outside pymoo (ask/tell), against the study archive.
     """
 
-    def __init__(self, bounds: DesignBounds, *, n_constraints: int = 0) -> None:
-        super().__init__(n_var=6, n_obj=3, n_ieq_constr=n_constraints, xl=np.array(bounds.lower),
-                         xu=np.array(bounds.upper))
+    def __init__(self, space: "DesignSpace | DesignBounds", *, n_constraints: int = 0) -> None:
+        space = space if isinstance(space, DesignSpace) else DesignSpace(space)
+        super().__init__(n_var=space.n_var, n_obj=3, n_ieq_constr=n_constraints, xl=space.lower, xu=space.upper)

@@ -47,7 +47,7 @@ from workbench.parallel import map_designs
 from workbench.study import Study, violations
 from workbench.timedomain import TimeResponse, simulate
 from workbench.errors import InputError
-from workbench.vehicle import Design
+from workbench.vehicle import Design, Vehicle
 
 #: Seconds of the time histories kept for the figures (paper Figs. 4-7).
 HISTORY_WINDOW = 10.0
@@ -87,10 +87,10 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
     quantities = sorted({c.quantity for c in study.constraints})
     comfort = study.comfort != "a_w" or any(q in COMFORT_KEYS for q in quantities)
 
-    def run(X: np.ndarray):
-        t0 = time.perf_counter()
+    def run_group(X: np.ndarray, vehicle) -> tuple[np.ndarray, np.ndarray | None, list[dict]]:
+        """One batch of suspension designs (n, 6) on one vehicle or one per design."""
         if fidelity["method"] == "frequency":
-            fe = frequency_evaluate(X, road=study.road, vehicle=study.vehicle,
+            fe = frequency_evaluate(X, road=study.road, vehicle=vehicle,
                                     discretisation=fidelity["discretisation"], stroke_mode=study.stroke_mode,
                                     bounds=study.bounds, load_factor=study.load_factor)
             F = frequency_objectives(study, fe)
@@ -100,7 +100,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
             value = lambda q, i: float(F[i, OBJECTIVES.index(q)] if q in OBJECTIVES else fe.comfort[q][i])  # noqa: E731
         else:
             engine = time_engine(study, fidelity)
-            ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=fidelity["seed"],
+            ev = evaluate(X, road=study.road, vehicle=vehicle, seed=fidelity["seed"],
                           realizations=fidelity["realizations"], initial=fidelity["initial"],
                           stroke_mode=study.stroke_mode, bounds=study.bounds, engine=engine,
                           load_factor=study.load_factor, comfort=comfort)
@@ -115,13 +115,38 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
             rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
                     "zddot": ev.mean("rms_zddot")[i].tolist(), "stroke": ev.mean("rms_stroke")[i].tolist(),
                     "wheel_lift": lift[i].tolist()} for i in range(len(X))]
+            if ev.contacts is not None:  # what the nonlinear elements did, for the report
+                rms = [{**r, "contacts": _contact_summary(ev.contacts, i)} for i, r in enumerate(rms)]
             value = partial(_time_quantity, ev, F)
         if quantities:  # archived with the record: feasibility is read back, never recomputed
             for i, r in enumerate(rms):
                 r["constraints"] = {q: value(q, i) for q in quantities}
+        return F, var, rms
+
+    def run(X: np.ndarray):
+        t0 = time.perf_counter()
+        X = study.space.check(X)
+        F, var, rms = np.empty((len(X), 3)), None, [None] * len(X)
+        for idx, X6, vehicle in study.space.groups(X, study.vehicle):
+            Fg, vg, rg = run_group(X6, vehicle)
+            F[idx] = Fg
+            if vg is not None:
+                var = np.empty((len(X), 3)) if var is None else var
+                var[idx] = vg
+            for i, r in zip(idx, rg):
+                rms[i] = r
         return F, var, rms, (time.perf_counter() - t0) / len(X)
 
     return run
+
+
+def _contact_summary(contacts, i: int) -> dict:
+    """A design's contact statistics for its archive record: means over realizations, worst wheel."""
+    return {"airborne_fraction": float(contacts.airborne_fraction[i].mean(axis=0).max()),
+            "lift_offs": float(contacts.lift_offs[i].mean(axis=0).max()),
+            "bump_fraction": float(contacts.bump_fraction[i].mean(axis=0).max()),
+            "rebound_fraction": float(contacts.rebound_fraction[i].mean(axis=0).max()),
+            "peak_stop_force": float(contacts.peak_stop_force[i].max())}
 
 
 def frequency_objectives(study: Study, fe) -> np.ndarray:
@@ -132,6 +157,18 @@ def frequency_objectives(study: Study, fe) -> np.ndarray:
         F[:, 0] = fe.comfort["a_v"]
     elif study.comfort == "vdv":
         raise InputError("objectives.comfort", study.comfort, "'a_w' or 'a_v' in the frequency domain")
+    return F
+
+
+def study_frequency_objectives(study: Study, X: np.ndarray, road) -> np.ndarray:
+    """(n, 3) frequency-domain objectives of design vectors of the study's space on ``road``, in the
+    study's conventions (the equivalent-linear estimate for a nonlinear vehicle)."""
+    X = study.space.check(X)
+    F = np.empty((len(X), 3))
+    for idx, X6, vehicle in study.space.groups(X, study.vehicle):
+        F[idx] = frequency_objectives(study, frequency_evaluate(
+            X6, road=road, vehicle=vehicle, stroke_mode=study.stroke_mode,
+            outputs="objectives" if study.comfort == "a_w" else "all", load_factor=study.load_factor))
     return F
 
 
@@ -330,7 +367,7 @@ def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive
     from tqdm import tqdm
 
     opt = study.optimizer
-    problem = SuspensionProblem(study.bounds, n_constraints=len(study.constraints))
+    problem = SuspensionProblem(study.space, n_constraints=len(study.constraints))
     algorithm = NSGA2(pop_size=opt["population"], sampling=FloatRandomSampling(),
                       crossover=PaperVariation(crossover_probability=opt["crossover_probability"],
                                                ratio=opt["crossover_ratio"], scale=opt["mutation_scale"],
@@ -391,7 +428,7 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
     from surrogates.screening import lower_confidence_bound, select_infill
 
     opt, sur = study.optimizer, study.surrogate
-    problem = SuspensionProblem(study.bounds)
+    problem = SuspensionProblem(study.space)
     rng_sampling = np.random.default_rng(opt["seed"])
     X0 = FloatRandomSampling()(problem, opt["population"], random_state=rng_sampling).get("X")
     records = evaluate_opt(X0, generation=0, purpose="optimisation")
@@ -404,9 +441,7 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
         if not use_trend:
             return None
         counter.trend_frequency += len(X)
-        return frequency_objectives(study, frequency_evaluate(
-            X, road=trend_road, vehicle=study.vehicle, stroke_mode=study.stroke_mode,
-            outputs="objectives" if study.comfort == "a_w" else "all", load_factor=study.load_factor))
+        return study_frequency_objectives(study, X, trend_road)
 
     variation = PaperVariation(crossover_probability=opt["crossover_probability"], ratio=opt["crossover_ratio"],
                                scale=opt["mutation_scale"], shrink=opt["mutation_shrink"],
@@ -417,10 +452,12 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
     bar = tqdm(total=sur["budget"], initial=len(evaluated), desc=f"{study.name} (surrogate)", unit="sim",
                disable=not progress, file=sys.stderr)
     model = None
+    quantities = [c.quantity for c in study.constraints]
+    constraint_model = None
     try:
         while True:
             X, Y, var = _training_set(evaluated)
-            keep = non_dominated(Y)
+            keep = _simulated_front(study, evaluated, Y)
             hv = hypervolume(Y[keep], ideal, nadir)
             history.append((iteration, hv, len(keep)))
             archive.record_generation(iteration, hv, len(keep))
@@ -431,15 +468,28 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
             model = SurrogateModel(problem.xl, problem.xu, n_restarts=sur["restarts"],
                                    random_state=opt["seed"] + 1000 * iteration)
             model.fit(X, Y, noise_var=var, trend=trend(X))
+            if quantities:  # one GP per constrained quantity, on the same simulated designs
+                constraint_model = SurrogateModel(problem.xl, problem.xu, n_restarts=sur["restarts"],
+                                                  random_state=opt["seed"] + 1000 * iteration + 500,
+                                                  names=tuple(quantities))
+                constraint_model.fit(X, np.array([[r.rms["constraints"][q] for q in quantities] for r in evaluated]))
+
+            def predicted_violations(Xc: np.ndarray) -> np.ndarray:
+                """pymoo's G of the constraint GPs' mean predictions (n, k)."""
+                mean = constraint_model.predict(Xc)[0]
+                return np.stack([c.violation(mean[:, j]) for j, c in enumerate(study.constraints)], axis=-1)
 
             class Screen(Problem):
                 def __init__(self):
-                    super().__init__(n_var=6, n_obj=3, xl=problem.xl, xu=problem.xu)
+                    super().__init__(n_var=problem.n_var, n_obj=3, n_ieq_constr=len(quantities), xl=problem.xl,
+                                     xu=problem.xu)
 
                 def _evaluate(self, Xc, out, *args, **kwargs):
                     mean, std = model.predict(Xc, trend=trend(Xc))
                     counter.surrogate_predictions += len(Xc)
                     out["F"] = lower_confidence_bound(mean, std, sur["kappa"])
+                    if quantities:
+                        out["G"] = predicted_violations(Xc)
 
             start = X[keep][: sur["candidates"]]
             if len(start) < sur["candidates"]:  # fill the screening population with random designs
@@ -452,7 +502,14 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
             cand = res.pop.get("X")
             pred = res.pop.get("F")
             n = min(sur["infill"], sur["budget"] - len(evaluated))
-            picks = select_infill(cand, pred, Y[keep], n, ideal=ideal, nadir=nadir, known=X)
+            if quantities:  # candidates predicted feasible first, then the least predicted violation
+                G = np.maximum(predicted_violations(cand), 0.0).sum(axis=1)
+                ok = np.flatnonzero(G <= 0.0)
+                picks = [int(ok[i]) for i in select_infill(cand[ok], pred[ok], Y[keep], n, ideal=ideal, nadir=nadir,
+                                                           known=X)]
+                picks += [int(i) for i in np.argsort(G, kind="stable") if G[i] > 0.0][: n - len(picks)]
+            else:
+                picks = select_infill(cand, pred, Y[keep], n, ideal=ideal, nadir=nadir, known=X)
             if not picks:
                 break
             new = evaluate_opt(cand[picks], generation=iteration, purpose="optimisation")
@@ -461,11 +518,25 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
     finally:
         bar.close()
     X, Y, _ = _training_set(evaluated)
-    keep = non_dominated(Y)
+    keep = _simulated_front(study, evaluated, Y)
     if model is not None:
         counter.diagnostics = {k: v.to_dict() for k, v in model.diagnostics(warn=True).items()}
+    if constraint_model is not None:
+        counter.diagnostics.update({k: v.to_dict() for k, v in constraint_model.diagnostics(warn=True).items()})
     stop = f"spent the budget of {sur['budget']} simulated designs in {iteration} surrogate iterations"
     return X[keep], Y[keep], history, iteration, stop, model
+
+
+def _simulated_front(study: Study, records: list[Record], Y: np.ndarray) -> np.ndarray:
+    """Indices of the simulated front: the non-dominated feasible designs (with constraints: pymoo's
+    constrained domination on the simulated values; if none is feasible, the least infeasible one)."""
+    if not study.constraints:
+        return non_dominated(Y)
+    violation = np.maximum(constraint_violations(study, records), 0.0).sum(axis=1)
+    feasible = np.flatnonzero(violation <= 0.0)
+    if feasible.size == 0:
+        return np.array([int(np.argmin(violation))])
+    return feasible[non_dominated(Y[feasible])]
 
 
 def _training_set(records: list[Record]):
@@ -500,7 +571,7 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         evaluate_opt = ArchivedEvaluator(archive, study.fidelity_key(), study.fidelity,
                                          make_evaluator(study, pool=pool), counter)
         ideal, nadir = _normalisation(study)
-        reference_F = evaluate_opt(study.reference.to_array(), generation=None, purpose="reference")[0].objectives
+        reference_F = evaluate_opt(study.reference_vector, generation=None, purpose="reference")[0].objectives
 
         model = None
         if study.surrogate["enabled"]:
@@ -525,11 +596,11 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity,
                                          make_evaluator(study, fidelity=doi_fidelity, pool=pool), counter)
         names = ["x_R"] + [n for n, i in picks.items() if i is not None]
-        X_doi = np.stack([study.reference.to_array()] + [front_X[picks[n]] for n in names[1:]])
+        X_doi = np.stack([study.reference_vector] + [front_X[picks[n]] for n in names[1:]])
         recs = evaluate_doi(X_doi, generation=None, purpose="interest")
         interest = {}
         for n, r in zip(names, recs):
-            interest[n] = {"design": Design.from_array(r.design).to_dict(), "objectives": r.objectives,
+            interest[n] = {"design": study.space.to_dict(r.design), "objectives": r.objectives,
                            "variance": r.variances, "rms": r.rms,
                            "front_index": None if n == "x_R" else picks[n],
                            "front_objectives": reference_F if n == "x_R" else front_F[picks[n]]}
@@ -564,17 +635,28 @@ def _analyse_designs_of_interest(result: StudyResult) -> None:
     """Natural frequencies and time histories of x_R and x_TP, and the paper's changes, for the report."""
     study = result.study
     names = tuple(n for n in ("x_R", "x_TP") if n in result.interest)
-    designs = [Design(**result.interest[n]["design"]) for n in names]
-    result.natural_frequencies = {n: modal_analysis(d, study.vehicle).natural_frequencies for n, d in zip(names, designs)}
-    kwargs = dict(road=study.road, vehicle=study.vehicle, seed=study.designs_of_interest["seed"], realizations=[0],
+    X = np.array([[result.interest[n]["design"][k] for k in study.space.names] for n in names])
+    X6, vehicles = study.space.split(X, study.vehicle)
+    per = [vehicles] * len(names) if isinstance(vehicles, Vehicle) else vehicles
+    result.natural_frequencies = {n: modal_analysis(Design.from_array(x), v).natural_frequencies
+                                  for n, x, v in zip(names, X6, per)}
+    kwargs = dict(road=study.road, seed=study.designs_of_interest["seed"], realizations=[0],
                   initial=study.fidelity.get("initial", "periodic"))
-    if study.vehicle.is_linear:
-        response = simulate(designs, **kwargs)
-    else:
-        from workbench.nonlinear import simulate_nonlinear  # numba: imported only for the nonlinear car
-        response = simulate_nonlinear(designs, **kwargs)[0]
+    parts = []
+    for idx, Xg, vg in study.space.groups(X, study.vehicle):  # one batch unless the linear model is searched
+        if all(v.is_linear for v in ([vg] if isinstance(vg, Vehicle) else vg)):
+            parts.append(simulate(Xg, vehicle=vg if isinstance(vg, Vehicle) else vg[0], **kwargs))
+        else:
+            from workbench.nonlinear import simulate_nonlinear  # numba: imported only for the nonlinear car
+            parts.append(simulate_nonlinear(Xg, vehicle=vg, **kwargs)[0])
+    response = parts[0] if len(parts) == 1 else _join_responses(parts)
     result.time_histories = response.window(HISTORY_WINDOW)
     result.time_history_names = names
     headline = paper_data()["paper_headline"]
     result.paper_change_percent = {n: headline[f"{n}_change_percent"] for n in OBJECTIVES}
 
+
+def _join_responses(parts: list[TimeResponse]) -> TimeResponse:
+    """Responses of design groups on one road and time grid, joined along the design axis."""
+    per_design = ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor", "mean_load_factor", "designs")
+    return dataclasses.replace(parts[0], **{f: np.concatenate([getattr(p, f) for p in parts]) for f in per_design})

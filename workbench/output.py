@@ -50,7 +50,8 @@ def write_study(result, *, figures: bool = True) -> list[Path]:
              "summary.json": json.dumps(report.summary(result), indent=1, allow_nan=False) + "\n",
              "front.csv": report.front_csv(result),
              "archive_front.csv": report.front_csv(result, archive=True),
-             "evaluations.csv": report.evaluations_csv(result.archive_records, result.study.constraints)}
+             "evaluations.csv": report.evaluations_csv(result.archive_records, result.study.constraints,
+                                                       result.study.space.names)}
     if result.surrogate_json is not None:
         texts["surrogate.json"] = result.surrogate_json
     pictures = plotting.study_figures(result) if figures else {}
@@ -93,7 +94,7 @@ class StudyOutput:
     Attributes
     ----------
     study : Study; from ``study.json`` (validated like a study file)
-    front_X : ndarray, shape (n, 6);  front_F : ndarray, shape (n, 3); the front of ``summary.json``
+    front_X : ndarray, shape (n, n_var) (the study's space);  front_F : ndarray, shape (n, 3); the front of ``summary.json``
     summary : dict; the whole of ``summary.json``
     """
 
@@ -118,14 +119,14 @@ def _number(path: Path, key: str, value, *, positive: bool) -> float:
     return float(value)
 
 
-def _front(path: Path, summary: dict) -> tuple[np.ndarray, np.ndarray]:
+def _front(path: Path, summary: dict, design_names: tuple[str, ...] = DESIGN_NAMES) -> tuple[np.ndarray, np.ndarray]:
     """The front of a ``summary.json``: every entry checked, the first bad one named by its key."""
     front = summary.get("front")
     if not isinstance(front, list) or not front:
         raise InputError(f"{path}: front", front, "a non-empty list of {design, objectives} (a finished study)")
     X, F = [], []
     for i, point in enumerate(front):
-        for part, names in (("design", DESIGN_NAMES), ("objectives", OBJECTIVES)):
+        for part, names in (("design", design_names), ("objectives", OBJECTIVES)):
             entry = point.get(part) if isinstance(point, dict) else None
             if not isinstance(entry, dict):
                 raise InputError(f"{path}: front[{i}].{part}", entry, "a table of " + ", ".join(names))
@@ -150,7 +151,7 @@ def load_study_output(out_dir: str | Path) -> StudyOutput:
         if not isinstance(data, dict):
             raise InputError(str(path), type(data).__name__, "a JSON object, as 'workbench optimize' wrote it")
     study = study_from_mapping(settings, settings_path)
-    front_X, front_F = _front(summary_path, summary)
+    front_X, front_F = _front(summary_path, summary, study.space.names)
     return StudyOutput(study, front_X, front_F, summary)
 
 

@@ -123,6 +123,10 @@ class EpsilonConstraint:
         if study.comfort != "a_w":
             raise InputError("objectives.comfort", study.comfort, "'a_w' for Ipopt refinement (the CasADi objectives "
                              "carry the band-method F1 only)")
+        if study.space.has_vehicle_variables:
+            raise InputError("design.bounds", [v[0] for v in study.space.vehicle_variables],
+                             "the six suspension variables only for Ipopt refinement (the CasADi objectives take "
+                             "the vehicle as a parameter)")
         self.study = study
         self.minimise = minimise
         self.constrained = tuple(n for n in OBJECTIVES if n != minimise)

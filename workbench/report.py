@@ -56,7 +56,7 @@ def summary(result) -> dict:
         "reference": {"design": ref["design"], "objectives": _obj(ref["objectives"]),
                       "variance": None if ref["variance"] is None else _obj(ref["variance"]),
                       "front_fidelity_objectives": _obj(result.reference_F)},
-        "front": [{"design": Design.from_array(x).to_dict(), "objectives": _obj(f),
+        "front": [{"design": study.space.to_dict(x), "objectives": _obj(f),
                    **({} if result.front_feasible is None else
                       {"feasible": bool(result.front_feasible[i]),
                        "constraints": dict(zip([c.quantity for c in study.constraints],
@@ -64,7 +64,7 @@ def summary(result) -> dict:
                   for i, (x, f) in enumerate(zip(result.front_X, result.front_F))],
         "constraints": [c.text() for c in study.constraints],
         "load_factor": study.load_factor,
-        "archive_front": [{"design": Design.from_array(x).to_dict(), "objectives": _obj(f)}
+        "archive_front": [{"design": study.space.to_dict(x), "objectives": _obj(f)}
                           for x, f in zip(result.archive_front_X, result.archive_front_F)],
         "designs_of_interest": interest,
         "designs_of_interest_note": result.interest_note,
@@ -86,7 +86,7 @@ def summary(result) -> dict:
         "stop_reason": result.stop_reason,
         "designs_of_interest_settings": study.designs_of_interest,
         "surrogate": {**study.surrogate, "diagnostics": result.counter.diagnostics},
-        "units": {**OBJECTIVE_UNITS, "design": dict(zip(DESIGN_NAMES, DESIGN_UNITS))},
+        "units": {**OBJECTIVE_UNITS, "design": dict(zip(study.space.names, study.space.units))},
     }
 
 
@@ -103,7 +103,7 @@ def front_csv(result, *, archive: bool = False) -> str:
     With constraints the final front also carries each constraint's quantity and ``feasible``."""
     X, F = (result.archive_front_X, result.archive_front_F) if archive else (result.front_X, result.front_F)
     rows = [[*map(repr, map(float, x)), *map(repr, map(float, f))] for x, f in zip(X, F)]
-    header = [*DESIGN_NAMES, "F1_m_per_s2", "F2", "F3_mm"]
+    header = [*result.study.space.names, "F1_m_per_s2", "F2", "F3_mm"]
     if not archive and result.front_feasible is not None:
         header += [c.quantity for c in result.study.constraints] + ["feasible"]
         rows = [row + [*map(repr, map(float, values)), str(bool(ok)).lower()]
@@ -111,9 +111,10 @@ def front_csv(result, *, archive: bool = False) -> str:
     return _csv(rows, header)
 
 
-def evaluations_csv(records, constraints=()) -> str:
+def evaluations_csv(records, constraints=(), names: tuple[str, ...] = DESIGN_NAMES) -> str:
     """``evaluations.csv``: every archived evaluation; with ``constraints`` (a study's), each
-    record's constrained quantities and whether it meets them all (``feasible``)."""
+    record's constrained quantities and whether it meets them all (``feasible``); ``names``: the
+    design variables (the study's space)."""
     rows = []
     for i, r in enumerate(records):
         var = r.variances if r.variances is not None else [None] * 3
@@ -129,11 +130,43 @@ def evaluations_csv(records, constraints=()) -> str:
                 row += [repr(float(values[c.quantity])) for c in constraints]
                 row.append(str(is_feasible(constraints, values)).lower())
         rows.append(row)
-    header = ["index", "purpose", "generation", "method", "seed", "realizations", *DESIGN_NAMES,
+    header = ["index", "purpose", "generation", "method", "seed", "realizations", *names,
               "F1_m_per_s2", "F2", "F3_mm", "F1_var", "F2_var", "F3_var", "wall_time_s"]
     if constraints:
         header += [c.quantity for c in constraints] + ["feasible"]
     return _csv(rows, header)
+
+
+def _value(v: float) -> str:
+    """A design variable for a table: one decimal for the stiffnesses and dampings, 4 digits below 100."""
+    return f"{v:.1f}" if abs(v) >= 100 else f"{v:.4g}"
+
+
+def _contacts_section(result, names: list[str]) -> list[str]:
+    """What the nonlinear elements did at the designs of interest (a nonlinear vehicle only)."""
+    rows = [(n, result.interest[n]["rms"].get("contacts")) for n in names]
+    if result.study.vehicle.is_linear and not result.study.space.has_vehicle_variables or not any(c for _, c in rows):
+        return []
+    study = result.study
+    r = study.designs_of_interest["realizations"]
+    out = ["## Contacts and lift-off at the designs of interest", "",
+           f"Nonlinear time domain, {r} realizations (means over realizations; the worst wheel): the fraction "
+           "of the time a wheel is airborne, its lift-offs per record, the fraction of the time a bump or "
+           "rebound stop is in contact, and the largest stop force"
+           + (", and whether the design meets the study's constraints at this fidelity" if study.constraints else "")
+           + ".", "",
+           "| design | airborne | lift-offs | bump stop | rebound stop | peak stop force (N) |"
+           + (" constraints met |" if study.constraints else ""), "|---|---|---|---|---|---|"
+           + ("---|" if study.constraints else "")]
+    for n, c in rows:
+        if c:
+            values = result.interest[n]["rms"].get("constraints")
+            met = "" if not study.constraints or values is None else \
+                f" {'yes' if is_feasible(study.constraints, values) else 'no'} |"
+            out.append(f"| {n} | {100 * c['airborne_fraction']:.2f} % | {c['lift_offs']:.1f} | "
+                       f"{100 * c['bump_fraction']:.2f} % | {100 * c['rebound_fraction']:.2f} % | "
+                       f"{c['peak_stop_force']:.0f} |{met}")
+    return out + [""]
 
 
 def _pct(new: float, old: float) -> str:
@@ -154,11 +187,18 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
     if study.description:
         lines += [study.description, ""]
     fid = study.fidelity
+    nonlinear = not study.vehicle.is_linear or study.space.has_vehicle_variables
     fid_text = (f"time domain, {fid['realizations']} realization(s) per design, seed {fid['seed']}, "
                 f"{fid['initial']} start" if fid["method"] == "time" else
                 f"frequency domain ({fid['discretisation']})")
+    if nonlinear:
+        fid_text += (" on the nonlinear car (the compiled Newmark-Newton stepper)" if fid["method"] == "time" else
+                     " of the equivalent-linear car (Gaussian equivalent linearization)")
     opt, sur = study.optimizer, study.surrogate
-    search = (f"Surrogate-assisted NSGA-II (Gaussian-process screening): population {opt['population']}, budget "
+    trend = ("" if sur.get("trend") != "frequency" else
+             f"; GP trend: the frequency-domain estimate{' of the equivalent-linear car' if nonlinear else ''} on every "
+             f"{sur['trend_line_step']}th road line, screening only, never reported")
+    search = (f"Surrogate-assisted NSGA-II (Gaussian-process screening{trend}): population {opt['population']}, budget "
               f"{sur['budget']} simulated designs ({result.generations_run} iterations: {result.stop_reason})"
               if sur["enabled"] else
               f"NSGA-II: population {opt['population']}, up to {opt['generations']} generations "
@@ -187,6 +227,7 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
                   + ", ".join(f"`{c.text()}`" for c in study.constraints) + f". {n_ok} of the {len(result.front_F)} "
                   "front designs meet them all" + ("" if n_ok else ": **no design found is feasible**; the front "
                                                    "is the least infeasible") + ".", "",
+                  "At the search fidelity:", "",
                   "| front design | " + " | ".join(c.text() for c in study.constraints) + " | feasible |",
                   "|---|" + "---|" * (len(study.constraints) + 1)]
         for i, (values, ok) in enumerate(zip(result.front_constraints, result.front_feasible)):
@@ -195,15 +236,17 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
     if result.interest_note:
         lines += [f"**Note:** {result.interest_note}.", ""]
     names = [n for n in INTEREST_ORDER if n in interest]
+    space = study.space
     lines += ["## Designs of interest", "",
-              "| design | meaning | " + " | ".join(f"{n} ({u})" for n, u in zip(DESIGN_NAMES, DESIGN_UNITS))
+              "| design | meaning | " + " | ".join(f"{n} ({u})" for n, u in zip(space.names, space.units))
               + " | F1 (m/s²) | F2 | F3 (mm) |",
-              "|---|---|" + "---|" * (len(DESIGN_NAMES) + 3)]
+              "|---|---|" + "---|" * (space.n_var + 3)]
     for n in names:
         d, f = interest[n]["design"], interest[n]["objectives"]
-        lines.append(f"| {n} | {INTEREST_MEANING[n]} | " + " | ".join(f"{d[k]:.1f}" for k in DESIGN_NAMES)
+        lines.append(f"| {n} | {INTEREST_MEANING[n]} | " + " | ".join(_value(d[k]) for k in space.names)
                      + f" | {f[0]:.4f} | {f[1]:.5f} | {f[2]:.2f} |")
     lines.append("")
+    lines += _contacts_section(result, names)
     if "x_TP" in interest:
         ref, tp = interest["x_R"], interest["x_TP"]
         paper_change = result.paper_change_percent

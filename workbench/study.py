@@ -18,6 +18,9 @@ from typing import Any, Callable
 
 from workbench.errors import InputError, one_of, require_fits
 from workbench.road import ROAD_CLASSES, Road, RoadEvent
+import numpy as np
+
+from workbench.space import VARIABLE_FIELDS, DesignSpace
 from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
 
 
@@ -244,6 +247,12 @@ class Study:
     hypervolume: dict
     surrogate: dict
     settings: dict
+    space: DesignSpace = DesignSpace()  # the variables searched: the six, and any vehicle fields
+
+    @property
+    def reference_vector(self) -> np.ndarray:
+        """x_R as a design vector of :attr:`space` (the six and the vehicle's values of any vehicle variables)."""
+        return self.space.vector(self.reference, self.vehicle)
 
     def signature(self) -> str:
         """Hash of everything that determines the results (not the name, description or output)."""
@@ -258,9 +267,10 @@ class Study:
 
     @property
     def is_paper_problem(self) -> bool:
-        """The paper's objectives on a random road (its F1, Eq. 25's F2, no events): only then do the
-        paper's changes of x_TP compare."""
-        return self.comfort == "a_w" and self.load_factor == "signed" and self.road.stationary
+        """The paper's objectives on a random road with the paper's (linear) car and design variables
+        (its F1, Eq. 25's F2, no events): only then do the paper's changes of x_TP compare."""
+        return (self.comfort == "a_w" and self.load_factor == "signed" and self.road.stationary
+                and self.vehicle.is_linear and not self.space.has_vehicle_variables)
 
     def fidelity_key(self) -> dict:
         """What an optimisation evaluation depends on, besides the design."""
@@ -366,10 +376,16 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
 
     vehicle = build("vehicle", lambda: Vehicle(**settings["vehicle"]))
     design = settings["design"]
-    for sub in ("reference", "bounds"):
-        for name in design.get(sub, {}) or {}:
-            if name not in DESIGN_NAMES:
-                raise StudyError(path, f"design.{sub}.{name}", "(unknown key)", one_of(DESIGN_NAMES, name))
+    for name in design.get("reference", {}) or {}:
+        if name in VARIABLE_FIELDS:
+            raise StudyError(path, f"design.reference.{name}", design["reference"][name],
+                             f"no value here: the reference value of a vehicle variable is vehicle.{name}")
+        if name not in DESIGN_NAMES:
+            raise StudyError(path, f"design.reference.{name}", "(unknown key)", one_of(DESIGN_NAMES, name))
+    for name in design.get("bounds", {}) or {}:
+        if name not in DESIGN_NAMES + VARIABLE_FIELDS:
+            accepted = one_of(DESIGN_NAMES + VARIABLE_FIELDS, name) + " (a design variable or a numeric vehicle field)"
+            raise StudyError(path, f"design.bounds.{name}", "(unknown key)", accepted)
     for name, value in (design.get("reference") or {}).items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise StudyError(path, f"design.reference.{name}", value, "a finite number > 0")
@@ -380,11 +396,14 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
             raise StudyError(path, f"design.bounds.{name}", pair, "[lower, upper], two numbers")
         if not pair[0] < pair[1]:
             raise StudyError(path, f"design.bounds.{name}", pair, "lower < upper")
-    bounds = build("design.bounds", lambda: DesignBounds.from_mapping(design.get("bounds") or {}))
+    given_bounds = design.get("bounds") or {}
+    bounds = build("design.bounds", lambda: DesignBounds.from_mapping(
+        {n: b for n, b in given_bounds.items() if n in DESIGN_NAMES}))
     outside = reference.out_of_bounds(bounds)
     if outside:
         raise StudyError(path, f"design.reference.{outside[0]}", getattr(reference, outside[0]),
                          "a reference design inside design.bounds")
+    space = _design_space(path, bounds, given_bounds, vehicle)
     r = settings["road"]
     if "iri" in r and "class" in given_all["road"]:
         raise StudyError(path, "road.iri", r["iri"], "no value with road.class (the IRI stands for a class)")
@@ -416,14 +435,36 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     if road.velocity != "analytic" and (settings["fidelity"]["method"] == "frequency" or sur["enabled"]):
         raise StudyError(path, "road.velocity", road.velocity, "'analytic' with fidelity.method = 'frequency' or a "
                          "surrogate (frequency-domain analyses use the exact road velocity)")
-    settings["design"] = {"reference": reference.to_dict(), "bounds": bounds.to_dict()}
+    settings["design"] = {"reference": reference.to_dict(), "bounds": space.bounds_dict()}
     settings["vehicle"] = {k: v for k, v in vehicle.to_dict().items() if v is not None}
     study = settings["study"]
     return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
                  bounds, road, settings["objectives"]["stroke"], settings["objectives"]["load_factor"],
                  _comfort(path, settings), _constraints(path, settings, vehicle),
                  settings["fidelity"], settings["optimizer"],
-                 settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings)
+                 settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings, space)
+
+
+def _design_space(path: Path, bounds: DesignBounds, given: dict, vehicle: Vehicle) -> DesignSpace:
+    """The study's design space: the six suspension variables and the vehicle fields in ``[design.bounds]``."""
+    extra = []
+    for name, (lo, hi) in ((n, b) for n, b in given.items() if n in VARIABLE_FIELDS):
+        key = f"design.bounds.{name}"
+        if getattr(vehicle, name) is None:
+            raise StudyError(path, key, [lo, hi], f"a value of vehicle.{name} too (the reference design's; "
+                             "the element it belongs to must be present)")
+        if not 0 < lo:
+            raise StudyError(path, key, [lo, hi], "0 < lower < upper (the search scales variables logarithmically)")
+        value = getattr(vehicle, name)
+        if not lo <= value <= hi:
+            raise StudyError(path, f"vehicle.{name}", value, f"a reference value inside design.bounds.{name} = {[lo, hi]}")
+        for end in (lo, hi):  # every vehicle of the box is valid (each check is a range)
+            try:
+                vehicle.replace(**{name: float(end)})
+            except InputError as exc:
+                raise StudyError(path, key, [lo, hi], f"bounds whose vehicles are valid ({exc})") from None
+        extra.append((name, float(lo), float(hi)))
+    return DesignSpace(bounds, tuple(extra))
 
 
 def _comfort(path: Path, settings: dict) -> str:
@@ -446,9 +487,6 @@ def _constraints(path: Path, settings: dict, vehicle: Vehicle) -> tuple[Constrai
              "rebound_fraction": (vehicle.rebound_gap is not None, "a rebound stop (vehicle.rebound_gap)")}
     for c in out:
         key, value = f"constraints.{c.quantity}", settings["constraints"][c.quantity]
-        if settings["surrogate"].get("enabled"):
-            raise StudyError(path, key, value, "no constraint with surrogate.enabled = true (the screening "
-                             "models the objectives only); run the constrained study as plain NSGA-II")
         if settings["fidelity"]["method"] == "frequency" and c.quantity in TIME_ONLY_QUANTITIES:
             raise StudyError(path, key, value, f"fidelity.method = 'time': {c.quantity} needs the time records")
         if c.quantity in needs and not needs[c.quantity][0]:

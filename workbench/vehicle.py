@@ -161,6 +161,34 @@ ELEMENT_PARAMETERS: tuple[str, ...] = ("damper_ratio", "damper_knee_velocity", "
                                        "unilateral")
 
 
+def vehicle_batch(vehicle: "Vehicle | Sequence[Vehicle] | None", n_designs: int) -> tuple["Vehicle", np.ndarray | None]:
+    """One vehicle for a batch of designs, or one per design: ``(base, elements)``.
+
+    Per-design vehicles (a study whose design variables include vehicle fields) must share the
+    linear model (:data:`VEHICLE_FIELDS`) and the tyre contact: the engines batch them with one
+    linear part and per-design element parameters ``elements`` (n, 9), :meth:`Vehicle.element_array`
+    order. ``base`` is a nonlinear member when there is one, so that the batch runs on the
+    nonlinear engines; ``elements`` is None when every design has the same vehicle.
+    """
+    if vehicle is None or isinstance(vehicle, Vehicle):
+        return vehicle or Vehicle(), None
+    vehicles = list(vehicle)
+    if len(vehicles) != n_designs or not all(isinstance(v, Vehicle) for v in vehicles):
+        raise InputError("vehicle", f"{len(vehicles)} entries", f"one Vehicle, or one per design ({n_designs})")
+    first = vehicles[0]
+    if all(v == first for v in vehicles):
+        return first, None
+    shared = first.linear_part(), first.tyre_contact
+    for i, v in enumerate(vehicles):
+        if (v.linear_part(), v.tyre_contact) != shared:
+            differ = [n for n in VEHICLE_FIELDS + ("tyre_contact",) if getattr(v, n) != getattr(first, n)]
+            raise InputError(f"vehicle[{i}]", ", ".join(f"{n}={getattr(v, n)}" for n in differ),
+                             "vehicles that differ in their nonlinear elements only (evaluate vehicles with "
+                             "different masses, geometry or tyres separately)")
+    base = next((v for v in vehicles if not v.is_linear), first)
+    return base, np.stack([v.element_array() for v in vehicles])
+
+
 @keyword_checked("design variable")
 @dataclass(frozen=True, slots=True)
 class Design:
@@ -522,10 +550,10 @@ class SystemMatrices:
     def n_designs(self) -> int:
         return self.designs.shape[0]
 
-    def __getitem__(self, index: slice) -> "SystemMatrices":
-        """The matrices of a slice of the designs (views, no copies)."""
-        if not isinstance(index, slice):
-            raise TypeError("SystemMatrices takes a slice of designs")
+    def __getitem__(self, index: "slice | np.ndarray") -> "SystemMatrices":
+        """The matrices of a slice of the designs (views, no copies) or of an index array (copies)."""
+        if not isinstance(index, (slice, np.ndarray)):
+            raise TypeError("SystemMatrices takes a slice or an index array of designs")
         return SystemMatrices(*(getattr(self, f.name)[index] for f in dataclasses.fields(self)))
 
 
