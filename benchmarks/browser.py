@@ -26,7 +26,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ("01_reference_vehicle.ipynb", "02_time_vs_frequency.ipynb", "03_design_session.ipynb",
-             "04_what_if.ipynb")
+             "04_what_if.ipynb", "05_nonlinear.ipynb")
 _READY = """const app = window.jupyterapp; if (!app) return 'loading'; const w = app.shell.currentWidget;
   if (!w || !w.sessionContext || !w.sessionContext.session || !w.sessionContext.session.kernel) return 'loading';
   return w.sessionContext.session.kernel.status;"""

@@ -1,11 +1,21 @@
-"""Benchmark study: plain against surrogate-assisted NSGA-II on the paper problem, over 5 seeds.
+"""Benchmark study: plain against surrogate-assisted NSGA-II, over 5 seeds, in one process.
 
-For each seed, the paper study (20 × 30, 1 realization per design) and the same study with
-``[surrogate]`` (studies/paper-surrogate.toml: budget 60 designs) run from scratch in temporary folders. Both
-fronts are measured with the same fixed hypervolume box (0 to 2 × the frequency-domain objectives
-of x_R), so the numbers compare. Reports the hypervolume against the number of simulated designs
-(JSON, and a PNG figure), and the acceptance figure: the median over seeds of the surrogate's
-final hypervolume as a fraction of plain NSGA-II's, with the median fraction of evaluations.
+Two problems:
+
+* ``paper``: the paper study (20 × 30, 1 realization per design) against studies/paper-surrogate.toml
+  (budget 60 designs);
+* ``nonlinear``: studies/nonlinear.toml (the nonlinear car, 7 design variables, a lift-off
+  constraint, 4 realizations per design, 40 × 40) against studies/nonlinear-surrogate.toml (GP
+  screening with the equivalent-linear trend, budget 240 designs).
+
+For each seed both studies run from scratch in temporary folders, one after the other in this
+process, so their wall times compare. Both fronts are measured with the same fixed hypervolume box
+(0 to 2 × the frequency-domain objectives of x_R). Reports, per seed, the final hypervolume, the
+wall time, the time-domain realizations and the designs simulated (JSON, and a PNG figure of the
+hypervolume against the simulated designs), and the medians over seeds of the surrogate's
+fractions of plain NSGA-II's.
+
+    python -m benchmarks.surrogate [paper|nonlinear] [figure.png]
 """
 
 from __future__ import annotations
@@ -35,12 +45,19 @@ def _history(out: Path) -> list[tuple[int, float]]:
     return out_rows
 
 
-def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None) -> dict:
+PROBLEMS = {"paper": ("paper.toml", "paper-surrogate.toml"),
+            "nonlinear": ("nonlinear.toml", "nonlinear-surrogate.toml")}
+
+
+def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None, problem: str = "paper") -> dict:
     from workbench.optimize import run_study
+    from workbench.report import summary
     from workbench.study import load_study, replace_settings
-    plain_study = load_study(ROOT / "studies" / "paper.toml")
-    sur_study = load_study(ROOT / "studies" / "paper-surrogate.toml")
-    result = {"seeds": list(seeds), "runs": []}
+    plain_file, sur_file = PROBLEMS[problem]
+    plain_study = load_study(ROOT / "studies" / plain_file)
+    sur_study = load_study(ROOT / "studies" / sur_file)
+    result = {"problem": problem, "studies": [f"studies/{plain_file}", f"studies/{sur_file}"], "seeds": list(seeds),
+              "runs": []}
     with tempfile.TemporaryDirectory() as tmp:
         for seed in seeds:
             row = {"seed": seed}
@@ -49,14 +66,19 @@ def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None) -> dict:
                 out = Path(tmp) / f"{name}-{seed}"
                 t0 = time.perf_counter()
                 res = run_study(study, out=out, progress=False, log=lambda m: None)
+                wall = time.perf_counter() - t0
                 hist = _history(out)
                 row[name] = {"hypervolume": res.hypervolume["value"], "designs": hist[-1][0],
                              "archive_hypervolume": res.hypervolume["archive_value"],
-                             "history": hist, "wall_s": time.perf_counter() - t0}
+                             "time_realizations": summary(res)["evaluations"]["time_realizations"],
+                             "history": hist, "wall_s": wall,
+                             **({"timing_s": dict(res.counter.timing)} if name == "surrogate" else {})}
             row["hv_fraction"] = row["surrogate"]["hypervolume"] / row["plain"]["hypervolume"]
             # against every design plain NSGA-II evaluated, not only its final population
             row["hv_fraction_of_plain_archive"] = row["surrogate"]["hypervolume"] / row["plain"]["archive_hypervolume"]
             row["evaluation_fraction"] = row["surrogate"]["designs"] / row["plain"]["designs"]
+            row["wall_fraction"] = row["surrogate"]["wall_s"] / row["plain"]["wall_s"]
+            row["realization_fraction"] = row["surrogate"]["time_realizations"] / row["plain"]["time_realizations"]
             result["runs"].append(row)
     summarise(result)
     result["hypervolume_box"] = "0 .. 2 x frequency-domain F(x_R), reference point (1, 1, 1), as stored in summary.json"
@@ -70,7 +92,7 @@ def run(seeds=(1, 2, 3, 4, 5), figure: Path | None = None) -> dict:
                 ax.plot(h[:, 0], h[:, 1], color=colour, alpha=0.6,
                         label=f"{name} NSGA-II" if r["seed"] == result["seeds"][0] else None)
         ax.set(xlabel="time-domain designs simulated", ylabel="hypervolume (normalised)",
-               title="Plain against surrogate-assisted NSGA-II, paper problem, 5 seeds")
+               title=f"Plain against surrogate-assisted NSGA-II, {problem} problem, {len(seeds)} seeds")
         ax.grid(True, alpha=0.3)
         ax.legend()
         fig.savefig(figure, dpi=110)
@@ -102,14 +124,26 @@ def summarise(result: dict) -> dict:
                                                                      for r in result["runs"]]))
     result["median_fraction_of_plain_designs_to_98pct"] = float(np.median(reach))
     result["median_final_evaluation_fraction"] = float(np.median([r["evaluation_fraction"] for r in result["runs"]]))
-    result["acceptance"] = {"target": "98 % of plain NSGA-II's final hypervolume with at most 30 % of its "
-                                      "time-domain designs (median over seeds)",
-                            "met": bool(np.median(reach) <= 0.30)}
+    result["median_wall_fraction"] = float(np.median([r["wall_fraction"] for r in result["runs"]]))
+    result["median_realization_fraction"] = float(np.median([r["realization_fraction"] for r in result["runs"]]))
+    if result.get("problem", "paper") == "paper":
+        result["acceptance"] = {"target": "98 % of plain NSGA-II's final hypervolume with at most 30 % of its "
+                                          "time-domain designs (median over seeds)",
+                                "met": bool(np.median(reach) <= 0.30)}
+    else:  # the nonlinear car: the time a user waits, and the realizations
+        met = (result["median_hv_fraction"] >= 0.98 and result["median_wall_fraction"] <= 0.30
+               and result["median_realization_fraction"] <= 0.20)
+        result["acceptance"] = {"target": "median over seeds: at least 98 % of plain NSGA-II's final hypervolume "
+                                          "with at most 30 % of its wall-clock time and 20 % of its time-domain "
+                                          "realizations", "met": bool(met)}
     return result
 
 
 if __name__ == "__main__":
     import sys
-    fig = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "benchmarks" / "surrogate_benchmark.png"
-    data = run(figure=fig)
+    args = sys.argv[1:]
+    problem = args.pop(0) if args and args[0] in PROBLEMS else "paper"
+    default = "surrogate_benchmark.png" if problem == "paper" else f"surrogate_{problem}.png"
+    fig = Path(args[0]) if args else ROOT / "benchmarks" / default
+    data = run(figure=fig, problem=problem)
     print(json.dumps(data))

@@ -68,6 +68,13 @@ class Diagnostics:
                 "trustworthy": self.trustworthy}
 
 
+#: Designs on which the kernel's hyper-parameters are estimated (evenly spaced in training order: the
+#: initial sample and every infill batch); the GP then conditions on all the designs with them. The
+#: likelihood and its gradient cost O(n³ + n² d) per evaluation, most of a surrogate iteration's fit
+#: beyond this size (docs/studies.md, "Where a surrogate study's time goes").
+HYPER_SUBSET = 100
+
+
 class ObjectiveGP:
     """GP of one objective over the design variables.
 
@@ -96,12 +103,13 @@ class ObjectiveGP:
                                                            nu=2.5)
                 + WhiteKernel(noise_level=max(noise, 1e-6), noise_level_bounds=(1e-8, 1e1)))
 
-    def fit(self, X, y, *, noise_var=None, trend=None, kernel=None) -> "ObjectiveGP":
-        """Fit to designs X (n, 6) and objective values y (n,).
+    def fit(self, X, y, *, noise_var=None, trend=None, kernel=None, initial=None) -> "ObjectiveGP":
+        """Fit to designs X (n, d) and objective values y (n,).
 
         ``noise_var`` (n,) is the variance of each y (of the mean over realizations), or None;
         ``trend`` (n,) a known mean function at X; ``kernel`` a fitted kernel to reuse with its
-        hyper-parameters frozen (used when loading).
+        hyper-parameters frozen (used when loading); ``initial`` a fitted kernel whose
+        hyper-parameters start the likelihood optimisation (a warm start), else the defaults.
         """
         X = np.atleast_2d(np.asarray(X, dtype=float))
         y = np.asarray(y, dtype=float).ravel()
@@ -112,14 +120,19 @@ class ObjectiveGP:
         self.y_mean_, self.y_std_ = float(r.mean()), float(r.std()) or 1.0
         z = (r - self.y_mean_) / self.y_std_
         noise = 1e-4 if noise_var is None else float(np.mean(noise_var)) / self.y_std_**2
-        if kernel is None:
-            gp = GaussianProcessRegressor(self._kernel(noise), normalize_y=False, n_restarts_optimizer=self.n_restarts,
-                                          random_state=self.random_state)
-        else:
-            gp = GaussianProcessRegressor(kernel, normalize_y=False, optimizer=None)
+        U = self._scale(X)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # sklearn's convergence chatter at the hyper-parameter bounds
-            gp.fit(self._scale(X), z)
+            if kernel is None:  # estimate the hyper-parameters (on at most HYPER_SUBSET designs)
+                n = len(z)
+                sub = np.unique(np.linspace(0, n - 1, HYPER_SUBSET).round().astype(int)) if n > HYPER_SUBSET \
+                    else np.arange(n)
+                # a warm start begins at the previous fit's optimum, which a few added designs move little
+                hyper = GaussianProcessRegressor(self._kernel(noise) if initial is None else initial, normalize_y=False,
+                                                 n_restarts_optimizer=self.n_restarts if initial is None else 0,
+                                                 random_state=self.random_state).fit(U[sub], z[sub])
+                kernel = hyper.kernel_
+            gp = GaussianProcessRegressor(kernel, normalize_y=False, optimizer=None).fit(U, z)
         self.gp_ = gp
         self.X_, self.y_ = X, y
         self.trend_values_ = None if trend is None else np.asarray(trend, dtype=float)
@@ -162,8 +175,11 @@ class SurrogateModel:
         self.random_state = random_state
         self.names = tuple(names)
 
-    def fit(self, X, Y, *, noise_var=None, trend=None) -> "SurrogateModel":
-        """X (n, d), Y (n, k) with k = len(names); noise_var and trend (n, k) or None."""
+    def fit(self, X, Y, *, noise_var=None, trend=None, warm_start: "SurrogateModel | None" = None,
+            frozen: "SurrogateModel | None" = None) -> "SurrogateModel":
+        """X (n, d), Y (n, k) with k = len(names); noise_var and trend (n, k) or None. ``warm_start``: a
+        fitted model of the same outputs whose hyper-parameters start each GP's optimisation; ``frozen``:
+        one whose hyper-parameters are kept as they are (the GPs only condition on the new data)."""
         Y = np.asarray(Y, dtype=float)
         if Y.ndim != 2 or Y.shape[1] != len(self.names):
             raise InputError("Y", f"array of shape {Y.shape}", f"shape (n, {len(self.names)}): " + ", ".join(self.names))
@@ -171,7 +187,9 @@ class SurrogateModel:
         for j in range(len(self.names)):
             gp = ObjectiveGP(self.lower, self.upper, n_restarts=self.n_restarts, random_state=self.random_state + j)
             gp.fit(X, Y[:, j], noise_var=None if noise_var is None else np.asarray(noise_var)[:, j],
-                   trend=None if trend is None else np.asarray(trend)[:, j])
+                   trend=None if trend is None else np.asarray(trend)[:, j],
+                   initial=None if warm_start is None else warm_start.models_[j].gp_.kernel_,
+                   kernel=None if frozen is None else frozen.models_[j].gp_.kernel_)
             self.models_.append(gp)
         return self
 

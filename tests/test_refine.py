@@ -99,3 +99,97 @@ def test_refine_rejects_a_folder_without_a_study(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "workbench", "refine", str(tmp_path)], capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 2 and "STUDY_OUT_DIR" in proc.stderr
+
+
+# -- the nonlinear car: Ipopt on the equivalent-linear objectives --------------------------------
+
+NONLINEAR_STUDY = """
+[study]
+name = "refine-nonlinear"
+[vehicle]
+damper_ratio = 3.0
+bump_gap = 0.06
+bump_stiffness = 1e5
+bump_stiffness_cubic = 5e7
+rebound_gap = 0.04
+rebound_stiffness = 2e5
+tyre_contact = "unilateral"
+[design.bounds]
+damper_ratio = [1.0, 4.0]
+[road]
+class = "D"
+speed = 12.0
+f_min = 0.2
+df = 0.1
+duration = 10.0
+[constraints]
+airborne_fraction = "<= 0.01"
+[fidelity]
+method = "time"
+realizations = 2
+[optimizer]
+population = 8
+generations = 2
+"""
+
+
+@pytest.fixture(scope="module")
+def nonlinear(tmp_path_factory):
+    path = tmp_path_factory.mktemp("nl") / "s.toml"
+    path.write_text(NONLINEAR_STUDY)
+    study = load_study(path)
+    return study, EpsilonConstraint(study)
+
+
+def test_the_equivalent_linear_nlp_is_the_frequency_domain_at_its_fixed_point(nonlinear):
+    from workbench.frequency import frequency_evaluate
+    study, problem = nonlinear
+    x = np.array([11000, 120, 14000, 2900, 15000, 1800, 2.2])
+    aux = problem.fixed_point(x)
+    F, R = problem.fun(x, aux[:4], aux[4:8], aux[8:])
+    vehicle = study.space.vehicle_of(x, study.vehicle)
+    fe = frequency_evaluate(x[:6], road=study.road, vehicle=vehicle)
+    want = [fe.F1[0], fe.F2[0], fe.F3_smooth[0], fe.F3[0]]
+    # The same formulas in CasADi and numpy, on the same lines: rounding apart, equal.
+    np.testing.assert_allclose(np.array(F).ravel(), want, rtol=1e-9)
+    # The numpy iteration stops at 1e-9 relative change: the fixed point's residuals are that small.
+    assert np.abs(np.array(R)).max() < 1e-8
+    assert aux[0] > 1.0 or aux[2] > 1.0 or abs(aux[8 + 1]) > 0  # a stop or the settled body acts
+
+
+def test_its_derivatives_through_the_fixed_point_equal_finite_differences(nonlinear):
+    import casadi as ca
+    study, problem = nonlinear
+    x = np.array([11000, 120, 14000, 2900, 15000, 1800, 2.2])
+    aux = problem.fixed_point(x)
+    X, A = ca.MX.sym("x", 7), ca.MX.sym("a", 16)
+    F, R = problem.fun(X, A[:4], A[4:8], A[8:])
+    jac = ca.Function("j", [X, A], [ca.jacobian(F, X), ca.jacobian(F, A), ca.jacobian(R, X), ca.jacobian(R, A)])
+    Fx, Fa, Rx, Ra = (np.array(m) for m in jac(x, aux))
+    total = Fx - Fa @ np.linalg.solve(Ra, Rx)  # the implicit function theorem: dF/dx along R = 0
+    for j, rel in ((3, 1e-3), (6, 1e-3)):  # k_front and the damper ratio
+        h = rel * x[j]
+        up, down = x.copy(), x.copy()
+        up[j] += h
+        down[j] -= h
+        fd = [(problem.objectives(up)[k] - problem.objectives(down)[k]) / (2 * h) for k in ("F1", "F2", "F3_smooth")]
+        # Central differences of the numpy fixed point: O(h²) ≈ 1e-6 relative, plus its 1e-9 convergence
+        # over h (about 1e-6): a few in 1e-5 of the derivative.
+        np.testing.assert_allclose(total[:3, j], fd, rtol=2e-4, atol=1e-12)
+
+
+def test_a_nonlinear_front_point_is_refined_and_checked_in_the_nonlinear_time_domain(nonlinear):
+    from workbench.refine import refine_front
+    study, _ = nonlinear
+    x0 = np.array([[11000, 120, 14000, 2900, 15000, 1800, 2.2]])
+    ref = refine_front(study, x0, points=1, realizations=4, seed=3, sensitivity_step=1e-3)
+    p = ref.points[0]
+    assert p.success and p.equivalent, p.status
+    assert p.frequency_refined["F1"] < p.frequency_start["F1"]
+    # ε-constraints met by the refined design on the equivalent-linear objectives (Ipopt's tolerance 1e-8 scaled)
+    assert p.frequency_refined["F2"] <= p.epsilon["F2"] * (1 + 1e-6)
+    assert p.frequency_refined["F3_smooth"] <= p.epsilon["F3_smooth"] * (1 + 1e-6)
+    assert set(p.to_dict()["refined_design"]) == set(study.space.names)
+    assert 1.0 <= p.refined[6] <= 4.0
+    assert set(p.paired_difference) == {"F1", "F2", "F3"} and p.meets_constraints is not None
+    assert "airborne_fraction" in p.constraints_refined

@@ -648,6 +648,10 @@ def cmd_refine(args) -> int:
             cells = p.explanation
         print(f"{p.index:5d} {p.status:<28} {p.iterations:4d} {p.solve_time:5.2f}s  {cells}  "
               f"{'' if p.dominates_start is None else ('yes' if p.dominates_start else 'no')}")
+    checked = [p for p in refinement.points if p.meets_constraints is not None]
+    if checked:
+        print(f"{sum(p.meets_constraints for p in checked)} of {len(checked)} refined designs meet the study's "
+              f"constraints in the time domain (Ipopt does not see them)")
     print(f"{100 * data['dominating_fraction']:.0f} % of the refined points dominate their start; "
           f"written: refined.csv, refined.json, refined.png and a section of report.md in {args.out_dir}")
     return 0

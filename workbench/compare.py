@@ -167,3 +167,80 @@ def convergence(per_realization: np.ndarray) -> Convergence:
     x = np.asarray(per_realization, dtype=float).ravel()
     parts = [mean_confidence(x[:k]) for k in range(1, x.size + 1)]
     return Convergence(np.arange(1, x.size + 1), np.array([m for m, _ in parts]), np.array([h for _, h in parts]))
+
+
+@dataclass(frozen=True)
+class EquivalentSweep:
+    """The equivalent-linear estimate against the nonlinear time domain over road classes and speeds.
+
+    Attributes
+    ----------
+    classes : tuple of str;  speeds : tuple of float, m/s
+    time, time_half_width : ndarray, shape (C, S, 3); F1, F2, F3 time-domain means and their 95 % CI half-widths
+    frequency : ndarray, shape (C, S, 3); the equivalent-linear estimates
+    airborne_fraction, bump_fraction, rebound_fraction : ndarray, shape (C, S); the worst wheel's, time domain
+    lift_probability : ndarray, shape (C, S); the worst wheel's Gaussian P(F_d/G < −1) of the estimate
+    """
+
+    classes: tuple[str, ...]
+    speeds: tuple[float, ...]
+    time: np.ndarray
+    time_half_width: np.ndarray
+    frequency: np.ndarray
+    airborne_fraction: np.ndarray
+    bump_fraction: np.ndarray
+    rebound_fraction: np.ndarray
+    lift_probability: np.ndarray
+
+    @property
+    def relative_error(self) -> np.ndarray:
+        """(estimate − time mean) / time mean, shape (C, S, 3)."""
+        return (self.frequency - self.time) / self.time
+
+    @property
+    def contact_fraction(self) -> np.ndarray:
+        """The largest of the airborne, bump-stop and rebound-stop fractions, shape (C, S)."""
+        return np.maximum(self.airborne_fraction, np.maximum(self.bump_fraction, self.rebound_fraction))
+
+
+def equivalent_sweep(design: Design, vehicle: Vehicle, *, classes=("A", "B", "C", "D", "E"), speeds=(10.0, 20.0, 30.0),
+                     realizations: int = 10, seed: int = 1, duration: float = 50.0) -> EquivalentSweep:
+    """Where linear theory breaks: the equivalent-linear F1, F2, F3 of ``design`` on a nonlinear
+    ``vehicle`` against its nonlinear time domain, on each road class at each speed (the paper's
+    grid, ``duration`` seconds; common random numbers within each road)."""
+    C, S = len(classes), len(speeds)
+    shape = (C, S)
+    t, h, f = np.empty(shape + (3,)), np.empty(shape + (3,)), np.empty(shape + (3,))
+    air, bump, reb, lift = (np.zeros(shape) for _ in range(4))
+    for i, cls in enumerate(classes):
+        for j, v in enumerate(speeds):
+            road = Road(road_class=cls, speed=float(v), duration=duration)
+            ev = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed)
+            per = np.stack([ev.metrics.F1[0], ev.metrics.F2[0], ev.metrics.F3[0]], axis=-1)
+            t[i, j], h[i, j] = mean_confidence(per)
+            fe = frequency_evaluate(design, road=road, vehicle=vehicle, outputs="objectives")
+            f[i, j] = fe.objectives()[0]
+            if ev.contacts is not None:
+                c = ev.contacts
+                air[i, j], bump[i, j], reb[i, j] = (getattr(c, n)[0].mean(axis=0).max() for n in
+                                                    ("airborne_fraction", "bump_fraction", "rebound_fraction"))
+            if fe.equivalent:
+                lift[i, j] = fe.equivalent[0].lift_probability[0].max()
+    return EquivalentSweep(tuple(classes), tuple(float(s) for s in speeds), t, h, f, air, bump, reb, lift)
+
+
+def contrasting_pairs(front_a_X: np.ndarray, front_a_F: np.ndarray, front_b_X: np.ndarray, front_b_F: np.ndarray, *,
+                      lower: np.ndarray, upper: np.ndarray, nadir: np.ndarray, n: int = 3) -> list[tuple[int, int]]:
+    """Pairs (index in front a, index in front b) of designs with close objectives and the most different
+    suspension designs: each b design's nearest a design in objective space (scaled by ``nadir``); of the
+    closer half of those pairs, the ``n`` whose six suspension variables differ most (log scale over the
+    bounds ``lower``, ``upper``)."""
+    scale = np.log(np.asarray(upper[:6], dtype=float) / np.asarray(lower[:6], dtype=float))
+    Fa, Fb = np.asarray(front_a_F) / nadir, np.asarray(front_b_F) / nadir
+    d_obj = np.linalg.norm(Fb[:, None, :] - Fa[None, :, :], axis=-1)
+    nearest = np.argmin(d_obj, axis=1)
+    close = d_obj[np.arange(len(Fb)), nearest]
+    d_design = np.linalg.norm(np.log(np.asarray(front_b_X)[:, :6] / np.asarray(front_a_X)[nearest, :6]) / scale, axis=1)
+    candidates = np.flatnonzero(close <= np.median(close))
+    best = candidates[np.argsort(-d_design[candidates], kind="stable")][:n]
+    return [(int(nearest[i]), int(i)) for i in best]

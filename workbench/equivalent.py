@@ -25,6 +25,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from workbench.errors import NumericalError
@@ -47,18 +48,80 @@ def _cdf(x):
     return ndtr(x)
 
 
-def _ramp_moments(m: np.ndarray, s: np.ndarray):
+class _NumpyOps:
+    """Array arithmetic for :func:`gaussian_element`: per-design presence masks select elementwise."""
+
+    pdf, cdf, fmax = staticmethod(_pdf), staticmethod(_cdf), np.maximum
+    sel = staticmethod(np.where)
+
+
+class _CasadiOps:
+    """CasADi arithmetic for :func:`gaussian_element` (the Ipopt refinement): presence is known per vehicle."""
+
+    fmax = ca.fmax
+
+    @staticmethod
+    def pdf(x):
+        return ca.exp(-0.5 * x * x) / _SQRT2PI
+
+    @staticmethod
+    def cdf(x):
+        return 0.5 * (1.0 + ca.erf(x / _SQRT2))
+
+    @staticmethod
+    def sel(mask: bool, a, b):
+        return a if mask else b
+
+
+def _ramp_moments(m, s, ops=_NumpyOps):
     """E[e], E[e²], E[e³] and P(e > 0) of e = max(0, u), u ~ N(m, s²) (s > 0)."""
     a = m / s
-    P, phi = _cdf(a), _pdf(a)
+    P, phi = ops.cdf(a), ops.pdf(a)
     e1 = m * P + s * phi
     e2 = (m * m + s * s) * P + m * s * phi
     e3 = (m ** 3 + 3 * m * s * s) * P + (m * m + 2 * s * s) * s * phi
     return e1, e2, e3, P
 
 
+def gaussian_element(mu_f, sigma_f, sigma_v, k, c, q, present, ops=_NumpyOps):
+    """The Gaussian expectations of the suspension element law: the one set of formulas, for numpy
+    arrays and for CasADi expressions (``ops``).
+
+    ``q``: the eight element parameters (each a number, an array broadcasting against ``mu_f``, or a
+    CasADi expression); ``present``: whether the knee, the bump stop and the rebound stop exist
+    (booleans, or boolean arrays for numpy). Returns E[F], E[∂F/∂f], E[∂F/∂ḟ], P(bump), P(rebound).
+    """
+    r, v_k, p, g_b, k_b, k_b3, g_r, k_r = q
+    knee, bump, rebound = present
+    sel = ops.sel
+    c_comp, c_reb = 2 * c / (1 + r), 2 * r * c / (1 + r)
+    sv = ops.fmax(sigma_v, 1e-300)
+    # Damper: D(v) = c_v v below |v| = v_k, slope p c_v above (continuous), c_v = c_reb for v > 0.
+    # Without a knee: P(v > v_k) = 0 and E[D⁺]/c_v = E[v; v > 0] = σ_v/√(2π).
+    vk = sel(knee, v_k, 0.0)
+    a = vk / sv
+    tail = sel(knee, 1.0 - ops.cdf(a), 0.0)
+    half = sel(knee, sv * (_pdf(0.0) - ops.pdf(a)) + (1 - p) * vk * tail + p * sv * ops.pdf(a), sv / _SQRT2PI)
+    c_eq = 0.5 * (c_comp + c_reb) * ((1 - 2 * tail) + 2 * p * tail)
+    mean_damper = (c_reb - c_comp) * half  # rebound minus compression: the jacking force
+    sf = ops.fmax(sigma_f, 1e-300)
+    mean_force = k * mu_f + mean_damper
+    k_eq = k + 0.0 * mu_f
+    # Stops (absent: no contribution): e = max(0, −f − g_b) with force −(k_b e + k_b3 e³), and
+    # e = max(0, f − g_r) with force k_r e.
+    e1, e2, e3, P = _ramp_moments(-mu_f - sel(bump, g_b, 0.0), sf, ops)
+    P_bump = sel(bump, P, 0.0 * mu_f)
+    mean_force = mean_force - sel(bump, k_b * e1 + k_b3 * e3, 0.0)
+    k_eq = k_eq + sel(bump, k_b * P + 3 * k_b3 * e2, 0.0)
+    e1, _, _, P = _ramp_moments(mu_f - sel(rebound, g_r, 0.0), sf, ops)
+    P_reb = sel(rebound, P, 0.0 * mu_f)
+    mean_force = mean_force + sel(rebound, k_r * e1, 0.0)
+    k_eq = k_eq + sel(rebound, k_r * P, 0.0)
+    return mean_force, k_eq, c_eq + 0.0 * mu_f, P_bump, P_reb
+
+
 def element_expectations(mu_f, sigma_f, sigma_v, k, c, q):
-    """Gaussian expectations of the suspension element law, per corner.
+    """Gaussian expectations of the suspension element law, per corner (numpy).
 
     Parameters
     ----------
@@ -66,7 +129,8 @@ def element_expectations(mu_f, sigma_f, sigma_v, k, c, q):
     sigma_v : ndarray; standard deviation of the stroke rate, m/s (its mean is zero)
     k, c : ndarray; the design's spring (N/m) and mean damping (N s/m)
     q : ndarray, shape (8,) or (D, 8); the element parameters (:meth:`Vehicle.element_array`), one
-        set for all or one per design (row d applies to row d of ``mu_f``, shape (D, 4))
+        set for all or one per design (row d applies to row d of ``mu_f``, shape (D, 4)); an absent
+        knee or stop is an infinite knee velocity or gap
 
     Returns
     -------
@@ -74,34 +138,12 @@ def element_expectations(mu_f, sigma_f, sigma_v, k, c, q):
     bump_probability, rebound_probability : ndarray; P(stop in contact)
     """
     q = np.asarray(q, dtype=float)
-    r, v_k, p, g_b, k_b, k_b3, g_r, k_r = (q[j] if q.ndim == 1 else q[:, j, None] for j in range(8))
+    cols = [q[j] if q.ndim == 1 else q[:, j, None] for j in range(8)]
+    present = tuple(np.isfinite(cols[j]) for j in (1, 3, 6))
     shape = np.shape(mu_f)
-    c_comp, c_reb = 2 * c / (1 + r), 2 * r * c / (1 + r)
-    sv = np.maximum(sigma_v, 1e-300)
-    # Damper: D(v) = c_v v below |v| = v_k, slope p c_v above (continuous), c_v = c_reb for v > 0.
-    # Without a knee (v_k infinite): P(v > v_k) = 0 and E[D⁺]/c_v = E[v; v > 0] = σ_v/√(2π).
-    knee = np.isfinite(v_k)
-    vk = np.where(knee, v_k, 0.0)
-    a = vk / sv
-    tail = np.where(knee, 1.0 - _cdf(a), 0.0)
-    half = np.where(knee, sv * (_pdf(0.0) - _pdf(a)) + (1 - p) * vk * tail + p * sv * _pdf(a), sv / _SQRT2PI)
-    c_eq = 0.5 * (c_comp + c_reb) * ((1 - 2 * tail) + 2 * p * tail)
-    mean_damper = (c_reb - c_comp) * half  # rebound minus compression: the jacking force
-    sf = np.maximum(sigma_f, 1e-300)
-    mean_force = k * mu_f + mean_damper
-    k_eq = np.broadcast_to(np.asarray(k, dtype=float), shape).copy()
-    # Stops (absent: an infinite gap, no contribution): e = max(0, −f − g_b) with force −(k_b e + k_b3 e³),
-    # and e = max(0, f − g_r) with force k_r e.
-    bump, rebound = np.isfinite(g_b), np.isfinite(g_r)
-    e1, e2, e3, P = _ramp_moments(-mu_f - np.where(bump, g_b, 0.0), sf)
-    P_bump = np.broadcast_to(np.where(bump, P, 0.0), shape).copy()
-    mean_force = mean_force - np.where(bump, k_b * e1 + k_b3 * e3, 0.0)
-    k_eq = k_eq + np.where(bump, k_b * P + 3 * k_b3 * e2, 0.0)
-    e1, _, _, P = _ramp_moments(mu_f - np.where(rebound, g_r, 0.0), sf)
-    P_reb = np.broadcast_to(np.where(rebound, P, 0.0), shape).copy()
-    mean_force = mean_force + np.where(rebound, k_r * e1, 0.0)
-    k_eq = k_eq + np.where(rebound, k_r * P, 0.0)
-    return mean_force, k_eq, np.broadcast_to(c_eq, shape).copy(), P_bump, P_reb
+    with np.errstate(invalid="ignore", over="ignore"):  # the branches of absent elements are discarded
+        out = gaussian_element(np.asarray(mu_f, dtype=float), sigma_f, sigma_v, k, c, cols, present)
+    return tuple(np.broadcast_to(o, shape).copy() for o in out)
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Callable, Literal, Sequence
 import numpy as np
 
 from workbench.blas import serial_blas
-from workbench.comfort import ComfortMetrics
+from workbench.comfort import COMFORT_KEYS, ComfortMetrics
 from workbench.errors import InputError, NyquistWarning, require_fits, require_int, require_positive
 from workbench.objectives import (
     OBJECTIVE_UNITS, OBJECTIVES, LoadFactorMode, Metrics, PeakMetrics, StrokeMode, check_load_factor,
@@ -403,3 +403,15 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
                             initial=b.initial)
         return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None,
                 _comfort(response, b.road.dt) if b.comfort else None, _peaks(response, b))
+
+
+def time_quantity(ev, F: np.ndarray, quantity: str, i: int) -> float:
+    """The value of a constraint quantity (:data:`workbench.study.CONSTRAINT_QUANTITIES`) for design i
+    of a time-domain evaluation: a mean over realizations, the worst wheel where there are four."""
+    if quantity in OBJECTIVES:
+        return float(F[i, OBJECTIVES.index(quantity)])
+    if quantity in COMFORT_KEYS:
+        return float(getattr(ev.comfort, quantity)[i].mean())
+    if quantity == "peak_load_factor":
+        return float(ev.metrics.peak_load_factor[i].max())
+    return float(getattr(ev.contacts, quantity)[i].mean(axis=0).max())

@@ -40,6 +40,12 @@ from workbench.vehicle import (
 )
 
 
+#: Designs per batch of the equivalent linearization: its fixed-point iterations cost mostly per
+#: call, so a larger batch pays (measured: 3.1 ms a design at 64 against 3.8 ms at 16 and more at 4,
+#: class D at 20 m/s on every 20th line).
+EQUIVALENT_BATCH = 64
+
+
 @dataclass(frozen=True)
 class FrequencyEvaluation:
     """Stationary, noise-free frequency-domain estimates for D designs.
@@ -190,9 +196,10 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
                      for i in range(0, x.shape[0], chunk)]
             equivalent = None
         else:  # the equivalent-linear car, in batches (each design to its own fixed point)
-            batches = [equivalent_linearization(system[i:i + chunk], road, vehicle, discretisation,
-                                                None if elements is None else elements[i:i + chunk])
-                       for i in range(0, x.shape[0], chunk)]
+            size = max(chunk, EQUIVALENT_BATCH)
+            batches = [equivalent_linearization(system[i:i + size], road, vehicle, discretisation,
+                                                None if elements is None else elements[i:i + size])
+                       for i in range(0, x.shape[0], size)]
             parts = [_evaluate_block(eq.system, lines, stroke_mode, outputs, eq) for eq in batches]
             equivalent = [eq.design(i) for eq in batches for i in range(eq.system.n_designs)]
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)

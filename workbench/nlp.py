@@ -18,8 +18,9 @@ import functools
 import shutil
 
 import casadi as ca
+import numpy as np
 
-from workbench.errors import NumericalError
+from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
     LoadFactorMode, StrokeMode, check_load_factor, check_stroke_mode, peak_estimates, road_holding_absolute_gaussian,
     stroke_objective,
@@ -100,12 +101,13 @@ def _jit_directory() -> str:
 
 
 @functools.cache
-def _casadi_line_compiled(jit: bool, load_factor: str = "signed") -> ca.Function:
+def _casadi_line_compiled(jit: bool, load_factor: str = "signed", equivalent: bool = False) -> ca.Function:
     """:func:`_casadi_line`, compiled to C by CasADi's JIT (with its derivatives) when ``jit``."""
-    line = _casadi_line(load_factor)
+    line = _casadi_line(load_factor, equivalent)
     if not jit:
         return line
-    name = "workbench_line" if load_factor == "signed" else "workbench_line_absolute"
+    name = ("workbench_line" if load_factor == "signed" else "workbench_line_absolute") \
+        + ("_equivalent" if equivalent else "")
     base = {"jit": True, "compiler": "shell", "jit_temp_suffix": True, "jit_name": name, "jit_cleanup": False,
             "jit_options": {"flags": ["-O2"], "directory": _jit_directory(), "verbose": False,
                                 "cleanup": False}}
@@ -118,24 +120,40 @@ _PAIRS = [(i, j) for i in range(4) for j in range(i, 4)]
 
 
 @functools.cache
-def _casadi_line(load_factor: str = "signed") -> ca.Function:
+def _casadi_line(load_factor: str = "signed", equivalent: bool = False) -> ca.Function:
     """Per-line contributions, before the Δf factor: [W²·S_seat, S_F2, S_stroke (4), S_stroke_rate (4)],
-    and for the ``absolute`` F2 convention the ten cross-spectra Re S_ij of the wheels' load factors."""
+    and for the ``absolute`` F2 convention the ten cross-spectra Re S_ij of the wheels' load factors.
+
+    ``equivalent``: two more inputs after (x, p), the changes dk, dc (4 each) of each corner's spring
+    and damper (the equivalent-linear car: k_eq = k + dk, c_eq = c + dc), which also scale the
+    corners' dynamic wheel loads (Eqs. 26-29 with k_eq, c_eq)."""
     m = symbolic_model()
     w, ws = ca.SX.sym("omega"), ca.SX.sym("omega_sys")
     Gr, Gl, c, sn, W = ca.SX.sym("G_right"), ca.SX.sym("G_left"), ca.SX.sym("cos_wT"), ca.SX.sym("sin_wT"), ca.SX.sym("W")
-    D = m.K - ws**2 * m.M
+    K, C, mean_factor_z, mean_factor_v = m.K, m.C, m.mean_factor_z, m.mean_factor_v
+    extra = []
+    if equivalent:
+        dk, dc = ca.SX.sym("dk", 4), ca.SX.sym("dc", 4)
+        extra = [dk, dc]
+        for i in range(4):
+            s_i = m.stroke[i, :]
+            K = K + dk[i] * (s_i.T @ s_i)
+            C = C + dc[i] * (s_i.T @ s_i)
+            # F_di = k (z_w − z_corner) + ... = −k s_i z + ...: a changed element changes its load row
+            mean_factor_z = mean_factor_z - dk[i] * s_i / (4 * m.static_load[i])
+            mean_factor_v = mean_factor_v - dc[i] * s_i / (4 * m.static_load[i])
+    D = K - ws**2 * m.M
     # Force of each track, P = (B_disp + iωB_vel) v, with e^{-iωT} = c − i sn on the delayed wheel.
     v_re = ca.horzcat(ca.vertcat(1, 0, 0, c), ca.vertcat(0, 1, c, 0))
     v_im = ca.horzcat(ca.vertcat(0, 0, 0, -sn), ca.vertcat(0, 0, -sn, 0))
     P_re = m.B_disp @ v_re - w * m.B_vel @ v_im
     P_im = m.B_disp @ v_im + w * m.B_vel @ v_re
-    _check_arrow_structure(m)
-    Zr, Zi = _complex_solve_arrow(D, ws * m.C, P_re, P_im)  # (8, 2) each: Re and Im of Z per track
+    _check_arrow_structure(m)  # the corner elements add to the same pattern
+    Zr, Zi = _complex_solve_arrow(D, ws * C, P_re, P_im)  # (8, 2) each: Re and Im of Z per track
     Vr, Vi = -ws * Zi, ws * Zr  # ż = iω_s z
     Minv = ca.inv(m.M)  # diagonal
-    Ar = Minv @ (P_re - m.K @ Zr - m.C @ Vr)  # z̈ from equilibrium (well conditioned at Nyquist)
-    Ai = Minv @ (P_im - m.K @ Zi - m.C @ Vi)
+    Ar = Minv @ (P_re - K @ Zr - C @ Vr)  # z̈ from equilibrium (well conditioned at Nyquist)
+    Ai = Minv @ (P_im - K @ Zi - C @ Vi)
     G = ca.horzcat(Gr, Gl)  # (1, 2)
 
     def power(yr, yi):  # track-PSD-weighted |y|² per output row
@@ -143,8 +161,8 @@ def _casadi_line(load_factor: str = "signed") -> ca.Function:
 
     seat = power(Ar[0, :], Ai[0, :])
     # The model's four-wheel mean load factor (the signal of F2)
-    Fr = m.mean_factor_z @ Zr + m.mean_factor_v @ Vr + m.mean_factor_a @ Ar
-    Fi = m.mean_factor_z @ Zi + m.mean_factor_v @ Vi + m.mean_factor_a @ Ai
+    Fr = mean_factor_z @ Zr + mean_factor_v @ Vr + m.mean_factor_a @ Ar
+    Fi = mean_factor_z @ Zi + mean_factor_v @ Vi + m.mean_factor_a @ Ai
     S_f2 = power(Fr, Fi)
     S_stroke = power(m.stroke @ Zr, m.stroke @ Zi)
     S_stroke_rate = power(m.stroke @ Vr, m.stroke @ Vi)
@@ -153,7 +171,7 @@ def _casadi_line(load_factor: str = "signed") -> ca.Function:
         Lr = m.factor_z @ Zr + m.factor_v @ Vr + m.factor_a @ Ar  # (4, 2): each wheel's F_di/G_i per track
         Li = m.factor_z @ Zi + m.factor_v @ Vi + m.factor_a @ Ai
         out = ca.vertcat(out, *[(Lr[i, :] * Lr[j, :] + Li[i, :] * Li[j, :]) @ G.T for i, j in _PAIRS])
-    return ca.Function("line", [m.x, m.p, w, ws, Gr, Gl, c, sn, W], [out])
+    return ca.Function("line", [m.x, m.p, *extra, w, ws, Gr, Gl, c, sn, W], [out])
 
 
 def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, *,
@@ -200,3 +218,76 @@ def _casadi_objectives(road: Road, vehicle: Vehicle, discretisation: str, stroke
     dav, smooth, _ = peak_estimates(m0, m2, lines.duration, stroke_mode)
     F3 = stroke_objective(dav)
     return ca.Function("objectives", [x], [ca.vertcat(F1, F2, 1000 * smooth, F3)], ["x"], ["F"])
+
+
+#: Scale of the mean DOF positions among the NLP's variables (m): the settled body is millimetres
+#: to centimetres, so μ / MEAN_SCALE is of order one.
+MEAN_SCALE = 0.01
+
+
+def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | None = None, *,
+                                 variables: tuple[str, ...] = (), discretisation: Discretisation = "newmark",
+                                 stroke_mode: StrokeMode = "signed", jit: bool | None = None) -> ca.Function:
+    """The equivalent-linear car's frequency-domain objectives as a CasADi function, for Ipopt.
+
+    ``(x, a, b, m) -> (F, R)``: x the design vector (the six, then the element fields named in
+    ``variables``, in that order); a = k_eq/k and b = c_eq/c per corner (4 each) and m = μ/MEAN_SCALE
+    the mean DOF positions (8): the state of the equivalent linearization (:mod:`workbench.equivalent`).
+    F = [F1, F2, F3_smooth, F3] as :func:`workbench.frequency.frequency_evaluate` computes them for the
+    nonlinear vehicle; R (16) the residuals of the fixed point (a − E[∂F/∂f]/k, b − E[∂F/∂ḟ]/c) and of
+    the mean equation (forces over the mean static wheel load). Where R = 0, F is the equivalent-linear
+    estimate, and an NLP that keeps R = 0 as equality constraints has exact derivatives of it through
+    the fixed point (the implicit function theorem, by Ipopt's Newton steps).
+    """
+    from workbench.equivalent import _CasadiOps, gaussian_element
+    from workbench.vehicle import ELEMENT_FIELDS, ELEMENT_PARAMETERS
+    if jit is None:
+        jit = compiler_available()
+    road = check_analytic_velocity(road or Road())
+    vehicle = vehicle or Vehicle()
+    for name in variables:
+        if name not in ELEMENT_FIELDS or name == "tyre_contact":
+            raise InputError("design variable", name, "an element field of the vehicle for the equivalent-linear "
+                             "objectives (damper_ratio, damper_knee_velocity, damper_knee_slope, the stops' gaps and "
+                             "stiffnesses)")
+    lines = road_lines(road, vehicle.linear_part(), discretisation)
+    F = lines.f.size
+    line = _casadi_line_compiled(bool(jit), "signed", True).map(F, "serial")
+    data = [ca.DM(a).T for a in (lines.omega, lines.omega_sys, lines.G_right, lines.G_left,
+                                 lines.delay_phase.real, -lines.delay_phase.imag, lines.band_weight)]
+    n = 6 + len(variables)
+    x, a, b, mm = ca.MX.sym("x", n), ca.MX.sym("a", 4), ca.MX.sym("b", 4), ca.MX.sym("m", 8)
+    xd, p = x[:6], ca.DM(vehicle.to_array())
+    k = ca.vertcat(xd[2], xd[2], xd[4], xd[4])
+    c = ca.vertcat(xd[3], xd[3], xd[5], xd[5])
+    sums = ca.sum2(line(xd, p, (a - 1) * k, (b - 1) * c, *data)) * lines.df
+    m0, m2 = sums[2:6], sums[6:10]
+    values = vehicle.element_array()
+    q = [x[6 + variables.index(name)] if name in variables else float(values[j])
+         for j, name in enumerate(ELEMENT_PARAMETERS[:8])]
+    present = (vehicle.damper_knee_velocity is not None, vehicle.bump_gap is not None, vehicle.rebound_gap is not None)
+    model = symbolic_model()
+    S, G = model.outputs(xd, p)[0], model.outputs(xd, p)[4]  # stroke rows (4×8), static loads (4×1)
+    mu = MEAN_SCALE * mm
+    mu_f = S @ mu
+    mean_F, k_new, c_new, _, _ = gaussian_element(mu_f, ca.sqrt(m0), ca.sqrt(m2), k, c, q, present, _CasadiOps)
+    Kfull = model.matrices(xd, p)[2]
+    K0 = Kfull - vehicle.tyre_stiffness * ca.diag(ca.DM([0, 0, 0, 0, 1, 1, 1, 1]))
+    for i in range(4):
+        K0 = K0 - k[i] * (S[i, :].T @ S[i, :])
+    W = vehicle.tyre_stiffness * ca.diag(ca.DM([0, 0, 0, 0, 1, 1, 1, 1]))
+    G_scale = float(np.mean(_static_loads(vehicle)))
+    residual = ca.vertcat(a - k_new / k, b - c_new / c, (K0 @ mu + S.T @ mean_F + W @ mu) / G_scale)
+    mean_lf = -vehicle.tyre_stiffness * mu[4:] / G  # the road's mean is zero
+    F1 = ca.sqrt(sums[0])
+    F2 = ca.sqrt(sums[1] + (ca.sum1(mean_lf) / 4) ** 2)
+    dav, smooth, _ = peak_estimates(m0, m2, lines.duration, check_stroke_mode(stroke_mode), mu_f)
+    F3 = stroke_objective(dav)
+    return ca.Function("equivalent_objectives", [x, a, b, mm], [ca.vertcat(F1, F2, 1000 * smooth, F3), residual],
+                       ["x", "a", "b", "m"], ["F", "R"])
+
+
+def _static_loads(vehicle: Vehicle) -> np.ndarray:
+    """The four static wheel loads G_i (N) of the model (they do not depend on the design)."""
+    from workbench.vehicle import Design, system_matrices
+    return system_matrices(Design(), vehicle.linear_part()).static_load[0]

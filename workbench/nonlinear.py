@@ -510,3 +510,15 @@ def _response(system: SystemMatrices, vehicle: Vehicle, rec: Records, time: np.n
         bump_fraction=(stops < 0).mean(axis=-1), rebound_fraction=(stops > 0).mean(axis=-1),
         peak_stop_force=np.abs(stops).max(axis=-1), newton_iterations=rec.iterations_per_step)
     return response, contacts
+
+
+def contact_states(response: TimeResponse, vehicle: Vehicle) -> dict[str, np.ndarray]:
+    """Sample by sample, which element is engaged (bool arrays, shape (D, R, 4, n)): ``airborne``
+    (the total tyre force at zero: F_di/G_i at −1, unilateral tyres only), ``bump`` (compression
+    beyond the bump stop's gap, −f_d > g_b) and ``rebound`` (extension beyond its gap, f_d > g_r),
+    for marking them on time histories."""
+    f = response.stroke
+    never = np.zeros(f.shape, dtype=bool)
+    return {"airborne": response.load_factor <= -1.0 if vehicle.tyre_contact == "unilateral" else never,
+            "bump": -f > vehicle.bump_gap if vehicle.bump_gap is not None else never,
+            "rebound": f > vehicle.rebound_gap if vehicle.rebound_gap is not None else never}

@@ -148,7 +148,11 @@ def wheel_peaks(stroke: np.ndarray, mode: StrokeMode = "signed") -> np.ndarray:
 class _NumpyOps:
     """Array operations of :func:`peak_estimates` on numpy arrays, wheels on the last axis."""
 
-    sqrt, log, exp, fmax = np.sqrt, np.log, np.exp, np.fmax
+    sqrt, log, exp, fmax, abs = np.sqrt, np.log, np.exp, np.fmax, np.abs
+
+    @staticmethod
+    def max_wheels_kept(a):
+        return np.max(a, axis=-1, keepdims=True)
 
     @staticmethod
     def wheel(a, i):  # one wheel, with a trailing axis for the integration nodes
@@ -175,7 +179,11 @@ class _NumpyOps:
 class _CasadiOps:
     """The same operations on CasADi column vectors (one entry per wheel)."""
 
-    sqrt, log, exp, fmax = ca.sqrt, ca.log, ca.exp, ca.fmax
+    sqrt, log, exp, fmax, abs = ca.sqrt, ca.log, ca.exp, ca.fmax, ca.fabs
+
+    @staticmethod
+    def max_wheels_kept(a):
+        return ca.mmax(a)
 
     @staticmethod
     def wheel(a, i):
@@ -224,7 +232,7 @@ def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed", mean=No
         Record length T_r.
     mode : {'signed', 'absolute'}
         ``absolute`` counts crossings of ±u (twice the rate).
-    mean : ndarray, shape (..., 4), m, optional (numpy only)
+    mean : ndarray, shape (..., 4), or a CasADi column vector, m, optional
         Mean of each process (a settled body): the level u is crossed at the rate of u − mean
         (and of u + mean for ``absolute``), and Davenport's peak is mean + peak (|mean| + peak).
 
@@ -251,17 +259,18 @@ def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed", mean=No
             rate = rate + ops.wheel(nu, i) * ops.exp(-u**2 / (2 * ops.wheel(m0, i)))
         smooth = ops.trapezoid(1.0 - ops.exp(-duration * rate), sigma_ref * float(SMOOTH_NODES[1] - SMOOTH_NODES[0]))
         return davenport, smooth, nu
-    mean = np.asarray(mean, dtype=float)
-    reach = sigma_ref + np.max(np.abs(mean), axis=-1, keepdims=True) / SMOOTH_NODES[-1]  # nodes cover the mean
+    if ops is _NumpyOps:
+        mean = np.asarray(mean, dtype=float)
+    reach = sigma_ref + ops.max_wheels_kept(ops.abs(mean)) / SMOOTH_NODES[-1]  # nodes cover the mean
     u = ops.nodes(reach)
     rate = 0.0
     for i in range(4):
-        up = np.exp(-(u - ops.wheel(mean, i)) ** 2 / (2 * ops.wheel(m0, i)))
+        up = ops.exp(-(u - ops.wheel(mean, i)) ** 2 / (2 * ops.wheel(m0, i)))
         if absolute:  # the two-sided rate shared by the crossings of +u and of −u
-            up = 0.5 * (up + np.exp(-(u + ops.wheel(mean, i)) ** 2 / (2 * ops.wheel(m0, i))))
+            up = 0.5 * (up + ops.exp(-(u + ops.wheel(mean, i)) ** 2 / (2 * ops.wheel(m0, i))))
         rate = rate + ops.wheel(nu, i) * up
     smooth = ops.trapezoid(1.0 - ops.exp(-duration * rate), reach * float(SMOOTH_NODES[1] - SMOOTH_NODES[0]))
-    return (np.abs(mean) if absolute else mean) + davenport, smooth, nu
+    return (ops.abs(mean) if absolute else mean) + davenport, smooth, nu
 
 
 def stroke_objective(peaks):

@@ -36,7 +36,7 @@ import numpy as np
 
 from workbench.archive import Archive, ArchiveError, Record, move_aside
 from workbench.comfort import COMFORT_KEYS
-from workbench.evaluation import evaluate, resolve_engine
+from workbench.evaluation import evaluate, resolve_engine, time_quantity
 from workbench.frequency import frequency_evaluate
 from workbench.indicators import hypervolume, non_dominated
 from workbench.modal import modal_analysis
@@ -44,7 +44,7 @@ from workbench.nsga import PaperVariation, SuspensionProblem
 from workbench.objectives import OBJECTIVES
 from workbench.paper import paper_data
 from workbench.parallel import map_designs
-from workbench.study import Study, violations
+from workbench.study import Study, linear_counterpart, violations
 from workbench.timedomain import TimeResponse, simulate
 from workbench.errors import InputError
 from workbench.vehicle import Design, Vehicle
@@ -117,7 +117,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
                     "wheel_lift": lift[i].tolist()} for i in range(len(X))]
             if ev.contacts is not None:  # what the nonlinear elements did, for the report
                 rms = [{**r, "contacts": _contact_summary(ev.contacts, i)} for i, r in enumerate(rms)]
-            value = partial(_time_quantity, ev, F)
+            value = partial(time_quantity, ev, F)
         if quantities:  # archived with the record: feasibility is read back, never recomputed
             for i, r in enumerate(rms):
                 r["constraints"] = {q: value(q, i) for q in quantities}
@@ -172,18 +172,6 @@ def study_frequency_objectives(study: Study, X: np.ndarray, road) -> np.ndarray:
     return F
 
 
-def _time_quantity(ev, F: np.ndarray, quantity: str, i: int) -> float:
-    """The value of a constraint quantity (:data:`workbench.study.CONSTRAINT_QUANTITIES`) for design i
-    of a time-domain evaluation: a mean over realizations, the worst wheel where there are four."""
-    if quantity in OBJECTIVES:
-        return float(F[i, OBJECTIVES.index(quantity)])
-    if quantity in COMFORT_KEYS:
-        return float(getattr(ev.comfort, quantity)[i].mean())
-    if quantity == "peak_load_factor":
-        return float(ev.metrics.peak_load_factor[i].max())
-    return float(getattr(ev.contacts, quantity)[i].mean(axis=0).max())
-
-
 def constraint_violations(study: Study, records) -> np.ndarray | None:
     """pymoo's G (n, k) of archived records (None without constraints): feasible where every g <= 0."""
     if not study.constraints:
@@ -211,6 +199,9 @@ class EvaluationCounter:
     surrogate_predictions: int = 0
     trend_frequency: int = 0  # frequency-domain trend evaluations of the surrogate (not archived)
     diagnostics: dict = field(default_factory=dict)
+    # Where a surrogate study's wall time went (s): the simulations, the trend, the GP fits and the
+    # screening NSGA-II (GP predictions and pymoo, its trend excluded).
+    timing: dict = field(default_factory=lambda: dict.fromkeys(("simulation", "trend", "gp_fit", "screening"), 0.0))
 
 
 class ArchivedEvaluator:
@@ -431,29 +422,50 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
     problem = SuspensionProblem(study.space)
     rng_sampling = np.random.default_rng(opt["seed"])
     X0 = FloatRandomSampling()(problem, opt["population"], random_state=rng_sampling).get("X")
-    records = evaluate_opt(X0, generation=0, purpose="optimisation")
-    use_trend = sur["trend"] == "frequency"
+    use_trend = sur["trend"] != "none"
+    trend_study = study if sur["trend"] == "frequency" else linear_counterpart(study)
+    trend_columns = [study.space.names.index(n) for n in trend_study.space.names]
     # The trend's road: the random part of the study's road (events have no frequency domain), on
     # every trend_line_step-th line; the same at training and prediction, so the GP stays consistent.
     trend_road = dataclasses.replace(study.road, events=(), random=True, df=study.road.df * sur["trend_line_step"])
 
-    def trend(X: np.ndarray) -> np.ndarray | None:
+    known_trend: dict[bytes, np.ndarray] = {}  # the trend of the simulated designs, computed once each
+
+    def trend(X: np.ndarray, *, keep: bool = False) -> np.ndarray | None:
         if not use_trend:
             return None
-        counter.trend_frequency += len(X)
-        return study_frequency_objectives(study, X, trend_road)
+        t0 = time.perf_counter()
+        new = [i for i, x in enumerate(X) if x.tobytes() not in known_trend]
+        values = np.empty((len(X), 3))
+        if new:
+            counter.trend_frequency += len(new)
+            values[new] = study_frequency_objectives(trend_study, X[new][:, trend_columns], trend_road)
+        for i, x in enumerate(X):
+            if i in new:
+                if keep:
+                    known_trend[x.tobytes()] = values[i]
+            else:
+                values[i] = known_trend[x.tobytes()]
+        counter.timing["trend"] += time.perf_counter() - t0
+        return values
+
+    def simulate(X: np.ndarray, generation: int) -> list[Record]:
+        t0 = time.perf_counter()
+        out = evaluate_opt(X, generation=generation, purpose="optimisation")
+        counter.timing["simulation"] += time.perf_counter() - t0
+        return out
 
     variation = PaperVariation(crossover_probability=opt["crossover_probability"], ratio=opt["crossover_ratio"],
                                scale=opt["mutation_scale"], shrink=opt["mutation_shrink"],
                                generations=sur["screening_generations"])
     history: list[tuple[int, float, int]] = []
-    evaluated = list(records)
+    evaluated = simulate(X0, 0)
     iteration = 0
     bar = tqdm(total=sur["budget"], initial=len(evaluated), desc=f"{study.name} (surrogate)", unit="sim",
                disable=not progress, file=sys.stderr)
     model = None
     quantities = [c.quantity for c in study.constraints]
-    constraint_model = None
+    constraint_model, estimated_at = None, 0
     try:
         while True:
             X, Y, var = _training_set(evaluated)
@@ -465,14 +477,29 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
             if len(evaluated) >= sur["budget"]:
                 break
             iteration += 1
+            T = trend(X, keep=True)
+            t0 = time.perf_counter()
+            # With surrogate.warm_start each GP's hyper-parameters start from the previous iteration's:
+            # the likelihood moves little when a few designs are added, so its optimiser stops sooner.
+            warm = sur["warm_start"]
+            # Re-estimate the hyper-parameters once the designs have grown by refit_growth since the last
+            # estimate; in between, condition on every design with the last ones (one Cholesky per GP).
+            estimate = model is None or len(X) >= (1.0 + sur["refit_growth"]) * estimated_at
+            estimated_at = len(X) if estimate else estimated_at
+            frozen = None if estimate else model
             model = SurrogateModel(problem.xl, problem.xu, n_restarts=sur["restarts"],
-                                   random_state=opt["seed"] + 1000 * iteration)
-            model.fit(X, Y, noise_var=var, trend=trend(X))
+                                   random_state=opt["seed"] + 1000 * iteration).fit(
+                X, Y, noise_var=var, trend=T, warm_start=model if warm and estimate else None, frozen=frozen)
             if quantities:  # one GP per constrained quantity, on the same simulated designs
                 constraint_model = SurrogateModel(problem.xl, problem.xu, n_restarts=sur["restarts"],
                                                   random_state=opt["seed"] + 1000 * iteration + 500,
-                                                  names=tuple(quantities))
-                constraint_model.fit(X, np.array([[r.rms["constraints"][q] for q in quantities] for r in evaluated]))
+                                                  names=tuple(quantities)).fit(
+                    X, np.array([[r.rms["constraints"][q] for q in quantities] for r in evaluated]),
+                    warm_start=constraint_model if warm and estimate else None,
+                    frozen=None if estimate else constraint_model)
+            counter.timing["gp_fit"] += time.perf_counter() - t0
+            t_screen = time.perf_counter()
+            trend_before = counter.timing["trend"]
 
             def predicted_violations(Xc: np.ndarray) -> np.ndarray:
                 """pymoo's G of the constraint GPs' mean predictions (n, k)."""
@@ -501,6 +528,7 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
                            ("n_gen", sur["screening_generations"]), seed=opt["seed"] + iteration, verbose=False)
             cand = res.pop.get("X")
             pred = res.pop.get("F")
+            counter.timing["screening"] += time.perf_counter() - t_screen - (counter.timing["trend"] - trend_before)
             n = min(sur["infill"], sur["budget"] - len(evaluated))
             if quantities:  # candidates predicted feasible first, then the least predicted violation
                 G = np.maximum(predicted_violations(cand), 0.0).sum(axis=1)
@@ -512,7 +540,7 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
                 picks = select_infill(cand, pred, Y[keep], n, ideal=ideal, nadir=nadir, known=X)
             if not picks:
                 break
-            new = evaluate_opt(cand[picks], generation=iteration, purpose="optimisation")
+            new = simulate(cand[picks], iteration)
             evaluated.extend(new)
             bar.update(len(new))
     finally:

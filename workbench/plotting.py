@@ -355,3 +355,83 @@ def discretisation_figure(exact, newmark, dt: float) -> Figure:
         ax.legend()
     fig.suptitle("The Newmark recurrence responds at (2/dt) tan(ω dt/2): wheel hop moves down")
     return fig
+
+
+def nonlinear_history_figure(linear, nonlinear, states: dict, *, corner: int = 0, realization: int = 0,
+                             gaps: tuple[float | None, float | None] = (None, None),
+                             labels: tuple[str, str] = ("linear car", "nonlinear car")) -> Figure:
+    """The same road through the linear and the nonlinear car (design 0 of each
+    :class:`~workbench.timedomain.TimeResponse`): seat acceleration, the stroke of one corner with the
+    stop gaps (``gaps``: bump, rebound, m) and stop contacts shaded, and its tyre load factor with the
+    lift-offs of the nonlinear car marked (``states``: :func:`workbench.nonlinear.contact_states`)."""
+    t, k, w = nonlinear.time, realization, corner
+    fig = Figure(figsize=(11, 7.5), layout="constrained")
+    ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
+    for resp, label, lw in ((linear, labels[0], 0.8), (nonlinear, labels[1], 0.9)):
+        ax1.plot(t, resp.seat_acceleration[0, k], lw=lw, label=label)
+        ax2.plot(t, 1000.0 * resp.stroke[0, k, w], lw=lw, label=label)
+        ax3.plot(t, resp.load_factor[0, k, w], lw=lw, label=label)
+
+    def shade(ax, mask, colour, label):
+        if mask.any():
+            ax.fill_between(t, 0, 1, where=mask, transform=ax.get_xaxis_transform(), color=colour, alpha=0.25,
+                            lw=0, label=label)
+
+    shade(ax2, states["bump"][0, k, w], "tab:red", "bump stop in contact")
+    shade(ax2, states["rebound"][0, k, w], "tab:purple", "rebound stop in contact")
+    shade(ax3, states["airborne"][0, k, w], "tab:orange", "wheel airborne")
+    bump, rebound = gaps
+    if bump is not None:
+        ax2.axhline(-1000.0 * bump, color="tab:red", lw=0.8, ls="--")
+    if rebound is not None:
+        ax2.axhline(1000.0 * rebound, color="tab:purple", lw=0.8, ls="--")
+    ax3.axhline(-1.0, color="tab:orange", lw=0.8, ls="--")
+    ax1.set(ylabel="seat z̈1 (m/s²)", title="Seat acceleration")
+    ax2.set(ylabel=f"stroke f_d {CORNERS[w]} (mm)", title=f"Suspension stroke, wheel {CORNERS[w]} (dashed: stop gaps)")
+    ax3.set(xlabel="time (s)", ylabel=f"F_d / G {CORNERS[w]} (-)",
+            title=f"Tyre load factor, wheel {CORNERS[w]} (−1: the tyre force is zero)")
+    for ax in (ax1, ax2, ax3):
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize="small", ncols=3)
+    return fig
+
+
+def equivalent_sweep_figure(sweep) -> Figure:
+    """The equivalent-linear estimate's error against the nonlinear time domain over road class × speed
+    (a :class:`~workbench.compare.EquivalentSweep`), beside the share of time the elements are engaged."""
+    err, frac = 100.0 * sweep.relative_error, 100.0 * sweep.contact_fraction
+    fig = Figure(figsize=(14, 3.8), layout="constrained")
+    axes = fig.subplots(1, 4)
+    panels = [(err[..., j], f"{n}: estimate − time (%)", "RdBu_r") for j, n in enumerate(("F1", "F2", "F3"))]
+    panels.append((frac, "elements engaged (% of time, worst)", "Oranges"))
+    for ax, (values, title, cmap) in zip(axes, panels):
+        lim = max(5.0, float(np.nanmax(np.abs(values))))
+        im = ax.imshow(values, cmap=cmap, vmin=-lim if cmap == "RdBu_r" else 0.0, vmax=lim, aspect="auto")
+        for i in range(values.shape[0]):
+            for j in range(values.shape[1]):
+                ax.text(j, i, f"{values[i, j]:+.1f}" if cmap == "RdBu_r" else f"{values[i, j]:.1f}", ha="center",
+                        va="center", fontsize="small")
+        ax.set(xticks=range(len(sweep.speeds)), xticklabels=[f"{s:g}" for s in sweep.speeds], xlabel="speed (m/s)",
+               yticks=range(len(sweep.classes)), yticklabels=sweep.classes, ylabel="road class", title=title)
+        fig.colorbar(im, ax=ax, shrink=0.8)
+    fig.suptitle("Equivalent linearization against the nonlinear time domain (the 5 % target holds where "
+                 "the elements are engaged less than 1 % of the time)")
+    return fig
+
+
+def two_fronts_figure(front_a: np.ndarray, front_b: np.ndarray, labels: tuple[str, str],
+                      marked: Sequence[tuple[int, int]] = ()) -> Figure:
+    """Two fronts in the F1-F2 and F1-F3 planes; ``marked`` pairs (index in a, index in b) are joined."""
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2)
+    for ax, j in zip(axes, (1, 2)):
+        ax.scatter(front_a[:, 0], front_a[:, j], s=14, label=labels[0])
+        ax.scatter(front_b[:, 0], front_b[:, j], s=14, marker="^", label=labels[1])
+        for n, (ia, ib) in enumerate(marked):
+            ax.plot([front_a[ia, 0], front_b[ib, 0]], [front_a[ia, j], front_b[ib, j]], color="k", lw=0.8)
+            ax.annotate(str(n + 1), (front_b[ib, 0], front_b[ib, j]), fontsize="small")
+        ax.set(xlabel=_OBJ_LABELS[0], ylabel=_OBJ_LABELS[j])
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    fig.suptitle("Pareto fronts (numbered: pairs with close objectives and the most different designs)")
+    return fig

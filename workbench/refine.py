@@ -34,12 +34,13 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from workbench.comfort import COMFORT_KEYS
 from workbench.errors import InputError, require_int
-from workbench.evaluation import evaluate, mean_confidence
-from workbench.nlp import casadi_objectives
+from workbench.evaluation import evaluate, mean_confidence, time_quantity
+from workbench.nlp import MEAN_SCALE, casadi_equivalent_objectives, casadi_objectives
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
-from workbench.study import Study
-from workbench.vehicle import DESIGN_NAMES, Design
+from workbench.study import Study, is_feasible
+from workbench.vehicle import DESIGN_NAMES, ELEMENT_FIELDS
 
 #: casadi_objectives outputs [F1, F2, F3_smooth, F3]: the rows used for each objective in the NLP.
 _NLP_ROW = {"F1": 0, "F2": 1, "F3": 2}
@@ -68,9 +69,13 @@ class RefinedPoint:
     time_refined: dict = field(default_factory=dict)
     paired_difference: dict = field(default_factory=dict)
     dominates_start: bool | None = None
+    names: tuple[str, ...] = DESIGN_NAMES  # the design variables (the study's space)
+    equivalent: bool = False  # refined on the equivalent-linear car's objectives (a nonlinear vehicle)
+    constraints_refined: dict = field(default_factory=dict)  # the study's constrained quantities, time domain
+    meets_constraints: bool | None = None  # whether the refined design meets them (None: no constraints)
 
     def to_dict(self) -> dict:
-        d = lambda x: None if x is None else Design.from_array(x).to_dict()  # noqa: E731
+        d = lambda x: None if x is None else dict(zip(self.names, map(float, x)))  # noqa: E731
         return {"index": self.index, "start_design": d(self.start), "refined_design": d(self.refined),
                 "epsilon": self.epsilon, "status": self.status, "success": self.success,
                 "explanation": self.explanation, "iterations": self.iterations, "solve_time_s": self.solve_time,
@@ -79,7 +84,9 @@ class RefinedPoint:
                 "frequency_objectives": {"start": self.frequency_start, "refined": self.frequency_refined},
                 "time_objectives": {"start": self.time_start, "refined": self.time_refined,
                                     "paired_difference": self.paired_difference},
-                "dominates_start": self.dominates_start}
+                "dominates_start": self.dominates_start, "objectives_refined_on":
+                    "equivalent-linear car (frequency domain)" if self.equivalent else "frequency domain",
+                "constraints_refined": self.constraints_refined, "meets_constraints": self.meets_constraints}
 
 
 @dataclass
@@ -123,49 +130,90 @@ class EpsilonConstraint:
         if study.comfort != "a_w":
             raise InputError("objectives.comfort", study.comfort, "'a_w' for Ipopt refinement (the CasADi objectives "
                              "carry the band-method F1 only)")
-        if study.space.has_vehicle_variables:
-            raise InputError("design.bounds", [v[0] for v in study.space.vehicle_variables],
-                             "the six suspension variables only for Ipopt refinement (the CasADi objectives take "
-                             "the vehicle as a parameter)")
+        space = study.space
+        self.equivalent = not study.vehicle.is_linear or space.has_vehicle_variables
+        if self.equivalent and not space.elements_only:
+            raise InputError("design.bounds", [v[0] for v in space.vehicle_variables if v[0] not in ELEMENT_FIELDS],
+                             "vehicle variables among the nonlinear elements only for Ipopt refinement (the "
+                             "CasADi objectives take the linear model as a fixed parameter)")
+        if self.equivalent and study.load_factor != "signed":
+            raise InputError("objectives.load_factor", study.load_factor, "'signed' for Ipopt refinement of a "
+                             "nonlinear car (the equivalent-linear F2 has no Gaussian absolute form)")
         self.study = study
         self.minimise = minimise
         self.constrained = tuple(n for n in OBJECTIVES if n != minimise)
-        self.fun = casadi_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode,
-                                     load_factor=study.load_factor)
-        lo, hi = np.array(study.bounds.lower), np.array(study.bounds.upper)
+        lo, hi = space.lower, space.upper
         self.lo, self.hi = lo, hi
-        self.scale = np.asarray(self.fun(study.reference.to_array())).ravel()[:3]  # F(x_R): F1, F2, F3_smooth
-        y = ca.MX.sym("y", 6)
+        n = space.n_var
+        y = ca.MX.sym("y", n)
+        if self.equivalent:  # the equivalent-linear car: its fixed point joins the NLP as equality constraints
+            self.fun = casadi_equivalent_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode,
+                                                    variables=tuple(v[0] for v in space.vehicle_variables))
+            aux = ca.MX.sym("aux", 16)  # k_eq/k, c_eq/c per corner, the mean state / MEAN_SCALE
+            F, R = self.fun(lo + y * (hi - lo), aux[:4], aux[4:8], aux[8:])
+            w, n_aux = ca.vertcat(y, aux), 16
+        else:
+            self.fun = casadi_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode,
+                                         load_factor=study.load_factor)
+            F, R, w, n_aux = self.fun(lo + y * (hi - lo)), ca.MX(0, 1), y, 0
+        self.n_aux = n_aux
+        self.scale = np.array([self.objectives(study.reference_vector)[k] for k in ("F1", "F2", "F3_smooth")])
         p = ca.MX.sym("eps", 2)  # scaled ε of the two constrained objectives
-        F = self.fun(lo + y * (hi - lo))
-        rows = [_NLP_ROW[n] for n in (minimise, *self.constrained)]
+        rows = [_NLP_ROW[name] for name in (minimise, *self.constrained)]
         f = F[rows[0]] / self.scale[rows[0]]
-        g = ca.vertcat(F[rows[1]] / self.scale[rows[1]] - p[0], F[rows[2]] / self.scale[rows[2]] - p[1])
+        g = ca.vertcat(F[rows[1]] / self.scale[rows[1]] - p[0], F[rows[2]] / self.scale[rows[2]] - p[1], R)
         opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0, "print_time": False,
                 "ipopt.max_iter": max_iter, "ipopt.tol": tol, "ipopt.acceptable_tol": 1e-6,
                 "ipopt.mu_strategy": "adaptive", "ipopt.sb": "yes"}
-        self.solver = ca.nlpsol("refine", "ipopt", {"x": y, "p": p, "f": f, "g": g}, opts)
+        self.solver = ca.nlpsol("refine", "ipopt", {"x": w, "p": p, "f": f, "g": g}, opts)
         self.rows = rows
+        # bounds of the fixed point's variables: equivalent elements between 1 % and 100× the design's, a
+        # settled body within ±0.5 m
+        self.aux_bounds = (np.r_[np.full(8, 0.01), np.full(8, -50.0)], np.r_[np.full(8, 100.0), np.full(8, 50.0)])
+
+    def fixed_point(self, x: np.ndarray) -> np.ndarray:
+        """The equivalent linearization's state at design vector ``x`` (16: k_eq/k, c_eq/c, μ/MEAN_SCALE),
+        by the iteration of :func:`workbench.equivalent.equivalent_linearization`."""
+        from workbench.equivalent import equivalent_linearization
+        from workbench.vehicle import system_matrices
+        x = np.asarray(x, dtype=float)
+        vehicle = self.study.space.vehicle_of(x, self.study.vehicle)
+        eq = equivalent_linearization(system_matrices(x[:6], vehicle), self.study.road, vehicle)
+        k = x[[2, 2, 4, 4]]
+        c = x[[3, 3, 5, 5]]
+        return np.r_[eq.k_eq[0] / k, eq.c_eq[0] / c, eq.mean_state[0] / MEAN_SCALE]
 
     def objectives(self, x: np.ndarray) -> dict:
-        v = np.asarray(self.fun(np.asarray(x, dtype=float))).ravel()
+        """The NLP's objectives at design vector ``x`` (at the equivalent linearization's fixed point)."""
+        x = np.asarray(x, dtype=float)
+        if self.equivalent:
+            aux = self.fixed_point(x)
+            v = np.asarray(self.fun(x, aux[:4], aux[4:8], aux[8:])[0]).ravel()
+        else:
+            v = np.asarray(self.fun(x)).ravel()
         return {"F1": float(v[0]), "F2": float(v[1]), "F3_smooth": float(v[2]), "F3": float(v[3])}
 
     def solve(self, x0: np.ndarray, epsilon: np.ndarray) -> dict:
         """Solve from ``x0`` with ε (objective units, order of ``self.constrained``)."""
         y0 = np.clip((np.asarray(x0) - self.lo) / (self.hi - self.lo), 0.0, 1.0)
         p = np.asarray(epsilon, dtype=float) / self.scale[self.rows[1:]]
+        n = y0.size
+        lbx, ubx, w0 = np.zeros(n), np.ones(n), y0
+        lbg, ubg = np.r_[-np.inf, -np.inf, np.zeros(self.n_aux)], np.zeros(2 + self.n_aux)
         t0 = time.perf_counter()
+        if self.n_aux:  # start on the fixed point of x0: a feasible start for the equality constraints
+            w0 = np.r_[y0, self.fixed_point(x0)]
+            lbx, ubx = np.r_[lbx, self.aux_bounds[0]], np.r_[ubx, self.aux_bounds[1]]
         try:
-            sol = self.solver(x0=y0, p=p, lbx=0.0, ubx=1.0, lbg=-np.inf, ubg=0.0)
+            sol = self.solver(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             stats = self.solver.stats()
             status = stats.get("return_status", "unknown")
         except RuntimeError as exc:  # Ipopt or CasADi failed outright
             return {"status": f"error: {exc}".splitlines()[0], "success": False, "time": time.perf_counter() - t0,
                     "iterations": 0, "x": None, "lam": None}
         elapsed = time.perf_counter() - t0
-        y = np.clip(np.asarray(sol["x"]).ravel(), 0.0, 1.0)  # Ipopt relaxes bounds by ~1e-8
-        lam = np.asarray(sol["lam_g"]).ravel()
+        y = np.clip(np.asarray(sol["x"]).ravel()[:n], 0.0, 1.0)  # Ipopt relaxes bounds by ~1e-8
+        lam = np.asarray(sol["lam_g"]).ravel()[:2]
         # ∂F_a*/∂ε_k = −λ_k · s_a / s_k (multipliers of the scaled problem back to objective units)
         slopes = -lam * self.scale[self.rows[0]] / self.scale[self.rows[1:]]
         return {"status": status, "success": status in SUCCESS, "time": elapsed,
@@ -209,7 +257,7 @@ def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None =
         point = RefinedPoint(int(index), x0, {n + ("_smooth" if n == "F3" else ""): float(e)
                                               for n, e in zip(eps_names, eps)},
                              sol["status"], sol["success"], _explain(sol["status"]), sol["iterations"], sol["time"],
-                             frequency_start=start)
+                             frequency_start=start, names=study.space.names, equivalent=problem.equivalent)
         if log:
             log(f"point {index}: {sol['status']} in {sol['iterations']} iterations, {sol['time']:.2f} s")
         if sol["success"]:
@@ -225,7 +273,7 @@ def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None =
                 re = problem.solve(sol["x"], bumped)
                 if re["success"]:
                     dx = (re["x"] - sol["x"]) / (eps[k] * sensitivity_step)
-                    point.design_sensitivity[f"d_design_d{n}"] = dict(zip(DESIGN_NAMES, map(float, dx)))
+                    point.design_sensitivity[f"d_design_d{n}"] = dict(zip(study.space.names, map(float, dx)))
                 else:
                     point.design_sensitivity[f"d_design_d{n}"] = f"not available: {re['status']}"
         results.append(point)
@@ -240,9 +288,12 @@ def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, 
     if not ok:
         return
     X = np.concatenate([np.stack([p.start for p in ok]), np.stack([p.refined for p in ok])])
-    ev = evaluate(X, road=study.road, vehicle=study.vehicle, seed=seed, realizations=realizations,
+    X, vehicles = study.space.split(X, study.vehicle)  # the nonlinear car in the time domain, where it is one
+    quantities = sorted({c.quantity for c in study.constraints})
+    ev = evaluate(X, road=study.road, vehicle=vehicles, seed=seed, realizations=realizations,
                   initial=study.fidelity.get("initial", "periodic"), stroke_mode=study.stroke_mode,
-                  bounds=study.bounds, load_factor=study.load_factor)
+                  bounds=study.bounds, load_factor=study.load_factor,
+                  comfort=any(q in COMFORT_KEYS for q in quantities))
     F2 = ev.metrics.F2_absolute if study.load_factor == "absolute" else ev.metrics.F2  # the study's convention
     per = np.stack([ev.metrics.F1, F2, ev.metrics.F3], axis=-1)  # (2n, R, 3)
     n = len(ok)
@@ -256,3 +307,8 @@ def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, 
         a = OBJECTIVES.index(minimise)
         others = [j for j in range(3) if j != a]
         p.dominates_start = bool(mean[a] < 0 and all(mean[j] - half[j] <= 0 for j in others))
+        if study.constraints:  # Ipopt does not see them: say whether the refined design still meets them
+            F = ev.objectives()
+            values = {q: time_quantity(ev, F, q, n + i) for q in quantities}
+            p.constraints_refined = {**values, "limits": {c.quantity: f"{c.op} {c.limit:g}" for c in study.constraints}}
+            p.meets_constraints = is_feasible(study.constraints, values)

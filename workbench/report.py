@@ -85,7 +85,8 @@ def summary(result) -> dict:
         "generations_run": result.generations_run,
         "stop_reason": result.stop_reason,
         "designs_of_interest_settings": study.designs_of_interest,
-        "surrogate": {**study.surrogate, "diagnostics": result.counter.diagnostics},
+        "surrogate": {**study.surrogate, "diagnostics": result.counter.diagnostics,
+                      **({"timing_s": dict(result.counter.timing)} if study.surrogate["enabled"] else {})},
         "units": {**OBJECTIVE_UNITS, "design": dict(zip(study.space.names, study.space.units))},
     }
 
@@ -195,8 +196,9 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
         fid_text += (" on the nonlinear car (the compiled Newmark-Newton stepper)" if fid["method"] == "time" else
                      " of the equivalent-linear car (Gaussian equivalent linearization)")
     opt, sur = study.optimizer, study.surrogate
-    trend = ("" if sur.get("trend") != "frequency" else
-             f"; GP trend: the frequency-domain estimate{' of the equivalent-linear car' if nonlinear else ''} on every "
+    of_car = {"frequency": " of the equivalent-linear car" if nonlinear else "", "linear": " of the car's linear part"}
+    trend = ("" if sur.get("trend") == "none" or not sur["enabled"] else
+             f"; GP trend: the frequency-domain estimate{of_car[sur['trend']]} on every "
              f"{sur['trend_line_step']}th road line, screening only, never reported")
     search = (f"Surrogate-assisted NSGA-II (Gaussian-process screening{trend}): population {opt['population']}, budget "
               f"{sur['budget']} simulated designs ({result.generations_run} iterations: {result.stop_reason})"
@@ -284,21 +286,23 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
 def refined_csv(refinement) -> str:
     """``refined.csv``: one row per refined point of a :class:`~workbench.refine.Refinement`."""
     points = refinement.points
+    names = points[0].names
     header = (["index", "status", "success", "iterations", "solve_time_s"]
-              + [f"start_{n}" for n in DESIGN_NAMES] + [f"refined_{n}" for n in DESIGN_NAMES]
+              + [f"start_{n}" for n in names] + [f"refined_{n}" for n in names]
               + [f"eps_{n}" for n in points[0].epsilon] + [f"lambda_{n}" for n in points[0].epsilon]
               + [f"freq_start_{n}" for n in OBJECTIVES] + [f"freq_refined_{n}" for n in OBJECTIVES]
               + [f"time_start_{n}" for n in OBJECTIVES] + [f"time_refined_{n}" for n in OBJECTIVES]
-              + ["dominates_start"])
+              + ["dominates_start", "refined_meets_constraints"])
     rows = []
     for p in points:
-        refined = p.refined if p.refined is not None else [None] * 6
+        refined = p.refined if p.refined is not None else [None] * len(names)
         rows.append([p.index, p.status, p.success, p.iterations, f"{p.solve_time:.4f}", *p.start, *refined,
                     *p.epsilon.values(), *[p.multipliers.get(n, "") for n in p.epsilon],
                     *[p.frequency_start.get(n, "") for n in OBJECTIVES],
                     *[p.frequency_refined.get(n, "") for n in OBJECTIVES],
                     *[p.time_start.get(n, "") for n in OBJECTIVES], *[p.time_refined.get(n, "") for n in OBJECTIVES],
-                    "" if p.dominates_start is None else p.dominates_start])
+                    "" if p.dominates_start is None else p.dominates_start,
+                    "" if p.meets_constraints is None else p.meets_constraints])
     return _csv(rows, header)
 
 
@@ -328,5 +332,18 @@ def refinement_section(refinement) -> str:
         lines.append(f"| {p.index} | {p.status} | {p.iterations} | {p.solve_time:.2f} | {objs} | {rates} | "
                      f"{'' if p.dominates_start is None else ('yes' if p.dominates_start else 'no')} |")
     lines += ["", "Trade-off rates are the constraint multipliers: the change of the minimised objective per unit "
-              "of each constrained one (F2 dimensionless, F3 in mm), at the refined point.", REPORT_END, ""]
+              "of each constrained one (F2 dimensionless, F3 in mm), at the refined point."]
+    checked = [p for p in points if p.meets_constraints is not None]
+    if checked:
+        lines += ["", "Ipopt does not see the study's constraints (" + ", ".join(
+                  f"`{q} {c}`" for q, c in checked[0].constraints_refined.get("limits", {}).items())
+                  + f"); at the time-domain check {sum(p.meets_constraints for p in checked)} of {len(checked)} "
+                  "refined designs meet them: " + "; ".join(
+                      f"point {p.index}: " + ", ".join(f"{q} {v:.4g}" for q, v in p.constraints_refined.items()
+                                                       if q != "limits") for p in checked) + "."]
+    if points and points[0].equivalent:
+        lines += ["", "The objectives Ipopt minimised are the equivalent-linear car's (Gaussian equivalent "
+                  "linearization, its fixed point as equality constraints of the NLP); the time-domain check is the "
+                  "nonlinear car's, the truth."]
+    lines += [REPORT_END, ""]
     return "\n".join(lines)

@@ -197,12 +197,21 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "candidates": Key((int,), 60, lambda v: v >= 8, "an integer >= 8 (population of the screening NSGA-II)"),
         "screening_generations": Key((int,), 25, lambda v: v >= 1, "an integer >= 1"),
         "kappa": Key((int, float), 1.0, _num(0.0, 10.0, strict_lo=False), "a number in [0, 10]"),
-        "trend": Key((str,), "frequency", lambda v: v in ("frequency", "none"), "'frequency' or 'none'"),
+        # 'frequency': the frequency-domain estimate of the study's car (the equivalent-linear one for a
+        # nonlinear car); 'linear': that of the car's linear part (about 10x cheaper there); 'none'.
+        "trend": Key((str,), "frequency", lambda v: v in ("frequency", "linear", "none"),
+                     "'frequency', 'linear' or 'none'"),
         # The frequency trend on every trend_line_step-th line of the road's grid (df × step): the
         # GP models truth − trend with the same trend at training and prediction, so a coarser,
         # cheaper trend is consistent; 5 cuts the screening's trend cost fivefold.
         "trend_line_step": Key((int,), 5, lambda v: 1 <= v <= 50, "an integer in [1, 50]"),
         "restarts": Key((int,), 2, lambda v: 0 <= v <= 20, "an integer in [0, 20]"),
+        # Each GP's hyper-parameters start from the previous iteration's fit (restarts only at the first):
+        # a few added designs move the optimum little, so the fits cost less (docs/studies.md).
+        "warm_start": Key((bool,), False, accepted="true or false"),
+        # The hyper-parameters are re-estimated once the simulated designs have grown by this fraction
+        # since their last estimate; in between the GPs condition on every design with them (0: always).
+        "refit_growth": Key((int, float), 0.0, _num(0.0, 10.0, strict_lo=False), "a fraction in [0, 10]"),
     },
 }
 SCHEMA["constraints"] = {q: Key((str, int, float), None, _limit_ok, _LIMIT_WORDS) for q in CONSTRAINT_QUANTITIES}
@@ -261,6 +270,9 @@ class Study:
             keep["objectives"] = {k: v for k, v in keep["objectives"].items() if k != "load_factor"}
         if not keep.get("constraints"):  # likewise no constraints
             keep.pop("constraints", None)
+        defaults = {"warm_start": False, "refit_growth": 0.0}  # and cold GP fits at every iteration
+        if keep.get("surrogate"):
+            keep["surrogate"] = {k: v for k, v in keep["surrogate"].items() if defaults.get(k, ()) != v}
         if keep["objectives"].get("comfort") == "a_w":  # and the paper's comfort objective
             keep["objectives"] = {k: v for k, v in keep["objectives"].items() if k != "comfort"}
         return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()
@@ -473,7 +485,7 @@ def _comfort(path: Path, settings: dict) -> str:
     if comfort == "vdv" and settings["fidelity"]["method"] == "frequency":
         raise StudyError(path, "objectives.comfort", comfort, "'a_w' or 'a_v' with fidelity.method = 'frequency' "
                          "(the VDV needs the time records)")
-    if comfort == "vdv" and settings["surrogate"].get("enabled") and settings["surrogate"].get("trend") == "frequency":
+    if comfort == "vdv" and settings["surrogate"].get("enabled") and settings["surrogate"].get("trend") != "none":
         raise StudyError(path, "objectives.comfort", comfort, "'a_w' or 'a_v' with surrogate.trend = 'frequency' "
                          "(the VDV has no frequency-domain trend; set surrogate.trend = 'none')")
     return comfort
@@ -499,4 +511,18 @@ def replace_settings(study: Study, **sections: dict) -> Study:
     raw = json.loads(json.dumps(study.settings))
     for section, values in sections.items():
         raw.setdefault(section, {}).update(values)
+    return study_from_mapping(raw, study.path)
+
+
+def linear_counterpart(study: Study, *, name: str | None = None) -> Study:
+    """The same study on the linear part of its vehicle: the nonlinear elements removed, their
+    design variables and the constraints only a nonlinear car has (lift-off, stop contact) dropped.
+    Its front is the one linear theory would give on the same road."""
+    raw = json.loads(json.dumps(study.settings))
+    raw["vehicle"] = {k: v for k, v in raw["vehicle"].items() if k in VEHICLE_FIELDS}
+    raw["design"]["bounds"] = {k: v for k, v in raw["design"]["bounds"].items() if k in DESIGN_NAMES}
+    nonlinear_only = {"airborne_fraction", "bump_fraction", "rebound_fraction"}
+    raw["constraints"] = {k: v for k, v in raw.get("constraints", {}).items() if k not in nonlinear_only}
+    raw["study"]["name"] = name or f"{study.name}-linear"
+    raw["study"].pop("output", None)
     return study_from_mapping(raw, study.path)
