@@ -74,3 +74,27 @@ def no_engines(monkeypatch):
                          (workbench.timedomain, "simulate"), (workbench.modal, "modal_analysis"),
                          (workbench.transfer, "transfer_functions")):
         monkeypatch.setattr(module, name, refuse)
+
+
+@pytest.fixture
+def kill_after_generations():
+    """``kill(proc, archive, n)``: SIGKILL a running ``workbench optimize`` once its archive holds n
+    generations (or iterations), and wait for it."""
+    import signal
+    import sqlite3
+    import time
+
+    def kill(proc, archive: Path, generations: int, timeout: float = 300.0) -> None:
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            if archive.exists():
+                try:
+                    with sqlite3.connect(archive) as db:
+                        if db.execute("SELECT COUNT(*) FROM generations").fetchone()[0] >= generations:
+                            break
+                except sqlite3.Error:
+                    pass
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    return kill

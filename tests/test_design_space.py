@@ -3,11 +3,8 @@
 import dataclasses
 import json
 import re
-import signal
-import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +16,6 @@ from workbench.errors import InputError
 from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.road import Road
-from workbench.space import DesignSpace
 from workbench.study import StudyError, load_study
 from workbench.vehicle import Design, Vehicle, vehicle_batch
 
@@ -209,26 +205,14 @@ def _shrunk(name: str, tmp_path: Path) -> Path:
 
 
 @pytest.mark.parametrize("name", ["nonlinear.toml", "nonlinear-surrogate.toml"])
-def test_the_nonlinear_studies_resume_after_sigkill_to_the_same_front(tmp_path, name):
+def test_the_nonlinear_studies_resume_after_sigkill_to_the_same_front(tmp_path, name, kill_after_generations):
     study = _shrunk(name, tmp_path)
     cmd = [sys.executable, "-m", "workbench", "optimize", str(study), "--no-progress", "--no-figures", "--json"]
     ref = subprocess.run(cmd + ["--out", str(tmp_path / "ref")], capture_output=True, text=True, timeout=600)
     assert ref.returncode == 0, ref.stderr
     proc = subprocess.Popen(cmd + ["--out", str(tmp_path / "killed")], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    archive = tmp_path / "killed" / "archive.sqlite"
-    deadline = time.time() + 300
-    while time.time() < deadline:  # kill once two generations (iterations) are archived
-        if archive.exists():
-            try:
-                with sqlite3.connect(archive) as db:
-                    if db.execute("SELECT COUNT(*) FROM generations").fetchone()[0] >= 2:
-                        break
-            except sqlite3.Error:
-                pass
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after_generations(proc, tmp_path / "killed" / "archive.sqlite", 2)  # two generations (iterations) in
     again = subprocess.run(cmd + ["--out", str(tmp_path / "killed")], capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
     a, b = json.loads(ref.stdout), json.loads(again.stdout)

@@ -1,11 +1,9 @@
 """Design studies: determinism, resume after interruption, the paper study's acceptance, outputs."""
 
 import json
-import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -97,7 +95,7 @@ def test_interrupted_study_resumes_to_the_same_front(tmp_path, monkeypatch):
     assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
 
 
-def test_sigkill_mid_study_and_resume(tmp_path):
+def test_sigkill_mid_study_and_resume(tmp_path, kill_after_generations):
     study = tmp_path / "kill.toml"
     study.write_text(small_text("time", 10))
     cmd = [sys.executable, "-m", "workbench", "optimize", str(study), "--no-progress", "--no-figures"]
@@ -106,18 +104,7 @@ def test_sigkill_mid_study_and_resume(tmp_path):
     proc = subprocess.Popen(cmd + ["--out", str(tmp_path / "killed")], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     archive = tmp_path / "killed" / "archive.sqlite"
-    deadline = time.time() + 120
-    while time.time() < deadline:  # kill once a few generations are archived
-        if archive.exists():
-            try:
-                with sqlite3.connect(archive) as db:
-                    if db.execute("SELECT COUNT(*) FROM generations").fetchone()[0] >= 3:
-                        break
-            except sqlite3.Error:
-                pass
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after_generations(proc, archive, 3, timeout=120)  # once a few generations are archived
     with sqlite3.connect(archive) as db:
         assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     again = subprocess.run(cmd + ["--out", str(tmp_path / "killed"), "--json"], capture_output=True, text=True,

@@ -103,41 +103,12 @@ def test_refine_rejects_a_folder_without_a_study(tmp_path):
 
 # -- the nonlinear car: Ipopt on the equivalent-linear objectives --------------------------------
 
-NONLINEAR_STUDY = """
-[study]
-name = "refine-nonlinear"
-[vehicle]
-damper_ratio = 3.0
-bump_gap = 0.06
-bump_stiffness = 1e5
-bump_stiffness_cubic = 5e7
-rebound_gap = 0.04
-rebound_stiffness = 2e5
-tyre_contact = "unilateral"
-[design.bounds]
-damper_ratio = [1.0, 4.0]
-[road]
-class = "D"
-speed = 12.0
-f_min = 0.2
-df = 0.1
-duration = 10.0
-[constraints]
-airborne_fraction = "<= 0.01"
-[fidelity]
-method = "time"
-realizations = 2
-[optimizer]
-population = 8
-generations = 2
-"""
-
-
 @pytest.fixture(scope="module")
-def nonlinear(tmp_path_factory):
-    path = tmp_path_factory.mktemp("nl") / "s.toml"
-    path.write_text(NONLINEAR_STUDY)
-    study = load_study(path)
+def nonlinear():
+    """studies/nonlinear.toml on a coarser line grid (564 lines) and a 10 s record: the same car and road."""
+    from workbench.study import replace_settings
+    study = replace_settings(load_study(ROOT / "studies" / "nonlinear.toml"), road={"f_min": 0.2, "df": 0.1,
+                             "duration": 10.0}, optimizer={"population": 8, "generations": 2}, fidelity={"realizations": 2})
     return study, EpsilonConstraint(study)
 
 
@@ -179,17 +150,30 @@ def test_its_derivatives_through_the_fixed_point_equal_finite_differences(nonlin
 
 
 def test_a_nonlinear_front_point_is_refined_and_checked_in_the_nonlinear_time_domain(nonlinear):
-    from workbench.refine import refine_front
-    study, _ = nonlinear
-    x0 = np.array([[11000, 120, 14000, 2900, 15000, 1800, 2.2]])
-    ref = refine_front(study, x0, points=1, realizations=4, seed=3, sensitivity_step=1e-3)
+    from workbench.refine import NONLINEAR_TRUST_REGION, refine_front
+    study, problem = nonlinear
+    x0 = np.array([11000, 120, 14000, 2900, 15000, 1800, 2.2])
+    ref = refine_front(study, x0[None], points=1, realizations=4, seed=3, sensitivity_step=1e-3)
     p = ref.points[0]
     assert p.success and p.equivalent, p.status
-    assert p.frequency_refined["F1"] < p.frequency_start["F1"]
-    # ε-constraints met by the refined design on the equivalent-linear objectives (Ipopt's tolerance 1e-8 scaled)
-    assert p.frequency_refined["F2"] <= p.epsilon["F2"] * (1 + 1e-6)
-    assert p.frequency_refined["F3_smooth"] <= p.epsilon["F3_smooth"] * (1 + 1e-6)
-    assert set(p.to_dict()["refined_design"]) == set(study.space.names)
-    assert 1.0 <= p.refined[6] <= 4.0
-    assert set(p.paired_difference) == {"F1", "F2", "F3"} and p.meets_constraints is not None
-    assert "airborne_fraction" in p.constraints_refined
+    assert set(p.epsilon) == {"F2_time", "F3_time"}  # ε: the start's nonlinear time-domain values
+    # within the trust region around the start (Ipopt may sit on its bound to ~1e-8)
+    assert np.all(np.abs(problem.scaled(p.refined) - problem.scaled(x0)) <= NONLINEAR_TRUST_REGION + 1e-6)
+    # Checked on roads the correction never saw (seed 3 against 1003): F1 falls, paired, on the truth.
+    assert p.paired_difference["F1"]["mean"] < 0
+    assert set(p.to_dict()["refined_design"]) == set(study.space.names) and 1.0 <= p.refined[6] <= 4.0
+    assert p.meets_constraints is not None and "airborne_fraction" in p.constraints_refined
+
+
+def test_the_correction_reproduces_the_truth_and_its_gradient_at_the_start(nonlinear):
+    _, problem = nonlinear
+    x0 = np.array([11000, 120, 14000, 2900, 15000, 1800, 2.2])
+    truth = np.array([0.5, 0.16, 40.0])
+    gradient = np.arange(21.0).reshape(3, 7) / 100
+    c = problem.correction(x0, truth, gradient)
+    y0 = problem.scaled(x0)
+    assert np.array_equal(c[-7:], y0)
+    start = problem.objectives(x0)
+    model = np.array([start["F1"], start["F2"], start["F3_smooth"]])  # the minimised one first: F1, F2, F3
+    # offset = (truth − model) / scale, exactly, in the order (minimised, constrained...)
+    np.testing.assert_allclose(c[:3] * problem.scale, truth - model, rtol=1e-12)

@@ -414,8 +414,8 @@ def equivalent_sweep_figure(sweep) -> Figure:
         ax.set(xticks=range(len(sweep.speeds)), xticklabels=[f"{s:g}" for s in sweep.speeds], xlabel="speed (m/s)",
                yticks=range(len(sweep.classes)), yticklabels=sweep.classes, ylabel="road class", title=title)
         fig.colorbar(im, ax=ax, shrink=0.8)
-    fig.suptitle("Equivalent linearization against the nonlinear time domain (the 5 % target holds where "
-                 "the elements are engaged less than 1 % of the time)")
+    fig.suptitle("Equivalent linearization against the nonlinear time domain: the error of each objective "
+                 "beside the share of time the elements act")
     return fig
 
 

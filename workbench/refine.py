@@ -42,6 +42,8 @@ from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.study import Study, is_feasible
 from workbench.vehicle import DESIGN_NAMES, ELEMENT_FIELDS
 
+#: Step (fraction of each range) of the central differences of the equivalent-linear model in a correction.
+MODEL_STEP = 1e-4
 #: casadi_objectives outputs [F1, F2, F3_smooth, F3]: the rows used for each objective in the NLP.
 _NLP_ROW = {"F1": 0, "F2": 1, "F3": 2}
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -121,7 +123,11 @@ class Refinement:
 class EpsilonConstraint:
     """One Ipopt solver for ``minimise F_a s.t. F_b ≤ ε_b, F_c ≤ ε_c`` over the design box."""
 
-    def __init__(self, study: Study, *, minimise: str = "F1", max_iter: int = 200, tol: float = 1e-8) -> None:
+    def __init__(self, study: Study, *, minimise: str = "F1", max_iter: int = 200, tol: float = 1e-8,
+                 trust_region: float | None = None) -> None:
+        if trust_region is not None and not 0.0 < trust_region <= 1.0:
+            raise InputError("trust_region", trust_region, "a fraction of each variable's range in (0, 1], or None")
+        self.trust_region = trust_region
         if minimise not in OBJECTIVES:
             raise InputError("minimise", minimise, "one of F1, F2, F3")
         if not study.road.stationary:
@@ -158,10 +164,18 @@ class EpsilonConstraint:
             F, R, w, n_aux = self.fun(lo + y * (hi - lo)), ca.MX(0, 1), y, 0
         self.n_aux = n_aux
         self.scale = np.array([self.objectives(study.reference_vector)[k] for k in ("F1", "F2", "F3_smooth")])
-        p = ca.MX.sym("eps", 2)  # scaled ε of the two constrained objectives
         rows = [_NLP_ROW[name] for name in (minimise, *self.constrained)]
-        f = F[rows[0]] / self.scale[rows[0]]
-        g = ca.vertcat(F[rows[1]] / self.scale[rows[1]] - p[0], F[rows[2]] / self.scale[rows[2]] - p[1], R)
+        # Parameters: the scaled ε of the two constrained objectives, then (the nonlinear car) the first-order
+        # correction of each NLP objective to the time domain at the start y0: offset (3), gradient (3 × n)
+        # and y0 (n), all scaled (see refine_front).
+        self.n_correction = 3 + 4 * n if self.equivalent else 0
+        p = ca.MX.sym("p", 2 + self.n_correction)
+        model = [F[r] / self.scale[r] for r in rows]
+        if self.equivalent:
+            offset, grad, y0 = p[2:5], ca.reshape(p[5:5 + 3 * n], 3, n), p[5 + 3 * n:]
+            model = [model[k] + offset[k] + ca.dot(grad[k, :].T, y - y0) for k in range(3)]
+        f = model[0]
+        g = ca.vertcat(model[1] - p[0], model[2] - p[1], R)
         opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0, "print_time": False,
                 "ipopt.max_iter": max_iter, "ipopt.tol": tol, "ipopt.acceptable_tol": 1e-6,
                 "ipopt.mu_strategy": "adaptive", "ipopt.sb": "yes"}
@@ -193,12 +207,51 @@ class EpsilonConstraint:
             v = np.asarray(self.fun(x)).ravel()
         return {"F1": float(v[0]), "F2": float(v[1]), "F3_smooth": float(v[2]), "F3": float(v[3])}
 
-    def solve(self, x0: np.ndarray, epsilon: np.ndarray) -> dict:
-        """Solve from ``x0`` with ε (objective units, order of ``self.constrained``)."""
-        y0 = np.clip((np.asarray(x0) - self.lo) / (self.hi - self.lo), 0.0, 1.0)
+    def scaled(self, x: np.ndarray) -> np.ndarray:
+        """A design vector in the unit box of the NLP's variables."""
+        return np.clip((np.asarray(x, dtype=float) - self.lo) / (self.hi - self.lo), 0.0, 1.0)
+
+    def correction(self, x0: np.ndarray, truth: np.ndarray, truth_gradient: np.ndarray) -> np.ndarray:
+        """The first-order correction of the NLP's objectives to ``truth`` at ``x0``: the parameters that
+        make the corrected model equal ``truth`` (F1, F2, F3 in objective units, shape (3,)) and its
+        gradient ``truth_gradient`` (3, n; per unit of each scaled variable) there.
+
+        The model's own gradient along its fixed point comes from central differences of
+        :meth:`objectives` (step MODEL_STEP of each range): a CasADi Jacobian would compile more C
+        code (tens of seconds), and the differences are accurate to about 1e-5, far below the
+        time-domain gradient's noise."""
+        x0 = np.asarray(x0, dtype=float)
+        y0 = self.scaled(x0)
+        n = y0.size
+        keys = ("F1", "F2", "F3_smooth")
+        at = lambda y: np.array([self.objectives(self.lo + y * (self.hi - self.lo))[k] for k in keys])  # noqa: E731
+        value = at(y0)
+        model_gradient = np.empty((3, n))
+        for j in range(n):
+            h = MODEL_STEP if y0[j] + MODEL_STEP <= 1.0 and y0[j] - MODEL_STEP >= 0.0 else MODEL_STEP / 10
+            e = np.zeros(n)
+            e[j] = h
+            model_gradient[:, j] = (at(y0 + e) - at(y0 - e)) / (2 * h)
+        order = [OBJECTIVES.index(name) for name in (self.minimise, *self.constrained)]
+        s = self.scale[[_NLP_ROW[name] for name in (self.minimise, *self.constrained)]]
+        offset = (np.asarray(truth)[order] - value[order]) / s
+        grad = (np.asarray(truth_gradient)[order] - model_gradient[order]) / s[:, None]
+        return np.r_[offset, grad.ravel(order="F"), y0]
+
+    def solve(self, x0: np.ndarray, epsilon: np.ndarray, correction: np.ndarray | None = None,
+              center: np.ndarray | None = None) -> dict:
+        """Solve from ``x0`` with ε (objective units, order of ``self.constrained``); for the nonlinear
+        car with ``correction`` (:meth:`correction`; none: the equivalent-linear model alone). The trust
+        region, if any, is centred on ``center`` (default ``x0``)."""
+        y0 = self.scaled(x0)
+        yc = y0 if center is None else self.scaled(center)
         p = np.asarray(epsilon, dtype=float) / self.scale[self.rows[1:]]
+        if self.n_correction:
+            p = np.r_[p, np.zeros(self.n_correction - y0.size), y0] if correction is None else np.r_[p, correction]
         n = y0.size
         lbx, ubx, w0 = np.zeros(n), np.ones(n), y0
+        if self.trust_region is not None:  # stay where the model was built: at most this far from x0
+            lbx, ubx = np.maximum(lbx, yc - self.trust_region), np.minimum(ubx, yc + self.trust_region)
         lbg, ubg = np.r_[-np.inf, -np.inf, np.zeros(self.n_aux)], np.zeros(2 + self.n_aux)
         t0 = time.perf_counter()
         if self.n_aux:  # start on the fixed point of x0: a feasible start for the equality constraints
@@ -233,18 +286,33 @@ def _explain(status: str) -> str:
     return f"Ipopt stopped with status {status}"
 
 
+#: The nonlinear car's refinement: a trust region of this fraction of each variable's range around
+#: the start, where the first-order correction holds, and the step of its time-domain gradient.
+NONLINEAR_TRUST_REGION = 0.1
+CORRECTION_STEP = 0.02
+
+
 def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None = None, *, points: int = 5,
                  minimise: str = "F1", realizations: int = 50, seed: int = 1, sensitivity_step: float = 1e-3,
-                 log=None) -> Refinement:
+                 trust_region: float | None = None, log=None) -> Refinement:
     """Refine ``points`` front designs (spread along the front) and verify them in the time domain.
 
     ``front_F`` (the front's objectives at the search fidelity) is carried into the result for
     the figure; it does not change the refinement.
+
+    For the nonlinear car the equivalent-linear objectives are corrected to first order to the
+    nonlinear time domain at each start (model management: the corrected model has the time
+    domain's values and gradients there, by forward differences of step CORRECTION_STEP of each
+    range on common random numbers, seed + 1000 so that the check's roads stay unseen), ε is the
+    start's time-domain objectives, and the solve stays within ``trust_region`` (default
+    NONLINEAR_TRUST_REGION) of the start.
     """
     points = require_int("points", points, 1)
     realizations = require_int("realizations", realizations, 2)
     front_X = np.atleast_2d(np.asarray(front_X, dtype=float))
-    problem = EpsilonConstraint(study, minimise=minimise)
+    problem = EpsilonConstraint(study, minimise=minimise, trust_region=trust_region)
+    if problem.equivalent and trust_region is None:
+        problem.trust_region = NONLINEAR_TRUST_REGION
     order = np.argsort([problem.objectives(x)[minimise] for x in front_X], kind="stable")
     picks = order[np.unique(np.round(np.linspace(0, len(order) - 1, min(points, len(order)))).astype(int))]
     results: list[RefinedPoint] = []
@@ -252,10 +320,17 @@ def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None =
         x0 = front_X[index]
         start = problem.objectives(x0)
         eps_names = problem.constrained
-        eps = np.array([start["F3_smooth"] if n == "F3" else start[n] for n in eps_names])
-        sol = problem.solve(x0, eps)
-        point = RefinedPoint(int(index), x0, {n + ("_smooth" if n == "F3" else ""): float(e)
-                                              for n, e in zip(eps_names, eps)},
+        correction = None
+        if problem.equivalent:  # ε and the model from the nonlinear time domain at x0
+            truth, gradient = _time_gradient(study, problem, x0, realizations=realizations, seed=seed + 1000)
+            correction = problem.correction(x0, truth, gradient)
+            eps = np.array([truth[OBJECTIVES.index(n)] for n in eps_names])
+            eps_keys = [f"{n}_time" for n in eps_names]
+        else:
+            eps = np.array([start["F3_smooth"] if n == "F3" else start[n] for n in eps_names])
+            eps_keys = [n + ("_smooth" if n == "F3" else "") for n in eps_names]
+        sol = problem.solve(x0, eps, correction)
+        point = RefinedPoint(int(index), x0, {k: float(e) for k, e in zip(eps_keys, eps)},
                              sol["status"], sol["success"], _explain(sol["status"]), sol["iterations"], sol["time"],
                              frequency_start=start, names=study.space.names, equivalent=problem.equivalent)
         if log:
@@ -270,7 +345,7 @@ def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None =
             for k, n in enumerate(eps_names):
                 bumped = eps.copy()
                 bumped[k] *= 1.0 + sensitivity_step
-                re = problem.solve(sol["x"], bumped)
+                re = problem.solve(sol["x"], bumped, correction, center=x0)
                 if re["success"]:
                     dx = (re["x"] - sol["x"]) / (eps[k] * sensitivity_step)
                     point.design_sensitivity[f"d_design_d{n}"] = dict(zip(study.space.names, map(float, dx)))
@@ -280,6 +355,23 @@ def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None =
     _verify_in_time(study, results, minimise=minimise, realizations=realizations, seed=seed)
     F = np.empty((0, 3)) if front_F is None else np.atleast_2d(np.asarray(front_F, dtype=float))
     return Refinement(results, minimise, realizations, F)
+
+
+def _time_gradient(study: Study, problem: EpsilonConstraint, x0: np.ndarray, *, realizations: int,
+                   seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Time-domain F1, F2, F3 at x0 (3,) and their forward-difference gradient per unit of each scaled
+    variable (3, n), on common random numbers (the same roads for every design)."""
+    y0 = problem.scaled(x0)
+    n = y0.size
+    step = np.where(y0 + CORRECTION_STEP <= 1.0, CORRECTION_STEP, -CORRECTION_STEP)  # inside the box
+    Y = np.vstack([y0, y0 + np.diag(step)])
+    X = problem.lo + Y * (problem.hi - problem.lo)
+    X6, vehicles = study.space.split(X, study.vehicle)
+    ev = evaluate(X6, road=study.road, vehicle=vehicles, seed=seed, realizations=realizations,
+                  initial=study.fidelity.get("initial", "periodic"), stroke_mode=study.stroke_mode,
+                  load_factor=study.load_factor)
+    F = ev.objectives()
+    return F[0], ((F[1:] - F[0]) / step[:, None]).T.reshape(3, n)
 
 
 def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, realizations: int,

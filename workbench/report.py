@@ -14,7 +14,7 @@ import numpy as np
 
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.study import is_feasible
-from workbench.vehicle import DESIGN_NAMES, DESIGN_UNITS, DOF_LABELS, DOF_NAMES, Design
+from workbench.vehicle import DESIGN_NAMES, DOF_LABELS, DOF_NAMES
 
 INTEREST_ORDER = ("x_R", "x_T1", "x_T2", "x_T3", "x_TP")
 INTEREST_MEANING = {"x_R": "reference design (Table 6)", "x_T1": "best comfort (min F1)",
