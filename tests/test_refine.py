@@ -109,7 +109,9 @@ def nonlinear():
     from workbench.study import replace_settings
     study = replace_settings(load_study(ROOT / "studies" / "nonlinear.toml"), road={"f_min": 0.2, "df": 0.1,
                              "duration": 10.0}, optimizer={"population": 8, "generations": 2}, fidelity={"realizations": 2})
-    return study, EpsilonConstraint(study)
+    # CasADi's virtual machine, not its JIT: compiling the derivatives would take most of a minute, more than
+    # these few solves on 564 lines cost without it (the JIT's results are the same expressions, in C).
+    return study, EpsilonConstraint(study, jit=False)
 
 
 def test_the_equivalent_linear_nlp_is_the_frequency_domain_at_its_fixed_point(nonlinear):
@@ -153,7 +155,7 @@ def test_a_nonlinear_front_point_is_refined_and_checked_in_the_nonlinear_time_do
     from workbench.refine import NONLINEAR_TRUST_REGION, refine_front
     study, problem = nonlinear
     x0 = np.array([11000, 120, 14000, 2900, 15000, 1800, 2.2])
-    ref = refine_front(study, x0[None], points=1, realizations=4, seed=3, sensitivity_step=1e-3)
+    ref = refine_front(study, x0[None], points=1, realizations=4, seed=3, sensitivity_step=1e-3, jit=False)
     p = ref.points[0]
     assert p.success and p.equivalent, p.status
     assert set(p.epsilon) == {"F2_time", "F3_time"}  # ε: the start's nonlinear time-domain values

@@ -124,7 +124,7 @@ class EpsilonConstraint:
     """One Ipopt solver for ``minimise F_a s.t. F_b ≤ ε_b, F_c ≤ ε_c`` over the design box."""
 
     def __init__(self, study: Study, *, minimise: str = "F1", max_iter: int = 200, tol: float = 1e-8,
-                 trust_region: float | None = None) -> None:
+                 trust_region: float | None = None, jit: bool | None = None) -> None:
         if trust_region is not None and not 0.0 < trust_region <= 1.0:
             raise InputError("trust_region", trust_region, "a fraction of each variable's range in (0, 1], or None")
         self.trust_region = trust_region
@@ -154,13 +154,13 @@ class EpsilonConstraint:
         y = ca.MX.sym("y", n)
         if self.equivalent:  # the equivalent-linear car: its fixed point joins the NLP as equality constraints
             self.fun = casadi_equivalent_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode,
-                                                    variables=tuple(v[0] for v in space.vehicle_variables))
+                                                    variables=tuple(v[0] for v in space.vehicle_variables), jit=jit)
             aux = ca.MX.sym("aux", 16)  # k_eq/k, c_eq/c per corner, the mean state / MEAN_SCALE
             F, R = self.fun(lo + y * (hi - lo), aux[:4], aux[4:8], aux[8:])
             w, n_aux = ca.vertcat(y, aux), 16
         else:
             self.fun = casadi_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode,
-                                         load_factor=study.load_factor)
+                                         load_factor=study.load_factor, jit=jit)
             F, R, w, n_aux = self.fun(lo + y * (hi - lo)), ca.MX(0, 1), y, 0
         self.n_aux = n_aux
         self.scale = np.array([self.objectives(study.reference_vector)[k] for k in ("F1", "F2", "F3_smooth")])
@@ -294,7 +294,7 @@ CORRECTION_STEP = 0.02
 
 def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None = None, *, points: int = 5,
                  minimise: str = "F1", realizations: int = 50, seed: int = 1, sensitivity_step: float = 1e-3,
-                 trust_region: float | None = None, log=None) -> Refinement:
+                 trust_region: float | None = None, jit: bool | None = None, log=None) -> Refinement:
     """Refine ``points`` front designs (spread along the front) and verify them in the time domain.
 
     ``front_F`` (the front's objectives at the search fidelity) is carried into the result for
@@ -305,12 +305,13 @@ def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None =
     domain's values and gradients there, by forward differences of step CORRECTION_STEP of each
     range on common random numbers, seed + 1000 so that the check's roads stay unseen), ε is the
     start's time-domain objectives, and the solve stays within ``trust_region`` (default
-    NONLINEAR_TRUST_REGION) of the start.
+    NONLINEAR_TRUST_REGION) of the start. ``jit``: compile the CasADi objectives to C (default: when a
+    compiler is present; it pays from a few solves on, after tens of seconds of compilation).
     """
     points = require_int("points", points, 1)
     realizations = require_int("realizations", realizations, 2)
     front_X = np.atleast_2d(np.asarray(front_X, dtype=float))
-    problem = EpsilonConstraint(study, minimise=minimise, trust_region=trust_region)
+    problem = EpsilonConstraint(study, minimise=minimise, trust_region=trust_region, jit=jit)
     if problem.equivalent and trust_region is None:
         problem.trust_region = NONLINEAR_TRUST_REGION
     order = np.argsort([problem.objectives(x)[minimise] for x in front_X], kind="stable")
