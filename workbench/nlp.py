@@ -267,17 +267,17 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
          for j, name in enumerate(ELEMENT_PARAMETERS[:8])]
     present = (vehicle.damper_knee_velocity is not None, vehicle.bump_gap is not None, vehicle.rebound_gap is not None)
     model = symbolic_model()
-    S, G = model.outputs(xd, p)[0], model.outputs(xd, p)[4]  # stroke rows (4×8), static loads (4×1)
+    outputs = model.outputs(xd, p)
+    S, G = outputs[0], outputs[4]  # stroke rows (4×8), static loads (4×1)
     mu = MEAN_SCALE * mm
     mu_f = S @ mu
     mean_F, k_new, c_new, _, _ = gaussian_element(mu_f, ca.sqrt(m0), ca.sqrt(m2), k, c, q, present, _CasadiOps)
-    Kfull = model.matrices(xd, p)[2]
-    K0 = Kfull - vehicle.tyre_stiffness * ca.diag(ca.DM([0, 0, 0, 0, 1, 1, 1, 1]))
+    # The mean equation K₀ μ + Σ sᵢᵀ E[Fᵢ] + W μ = 0, with K₀ + W the model's K without the suspension springs
+    K_rest = model.matrices(xd, p)[2]
     for i in range(4):
-        K0 = K0 - k[i] * (S[i, :].T @ S[i, :])
-    W = vehicle.tyre_stiffness * ca.diag(ca.DM([0, 0, 0, 0, 1, 1, 1, 1]))
-    G_scale = float(np.mean(_static_loads(vehicle)))
-    residual = ca.vertcat(a - k_new / k, b - c_new / c, (K0 @ mu + S.T @ mean_F + W @ mu) / G_scale)
+        K_rest = K_rest - k[i] * (S[i, :].T @ S[i, :])
+    G_scale = float(np.mean(np.array(model.outputs(ca.DM.ones(6), p)[4])))  # static loads: design-independent
+    residual = ca.vertcat(a - k_new / k, b - c_new / c, (K_rest @ mu + S.T @ mean_F) / G_scale)
     mean_lf = -vehicle.tyre_stiffness * mu[4:] / G  # the road's mean is zero
     F1 = ca.sqrt(sums[0])
     F2 = ca.sqrt(sums[1] + (ca.sum1(mean_lf) / 4) ** 2)
@@ -286,8 +286,3 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     return ca.Function("equivalent_objectives", [x, a, b, mm], [ca.vertcat(F1, F2, 1000 * smooth, F3), residual],
                        ["x", "a", "b", "m"], ["F", "R"])
 
-
-def _static_loads(vehicle: Vehicle) -> np.ndarray:
-    """The four static wheel loads G_i (N) of the model (they do not depend on the design)."""
-    from workbench.vehicle import Design, system_matrices
-    return system_matrices(Design(), vehicle.linear_part()).static_load[0]

@@ -435,17 +435,14 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
         if not use_trend:
             return None
         t0 = time.perf_counter()
-        new = [i for i, x in enumerate(X) if x.tobytes() not in known_trend]
-        values = np.empty((len(X), 3))
+        keys = [x.tobytes() for x in X]
+        new = [i for i, key in enumerate(keys) if key not in known_trend]
+        values = np.array([known_trend.get(key, np.full(3, np.nan)) for key in keys]).reshape(len(X), 3)
         if new:
             counter.trend_frequency += len(new)
             values[new] = study_frequency_objectives(trend_study, X[new][:, trend_columns], trend_road)
-        for i, x in enumerate(X):
-            if i in new:
-                if keep:
-                    known_trend[x.tobytes()] = values[i]
-            else:
-                values[i] = known_trend[x.tobytes()]
+            if keep:
+                known_trend.update((keys[i], values[i]) for i in new)
         counter.timing["trend"] += time.perf_counter() - t0
         return values
 

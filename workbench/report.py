@@ -146,7 +146,7 @@ def _value(v: float) -> str:
 def _contacts_section(result, names: list[str]) -> list[str]:
     """What the nonlinear elements did at the designs of interest (a nonlinear vehicle only)."""
     rows = [(n, result.interest[n]["rms"].get("contacts")) for n in names]
-    if result.study.vehicle.is_linear and not result.study.space.has_vehicle_variables or not any(c for _, c in rows):
+    if not any(c for _, c in rows):  # only the nonlinear engine records contacts
         return []
     study = result.study
     r = study.designs_of_interest["realizations"]
