@@ -303,7 +303,7 @@ def test_road_events_from_the_command_line():
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert [e["kind"] for e in data["road"]["events"]] == ["hump", "cleat"] and data["road"]["random"] is False
-    assert data["engine"] == "recurrence" and data["peaks"]["seat_acceleration"]["max"] > 0
+    assert data["engine"] == "compiled" and data["peaks"]["seat_acceleration"]["max"] > 0
     bad = run("evaluate", "--event", "hump:height=0.075,at=20")
     assert bad.returncode == 2 and "hump.length" in bad.stderr and bad.stderr.count("\n") <= 3
     freq = run("evaluate", "--event", "bump:height=0.05,length=0.5,at=10", "--method", "frequency")

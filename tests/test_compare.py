@@ -61,5 +61,5 @@ def test_markdown_and_json_carry_every_row(comparison):
     assert text.count("\n") == len(comparison.rows) + 1
     assert text.count("no frequency-domain estimate") == 2  # VDV and MTVV
     data = comparison.to_dict()
-    assert data["realizations"] == 6 and data["engine"] in ("periodic", "recurrence")
+    assert data["realizations"] == 6 and data["engine"] in ("periodic", "compiled")
     assert [r["name"] for r in data["rows"]] == [r.name for r in comparison.rows]

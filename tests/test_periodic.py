@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 
 from workbench import Design, InputError
 from workbench.comfort import WK_TABLE, third_octave_bands
-from workbench.evaluation import RECURRENCE_MIN_DESIGNS, evaluate
+from workbench.evaluation import PERIODIC_MIN_REALIZATIONS, evaluate
 from workbench.objectives import comfort_objective
 from workbench.road import NyquistWarning, Road
 from workbench.periodic import periodic_metrics, periodic_plan, periodic_supported
@@ -85,14 +85,15 @@ def test_evaluate_engines_agree_and_auto_chooses():
         warnings.simplefilter("ignore", NyquistWarning)
         per = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="periodic")
         rec = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="recurrence")
-        auto_one = evaluate(DESIGNS[:1], realizations=1, seed=2)
-        population = np.repeat(DESIGNS[:1], RECURRENCE_MIN_DESIGNS, axis=0)
-        auto_population = evaluate(population, realizations=1, seed=2)
-        auto_population_two = evaluate(population, realizations=2, seed=2)
+        auto_few = evaluate(DESIGNS[:1], realizations=PERIODIC_MIN_REALIZATIONS - 1, seed=2)
+        auto_many = evaluate(DESIGNS[:1], realizations=PERIODIC_MIN_REALIZATIONS, seed=2)
         rest = evaluate(DESIGNS[:1], realizations=5, seed=2, initial="rest")
-    assert (per.engine, rec.engine, rest.engine) == ("periodic", "recurrence", "recurrence")
-    assert (auto_one.engine, auto_population.engine, auto_population_two.engine) == \
-        ("periodic", "recurrence", "periodic")
+    assert (per.engine, rec.engine, rest.engine) == ("periodic", "recurrence", "compiled")
+    assert (auto_few.engine, auto_many.engine) == ("compiled", "periodic")
+    # the same realizations on both engines: the same numbers, to the rounding of the two methods
+    for name in ("F1", "F2", "F3", "rms_zddot"):
+        assert_allclose(getattr(auto_few.metrics, name), getattr(auto_many.metrics, name)[:, :PERIODIC_MIN_REALIZATIONS - 1],
+                        rtol=RTOL)
     assert_allclose(per.objectives(), rec.objectives(), rtol=RTOL)
     assert_allclose(per.var("F2"), rec.var("F2"), rtol=1e-8)  # a variance of nearly equal numbers
     assert per.to_dict()["engine"] == "periodic"
@@ -112,7 +113,7 @@ def test_periodic_engine_refuses_records_it_cannot_reproduce(road, initial, need
 
 
 def test_bad_engine_is_named():
-    with pytest.raises(InputError, match="engine.*'auto', 'periodic', 'recurrence' or 'nonlinear'"):
+    with pytest.raises(InputError, match="engine.*'auto', 'periodic', 'recurrence', 'compiled' or 'nonlinear'"):
         evaluate(Design(), realizations=2, engine="fast")
 
 

@@ -193,10 +193,12 @@ def _method_options(args) -> None:
 
 
 def _add_engine_option(p: argparse.ArgumentParser, *, unset: bool = False) -> None:
-    p.add_argument("--engine", choices=("auto", "periodic", "recurrence", "nonlinear"), default=None if unset else "auto",
+    p.add_argument("--engine", choices=("auto", "periodic", "recurrence", "compiled", "nonlinear"),
+                   default=None if unset else "auto",
                    help="time method: how the Newmark records are computed (the same numbers to rounding on the "
-                        "linear car): periodic records by the DFT, stepping the recurrence, or the compiled "
-                        "Newmark-Newton stepper (the only one for nonlinear elements); auto (default) picks")
+                        "linear car): periodic records by the DFT, stepping the recurrence in numpy, the compiled "
+                        "recurrence (linear car), or the compiled Newmark-Newton stepper (the only one for "
+                        "nonlinear elements); auto (default) picks the fastest")
 
 
 def _add_dask_options(p: argparse.ArgumentParser, what: str) -> None:

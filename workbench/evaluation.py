@@ -8,6 +8,9 @@ Newmark records to rounding:
   road, and its cost per step is shared by a batch of designs;
 * ``periodic`` (:mod:`workbench.periodic`) computes the periodic records from the recurrence's
   own transfer function; its cost is mostly per design and shared by realizations;
+* ``compiled`` (:mod:`workbench.nonlinear`) is the recurrence compiled (numba), for the linear car:
+  the statistics accumulate as it steps, and a periodic start comes from a pre-roll over the end
+  of the road's period; the recurrence's numbers to 1e-12, several times faster;
 * ``nonlinear`` (:mod:`workbench.nonlinear`) is implicit Newmark with Newton iterations on the
   element laws, compiled: the only engine for a nonlinear vehicle (bump and rebound stops,
   asymmetric or digressive dampers, unilateral tyres), and equal to the recurrence on the linear car.
@@ -44,11 +47,12 @@ from workbench.vehicle import (
 if TYPE_CHECKING:
     from workbench.nonlinear import Contacts
 
-Engine = Literal["auto", "periodic", "recurrence", "nonlinear"]
-ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "nonlinear")
-# 'auto' steps the recurrence only for single realizations of more than this many designs, where
-# its batching beats the periodic engine's per-design cost (measured crossover, benchmarks/README.md).
-RECURRENCE_MIN_DESIGNS = 5
+Engine = Literal["auto", "periodic", "recurrence", "compiled", "nonlinear"]
+ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "compiled", "nonlinear")
+# 'auto' on the linear car: the periodic engine costs mostly per design (its transfer functions, shared
+# by the realizations), the compiled recurrence per design-realization; the periodic engine is taken
+# from this many realizations on (the measured crossover, benchmarks/README.md).
+PERIODIC_MIN_REALIZATIONS = 32
 # Realizations per periodic block: the per-design transfer functions are shared within a block
 # (about 7 % of its cost at this size), and blocks are the unit of work on a cluster.
 PERIODIC_REALIZATION_BLOCK = 128
@@ -56,7 +60,7 @@ PERIODIC_REALIZATION_BLOCK = 128
 #: an evaluation that cannot fit in memory before it starts.
 RESULT_BYTES = 8 * (8 * 3 + 4 + 4 + 4 + 5 * 4 + 1)
 #: Measured seconds per design-realization of each engine (benchmarks/README.md), for estimates.
-SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1.2e-3, "recurrence": 5e-3, "nonlinear": 4e-3}
+SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1.2e-3, "recurrence": 5e-3, "compiled": 1e-3, "nonlinear": 4e-3}
 
 
 def check_size(n_designs: int, realizations: int) -> None:
@@ -68,7 +72,7 @@ def check_size(n_designs: int, realizations: int) -> None:
 #: Measured seconds per design-realization of the ISO 2631-1 quantities (``comfort=True``: three
 #: records weighted by FFT when periodic, through the Wk and We filters at 800 Hz otherwise), on
 #: the paper's grid.
-COMFORT_SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1e-3, "recurrence": 1e-3, "nonlinear": 1.8e-2}
+COMFORT_SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1e-3, "recurrence": 1e-3, "compiled": 1e-3, "nonlinear": 1.8e-2}
 
 
 def estimate_seconds(engine: str, n_designs: int, realizations: int, *, comfort: bool = False) -> float:
@@ -219,14 +223,14 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     progress : callable, optional
         Called with the number of design-realizations finished after each block (for a
         progress bar).
-    engine : {'auto', 'periodic', 'recurrence'}
-        How the Newmark records are computed; both give the same numbers to rounding.
-        'recurrence' steps the method; 'periodic' computes the periodic records from the
-        recurrence's transfer function (periodic initial state on a commensurate grid only);
+    engine : {'auto', 'periodic', 'recurrence', 'compiled', 'nonlinear'}
+        How the Newmark records are computed; all give the same numbers to rounding on the linear
+        car. 'recurrence' steps the method in numpy; 'periodic' computes the periodic records from
+        the recurrence's transfer function (periodic initial state on a commensurate grid only);
+        'compiled' steps the recurrence compiled, accumulating the statistics (the linear car);
         'nonlinear' steps implicit Newmark with Newton iterations on the element laws (the only
         engine for a nonlinear vehicle). 'auto' takes 'nonlinear' for a nonlinear vehicle, else
-        the periodic engine where it applies, except for one realization of
-        ``RECURRENCE_MIN_DESIGNS`` or more designs.
+        the faster of 'periodic' and 'compiled' (:func:`resolve_engine`).
     pool : executor, optional
         Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel`
         executor, e.g. a Dask cluster. The blocks do not depend on the pool, so the numbers
@@ -333,22 +337,21 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
 
 def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
                    vehicle: Vehicle | None = None) -> str:
-    """The engine :func:`evaluate` uses: 'periodic', 'recurrence' or 'nonlinear' (see its ``engine``);
-    every engine gives the ISO 2631-1 quantities (``comfort``)."""
+    """The engine :func:`evaluate` uses: 'periodic', 'recurrence', 'compiled' or 'nonlinear' (see its
+    ``engine``); every engine gives the ISO 2631-1 quantities (``comfort``)."""
     if engine not in ENGINES:
-        raise InputError("engine", engine, "'auto', 'periodic', 'recurrence' or 'nonlinear'")
+        raise InputError("engine", engine, "'auto', 'periodic', 'recurrence', 'compiled' or 'nonlinear'")
     if vehicle is not None and not vehicle.is_linear:
         if engine not in ("auto", "nonlinear"):
             raise InputError("engine", engine, "'nonlinear' or 'auto' for a vehicle with nonlinear elements")
         return "nonlinear"
-    if engine == "nonlinear":
+    if engine in ("nonlinear", "compiled", "recurrence"):
         return engine
     reason = periodic_supported(road, initial)
     if engine == "periodic" and reason is not None:
-        raise InputError("engine", engine, f"'recurrence' or 'auto' here: {reason}")
+        raise InputError("engine", engine, f"'compiled', 'recurrence' or 'auto' here: {reason}")
     if engine == "auto":
-        pays = realizations >= 2 or n_designs < RECURRENCE_MIN_DESIGNS
-        return "periodic" if reason is None and pays else "recurrence"
+        return "periodic" if reason is None and realizations >= PERIODIC_MIN_REALIZATIONS else "compiled"
     return engine
 
 
@@ -393,12 +396,11 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
             metrics, iso = periodic_evaluation(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode,
                                                comfort=b.comfort)
             return metrics, None, iso, None
-        if b.engine == "nonlinear":
-            from workbench.nonlinear import simulate_nonlinear  # numba: imported only when it runs
-            response, contacts = simulate_nonlinear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed,
-                                                    realizations=list(b.indices), initial=b.initial)
-            return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), contacts,
-                    _comfort(response, b.road.dt, nonlinear=True) if b.comfort else None, _peaks(response, b))
+        if b.engine in ("nonlinear", "compiled"):
+            from workbench.nonlinear import nonlinear_evaluation  # numba: imported only when it runs
+            return nonlinear_evaluation(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
+                                        initial=b.initial, stroke_mode=b.stroke_mode, comfort=b.comfort,
+                                        newton=b.engine == "nonlinear")
         response = simulate(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                             initial=b.initial)
         return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None,

@@ -32,13 +32,13 @@ from typing import Sequence
 import numba
 import numpy as np
 
-from workbench.errors import NumericalError
-from workbench.objectives import concatenate_fields
-from workbench.periodic import periodic_supported, realization_amplitudes
+from workbench.comfort import ComfortMetrics
+from workbench.errors import InputError, NumericalError
+from workbench.objectives import (
+    Metrics, PeakMetrics, StrokeMode, check_stroke_mode, comfort_objective, concatenate_fields, stroke_objective,
+)
 from workbench.road import Road, road_profile_parts
-from workbench.timedomain import InitialState, TimeResponse, check_initial, newmark_recurrence, \
-    periodic_initial_state, simulation_road
-from workbench.transfer import responses, road_lines
+from workbench.timedomain import InitialState, TimeResponse, check_initial, newmark_recurrence, simulation_road
 from workbench.vehicle import (
     CORNERS, Design, SystemMatrices, Vehicle, as_design_array, corner_elements, system_matrices, vehicle_batch,
 )
@@ -161,34 +161,25 @@ def _stroke(z, v, Sh, sw, i):
 
 
 @numba.njit(cache=True, inline="always")
-def _regimes(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
-    """The branch of every element law at (z, ż): 5 bits per corner. Returns True if a cubic bump
-    stop is engaged (the law is then not linear within its branch)."""
-    cubic = False
-    for i in range(4):
-        w = 4 + i
-        f, fd = _stroke(z, v, Sh, sw, i)
-        code = (1 if fd > 0.0 else 0) + (2 if abs(fd) > q[1] else 0)
-        if -f - q[3] > 0.0:
-            code += 4
-            cubic = cubic or q[5] != 0.0
-        if f - q[6] > 0.0:
-            code += 8
-        if unilateral > 0.0 and kt * (r[i] - z[w]) + ct * (rd[i] - v[w]) < -G[i]:
-            code += 16
-        codes[i] = code
-    return cubic
+def _state(z, v, a, zp, vn, ap, b0, dt):
+    """z̈ and ż of the Newmark iterate z_{n+1}: z̈ = (z − zp)/(β dt²), ż = ż_n + dt((1 − γ) z̈_n + γ z̈)."""
+    for j in range(8):
+        a[j] = b0 * (z[j] - zp[j])
+        v[j] = vn[j] + dt * ((1.0 - GAMMA) * ap[j] + GAMMA * a[j])
 
 
 @numba.njit(cache=True, inline="always")
-def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral, res, kappa, tau, Ts, b1):
-    """Residual of the equation of motion at (z, ż, z̈) into ``res``; element tangents into kappa, tau.
-    Returns its largest magnitude.
+def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral, res, kappa, tau, Ts, b1, codes):
+    """Residual of the equation of motion at (z, ż, z̈) into ``res``; element tangents into kappa, tau;
+    tyre forces into Ts; the branch of every element law into ``codes`` (a bit each for rebound,
+    beyond the knee, bump stop, rebound stop and lift-off). Returns the residual's largest
+    magnitude and whether a cubic bump stop is engaged (the law is then not linear in its branch).
 
     DOFs 0-3 are the seat and the body (the linear part C₀, K₀ lives there), 4-7 the wheels; the
     stroke row of corner i is Sh[i] on DOFs 0-3 and sw[i] on its wheel 4 + i.
     """
-    worst = 0.0
+    asymmetric = q[0] != 1.0  # the damper's direction selects its branch only if it is asymmetric
+    cubic = False
     for j in range(4):
         acc = M[j] * a[j]
         for m in range(4):
@@ -198,27 +189,111 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral,
         w = 4 + i
         f, fd = _stroke(z, v, Sh, sw, i)
         F, df, dv = suspension_force(f, fd, k[i], c[i], q)
-        T, dd, ddd = tyre_force(r[i] - z[w], rd[i] - v[w], kt, ct, G[i], unilateral)
+        delta, delta_dot = r[i] - z[w], rd[i] - v[w]
+        T, dd, ddd = tyre_force(delta, delta_dot, kt, ct, G[i], unilateral)
         Ts[i] = T
         kappa[i] = df + b1 * dv
         tau[i] = dd + b1 * ddd
         for m in range(4):
             res[m] += Sh[i, m] * F
         res[w] = M[w] * a[w] + sw[i] * F - T
+        code = (1 if asymmetric and fd > 0.0 else 0) + (2 if abs(fd) > q[1] else 0)
+        if -f - q[3] > 0.0:
+            code += 4
+            cubic = cubic or q[5] != 0.0
+        if f - q[6] > 0.0:
+            code += 8
+        if dd == 0.0 and unilateral > 0.0:
+            code += 16
+        codes[i] = code
+    worst = 0.0
     for j in range(8):
         worst = max(worst, abs(res[j]))
-    return worst
+    return worst, cubic
+
+
+@numba.njit(cache=True, inline="always")
+def _same_branches(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
+    """Whether every element law at (z, ż) is in the branch ``codes`` recorded (and no cubic stop is
+    engaged); the tyre forces are not needed here."""
+    asymmetric = q[0] != 1.0
+    for i in range(4):
+        w = 4 + i
+        f, fd = _stroke(z, v, Sh, sw, i)
+        code = (1 if asymmetric and fd > 0.0 else 0) + (2 if abs(fd) > q[1] else 0)
+        if -f - q[3] > 0.0:
+            if q[5] != 0.0:
+                return False
+            code += 4
+        if f - q[6] > 0.0:
+            code += 8
+        if unilateral > 0.0 and kt * (r[i] - z[w]) + ct * (rd[i] - v[w]) < -G[i]:
+            code += 16
+        if code != codes[i]:
+            return False
+    return True
+
+
+# Per design-realization statistics the kernel accumulates (columns of its ``stats`` output): sums
+# over the record's samples of squares (z, ż, z̈ of the 8 DOFs, the 4 strokes, the four-wheel mean
+# of F_di/G_i and of |F_di/G_i|), extremes, and sample counts of the contact states.
+ST_Z, ST_ZDOT, ST_ZDDOT, ST_STROKE = 0, 8, 16, 24
+ST_MEAN_FACTOR, ST_MEAN_ABS_FACTOR = 28, 29
+ST_PEAK_FACTOR, ST_STROKE_MAX, ST_STROKE_MIN, ST_PEAK_TYRE = 30, 34, 38, 42
+ST_AIRBORNE, ST_LIFT_OFFS, ST_BUMP, ST_REBOUND, ST_PEAK_STOP = 46, 50, 54, 58, 62
+N_STATS = 66
+
+
+@numba.njit(cache=True, inline="always")
+def _accumulate(st, z, v, a, Ts, Sh, sw, G, q, unilateral, airborne_before, first):
+    """Add one sample to the statistics ``st`` (see ``ST_*``); returns the wheels' airborne bits."""
+    for j in range(8):
+        st[ST_Z + j] += z[j] * z[j]
+        st[ST_ZDOT + j] += v[j] * v[j]
+        st[ST_ZDDOT + j] += a[j] * a[j]
+    mean, mean_abs, airborne = 0.0, 0.0, 0
+    for i in range(4):
+        f = _stroke(z, v, Sh, sw, i)[0]
+        st[ST_STROKE + i] += f * f
+        if first or f > st[ST_STROKE_MAX + i]:
+            st[ST_STROKE_MAX + i] = f
+        if first or f < st[ST_STROKE_MIN + i]:
+            st[ST_STROKE_MIN + i] = f
+        lf = Ts[i] / G[i]
+        mean += 0.25 * lf
+        mean_abs += 0.25 * abs(lf)
+        st[ST_PEAK_FACTOR + i] = max(st[ST_PEAK_FACTOR + i], abs(lf))
+        st[ST_PEAK_TYRE + i] = max(st[ST_PEAK_TYRE + i], abs(Ts[i]))
+        if unilateral > 0.0 and Ts[i] <= -G[i]:
+            airborne |= 1 << i
+            st[ST_AIRBORNE + i] += 1.0
+            if first or not (airborne_before >> i) & 1:
+                st[ST_LIFT_OFFS + i] += 1.0
+        e_b = -f - q[3]
+        e_r = f - q[6]
+        stop = (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) + (q[7] * e_r if e_r > 0.0 else 0.0)
+        if stop < 0.0:
+            st[ST_BUMP + i] += 1.0
+        elif stop > 0.0:
+            st[ST_REBOUND + i] += 1.0
+        st[ST_PEAK_STOP + i] = max(st[ST_PEAK_STOP + i], abs(stop))
+    st[ST_MEAN_FACTOR] += mean * mean
+    st[ST_MEAN_ABS_FACTOR] += mean_abs * mean_abs
+    return airborne
 
 
 @numba.njit(cache=True, parallel=True)
-def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt,
-                   z_out, v_out, a_out, tyre_out, stop_out, iterations):
+def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt, records, accelerations,
+                   z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
     """Step D designs × R realizations (in parallel over the pairs).
 
     M (D, 8) diagonal masses; C0, K0 (D, 8, 8) the linear part (non-zero on DOFs 0-3 only); S (D, 4, 8)
     stroke rows; k, c (D, 4); G (D, 4); q (D, 8) element parameters; r, rd (R, n, 4) road; z0, v0
-    (D, R, 8). Outputs: z, ż, z̈ (D, R, 8, n), tyre forces T (D, R, 4, n), signed stop forces
-    (D, R, 4, n), iterations (D, R). Returns, per pair, the first step that did not converge (-1: none).
+    (D, R, 8). Outputs, always: ``stats`` (D, R, N_STATS), the state (z, ż) after the last step
+    ``final`` (D, R, 16), Newton ``iterations`` (D, R); with ``accelerations``: z̈ of the seat, pitch
+    and roll ``acc_out`` (D, R, 3, n); with ``records``: z, ż, z̈ (D, R, 8, n), tyre forces T
+    (D, R, 4, n), signed stop forces (D, R, 4, n). Returns, per pair, the first step that did not
+    converge (-1: none).
     """
     D, R, n = M.shape[0], r.shape[0], r.shape[1]
     fail = np.full((D * R, 1), -1, dtype=np.int64)
@@ -240,23 +315,25 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
         v = v0[d, rr].copy()
         per_dof = np.zeros((5, 8))  # z̈, residual, predictor, previous z̈ and ż
         a, res, zp, ap, vn = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4]
-        per_corner = np.zeros((6, 4))  # tangents, tyre forces, Newton work space
-        kappa, tau, Ts, rhs, work, dz = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
-                                         per_corner[4], per_corner[5])
+        per_corner = np.zeros((7, 4))  # tangents, tyre forces, Newton work space, Schur diagonal
+        kappa, tau, Ts, rhs, work, dz, jww = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
+                                              per_corner[4], per_corner[5], per_corner[6])
         A = np.empty((4, 4))
         perm = np.zeros(4, dtype=np.int64)
         cached = np.full(8, np.nan)  # kappa and tau of the factors in A
-        codes = np.zeros((2, 4), dtype=np.int64)  # element branches before and after a Newton step
-        before, after = codes[0], codes[1]
+        codes = np.zeros(4, dtype=np.int64)  # element branches at the Newton step's linearization point
+        st = np.zeros(N_STATS)
         scale = TOL_FORCE * max(Gd[0], Gd[1], Gd[2], Gd[3])
         # z̈_0 from equilibrium: the residual at a = 0 is the force to balance
         _residual(z, v, a, r[rr, 0], rd[rr, 0], Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, unilateral,
-                  res, kappa, tau, Ts, b1)
+                  res, kappa, tau, Ts, b1, codes)
         for j in range(8):
             a[j] = -res[j] / Md[j]
         total = 0
+        airborne = 0
         for step in range(n):
             if step > 0:
+                ri, rdi = r[rr, step], rd[rr, step]
                 # z_{n+1} = zp + β dt² a_{n+1} with zp = z_n + dt v_n + (1/2 − β) dt² a_n; predictor a_{n+1} = a_n
                 for j in range(8):
                     zp[j] = z[j] + dt * v[j] + (0.5 - BETA) * dt * dt * a[j]
@@ -266,15 +343,12 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                 converged = False
                 for it in range(MAX_ITERATIONS):
                     total += 1
-                    for j in range(8):  # Newmark: z̈ and ż of the iterate
-                        a[j] = b0 * (z[j] - zp[j])
-                        v[j] = vn[j] + dt * ((1.0 - GAMMA) * ap[j] + GAMMA * a[j])
-                    worst = _residual(z, v, a, r[rr, step], rd[rr, step], Md, C0d, K0d, Sh, sw, kd, cd, kt,
-                                      ct, Gd, qd, unilateral, res, kappa, tau, Ts, b1)
+                    _state(z, v, a, zp, vn, ap, b0, dt)
+                    worst, cubic = _residual(z, v, a, ri, rdi, Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd,
+                                             unilateral, res, kappa, tau, Ts, b1, codes)
                     if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
                         converged = True
                         break
-                    cubic = _regimes(z, v, r[rr, step], rd[rr, step], Sh, sw, kt, ct, Gd, qd, unilateral, before)
                     # Newton: J dz = -res. The wheels couple to DOFs 0-3 only through their stroke rows:
                     # eliminate them (a Schur complement), solve 4×4, then back-substitute. The factors
                     # are kept while the tangents are unchanged (piecewise-linear laws within a branch).
@@ -287,8 +361,8 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                                 A[j, m] = K0d[j, m] + b1 * C0d[j, m]
                             A[j, j] += b0 * Md[j]
                         for i in range(4):
-                            jww = b0 * Md[4 + i] + kappa[i] * sw[i] * sw[i] + tau[i]
-                            reduced = kappa[i] * (jww - kappa[i] * sw[i] * sw[i]) / jww
+                            jww[i] = b0 * Md[4 + i] + kappa[i] * sw[i] * sw[i] + tau[i]
+                            reduced = kappa[i] * (jww[i] - kappa[i] * sw[i] * sw[i]) / jww[i]
                             for j in range(4):
                                 for m in range(4):
                                     A[j, m] += reduced * Sh[i, j] * Sh[i, m]
@@ -298,8 +372,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                     for j in range(4):
                         rhs[j] = -res[j]
                     for i in range(4):
-                        jww = b0 * Md[4 + i] + kappa[i] * sw[i] * sw[i] + tau[i]
-                        back = kappa[i] * sw[i] * (-res[4 + i]) / jww
+                        back = kappa[i] * sw[i] * (-res[4 + i]) / jww[i]
                         for j in range(4):
                             rhs[j] -= Sh[i, j] * back
                     _lu_solve4(A, perm, rhs, dz, work)
@@ -307,45 +380,133 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                         z[j] += dz[j]
                     for i in range(4):
                         w = 4 + i
-                        jww = b0 * Md[w] + kappa[i] * sw[i] * sw[i] + tau[i]
                         coupling = 0.0
                         for m in range(4):
                             coupling += Sh[i, m] * dz[m]
-                        z[w] += (-res[w] - kappa[i] * sw[i] * coupling) / jww
+                        z[w] += (-res[w] - kappa[i] * sw[i] * coupling) / jww[i]
                     # Within one branch of piecewise-linear laws this Newton step is exact: if no element
                     # changed branch, the step has converged (its residual is rounding).
                     if not cubic:
-                        for j in range(8):
-                            a[j] = b0 * (z[j] - zp[j])
-                            v[j] = vn[j] + dt * ((1.0 - GAMMA) * ap[j] + GAMMA * a[j])
-                        if not _regimes(z, v, r[rr, step], rd[rr, step], Sh, sw, kt, ct, Gd, qd, unilateral,
-                                        after):
-                            stay = True
-                            for i in range(4):
-                                stay = stay and before[i] == after[i]
-                            if stay:
-                                for i in range(4):  # the tyre forces of the converged state, for the output
-                                    w = 4 + i
-                                    Ts[i] = tyre_force(r[rr, step, i] - z[w], rd[rr, step, i] - v[w], kt, ct, Gd[i],
-                                                       unilateral)[0]
-                                converged = True
-                                break
+                        _state(z, v, a, zp, vn, ap, b0, dt)
+                        if _same_branches(z, v, ri, rdi, Sh, sw, kt, ct, Gd, qd, unilateral, codes):
+                            for i in range(4):  # the tyre forces of the converged state
+                                w = 4 + i
+                                Ts[i] = tyre_force(ri[i] - z[w], rdi[i] - v[w], kt, ct, Gd[i], unilateral)[0]
+                            converged = True
+                            break
                 if not converged:
                     fail[pair, 0] = step
                     break
-            for j in range(8):
-                z_out[d, rr, j, step] = z[j]
-                v_out[d, rr, j, step] = v[j]
-                a_out[d, rr, j, step] = a[j]
-            for i in range(4):
-                tyre_out[d, rr, i, step] = Ts[i]
-                f = _stroke(z, v, Sh, sw, i)[0]  # the stops' share of the element force, for contact statistics
-                e_b = -f - qd[3]
-                e_r = f - qd[6]
-                stop_out[d, rr, i, step] = (-(qd[4] * e_b + qd[5] * e_b ** 3) if e_b > 0.0 else 0.0) \
-                    + (qd[7] * e_r if e_r > 0.0 else 0.0)
+            airborne = _accumulate(st, z, v, a, Ts, Sh, sw, Gd, qd, unilateral, airborne, step == 0)
+            if accelerations:
+                acc_out[d, rr, 0, step] = a[0]
+                acc_out[d, rr, 1, step] = a[2]
+                acc_out[d, rr, 2, step] = a[3]
+            if records:
+                for j in range(8):
+                    z_out[d, rr, j, step] = z[j]
+                    v_out[d, rr, j, step] = v[j]
+                    a_out[d, rr, j, step] = a[j]
+                for i in range(4):
+                    tyre_out[d, rr, i, step] = Ts[i]
+                    f = _stroke(z, v, Sh, sw, i)[0]  # the stops' share of the element force
+                    e_b = -f - qd[3]
+                    e_r = f - qd[6]
+                    stop_out[d, rr, i, step] = (-(qd[4] * e_b + qd[5] * e_b ** 3) if e_b > 0.0 else 0.0) \
+                        + (qd[7] * e_r if e_r > 0.0 else 0.0)
+        for j in range(8):
+            final[d, rr, j] = z[j]
+            final[d, rr, 8 + j] = v[j]
+        for j in range(N_STATS):
+            stats[d, rr, j] = st[j]
         iterations[d, rr] = total
     return fail
+
+
+@numba.njit(cache=True, parallel=True)
+def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, dt, statistics, accelerations,
+                   acc_out, stats, final):
+    """The linear car's Newmark step (β = 1/4, γ = 1/2) in its effective-stiffness form, for D designs ×
+    R realizations in parallel over the pairs:
+
+        K̂ z_{n+1} = P_{n+1} + M (b₀ z_n + (4/dt) ż_n + z̈_n) + C (b₁ z_n + ż_n),   K̂ = K + b₁ C + b₀ M,
+        ż_{n+1} = b₁ (z_{n+1} − z_n) − ż_n,   z̈_{n+1} = b₀ (z_{n+1} − z_n) − (4/dt) ż_n − z̈_n,
+
+    with b₀ = 4/dt², b₁ = 2/dt: the recurrence of :func:`workbench.timedomain.newmark_recurrence`
+    rearranged (two 8 × 8 products a step instead of its 16 × 16 and input matrices).
+
+    KhatT (D, 8, 8) K̂⁻¹ transposed and CT (D, 8, 8) C transposed (the products then run down
+    contiguous columns); K (D, 8, 8) for z̈_0 by equilibrium; M (D, 8) diagonal masses; S (D, 4, 8)
+    stroke rows; G (D, 4) static wheel loads; k_t, c_t the tyre, whose force P = k_t r + c_t ṙ on the
+    wheels is the road's input; r, rd (R, 4, ·) the road at the four wheels, of which design d steps
+    the n[d] samples from first[d] on, modulo ``period`` (a pre-roll wraps around the road's period);
+    s0 (D, R, 16). Outputs as :func:`newmark_newton`'s ``stats``, ``final``, ``acc_out``; without
+    ``statistics`` only ``final`` (a pre-roll).
+    """
+    D, R = KhatT.shape[0], r.shape[0]
+    b0, b1, b2 = 4.0 / (dt * dt), 2.0 / dt, 4.0 / dt
+    no_stops = np.array([1.0, np.inf, 1.0, np.inf, 0.0, 0.0, np.inf, 0.0])  # the linear car's element laws
+    for pair in numba.prange(D * R):
+        d = pair // R
+        rr = pair % R
+        Kh, Cd, Md, Gd = KhatT[d].copy(), CT[d].copy(), M[d].copy(), G[d].copy()
+        Sh = np.empty((4, 4))
+        sw = np.empty(4)
+        for i in range(4):
+            for m in range(4):
+                Sh[i, m] = S[d, i, m]
+            sw[i] = S[d, i, 4 + i]
+        z, v = s0[d, rr, :8].copy(), s0[d, rr, 8:].copy()
+        a = np.empty(8)
+        rhs = np.empty(8)
+        w = np.empty(8)
+        Ts = np.empty(4)
+        st = np.zeros(N_STATS)
+        ru, rdu = r[rr], rd[rr]
+        j0 = first[d] % period
+        for i in range(8):  # z̈_0 by equilibrium
+            acc = kt * ru[i - 4, j0] + ct * rdu[i - 4, j0] if i >= 4 else 0.0
+            for j in range(8):
+                acc -= Cd[j, i] * v[j] + K[d, i, j] * z[j]
+            a[i] = acc / Md[i]
+        k = j0 - 1
+        for step in range(n[d]):
+            k = k + 1 if k + 1 < period else 0  # the road's sample
+            if step > 0:
+                for i in range(8):
+                    w[i] = b1 * z[i] + v[i]
+                    rhs[i] = Md[i] * (b0 * z[i] + b2 * v[i] + a[i])
+                for i in range(4):
+                    rhs[4 + i] += kt * ru[i, k] + ct * rdu[i, k]
+                for j in range(8):
+                    wj = w[j]
+                    for i in range(8):
+                        rhs[i] += Cd[j, i] * wj
+                for i in range(8):
+                    w[i] = 0.0
+                for j in range(8):
+                    rj = rhs[j]
+                    for i in range(8):
+                        w[i] += Kh[j, i] * rj
+                for i in range(8):
+                    dz = w[i] - z[i]
+                    a[i] = b0 * dz - b2 * v[i] - a[i]
+                    v[i] = b1 * dz - v[i]
+                    z[i] = w[i]
+            if not statistics:
+                continue
+            for i in range(4):
+                Ts[i] = kt * (ru[i, k] - z[4 + i]) + ct * (rdu[i, k] - v[4 + i])
+            _accumulate(st, z, v, a, Ts, Sh, sw, Gd, no_stops, 0.0, 0, step == 0)
+            if accelerations:
+                acc_out[d, rr, 0, step] = a[0]
+                acc_out[d, rr, 1, step] = a[2]
+                acc_out[d, rr, 2, step] = a[3]
+        for j in range(8):
+            final[d, rr, j] = z[j]
+            final[d, rr, 8 + j] = v[j]
+        for j in range(N_STATS):
+            stats[d, rr, j] = st[j]
 
 
 def casadi_equation_of_motion(design: Design, vehicle: Vehicle):
@@ -401,6 +562,53 @@ class Records:
     iterations_per_step: np.ndarray
 
 
+@dataclass(frozen=True)
+class _Stepped:
+    """What one call of the kernel returns (see :func:`newmark_newton`)."""
+
+    stats: np.ndarray  # (D, R, N_STATS)
+    final: np.ndarray  # (D, R, 16)
+    accelerations: np.ndarray  # (D, R, 3, n): seat, pitch, roll; empty if not asked for
+    iterations_per_step: np.ndarray  # (D, R): mean Newton iterations per step
+    records: Records | None
+
+
+def _step(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.ndarray, dt: float,
+          z0: np.ndarray | None, v0: np.ndarray | None, elements: np.ndarray | None, *,
+          records: bool, accelerations: bool) -> _Stepped:
+    """Run the kernel over road inputs r, ṙ (R, 4, n) from z0, ż0 (D, R, 8; default rest)."""
+    D, R, n = system.n_designs, r.shape[0], r.shape[-1]
+    z0 = np.zeros((D, R, 8)) if z0 is None else z0
+    v0 = np.zeros((D, R, 8)) if v0 is None else v0
+    C0, K0, S, k, c = _linear_part(system, vehicle)
+    M = np.ascontiguousarray(np.einsum("dii->di", system.M))
+    empty = np.empty((0, 0, 0, 0))
+    z_out, v_out, a_out = (np.empty((D, R, 8, n)) if records else empty for _ in range(3))
+    tyre, stops = (np.empty((D, R, 4, n)) if records else empty for _ in range(2))
+    acc = np.empty((D, R, 3, n)) if accelerations else empty
+    stats, final = np.empty((D, R, N_STATS)), np.empty((D, R, 16))
+    iterations = np.zeros((D, R), dtype=np.int64)
+    q = _element_rows(vehicle, elements, D)
+    fail = newmark_newton(M, C0, K0, S, k, c, np.ascontiguousarray(system.static_load), vehicle.tyre_stiffness,
+                          vehicle.tyre_damping, np.ascontiguousarray(q[:, :8]), q[0, 8],
+                          np.ascontiguousarray(np.swapaxes(r, 1, 2)), np.ascontiguousarray(np.swapaxes(rd, 1, 2)),
+                          np.ascontiguousarray(z0), np.ascontiguousarray(v0), float(dt), records, accelerations,
+                          z_out, v_out, a_out, tyre, stops, acc, stats, final, iterations)
+    bad = np.flatnonzero(fail[:, 0] >= 0)
+    if bad.size:
+        d, rr, step = bad[0] // R, bad[0] % R, int(fail[bad[0], 0])
+        raise NumericalError(f"the Newton iteration of the nonlinear Newmark step did not converge within "
+                             f"{MAX_ITERATIONS} iterations at t = {step * dt:.4g} s (input {rr}) for design "
+                             f"{np.array2string(system.designs[d], separator=', ')}")
+    finite = np.isfinite(stats).all(axis=(1, 2)) & np.isfinite(final).all(axis=(1, 2))
+    if not finite.all():  # a NaN or Inf anywhere in a record reaches its sums of squares
+        raise NumericalError(f"the nonlinear Newmark simulation produced NaN or Inf for design "
+                             f"{np.array2string(system.designs[int(np.argmin(finite))], separator=', ')}")
+    per_step = iterations / max(1, n - 1)
+    return _Stepped(stats, final, acc, per_step,
+                    Records(z_out, v_out, a_out, tyre, stops, per_step) if records else None)
+
+
 def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.ndarray, dt: float,
                  z0: np.ndarray | None = None, v0: np.ndarray | None = None,
                  elements: np.ndarray | None = None) -> Records:
@@ -413,30 +621,107 @@ def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
     Raises :class:`NumericalError` naming the design, the input and the time of a step that does
     not converge, or of a non-finite state.
     """
+    return _step(system, vehicle, r, rd, dt, z0, v0, elements, records=True, accelerations=False).records
+
+
+#: The periodic start's pre-roll runs until the transient it starts from rest has decayed below this
+#: fraction of the state (bounded through the recurrence's eigenvalues and the condition of its
+#: eigenvectors): far below the 1e-10 to which the engines must agree.
+PREROLL_TOLERANCE = 1e-15
+#: Longest pre-roll, in road periods: beyond it a mode is (nearly) undamped over a period, and the
+#: periodic state is ill-defined (as :func:`workbench.timedomain.periodic_initial_state` refuses it).
+PREROLL_MAX_PERIODS = 20
+
+
+def _step_linear(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.ndarray, dt: float,
+                 s0: np.ndarray | None, *, statistics: bool, accelerations: bool, first: np.ndarray | None = None,
+                 steps: np.ndarray | None = None, period: int | None = None) -> _Stepped:
+    """The compiled linear recurrence over road inputs r, ṙ (R, 4, n) from s0 (D, R, 16; default rest):
+    the linear car's counterpart of :func:`_step` (one linear solve per step, no Newton iteration).
+    Design d steps ``steps[d]`` samples from ``first[d]`` on, modulo ``period`` (default: all n
+    samples from the first)."""
     D, R, n = system.n_designs, r.shape[0], r.shape[-1]
-    z0 = np.zeros((D, R, 8)) if z0 is None else z0
-    v0 = np.zeros((D, R, 8)) if v0 is None else v0
-    C0, K0, S, k, c = _linear_part(system, vehicle)
+    s0 = np.zeros((D, R, 16)) if s0 is None else np.ascontiguousarray(s0)
+    first = np.zeros(D, dtype=np.int64) if first is None else first
+    steps = np.full(D, n, dtype=np.int64) if steps is None else steps
+    wheels = np.zeros((8, 4))
+    wheels[4:] = np.eye(4)
+    if not (np.array_equal(system.B_disp, np.broadcast_to(vehicle.tyre_stiffness * wheels, system.B_disp.shape))
+            and np.array_equal(system.B_vel, np.broadcast_to(vehicle.tyre_damping * wheels, system.B_vel.shape))):
+        raise ValueError("the road enters the model other than through its tyres")  # the kernel assumes it
     M = np.ascontiguousarray(np.einsum("dii->di", system.M))
-    z_out, v_out, a_out = (np.empty((D, R, 8, n)) for _ in range(3))
-    tyre, stops = np.empty((D, R, 4, n)), np.empty((D, R, 4, n))
-    iterations = np.zeros((D, R), dtype=np.int64)
-    q = _element_rows(vehicle, elements, D)
-    fail = newmark_newton(M, C0, K0, S, k, c, np.ascontiguousarray(system.static_load), vehicle.tyre_stiffness,
-                          vehicle.tyre_damping, np.ascontiguousarray(q[:, :8]), q[0, 8], np.ascontiguousarray(np.swapaxes(r, 1, 2)),
-                          np.ascontiguousarray(np.swapaxes(rd, 1, 2)), np.ascontiguousarray(z0),
-                          np.ascontiguousarray(v0), float(dt), z_out, v_out, a_out, tyre, stops, iterations)
-    bad = np.flatnonzero(fail[:, 0] >= 0)
-    if bad.size:
-        d, rr, step = bad[0] // R, bad[0] % R, int(fail[bad[0], 0])
-        raise NumericalError(f"the Newton iteration of the nonlinear Newmark step did not converge within "
-                             f"{MAX_ITERATIONS} iterations at t = {step * dt:.4g} s (input {rr}) for design "
-                             f"{np.array2string(system.designs[d], separator=', ')}")
-    if not (np.all(np.isfinite(z_out)) and np.all(np.isfinite(a_out))):
-        d = int(np.argmax(~np.isfinite(z_out).all(axis=(1, 2, 3))))
-        raise NumericalError(f"the nonlinear Newmark simulation produced NaN or Inf for design "
-                             f"{np.array2string(system.designs[d], separator=', ')}")
-    return Records(z_out, v_out, a_out, tyre, stops, iterations / max(1, n - 1))
+    Khat = system.K + (2.0 / dt) * system.C + (4.0 / dt**2) * system.M
+    n_out = int(steps.max())
+    acc = np.empty((D, R, 3, n_out)) if accelerations else np.empty((0, 0, 0, 0))
+    stats, final = np.empty((D, R, N_STATS)), np.empty((D, R, 16))
+    linear_newmark(np.ascontiguousarray(np.swapaxes(np.linalg.inv(Khat), 1, 2)),
+                   np.ascontiguousarray(np.swapaxes(system.C, 1, 2)), np.ascontiguousarray(system.K), M,
+                   np.ascontiguousarray(system.stroke), np.ascontiguousarray(system.static_load),
+                   vehicle.tyre_stiffness, vehicle.tyre_damping, np.ascontiguousarray(r), np.ascontiguousarray(rd),
+                   first, steps, period or n, s0, float(dt), statistics, accelerations, acc, stats, final)
+    finite = np.isfinite(final).all(axis=(1, 2)) & (np.isfinite(stats).all(axis=(1, 2)) if statistics else True)
+    if not np.all(finite):
+        raise NumericalError(f"the Newmark simulation produced NaN or Inf for design "
+                             f"{np.array2string(system.designs[int(np.argmin(finite))], separator=', ')}")
+    return _Stepped(stats, final, acc, np.ones((D, R)), None)
+
+
+def preroll_lengths(system: SystemMatrices, dt: float, period: int) -> np.ndarray:
+    """Steps after which a start from rest has forgotten its initial state to ``PREROLL_TOLERANCE``,
+    per design: n with κ(V) ρⁿ ≤ tolerance, ρ the spectral radius of the linear part's Newmark
+    recurrence Φ and κ(V) the condition number of its eigenvectors (‖Φⁿ‖ ≤ κ(V) ρⁿ)."""
+    B = np.concatenate([system.B_disp, system.B_vel], axis=-1)
+    Phi = newmark_recurrence(system.M, system.C, system.K, B, dt)[0]
+    lam, V = np.linalg.eig(Phi)
+    rho = np.abs(lam).max(axis=-1)
+    kappa = np.linalg.cond(V)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        n = np.log(PREROLL_TOLERANCE / kappa) / np.log(rho)
+    if not np.all(np.isfinite(n)) or np.any(n > PREROLL_MAX_PERIODS * period):
+        raise NumericalError("the periodic initial state is ill-defined: a mode is (nearly) undamped over "
+                             f"{PREROLL_MAX_PERIODS} road periods; use initial='rest'")
+    return np.ceil(np.maximum(1.0, n)).astype(np.int64)
+
+
+def periodic_start(system: SystemMatrices, vehicle: Vehicle, random, period: int, dt: float) -> np.ndarray:
+    """The periodic steady state (z, ż) at t = 0 of the linear part of ``vehicle`` (D, R, 16) on the
+    periodic road inputs ``random`` (a :class:`~workbench.road.RoadProfile` holding at least one period).
+
+    The state at t = 0 of a periodic record is its state at t = N dt. The linear part stepped from
+    rest over the ``preroll_lengths`` samples of the period before it (wrapped around as often as
+    needed) reaches it to ``PREROLL_TOLERANCE``: the transient of the rest start is the free
+    response Φⁿ s, decayed. The same recurrence as the periodic engine's transfer-function start,
+    for the cost of stepping a few seconds of the compiled linear recurrence (``tests/test_nonlinear.py``
+    compares them).
+    """
+    n = preroll_lengths(system, dt, period)
+    first = np.mod(period - n, period)
+    return _step_linear(system, vehicle.linear_part(), random.displacement[..., :period], random.velocity[..., :period],
+                        dt, None, statistics=False, accelerations=False, first=first, steps=n + 1,
+                        period=period).final
+
+
+def _initial_states(system: SystemMatrices, vehicle: Vehicle, road: Road, initial: str, random, period) -> np.ndarray:
+    """z, ż at t = 0 (D, R, 16): rest, or the periodic state of the linear part on the random part of
+    the road (a flat road's periodic state is rest)."""
+    D, R = system.n_designs, random.displacement.shape[0]
+    if initial != "periodic" or not road.random:
+        return np.zeros((D, R, 16))
+    return periodic_start(system, vehicle, random, period, road.dt)
+
+
+def _prepare(designs, road: Road | None, vehicle, seed: int, realizations, initial: str):
+    """The batch, its system, the road inputs of the record and the initial states."""
+    road = road or Road()
+    check_initial(initial)
+    x = as_design_array(designs)
+    vehicle, elements = vehicle_batch(vehicle, x.shape[0])
+    system = system_matrices(x, vehicle)
+    sim_road = simulation_road(road, initial)
+    profile, random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
+    s0 = _initial_states(system, vehicle, road, initial, random, sim_road.period_samples)
+    period = sim_road.period_samples if initial == "periodic" and road.stationary else None
+    return road, vehicle, elements, system, profile, s0, period
 
 
 def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
@@ -446,44 +731,67 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     """Time histories of designs on a (possibly nonlinear) vehicle over seeded road realizations.
 
     ``initial='periodic'`` starts from the periodic steady state of the linear part of the vehicle
-    (:meth:`Vehicle.linear_part`; exact for the linear car), ``'rest'`` from zero. The response's
-    ``wheel_load`` is the dynamic tyre force (for the linear car it equals Eqs. 26-29 by the
-    wheel's equilibrium) and ``load_factor`` that over G_i. ``vehicle`` may be one per design, if
-    they differ in their nonlinear elements only (:func:`workbench.vehicle.vehicle_batch`).
+    (:meth:`Vehicle.linear_part`, :func:`periodic_start`; exact for the linear car), ``'rest'`` from
+    zero. The response's ``wheel_load`` is the dynamic tyre force (for the linear car it equals
+    Eqs. 26-29 by the wheel's equilibrium) and ``load_factor`` that over G_i. ``vehicle`` may be one
+    per design, if they differ in their nonlinear elements only (:func:`workbench.vehicle.vehicle_batch`).
     """
-    road = road or Road()
-    check_initial(initial)
-    x = as_design_array(designs)
-    vehicle, elements = vehicle_batch(vehicle, x.shape[0])
-    system = system_matrices(x, vehicle)
-    sim_road = simulation_road(road, initial)
-    profile, random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
+    road, vehicle, elements, system, profile, s0, period = _prepare(designs, road, vehicle, seed, realizations,
+                                                                    initial)
     n = road.n_samples
     r, rd = profile.displacement[..., :n], profile.velocity[..., :n]
-    D, R = system.n_designs, r.shape[0]
-    base = dataclasses.replace(road, events=(), random=True)  # the random part, whose periodic state starts
-    if initial == "periodic" and not road.random:  # a flat road: its periodic state is rest
-        s0 = np.zeros((D, R, 16))
-    elif initial == "periodic" and periodic_supported(base, "periodic") is None:
-        # The periodic steady state at t = 0 is the first sample of the periodic record: the road's
-        # seeded line amplitudes through the recurrence's transfer function (workbench.periodic).
-        lines = road_lines(base, vehicle.linear_part(), "newmark")
-        Y, rows = responses(system, lines, "state")  # (D, 16, 2F), track-major columns
-        a = realization_amplitudes(base, seed, profile.realizations)  # (R, 2, F)
-        a = a.reshape(R, -1).T  # (2F, R)
-        s0 = np.concatenate([(Y[:, rows["z"]] @ a).real, (Y[:, rows["zdot"]] @ a).real], axis=1)  # (D, 16, R)
-        s0 = np.ascontiguousarray(s0.transpose(0, 2, 1))
-    elif initial == "periodic":
-        B = np.concatenate([system.B_disp, system.B_vel], axis=-1)
-        Phi, G0, G1 = newmark_recurrence(system.M, system.C, system.K, B, road.dt)
-        u = np.concatenate([random.displacement, random.velocity], axis=1)  # the random part's periodic state
-        N = sim_road.period_samples
-        s0 = periodic_initial_state(Phi, G0, G1, u[..., :N + 1])
-    else:
-        s0 = np.zeros((D, R, 16))
     rec = step_records(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:], elements)
-    return _response(system, vehicle, rec, profile.time[:n], profile.realizations, initial,
-                     sim_road.period_samples if initial == "periodic" and road.stationary else None)
+    return _response(system, vehicle, rec, profile.time[:n], profile.realizations, initial, period)
+
+
+def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
+                         vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = 0,
+                         realizations: int | Sequence[int] = 1, initial: InitialState = "periodic",
+                         stroke_mode: StrokeMode = "signed", comfort: bool = False, newton: bool = True
+                         ) -> tuple[Metrics, Contacts, ComfortMetrics | None, PeakMetrics | None]:
+    """What :func:`workbench.timedomain.record_metrics`, :class:`Contacts`, the ISO 2631-1 quantities
+    (``comfort``) and, on a road with events, :func:`workbench.timedomain.record_peaks` give on the
+    records of :func:`simulate_nonlinear`, without the records: the kernel accumulates the sums of
+    squares, extremes and contact counts as it steps, and keeps only the seat's, pitch and roll
+    accelerations (for F1's ISO 2631-1 weighting). Equal to the records' numbers to rounding
+    (``tests/test_nonlinear.py``).
+
+    ``newton=False`` (the linear car only) steps the compiled linear recurrence (:func:`linear_newmark`)
+    instead of the Newton kernel: the engine 'compiled' of :func:`workbench.evaluation.evaluate`."""
+    road, vehicle, elements, system, profile, s0, period = _prepare(designs, road, vehicle, seed, realizations,
+                                                                    initial)
+    n = road.n_samples
+    r, rd = profile.displacement[..., :n], profile.velocity[..., :n]
+    if not newton:
+        if not vehicle.is_linear or elements is not None:
+            raise InputError("engine", "compiled", "'nonlinear' for a vehicle with nonlinear elements")
+        out = _step_linear(system, vehicle, r, rd, road.dt, s0, statistics=True, accelerations=True)
+    else:
+        out = _step(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:], elements, records=False,
+                    accelerations=True)
+    st, seat = out.stats, out.accelerations[:, :, 0]
+
+    def rms(start: int, width: int = 1) -> np.ndarray:
+        sums = st[..., start:start + width]
+        return np.sqrt(sums / n) if width > 1 else np.sqrt(sums[..., 0] / n)
+    stroke_max, stroke_min = st[..., ST_STROKE_MAX:ST_STROKE_MAX + 4], st[..., ST_STROKE_MIN:ST_STROKE_MIN + 4]
+    largest = np.maximum(stroke_max, -stroke_min)
+    metrics = Metrics(
+        rms_z=rms(ST_Z, 8), rms_zdot=rms(ST_ZDOT, 8), rms_zddot=rms(ST_ZDDOT, 8),
+        F1=comfort_objective(seat, road.dt, period=period), F2=rms(ST_MEAN_FACTOR),
+        F3=stroke_objective(stroke_max if check_stroke_mode(stroke_mode) == "signed" else largest),
+        rms_stroke=rms(ST_STROKE, 4), peak_load_factor=st[..., ST_PEAK_FACTOR:ST_PEAK_FACTOR + 4].copy(),
+        F2_absolute=rms(ST_MEAN_ABS_FACTOR))
+    four = lambda start: st[..., start:start + 4]  # noqa: E731
+    contacts = Contacts(airborne_fraction=four(ST_AIRBORNE) / n, lift_offs=four(ST_LIFT_OFFS).astype(np.int64),
+                        bump_fraction=four(ST_BUMP) / n, rebound_fraction=four(ST_REBOUND) / n,
+                        peak_stop_force=four(ST_PEAK_STOP).copy(), newton_iterations=out.iterations_per_step)
+    acc = out.accelerations
+    periodic = period is not None and not newton  # only the linear car's periodic records are periodic
+    iso = ComfortMetrics.from_records(seat, acc[:, :, 1], acc[:, :, 2], road.dt, periodic=periodic) if comfort else None
+    peaks = None if road.stationary else PeakMetrics(
+        seat_acceleration=np.abs(seat).max(axis=-1), stroke=largest, tyre_force=four(ST_PEAK_TYRE).copy())
+    return metrics, contacts, iso, peaks
 
 
 def respond_nonlinear(system: SystemMatrices, vehicle: Vehicle, profile, dt: float,

@@ -476,29 +476,34 @@ def harmonic_sum_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray,
 
 
 @functools.lru_cache(maxsize=32)
-def _fold_plan(road: Road) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray]], int]:
+def _fold_plan(road: Road) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, int, int]], int]:
     """Where each harmonic's coefficient goes in the half spectrum of a real inverse FFT.
 
     The sampled sum is Re Σ_k c_k e^{2πi m_k t/N}, m_k = f_k/Δf mod N. Bin m > N/2 is the
     conjugate of bin N − m, so each harmonic adds c_k/2 (or its conjugate, folded) to one bin
     0 < b < N/2, and its real part to bin 0 or N/2: then irfft(Z)·N is that real sum exactly.
-    Returns the weights (1/2 or 1), the folded harmonics (conjugated), the layers of
-    (harmonics, bins) in which no bin repeats (aliasing puts up to a few harmonics on one bin:
-    they are added layer by layer, never overwritten) and N.
+    Returns the weights (N/2 or N: the inverse FFT's 1/N folded in), the sign of each harmonic's
+    imaginary part (−1 where it is folded, conjugated), the runs (h₀, h₁, b₀, step) of consecutive
+    harmonics h₀..h₁−1 on consecutive bins b₀, b₀ + step, ... (the harmonics are equally spaced,
+    so their bins run up to N/2, back down while folded, and wrap around where they alias: every
+    run is one slice, and runs on the same bins add) and N.
     """
     N = road.period_samples
     bins = np.rint(road.frequencies / road.df).astype(np.int64) % N
-    conj = np.flatnonzero(bins > N // 2)
-    target = np.where(bins > N // 2, N - bins, bins)
-    weight = np.where((target == 0) | (2 * target == N), 1.0, 0.5)
-    order = np.argsort(target, kind="stable")
-    sorted_target = target[order]
-    start = np.r_[True, sorted_target[1:] != sorted_target[:-1]]
-    rank = np.arange(order.size) - np.maximum.accumulate(np.where(start, np.arange(order.size), 0))
-    layers = [(order[rank == j], sorted_target[rank == j]) for j in range(int(rank.max()) + 1)]
-    for array in (weight, conj, *[a for pair in layers for a in pair]):
+    folded = bins > N // 2
+    target = np.where(folded, N - bins, bins)
+    weight = N * np.where((target == 0) | (2 * target == N), 1.0, 0.5)
+    sign = np.where(folded, -1.0, 1.0)
+    runs, h0 = [], 0
+    for h in range(1, target.size + 1):
+        step = target[h0 + 1] - target[h0] if h0 + 1 < target.size else 1
+        if h == target.size or abs(step) != 1 or target[h] - target[h - 1] != step or folded[h] != folded[h0]:
+            step = step if h - h0 > 1 and abs(step) == 1 else 1
+            runs.append((h0, h, int(target[h0]), int(step)))
+            h0 = h
+    for array in (weight, sign):
         array.setflags(write=False)
-    return weight, conj, layers, N
+    return weight, sign, runs, N
 
 
 def harmonic_sums_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray | None = None, *,
@@ -510,29 +515,34 @@ def harmonic_sums_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray | Non
     if road.period_samples is None:
         raise InputError("road grid", (road.f_min, road.df, road.dt),
                          "f_min/df and 1/(df dt) integers for the FFT synthesis (use method='direct')")
-    weight, conj, layers, N = _fold_plan(road)
+    weight, sign, runs, N = _fold_plan(road)
     if phasor is None:
         phase = np.asarray(phase, dtype=float)
-        phasor = np.cos(phase) + 1j * np.sin(phase)
+        phasor = np.empty(phase.shape, dtype=complex)
+        np.cos(phase, out=phasor.real)
+        np.sin(phase, out=phasor.imag)
     parts = np.empty((1 + bool(derivative),) + np.broadcast_shapes(phasor.shape, amplitude.shape), dtype=complex)
     np.multiply(phasor, amplitude * weight, out=parts[0])
-    if derivative:
-        np.multiply(parts[0], 2j * np.pi * road.frequencies, out=parts[1])
-    parts[..., conj] = parts[..., conj].conj()
+    parts[0].imag *= sign  # the folded harmonics conjugated
+    if derivative:  # d/dt of c e^{iωt} is iω c; of its conjugate, −iω c̄
+        np.multiply(parts[0], 2j * np.pi * road.frequencies * sign, out=parts[1])
     half = np.zeros(parts.shape[:-1] + (N // 2 + 1,), dtype=complex)
-    for harmonics, bins in layers:
-        half[..., bins] += parts[..., harmonics]
+    for h0, h1, b0, step in runs:
+        b1 = b0 + step * (h1 - h0)
+        half[..., b0:b1 if b1 >= 0 else None:step] += parts[..., h0:h1]
     half[..., 0] = half[..., 0].real  # bins 0 and N/2 carry real parts only (the conjugate pair is one bin)
     if N % 2 == 0:
         half[..., -1] = half[..., -1].real
-    period = np.fft.irfft(half, n=N, axis=-1)
-    period *= N
     n = road.n_samples
-    if n <= N:
-        records = period[..., :n]
+    reps, rest = divmod(n, N)
+    records = np.empty(parts.shape[:-1] + (n,))
+    if reps == 0:
+        records[...] = np.fft.irfft(half, n=N, axis=-1)[..., :n]
     else:  # whole periods, then the samples beyond them (the closing sample of a periodic record)
-        reps, rest = divmod(n, N)
-        records = np.concatenate([period] * reps + [period[..., :rest]], axis=-1)
+        records[..., :N] = np.fft.irfft(half, n=N, axis=-1)
+        for k in range(1, reps):
+            records[..., k * N:(k + 1) * N] = records[..., :N]
+        records[..., reps * N:] = records[..., :rest]
     return records[0], (records[1] if derivative else None)
 
 
@@ -600,8 +610,20 @@ def _random_inputs(road: Road, wheelbase: float, seed: int, indices: tuple[int, 
     lag = 2.0 * np.pi * f * T
     amps = np.stack([amp_right, amp_left, amp_left, amp_right])  # (4, K)
     use_fft = method == "fft" or (method == "auto" and road.period_samples is not None)
-    if use_fft:
-        front = np.cos(psi) + 1j * np.sin(psi)  # (R, 2, K): e^{iψ} of the two tracks, once
+    lag_samples = T / road.dt
+    if use_fft and abs(lag_samples - round(lag_samples)) < 1e-9 and road.n_samples >= (road.period_samples or 0):
+        # The rear wheels' delay is whole samples: on a record of at least one period it is a circular
+        # shift of the front tracks' records (the same harmonic sum at t − T), two FFTs instead of four.
+        front = np.empty(psi.shape, dtype=complex)  # (R, 2, K): e^{iψ} of the two tracks
+        np.cos(psi, out=front.real)
+        np.sin(psi, out=front.imag)
+        zf, zdotf = harmonic_sums_fft(road, amps[:2], phasor=front, derivative=road.velocity == "analytic")
+        z, zdot = (None if x is None else _with_rear(x, int(round(lag_samples)), road.period_samples)
+                   for x in (zf, zdotf))
+    elif use_fft:
+        front = np.empty(psi.shape, dtype=complex)  # (R, 2, K): e^{iψ} of the two tracks, once
+        np.cos(psi, out=front.real)
+        np.sin(psi, out=front.imag)
         behind = front * (np.cos(lag) - 1j * np.sin(lag))  # e^{i(ψ − 2πfT)}: the rear wheels
         phasor = np.stack([front[:, 0], front[:, 1], behind[:, 1], behind[:, 0]], axis=1)
         z, zdot = harmonic_sums_fft(road, amps, phasor=phasor, derivative=road.velocity == "analytic")
@@ -614,6 +636,18 @@ def _random_inputs(road: Road, wheelbase: float, seed: int, indices: tuple[int, 
     if zdot is None:
         zdot = np.gradient(z, road.dt, axis=-1, edge_order=2)
     return z, zdot
+
+
+def _with_rear(front: np.ndarray, lag: int, N: int) -> np.ndarray:
+    """Records FR, FL, RL, RR (R, 4, n) from the periodic records of the right and left tracks (R, 2, n)
+    and the rear wheels' delay of ``lag`` samples: x(t − T) is x at sample j − lag, modulo the period N."""
+    R, _, n = front.shape
+    out = np.empty((R, 4, n))
+    out[:, :2] = front
+    index = np.mod(np.arange(n) - lag, N)
+    out[:, 2] = front[:, 1, index]
+    out[:, 3] = front[:, 0, index]
+    return out
 
 
 def add_events(road: Road, z: np.ndarray, zdot: np.ndarray, wheelbase: float) -> None:
