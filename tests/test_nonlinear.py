@@ -1,19 +1,27 @@
 """The nonlinear car: element laws, the compiled Newmark-Newton stepper against the recurrence and
 against an independent integrator (scipy's Radau), and the physics the elements must show."""
 
+import dataclasses
+import warnings
+
 import numpy as np
 import pytest
 import scipy.integrate
-from numpy.testing import assert_allclose
+from numpy.testing import assert_allclose, assert_array_equal
 
 from workbench import Design, InputError, Vehicle
 from workbench.evaluation import evaluate
+from workbench.comfort import COMFORT_KEYS, ComfortMetrics
+from workbench.errors import NyquistWarning
 from workbench.nonlinear import (
-    casadi_equation_of_motion, simulate_nonlinear, step_records, suspension_force, tyre_force,
+    casadi_equation_of_motion, nonlinear_evaluation, periodic_start, preroll_lengths, simulate_nonlinear, step_records,
+    suspension_force, tyre_force,
 )
-from workbench.road import Road
-from workbench.timedomain import simulate
-from workbench.vehicle import element_laws, system_matrices
+from workbench.periodic import realization_amplitudes
+from workbench.road import Road, RoadEvent, road_profile_parts
+from workbench.timedomain import record_metrics, record_peaks, simulate
+from workbench.transfer import responses, road_lines
+from workbench.vehicle import as_design_array, element_laws, system_matrices
 
 STOPS = dict(bump_gap=0.03, bump_stiffness=1e5, bump_stiffness_cubic=2e7, rebound_gap=0.04, rebound_stiffness=8e4)
 FULL = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.25, damper_knee_slope=0.4, tyre_contact="unilateral", **STOPS)
@@ -57,6 +65,75 @@ def test_linear_car_equals_the_recurrence():
     ev = evaluate(x, seed=3, realizations=2, engine="nonlinear")
     ref = evaluate(x, seed=3, realizations=2, engine="recurrence")
     assert_allclose(ev.objectives(), ref.objectives(), rtol=1e-10)
+
+
+
+def test_statistics_in_the_kernel_equal_those_of_the_records():
+    # nonlinear_evaluation accumulates sums of squares, extremes and contact counts as it steps; the
+    # records' numpy statistics are the independent method. Summation order differs (sequential
+    # against pairwise): 1e-12 relative. Counts and extremes are the same samples: exactly equal.
+    road = Road(road_class="D", events=(RoadEvent("hump", at=30.0, height=0.06, length=3.0),))
+    x = [Design(), Design(k_front=12000, c_rear=1800)]
+    for vehicle in (FULL, Vehicle()):
+        metrics, contacts, iso, peaks = nonlinear_evaluation(x, road=road, vehicle=vehicle, seed=2, realizations=2,
+                                                             comfort=True)
+        response, want_contacts = simulate_nonlinear(x, road=road, vehicle=vehicle, seed=2, realizations=2)
+        want = record_metrics(response, road.dt)
+        for f in dataclasses.fields(want):
+            assert_allclose(getattr(metrics, f.name), getattr(want, f.name), rtol=1e-12, err_msg=f.name)
+        for f in dataclasses.fields(want_contacts):
+            assert_array_equal(getattr(contacts, f.name), getattr(want_contacts, f.name), err_msg=f.name)
+        want_peaks = record_peaks(response)  # the records' strokes are S z by BLAS: an ulp apart
+        for f in dataclasses.fields(want_peaks):
+            assert_allclose(getattr(peaks, f.name), getattr(want_peaks, f.name), rtol=1e-14, err_msg=f.name)
+        want_iso = ComfortMetrics.from_records(response.seat_acceleration, response.zddot[:, :, 2],
+                                               response.zddot[:, :, 3], road.dt, periodic=False)
+        for key in COMFORT_KEYS:
+            assert_allclose(getattr(iso, key), getattr(want_iso, key), rtol=1e-12, err_msg=key)
+    assert contacts.bump_fraction.max() == 0 and want_contacts.airborne_fraction.max() == 0  # the linear car
+    assert nonlinear_evaluation(x, road=road, vehicle=FULL, seed=2)[1].bump_fraction.max() > 0
+
+
+@pytest.mark.parametrize("road, initial", [
+    (Road(), "periodic"), (Road(), "rest"), (Road(duration=60.0), "periodic"), (Road(df=0.03, duration=10.0), "rest"),
+    (Road(road_class="D", events=(RoadEvent("pothole", at=20.0, height=0.04, length=0.6),)), "periodic"),
+], ids=["paper", "rest", "longer-than-a-period", "not-periodic", "event"])
+def test_the_compiled_recurrence_equals_the_numpy_recurrence(road, initial):
+    # The same Newmark recurrence in its effective-stiffness form, and its periodic start from a
+    # pre-roll over the end of the period: 1e-10 relative is the issue's acceptance figure (observed
+    # 2e-14). The corner of the bounds with the slowest mode (soft, lightly damped seat) is included.
+    x = [Design(), Design(k_seat=7500, c_seat=75, c_front=1250, c_rear=1250)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NyquistWarning)
+        got = evaluate(x, road=road, seed=4, realizations=3, initial=initial, engine="compiled", comfort=True)
+        want = evaluate(x, road=road, seed=4, realizations=3, initial=initial, engine="recurrence", comfort=True)
+    assert got.engine == "compiled"
+    for f in dataclasses.fields(want.metrics):
+        b = getattr(want.metrics, f.name)
+        assert_allclose(getattr(got.metrics, f.name), b, rtol=1e-10, atol=1e-10 * np.abs(b).max(), err_msg=f.name)
+    for key in ("a_w", "vdv", "mtvv", "a_roll", "a_pitch"):
+        assert_allclose(getattr(got.comfort, key), getattr(want.comfort, key), rtol=1e-10, err_msg=key)
+    if not road.stationary:
+        assert_allclose(got.peaks.stroke, want.peaks.stroke, rtol=1e-10)
+
+
+def test_the_pre_roll_start_is_the_periodic_state_of_the_transfer_function():
+    # The periodic state at t = 0 two independent ways: the compiled linear part stepped over the end
+    # of the period from rest, and the road's seeded lines through the recurrence's own transfer
+    # function (workbench.transfer). PREROLL_TOLERANCE (1e-15) bounds the first's error; 1e-12 of the
+    # state's scale leaves room for the rounding of the line sum over 2 × 2 820 lines.
+    road = Road(road_class="D")
+    x = as_design_array([Design(), Design(k_seat=7500, c_seat=75, c_front=1250, c_rear=1250)])
+    vehicle = FULL  # its linear part starts the record
+    system = system_matrices(x, vehicle)
+    profile, random = road_profile_parts(road, wheelbase=vehicle.wheelbase, seed=6, realizations=[0, 3])
+    got = periodic_start(system, vehicle, random, road.period_samples, road.dt)
+    Y, rows = responses(system, road_lines(road, vehicle.linear_part(), "newmark"), "state")
+    a = realization_amplitudes(road, 6, (0, 3)).reshape(2, -1).T
+    want = np.concatenate([(Y[:, rows["z"]] @ a).real, (Y[:, rows["zdot"]] @ a).real], axis=1).transpose(0, 2, 1)
+    scale = np.abs(want).max(axis=(0, 1))
+    assert np.all(np.abs(got - want) <= 1e-12 * scale), (np.abs(got - want) / scale).max()
+    assert preroll_lengths(system, road.dt, road.period_samples).max() > 3000  # the soft seat: longer than 30 s
 
 
 # -- an independent integrator ---------------------------------------------------------------------

@@ -75,6 +75,20 @@ def test_road_profile_fft_equals_direct_for_all_four_wheels():
     assert_allclose(a.velocity, b.velocity, rtol=0, atol=1e-10)
 
 
+@pytest.mark.parametrize("speed", [20.0, 12.0])
+def test_a_whole_period_fft_equals_direct_for_all_four_wheels(speed):
+    # A whole period (1 000 samples + the closing one): at 20 m/s the rear wheels' delay is 13 whole
+    # samples and the FFT synthesis shifts the front records; at 12 m/s (21.7 samples) it delays each
+    # line's phase. Both are the direct sum to rounding (1e-12 of the ~0.03 m profile; the velocity's
+    # 40 Hz lines make it ~250 times larger, with the same relative precision).
+    road = Road(speed=speed, f_min=0.3, df=0.1, duration=10.0)
+    assert road.period_samples == 1000 and road.n_samples == 1001
+    a = road_profile(road, wheelbase=WHEELBASE, seed=3, realizations=[0, 5], method="fft")
+    b = road_profile(road, wheelbase=WHEELBASE, seed=3, realizations=[0, 5], method="direct")
+    assert_allclose(a.displacement, b.displacement, rtol=0, atol=1e-12)
+    assert_allclose(a.velocity, b.velocity, rtol=0, atol=1e-12 * np.abs(b.velocity).max() / np.abs(b.displacement).max())
+
+
 def test_variance_over_one_period_is_sum_of_psd_lines():
     # Sanity check (Eq. 8), without aliasing (f_max < Nyquist): over one period the variance of the
     # sampled sum is exactly Σ G(f_k) Δf, whatever the phases. 1e-10 relative is the acceptance figure.
