@@ -27,8 +27,10 @@ startup
 nonlinear
     the compiled Newmark-Newton stepper of the nonlinear car (class D at 20 m/s, asymmetric
     dampers, both stops, unilateral tyres) against ``scipy.integrate.solve_ivp`` (LSODA, rtol 1e-6)
-    on the same model and input; ms per design-realization in a batch of 16 × 4; and the linear
-    car's population (20 × 1) and 50 realizations from rest, against the recurrence.
+    on the same model and input; ms per design-realization in batches of 16 × 4 and 16 × 16 (and
+    16 × 4 from rest: without the periodic start's pre-roll); and the linear car's population
+    (20 × 1) and 50 realizations from rest on the compiled recurrence, against the numpy recurrence
+    (with the road synthesis of those 50 realizations alone).
 surrogate
     plain against surrogate-assisted NSGA-II over 5 seeds (minutes; run only when named).
 what_if
@@ -319,26 +321,37 @@ def bench_nonlinear() -> dict:
                                                         rtol=1e-6, atol=1e-9, t_eval=profile.time), repeat=1)
     one_short = best_time(lambda: simulate_nonlinear(Design(), road=short, vehicle=vehicle, seed=1, initial="rest"),
                           repeat=3)
-    batch = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4), repeat=2)
+    batch = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4), repeat=3)
+    batch16 = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=16), repeat=2)
+    rest_batch = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4, initial="rest"),
+                           repeat=3)
     contacts = evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4).contacts
     pop = Design().to_array() * np.random.default_rng(1).uniform(0.6, 1.4, (20, 6))
     linear_rec = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="recurrence"), repeat=3)
-    linear_nl = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="nonlinear"), repeat=3)
+    linear_compiled = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="compiled"), repeat=5)
+    linear_newton = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="nonlinear"), repeat=3)
     rest_rec = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="recurrence"),
-                         repeat=2)
-    rest_nl = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="nonlinear"),
-                        repeat=2)
+                         repeat=3)
+    rest_compiled = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="compiled"),
+                              repeat=5)
+    rest_road = best_time(lambda: road_profile(Road(), wheelbase=vehicle.wheelbase, seed=1, realizations=50), repeat=5)
     return {
         "lsoda_5s_ms": 1e3 * lsoda, "workbench_5s_one_realization_ms": 1e3 * one_short,
         "speedup_vs_lsoda": lsoda / one_short, "target_speedup_vs_lsoda": 100,
         "batch_16x4_ms_per_design_realization": 1e3 * batch / 64, "target_ms_per_design_realization": 1.0,
+        "batch_16x16_ms_per_design_realization": 1e3 * batch16 / 256,
+        "batch_16x4_from_rest_ms_per_design_realization": 1e3 * rest_batch / 64,
         "batch_airborne_fraction": float(contacts.airborne_fraction.mean()),
         "batch_bump_fraction": float(contacts.bump_fraction.mean()),
         "batch_newton_iterations_per_step": float(contacts.newton_iterations.mean()),
         "linear_population_20x1_recurrence_ms_per_design": 1e3 * linear_rec / 20,
-        "linear_population_20x1_nonlinear_engine_ms_per_design": 1e3 * linear_nl / 20,
-        "rest_50_recurrence_ms": 1e3 * rest_rec, "rest_50_nonlinear_engine_ms": 1e3 * rest_nl,
-        "rest_speedup": rest_rec / rest_nl,
+        "linear_population_20x1_compiled_ms_per_design": 1e3 * linear_compiled / 20,
+        "linear_population_20x1_newton_ms_per_design": 1e3 * linear_newton / 20,
+        "linear_population_speedup": linear_rec / linear_compiled,
+        "target_linear_population_ms_per_design": 0.5,
+        "rest_50_recurrence_ms": 1e3 * rest_rec, "rest_50_compiled_ms": 1e3 * rest_compiled,
+        "rest_50_road_synthesis_ms": 1e3 * rest_road,
+        "rest_speedup": rest_rec / rest_compiled, "target_rest_speedup": 10,
     }
 
 

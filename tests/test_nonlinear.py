@@ -117,12 +117,14 @@ def test_the_compiled_recurrence_equals_the_numpy_recurrence(road, initial):
         assert_allclose(got.peaks.stroke, want.peaks.stroke, rtol=1e-10)
 
 
-def test_the_pre_roll_start_is_the_periodic_state_of_the_transfer_function():
+@pytest.mark.parametrize("road", [Road(road_class="D"), Road(road_class="D", f_min=0.3, df=0.1, duration=10.0)],
+                         ids=["paper-grid", "10-s-period"])
+def test_the_pre_roll_start_is_the_periodic_state_of_the_transfer_function(road):
     # The periodic state at t = 0 two independent ways: the compiled linear part stepped over the end
     # of the period from rest, and the road's seeded lines through the recurrence's own transfer
-    # function (workbench.transfer). PREROLL_TOLERANCE (1e-15) bounds the first's error; 1e-12 of the
-    # state's scale leaves room for the rounding of the line sum over 2 × 2 820 lines.
-    road = Road(road_class="D")
+    # function (workbench.transfer). PREROLL_TOLERANCE (1e-13) bounds the first's error; 1e-12 of the
+    # state's scale leaves room for the rounding of the line sum. On the 10 s period the pre-roll
+    # (about 29 s for the soft seat) wraps around the period three times.
     x = as_design_array([Design(), Design(k_seat=7500, c_seat=75, c_front=1250, c_rear=1250)])
     vehicle = FULL  # its linear part starts the record
     system = system_matrices(x, vehicle)
@@ -133,7 +135,8 @@ def test_the_pre_roll_start_is_the_periodic_state_of_the_transfer_function():
     want = np.concatenate([(Y[:, rows["z"]] @ a).real, (Y[:, rows["zdot"]] @ a).real], axis=1).transpose(0, 2, 1)
     scale = np.abs(want).max(axis=(0, 1))
     assert np.all(np.abs(got - want) <= 1e-12 * scale), (np.abs(got - want) / scale).max()
-    assert preroll_lengths(system, road.dt, road.period_samples).max() > 3000  # the soft seat: longer than 30 s
+    if road.period_samples == 1000:
+        assert preroll_lengths(system, road.dt, road.period_samples).max() > 2 * road.period_samples
 
 
 # -- an independent integrator ---------------------------------------------------------------------

@@ -625,9 +625,9 @@ def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
 
 
 #: The periodic start's pre-roll runs until the transient it starts from rest has decayed below this
-#: fraction of the state (bounded through the recurrence's eigenvalues and the condition of its
-#: eigenvectors): far below the 1e-10 to which the engines must agree.
-PREROLL_TOLERANCE = 1e-15
+#: fraction of the state (the norm of the recurrence's power, :func:`preroll_lengths`): far below the
+#: 1e-10 to which the engines must agree.
+PREROLL_TOLERANCE = 1e-13
 #: Longest pre-roll, in road periods: beyond it a mode is (nearly) undamped over a period, and the
 #: periodic state is ill-defined (as :func:`workbench.timedomain.periodic_initial_state` refuses it).
 PREROLL_MAX_PERIODS = 20
@@ -666,21 +666,44 @@ def _step_linear(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
     return _Stepped(stats, final, acc, np.ones((D, R)), None)
 
 
+def _powers(A: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """A[d]^n[d] for a stack of square matrices, by squaring (batched over d)."""
+    out = np.broadcast_to(np.eye(A.shape[-1]), A.shape).copy()
+    power, k = A.copy(), n.copy()
+    while np.any(k > 0):
+        out = np.where((k & 1).astype(bool)[:, None, None], out @ power, out)
+        power = power @ power
+        k >>= 1
+    return out
+
+
 def preroll_lengths(system: SystemMatrices, dt: float, period: int) -> np.ndarray:
     """Steps after which a start from rest has forgotten its initial state to ``PREROLL_TOLERANCE``,
-    per design: n with κ(V) ρⁿ ≤ tolerance, ρ the spectral radius of the linear part's Newmark
-    recurrence Φ and κ(V) the condition number of its eigenvectors (‖Φⁿ‖ ≤ κ(V) ρⁿ)."""
+    per design: the first n found with ‖Φⁿ‖_F ≤ tolerance, Φ the linear part's Newmark recurrence
+    (the Frobenius norm bounds the free response's gain on any state). The spectral radius ρ gives
+    the first guess, n = ln(tolerance)/ln ρ; a non-normal Φ can need more, added until it holds."""
     B = np.concatenate([system.B_disp, system.B_vel], axis=-1)
     Phi = newmark_recurrence(system.M, system.C, system.K, B, dt)[0]
-    lam, V = np.linalg.eig(Phi)
-    rho = np.abs(lam).max(axis=-1)
-    kappa = np.linalg.cond(V)
+    rho = np.abs(np.linalg.eigvals(Phi)).max(axis=-1)
+    longest = PREROLL_MAX_PERIODS * period
     with np.errstate(divide="ignore", invalid="ignore"):
-        n = np.log(PREROLL_TOLERANCE / kappa) / np.log(rho)
-    if not np.all(np.isfinite(n)) or np.any(n > PREROLL_MAX_PERIODS * period):
+        n = np.log(PREROLL_TOLERANCE) / np.log(rho)
+    if not np.all(np.isfinite(n)) or np.any(rho >= 1.0) or np.any(n > longest):
         raise NumericalError("the periodic initial state is ill-defined: a mode is (nearly) undamped over "
                              f"{PREROLL_MAX_PERIODS} road periods; use initial='rest'")
-    return np.ceil(np.maximum(1.0, n)).astype(np.int64)
+    n = np.ceil(np.maximum(1.0, n)).astype(np.int64)
+    for _ in range(8):
+        gain = np.linalg.norm(_powers(Phi, n), axis=(1, 2))
+        short = gain > PREROLL_TOLERANCE
+        if not short.any():
+            return n
+        with np.errstate(divide="ignore"):  # a zero gain needs no more steps
+            extra = np.ceil(np.log(gain / PREROLL_TOLERANCE) / -np.log(rho))
+        n = np.where(short, n + np.maximum(1, extra).astype(np.int64), n)
+        if np.any(n > longest):
+            break
+    raise NumericalError("the periodic initial state is ill-defined: the free response of the linear part "
+                         f"does not decay over {PREROLL_MAX_PERIODS} road periods; use initial='rest'")
 
 
 def periodic_start(system: SystemMatrices, vehicle: Vehicle, random, period: int, dt: float) -> np.ndarray:
