@@ -245,40 +245,51 @@ N_STATS = 66
 
 
 @numba.njit(cache=True, inline="always")
-def _accumulate(st, z, v, a, Ts, Sh, sw, G, q, unilateral, airborne_before, first):
-    """Add one sample to the statistics ``st`` (see ``ST_*``); returns the wheels' airborne bits."""
+def _start_statistics(st):
+    """Statistics before the first sample: sums and counts 0, maxima −∞, minima +∞ (see ``ST_*``)."""
+    for j in range(N_STATS):
+        st[j] = 0.0
+    for i in range(4):
+        st[ST_STROKE_MAX + i] = -np.inf
+        st[ST_STROKE_MIN + i] = np.inf
+
+
+@numba.njit(cache=True, inline="always")
+def _accumulate(st, z, v, a, Ts, Sh, sw, G, q, unilateral, stops, airborne_before):
+    """Add one sample to the statistics ``st`` (see ``ST_*``); returns the wheels' airborne bits.
+    ``stops``: whether the vehicle has a bump or rebound stop. F/G by division, as the records' (a
+    clipped tyre's −G/G is exactly −1)."""
     for j in range(8):
         st[ST_Z + j] += z[j] * z[j]
         st[ST_ZDOT + j] += v[j] * v[j]
         st[ST_ZDDOT + j] += a[j] * a[j]
     mean, mean_abs, airborne = 0.0, 0.0, 0
     for i in range(4):
-        f = _stroke(z, v, Sh, sw, i)[0]
+        f = sw[i] * z[4 + i] + Sh[i, 0] * z[0] + Sh[i, 1] * z[1] + Sh[i, 2] * z[2] + Sh[i, 3] * z[3]
         st[ST_STROKE + i] += f * f
-        if first or f > st[ST_STROKE_MAX + i]:
-            st[ST_STROKE_MAX + i] = f
-        if first or f < st[ST_STROKE_MIN + i]:
-            st[ST_STROKE_MIN + i] = f
+        st[ST_STROKE_MAX + i] = max(st[ST_STROKE_MAX + i], f)
+        st[ST_STROKE_MIN + i] = min(st[ST_STROKE_MIN + i], f)
         lf = Ts[i] / G[i]
-        mean += 0.25 * lf
-        mean_abs += 0.25 * abs(lf)
+        mean += lf
+        mean_abs += abs(lf)
         st[ST_PEAK_FACTOR + i] = max(st[ST_PEAK_FACTOR + i], abs(lf))
         st[ST_PEAK_TYRE + i] = max(st[ST_PEAK_TYRE + i], abs(Ts[i]))
         if unilateral > 0.0 and Ts[i] <= -G[i]:
             airborne |= 1 << i
             st[ST_AIRBORNE + i] += 1.0
-            if first or not (airborne_before >> i) & 1:
+            if not (airborne_before >> i) & 1:
                 st[ST_LIFT_OFFS + i] += 1.0
-        e_b = -f - q[3]
-        e_r = f - q[6]
-        stop = (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) + (q[7] * e_r if e_r > 0.0 else 0.0)
-        if stop < 0.0:
-            st[ST_BUMP + i] += 1.0
-        elif stop > 0.0:
-            st[ST_REBOUND + i] += 1.0
-        st[ST_PEAK_STOP + i] = max(st[ST_PEAK_STOP + i], abs(stop))
-    st[ST_MEAN_FACTOR] += mean * mean
-    st[ST_MEAN_ABS_FACTOR] += mean_abs * mean_abs
+        if stops:
+            e_b = -f - q[3]
+            e_r = f - q[6]
+            stop = (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) + (q[7] * e_r if e_r > 0.0 else 0.0)
+            if stop < 0.0:
+                st[ST_BUMP + i] += 1.0
+            elif stop > 0.0:
+                st[ST_REBOUND + i] += 1.0
+            st[ST_PEAK_STOP + i] = max(st[ST_PEAK_STOP + i], abs(stop))
+    st[ST_MEAN_FACTOR] += 0.0625 * mean * mean  # (Σ/4)²
+    st[ST_MEAN_ABS_FACTOR] += 0.0625 * mean_abs * mean_abs
     return airborne
 
 
@@ -322,7 +333,9 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
         perm = np.zeros(4, dtype=np.int64)
         cached = np.full(8, np.nan)  # kappa and tau of the factors in A
         codes = np.zeros(4, dtype=np.int64)  # element branches at the Newton step's linearization point
-        st = np.zeros(N_STATS)
+        st = np.empty(N_STATS)
+        _start_statistics(st)
+        stops = qd[3] < np.inf or qd[6] < np.inf
         scale = TOL_FORCE * max(Gd[0], Gd[1], Gd[2], Gd[3])
         # z̈_0 from equilibrium: the residual at a = 0 is the force to balance
         _residual(z, v, a, r[rr, 0], rd[rr, 0], Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, unilateral,
@@ -397,7 +410,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                 if not converged:
                     fail[pair, 0] = step
                     break
-            airborne = _accumulate(st, z, v, a, Ts, Sh, sw, Gd, qd, unilateral, airborne, step == 0)
+            airborne = _accumulate(st, z, v, a, Ts, Sh, sw, Gd, qd, unilateral, stops, airborne)
             if accelerations:
                 acc_out[d, rr, 0, step] = a[0]
                 acc_out[d, rr, 1, step] = a[2]
@@ -461,7 +474,8 @@ def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, d
         rhs = np.empty(8)
         w = np.empty(8)
         Ts = np.empty(4)
-        st = np.zeros(N_STATS)
+        st = np.empty(N_STATS)
+        _start_statistics(st)
         ru, rdu = r[rr], rd[rr]
         j0 = first[d] % period
         for i in range(8):  # z̈_0 by equilibrium
@@ -497,7 +511,7 @@ def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, d
                 continue
             for i in range(4):
                 Ts[i] = kt * (ru[i, k] - z[4 + i]) + ct * (rdu[i, k] - v[4 + i])
-            _accumulate(st, z, v, a, Ts, Sh, sw, Gd, no_stops, 0.0, 0, step == 0)
+            _accumulate(st, z, v, a, Ts, Sh, sw, Gd, no_stops, 0.0, False, 0)
             if accelerations:
                 acc_out[d, rr, 0, step] = a[0]
                 acc_out[d, rr, 1, step] = a[2]
