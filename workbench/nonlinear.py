@@ -115,7 +115,8 @@ def tyre_force(delta, delta_dot, k_t, c_t, G, unilateral):
 
 @numba.njit(cache=True, inline="always")
 def _factor4(A, perm):
-    """LU factors of a 4×4 matrix in place, with partial pivoting (row order in ``perm``)."""
+    """LU factors of a 4×4 matrix in place, with partial pivoting (row order in ``perm``); the
+    diagonal of U holds its reciprocals (the solve multiplies)."""
     for j in range(4):
         perm[j] = j
     for col in range(4):
@@ -132,6 +133,8 @@ def _factor4(A, perm):
             A[row, col] *= inv
             for j in range(col + 1, 4):
                 A[row, j] -= A[row, col] * A[col, j]
+    for col in range(4):
+        A[col, col] = 1.0 / A[col, col]
 
 
 @numba.njit(cache=True, inline="always")
@@ -146,7 +149,7 @@ def _lu_solve4(LU, perm, b, x, y):
         acc = y[row]
         for j in range(row + 1, 4):
             acc -= LU[row, j] * x[j]
-        x[row] = acc / LU[row, row]
+        x[row] = acc * LU[row, row]
 
 
 @numba.njit(cache=True, inline="always")
@@ -326,7 +329,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
         v = v0[d, rr].copy()
         per_dof = np.zeros((5, 8))  # z̈, residual, predictor, previous z̈ and ż
         a, res, zp, ap, vn = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4]
-        per_corner = np.zeros((7, 4))  # tangents, tyre forces, Newton work space, Schur diagonal
+        per_corner = np.zeros((7, 4))  # tangents, tyre forces, Newton work space, 1 / Schur diagonal
         kappa, tau, Ts, rhs, work, dz, jww = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
                                               per_corner[4], per_corner[5], per_corner[6])
         A = np.empty((4, 4))
@@ -374,8 +377,8 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                                 A[j, m] = K0d[j, m] + b1 * C0d[j, m]
                             A[j, j] += b0 * Md[j]
                         for i in range(4):
-                            jww[i] = b0 * Md[4 + i] + kappa[i] * sw[i] * sw[i] + tau[i]
-                            reduced = kappa[i] * (jww[i] - kappa[i] * sw[i] * sw[i]) / jww[i]
+                            jww[i] = 1.0 / (b0 * Md[4 + i] + kappa[i] * sw[i] * sw[i] + tau[i])  # its reciprocal
+                            reduced = kappa[i] * (1.0 - kappa[i] * sw[i] * sw[i] * jww[i])
                             for j in range(4):
                                 for m in range(4):
                                     A[j, m] += reduced * Sh[i, j] * Sh[i, m]
@@ -385,7 +388,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                     for j in range(4):
                         rhs[j] = -res[j]
                     for i in range(4):
-                        back = kappa[i] * sw[i] * (-res[4 + i]) / jww[i]
+                        back = kappa[i] * sw[i] * (-res[4 + i]) * jww[i]
                         for j in range(4):
                             rhs[j] -= Sh[i, j] * back
                     _lu_solve4(A, perm, rhs, dz, work)
@@ -396,7 +399,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                         coupling = 0.0
                         for m in range(4):
                             coupling += Sh[i, m] * dz[m]
-                        z[w] += (-res[w] - kappa[i] * sw[i] * coupling) / jww[i]
+                        z[w] += (-res[w] - kappa[i] * sw[i] * coupling) * jww[i]
                     # Within one branch of piecewise-linear laws this Newton step is exact: if no element
                     # changed branch, the step has converged (its residual is rounding).
                     if not cubic:
