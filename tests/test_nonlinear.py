@@ -259,7 +259,9 @@ def test_stops_limit_the_stroke_on_class_d():
 def test_linear_analyses_refuse_a_nonlinear_vehicle():
     from workbench.nlp import casadi_objectives
     for call in (lambda: casadi_objectives(vehicle=FULL), lambda: simulate(Design(), vehicle=FULL),
-                 lambda: evaluate(Design(), vehicle=FULL, engine="periodic", realizations=2)):
+                 lambda: evaluate(Design(), vehicle=FULL, engine="periodic", realizations=2),
+                 lambda: evaluate(Design(), vehicle=FULL, engine="compiled", realizations=2),
+                 lambda: nonlinear_evaluation(Design(), vehicle=FULL, newton=False)):
         with pytest.raises(InputError, match="vehicle|engine"):
             call()
     assert evaluate(Design(), vehicle=FULL, realizations=2, road=Road(duration=5.0)).engine == "nonlinear"

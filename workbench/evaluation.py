@@ -261,7 +261,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     check_stroke_mode(stroke_mode)
     check_load_factor(load_factor)
     check_initial(initial)
-    engine = resolve_engine(engine, road, initial, x.shape[0], R, vehicle)
+    engine = resolve_engine(engine, road, initial, R, vehicle)
     exposure_hours = require_positive("exposure_hours", exposure_hours)
     if exposure_hours > 24.0:
         raise InputError("exposure_hours", exposure_hours, "at most 24 hours a day")
@@ -335,7 +335,7 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
                       info, record_peaks(response))
 
 
-def resolve_engine(engine: str, road: Road, initial: str, n_designs: int, realizations: int,
+def resolve_engine(engine: str, road: Road, initial: str, realizations: int,
                    vehicle: Vehicle | None = None) -> str:
     """The engine :func:`evaluate` uses: 'periodic', 'recurrence', 'compiled' or 'nonlinear' (see its
     ``engine``); every engine gives the ISO 2631-1 quantities (``comfort``)."""

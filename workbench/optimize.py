@@ -59,12 +59,11 @@ def time_engine(study: Study, fidelity: dict | None = None) -> str:
     """The time-domain engine of the study's evaluations at ``fidelity`` (the study's by default).
 
     It must not depend on how a batch is split over workers (serial and Dask give the same
-    numbers), so one realization of the linear car always takes the recurrence: 'auto' would
-    decide by batch size there.
+    numbers): 'auto' decides by the vehicle, the road, the start and the number of realizations,
+    never by the number of designs.
     """
     f = study.fidelity if fidelity is None else fidelity
-    preferred = "recurrence" if f["realizations"] == 1 and study.vehicle.is_linear else "auto"
-    return resolve_engine(preferred, study.road, f["initial"], 1, f["realizations"], study.vehicle)
+    return resolve_engine("auto", study.road, f["initial"], f["realizations"], study.vehicle)
 
 
 def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> Evaluator:
