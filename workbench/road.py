@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import os
 import warnings
 from dataclasses import dataclass
 from typing import Literal, Sequence
@@ -598,10 +599,28 @@ def road_profile_parts(road: Road, *, wheelbase: float, seed: int, realizations:
     return RoadProfile(road.time, z, zdot, indices), random
 
 
+#: Realizations from which the synthesis runs on two threads: numpy's trigonometry and FFTs release
+#: the GIL, and each realization is computed on its own, so the bits do not depend on the split.
+THREADED_REALIZATIONS = 8
+
+
 def _random_inputs(road: Road, wheelbase: float, seed: int, indices: tuple[int, ...],
                    method: str) -> tuple[np.ndarray, np.ndarray]:
     """The random road's displacements and velocities at the four wheels, (R, 4, n) each."""
-    road.warn_nyquist()
+    road.warn_nyquist()  # here, not in a thread: warnings filters are per process
+    if len(indices) < THREADED_REALIZATIONS or (os.cpu_count() or 1) < 2:
+        return _synthesize(road, wheelbase, seed, indices, method)
+    from concurrent.futures import ThreadPoolExecutor
+    half = len(indices) // 2
+    with ThreadPoolExecutor(2) as pool:
+        (z0, v0), (z1, v1) = pool.map(lambda part: _synthesize(road, wheelbase, seed, part, method),
+                                      (indices[:half], indices[half:]))
+    return np.concatenate([z0, z1]), np.concatenate([v0, v1])
+
+
+def _synthesize(road: Road, wheelbase: float, seed: int, indices: tuple[int, ...],
+                method: str) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_random_inputs` of some realizations, on the calling thread."""
     T = road.delay(wheelbase)
     f = road.frequencies
     amp_right, amp_left = road.amplitudes()
