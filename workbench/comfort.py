@@ -166,7 +166,12 @@ def band_mean_square(f: np.ndarray, power: np.ndarray) -> np.ndarray:
     inside = band >= 0
     power = np.asarray(power, dtype=float)
     ms = np.zeros(power.shape[:-1] + (WK_TABLE.size,))
-    np.add.at(np.moveaxis(ms, -1, 0), band[inside], np.moveaxis(power[..., inside], -1, 0))
+    kept = band[inside]
+    if kept.size and np.all(np.diff(kept) >= 0):  # ascending lines: each band one contiguous run
+        bands, starts = np.unique(kept, return_index=True)
+        ms[..., bands] = np.add.reduceat(power[..., inside], starts, axis=-1)
+    else:
+        np.add.at(np.moveaxis(ms, -1, 0), kept, np.moveaxis(power[..., inside], -1, 0))
     return ms
 
 
