@@ -153,6 +153,19 @@ def _lu_solve4(LU, perm, b, x, y):
 
 
 @numba.njit(cache=True, inline="always")
+def _stroke_rows(S, d):
+    """The stroke rows of design d split as :func:`_stroke` reads them: Sh[i] on DOFs 0-3 and sw[i]
+    on corner i's wheel 4 + i."""
+    Sh = np.empty((4, 4))
+    sw = np.empty(4)
+    for i in range(4):
+        for m in range(4):
+            Sh[i, m] = S[d, i, m]
+        sw[i] = S[d, i, 4 + i]
+    return Sh, sw
+
+
+@numba.njit(cache=True, inline="always")
 def _stroke(z, v, Sh, sw, i):
     """Stroke f_d and stroke rate of corner i: its row Sh[i] on DOFs 0-3 and sw[i] on wheel 4 + i."""
     f = sw[i] * z[4 + i]
@@ -319,12 +332,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
         Md, kd, cd, Gd, qd = M[d].copy(), k[d].copy(), c[d].copy(), G[d].copy(), q[d].copy()
         C0d = np.ascontiguousarray(C0[d, :4, :4])
         K0d = np.ascontiguousarray(K0[d, :4, :4])
-        Sh = np.empty((4, 4))
-        sw = np.empty(4)
-        for i in range(4):
-            for m in range(4):
-                Sh[i, m] = S[d, i, m]
-            sw[i] = S[d, i, 4 + i]
+        Sh, sw = _stroke_rows(S, d)
         z = z0[d, rr].copy()
         v = v0[d, rr].copy()
         per_dof = np.zeros((5, 8))  # z̈, residual, predictor, previous z̈ and ż
@@ -466,12 +474,7 @@ def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, d
         d = pair // R
         rr = pair % R
         Kh, Cd, Md, Gd = KhatT[d].copy(), CT[d].copy(), M[d].copy(), G[d].copy()
-        Sh = np.empty((4, 4))
-        sw = np.empty(4)
-        for i in range(4):
-            for m in range(4):
-                Sh[i, m] = S[d, i, m]
-            sw[i] = S[d, i, 4 + i]
+        Sh, sw = _stroke_rows(S, d)
         z, v = s0[d, rr, :8].copy(), s0[d, rr, 8:].copy()
         a = np.empty(8)
         rhs = np.empty(8)
