@@ -10,7 +10,7 @@ Newmark records to rounding:
   own transfer function; its cost is mostly per design and shared by realizations;
 * ``compiled`` (:mod:`workbench.nonlinear`) is the recurrence compiled (numba), for the linear car:
   the statistics accumulate as it steps, and a periodic start comes from a pre-roll over the end
-  of the road's period; the recurrence's numbers to 1e-12, several times faster;
+  of the road's period; the recurrence's numbers to rounding (2e-14), several times faster;
 * ``nonlinear`` (:mod:`workbench.nonlinear`) is implicit Newmark with Newton iterations on the
   element laws, compiled: the only engine for a nonlinear vehicle (bump and rebound stops,
   asymmetric or digressive dampers, unilateral tyres), and equal to the recurrence on the linear car.
