@@ -376,11 +376,11 @@ class _Block:
     comfort: bool = False
 
 
-def _comfort(response, dt: float, *, nonlinear: bool = False) -> ComfortMetrics:
-    """The ISO 2631-1 quantities of records (seat z̈1, pitch z̈3, roll z̈4). Only the linear car's
-    periodic records are periodic (the nonlinear response is not)."""
+def _comfort(response, dt: float) -> ComfortMetrics:
+    """The ISO 2631-1 quantities of records (seat z̈1, pitch z̈3, roll z̈4); periodic records (the
+    linear car's, from its periodic state) weighted line by line."""
     return ComfortMetrics.from_records(response.seat_acceleration, response.zddot[:, :, 2], response.zddot[:, :, 3],
-                                       dt, periodic=response.period is not None and not nonlinear)
+                                       dt, periodic=response.period is not None)
 
 
 def _peaks(response, b: _Block) -> PeakMetrics | None:

@@ -177,6 +177,31 @@ def _stroke(z, v, Sh, sw, i):
 
 
 @numba.njit(cache=True, inline="always")
+def _branch(f, fd, q, lifted):
+    """The branch of corner i's element laws at stroke f, rate ḟ: a bit each for rebound (only if the
+    damper is asymmetric), beyond the knee, bump stop, rebound stop and lift-off; and whether a cubic
+    bump stop is engaged (the law is then not linear within its branch)."""
+    code = (1 if q[0] != 1.0 and fd > 0.0 else 0) + (2 if abs(fd) > q[1] else 0)
+    cubic = False
+    if -f - q[3] > 0.0:
+        code += 4
+        cubic = q[5] != 0.0
+    if f - q[6] > 0.0:
+        code += 8
+    if lifted:
+        code += 16
+    return code, cubic
+
+
+@numba.njit(cache=True, inline="always")
+def _stop_force(f, q):
+    """The stops' share of the suspension force at stroke f: < 0 bump (compression), > 0 rebound."""
+    e_b = -f - q[3]
+    e_r = f - q[6]
+    return (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) + (q[7] * e_r if e_r > 0.0 else 0.0)
+
+
+@numba.njit(cache=True, inline="always")
 def _state(z, v, a, zp, vn, ap, b0, dt):
     """z̈ and ż of the Newmark iterate z_{n+1}: z̈ = (z − zp)/(β dt²), ż = ż_n + dt((1 − γ) z̈_n + γ z̈)."""
     for j in range(8):
@@ -194,7 +219,6 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral,
     DOFs 0-3 are the seat and the body (the linear part C₀, K₀ lives there), 4-7 the wheels; the
     stroke row of corner i is Sh[i] on DOFs 0-3 and sw[i] on its wheel 4 + i.
     """
-    asymmetric = q[0] != 1.0  # the damper's direction selects its branch only if it is asymmetric
     cubic = False
     for j in range(4):
         acc = M[j] * a[j]
@@ -213,15 +237,8 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral,
         for m in range(4):
             res[m] += Sh[i, m] * F
         res[w] = M[w] * a[w] + sw[i] * F - T
-        code = (1 if asymmetric and fd > 0.0 else 0) + (2 if abs(fd) > q[1] else 0)
-        if -f - q[3] > 0.0:
-            code += 4
-            cubic = cubic or q[5] != 0.0
-        if f - q[6] > 0.0:
-            code += 8
-        if dd == 0.0 and unilateral > 0.0:
-            code += 16
-        codes[i] = code
+        codes[i], engaged = _branch(f, fd, q, unilateral > 0.0 and dd == 0.0)  # a clipped tyre has no tangent
+        cubic = cubic or engaged
     worst = 0.0
     for j in range(8):
         worst = max(worst, abs(res[j]))
@@ -232,20 +249,11 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, unilateral,
 def _same_branches(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
     """Whether every element law at (z, ż) is in the branch ``codes`` recorded (and no cubic stop is
     engaged); the tyre forces are not needed here."""
-    asymmetric = q[0] != 1.0
     for i in range(4):
         w = 4 + i
         f, fd = _stroke(z, v, Sh, sw, i)
-        code = (1 if asymmetric and fd > 0.0 else 0) + (2 if abs(fd) > q[1] else 0)
-        if -f - q[3] > 0.0:
-            if q[5] != 0.0:
-                return False
-            code += 4
-        if f - q[6] > 0.0:
-            code += 8
-        if unilateral > 0.0 and kt * (r[i] - z[w]) + ct * (rd[i] - v[w]) < -G[i]:
-            code += 16
-        if code != codes[i]:
+        code, cubic = _branch(f, fd, q, unilateral > 0.0 and kt * (r[i] - z[w]) + ct * (rd[i] - v[w]) < -G[i])
+        if cubic or code != codes[i]:
             return False
     return True
 
@@ -281,7 +289,7 @@ def _accumulate(st, z, v, a, Ts, Sh, sw, G, q, unilateral, stops, airborne_befor
         st[ST_ZDDOT + j] += a[j] * a[j]
     mean, mean_abs, airborne = 0.0, 0.0, 0
     for i in range(4):
-        f = sw[i] * z[4 + i] + Sh[i, 0] * z[0] + Sh[i, 1] * z[1] + Sh[i, 2] * z[2] + Sh[i, 3] * z[3]
+        f = _stroke(z, v, Sh, sw, i)[0]
         st[ST_STROKE + i] += f * f
         st[ST_STROKE_MAX + i] = max(st[ST_STROKE_MAX + i], f)
         st[ST_STROKE_MIN + i] = min(st[ST_STROKE_MIN + i], f)
@@ -296,9 +304,7 @@ def _accumulate(st, z, v, a, Ts, Sh, sw, G, q, unilateral, stops, airborne_befor
             if not (airborne_before >> i) & 1:
                 st[ST_LIFT_OFFS + i] += 1.0
         if stops:
-            e_b = -f - q[3]
-            e_r = f - q[6]
-            stop = (-(q[4] * e_b + q[5] * e_b ** 3) if e_b > 0.0 else 0.0) + (q[7] * e_r if e_r > 0.0 else 0.0)
+            stop = _stop_force(f, q)
             if stop < 0.0:
                 st[ST_BUMP + i] += 1.0
             elif stop > 0.0:
@@ -433,11 +439,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                     a_out[d, rr, j, step] = a[j]
                 for i in range(4):
                     tyre_out[d, rr, i, step] = Ts[i]
-                    f = _stroke(z, v, Sh, sw, i)[0]  # the stops' share of the element force
-                    e_b = -f - qd[3]
-                    e_r = f - qd[6]
-                    stop_out[d, rr, i, step] = (-(qd[4] * e_b + qd[5] * e_b ** 3) if e_b > 0.0 else 0.0) \
-                        + (qd[7] * e_r if e_r > 0.0 else 0.0)
+                    stop_out[d, rr, i, step] = _stop_force(_stroke(z, v, Sh, sw, i)[0], qd)
         for j in range(8):
             final[d, rr, j] = z[j]
             final[d, rr, 8 + j] = v[j]
@@ -754,7 +756,7 @@ def _initial_states(system: SystemMatrices, vehicle: Vehicle, road: Road, initia
 
 
 def _prepare(designs, road: Road | None, vehicle, seed: int, realizations, initial: str):
-    """The batch, its system, the road inputs of the record and the initial states."""
+    """The batch, its system, the road inputs r, ṙ of the record and the initial states."""
     road = road or Road()
     check_initial(initial)
     x = as_design_array(designs)
@@ -764,7 +766,8 @@ def _prepare(designs, road: Road | None, vehicle, seed: int, realizations, initi
     profile, random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
     s0 = _initial_states(system, vehicle, road, initial, random, sim_road.period_samples)
     period = sim_road.period_samples if initial == "periodic" and road.stationary else None
-    return road, vehicle, elements, system, profile, s0, period
+    n = road.n_samples  # the record (the synthesized road may be a period longer)
+    return road, vehicle, elements, system, profile, profile.displacement[..., :n], profile.velocity[..., :n], s0, period
 
 
 def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
@@ -779,10 +782,9 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     Eqs. 26-29 by the wheel's equilibrium) and ``load_factor`` that over G_i. ``vehicle`` may be one
     per design, if they differ in their nonlinear elements only (:func:`workbench.vehicle.vehicle_batch`).
     """
-    road, vehicle, elements, system, profile, s0, period = _prepare(designs, road, vehicle, seed, realizations,
-                                                                    initial)
+    road, vehicle, elements, system, profile, r, rd, s0, period = _prepare(designs, road, vehicle, seed,
+                                                                            realizations, initial)
     n = road.n_samples
-    r, rd = profile.displacement[..., :n], profile.velocity[..., :n]
     rec = step_records(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:], elements)
     return _response(system, vehicle, rec, profile.time[:n], profile.realizations, initial, period)
 
@@ -801,10 +803,9 @@ def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, roa
 
     ``newton=False`` (the linear car only) steps the compiled linear recurrence (:func:`linear_newmark`)
     instead of the Newton kernel: the engine 'compiled' of :func:`workbench.evaluation.evaluate`."""
-    road, vehicle, elements, system, profile, s0, period = _prepare(designs, road, vehicle, seed, realizations,
-                                                                    initial)
+    road, vehicle, elements, system, profile, r, rd, s0, period = _prepare(designs, road, vehicle, seed,
+                                                                            realizations, initial)
     n = road.n_samples
-    r, rd = profile.displacement[..., :n], profile.velocity[..., :n]
     if not newton:
         if not vehicle.is_linear or elements is not None:
             raise InputError("engine", "compiled", "'nonlinear' for a vehicle with nonlinear elements")

@@ -43,7 +43,7 @@ import scipy.fft
 from workbench.comfort import ComfortMetrics, band_weight
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import Metrics, StrokeMode, stroke_objective, wheel_peaks
-from workbench.road import Road, draw_phases
+from workbench.road import Road, draw_phases, unit_phasors
 from workbench.transfer import DESIGN_BATCH, responses, road_lines
 from workbench.vehicle import Vehicle, check_linear, system_matrices
 
@@ -170,10 +170,7 @@ def _index_group(lines: np.ndarray, bins: np.ndarray, conj: bool) -> tuple:
 def realization_amplitudes(road: Road, seed: int, realizations: tuple[int, ...]) -> np.ndarray:
     """Complex line amplitudes a_{c,m} = A_{c,m} e^{iψ_{c,m}}, shape (R, 2, F): the seeded road."""
     amp = np.stack(road.amplitudes())  # (2, F)
-    psi = draw_phases(road, seed, realizations)
-    out = np.empty(psi.shape, dtype=complex)
-    np.cos(psi, out=out.real)
-    np.sin(psi, out=out.imag)
+    out = unit_phasors(draw_phases(road, seed, realizations))
     out *= amp
     return out
 

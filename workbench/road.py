@@ -443,6 +443,15 @@ def draw_phases(road: Road, seed: int, realizations: Sequence[int]) -> np.ndarra
     return out
 
 
+def unit_phasors(phase: np.ndarray) -> np.ndarray:
+    """e^{iψ} of an array of phases, written into one complex array (no temporaries)."""
+    phase = np.asarray(phase, dtype=float)
+    out = np.empty(phase.shape, dtype=complex)
+    np.cos(phase, out=out.real)
+    np.sin(phase, out=out.imag)
+    return out
+
+
 def harmonic_sum_direct(f: np.ndarray, amplitude: np.ndarray, phase: np.ndarray, t: np.ndarray,
                         *, derivative: bool = False, chunk: int = 256) -> np.ndarray:
     """Evaluate Σ_k A_k cos(2π f_k t + ψ_k) (or its time derivative) term by term.
@@ -518,10 +527,7 @@ def harmonic_sums_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray | Non
                          "f_min/df and 1/(df dt) integers for the FFT synthesis (use method='direct')")
     weight, sign, runs, N = _fold_plan(road)
     if phasor is None:
-        phase = np.asarray(phase, dtype=float)
-        phasor = np.empty(phase.shape, dtype=complex)
-        np.cos(phase, out=phasor.real)
-        np.sin(phase, out=phasor.imag)
+        phasor = unit_phasors(phase)
     parts = np.empty((1 + bool(derivative),) + np.broadcast_shapes(phasor.shape, amplitude.shape), dtype=complex)
     np.multiply(phasor, amplitude * weight, out=parts[0])
     parts[0].imag *= sign  # the folded harmonics conjugated
@@ -630,19 +636,14 @@ def _synthesize(road: Road, wheelbase: float, seed: int, indices: tuple[int, ...
     amps = np.stack([amp_right, amp_left, amp_left, amp_right])  # (4, K)
     use_fft = method == "fft" or (method == "auto" and road.period_samples is not None)
     lag_samples = T / road.dt
+    front = unit_phasors(psi) if use_fft else None  # (R, 2, K): e^{iψ} of the two tracks, once
     if use_fft and abs(lag_samples - round(lag_samples)) < 1e-9 and road.n_samples >= (road.period_samples or 0):
         # The rear wheels' delay is whole samples: on a record of at least one period it is a circular
         # shift of the front tracks' records (the same harmonic sum at t − T), two FFTs instead of four.
-        front = np.empty(psi.shape, dtype=complex)  # (R, 2, K): e^{iψ} of the two tracks
-        np.cos(psi, out=front.real)
-        np.sin(psi, out=front.imag)
         zf, zdotf = harmonic_sums_fft(road, amps[:2], phasor=front, derivative=road.velocity == "analytic")
         z, zdot = (None if x is None else _with_rear(x, int(round(lag_samples)), road.period_samples)
                    for x in (zf, zdotf))
     elif use_fft:
-        front = np.empty(psi.shape, dtype=complex)  # (R, 2, K): e^{iψ} of the two tracks, once
-        np.cos(psi, out=front.real)
-        np.sin(psi, out=front.imag)
         behind = front * (np.cos(lag) - 1j * np.sin(lag))  # e^{i(ψ − 2πfT)}: the rear wheels
         phasor = np.stack([front[:, 0], front[:, 1], behind[:, 1], behind[:, 0]], axis=1)
         z, zdot = harmonic_sums_fft(road, amps, phasor=phasor, derivative=road.velocity == "analytic")
