@@ -14,12 +14,12 @@ from workbench.evaluation import evaluate
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
 from workbench.errors import NyquistWarning
 from workbench.nonlinear import (
-    casadi_equation_of_motion, nonlinear_evaluation, periodic_start, preroll_lengths, simulate_nonlinear, step_records,
-    suspension_force, tyre_force,
+    PREROLL_TOLERANCE, casadi_equation_of_motion, nonlinear_evaluation, periodic_start, preroll_lengths,
+    simulate_nonlinear, step_records, suspension_force, tyre_force,
 )
 from workbench.periodic import realization_amplitudes
 from workbench.road import Road, RoadEvent, road_profile_parts
-from workbench.timedomain import record_metrics, record_peaks, simulate
+from workbench.timedomain import newmark_recurrence, record_metrics, record_peaks, simulate
 from workbench.transfer import responses, road_lines
 from workbench.vehicle import as_design_array, element_laws, system_matrices
 
@@ -137,6 +137,21 @@ def test_the_pre_roll_start_is_the_periodic_state_of_the_transfer_function(road)
     assert np.all(np.abs(got - want) <= 1e-12 * scale), (np.abs(got - want) / scale).max()
     if road.period_samples == 1000:
         assert preroll_lengths(system, road.dt, road.period_samples).max() > 2 * road.period_samples
+
+
+def test_the_pre_roll_lengths_are_where_the_free_response_has_decayed():
+    # preroll_lengths finds n by squaring and bisection; numpy's matrix_power, step by step, checks it:
+    # ‖Φⁿ‖_F at or below the tolerance and ‖Φⁿ⁻¹‖_F above it (the norm decays monotonically here).
+    # 1e-4 of relative slack on each side: the two ways of forming Φⁿ round differently (by about 1e-14).
+    x = as_design_array([Design(), Design(k_seat=7500, c_seat=75, c_front=1250, c_rear=1250)])
+    system = system_matrices(x, FULL)
+    road = Road()
+    n = preroll_lengths(system, road.dt, road.period_samples)
+    Phi = newmark_recurrence(system.M, system.C, system.K, np.concatenate([system.B_disp, system.B_vel], -1), road.dt)[0]
+    for d in range(2):
+        assert np.linalg.norm(np.linalg.matrix_power(Phi[d], int(n[d]))) <= PREROLL_TOLERANCE * 1.0001
+        assert np.linalg.norm(np.linalg.matrix_power(Phi[d], int(n[d]) - 1)) > PREROLL_TOLERANCE * 0.9999
+    assert 1000 < n.min() and n.max() < 10 * road.period_samples  # seconds of a damped car, not a period's worth
 
 
 # -- an independent integrator ---------------------------------------------------------------------

@@ -29,8 +29,10 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Sequence
 
+import llvmlite.ir
 import numba
 import numpy as np
+from numba.core import cgutils, types
 
 from workbench.comfort import ComfortMetrics
 from workbench.errors import InputError, NumericalError
@@ -76,6 +78,31 @@ class Contacts:
                for f in dataclasses.fields(self) if f.name != "newton_iterations"}
         out["newton_iterations_per_step"] = float(self.newton_iterations[index].mean())
         return out
+
+
+#: The kernels' floating-point contract: a multiply and an add may fuse into one FMA (one rounding
+#: instead of two; it halves the latency of the step's chained products). No reassociation and no
+#: assumption of finite values: the element laws compare against infinite gaps.
+KERNEL_MATH = {"contract"}
+
+
+@numba.extending.intrinsic
+def _stack(typingctx, n, dtype):
+    """A pointer to ``n`` (a literal) items of ``dtype`` on the stack of the compiled function.
+
+    The kernels' work arrays (``numba.carray`` views of it) live on the stack instead of the heap:
+    the compiler then knows they alias nothing else and keeps them in registers and vectorizes
+    the products over them (1.3 to 1.8 times faster steps, ``benchmarks/README.md``). Only for
+    arrays that never leave the kernel's body."""
+    if not isinstance(n, types.IntegerLiteral) or not isinstance(dtype, types.NumberClass):
+        raise numba.core.errors.TypingError("_stack(n, dtype) takes a literal size and a numpy scalar type")
+    item = dtype.instance_type
+
+    def codegen(context, builder, signature, args):
+        ty = context.get_value_type(item)
+        return builder.bitcast(cgutils.alloca_once(builder, llvmlite.ir.ArrayType(ty, n.literal_value)),
+                               ty.as_pointer())
+    return types.CPointer(item)(n, dtype), codegen
 
 
 @numba.njit(cache=True, inline="always")
@@ -153,16 +180,13 @@ def _lu_solve4(LU, perm, b, x, y):
 
 
 @numba.njit(cache=True, inline="always")
-def _stroke_rows(S, d):
-    """The stroke rows of design d split as :func:`_stroke` reads them: Sh[i] on DOFs 0-3 and sw[i]
-    on corner i's wheel 4 + i."""
-    Sh = np.empty((4, 4))
-    sw = np.empty(4)
+def _stroke_rows(S, d, Sh, sw):
+    """The stroke rows of design d split as :func:`_stroke` reads them, into Sh (4 × 4) and sw (4):
+    Sh[i] on DOFs 0-3 and sw[i] on corner i's wheel 4 + i."""
     for i in range(4):
         for m in range(4):
             Sh[i, m] = S[d, i, m]
         sw[i] = S[d, i, 4 + i]
-    return Sh, sw
 
 
 @numba.njit(cache=True, inline="always")
@@ -258,6 +282,19 @@ def _same_branches(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
     return True
 
 
+#: Entries of the Newton kernel's table of factors, indexed by the corners' branches (a power of two).
+FACTOR_SLOTS = 64
+_SLOTS_4, _SLOTS_8, _SLOTS_16 = 4 * FACTOR_SLOTS, 8 * FACTOR_SLOTS, 16 * FACTOR_SLOTS  # the table's sizes, as literals
+
+
+@numba.njit(cache=True, inline="always")
+def _factor_slot(codes):
+    """The table entry of the four corners' branch codes (5 bits each): a multiplicative hash."""
+    key = codes[0] | (codes[1] << 5) | (codes[2] << 10) | (codes[3] << 15)
+    return ((key * 2654435761) & 0xFFFFFFFF) >> (32 - 6)  # 6 bits: FACTOR_SLOTS = 64
+_SLOTS_4, _SLOTS_8, _SLOTS_16 = 4 * FACTOR_SLOTS, 8 * FACTOR_SLOTS, 16 * FACTOR_SLOTS  # the table's sizes, as literals
+
+
 # Per design-realization statistics the kernel accumulates (columns of its ``stats`` output): sums
 # over the record's samples of squares (z, ż, z̈ of the 8 DOFs, the 4 strokes, the four-wheel mean
 # of F_di/G_i and of |F_di/G_i|), extremes, and sample counts of the contact states.
@@ -315,7 +352,7 @@ def _accumulate(st, z, v, a, Ts, Sh, sw, G, q, unilateral, stops, airborne_befor
     return airborne
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, fastmath=KERNEL_MATH)
 def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt, records, accelerations,
                    z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
     """Step D designs × R realizations (in parallel over the pairs).
@@ -335,22 +372,36 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
     for pair in numba.prange(D * R):
         d = pair // R
         rr = pair % R
-        Md, kd, cd, Gd, qd = M[d].copy(), k[d].copy(), c[d].copy(), G[d].copy(), q[d].copy()
-        C0d = np.ascontiguousarray(C0[d, :4, :4])
-        K0d = np.ascontiguousarray(K0[d, :4, :4])
-        Sh, sw = _stroke_rows(S, d)
-        z = z0[d, rr].copy()
-        v = v0[d, rr].copy()
-        per_dof = np.zeros((5, 8))  # z̈, residual, predictor, previous z̈ and ż
-        a, res, zp, ap, vn = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4]
-        per_corner = np.zeros((7, 4))  # tangents, tyre forces, Newton work space, 1 / Schur diagonal
-        kappa, tau, Ts, rhs, work, dz, jww = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
-                                              per_corner[4], per_corner[5], per_corner[6])
-        A = np.empty((4, 4))
-        perm = np.zeros(4, dtype=np.int64)
-        cached = np.full(8, np.nan)  # kappa and tau of the factors in A
-        codes = np.zeros(4, dtype=np.int64)  # element branches at the Newton step's linearization point
-        st = np.empty(N_STATS)
+        # work arrays on the stack (see _stack)
+        per_dof = numba.carray(_stack(64, np.float64), (8, 8))  # z, ż, z̈, residual, predictor, z̈_n, ż_n, M
+        z, v, a, res, zp, ap, vn, Md = (per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4], per_dof[5],
+                                        per_dof[6], per_dof[7])
+        per_dof[:] = 0.0
+        z[:], v[:], Md[:] = z0[d, rr], v0[d, rr], M[d]
+        # tangents, tyre forces, Newton work space, springs, dampings, static loads
+        per_corner = numba.carray(_stack(36, np.float64), (9, 4))
+        kappa, tau, Ts, rhs, work, dz, kd, cd, Gd = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
+                                                     per_corner[4], per_corner[5], per_corner[6], per_corner[7],
+                                                     per_corner[8])
+        per_corner[:] = 0.0
+        kd[:], cd[:], Gd[:] = k[d], c[d], G[d]
+        qd = numba.carray(_stack(8, np.float64), 8)
+        qd[:] = q[d]
+        square = numba.carray(_stack(48, np.float64), (3, 4, 4))  # C₀, K₀ on DOFs 0-3, stroke rows
+        C0d, K0d, Sh = square[0], square[1], square[2]
+        C0d[:], K0d[:] = C0[d, :4, :4], K0[d, :4, :4]
+        sw = numba.carray(_stack(4, np.float64), 4)
+        _stroke_rows(S, d, Sh, sw)
+        # the table of Newton factors (see _factor_slot): LU of the 4 × 4 matrix, its row order, the wheels'
+        # 1 / Schur diagonal and the tangents kappa, tau they were built with (NaN: none yet)
+        factors = numba.carray(_stack(_SLOTS_16, np.float64), (FACTOR_SLOTS, 4, 4))
+        pivots = numba.carray(_stack(_SLOTS_4, np.int64), (FACTOR_SLOTS, 4))
+        inverse_wheel = numba.carray(_stack(_SLOTS_4, np.float64), (FACTOR_SLOTS, 4))
+        tangents = numba.carray(_stack(_SLOTS_8, np.float64), (FACTOR_SLOTS, 8))
+        tangents[:] = np.nan
+        codes = numba.carray(_stack(4, np.int64), 4)  # element branches at the Newton step's linearization point
+        codes[:] = 0
+        st = numba.carray(_stack(N_STATS, np.float64), N_STATS)
         _start_statistics(st)
         stops = qd[3] < np.inf or qd[6] < np.inf
         scale = TOL_FORCE * max(Gd[0], Gd[1], Gd[2], Gd[3])
@@ -381,7 +432,11 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
                         break
                     # Newton: J dz = -res. The wheels couple to DOFs 0-3 only through their stroke rows:
                     # eliminate them (a Schur complement), solve 4×4, then back-substitute. The factors
-                    # are kept while the tangents are unchanged (piecewise-linear laws within a branch).
+                    # depend on the tangents alone, which are constant within a branch of piecewise-linear
+                    # laws: they are kept in a table indexed by the four corners' branches, and rebuilt
+                    # only when the tangents found there differ (another branch on the slot, a cubic stop).
+                    slot = _factor_slot(codes)
+                    A, perm, jww, cached = factors[slot], pivots[slot], inverse_wheel[slot], tangents[slot]
                     same = True
                     for i in range(4):
                         same = same and kappa[i] == cached[i] and tau[i] == cached[4 + i]
@@ -449,7 +504,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
     return fail
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, fastmath=KERNEL_MATH)
 def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, dt, statistics, accelerations,
                    acc_out, stats, final):
     """The linear car's Newmark step (β = 1/4, γ = 1/2) in its effective-stiffness form, for D designs ×
@@ -475,14 +530,17 @@ def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, d
     for pair in numba.prange(D * R):
         d = pair // R
         rr = pair % R
-        Kh, Cd, Md, Gd = KhatT[d].copy(), CT[d].copy(), M[d].copy(), G[d].copy()
-        Sh, sw = _stroke_rows(S, d)
-        z, v = s0[d, rr, :8].copy(), s0[d, rr, 8:].copy()
-        a = np.empty(8)
-        rhs = np.empty(8)
-        w = np.empty(8)
-        Ts = np.empty(4)
-        st = np.empty(N_STATS)
+        Kh, Cd = numba.carray(_stack(64, np.float64), (8, 8)), numba.carray(_stack(64, np.float64), (8, 8))
+        Kh[:], Cd[:] = KhatT[d], CT[d]
+        Sh, sw = numba.carray(_stack(16, np.float64), (4, 4)), numba.carray(_stack(4, np.float64), 4)
+        _stroke_rows(S, d, Sh, sw)
+        per_dof = numba.carray(_stack(48, np.float64), (6, 8))  # z, ż, z̈, right-hand side, work, masses
+        z, v, a, rhs, w, Md = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4], per_dof[5]
+        z[:], v[:], Md[:] = s0[d, rr, :8], s0[d, rr, 8:], M[d]
+        per_corner = numba.carray(_stack(8, np.float64), (2, 4))  # tyre forces, static loads
+        Ts, Gd = per_corner[0], per_corner[1]
+        Gd[:] = G[d]
+        st = numba.carray(_stack(N_STATS, np.float64), N_STATS)
         _start_statistics(st)
         ru, rdu = r[rr], rd[rr]
         j0 = first[d] % period
@@ -688,44 +746,53 @@ def _step_linear(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
     return _Stepped(stats, final, acc, np.ones((D, R)), None)
 
 
-def _powers(A: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """A[d]^n[d] for a stack of square matrices, by squaring (batched over d)."""
-    out = np.broadcast_to(np.eye(A.shape[-1]), A.shape).copy()
-    power, k = A.copy(), n.copy()
-    while np.any(k > 0):
-        out = np.where((k & 1).astype(bool)[:, None, None], out @ power, out)
-        power = power @ power
-        k >>= 1
+@numba.njit(cache=True, parallel=True)
+def _decay_steps(Phi, tolerance, longest):
+    """Per stacked matrix Φ (D, m, m): the smallest n with ‖Φⁿ‖_F ≤ ``tolerance`` where the norm
+    decreases with n, and in any case an n at which it holds (checked, not assumed); −1 if none is
+    found within ``longest`` steps. Squaring gives Φ^(2^k) up to the first K that is small enough;
+    bisection over the lower bits then finds the last n < 2^K that is not, and n + 1 is checked."""
+    D, m = Phi.shape[0], Phi.shape[1]
+    out = np.full(D, -1, dtype=np.int64)
+    squarings = 1
+    while (1 << (squarings - 1)) < longest:
+        squarings += 1
+    for d in numba.prange(D):
+        powers = np.empty((squarings, m, m))  # Φ^(2^k)
+        powers[0] = Phi[d]
+        K = -1
+        for k in range(squarings):
+            if k > 0:
+                powers[k] = powers[k - 1] @ powers[k - 1]
+            if np.sqrt(np.sum(powers[k] ** 2)) <= tolerance:
+                K = k
+                break
+        if K <= 0:
+            out[d] = 1 if K == 0 else -1
+            continue
+        Q, n = powers[K - 1].copy(), 1 << (K - 1)  # the norm at 2^(K-1) is above the tolerance
+        for j in range(K - 2, -1, -1):
+            trial = Q @ powers[j]
+            if np.sqrt(np.sum(trial ** 2)) > tolerance:
+                Q, n = trial, n + (1 << j)
+        last = Q @ Phi[d]
+        out[d] = n + 1 if np.sqrt(np.sum(last ** 2)) <= tolerance else 1 << K
     return out
 
 
 def preroll_lengths(system: SystemMatrices, dt: float, period: int) -> np.ndarray:
     """Steps after which a start from rest has forgotten its initial state to ``PREROLL_TOLERANCE``,
-    per design: the first n found with ‖Φⁿ‖_F ≤ tolerance, Φ the linear part's Newmark recurrence
-    (the Frobenius norm bounds the free response's gain on any state). The spectral radius ρ gives
-    the first guess, n = ln(tolerance)/ln ρ; a non-normal Φ can need more, added until it holds."""
+    per design: an n with ‖Φⁿ‖_F ≤ tolerance, Φ the linear part's Newmark recurrence (the Frobenius
+    norm bounds the free response's gain on any state), the smallest where the norm decays
+    monotonically (:func:`_decay_steps`: by squaring and bisection, checked at the n it returns)."""
     B = np.concatenate([system.B_disp, system.B_vel], axis=-1)
     Phi = newmark_recurrence(system.M, system.C, system.K, B, dt)[0]
-    rho = np.abs(np.linalg.eigvals(Phi)).max(axis=-1)
-    longest = PREROLL_MAX_PERIODS * period
-    with np.errstate(divide="ignore", invalid="ignore"):
-        n = np.log(PREROLL_TOLERANCE) / np.log(rho)
-    if not np.all(np.isfinite(n)) or np.any(rho >= 1.0) or np.any(n > longest):
-        raise NumericalError("the periodic initial state is ill-defined: a mode is (nearly) undamped over "
-                             f"{PREROLL_MAX_PERIODS} road periods; use initial='rest'")
-    n = np.ceil(np.maximum(1.0, n)).astype(np.int64)
-    for _ in range(8):
-        gain = np.linalg.norm(_powers(Phi, n), axis=(1, 2))
-        short = gain > PREROLL_TOLERANCE
-        if not short.any():
-            return n
-        with np.errstate(divide="ignore"):  # a zero gain needs no more steps
-            extra = np.ceil(np.log(gain / PREROLL_TOLERANCE) / -np.log(rho))
-        n = np.where(short, n + np.maximum(1, extra).astype(np.int64), n)
-        if np.any(n > longest):
-            break
-    raise NumericalError("the periodic initial state is ill-defined: the free response of the linear part "
-                         f"does not decay over {PREROLL_MAX_PERIODS} road periods; use initial='rest'")
+    n = _decay_steps(np.ascontiguousarray(Phi), PREROLL_TOLERANCE, PREROLL_MAX_PERIODS * period)
+    if np.any(n < 0):
+        raise NumericalError("the periodic initial state is ill-defined: the free response of the linear part "
+                             f"does not decay over {PREROLL_MAX_PERIODS} road periods (a mode is (nearly) "
+                             "undamped); use initial='rest'")
+    return n
 
 
 def periodic_start(system: SystemMatrices, vehicle: Vehicle, random, period: int, dt: float) -> np.ndarray:
