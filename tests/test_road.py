@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from workbench import InputError, NyquistWarning
 from workbench.road import (
-    ROAD_CLASSES, THREADED_REALIZATIONS, Road, coherence, draw_phases, harmonic_sum_direct, harmonic_sum_fft,
+    ROAD_CLASSES, Road, coherence, draw_phases, harmonic_sum_direct, harmonic_sum_fft,
     road_profile, spatial_psd, temporal_psd,
 )
 
@@ -171,11 +171,10 @@ def test_common_random_numbers():
     assert_allclose(many.displacement[3], one.displacement[0], rtol=0, atol=0)
     other = road_profile(road, wheelbase=WHEELBASE, seed=5, realizations=[3])
     assert not np.allclose(other.displacement, one.displacement)
-    # From THREADED_REALIZATIONS on, two threads synthesize half each: still the same bits.
+    # A batch's records are folded on all threads and transformed on all CPUs: the same bits as alone.
     for speed in (20.0, 12.0):  # the rear tracks shifted, or delayed line by line
-        threaded = road_profile(Road(speed=speed), wheelbase=WHEELBASE, seed=4,
-                                realizations=THREADED_REALIZATIONS + 1)
-        for r in (0, THREADED_REALIZATIONS):
+        threaded = road_profile(Road(speed=speed), wheelbase=WHEELBASE, seed=4, realizations=9)
+        for r in (0, 8):
             alone = road_profile(Road(speed=speed), wheelbase=WHEELBASE, seed=4, realizations=[r])
             assert_array_equal(threaded.displacement[r], alone.displacement[0])
             assert_array_equal(threaded.velocity[r], alone.velocity[0])

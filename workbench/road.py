@@ -486,17 +486,14 @@ def harmonic_sum_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray,
 
 
 @functools.lru_cache(maxsize=32)
-def _fold_plan(road: Road) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, int, int]], int]:
+def _fold_plan(road: Road) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Where each harmonic's coefficient goes in the half spectrum of a real inverse FFT.
 
     The sampled sum is Re Σ_k c_k e^{2πi m_k t/N}, m_k = f_k/Δf mod N. Bin m > N/2 is the
     conjugate of bin N − m, so each harmonic adds c_k/2 (or its conjugate, folded) to one bin
     0 < b < N/2, and its real part to bin 0 or N/2: then irfft(Z)·N is that real sum exactly.
     Returns the weights (N/2 or N: the inverse FFT's 1/N folded in), the sign of each harmonic's
-    imaginary part (−1 where it is folded, conjugated), the runs (h₀, h₁, b₀, step) of consecutive
-    harmonics h₀..h₁−1 on consecutive bins b₀, b₀ + step, ... (the harmonics are equally spaced,
-    so their bins run up to N/2, back down while folded, and wrap around where they alias: every
-    run is one slice, and runs on the same bins add) and N.
+    imaginary part (−1 where it is folded, conjugated), its bin and N.
     """
     N = road.period_samples
     bins = np.rint(road.frequencies / road.df).astype(np.int64) % N
@@ -504,52 +501,43 @@ def _fold_plan(road: Road) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int,
     target = np.where(folded, N - bins, bins)
     weight = N * np.where((target == 0) | (2 * target == N), 1.0, 0.5)
     sign = np.where(folded, -1.0, 1.0)
-    runs, h0 = [], 0
-    for h in range(1, target.size + 1):
-        step = target[h0 + 1] - target[h0] if h0 + 1 < target.size else 1
-        if h == target.size or abs(step) != 1 or target[h] - target[h - 1] != step or folded[h] != folded[h0]:
-            step = step if h - h0 > 1 and abs(step) == 1 else 1
-            runs.append((h0, h, int(target[h0]), int(step)))
-            h0 = h
-    for array in (weight, sign):
+    for array in (weight, sign, target):
         array.setflags(write=False)
-    return weight, sign, runs, N
+    return weight, sign, target, N
 
 
-def harmonic_sums_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray | None = None, *,
-                      derivative: bool = True, phasor: np.ndarray | None = None
-                      ) -> tuple[np.ndarray, np.ndarray | None]:
+def harmonic_sums_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray, *,
+                      derivative: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """The sampled harmonic sum and, with ``derivative``, its time derivative, exactly: one real
-    inverse FFT per record of the folded half spectrum (:func:`_fold_plan`). ``phasor`` may give
-    e^{iψ} directly instead of ``phase``. Shapes as :func:`harmonic_sum_fft`."""
+    inverse FFT per record of the folded half spectrum (:func:`_fold_plan`), which a compiled
+    kernel fills (:func:`workbench._synthesis.fold_harmonics`; the FFTs run on all CPUs, which
+    changes no bit: each record is transformed on its own). Shapes as :func:`harmonic_sum_fft`."""
     if road.period_samples is None:
         raise InputError("road grid", (road.f_min, road.df, road.dt),
                          "f_min/df and 1/(df dt) integers for the FFT synthesis (use method='direct')")
-    weight, sign, runs, N = _fold_plan(road)
-    if phasor is None:
-        phasor = unit_phasors(phase)
-    parts = np.empty((1 + bool(derivative),) + np.broadcast_shapes(phasor.shape, amplitude.shape), dtype=complex)
-    np.multiply(phasor, amplitude * weight, out=parts[0])
-    parts[0].imag *= sign  # the folded harmonics conjugated
-    if derivative:  # d/dt of c e^{iωt} is iω c; of its conjugate, −iω c̄
-        np.multiply(parts[0], 2j * np.pi * road.frequencies * sign, out=parts[1])
-    half = np.zeros(parts.shape[:-1] + (N // 2 + 1,), dtype=complex)
-    for h0, h1, b0, step in runs:
-        b1 = b0 + step * (h1 - h0)
-        half[..., b0:b1 if b1 >= 0 else None:step] += parts[..., h0:h1]
-    half[..., 0] = half[..., 0].real  # bins 0 and N/2 carry real parts only (the conjugate pair is one bin)
-    if N % 2 == 0:
-        half[..., -1] = half[..., -1].real
+    import scipy.fft
+
+    from workbench._synthesis import fold_harmonics
+    weight, sign, target, N = _fold_plan(road)
+    phase = np.asarray(phase, dtype=float)
+    shape = np.broadcast_shapes(phase.shape, np.shape(amplitude))
+    K = shape[-1]
+    phase = np.ascontiguousarray(np.broadcast_to(phase, shape).reshape(-1, K))
+    scale = np.ascontiguousarray(np.broadcast_to(amplitude * weight, shape).reshape(-1, K))
+    half = np.zeros((1 + bool(derivative), phase.shape[0], N // 2 + 1), dtype=complex)
+    fold_harmonics(phase, scale, sign, 2.0 * np.pi * road.frequencies * sign, target, bool(derivative), N % 2 == 0,
+                   half)
     n = road.n_samples
     reps, rest = divmod(n, N)
-    records = np.empty(parts.shape[:-1] + (n,))
+    records = np.empty(half.shape[:-1] + (n,))
+    period = scipy.fft.irfft(half, n=N, axis=-1, workers=os.cpu_count() or 1)
     if reps == 0:
-        records[...] = np.fft.irfft(half, n=N, axis=-1)[..., :n]
+        records[...] = period[..., :n]
     else:  # whole periods, then the samples beyond them (the closing sample of a periodic record)
-        records[..., :N] = np.fft.irfft(half, n=N, axis=-1)
-        for k in range(1, reps):
-            records[..., k * N:(k + 1) * N] = records[..., :N]
-        records[..., reps * N:] = records[..., :rest]
+        for k in range(reps):
+            records[..., k * N:(k + 1) * N] = period
+        records[..., reps * N:] = period[..., :rest]
+    records = records.reshape((records.shape[0],) + shape[:-1] + (n,))
     return records[0], (records[1] if derivative else None)
 
 
@@ -605,28 +593,10 @@ def road_profile_parts(road: Road, *, wheelbase: float, seed: int, realizations:
     return RoadProfile(road.time, z, zdot, indices), random
 
 
-#: Realizations from which the synthesis runs on two threads: numpy's trigonometry and FFTs release
-#: the GIL, and each realization is computed on its own, so the bits do not depend on the split.
-THREADED_REALIZATIONS = 8
-
-
 def _random_inputs(road: Road, wheelbase: float, seed: int, indices: tuple[int, ...],
                    method: str) -> tuple[np.ndarray, np.ndarray]:
     """The random road's displacements and velocities at the four wheels, (R, 4, n) each."""
-    road.warn_nyquist()  # here, not in a thread: warnings filters are per process
-    if len(indices) < THREADED_REALIZATIONS or (os.cpu_count() or 1) < 2:
-        return _synthesize(road, wheelbase, seed, indices, method)
-    from concurrent.futures import ThreadPoolExecutor
-    half = len(indices) // 2
-    with ThreadPoolExecutor(2) as pool:
-        (z0, v0), (z1, v1) = pool.map(lambda part: _synthesize(road, wheelbase, seed, part, method),
-                                      (indices[:half], indices[half:]))
-    return np.concatenate([z0, z1]), np.concatenate([v0, v1])
-
-
-def _synthesize(road: Road, wheelbase: float, seed: int, indices: tuple[int, ...],
-                method: str) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_random_inputs` of some realizations, on the calling thread."""
+    road.warn_nyquist()
     T = road.delay(wheelbase)
     f = road.frequencies
     amp_right, amp_left = road.amplitudes()
@@ -636,37 +606,43 @@ def _synthesize(road: Road, wheelbase: float, seed: int, indices: tuple[int, ...
     amps = np.stack([amp_right, amp_left, amp_left, amp_right])  # (4, K)
     use_fft = method == "fft" or (method == "auto" and road.period_samples is not None)
     lag_samples = T / road.dt
-    front = unit_phasors(psi) if use_fft else None  # (R, 2, K): e^{iψ} of the two tracks, once
+    analytic = road.velocity == "analytic"
     if use_fft and abs(lag_samples - round(lag_samples)) < 1e-9 and road.n_samples >= (road.period_samples or 0):
         # The rear wheels' delay is whole samples: on a record of at least one period it is a circular
         # shift of the front tracks' records (the same harmonic sum at t − T), two FFTs instead of four.
-        zf, zdotf = harmonic_sums_fft(road, amps[:2], phasor=front, derivative=road.velocity == "analytic")
+        zf, zdotf = harmonic_sums_fft(road, amps[:2], psi, derivative=analytic)
         z, zdot = (None if x is None else _with_rear(x, int(round(lag_samples)), road.period_samples)
                    for x in (zf, zdotf))
     elif use_fft:
-        behind = front * (np.cos(lag) - 1j * np.sin(lag))  # e^{i(ψ − 2πfT)}: the rear wheels
-        phasor = np.stack([front[:, 0], front[:, 1], behind[:, 1], behind[:, 0]], axis=1)
-        z, zdot = harmonic_sums_fft(road, amps, phasor=phasor, derivative=road.velocity == "analytic")
+        z, zdot = harmonic_sums_fft(road, amps, _track_phases(psi, lag), derivative=analytic)
     else:
-        t = road.time
-        phases = np.stack([psi[:, 0], psi[:, 1], psi[:, 1] - lag, psi[:, 0] - lag], axis=1)  # (R, 4, K)
+        t, phases = road.time, _track_phases(psi, lag)
         z = np.stack([harmonic_sum_direct(f, amps[j], phases[:, j], t) for j in range(4)], axis=1)
         zdot = (np.stack([harmonic_sum_direct(f, amps[j], phases[:, j], t, derivative=True) for j in range(4)],
-                         axis=1) if road.velocity == "analytic" else None)
+                         axis=1) if analytic else None)
     if zdot is None:
         zdot = np.gradient(z, road.dt, axis=-1, edge_order=2)
     return z, zdot
 
 
+def _track_phases(psi: np.ndarray, lag: np.ndarray) -> np.ndarray:
+    """The phases of the four wheels' harmonics (R, 4, K) from the two tracks' (R, 2, K) and the rear
+    wheels' phase lag 2πf T."""
+    return np.stack([psi[:, 0], psi[:, 1], psi[:, 1] - lag, psi[:, 0] - lag], axis=1)
+
+
 def _with_rear(front: np.ndarray, lag: int, N: int) -> np.ndarray:
     """Records FR, FL, RL, RR (R, 4, n) from the periodic records of the right and left tracks (R, 2, n)
-    and the rear wheels' delay of ``lag`` samples: x(t − T) is x at sample j − lag, modulo the period N."""
+    and the rear wheels' delay of ``lag`` samples: x(t − T) is x at sample j − lag, modulo the period N
+    (slices of the periodic record: sample j ≥ lag reads j − lag, sample j < lag reads N + j − lag)."""
     R, _, n = front.shape
     out = np.empty((R, 4, n))
     out[:, :2] = front
-    index = np.mod(np.arange(n) - lag, N)
-    out[:, 2] = front[:, 1, index]
-    out[:, 3] = front[:, 0, index]
+    lag %= N
+    head = min(lag, n)
+    for rear, track in ((2, 1), (3, 0)):
+        out[:, rear, :head] = front[:, track, N - lag:N - lag + head]
+        out[:, rear, head:] = front[:, track, :n - head]
     return out
 
 
