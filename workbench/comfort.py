@@ -16,6 +16,7 @@ vibration - Part 1: General requirements. Table 3 (Wk), Annex A (filter), Annex 
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -198,7 +199,8 @@ def band_rms(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     n = x.shape[-1]
     if n < 2:
         raise InputError("signal length", n, "at least 2 samples")
-    X = np.fft.rfft(x, axis=-1)
+    import scipy.fft  # numpy's algorithm (the same bits), on all CPUs for a batch of records
+    X = scipy.fft.rfft(x, axis=-1, workers=os.cpu_count() or 1)
     power = np.abs(X) ** 2 / n**2
     power[..., 1:(n + 1) // 2] *= 2.0  # one-sided: fold the negative frequencies
     centre, _, _ = third_octave_bands()
