@@ -187,7 +187,7 @@ def test_evaluate_engines_through_the_cli():
 
 def test_evaluate_realization_batches_on_dask_local():
     pytest.importorskip("distributed", reason="install the dask extra: pip install '.[dask]'")
-    # 130 realizations are two periodic blocks: one per worker, the same numbers as serial.
+    # 130 realizations are three blocks (64, 64 and 2 realizations) over two workers: the serial numbers.
     serial = run("evaluate", "--realizations", "130", "--json")
     dask = run("evaluate", "--realizations", "130", "--dask", "local", "--json")
     assert dask.returncode == 0, dask.stderr

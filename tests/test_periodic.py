@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 
 from workbench import Design, InputError
 from workbench.comfort import WK_TABLE, third_octave_bands
-from workbench.evaluation import PERIODIC_MIN_REALIZATIONS, evaluate
+from workbench.evaluation import evaluate
 from workbench.objectives import comfort_objective
 from workbench.road import NyquistWarning, Road
 from workbench.periodic import periodic_metrics, periodic_plan, periodic_supported
@@ -85,15 +85,13 @@ def test_evaluate_engines_agree_and_auto_chooses():
         warnings.simplefilter("ignore", NyquistWarning)
         per = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="periodic")
         rec = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="recurrence")
-        auto_few = evaluate(DESIGNS[:1], realizations=PERIODIC_MIN_REALIZATIONS - 1, seed=2)
-        auto_many = evaluate(DESIGNS[:1], realizations=PERIODIC_MIN_REALIZATIONS, seed=2)
+        auto = evaluate(DESIGNS[:1], realizations=40, seed=2)
+        many = evaluate(DESIGNS[:1], realizations=40, seed=2, engine="periodic")
         rest = evaluate(DESIGNS[:1], realizations=5, seed=2, initial="rest")
-    assert (per.engine, rec.engine, rest.engine) == ("periodic", "recurrence", "compiled")
-    assert (auto_few.engine, auto_many.engine) == ("compiled", "periodic")
+    assert (per.engine, rec.engine, rest.engine, auto.engine) == ("periodic", "recurrence", "compiled", "compiled")
     # the same realizations on both engines: the same numbers, to the rounding of the two methods
     for name in ("F1", "F2", "F3", "rms_zddot"):
-        assert_allclose(getattr(auto_few.metrics, name), getattr(auto_many.metrics, name)[:, :PERIODIC_MIN_REALIZATIONS - 1],
-                        rtol=RTOL)
+        assert_allclose(getattr(auto.metrics, name), getattr(many.metrics, name), rtol=RTOL)
     assert_allclose(per.objectives(), rec.objectives(), rtol=RTOL)
     assert_allclose(per.var("F2"), rec.var("F2"), rtol=1e-8)  # a variance of nearly equal numbers
     assert per.to_dict()["engine"] == "periodic"

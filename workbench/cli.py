@@ -392,7 +392,7 @@ def cmd_evaluate(args) -> int:
     from workbench.evaluation import evaluate
     from workbench.evaluation import check_size, estimate_seconds, resolve_engine
     check_size(1, realizations)
-    engine = resolve_engine(args.engine, road, args.initial, realizations, vehicle)
+    engine = resolve_engine(args.engine, road, args.initial, vehicle)
     seconds = estimate_seconds(engine, 1, realizations, comfort=True)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples "
           f"(about {_duration(seconds)}) ...", file=sys.stderr)

@@ -1,7 +1,7 @@
 """Time-domain evaluation: objectives and RMS statistics of designs over seeded road realizations.
 
 :func:`evaluate` chooses an engine, splits the work into blocks of designs × realizations and
-runs them serially or on a :mod:`workbench.parallel` pool. Two engines compute the same
+runs them serially or on a :mod:`workbench.parallel` pool. The engines compute the same
 Newmark records to rounding:
 
 * ``recurrence`` (:mod:`workbench.timedomain`) steps the method; it handles every start and
@@ -10,7 +10,7 @@ Newmark records to rounding:
   own transfer function; its cost is mostly per design and shared by realizations;
 * ``compiled`` (:mod:`workbench.nonlinear`) is the recurrence compiled (numba), for the linear car:
   the statistics accumulate as it steps, and a periodic start comes from a pre-roll over the end
-  of the road's period; the recurrence's numbers to rounding (2e-14), several times faster;
+  of the road's period; the recurrence's numbers to rounding (1e-13), the fastest ('auto');
 * ``nonlinear`` (:mod:`workbench.nonlinear`) is implicit Newmark with Newton iterations on the
   element laws, compiled: the only engine for a nonlinear vehicle (bump and rebound stops,
   asymmetric or digressive dampers, unilateral tyres), and equal to the recurrence on the linear car.
@@ -49,10 +49,9 @@ if TYPE_CHECKING:
 
 Engine = Literal["auto", "periodic", "recurrence", "compiled", "nonlinear"]
 ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "compiled", "nonlinear")
-# 'auto' on the linear car: the periodic engine costs mostly per design (its transfer functions, shared
-# by the realizations), the compiled recurrence per design-realization; the periodic engine is taken
-# from this many realizations on (the measured crossover, benchmarks/README.md).
-PERIODIC_MIN_REALIZATIONS = 32
+# 'auto' on the linear car takes the compiled recurrence: since its work arrays moved to the stack it is
+# faster than the periodic engine at every batch measured, 1 × 8 to 1 × 128 and 16 × 4 to 16 × 50
+# (1.2-5.5 times; benchmarks/README.md). The periodic engine stays on request and as a second method.
 # Realizations per periodic block: the per-design transfer functions are shared within a block
 # (about 7 % of its cost at this size), and blocks are the unit of work on a cluster.
 PERIODIC_REALIZATION_BLOCK = 128
@@ -60,7 +59,7 @@ PERIODIC_REALIZATION_BLOCK = 128
 #: an evaluation that cannot fit in memory before it starts.
 RESULT_BYTES = 8 * (8 * 3 + 4 + 4 + 4 + 5 * 4 + 1)
 #: Measured seconds per design-realization of each engine (benchmarks/README.md), for estimates.
-SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1.2e-3, "recurrence": 5e-3, "compiled": 1e-3, "nonlinear": 4e-3}
+SECONDS_PER_DESIGN_REALIZATION = {"periodic": 1.2e-3, "recurrence": 5e-3, "compiled": 1e-3, "nonlinear": 1.5e-3}
 
 
 def check_size(n_designs: int, realizations: int) -> None:
@@ -230,7 +229,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         'compiled' steps the recurrence compiled, accumulating the statistics (the linear car);
         'nonlinear' steps implicit Newmark with Newton iterations on the element laws (the only
         engine for a nonlinear vehicle). 'auto' takes 'nonlinear' for a nonlinear vehicle, else
-        the faster of 'periodic' and 'compiled' (:func:`resolve_engine`).
+        'compiled', the fastest (:func:`resolve_engine`).
     pool : executor, optional
         Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel`
         executor, e.g. a Dask cluster. The blocks do not depend on the pool, so the numbers
@@ -261,7 +260,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     check_stroke_mode(stroke_mode)
     check_load_factor(load_factor)
     check_initial(initial)
-    engine = resolve_engine(engine, road, initial, R, vehicle)
+    engine = resolve_engine(engine, road, initial, vehicle)
     exposure_hours = require_positive("exposure_hours", exposure_hours)
     if exposure_hours > 24.0:
         raise InputError("exposure_hours", exposure_hours, "at most 24 hours a day")
@@ -335,8 +334,7 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
                       info, record_peaks(response))
 
 
-def resolve_engine(engine: str, road: Road, initial: str, realizations: int,
-                   vehicle: Vehicle | None = None) -> str:
+def resolve_engine(engine: str, road: Road, initial: str, vehicle: Vehicle | None = None) -> str:
     """The engine :func:`evaluate` uses: 'periodic', 'recurrence', 'compiled' or 'nonlinear' (see its
     ``engine``); every engine gives the ISO 2631-1 quantities (``comfort``)."""
     if engine not in ENGINES:
@@ -350,9 +348,7 @@ def resolve_engine(engine: str, road: Road, initial: str, realizations: int,
     reason = periodic_supported(road, initial)
     if engine == "periodic" and reason is not None:
         raise InputError("engine", engine, f"'compiled', 'recurrence' or 'auto' here: {reason}")
-    if engine == "auto":
-        return "periodic" if reason is None and realizations >= PERIODIC_MIN_REALIZATIONS else "compiled"
-    return engine
+    return "compiled" if engine == "auto" else engine
 
 
 def _realization_batches(engine: str, R: int, n_designs: int, chunk: int) -> list[tuple[int, ...]]:

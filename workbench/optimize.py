@@ -59,11 +59,11 @@ def time_engine(study: Study, fidelity: dict | None = None) -> str:
     """The time-domain engine of the study's evaluations at ``fidelity`` (the study's by default).
 
     It must not depend on how a batch is split over workers (serial and Dask give the same
-    numbers): 'auto' decides by the vehicle, the road, the start and the number of realizations,
-    never by the number of designs.
+    numbers): 'auto' decides by the vehicle alone (the compiled recurrence for the linear car, the
+    Newton kernel for a nonlinear one), never by the number of designs.
     """
     f = study.fidelity if fidelity is None else fidelity
-    return resolve_engine("auto", study.road, f["initial"], f["realizations"], study.vehicle)
+    return resolve_engine("auto", study.road, f["initial"], study.vehicle)
 
 
 def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> Evaluator:
