@@ -284,6 +284,7 @@ def _same_branches(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
 
 #: Entries of the Newton kernel's table of factors, indexed by the corners' branches (a power of two).
 FACTOR_SLOTS = 64
+_SLOT_BITS = FACTOR_SLOTS.bit_length() - 1
 _SLOTS_4, _SLOTS_8, _SLOTS_16 = 4 * FACTOR_SLOTS, 8 * FACTOR_SLOTS, 16 * FACTOR_SLOTS  # the table's sizes, as literals
 
 
@@ -291,8 +292,7 @@ _SLOTS_4, _SLOTS_8, _SLOTS_16 = 4 * FACTOR_SLOTS, 8 * FACTOR_SLOTS, 16 * FACTOR_
 def _factor_slot(codes):
     """The table entry of the four corners' branch codes (5 bits each): a multiplicative hash."""
     key = codes[0] | (codes[1] << 5) | (codes[2] << 10) | (codes[3] << 15)
-    return ((key * 2654435761) & 0xFFFFFFFF) >> (32 - 6)  # 6 bits: FACTOR_SLOTS = 64
-_SLOTS_4, _SLOTS_8, _SLOTS_16 = 4 * FACTOR_SLOTS, 8 * FACTOR_SLOTS, 16 * FACTOR_SLOTS  # the table's sizes, as literals
+    return ((key * 2654435761) & 0xFFFFFFFF) >> (32 - _SLOT_BITS)  # the top bits of a 32-bit product
 
 
 # Per design-realization statistics the kernel accumulates (columns of its ``stats`` output): sums
