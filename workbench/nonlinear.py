@@ -180,6 +180,14 @@ def _lu_solve4(LU, perm, b, x, y):
 
 
 @numba.njit(cache=True, inline="always")
+def _copy(source, target):
+    """target[...] = source for 2-D arrays, written out (array assignment costs seconds of compile time)."""
+    for i in range(source.shape[0]):
+        for j in range(source.shape[1]):
+            target[i, j] = source[i, j]
+
+
+@numba.njit(cache=True, inline="always")
 def _stroke_rows(S, d, Sh, sw):
     """The stroke rows of design d split as :func:`_stroke` reads them, into Sh (4 × 4) and sw (4):
     Sh[i] on DOFs 0-3 and sw[i] on corner i's wheel 4 + i."""
@@ -746,37 +754,64 @@ def _step_linear(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
     return _Stepped(stats, final, acc, np.ones((D, R)), None)
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, fastmath=KERNEL_MATH)
+def _product(A, B, out):
+    """out = A B for square matrices, written out (numba's BLAS binding takes seconds to compile)."""
+    m = A.shape[0]
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = 0.0
+        for k in range(m):
+            a = A[i, k]
+            for j in range(m):
+                out[i, j] += a * B[k, j]
+
+
+@numba.njit(cache=True)
+def _frobenius(A):
+    """‖A‖_F."""
+    total = 0.0
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            total += A[i, j] * A[i, j]
+    return np.sqrt(total)
+
+
+@numba.njit(cache=True)
 def _decay_steps(Phi, tolerance, longest):
     """Per stacked matrix Φ (D, m, m): the smallest n with ‖Φⁿ‖_F ≤ ``tolerance`` where the norm
     decreases with n, and in any case an n at which it holds (checked, not assumed); −1 if none is
     found within ``longest`` steps. Squaring gives Φ^(2^k) up to the first K that is small enough;
-    bisection over the lower bits then finds the last n < 2^K that is not, and n + 1 is checked."""
+    bisection over the lower bits then finds the last n < 2^K that is not, and n + 1 is checked.
+    Serial, about 20 µs a design; no array assignment, which would cost seconds of compile time."""
     D, m = Phi.shape[0], Phi.shape[1]
     out = np.full(D, -1, dtype=np.int64)
     squarings = 1
     while (1 << (squarings - 1)) < longest:
         squarings += 1
-    for d in numba.prange(D):
-        powers = np.empty((squarings, m, m))  # Φ^(2^k)
-        powers[0] = Phi[d]
+    powers = np.empty((squarings, m, m))  # Φ^(2^k)
+    Q, trial = np.empty((m, m)), np.empty((m, m))
+    for d in range(D):
+        _copy(Phi[d], powers[0])
         K = -1
         for k in range(squarings):
             if k > 0:
-                powers[k] = powers[k - 1] @ powers[k - 1]
-            if np.sqrt(np.sum(powers[k] ** 2)) <= tolerance:
+                _product(powers[k - 1], powers[k - 1], powers[k])
+            if _frobenius(powers[k]) <= tolerance:
                 K = k
                 break
         if K <= 0:
             out[d] = 1 if K == 0 else -1
             continue
-        Q, n = powers[K - 1].copy(), 1 << (K - 1)  # the norm at 2^(K-1) is above the tolerance
+        _copy(powers[K - 1], Q)  # the norm at 2^(K-1) is above the tolerance
+        n = 1 << (K - 1)
         for j in range(K - 2, -1, -1):
-            trial = Q @ powers[j]
-            if np.sqrt(np.sum(trial ** 2)) > tolerance:
-                Q, n = trial, n + (1 << j)
-        last = Q @ Phi[d]
-        out[d] = n + 1 if np.sqrt(np.sum(last ** 2)) <= tolerance else 1 << K
+            _product(Q, powers[j], trial)
+            if _frobenius(trial) > tolerance:
+                _copy(trial, Q)
+                n += 1 << j
+        _product(Q, Phi[d], trial)
+        out[d] = n + 1 if _frobenius(trial) <= tolerance else 1 << K
     return out
 
 
