@@ -200,9 +200,9 @@ def test_ctrl_c_stops_cleanly_with_a_resume_message(small):
     time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    if proc.returncode == 0:
+    if proc.returncode == 0 or "after the command had finished" in err:
         pytest.skip("the study finished before the interrupt arrived")
-    assert proc.returncode == 130
+    assert proc.returncode == 130, err
     assert "Run the same command again to resume" in err and "Traceback" not in err
     _archive_is_sound(archive)
     again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)

@@ -757,8 +757,13 @@ def run() -> None:
     ignored from then on. (Not in :func:`main`, which tests call in-process.)
     """
     import signal
-    code = main()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        code = main()
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except KeyboardInterrupt:  # in main's last bytecodes, after the command had returned
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        print("workbench: interrupted after the command had finished; its outputs are complete", file=sys.stderr)
+        code = 130
     sys.exit(code)
 
 
