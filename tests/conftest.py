@@ -13,7 +13,8 @@ import pytest
 # installed copy; numba caches compiled kernels beside their source file, so two copies compiled
 # them twice (the Newton kernel alone takes about a minute). Subprocesses inherit this.
 _ROOT = str(Path(__file__).resolve().parents[1])
-os.environ["PYTHONPATH"] = os.pathsep.join([_ROOT] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
+_INHERITED = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+os.environ["PYTHONPATH"] = os.pathsep.join([_ROOT, *_INHERITED])
 
 from workbench.evaluation import evaluate
 from workbench.paper import paper_data
