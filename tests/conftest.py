@@ -1,20 +1,11 @@
 """Shared fixtures: the paper's reference values and one 50-realization evaluation of x_R."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-
-# One copy of the package for every process of the suite. `python -m pytest` imports the checkout,
-# while console scripts, `python -m workbench` elsewhere and notebook kernels would import the
-# installed copy; numba caches compiled kernels beside their source file, so two copies compiled
-# them twice (the Newton kernel alone takes about a minute). Subprocesses inherit this.
-_ROOT = str(Path(__file__).resolve().parents[1])
-_INHERITED = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
-os.environ["PYTHONPATH"] = os.pathsep.join([_ROOT, *_INHERITED])
 
 from workbench.evaluation import evaluate
 from workbench.paper import paper_data
