@@ -17,8 +17,8 @@ def fold_harmonics(phase, scale, sign, omega, target, derivative, even, half):
 
     phase, scale (B, K): ψ_k and A_k times the bin's weight; sign (K): −1 where the harmonic is
     folded (conjugated); omega (K): 2π f_k times that sign; target (K): the bin. Record b gets
-    c_k = scale (cos ψ_k + i sign sin ψ_k) and, with ``derivative``, i omega_k c_k: the arithmetic of
-    the numpy expressions it replaces, operation by operation, so the bits are the same. Harmonics
+    c_k = scale (cos ψ_k + i sign sin ψ_k) and, with ``derivative``, i omega_k c_k, rounded as numpy's
+    complex products would round them (the records are bit-identical to a numpy fold). Harmonics
     are added in their order, as the runs of :func:`workbench.road._fold_plan` add them. Bins 0 and,
     for an even N, N/2 keep their real parts only (each is its own conjugate).
     """

@@ -343,12 +343,11 @@ def resolve_engine(engine: str, road: Road, initial: str, vehicle: Vehicle | Non
         if engine not in ("auto", "nonlinear"):
             raise InputError("engine", engine, "'nonlinear' or 'auto' for a vehicle with nonlinear elements")
         return "nonlinear"
-    if engine in ("nonlinear", "compiled", "recurrence"):
-        return engine
-    reason = periodic_supported(road, initial)
-    if engine == "periodic" and reason is not None:
+    if engine == "auto":
+        return "compiled"
+    if engine == "periodic" and (reason := periodic_supported(road, initial)) is not None:
         raise InputError("engine", engine, f"'compiled', 'recurrence' or 'auto' here: {reason}")
-    return "compiled" if engine == "auto" else engine
+    return engine
 
 
 def _realization_batches(engine: str, R: int, n_designs: int, chunk: int) -> list[tuple[int, ...]]:
