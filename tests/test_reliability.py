@@ -191,20 +191,73 @@ def test_sigkill_at_five_random_points_then_resume(small):
 
 def test_ctrl_c_stops_cleanly_with_a_resume_message(small):
     folder, study, reference_front, wall = small
-    out = folder / "interrupted"
-    proc = subprocess.Popen(_cmd(study, out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    archive = out / "archive.sqlite"
-    deadline = time.time() + 60
-    while time.time() < deadline and not archive.exists():
-        time.sleep(0.02)
-    time.sleep(0.3)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    if proc.returncode == 0 or "after the command had finished" in err:
-        pytest.skip("the study finished before the interrupt arrived")
+    # The study runs about 1.4 s after its archive appears. Should a loaded machine finish it
+    # before the Ctrl-C (its outputs then are complete, said so), interrupt the next run sooner.
+    for delay in (0.3, 0.1, 0.0):
+        out = folder / f"interrupted-{delay}"
+        proc = subprocess.Popen(_cmd(study, out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        archive = out / "archive.sqlite"
+        deadline = time.time() + 60
+        while time.time() < deadline and not archive.exists():
+            time.sleep(0.02)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        finished = proc.returncode == 0 or (proc.returncode == 130 and "are complete" in err)
+        if not finished:
+            break
+        assert "Traceback" not in err, err
     assert proc.returncode == 130, err
     assert "Run the same command again to resume" in err and "Traceback" not in err
     _archive_is_sound(archive)
+    again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
+    assert json.loads(again.stdout)["front"] == reference_front
+
+
+def test_an_error_a_library_makes_of_a_ctrl_c_is_reported_as_the_interruption(monkeypatch, capsys):
+    import os
+
+    import workbench.cli as cli
+
+    def swallowing(args):  # what CasADi's typemaps do: the KeyboardInterrupt becomes a TypeError, unchained
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)  # the handler raises in here
+        except KeyboardInterrupt:
+            pass
+        raise TypeError("Implicit conversion of symbolic CasADi type to numeric matrix not supported.")
+
+    monkeypatch.setitem(cli.COMMANDS, "modal", swallowing)
+    assert cli_exit(["modal"]) == 130
+    assert capsys.readouterr().err == "workbench: interrupted\n"
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # main restored Python's own
+    monkeypatch.setitem(cli.COMMANDS, "modal", lambda args: 1 / 0)
+    assert cli_exit(["modal"]) == 1  # without a Ctrl-C, the same kind of failure is an internal error
+    assert "internal error: ZeroDivisionError" in capsys.readouterr().err
+
+
+# Sends this process a SIGINT from inside numba's import, at the moment numba's C extension loads
+# its sibling module: the window where numba turns a KeyboardInterrupt into an ImportError.
+INTERRUPT_NUMBA_IMPORT = """
+import os, signal, sys
+class Interrupt:
+    def find_spec(self, name, path=None, target=None):
+        if name == "numba._devicearray":
+            os.kill(os.getpid(), signal.SIGINT)
+sys.meta_path.insert(0, Interrupt())
+from workbench.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_ctrl_c_while_numba_loads_is_an_interruption_with_a_resume_message(small):
+    folder, study, reference_front, _ = small
+    out = folder / "interrupted-import"
+    cmd = _cmd(study, out)
+    proc = subprocess.run([cmd[0], "-c", INTERRUPT_NUMBA_IMPORT, *cmd[3:]], capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 130, proc.stderr
+    assert "Run the same command again to resume" in proc.stderr and "Traceback" not in proc.stderr
     again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
     assert json.loads(again.stdout)["front"] == reference_front
 

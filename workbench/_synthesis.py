@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-import numba
+from workbench._numba import numba
 
 
 @numba.njit(cache=True, parallel=True)

@@ -11,7 +11,9 @@ import argparse
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import warnings
 from pathlib import Path
 from typing import Sequence
@@ -575,7 +577,6 @@ def _study_estimate(study) -> str:
 def cmd_optimize(args) -> int:
     from workbench.optimize import run_study
     from workbench.output import write_study
-    from workbench.report import summary
     from workbench.study import load_study
     study = load_study(args.study)
     out = Path(args.out or study.output or Path("out") / study.name)
@@ -586,16 +587,31 @@ def cmd_optimize(args) -> int:
     try:
         result = run_study(study, out=out, force=args.force, progress=not args.no_progress, pool=pool)
         write_study(result, figures=not args.no_figures)
-    except KeyboardInterrupt:
+    except BaseException as exc:
+        if not _interrupted(exc):
+            raise
         print(f"workbench: interrupted; every finished evaluation is in {out / 'archive.sqlite'}. "
               f"Run the same command again to resume.", file=sys.stderr)
         return 130
     finally:
         pool.close()
+    try:
+        _print_study(result, study, out, args.json)
+    except BaseException as exc:
+        if not _interrupted(exc):
+            raise
+        print(f"workbench: interrupted while printing the summary; the study's outputs in {out}/ are complete",
+              file=sys.stderr)
+        return 130
+    return 0
+
+
+def _print_study(result, study, out: Path, as_json: bool) -> None:
+    from workbench.report import summary
     data = summary(result)
-    if args.json:
+    if as_json:
         emit_json(data)
-        return 0
+        return
     print(f"Study '{study.name}': {len(result.front_F)} front designs after {result.generations_run} generations "
           f"({result.stop_reason}); outputs in {out}/")
     print(f"hypervolume {result.hypervolume['value']:.5f} (final population), "
@@ -620,7 +636,6 @@ def cmd_optimize(args) -> int:
     if result.front_feasible is not None:
         print(f"constraints {', '.join(c.text() for c in study.constraints)}: {int(result.front_feasible.sum())} of "
               f"{len(result.front_F)} front designs feasible")
-    return 0
 
 
 def cmd_refine(args) -> int:
@@ -756,7 +771,6 @@ def run() -> None:
     a Ctrl-C during interpreter shutdown must not turn the exit into a crash: SIGINT is
     ignored from then on. (Not in :func:`main`, which tests call in-process.)
     """
-    import signal
     try:
         code = main()
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -767,11 +781,42 @@ def run() -> None:
     sys.exit(code)
 
 
+_SIGINTS: list[int] = []  # one entry per Ctrl-C that reached the running command
+
+
+def _on_sigint(signum, frame):
+    _SIGINTS.append(signum)
+    raise KeyboardInterrupt
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` is the command's answer to a Ctrl-C.
+
+    Not only a KeyboardInterrupt: one raised inside a library call may come out as that
+    library's own error (CasADi's typemaps turn it into a TypeError and drop it; numba's import
+    into an ImportError), so any error after a Ctrl-C reached the command counts as the interruption.
+    """
+    if _SIGINTS:
+        return True
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     previous_format = warnings.formatwarning
     warnings.formatwarning = _format_warning
+    previous_handler = None
+    if threading.current_thread() is threading.main_thread() and \
+            signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        previous_handler = signal.signal(signal.SIGINT, _on_sigint)  # Python's own handler, counting
+    _SIGINTS.clear()
     try:
         return COMMANDS[args.command](args)
     except InputError as exc:
@@ -784,6 +829,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("workbench: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # noqa: BLE001 - no traceback for CLI users
+        if _interrupted(exc):  # a library that re-raised a Ctrl-C as its own error
+            print("workbench: interrupted", file=sys.stderr)
+            return 130
         if isinstance(exc, OSError) and exc.errno == 28:  # ENOSPC: the disk is full (archive or outputs)
             text = exc.strerror or str(exc)
             print(f"workbench: {text}" + ("" if "free some space" in text else
@@ -796,3 +844,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     finally:
         warnings.formatwarning = previous_format
+        if previous_handler is not None:
+            signal.signal(signal.SIGINT, previous_handler)
