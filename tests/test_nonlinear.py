@@ -94,6 +94,23 @@ def test_statistics_in_the_kernel_equal_those_of_the_records():
     assert nonlinear_evaluation(x, road=road, vehicle=FULL, seed=2)[1].bump_fraction.max() > 0
 
 
+@pytest.mark.parametrize("threads", [1, 3, 7])
+def test_the_numbers_do_not_depend_on_the_thread_count(monkeypatch, threads):
+    # Each (design, realization) pair is stepped on its own, whichever thread runs its chunk: the
+    # statistics are bit-identical for any chunking (7 threads: more than the 6 pairs).
+    import workbench.nonlinear as nonlinear
+    road = Road(road_class="D", duration=10.0)
+    x = [Design(), Design(k_front=12000, c_rear=1800), Design(c_seat=150)]
+    for vehicle in (FULL, Vehicle()):
+        want = nonlinear_evaluation(x, road=road, vehicle=vehicle, seed=5, realizations=2)
+        monkeypatch.setattr(nonlinear, "THREADS", threads)
+        got = nonlinear_evaluation(x, road=road, vehicle=vehicle, seed=5, realizations=2)
+        monkeypatch.undo()
+        for part_got, part_want in zip(got[:2], want[:2]):
+            for f in dataclasses.fields(part_want):
+                assert_array_equal(getattr(part_got, f.name), getattr(part_want, f.name), err_msg=f.name)
+
+
 @pytest.mark.parametrize("road, initial", [
     (Road(), "periodic"), (Road(), "rest"), (Road(duration=60.0), "periodic"), (Road(df=0.03, duration=10.0), "rest"),
     (Road(road_class="D", events=(RoadEvent("pothole", at=20.0, height=0.04, length=0.6),)), "periodic"),

@@ -25,7 +25,10 @@ forces and tangents against the CasADi laws to 1e-12 on a grid of states.
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
+import functools
+import os
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -103,6 +106,40 @@ def _stack(typingctx, n, dtype):
         return builder.bitcast(cgutils.alloca_once(builder, llvmlite.ir.ArrayType(ty, n.literal_value)),
                                ty.as_pointer())
     return types.CPointer(item)(n, dtype), codegen
+
+
+#: Threads that step pairs of (design, realization) at once: numba's setting (NUMBA_NUM_THREADS,
+#: by default the CPU count).
+THREADS = numba.config.NUMBA_NUM_THREADS
+
+
+@functools.cache
+def _threads() -> concurrent.futures.ThreadPoolExecutor:
+    return concurrent.futures.ThreadPoolExecutor(THREADS - 1, thread_name_prefix="workbench-kernel")
+
+
+os.register_at_fork(after_in_child=_threads.cache_clear)  # a forked child has none of its parent's threads
+
+
+def _over_pairs(kernel, pairs: int, *args) -> None:
+    """``kernel(lo, hi, *args)`` over the pairs 0 to ``pairs`` - 1, in equal contiguous chunks on
+    :data:`THREADS` threads, this one among them (the kernels release the GIL).
+
+    Python threads, not numba's ``parallel=True``: its passes would analyse and optimize each
+    kernel's whole body a second time (the Newton kernel compiled in 50 s instead of 20 s, steps
+    no faster). Each pair's numbers are independent of the chunking, so of the thread count.
+    """
+    chunks = min(pairs, THREADS)
+    if chunks <= 1:
+        kernel(0, pairs, *args)
+        return
+    bounds = [pairs * i // chunks for i in range(chunks + 1)]
+    futures = [_threads().submit(kernel, bounds[i], bounds[i + 1], *args) for i in range(1, chunks)]
+    try:
+        kernel(0, bounds[1], *args)  # the first chunk on this thread
+    finally:
+        for future in futures:
+            future.result()
 
 
 @numba.njit(cache=True, inline="always")
@@ -360,24 +397,14 @@ def _accumulate(st, z, v, a, Ts, Sh, sw, G, q, unilateral, stops, airborne_befor
     return airborne
 
 
-@numba.njit(cache=True, parallel=True, fastmath=KERNEL_MATH)
-def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt, records, accelerations,
-                   z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
-    """Step D designs × R realizations (in parallel over the pairs).
-
-    M (D, 8) diagonal masses; C0, K0 (D, 8, 8) the linear part (non-zero on DOFs 0-3 only); S (D, 4, 8)
-    stroke rows; k, c (D, 4); G (D, 4); q (D, 8) element parameters; r, rd (R, n, 4) road; z0, v0
-    (D, R, 8). Outputs, always: ``stats`` (D, R, N_STATS), the state (z, ż) after the last step
-    ``final`` (D, R, 16), Newton ``iterations`` (D, R); with ``accelerations``: z̈ of the seat, pitch
-    and roll ``acc_out`` (D, R, 3, n); with ``records``: z, ż, z̈ (D, R, 8, n), tyre forces T
-    (D, R, 4, n), signed stop forces (D, R, 4, n). Returns, per pair, the first step that did not
-    converge (-1: none).
-    """
-    D, R, n = M.shape[0], r.shape[0], r.shape[1]
-    fail = np.full((D * R, 1), -1, dtype=np.int64)
+@numba.njit(cache=True, nogil=True, fastmath=KERNEL_MATH)
+def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt, records,
+                  accelerations, z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
+    """The pairs lo to hi - 1 of :func:`newmark_newton`, serially, without the GIL."""
+    R, n = r.shape[0], r.shape[1]
     b0 = 1.0 / (BETA * dt * dt)
     b1 = GAMMA / (BETA * dt)
-    for pair in numba.prange(D * R):
+    for pair in range(lo, hi):
         d = pair // R
         rr = pair % R
         # work arrays on the stack (see _stack)
@@ -509,33 +536,34 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
         for j in range(N_STATS):
             stats[d, rr, j] = st[j]
         iterations[d, rr] = total
+
+
+def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt, records, accelerations,
+                   z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
+    """Step D designs × R realizations (in parallel over the pairs).
+
+    M (D, 8) diagonal masses; C0, K0 (D, 8, 8) the linear part (non-zero on DOFs 0-3 only); S (D, 4, 8)
+    stroke rows; k, c (D, 4); G (D, 4); q (D, 8) element parameters; r, rd (R, n, 4) road; z0, v0
+    (D, R, 8). Outputs, always: ``stats`` (D, R, N_STATS), the state (z, ż) after the last step
+    ``final`` (D, R, 16), Newton ``iterations`` (D, R); with ``accelerations``: z̈ of the seat, pitch
+    and roll ``acc_out`` (D, R, 3, n); with ``records``: z, ż, z̈ (D, R, 8, n), tyre forces T
+    (D, R, 4, n), signed stop forces (D, R, 4, n). Returns, per pair, the first step that did not
+    converge (-1: none).
+    """
+    fail = np.full((M.shape[0] * r.shape[0], 1), -1, dtype=np.int64)
+    _over_pairs(_newton_pairs, len(fail), fail, M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt,
+                records, accelerations, z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations)
     return fail
 
 
-@numba.njit(cache=True, parallel=True, fastmath=KERNEL_MATH)
-def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, dt, statistics, accelerations,
-                   acc_out, stats, final):
-    """The linear car's Newmark step (β = 1/4, γ = 1/2) in its effective-stiffness form, for D designs ×
-    R realizations in parallel over the pairs:
-
-        K̂ z_{n+1} = P_{n+1} + M (b₀ z_n + (4/dt) ż_n + z̈_n) + C (b₁ z_n + ż_n),   K̂ = K + b₁ C + b₀ M,
-        ż_{n+1} = b₁ (z_{n+1} − z_n) − ż_n,   z̈_{n+1} = b₀ (z_{n+1} − z_n) − (4/dt) ż_n − z̈_n,
-
-    with b₀ = 4/dt², b₁ = 2/dt: the recurrence of :func:`workbench.timedomain.newmark_recurrence`
-    rearranged (two 8 × 8 products a step instead of its 16 × 16 and input matrices).
-
-    KhatT (D, 8, 8) K̂⁻¹ transposed and CT (D, 8, 8) C transposed (the products then run down
-    contiguous columns); K (D, 8, 8) for z̈_0 by equilibrium; M (D, 8) diagonal masses; S (D, 4, 8)
-    stroke rows; G (D, 4) static wheel loads; k_t, c_t the tyre, whose force P = k_t r + c_t ṙ on the
-    wheels is the road's input; r, rd (R, 4, ·) the road at the four wheels, of which design d steps
-    the n[d] samples from first[d] on, modulo ``period`` (a pre-roll wraps around the road's period);
-    s0 (D, R, 16). Outputs as :func:`newmark_newton`'s ``stats``, ``final``, ``acc_out``; without
-    ``statistics`` only ``final`` (a pre-roll).
-    """
-    D, R = KhatT.shape[0], r.shape[0]
+@numba.njit(cache=True, nogil=True, fastmath=KERNEL_MATH)
+def _linear_pairs(lo, hi, KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, dt, statistics, accelerations,
+                  acc_out, stats, final):
+    """The pairs lo to hi - 1 of :func:`linear_newmark`, serially, without the GIL."""
+    R = r.shape[0]
     b0, b1, b2 = 4.0 / (dt * dt), 2.0 / dt, 4.0 / dt
     no_stops = np.array([1.0, np.inf, 1.0, np.inf, 0.0, 0.0, np.inf, 0.0])  # the linear car's element laws
-    for pair in numba.prange(D * R):
+    for pair in range(lo, hi):
         d = pair // R
         rr = pair % R
         Kh, Cd = numba.carray(_stack(64, np.float64), (8, 8)), numba.carray(_stack(64, np.float64), (8, 8))
@@ -595,6 +623,29 @@ def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, d
             final[d, rr, 8 + j] = v[j]
         for j in range(N_STATS):
             stats[d, rr, j] = st[j]
+
+
+def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, dt, statistics, accelerations,
+                   acc_out, stats, final):
+    """The linear car's Newmark step (β = 1/4, γ = 1/2) in its effective-stiffness form, for D designs ×
+    R realizations in parallel over the pairs:
+
+        K̂ z_{n+1} = P_{n+1} + M (b₀ z_n + (4/dt) ż_n + z̈_n) + C (b₁ z_n + ż_n),   K̂ = K + b₁ C + b₀ M,
+        ż_{n+1} = b₁ (z_{n+1} − z_n) − ż_n,   z̈_{n+1} = b₀ (z_{n+1} − z_n) − (4/dt) ż_n − z̈_n,
+
+    with b₀ = 4/dt², b₁ = 2/dt: the recurrence of :func:`workbench.timedomain.newmark_recurrence`
+    rearranged (two 8 × 8 products a step instead of its 16 × 16 and input matrices).
+
+    KhatT (D, 8, 8) K̂⁻¹ transposed and CT (D, 8, 8) C transposed (the products then run down
+    contiguous columns); K (D, 8, 8) for z̈_0 by equilibrium; M (D, 8) diagonal masses; S (D, 4, 8)
+    stroke rows; G (D, 4) static wheel loads; k_t, c_t the tyre, whose force P = k_t r + c_t ṙ on the
+    wheels is the road's input; r, rd (R, 4, ·) the road at the four wheels, of which design d steps
+    the n[d] samples from first[d] on, modulo ``period`` (a pre-roll wraps around the road's period);
+    s0 (D, R, 16). Outputs as :func:`newmark_newton`'s ``stats``, ``final``, ``acc_out``; without
+    ``statistics`` only ``final`` (a pre-roll).
+    """
+    _over_pairs(_linear_pairs, KhatT.shape[0] * r.shape[0], KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period,
+                s0, dt, statistics, accelerations, acc_out, stats, final)
 
 
 def casadi_equation_of_motion(design: Design, vehicle: Vehicle):
