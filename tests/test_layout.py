@@ -118,3 +118,13 @@ def test_plotting_alone_imports_matplotlib():
     for module, tree in SOURCES.items():
         uses = any(isinstance(n, (ast.Import, ast.ImportFrom)) and "matplotlib" in ast.unparse(n) for n in ast.walk(tree))
         assert uses == (module == "workbench.plotting"), module
+
+
+def test_numba_is_imported_only_through_its_guard():
+    # workbench._numba imports numba with Ctrl-C deferred (numba turns an interrupt during its
+    # import into an ImportError); a direct import elsewhere would reopen that window.
+    for module, tree in SOURCES.items():
+        direct = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names} | \
+                 {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+        if module != "workbench._numba":
+            assert not {m for m in direct if m.split(".")[0] == "numba"}, f"{module} imports numba directly"

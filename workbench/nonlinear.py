@@ -33,10 +33,9 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import llvmlite.ir
-import numba
 import numpy as np
-from numba.core import cgutils, types
 
+from workbench._numba import cgutils, numba, types
 from workbench.comfort import ComfortMetrics
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
