@@ -98,12 +98,12 @@ def test_statistics_in_the_kernel_equal_those_of_the_records():
 def test_the_numbers_do_not_depend_on_the_thread_count(monkeypatch, threads):
     # Each (design, realization) pair is stepped on its own, whichever thread runs its chunk: the
     # statistics are bit-identical for any chunking (7 threads: more than the 6 pairs).
-    import workbench.nonlinear as nonlinear
+    import workbench._numba as kernels
     road = Road(road_class="D", duration=10.0)
     x = [Design(), Design(k_front=12000, c_rear=1800), Design(c_seat=150)]
     for vehicle in (FULL, Vehicle()):
         want = nonlinear_evaluation(x, road=road, vehicle=vehicle, seed=5, realizations=2)
-        monkeypatch.setattr(nonlinear, "THREADS", threads)
+        monkeypatch.setattr(kernels, "THREADS", threads)
         got = nonlinear_evaluation(x, road=road, vehicle=vehicle, seed=5, realizations=2)
         monkeypatch.undo()
         for part_got, part_want in zip(got[:2], want[:2]):

@@ -1,15 +1,26 @@
-"""numba, imported with Ctrl-C held back until the import is over.
+"""numba for the compiled kernels: imported with Ctrl-C held back, and run on threads.
 
+**The import.** 
 numba's C extension imports its siblings itself; a KeyboardInterrupt that arrives in the middle
 is printed as a traceback and re-raised as ``ImportError: numba._devicearray failed to import``,
 which the command line could only report as an internal error. The import takes 0.3-1 s, so a
 Ctrl-C in that window is deferred and raised as the KeyboardInterrupt it was once numba is in.
 Imported only by the modules that compile kernels, so a process that never runs one never
 imports numba.
+
+**The threads.** The kernels are plain loops that release the GIL; :func:`in_chunks` runs one
+over its items in equal contiguous chunks on :data:`THREADS` threads. Not numba's
+``parallel=True``: its passes analyse and optimize a kernel's whole body a second time (the
+Newton kernel compiled in 50-60 s instead of 16 s, its steps no faster), and its OpenMP threads
+spin for milliseconds after each parallel loop, taking the cores from the next kernel's threads.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
+import functools
+import importlib
+import os
 import signal
 import sys
 import threading
@@ -19,12 +30,12 @@ def _import_deferring_interrupts():
     previous = signal.getsignal(signal.SIGINT)
     if (threading.current_thread() is not threading.main_thread() or "numba.core.cgutils" in sys.modules
             or not callable(previous)):  # handlers are set only in the main thread; SIG_IGN stays as it is
-        import numba.core.cgutils  # noqa: F401
+        importlib.import_module("numba.core.cgutils")
         return
     caught = []
     signal.signal(signal.SIGINT, lambda signum, frame: caught.append(frame))
     try:
-        import numba.core.cgutils  # noqa: F401 - numba itself and the module the kernels' intrinsics use
+        importlib.import_module("numba.core.cgutils")  # numba, and the module the kernels' intrinsics use
     finally:
         signal.signal(signal.SIGINT, previous)
     if caught:
@@ -36,4 +47,32 @@ _import_deferring_interrupts()
 import numba  # noqa: E402 - already imported above; bound here for the importers
 from numba.core import cgutils, types  # noqa: E402
 
-__all__ = ["numba", "cgutils", "types"]
+__all__ = ["numba", "cgutils", "types", "THREADS", "in_chunks"]
+
+#: Threads a kernel runs on: numba's setting (NUMBA_NUM_THREADS, by default the CPU count).
+THREADS = numba.config.NUMBA_NUM_THREADS
+
+
+@functools.cache
+def _pool() -> concurrent.futures.ThreadPoolExecutor:
+    return concurrent.futures.ThreadPoolExecutor(max(THREADS - 1, 1), thread_name_prefix="workbench-kernel")
+
+
+os.register_at_fork(after_in_child=_pool.cache_clear)  # a forked child has none of its parent's threads
+
+
+def in_chunks(kernel, items: int, *args) -> None:
+    """``kernel(lo, hi, *args)`` over the items 0 to ``items`` - 1 in equal contiguous chunks, one
+    per thread of :data:`THREADS`, this thread among them. The kernels compute each item on its
+    own, so their numbers do not depend on the chunking, nor on the thread count."""
+    chunks = min(items, THREADS)
+    if chunks <= 1:
+        kernel(0, items, *args)
+        return
+    bounds = [items * i // chunks for i in range(chunks + 1)]
+    futures = [_pool().submit(kernel, bounds[i], bounds[i + 1], *args) for i in range(1, chunks)]
+    try:
+        kernel(0, bounds[1], *args)  # the first chunk on this thread
+    finally:
+        for future in futures:
+            future.result()

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import math
 
-from workbench._numba import numba
+from workbench._numba import in_chunks, numba
 
 
-@numba.njit(cache=True, parallel=True)
 def fold_harmonics(phase, scale, sign, omega, target, derivative, even, half):
     """Add each harmonic's coefficient to its bin of the half spectrum ``half`` (zeroed; shape
-    (1 + derivative, B, N//2 + 1)), for B records of period N in parallel (``even``: N is even).
+    (1 + derivative, B, N//2 + 1)), for B records of period N, the records in chunks on the
+    kernels' threads (``even``: N is even).
 
     phase, scale (B, K): ψ_k and A_k times the bin's weight; sign (K): −1 where the harmonic is
     folded (conjugated); omega (K): 2π f_k times that sign; target (K): the bin. Record b gets
@@ -22,9 +22,15 @@ def fold_harmonics(phase, scale, sign, omega, target, derivative, even, half):
     are added in their order, as the runs of :func:`workbench.road._fold_plan` add them. Bins 0 and,
     for an even N, N/2 keep their real parts only (each is its own conjugate).
     """
-    B, K = phase.shape
+    in_chunks(_fold, phase.shape[0], phase, scale, sign, omega, target, derivative, even, half)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fold(lo, hi, phase, scale, sign, omega, target, derivative, even, half):
+    """The records lo to hi - 1 of :func:`fold_harmonics`."""
+    K = phase.shape[1]
     last = half.shape[-1] - 1
-    for b in numba.prange(B):
+    for b in range(lo, hi):
         for h in range(K):
             re = math.cos(phase[b, h]) * scale[b, h]
             im = (math.sin(phase[b, h]) * scale[b, h]) * sign[h]

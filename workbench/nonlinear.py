@@ -25,17 +25,14 @@ forces and tangents against the CasADi laws to 1e-12 on a grid of states.
 
 from __future__ import annotations
 
-import concurrent.futures
 import dataclasses
-import functools
-import os
 from dataclasses import dataclass
 from typing import Sequence
 
 import llvmlite.ir
 import numpy as np
 
-from workbench._numba import cgutils, numba, types
+from workbench._numba import cgutils, in_chunks, numba, types
 from workbench.comfort import ComfortMetrics
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
@@ -105,40 +102,6 @@ def _stack(typingctx, n, dtype):
         return builder.bitcast(cgutils.alloca_once(builder, llvmlite.ir.ArrayType(ty, n.literal_value)),
                                ty.as_pointer())
     return types.CPointer(item)(n, dtype), codegen
-
-
-#: Threads that step pairs of (design, realization) at once: numba's setting (NUMBA_NUM_THREADS,
-#: by default the CPU count).
-THREADS = numba.config.NUMBA_NUM_THREADS
-
-
-@functools.cache
-def _threads() -> concurrent.futures.ThreadPoolExecutor:
-    return concurrent.futures.ThreadPoolExecutor(THREADS - 1, thread_name_prefix="workbench-kernel")
-
-
-os.register_at_fork(after_in_child=_threads.cache_clear)  # a forked child has none of its parent's threads
-
-
-def _over_pairs(kernel, pairs: int, *args) -> None:
-    """``kernel(lo, hi, *args)`` over the pairs 0 to ``pairs`` - 1, in equal contiguous chunks on
-    :data:`THREADS` threads, this one among them (the kernels release the GIL).
-
-    Python threads, not numba's ``parallel=True``: its passes would analyse and optimize each
-    kernel's whole body a second time (the Newton kernel compiled in 50 s instead of 20 s, steps
-    no faster). Each pair's numbers are independent of the chunking, so of the thread count.
-    """
-    chunks = min(pairs, THREADS)
-    if chunks <= 1:
-        kernel(0, pairs, *args)
-        return
-    bounds = [pairs * i // chunks for i in range(chunks + 1)]
-    futures = [_threads().submit(kernel, bounds[i], bounds[i + 1], *args) for i in range(1, chunks)]
-    try:
-        kernel(0, bounds[1], *args)  # the first chunk on this thread
-    finally:
-        for future in futures:
-            future.result()
 
 
 @numba.njit(cache=True, inline="always")
@@ -550,7 +513,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, 
     converge (-1: none).
     """
     fail = np.full((M.shape[0] * r.shape[0], 1), -1, dtype=np.int64)
-    _over_pairs(_newton_pairs, len(fail), fail, M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt,
+    in_chunks(_newton_pairs, len(fail), fail, M, C0, K0, S, k, c, G, kt, ct, q, unilateral, r, rd, z0, v0, dt,
                 records, accelerations, z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations)
     return fail
 
@@ -643,7 +606,7 @@ def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, d
     s0 (D, R, 16). Outputs as :func:`newmark_newton`'s ``stats``, ``final``, ``acc_out``; without
     ``statistics`` only ``final`` (a pre-roll).
     """
-    _over_pairs(_linear_pairs, KhatT.shape[0] * r.shape[0], KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period,
+    in_chunks(_linear_pairs, KhatT.shape[0] * r.shape[0], KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period,
                 s0, dt, statistics, accelerations, acc_out, stats, final)
 
 
