@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import threading
 import warnings
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -576,21 +577,33 @@ def corner_elements(system: SystemMatrices, vehicle: "Vehicle") -> tuple[np.ndar
 
 
 @functools.lru_cache(maxsize=32)
-def _mapped(name: str, n: int) -> ca.Function:
-    """``symbolic_model().<name>`` mapped over n designs (building a map costs more than calling it)."""
-    return getattr(symbolic_model(), name).map(n)
+def _mapped(name: str, n: int):
+    """``symbolic_model().<name>`` mapped over n designs with dense outputs, and a CasADi
+    FunctionBuffer over the map, which writes into numpy arrays directly: converting the outputs
+    of a call (CasADi DMs) went through Python lists and took 6 times as long as the evaluation
+    (20 designs: 0.86 ms against 0.14 ms). Building a map costs more than calling it, so it is
+    kept; the lock serializes threads over the one buffer."""
+    fun = getattr(symbolic_model(), name)
+    inputs = [ca.MX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
+    dense = ca.Function(name, inputs, [ca.densify(o) for o in fun.call(inputs)])
+    buffer, trigger = dense.map(n).buffer()
+    return fun, buffer, trigger, threading.Lock()
 
 
 def _evaluate_mapped(name: str, designs: np.ndarray, vehicle: Vehicle) -> list[np.ndarray]:
+    """The outputs of ``symbolic_model().<name>`` for each design, as arrays (n, rows, cols)."""
     n = designs.shape[0]
-    fun = getattr(symbolic_model(), name)
-    out = _mapped(name, n)(designs.T, vehicle.to_array())
-    result = []
-    for i in range(fun.n_out()):
-        rows, cols = fun.size_out(i)
-        arr = np.asarray(out[i]).reshape(rows, n, cols).transpose(1, 0, 2)
-        result.append(arr)
-    return result
+    fun, buffer, trigger, lock = _mapped(name, n)
+    x = np.ascontiguousarray(designs, dtype=float)  # (n, 6) in C order is the map's (6, n) in CasADi's
+    p = np.ascontiguousarray(np.broadcast_to(vehicle.to_array(), (n, len(VEHICLE_FIELDS))))
+    result = [np.empty((n, fun.size2_out(i), fun.size1_out(i))) for i in range(fun.n_out())]  # column-major
+    with lock:
+        buffer.set_arg(0, memoryview(x))
+        buffer.set_arg(1, memoryview(p))
+        for i, out in enumerate(result):
+            buffer.set_res(i, memoryview(out))
+        trigger()
+    return [out.transpose(0, 2, 1) for out in result]
 
 
 def system_matrices(designs: Design | Sequence[Design] | np.ndarray,
