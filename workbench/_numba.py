@@ -3,10 +3,9 @@
 **The import.** numba's C extension imports its siblings itself; a KeyboardInterrupt that
 arrives in the middle is printed as a traceback and re-raised as ``ImportError:
 numba._devicearray failed to import``, which the command line could only report as an internal
-error. The import takes 0.3-1 s, so a
-Ctrl-C in that window is deferred and raised as the KeyboardInterrupt it was once numba is in.
-Imported only by the modules that compile kernels, so a process that never runs one never
-imports numba.
+error. The import takes 0.3-1 s, so a Ctrl-C in that window is deferred and raised as the
+KeyboardInterrupt it was once numba is in. Imported only by the modules that compile kernels, so
+a process that never runs one never imports numba.
 
 **The threads.** The kernels are plain loops that release the GIL; :func:`in_chunks` runs one
 over its items in equal contiguous chunks on :data:`THREADS` threads. Not numba's
