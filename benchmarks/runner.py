@@ -327,13 +327,15 @@ def bench_nonlinear() -> dict:
                            repeat=3)
     contacts = evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4).contacts
     pop = Design().to_array() * np.random.default_rng(1).uniform(0.6, 1.4, (20, 6))
-    linear_rec = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="recurrence"), repeat=3)
-    linear_compiled = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="compiled"), repeat=5)
+    # 15 repeats each: a call of the compiled batch takes about 12 ms, and on a shared machine the
+    # best of 5 still varied by a third between runs
+    linear_rec = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="recurrence"), repeat=15)
+    linear_compiled = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="compiled"), repeat=15)
     linear_newton = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="nonlinear"), repeat=3)
     rest_rec = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="recurrence"),
-                         repeat=3)
+                         repeat=15)
     rest_compiled = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="compiled"),
-                              repeat=5)
+                              repeat=15)
     rest_road = best_time(lambda: road_profile(Road(), wheelbase=vehicle.wheelbase, seed=1, realizations=50), repeat=5)
     return {
         "lsoda_5s_ms": 1e3 * lsoda, "workbench_5s_one_realization_ms": 1e3 * one_short,
