@@ -236,6 +236,34 @@ def test_an_error_a_library_makes_of_a_ctrl_c_is_reported_as_the_interruption(mo
     assert "internal error: ZeroDivisionError" in capsys.readouterr().err
 
 
+def test_a_ctrl_c_a_finalizer_dropped_still_interrupts_the_command(monkeypatch, capsys):
+    import gc
+    import os
+
+    import workbench.cli as cli
+
+    class Finalized:  # like llvmlite's ObjectRef, whose __del__ runs while numba compiles
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)  # the handler raises in here; Python drops it as "Exception ignored in"
+
+    steps = []
+
+    def command(args):
+        Finalized()
+        gc.collect()
+        for k in range(500):  # 5 s of ordinary work, where the Ctrl-C must arrive after all
+            steps.append(k)
+            time.sleep(0.01)
+        return 0
+
+    monkeypatch.setitem(cli.COMMANDS, "modal", command)
+    assert cli_exit(["modal"]) == 130
+    assert len(steps) < 500  # stopped during the work, not after it
+    assert capsys.readouterr().err == "workbench: interrupted\n"  # no "Exception ignored" traceback
+    assert sys.unraisablehook is not cli._on_unraisable  # main put the previous hook back
+
+
 # Sends this process a SIGINT from inside numba's import, at the moment numba's C extension loads
 # its sibling module: the window where numba turns a KeyboardInterrupt into an ImportError.
 INTERRUPT_NUMBA_IMPORT = """
@@ -258,6 +286,36 @@ def test_a_ctrl_c_while_numba_loads_is_an_interruption_with_a_resume_message(sma
                           timeout=600)
     assert proc.returncode == 130, proc.stderr
     assert "Run the same command again to resume" in proc.stderr and "Traceback" not in proc.stderr
+    again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
+    assert json.loads(again.stdout)["front"] == reference_front
+
+
+# Sends this process a SIGINT from inside a garbage-collector callback, at the first collection
+# after the study's archive appears: Python drops a KeyboardInterrupt raised there, as it did
+# one raised in llvmlite's ObjectRef.__del__ while numba compiled (the CI failure of stop 23).
+INTERRUPT_IN_A_FINALIZER = """
+import gc, os, signal, sys
+from pathlib import Path
+archive = Path(sys.argv[sys.argv.index("--out") + 1]) / "archive.sqlite"
+def interrupt(phase, info):
+    if phase == "start" and archive.exists():
+        gc.callbacks.remove(interrupt)
+        os.kill(os.getpid(), signal.SIGINT)
+gc.callbacks.append(interrupt)
+from workbench.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_ctrl_c_during_a_finalizer_stops_the_study_with_a_resume_message(small):
+    folder, study, reference_front, _ = small
+    out = folder / "interrupted-finalizer"
+    cmd = _cmd(study, out)
+    proc = subprocess.run([cmd[0], "-c", INTERRUPT_IN_A_FINALIZER, *cmd[3:]], capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 130, proc.stderr
+    assert "Run the same command again to resume" in proc.stderr
+    assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
     again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
     assert json.loads(again.stdout)["front"] == reference_front
 

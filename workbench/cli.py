@@ -784,9 +784,39 @@ def run() -> None:
 _SIGINTS: list[int] = []  # one entry per Ctrl-C that reached the running command
 
 
+_REDELIVER_AFTER_S = 0.02  # long enough for the finalizer that dropped the Ctrl-C to have returned
+
+
 def _on_sigint(signum, frame):
     _SIGINTS.append(signum)
     raise KeyboardInterrupt
+
+
+def _on_unraisable(unraisable) -> None:
+    """Deliver again a Ctrl-C that Python dropped because it arrived inside a finalizer.
+
+    A KeyboardInterrupt raised in a ``__del__``, a weakref callback or a garbage-collector
+    callback cannot propagate: Python prints it as "Exception ignored in ..." and the command
+    runs on (llvmlite's ``ObjectRef.__del__`` during a numba compile is such a window). Here it
+    is sent again from a helper thread a moment later, when the main thread runs ordinary code
+    once more; should it land in a finalizer again, this repeats. Other unraisable errors go to
+    the hook that was there before.
+    """
+    if issubclass(unraisable.exc_type, KeyboardInterrupt):
+        timer = threading.Timer(_REDELIVER_AFTER_S, _redeliver)
+        timer.daemon = True
+        timer.start()
+        return
+    _PREVIOUS_UNRAISABLEHOOK[-1](unraisable)
+
+
+def _redeliver() -> None:
+    if _PREVIOUS_UNRAISABLEHOOK:  # the command still runs (its handler may be numba's import guard)
+        import _thread
+        _thread.interrupt_main(signal.SIGINT)
+
+
+_PREVIOUS_UNRAISABLEHOOK: list = []  # the hook main replaced, while a command runs
 
 
 def _interrupted(exc: BaseException) -> bool:
@@ -816,6 +846,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread() and \
             signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         previous_handler = signal.signal(signal.SIGINT, _on_sigint)  # Python's own handler, counting
+        _PREVIOUS_UNRAISABLEHOOK.append(sys.unraisablehook)
+        sys.unraisablehook = _on_unraisable
     _SIGINTS.clear()
     try:
         return COMMANDS[args.command](args)
@@ -846,3 +878,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         warnings.formatwarning = previous_format
         if previous_handler is not None:
             signal.signal(signal.SIGINT, previous_handler)
+            sys.unraisablehook = _PREVIOUS_UNRAISABLEHOOK.pop()
