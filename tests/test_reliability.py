@@ -264,6 +264,34 @@ def test_a_ctrl_c_a_finalizer_dropped_still_interrupts_the_command(monkeypatch, 
     assert sys.unraisablehook is not cli._on_unraisable  # main put the previous hook back
 
 
+# A command that prints, then is interrupted while an object with a finalizer is alive (as
+# llvmlite's, left half-closed by the interrupt, which freed its LLVM object a second time at exit).
+INTERRUPT_WITH_A_FINALIZER_PENDING = """
+import atexit, os, signal, sys, time
+import workbench.cli as cli
+class Fragile:
+    def __del__(self):
+        sys.stderr.write("finalized at exit\\n")
+def command(args):
+    cli.KEEP = Fragile()
+    print("printed before the interrupt")  # stdout is a pipe: block-buffered, flushed only at exit
+    atexit.register(lambda: sys.stderr.write("atexit ran\\n"))
+    os.kill(os.getpid(), signal.SIGINT)
+    time.sleep(5)
+cli.COMMANDS["modal"] = command
+sys.argv = ["workbench", "modal"]
+cli.run()
+"""
+
+
+def test_after_a_ctrl_c_the_process_exits_without_finalizing_library_objects():
+    proc = subprocess.run([sys.executable, "-c", INTERRUPT_WITH_A_FINALIZER_PENDING], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 130
+    assert proc.stdout == "printed before the interrupt\n"  # flushed before leaving
+    assert proc.stderr == "workbench: interrupted\natexit ran\n"  # atexit callbacks run, no finalizer
+
+
 # Sends this process a SIGINT from inside numba's import, at the moment numba's C extension loads
 # its sibling module: the window where numba turns a KeyboardInterrupt into an ImportError.
 INTERRUPT_NUMBA_IMPORT = """

@@ -778,7 +778,29 @@ def run() -> None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("workbench: interrupted after the command had finished; its outputs are complete", file=sys.stderr)
         code = 130
+    if code == 130 or _SIGINTS:
+        _exit_without_finalizers(code)
     sys.exit(code)
+
+
+def _exit_without_finalizers(code: int) -> None:
+    """Leave after a Ctrl-C without finalizing the libraries' objects.
+
+    A KeyboardInterrupt lands between any two bytecodes, so it can leave a library's object half
+    closed: llvmlite's ``ObjectRef.close`` interrupted after freeing its LLVM object but before
+    marking it closed frees it again when the interpreter finalizes it at exit (seen as a
+    traceback after the resume message, and a double free). The command's outputs are complete by
+    now (archive committed and unlocked, files written), so the process flushes its streams, runs
+    the ``atexit`` callbacks (the CasADi JIT's temporary folder is removed there) and exits.
+    """
+    import atexit
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing more reaches it anyway
+            pass
+    atexit._run_exitfuncs()
+    os._exit(code)
 
 
 _SIGINTS: list[int] = []  # one entry per Ctrl-C that reached the running command
