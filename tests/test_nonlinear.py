@@ -111,6 +111,30 @@ def test_the_numbers_do_not_depend_on_the_thread_count(monkeypatch, threads):
                 assert_array_equal(getattr(part_got, f.name), getattr(part_want, f.name), err_msg=f.name)
 
 
+def test_an_interrupted_chunk_does_not_wait_for_a_worker_that_cannot_finish(monkeypatch):
+    # The hang found by interrupting studies at random: the Ctrl-C left llvmlite's lock taken on
+    # this thread, and the worker compiling the same kernel waited for it for ever. in_chunks must
+    # raise the interrupt at once, while the worker still waits.
+    import threading
+
+    import workbench._numba as kernels
+    monkeypatch.setattr(kernels, "THREADS", 2)
+    lock, worker_done = threading.Lock(), threading.Event()
+
+    def kernel(lo, hi):
+        if lo == 0:
+            raise KeyboardInterrupt
+        lock.acquire(timeout=60)  # the worker's wait (bounded, so a failure cannot hang the suite)
+        worker_done.set()
+
+    lock.acquire()  # held by this thread, as llvmlite's lock was after the interrupt
+    with pytest.raises(KeyboardInterrupt):
+        kernels.in_chunks(kernel, 2)
+    assert not worker_done.is_set()  # raised before the worker got the lock
+    lock.release()
+    assert worker_done.wait(60)
+
+
 @pytest.mark.parametrize("road, initial", [
     (Road(), "periodic"), (Road(), "rest"), (Road(duration=60.0), "periodic"), (Road(df=0.03, duration=10.0), "rest"),
     (Road(road_class="D", events=(RoadEvent("pothole", at=20.0, height=0.04, length=0.6),)), "periodic"),

@@ -72,6 +72,13 @@ def in_chunks(kernel, items: int, *args) -> None:
     futures = [_pool().submit(kernel, bounds[i], bounds[i + 1], *args) for i in range(1, chunks)]
     try:
         kernel(0, bounds[1], *args)  # the first chunk on this thread
-    finally:
+    except BaseException:
+        # Raised at once, without waiting for the other chunks (their results are dropped with
+        # this call's outputs): a Ctrl-C during a first call's compile can leave llvmlite's lock
+        # taken (it lands between the lock's acquire and its `with` block), and a worker
+        # compiling the same kernel then waits for that lock for ever.
         for future in futures:
-            future.result()
+            future.cancel()
+        raise
+    for future in futures:
+        future.result()
