@@ -265,31 +265,49 @@ def test_a_ctrl_c_a_finalizer_dropped_still_interrupts_the_command(monkeypatch, 
 
 
 # A command that prints, then is interrupted while an object with a finalizer is alive (as
-# llvmlite's, left half-closed by the interrupt, which freed its LLVM object a second time at exit).
-INTERRUPT_WITH_A_FINALIZER_PENDING = """
-import atexit, os, signal, sys, time
+# llvmlite's, left half-closed by the interrupt, which freed its LLVM object a second time at exit);
+# while it cleans up after the interrupt, the garbage collector finalizes another such object, whose
+# finalizer raises (as llvmlite's detach did). With "calm" as argument, the same without a Ctrl-C.
+FINALIZERS_AROUND_AN_INTERRUPT = """
+import atexit, gc, os, signal, sys, time
 import workbench.cli as cli
 class Fragile:
     def __del__(self):
         sys.stderr.write("finalized at exit\\n")
+class Broken:
+    def __del__(self):
+        raise AttributeError("'PassBuilder' object has no attribute '_as_parameter_'")
 def command(args):
     cli.KEEP = Fragile()
     print("printed before the interrupt")  # stdout is a pipe: block-buffered, flushed only at exit
     atexit.register(lambda: sys.stderr.write("atexit ran\\n"))
-    os.kill(os.getpid(), signal.SIGINT)
-    time.sleep(5)
+    try:
+        if mode != "calm":
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+    finally:
+        broken = Broken()
+        broken.cycle = broken  # freed by the garbage collector, not by reference counting
+        del broken
+        gc.collect()
+    return 0
 cli.COMMANDS["modal"] = command
+mode = sys.argv[-1]
 sys.argv = ["workbench", "modal"]
 cli.run()
 """
 
 
-def test_after_a_ctrl_c_the_process_exits_without_finalizing_library_objects():
-    proc = subprocess.run([sys.executable, "-c", INTERRUPT_WITH_A_FINALIZER_PENDING], capture_output=True, text=True,
+def test_after_a_ctrl_c_no_finalizer_runs_or_complains():
+    proc = subprocess.run([sys.executable, "-c", FINALIZERS_AROUND_AN_INTERRUPT], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 130
     assert proc.stdout == "printed before the interrupt\n"  # flushed before leaving
-    assert proc.stderr == "workbench: interrupted\natexit ran\n"  # atexit callbacks run, no finalizer
+    assert proc.stderr == "workbench: interrupted\natexit ran\n"  # atexit callbacks run, no finalizer output
+    calm = subprocess.run([sys.executable, "-c", FINALIZERS_AROUND_AN_INTERRUPT, "calm"], capture_output=True,
+                          text=True, timeout=60)
+    assert calm.returncode == 0  # without a Ctrl-C: a normal exit, and a failing finalizer is reported
+    assert "Exception ignored" in calm.stderr and "AttributeError" in calm.stderr and "atexit ran" in calm.stderr
 
 
 # Sends this process a SIGINT from inside numba's import, at the moment numba's C extension loads

@@ -771,6 +771,7 @@ def run() -> None:
     a Ctrl-C during interpreter shutdown must not turn the exit into a crash: SIGINT is
     ignored from then on. (Not in :func:`main`, which tests call in-process.)
     """
+    sys.unraisablehook = _quiet_after_interrupt
     try:
         code = main()
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -781,6 +782,17 @@ def run() -> None:
     if code == 130 or _SIGINTS:
         _exit_without_finalizers(code)
     sys.exit(code)
+
+
+def _quiet_after_interrupt(unraisable) -> None:
+    """The console script's hook for errors in finalizers: none is printed once a Ctrl-C has reached
+    the command. An interrupt can leave a library's object half closed (llvmlite's ``ObjectRef``,
+    between freeing its LLVM object and marking it closed); the garbage collector, finalizing it
+    while the command cleans up, then raised an AttributeError in ``detach`` below the resume
+    message. ``WORKBENCH_DEBUG=1`` prints them all."""
+    if (_SIGINTS or issubclass(unraisable.exc_type, KeyboardInterrupt)) and not os.environ.get("WORKBENCH_DEBUG"):
+        return
+    sys.__unraisablehook__(unraisable)
 
 
 def _exit_without_finalizers(code: int) -> None:
