@@ -119,11 +119,13 @@ def test_an_interrupted_chunk_does_not_wait_for_a_worker_that_cannot_finish(monk
 
     import workbench._numba as kernels
     monkeypatch.setattr(kernels, "THREADS", 2)
-    lock, worker_done = threading.Lock(), threading.Event()
+    lock, worker_started, worker_done = threading.Lock(), threading.Event(), threading.Event()
 
     def kernel(lo, hi):
         if lo == 0:
+            assert worker_started.wait(60)  # the worker's chunk runs (a chunk not started is cancelled)
             raise KeyboardInterrupt
+        worker_started.set()
         lock.acquire(timeout=60)  # the worker's wait (bounded, so a failure cannot hang the suite)
         worker_done.set()
 
