@@ -290,7 +290,10 @@ def _same_branches(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
 
 
 #: Entries of the Newton kernel's table of factors, indexed by the corners' branches (a power of two).
-FACTOR_SLOTS = 64
+#: On the class D benchmark a design-realization visits about 320 combinations of the four corners'
+#: branches: 64 entries rebuilt the factors 0.40 times a step, 256 0.18 and 1 024 0.11 (8-10 %
+#: faster steps than 64), for 256 kB of the kernel thread's stack.
+FACTOR_SLOTS = 1024
 _SLOT_BITS = FACTOR_SLOTS.bit_length() - 1
 _SLOTS_4, _SLOTS_8, _SLOTS_16 = 4 * FACTOR_SLOTS, 8 * FACTOR_SLOTS, 16 * FACTOR_SLOTS  # the table's sizes, as literals
 
