@@ -324,18 +324,6 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def test_a_ctrl_c_while_numba_loads_is_an_interruption_with_a_resume_message(small):
-    folder, study, reference_front, _ = small
-    out = folder / "interrupted-import"
-    cmd = _cmd(study, out)
-    proc = subprocess.run([cmd[0], "-c", INTERRUPT_NUMBA_IMPORT, *cmd[3:]], capture_output=True, text=True,
-                          timeout=600)
-    assert proc.returncode == 130, proc.stderr
-    assert "Run the same command again to resume" in proc.stderr and "Traceback" not in proc.stderr
-    again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
-    assert json.loads(again.stdout)["front"] == reference_front
-
-
 # Sends this process a SIGINT from inside a garbage-collector callback, at the first collection
 # after the study's archive appears: Python drops a KeyboardInterrupt raised there, as it did
 # one raised in llvmlite's ObjectRef.__del__ while numba compiled (the CI failure of stop 23).
@@ -353,12 +341,13 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def test_a_ctrl_c_during_a_finalizer_stops_the_study_with_a_resume_message(small):
+@pytest.mark.parametrize("script", [INTERRUPT_NUMBA_IMPORT, INTERRUPT_IN_A_FINALIZER],
+                         ids=["in-numba-import", "in-a-finalizer"])
+def test_a_ctrl_c_where_a_library_or_python_mishandles_it_stops_the_study_with_a_resume_message(small, script):
     folder, study, reference_front, _ = small
-    out = folder / "interrupted-finalizer"
+    out = folder / f"interrupted-{len(script)}"
     cmd = _cmd(study, out)
-    proc = subprocess.run([cmd[0], "-c", INTERRUPT_IN_A_FINALIZER, *cmd[3:]], capture_output=True, text=True,
-                          timeout=600)
+    proc = subprocess.run([cmd[0], "-c", script, *cmd[3:]], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 130, proc.stderr
     assert "Run the same command again to resume" in proc.stderr
     assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
