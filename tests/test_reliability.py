@@ -355,27 +355,43 @@ def test_a_ctrl_c_where_a_library_or_python_mishandles_it_stops_the_study_with_a
     assert json.loads(again.stdout)["front"] == reference_front
 
 
+# The first process of a study, held at its first evaluation (its archive open and locked) until
+# the file named by WORKBENCH_TEST_GO exists: the second process then certainly meets it running.
+HELD_AT_THE_FIRST_EVALUATION = """
+import os, sys, time
+from pathlib import Path
+import workbench.optimize as optimize
+go, evaluate = Path(os.environ["WORKBENCH_TEST_GO"]), optimize.evaluate
+def held(*args, **kwargs):
+    deadline = time.time() + 120
+    while not go.exists() and time.time() < deadline:
+        time.sleep(0.01)
+    return evaluate(*args, **kwargs)
+optimize.evaluate = held
+from workbench.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def test_a_second_process_on_the_same_study_is_refused(small):
-    folder, _, _, _ = small
-    # A study long enough (about 10 s) that the second process certainly starts while the first runs.
-    study = folder / "long.toml"
-    study.write_text(SMALL.replace("realizations = 1", "realizations = 3").replace("generations = 10",
-                                                                                     "generations = 25"))
-    reference_front = json.loads(subprocess.run(_cmd(study, folder / "long-reference", "--json"), capture_output=True,
-                                                text=True, timeout=600).stdout)["front"]
-    out = folder / "concurrent"
-    first = subprocess.Popen(_cmd(study, out, "--json"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    import os
+    folder, study, reference_front, _ = small
+    out, go = folder / "concurrent", folder / "concurrent-go"
+    cmd = _cmd(study, out, "--json")
+    first = subprocess.Popen([cmd[0], "-c", HELD_AT_THE_FIRST_EVALUATION, *cmd[3:]], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env={**os.environ, "WORKBENCH_TEST_GO": str(go)})
     lock = out / "archive.sqlite.lock"
     deadline = time.time() + 60
     while time.time() < deadline and not (lock.exists() and lock.read_text().strip()):
         time.sleep(0.02)
     second = subprocess.run(_cmd(study, out), capture_output=True, text=True, timeout=600)
-    out_first, _ = first.communicate(timeout=600)
-    if second.returncode == 0:
-        pytest.skip("the first process finished before the second started")
-    assert second.returncode == 2
-    assert "no other workbench process" in second.stderr and "Traceback" not in second.stderr
-    assert first.returncode == 0 and json.loads(out_first)["front"] == reference_front
+    go.touch()
+    out_first, err_first = first.communicate(timeout=600)
+    assert second.returncode == 2, second.stderr
+    assert f"no other workbench process is using (held by pid {first.pid})" in second.stderr
+    assert "Traceback" not in second.stderr
+    assert first.returncode == 0, err_first
+    assert json.loads(out_first)["front"] == reference_front  # the refusal changed nothing for the first
     _archive_is_sound(out / "archive.sqlite")
 
 
