@@ -4,6 +4,7 @@ concurrent writers and safe files. docs/reliability.md tabulates what these test
 import ast
 import json
 import math
+import os
 import random
 import signal
 import sqlite3
@@ -143,6 +144,12 @@ def _cmd(study: Path, out: Path, *extra: str) -> list[str]:
             "--no-figures", *extra]
 
 
+def _cmd_through(script: str, study: Path, out: Path, *extra: str) -> list[str]:
+    """:func:`_cmd` with ``script`` run first in the same process (it sets a trap, then the CLI runs)."""
+    return [sys.executable, "-c", script + "from workbench.cli import main\nsys.exit(main(sys.argv[1:]))\n",
+            *_cmd(study, out, *extra)[3:]]
+
+
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
     folder = tmp_path_factory.mktemp("reliability")
@@ -215,8 +222,6 @@ def test_ctrl_c_stops_cleanly_with_a_resume_message(small):
 
 
 def test_an_error_a_library_makes_of_a_ctrl_c_is_reported_as_the_interruption(monkeypatch, capsys):
-    import os
-
     import workbench.cli as cli
 
     def swallowing(args):  # what CasADi's typemaps do: the KeyboardInterrupt becomes a TypeError, unchained
@@ -238,8 +243,6 @@ def test_an_error_a_library_makes_of_a_ctrl_c_is_reported_as_the_interruption(mo
 
 def test_a_ctrl_c_a_finalizer_dropped_still_interrupts_the_command(monkeypatch, capsys):
     import gc
-    import os
-
     import workbench.cli as cli
 
     class Finalized:  # like llvmlite's ObjectRef, whose __del__ runs while numba compiles
@@ -319,8 +322,6 @@ class Interrupt:
         if name == "numba._devicearray":
             os.kill(os.getpid(), signal.SIGINT)
 sys.meta_path.insert(0, Interrupt())
-from workbench.cli import main
-sys.exit(main(sys.argv[1:]))
 """
 
 
@@ -336,18 +337,15 @@ def interrupt(phase, info):
         gc.callbacks.remove(interrupt)
         os.kill(os.getpid(), signal.SIGINT)
 gc.callbacks.append(interrupt)
-from workbench.cli import main
-sys.exit(main(sys.argv[1:]))
 """
 
 
-@pytest.mark.parametrize("script", [INTERRUPT_NUMBA_IMPORT, INTERRUPT_IN_A_FINALIZER],
-                         ids=["in-numba-import", "in-a-finalizer"])
-def test_a_ctrl_c_where_a_library_or_python_mishandles_it_stops_the_study_with_a_resume_message(small, script):
+@pytest.mark.parametrize("where, script", [("in-numba-import", INTERRUPT_NUMBA_IMPORT),
+                                           ("in-a-finalizer", INTERRUPT_IN_A_FINALIZER)])
+def test_a_ctrl_c_where_a_library_or_python_mishandles_it_stops_the_study_with_a_resume_message(small, where, script):
     folder, study, reference_front, _ = small
-    out = folder / f"interrupted-{len(script)}"
-    cmd = _cmd(study, out)
-    proc = subprocess.run([cmd[0], "-c", script, *cmd[3:]], capture_output=True, text=True, timeout=600)
+    out = folder / f"interrupted-{where}"
+    proc = subprocess.run(_cmd_through(script, study, out), capture_output=True, text=True, timeout=600)
     assert proc.returncode == 130, proc.stderr
     assert "Run the same command again to resume" in proc.stderr
     assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
@@ -355,7 +353,7 @@ def test_a_ctrl_c_where_a_library_or_python_mishandles_it_stops_the_study_with_a
     assert json.loads(again.stdout)["front"] == reference_front
 
 
-# The first process of a study, held at its first evaluation (its archive open and locked) until
+# The first process of a study (run by _cmd_through), held at its first evaluation (its archive open and locked) until
 # the file named by WORKBENCH_TEST_GO exists: the second process then certainly meets it running.
 HELD_AT_THE_FIRST_EVALUATION = """
 import os, sys, time
@@ -368,17 +366,13 @@ def held(*args, **kwargs):
         time.sleep(0.01)
     return evaluate(*args, **kwargs)
 optimize.evaluate = held
-from workbench.cli import main
-sys.exit(main(sys.argv[1:]))
 """
 
 
 def test_a_second_process_on_the_same_study_is_refused(small):
-    import os
     folder, study, reference_front, _ = small
     out, go = folder / "concurrent", folder / "concurrent-go"
-    cmd = _cmd(study, out, "--json")
-    first = subprocess.Popen([cmd[0], "-c", HELD_AT_THE_FIRST_EVALUATION, *cmd[3:]], stdout=subprocess.PIPE,
+    first = subprocess.Popen(_cmd_through(HELD_AT_THE_FIRST_EVALUATION, study, out, "--json"), stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env={**os.environ, "WORKBENCH_TEST_GO": str(go)})
     lock = out / "archive.sqlite.lock"
     deadline = time.time() + 60
