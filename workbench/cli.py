@@ -18,6 +18,7 @@ import warnings
 from pathlib import Path
 from typing import Sequence
 
+from workbench.defaults import ENGINE, INITIAL, REALIZATIONS, SEED, WHATIF_REALIZATIONS
 from workbench.errors import InputError, NumericalError, one_of, require_int, require_positive
 
 
@@ -199,18 +200,19 @@ def _add_load_factor_option(p: argparse.ArgumentParser) -> None:
                    help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
 
 
-def _add_statistics_options(p: argparse.ArgumentParser, realizations: int, seed: int, *, unset: bool = False) -> None:
+def _add_statistics_options(p: argparse.ArgumentParser, realizations: int = REALIZATIONS, seed: int = SEED, *,
+                            unset: bool = False) -> None:
     """``unset``: the options default to None, so that a command can tell which were given."""
     p.add_argument("--realizations", default=None if unset else str(realizations), metavar="R",
                    help=f"independent road realizations (default {realizations})")
     p.add_argument("--seed", default=None if unset else str(seed), metavar="S",
                    help=f"random seed, integer >= 0 (default {seed})")
-    p.add_argument("--initial", choices=("periodic", "rest"), default=None if unset else "periodic",
-                   help="initial state: periodic steady state (default) or rest")
+    p.add_argument("--initial", choices=("periodic", "rest"), default=None if unset else INITIAL,
+                   help=f"initial state: periodic steady state or rest (default {INITIAL})")
 
 
 #: evaluate's options that belong to one method only, with the default of the method they belong to.
-_TIME_ONLY = {"realizations": "50", "seed": "1", "initial": "periodic", "engine": "auto", "dask": None}
+_TIME_ONLY = {"realizations": str(REALIZATIONS), "seed": str(SEED), "initial": INITIAL, "engine": ENGINE, "dask": None}
 _FREQUENCY_ONLY = {"discretisation": "newmark"}
 
 
@@ -228,7 +230,7 @@ def _method_options(args) -> None:
 
 def _add_engine_option(p: argparse.ArgumentParser, *, unset: bool = False) -> None:
     p.add_argument("--engine", choices=("auto", "periodic", "recurrence", "compiled", "nonlinear"),
-                   default=None if unset else "auto",
+                   default=None if unset else ENGINE,
                    help="time method: how the Newmark records are computed (the same numbers to rounding on the "
                         "linear car): periodic records by the DFT, stepping the recurrence in numpy, the compiled "
                         "recurrence (linear car), or the compiled Newmark-Newton stepper (the only one for "
@@ -274,7 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="objectives F1, F2, F3 and RMS statistics of one design")
     _add_design_options(p)
     _add_road_options(p)
-    _add_statistics_options(p, realizations=50, seed=1, unset=True)
+    _add_statistics_options(p, unset=True)
     _add_load_factor_option(p)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed",
                    help="F3 variant: the paper's signed maximum (default) or the absolute stroke")
@@ -308,7 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="time-domain mean (95%% CI) beside the frequency-domain value, per quantity")
     _add_design_options(p)
     _add_road_options(p)
-    _add_statistics_options(p, realizations=50, seed=1)
+    _add_statistics_options(p)
     p.add_argument("--stroke", choices=("signed", "absolute"), default="signed", help="F3 variant")
     _add_load_factor_option(p)
     _add_engine_option(p)
@@ -338,7 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override vehicle parameters (as for evaluate)")
     p.add_argument("--payload", action="append", default=None, metavar="MASS[@X,Y]", help="a payload (as for evaluate)")
     _add_road_options(p)
-    _add_statistics_options(p, realizations=20, seed=1)
+    _add_statistics_options(p, realizations=20)
     p.add_argument("--method", choices=("time", "frequency"), default="time", help="time (default) or frequency")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -349,7 +351,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n", default="9", metavar="N", help="values, evenly spaced (default 9)")
     _add_design_options(p)
     _add_road_options(p)
-    _add_statistics_options(p, realizations=8, seed=1)
+    _add_statistics_options(p, realizations=WHATIF_REALIZATIONS)
     p.add_argument("--method", choices=("frequency", "time"), default="frequency",
                    help="frequency (default, noise-free) or time (common random numbers over the values)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -364,7 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "surrogate: the GP a screened study saved (--surrogate)")
     p.add_argument("--surrogate", default=None, metavar="FILE.json",
                    help="with --method surrogate: the surrogate.json in a screened study's output folder")
-    p.add_argument("--seed", default="1", metavar="SEED", help="seed of the sample and of the bootstrap (default 1)")
+    p.add_argument("--seed", default=str(SEED), metavar="SEED", help=f"seed of the sample and of the bootstrap (default {SEED})")
     p.add_argument("--plot", default=None, metavar="DIR", help="write the bar chart sensitivity.png into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -397,14 +399,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the speed whose harmonic grid spans the band (default 20 m/s: 0.011-2.83 cycles/m)")
     p.add_argument("--length", type=float, default=1000.0, metavar="M",
                    help="length of the generated profile whose IRI is simulated (default 1000 m)")
-    p.add_argument("--seed", default="1", metavar="S", help="seed of the generated profile (default 1)")
+    p.add_argument("--seed", default=str(SEED), metavar="S", help=f"seed of the generated profile (default {SEED})")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("warmup", help="compile (or load) every numba kernel now, instead of at their first use")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
-    _add_statistics_options(p, realizations=50, seed=1)
+    _add_statistics_options(p)
     _add_load_factor_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     return parser

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.defaults import SEED, REALIZATIONS
 from workbench.comfort import COMFORT_UNITS
 from workbench.errors import InputError
 from workbench.evaluation import Evaluation, evaluate, mean_confidence
@@ -131,7 +132,7 @@ class Comparison:
 
 
 def compare(design: Design | None = None, *, road: Road | None = None, vehicle: Vehicle | None = None,
-            realizations: int = 50, seed: int = 1, initial: InitialState = "periodic",
+            realizations: int = REALIZATIONS, seed: int = SEED, initial: InitialState = "periodic",
             stroke_mode: StrokeMode = "signed", engine: str = "auto",
             load_factor: LoadFactorMode = "signed") -> Comparison:
     """Time-domain statistics beside the frequency-domain values for one design.
@@ -226,7 +227,7 @@ class EquivalentSweep:
 
 
 def equivalent_sweep(design: Design, vehicle: Vehicle, *, classes=("A", "B", "C", "D", "E"), speeds=(10.0, 20.0, 30.0),
-                     realizations: int = 10, seed: int = 1, duration: float = 50.0) -> EquivalentSweep:
+                     realizations: int = 10, seed: int = SEED, duration: float = 50.0) -> EquivalentSweep:
     """Where linear theory breaks: the equivalent-linear F1, F2, F3 of ``design`` on a nonlinear
     ``vehicle`` against its nonlinear time domain, on each road class at each speed (the paper's
     grid, ``duration`` seconds; common random numbers within each road)."""

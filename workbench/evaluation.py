@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Callable, Literal, Sequence
 
 import numpy as np
 
+from workbench.defaults import SEED, REALIZATIONS, INITIAL, ENGINE
 from workbench.blas import serial_blas
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
 from workbench.results import ResultTable, check_statistic
@@ -225,10 +226,10 @@ def _tolist(x):
 
 
 def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-             vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = 0, realizations: int = 50,
-             initial: InitialState = "periodic", stroke_mode: StrokeMode = "signed",
+             vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED, realizations: int = REALIZATIONS,
+             initial: InitialState = INITIAL, stroke_mode: StrokeMode = "signed",
              bounds: DesignBounds | None = None, chunk: int = 64,
-             progress: "Callable[[int], None] | None" = None, engine: Engine = "auto",
+             progress: "Callable[[int], None] | None" = None, engine: Engine = ENGINE,
              pool=None, comfort: "bool | RideBands" = False, exposure_hours: float = 8.0,
              load_factor: LoadFactorMode = "signed",
              conditions: "Mission | Sequence[Condition] | None" = None, method: str = "time",
@@ -304,8 +305,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     if method not in ("time", "frequency"):
         raise InputError("method", method, one_of(("time", "frequency"), method))
     if method == "frequency":
-        given = {k: v for k, v, default in (("seed", seed, 0), ("realizations", realizations, 50),
-                                            ("initial", initial, "periodic"), ("engine", engine, "auto"),
+        given = {k: v for k, v, default in (("seed", seed, SEED), ("realizations", realizations, REALIZATIONS),
+                                            ("initial", initial, INITIAL), ("engine", engine, ENGINE),
                                             ("chunk", chunk, 64), ("pool", pool, None), ("progress", progress, None),
                                             ("exposure_hours", exposure_hours, 8.0)) if v != default}
         if given:
@@ -386,8 +387,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
 
 
 def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-             vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = 0,
-             realizations: int | Sequence[int] = 1, initial: InitialState = "periodic") -> TimeResponse:
+             vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED,
+             realizations: int | Sequence[int] = 1, initial: InitialState = INITIAL) -> TimeResponse:
     """Time histories of designs over seeded road realizations, on the engine the vehicle needs:
     the linear Newmark recurrence (:func:`workbench.timedomain.simulate`) for the linear car, the
     Newmark-Newton stepper (:func:`workbench.nonlinear.simulate_nonlinear`) for a nonlinear one,

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.defaults import SEED
 from workbench.errors import InputError, require_positive
 from workbench.road import ROAD_CLASSES, SPATIAL_BAND, Road, spatial_psd
 
@@ -137,7 +138,7 @@ def profile_iri(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return 1000.0 * total * dt / ((p.shape[-1] - 1) * dx)
 
 
-def generated_profile(road: Road, *, length: float = 1000.0, seed: int = 0, realization: int = 0,
+def generated_profile(road: Road, *, length: float = 1000.0, seed: int = SEED, realization: int = 0,
                       spacing: float = GENERATED_SPACING) -> tuple[np.ndarray, np.ndarray]:
     """One track of a seeded realization of ``road`` in space: the harmonics (spatial frequencies
     f_k / v and amplitudes) and phases of the time domain's right track, ``length`` metres at
@@ -181,7 +182,7 @@ class RoadSummary:
                 "units": {"iri": "m/km", "roughness_m3": "G_d(n0) at n0 = 0.1 cycles/m"}}
 
 
-def summarize_road(road: Road, *, seed: int = 1, length: float = 1000.0) -> RoadSummary:
+def summarize_road(road: Road, *, seed: int = SEED, length: float = 1000.0) -> RoadSummary:
     """Class limits, RMS elevation and slope over the road's band, and its IRI (closed form and
     simulated over a ``length`` m realization)."""
     level = road.level

@@ -32,6 +32,7 @@ from typing import Sequence
 import llvmlite.ir
 import numpy as np
 
+from workbench.defaults import SEED
 from workbench._numba import cgutils, in_chunks, numba, types
 from workbench.comfort import ComfortMetrics
 from workbench.ride import RideBands
@@ -915,7 +916,7 @@ def _prepare(designs, road: Road | None, vehicle, seed: int, realizations, initi
 
 
 def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-                       vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = 0,
+                       vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED,
                        realizations: int | Sequence[int] = 1,
                        initial: InitialState = "periodic") -> tuple[TimeResponse, Contacts]:
     """Time histories of designs on a (possibly nonlinear) vehicle over seeded road realizations.
@@ -934,7 +935,7 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
 
 
 def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-                         vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = 0,
+                         vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED,
                          realizations: int | Sequence[int] = 1, initial: InitialState = "periodic",
                          stroke_mode: StrokeMode = "signed", comfort: bool = False, newton: bool = True
                          ) -> tuple[Metrics, Contacts, ComfortMetrics | None, PeakMetrics | None]:

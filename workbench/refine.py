@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from workbench.defaults import SEED, REALIZATIONS
 from workbench.comfort import COMFORT_KEYS
 from workbench.errors import InputError, require_int
 from workbench.evaluation import evaluate, mean_confidence, time_quantity
@@ -299,7 +300,7 @@ CORRECTION_STEP = 0.02
 
 
 def refine_front(study: Study, front_X: np.ndarray, front_F: np.ndarray | None = None, *, points: int = 5,
-                 minimise: str = "F1", realizations: int = 50, seed: int = 1, sensitivity_step: float = 1e-3,
+                 minimise: str = "F1", realizations: int = REALIZATIONS, seed: int = SEED, sensitivity_step: float = 1e-3,
                  trust_region: float | None = None, jit: bool | None = None, log=None) -> Refinement:
     """Refine ``points`` front designs (spread along the front) and verify them in the time domain.
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.defaults import SEED, REALIZATIONS
 from workbench.evaluation import Evaluation, evaluate
 from workbench.modal import modal_analysis
 from workbench.objectives import LoadFactorMode, check_load_factor
@@ -137,7 +138,7 @@ F2_ABSOLUTE_VARIANCE = ("the paper's F2 variance (2.7e-6) is that of the signed 
                         "absolute one (3.9e-7): its mean reads as the absolute convention, its variance as the signed")
 
 
-def reproduce(*, realizations: int = 50, seed: int = 1, initial: InitialState = "periodic",
+def reproduce(*, realizations: int = REALIZATIONS, seed: int = SEED, initial: InitialState = "periodic",
               road: Road | None = None, vehicle: Vehicle | None = None,
               load_factor: LoadFactorMode = "signed") -> Reproduction:
     """Compute Tables 8-11 for x_R and pair them with the paper's values.

@@ -30,6 +30,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from workbench.defaults import SEED
 from workbench.errors import InputError, SensitivityWarning, require_int
 from workbench.study import Study
 
@@ -97,7 +98,7 @@ def check_samples(samples: int) -> int:
 
 
 def sobol_indices(function: Callable[[np.ndarray], np.ndarray], inputs: Sequence[str], lower, upper, *,
-                  outputs: Sequence[str], samples: int = 512, seed: int = 1, method: str = "function",
+                  outputs: Sequence[str], samples: int = 512, seed: int = SEED, method: str = "function",
                   study: str | None = None, conditions: Sequence[str] = ()) -> SensitivityResult:
     """Sobol indices of ``function`` (X (n, k) -> Y (n, m)) over the box [lower, upper] by SALib."""
     from SALib.analyze import sobol as analyze
@@ -135,7 +136,7 @@ def sobol_indices(function: Callable[[np.ndarray], np.ndarray], inputs: Sequence
                              study=study, conditions=tuple(conditions), warnings=tuple(notes), **arrays)
 
 
-def sensitivity(study: Study, *, samples: int = 512, method: str = "frequency", seed: int = 1,
+def sensitivity(study: Study, *, samples: int = 512, method: str = "frequency", seed: int = SEED,
                 surrogate: str | Path | None = None) -> SensitivityResult:
     """Sobol indices of a study's objectives and constrained quantities over its design space and
     conditions (module docstring). ``surrogate``: the ``surrogate.json`` of a screened study, for

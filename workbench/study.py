@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from workbench.defaults import INITIAL, REALIZATIONS, SEARCH_REALIZATIONS, SEED
 from workbench.conditions import Condition, Mission
 from workbench.errors import InputError, one_of, require_fits
 from workbench.road import ROAD_CLASSES, Road, RoadEvent
@@ -177,15 +178,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "fidelity": {
         "method": Key((str,), REQUIRED, lambda v: v in ("time", "frequency"), "'time' or 'frequency'"),
-        "realizations": Key((int,), 1, lambda v: v >= 1, "an integer >= 1"),
-        "seed": Key((int,), 1, lambda v: v >= 0, "an integer >= 0"),
-        "initial": Key((str,), "periodic", lambda v: v in ("periodic", "rest"), "'periodic' or 'rest'"),
+        "realizations": Key((int,), SEARCH_REALIZATIONS, lambda v: v >= 1, "an integer >= 1"),
+        "seed": Key((int,), SEED, lambda v: v >= 0, "an integer >= 0"),
+        "initial": Key((str,), INITIAL, lambda v: v in ("periodic", "rest"), "'periodic' or 'rest'"),
         "discretisation": Key((str,), "newmark", lambda v: v in ("newmark", "exact"), "'newmark' or 'exact'"),
     },
     "optimizer": {
         "population": Key((int,), REQUIRED, lambda v: v >= 4, "an integer >= 4"),
         "generations": Key((int,), REQUIRED, lambda v: v >= 1, "an integer >= 1"),
-        "seed": Key((int,), 1, lambda v: v >= 0, "an integer >= 0"),
+        "seed": Key((int,), SEED, lambda v: v >= 0, "an integer >= 0"),
         # A child is made by crossover with this probability, else by Gaussian mutation of one parent
         # (MATLAB gamultiobj's crossover fraction: mutation has probability 1 - crossover_probability).
         "crossover_probability": Key((int, float), 0.8, _num(0.0, 1.0, strict_lo=False), "a probability in [0, 1]"),
@@ -196,8 +197,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "tolerance": Key((int, float), 1e-3, _num(0.0, strict_lo=False), "a tolerance >= 0"),
     },
     "designs_of_interest": {
-        "realizations": Key((int,), 50, lambda v: v >= 2, "an integer >= 2"),
-        "seed": Key((int,), 1, lambda v: v >= 0, "an integer >= 0"),
+        "realizations": Key((int,), REALIZATIONS, lambda v: v >= 2, "an integer >= 2"),
+        "seed": Key((int,), SEED, lambda v: v >= 0, "an integer >= 0"),
         "comfort_limit": Key((int, float), 0.315, _num(0.0), "an acceleration > 0 m/s²"),
         "stroke_limit_mm": Key((int, float), 127.0, _num(0.0), "a stroke > 0 mm"),
     },

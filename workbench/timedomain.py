@@ -32,6 +32,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
+from workbench.defaults import SEED
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
     Metrics, PeakMetrics, StrokeMode, comfort_objective, contact_fraction, rms, road_holding_absolute,
@@ -291,7 +292,7 @@ def simulation_road(road: Road, initial: InitialState) -> Road:
 
 
 def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-             vehicle: Vehicle | None = None, seed: int = 0,
+             vehicle: Vehicle | None = None, seed: int = SEED,
              realizations: int | Sequence[int] = 1,
              initial: InitialState = "periodic") -> TimeResponse:
     """Time histories of designs driven over seeded road realizations.

@@ -12,6 +12,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from workbench.defaults import SEED, REALIZATIONS, WHATIF_REALIZATIONS
 from workbench.comfort import WK_BAND_CENTRES, WK_TABLE, band_rms_from_psd, comfort_reaction
 from workbench.errors import InputError, one_of
 from workbench.evaluation import Evaluation, evaluate
@@ -88,8 +89,8 @@ def sweep_road(design: Design, *, classes: Sequence[str] = tuple(ROAD_CLASSES), 
 
 
 def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road: Road | None = None,
-                    vehicle: Vehicle | None = None, method: str = "frequency", realizations: int = 8,
-                    seed: int = 1) -> np.ndarray:
+                    vehicle: Vehicle | None = None, method: str = "frequency", realizations: int = WHATIF_REALIZATIONS,
+                    seed: int = SEED) -> np.ndarray:
     """Objectives with one design variable swept (the others fixed), shape (n, 3), in one batch: the
     frequency-domain estimate, or (``method='time'``) the time-domain means over ``realizations``
     with common random numbers (every value on the same roads)."""
@@ -106,7 +107,7 @@ def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road:
 
 
 def time_check(design: Design, *, road: Road | None = None, vehicle: Vehicle | None = None,
-               realizations: int = 50, seed: int = 1, progress: bool = True,
+               realizations: int = REALIZATIONS, seed: int = SEED, progress: bool = True,
                callback: Callable[[int], None] | None = None) -> Evaluation:
     """The full time-domain evaluation of ``design`` (R realizations), with a tqdm progress bar."""
     from tqdm.auto import tqdm

@@ -1,0 +1,21 @@
+"""The defaults every face shares: the Python API, the CLI and the study files read them from here.
+
+A seeded evaluation draws road realization r of seed S from ``SeedSequence(S, spawn_key=(r,))``
+(:func:`workbench.road.realization_rng`), so two runs with the same (seed, realizations) see the same
+roads whichever face started them.
+"""
+
+from __future__ import annotations
+
+#: The seed of a seeded evaluation, simulation, study, sweep or sensitivity sample when none is given.
+SEED = 1
+#: Road realizations of an evaluation and of a study's designs of interest (the paper's 50).
+REALIZATIONS = 50
+#: Road realizations per design during a study's search (the paper's NSGA-II runs one).
+SEARCH_REALIZATIONS = 1
+#: Road realizations of a what-if sweep's time-domain points (the sweep answers in seconds).
+WHATIF_REALIZATIONS = 8
+#: The Newmark start: 'periodic' (the steady state of the periodic road) or 'rest'.
+INITIAL = "periodic"
+#: The time-domain engine: 'auto' picks the fastest that applies (:func:`workbench.evaluation.resolve_engine`).
+ENGINE = "auto"
