@@ -161,3 +161,40 @@ def test_the_discretisation_figure_says_where_the_newmark_curve_leaves():
     for ax in fig.axes:  # a dotted line at 1/(2 dt) = 50 Hz, named in the legend
         assert [t.get_text() for t in ax.get_legend().get_texts()][-1].startswith("Nyquist 50 Hz")
         assert ax.get_lines()[-1].get_xdata()[0] == 50.0
+
+
+#: The bundles that build several new figures for the file writer (each of their panels is drawn by a
+#: function that takes ax= or fig=) and the PNG encoder, which draws nothing.
+BUNDLES = {"front_figures", "study_front_figures", "time_history_figures", "png"}
+
+
+def test_every_plotting_function_takes_the_axes_or_figure_it_draws_on():
+    import inspect
+    names = [n for n, f in inspect.getmembers(plotting, inspect.isfunction)
+             if f.__module__ == plotting.__name__ and not n.startswith("_") and n not in BUNDLES]
+    missing = [n for n in names if not {"ax", "fig"} & set(inspect.signature(getattr(plotting, n)).parameters)]
+    assert len(names) >= 24 and missing == []  # the 24 of today: the filter must not empty the list
+
+
+def test_figures_draw_on_the_figure_or_axes_given(inputs, no_engines):
+    from matplotlib.figure import Figure
+    fig = Figure()
+    assert plotting.transmissibility_figure(inputs["tf"], fig=fig) is fig and len(fig.axes) == 2
+    fig = Figure()
+    assert plotting.mode_shape_figure(inputs["modal"], fig=fig) is fig and len(fig.axes) == 8
+    current, ref = inputs["what_if"]
+    fig = Figure()
+    assert plotting.what_if_figure(current, ref, fig=fig) is fig
+    resp = inputs["response"]
+    fig = Figure()
+    assert plotting.wheel_histories_figure(resp, ["x_R", "soft seat"], "stroke", fig=fig) is fig
+    np.testing.assert_array_equal(fig.axes[3].get_lines()[1].get_ydata(), 1000 * resp.stroke[1, 0, 3])  # mm, RR
+    # one-panel figures draw on a given axes of a larger figure and leave its other panels alone
+    outer = Figure()
+    left, right = outer.subplots(1, 2)
+    comp = inputs["comparison"]
+    conv = convergence(comp.time.metrics.F1[0])
+    assert plotting.convergence_figure(conv, comp.frequency.F1[0], "F1", "m/s²", ax=right) is outer
+    assert not left.has_data() and right.get_ylabel() == "F1 (m/s²)"
+    assert plotting.seat_history_figure(resp, ["x_R", "soft seat"], ax=left) is outer
+    np.testing.assert_array_equal(left.get_lines()[1].get_ydata(), resp.seat_acceleration[1, 0])

@@ -2,10 +2,16 @@
 
 Every function takes results of the workbench's analyses (transfer functions, time responses,
 what-if spectra, study and refinement results) and returns matplotlib objects built without
-pyplot, so it works headless and in notebooks alike: a ``*_plot`` draws one panel on ``ax=`` (a new
-figure's if None) and returns the axes; a ``*_figure`` lays out several on ``fig=`` or a new
-figure and returns it. The results' ``plot`` methods call them. :mod:`workbench.output` saves
-them and names the files.
+pyplot, so it works headless and in notebooks alike:
+
+- a ``*_plot`` (and :func:`sensitivity_bars`) draws one panel on ``ax=`` (a new figure's if None) and
+  returns the axes;
+- a ``*_figure`` of one panel draws on ``ax=``, one of several panels lays them out on ``fig=``; each
+  returns the figure;
+- a ``*_figures`` bundles several new figures of those (a study's front and projections, a
+  response's Figs. 4-7) for the file writer.
+
+The results' ``plot`` methods call them. :mod:`workbench.output` saves them and names the files.
 """
 
 from __future__ import annotations
@@ -24,14 +30,24 @@ from workbench.vehicle import CORNERS, DOF_NAMES
 _OBJ_LABELS = ("F1 comfort (m/s²)", "F2 road holding (-)", "F3 stroke (mm)")
 
 
-def transmissibility_figure(tf, labels: Sequence[str] | None = None) -> Figure:
+def _figure(fig: Figure | None, size: tuple[float, float], **kw) -> Figure:
+    """``fig``, or a new constrained-layout figure of ``size`` (inches)."""
+    return fig if fig is not None else Figure(figsize=size, layout="constrained", **kw)
+
+
+def _axes(ax, size: tuple[float, float]):
+    """``ax``, or the one axes of a new figure of ``size`` (inches)."""
+    return ax if ax is not None else _figure(None, size).subplots()
+
+
+def transmissibility_figure(tf, labels: Sequence[str] | None = None, *, fig: Figure | None = None) -> Figure:
     """|H| from a unit road displacement under the front-right wheel to the seat acceleration
     and to the front-right dynamic wheel load, for the designs of a
     :class:`~workbench.transfer.TransferFunctions`."""
     f = tf.f
     labels = list(labels) if labels is not None else [f"design {i + 1}" for i in range(tf.z.shape[0])]
     discretisation = tf.discretisation
-    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    fig = _figure(fig, (10, 4.2))
     ax1, ax2 = fig.subplots(1, 2)
     for i, label in _distinct(labels, [np.concatenate([tf.seat_acceleration[i, :, 0], tf.wheel_load[i, :, 0, 0]])
                                        for i in range(len(labels))]):
@@ -100,22 +116,17 @@ def front_plot(front_F: np.ndarray, interest: dict | None = None, *, ax=None, fr
     return ax
 
 
-def front_figures(front_F: np.ndarray, interest: dict, *, front_label: str = "Pareto front",
-                  interest_label: str = "", feasible: np.ndarray | None = None,
-                  verified_F: np.ndarray | None = None, verified_label: str = "verified") -> tuple[Figure, Figure]:
-    """The 3-D Pareto front with the designs of interest, and its three pairwise projections.
-
-    Designs of interest are drawn at their re-evaluated objectives; ``front_label`` and
-    ``interest_label`` say at which fidelity each marker set was computed. ``feasible`` (n,) marks the
-    front designs that violate the study's constraints (red crosses). ``verified_F`` (n, 3): the same
-    designs re-evaluated at another fidelity, drawn hollow and joined to their search values.
-    """
+def front_projections_figure(front_F: np.ndarray, interest: dict | None = None, *, front_label: str = "Pareto front",
+                             interest_label: str = "", feasible: np.ndarray | None = None,
+                             verified_F: np.ndarray | None = None, verified_label: str = "verified",
+                             fig: Figure | None = None) -> Figure:
+    """The front's three pairwise projections (F1-F2, F1-F3, F2-F3) with the designs of interest, on
+    ``fig`` (a new figure if None). ``feasible`` (n,) marks the designs that violate the constraints
+    (red crosses); ``verified_F`` (n, 3): the same designs re-evaluated at another fidelity, drawn
+    hollow and joined to their search values."""
     bad = np.zeros(len(front_F), bool) if feasible is None else ~np.asarray(feasible, dtype=bool)
-    fig3 = Figure(figsize=(7, 6), layout="constrained")
-    front_plot(front_F, interest, ax=fig3.add_subplot(projection="3d"), front_label=front_label,
-               interest_label=interest_label, feasible=feasible)
-    fig2 = Figure(figsize=(13, 4.2), layout="constrained")
-    axes = fig2.subplots(1, 3)
+    fig = _figure(fig, (13, 4.2))
+    axes = fig.subplots(1, 3)
     for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2))):
         ax.scatter(front_F[~bad, i], front_F[~bad, j], c="0.55", s=18, label=front_label)
         if bad.any():
@@ -126,14 +137,27 @@ def front_figures(front_F: np.ndarray, interest: dict, *, front_label: str = "Pa
                        label=verified_label)
             for a, b in zip(front_F, verified_F):
                 ax.plot([a[i], b[i]], [a[j], b[j]], color="tab:blue", lw=0.4, alpha=0.5)
-        for label, colour, marker, f in _merged_interest(interest):
+        for label, colour, marker, f in _merged_interest(interest or {}):
             ax.scatter(f[i], f[j], c=colour, marker=marker, s=70, label=f"{label}{interest_label}")
         ax.set(xlabel=_OBJ_LABELS[i], ylabel=_OBJ_LABELS[j], title=f"{_OBJ_LABELS[i].split()[0]} against "
                f"{_OBJ_LABELS[j].split()[0]}")
         ax.grid(True, alpha=0.3)
-    fig2.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=4,
-                fontsize="small")  # below the panels: it covers no point
-    return fig3, fig2
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=4,
+               fontsize="small")  # below the panels: it covers no point
+    return fig
+
+
+def front_figures(front_F: np.ndarray, interest: dict, *, front_label: str = "Pareto front",
+                  interest_label: str = "", feasible: np.ndarray | None = None,
+                  verified_F: np.ndarray | None = None, verified_label: str = "verified") -> tuple[Figure, Figure]:
+    """The 3-D Pareto front (:func:`front_plot`) and its projections (:func:`front_projections_figure`),
+    two new figures. Designs of interest are drawn at their re-evaluated objectives; ``front_label``
+    and ``interest_label`` say at which fidelity each marker set was computed."""
+    fig3 = _figure(None, (7, 6))
+    front_plot(front_F, interest, ax=fig3.add_subplot(projection="3d"), front_label=front_label,
+               interest_label=interest_label, feasible=feasible)
+    return fig3, front_projections_figure(front_F, interest, front_label=front_label, interest_label=interest_label,
+                                          feasible=feasible, verified_F=verified_F, verified_label=verified_label)
 
 
 class TimeHistoryFigures(NamedTuple):
@@ -164,17 +188,17 @@ def response_plot(response, *, ax=None, signal: str = "seat", design: int = 0, r
 
 
 def seat_history_figure(response, names: Sequence[str], *, realization: int = 0, seed: int | None = None,
-                        dpi: float = 100.0) -> Figure:
-    """The seat acceleration of the named designs of a response on one realization (paper Fig. 4)."""
+                        dpi: float = 100.0, ax=None) -> Figure:
+    """The seat acceleration of the named designs of a response on one realization (paper Fig. 4), on
+    ``ax`` (a new figure's if None); returns the figure."""
     road_text = f"road realization {response.realizations[realization]}" + (f" (seed {seed})" if seed is not None
                                                                              else "")
-    fig = Figure(figsize=(10, 3.6), dpi=dpi, layout="constrained")
-    ax = fig.subplots()
+    ax = ax if ax is not None else _figure(None, (10, 3.6), dpi=dpi).subplots()
     for i, name in enumerate(names):
         response_plot(response, ax=ax, design=i, realization=realization, label=name)
     ax.set_title(f"Seat acceleration, {road_text}")
     ax.legend(loc="upper right", fontsize="small")
-    return fig
+    return ax.figure
 
 
 def png(fig: Figure, *, dpi: float | None = None) -> bytes:
@@ -185,33 +209,38 @@ def png(fig: Figure, *, dpi: float | None = None) -> bytes:
     return buf.getvalue()
 
 
-def time_history_figures(response, names: Sequence[str], *, realization: int = 0,
-                         seed: int | None = None) -> TimeHistoryFigures:
-    """Time histories (paper Figs. 4-7) of a :class:`~workbench.timedomain.TimeResponse`: seat
-    acceleration, wheel load factors F_di/G_i and relative displacements f_di of the named designs
-    on realization ``realization`` of the response (its index ``response.realizations``)."""
+def wheel_histories_figure(response, names: Sequence[str], signal: str, *, realization: int = 0,
+                           seed: int | None = None, fig: Figure | None = None) -> Figure:
+    """One signal ('load_factor' or 'stroke') of the named designs at the four wheels (paper Figs. 5-7), one
+    panel per wheel on ``fig`` (a new figure if None), on realization ``realization`` of the response."""
     k = realization
     road_text = f"road realization {response.realizations[k]}" + (f" (seed {seed})" if seed is not None else "")
-    seat = seat_history_figure(response, names, realization=k, seed=seed)
-    figs = []
-    for signal in ("load_factor", "stroke"):
-        fig = Figure(figsize=(11, 6), layout="constrained")
-        axes = fig.subplots(2, 2, sharex=True, sharey=True).ravel()  # one y-range for the four wheels
-        for w, ax in enumerate(axes):
-            for i, name in enumerate(names):  # the first wide and solid, the others dashed over it: none hides
-                response_plot(response, ax=ax, signal=signal, design=i, realization=k, wheel=w, label=name,
-                              lw=1.6 if i == 0 else 0.8, ls="-" if i == 0 else "--", alpha=0.7 if i == 0 else 1.0)
-            if len(names) == 2:  # close designs hide each other: draw their difference too
-                series = response.load_factor if signal == "load_factor" else 1000.0 * response.stroke
-                ax.plot(response.time, series[1, k, w] - series[0, k, w], lw=0.8, color="0.35",
-                        label=f"{names[1]} − {names[0]}")
-            ax.set(title=f"wheel {CORNERS[w]}", xlabel="time (s)" if w >= 2 else "",
-                   ylabel=("F_d / G (-)" if signal == "load_factor" else "relative displacement f_d (mm)")
-                   if w % 2 == 0 else "")
-        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3)
-        fig.suptitle(("Dynamic load factors" if signal == "load_factor" else "Suspension strokes") + f", {road_text}")
-        figs.append(fig)
-    return TimeHistoryFigures(seat, *figs)
+    fig = _figure(fig, (11, 6))
+    axes = fig.subplots(2, 2, sharex=True, sharey=True).ravel()  # one y-range for the four wheels
+    for w, ax in enumerate(axes):
+        for i, name in enumerate(names):  # the first wide and solid, the others dashed over it: none hides
+            response_plot(response, ax=ax, signal=signal, design=i, realization=k, wheel=w, label=name,
+                          lw=1.6 if i == 0 else 0.8, ls="-" if i == 0 else "--", alpha=0.7 if i == 0 else 1.0)
+        if len(names) == 2:  # close designs hide each other: draw their difference too
+            series = response.load_factor if signal == "load_factor" else 1000.0 * response.stroke
+            ax.plot(response.time, series[1, k, w] - series[0, k, w], lw=0.8, color="0.35",
+                    label=f"{names[1]} − {names[0]}")
+        ax.set(title=f"wheel {CORNERS[w]}", xlabel="time (s)" if w >= 2 else "",
+               ylabel=("F_d / G (-)" if signal == "load_factor" else "relative displacement f_d (mm)")
+               if w % 2 == 0 else "")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3)
+    fig.suptitle(("Dynamic load factors" if signal == "load_factor" else "Suspension strokes") + f", {road_text}")
+    return fig
+
+
+def time_history_figures(response, names: Sequence[str], *, realization: int = 0,
+                         seed: int | None = None) -> TimeHistoryFigures:
+    """Time histories (paper Figs. 4-7) of a :class:`~workbench.timedomain.TimeResponse`, three new figures:
+    the seat acceleration (:func:`seat_history_figure`), the wheel load factors F_di/G_i and the relative
+    displacements f_di (:func:`wheel_histories_figure`) of the named designs on realization ``realization``."""
+    return TimeHistoryFigures(*(seat_history_figure(response, names, realization=realization, seed=seed),
+                                *(wheel_histories_figure(response, names, signal, realization=realization, seed=seed)
+                                  for signal in ("load_factor", "stroke"))))
 
 
 def study_front_figures(result) -> tuple[Figure, Figure]:
@@ -249,10 +278,10 @@ def objectives_figure(result, *, fig: Figure | None = None) -> Figure:
     return fig
 
 
-def refinement_figure(front_F: np.ndarray, points) -> Figure:
+def refinement_figure(front_F: np.ndarray, points, *, fig: Figure | None = None) -> Figure:
     """NSGA-II front and the Ipopt-refined points: arrows from each start to its refined design,
     both at their paired time-domain means."""
-    fig = Figure(figsize=(13, 4.2), layout="constrained")
+    fig = _figure(fig, (13, 4.2))
     axes = fig.subplots(1, 3)
     names = ("F1", "F2", "F3")
     for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2))):
@@ -272,9 +301,9 @@ def refinement_figure(front_F: np.ndarray, points) -> Figure:
     return fig
 
 
-def mode_shape_figure(modal) -> Figure:
+def mode_shape_figure(modal, *, fig: Figure | None = None) -> Figure:
     """Bars of each mass-normalised mode shape over the 8 DOFs, one panel per mode."""
-    fig = Figure(figsize=(13, 5.5), layout="constrained")
+    fig = _figure(fig, (13, 5.5))
     axes = fig.subplots(2, 4, sharey=False).ravel()
     for j, ax in enumerate(axes):
         shape = modal.mode_shapes[j]
@@ -290,11 +319,11 @@ def mode_shape_figure(modal) -> Figure:
     return fig
 
 
-def road_psd_figure(road: Road, profile, n: np.ndarray, psd: np.ndarray) -> Figure:
+def road_psd_figure(road: Road, profile, n: np.ndarray, psd: np.ndarray, *, fig: Figure | None = None) -> Figure:
     """One realization's right track: its spatial PSD (``n``, ``psd`` from
     :func:`workbench.road.profile_spatial_psd`) against the ISO 8608 class levels, and the
     first 10 s of the four wheel inputs of ``profile``."""
-    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    fig = _figure(fig, (10, 4.2))
     ax1, ax2 = fig.subplots(1, 2)
     # The periodogram of one period equals the target line by line (deterministic amplitudes);
     # it departs only where harmonics above the Nyquist frequency fold onto the same lines.
@@ -319,23 +348,22 @@ def road_psd_figure(road: Road, profile, n: np.ndarray, psd: np.ndarray) -> Figu
     return fig
 
 
-def convergence_figure(conv, frequency_value: float, label: str, unit: str) -> Figure:
+def convergence_figure(conv, frequency_value: float, label: str, unit: str, *, ax=None) -> Figure:
     """Running mean of a time-domain quantity with its 95 % CI (a :class:`~workbench.compare.Convergence`),
-    against the frequency-domain value."""
+    against the frequency-domain value, on ``ax`` (a new figure's if None); returns the figure."""
     r, mean, half = conv.realizations, conv.mean, conv.half_width
-    fig = Figure(figsize=(7, 4), layout="constrained")
-    ax = fig.subplots()
+    ax = _axes(ax, (7, 4))
     ax.plot(r, mean, label="time-domain running mean")
     ax.fill_between(r, mean - half, mean + half, alpha=0.25, label="95 % confidence interval")
     ax.axhline(frequency_value, color="k", ls="--", label="frequency domain (Newmark)")
     ax.set(xlabel="realizations", ylabel=f"{label} ({unit})", title=f"Convergence of {label} with realizations")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    return fig
+    return ax.figure
 
 
 def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("design", "x_R"),
-                   merge_identical: bool = True) -> Figure:
+                   merge_identical: bool = True, fig: Figure | None = None) -> Figure:
     """Seat-acceleration PSD with Wk, and Wk-weighted band RMS, of a :class:`~workbench.whatif.WhatIf`
     (beside a reference one; equal spectra are drawn once, labelled "identical", unless
     ``merge_identical`` is False: a slider's view keeps both lines to move one)."""
@@ -343,7 +371,7 @@ def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("desig
     items = ([(labels[1], reference)] if reference is not None else []) + [(labels[0], current)]
     if merge_identical:
         items = [(label, items[i][1]) for i, label in _distinct([n for n, _ in items], [w.seat_psd for _, w in items])]
-    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    fig = _figure(fig, (11, 4.6))
     ax1, ax2 = fig.subplots(1, 2)
     for label, w in items:
         o = w.objectives
@@ -428,9 +456,9 @@ class WhatIfView:
         return buf.getvalue()
 
 
-def road_sweep_figure(values: np.ndarray, classes, speeds) -> Figure:
+def road_sweep_figure(values: np.ndarray, classes, speeds, *, fig: Figure | None = None) -> Figure:
     """Objectives over road class × speed (from :func:`workbench.whatif.sweep_road`)."""
-    fig = Figure(figsize=(13, 4), layout="constrained")
+    fig = _figure(fig, (13, 4))
     axes = fig.subplots(1, 3)
     for k, ax in enumerate(axes):
         for i, c in enumerate(classes):
@@ -448,10 +476,10 @@ SWEEP_MIN_SPAN = 0.05
 
 
 def parameter_sweep_figure(name: str, values, objectives: np.ndarray, unit: str, current: float | None = None,
-                           road: Road | None = None) -> Figure:
+                           road: Road | None = None, *, fig: Figure | None = None) -> Figure:
     """Objectives against one design variable (from :func:`workbench.whatif.sweep_parameter`), on ``road``
     (named in the title)."""
-    fig = Figure(figsize=(13, 3.6), layout="constrained")
+    fig = _figure(fig, (13, 3.6))
     axes = fig.subplots(1, 3)
     for k, ax in enumerate(axes):
         y = objectives[:, k]
@@ -470,12 +498,12 @@ def parameter_sweep_figure(name: str, values, objectives: np.ndarray, unit: str,
     return fig
 
 
-def discretisation_figure(exact, newmark, dt: float) -> Figure:
+def discretisation_figure(exact, newmark, dt: float, *, fig: Figure | None = None) -> Figure:
     """What the Newmark step costs: |H| from the FR road to the FR wheel acceleration and to the
     seat acceleration, continuous model (``exact``) against the Newmark recurrence at ``dt``
     (``newmark``), both :class:`~workbench.transfer.TransferFunctions` of one design on one grid."""
     f = exact.f
-    fig = Figure(figsize=(11, 4), layout="constrained")
+    fig = _figure(fig, (11, 4))
     ax1, ax2 = fig.subplots(1, 2)
     for ax, key, title in ((ax1, 4, "FR wheel acceleration"), (ax2, 0, "seat acceleration")):
         ax.semilogy(f, np.abs(exact.zddot[0, :, key, 0]), label="continuous model")
@@ -494,13 +522,14 @@ def discretisation_figure(exact, newmark, dt: float) -> Figure:
 
 def nonlinear_history_figure(linear, nonlinear, states: dict, *, corner: int = 0, realization: int = 0,
                              gaps: tuple[float | None, float | None] = (None, None),
-                             labels: tuple[str, str] = ("linear car", "nonlinear car")) -> Figure:
+                             labels: tuple[str, str] = ("linear car", "nonlinear car"),
+                             fig: Figure | None = None) -> Figure:
     """The same road through the linear and the nonlinear car (design 0 of each
     :class:`~workbench.timedomain.TimeResponse`): seat acceleration, the stroke of one corner with the
     stop gaps (``gaps``: bump, rebound, m) and stop contacts shaded, and its tyre load factor with the
     lift-offs of the nonlinear car marked (``states``: :func:`workbench.nonlinear.contact_states`)."""
     t, k, w = nonlinear.time, realization, corner
-    fig = Figure(figsize=(11, 7.5), layout="constrained")
+    fig = _figure(fig, (11, 7.5))
     ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
     for resp, label, lw in ((linear, labels[0], 0.8), (nonlinear, labels[1], 0.9)):
         ax1.plot(t, resp.seat_acceleration[0, k], lw=lw, label=label)
@@ -531,11 +560,11 @@ def nonlinear_history_figure(linear, nonlinear, states: dict, *, corner: int = 0
     return fig
 
 
-def equivalent_sweep_figure(sweep) -> Figure:
+def equivalent_sweep_figure(sweep, *, fig: Figure | None = None) -> Figure:
     """The equivalent-linear estimate's error against the nonlinear time domain over road class × speed
     (a :class:`~workbench.compare.EquivalentSweep`), beside the share of time the elements are engaged."""
     err, frac = 100.0 * sweep.relative_error, 100.0 * sweep.contact_fraction
-    fig = Figure(figsize=(14, 3.8), layout="constrained")
+    fig = _figure(fig, (14, 3.8))
     axes = fig.subplots(1, 4)
     panels = [(err[..., j], f"{n}: estimate − time (%)", "RdBu_r") for j, n in enumerate(("F1", "F2", "F3"))]
     panels.append((frac, "elements engaged (% of time, worst)", "Oranges"))
@@ -555,9 +584,9 @@ def equivalent_sweep_figure(sweep) -> Figure:
 
 
 def two_fronts_figure(front_a: np.ndarray, front_b: np.ndarray, labels: tuple[str, str],
-                      marked: Sequence[tuple[int, int]] = ()) -> Figure:
+                      marked: Sequence[tuple[int, int]] = (), *, fig: Figure | None = None) -> Figure:
     """Two fronts in the F1-F2 and F1-F3 planes; ``marked`` pairs (index in a, index in b) are joined."""
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    fig = _figure(fig, (11, 4.2))
     axes = fig.subplots(1, 2)
     for ax, j in zip(axes, (1, 2)):
         ax.scatter(front_a[:, 0], front_a[:, j], s=14, label=labels[0])
@@ -572,10 +601,11 @@ def two_fronts_figure(front_a: np.ndarray, front_b: np.ndarray, labels: tuple[st
     return fig
 
 
-def sensitivity_bars(result, output: str, ax):
+def sensitivity_bars(result, output: str, ax=None):
     """One output's Sobol indices (a :class:`workbench.sensitivity.SensitivityResult`) as paired bars,
-    first-order and total, with their 95 % intervals, drawn in ``ax``; returns ``ax``."""
+    first-order and total, with their 95 % intervals, drawn in ``ax`` (a new figure's if None); returns ``ax``."""
     j = result.outputs.index(output)
+    ax = _axes(ax, (4.5, 3.8))
     x = np.arange(len(result.inputs))
     ax.bar(x - 0.2, result.S1[j], 0.4, yerr=result.S1_conf[j], capsize=2, label="first order S1")
     ax.bar(x + 0.2, result.ST[j], 0.4, yerr=result.ST_conf[j], capsize=2, label="total ST")
@@ -586,10 +616,10 @@ def sensitivity_bars(result, output: str, ax):
     return ax
 
 
-def sensitivity_figure(result) -> Figure:
+def sensitivity_figure(result, *, fig: Figure | None = None) -> Figure:
     """Every output's Sobol indices, one panel each (:func:`sensitivity_bars`)."""
     n = len(result.outputs)
-    fig = Figure(figsize=(3.6 * n + 1.5, 3.8), layout="constrained")
+    fig = _figure(fig, (3.6 * n + 1.5, 3.8))
     axes = np.atleast_1d(fig.subplots(1, n))
     for ax, output in zip(axes, result.outputs):
         sensitivity_bars(result, output, ax)
@@ -604,12 +634,13 @@ def _condition_objectives(front_conditions) -> np.ndarray:
     return np.array([[c["objectives"] for c in per] for per in front_conditions], dtype=float)
 
 
-def worst_condition_front_figure(front_F: np.ndarray, front_conditions, names: Sequence[str]) -> Figure:
+def worst_condition_front_figure(front_F: np.ndarray, front_conditions, names: Sequence[str], *,
+                                 fig: Figure | None = None) -> Figure:
     """A mission's front, F1 against F2 and against F3 (the aggregates), each design coloured by the
     condition where its F1 is largest."""
     per = _condition_objectives(front_conditions)
     worst = per[:, :, 0].argmax(axis=1)
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    fig = _figure(fig, (11, 4.2))
     axes = fig.subplots(1, 2)
     colours = [f"C{i}" for i in range(len(names))]
     for ax, j in zip(axes, (1, 2)):
@@ -624,11 +655,11 @@ def worst_condition_front_figure(front_F: np.ndarray, front_conditions, names: S
     return fig
 
 
-def conditions_heatmap_figure(front_conditions, names: Sequence[str]) -> Figure:
+def conditions_heatmap_figure(front_conditions, names: Sequence[str], *, fig: Figure | None = None) -> Figure:
     """Front designs (rows, in front order) × conditions (columns) of F1, F2 and F3, one panel each,
     with a colour bar per panel (no numbers drawn over the cells)."""
     per = _condition_objectives(front_conditions)
-    fig = Figure(figsize=(4.2 * 3 + 1, 0.9 + 0.16 * per.shape[0] + 1.4), layout="constrained")
+    fig = _figure(fig, (4.2 * 3 + 1, 0.9 + 0.16 * per.shape[0] + 1.4))
     axes = fig.subplots(1, 3)
     for j, ax in enumerate(axes):
         im = ax.imshow(per[:, :, j], aspect="auto", cmap="viridis", interpolation="nearest")
@@ -639,11 +670,11 @@ def conditions_heatmap_figure(front_conditions, names: Sequence[str]) -> Figure:
     return fig
 
 
-def static_positions_figure(labels: Sequence[str], statics) -> Figure:
+def static_positions_figure(labels: Sequence[str], statics, *, fig: Figure | None = None) -> Figure:
     """Each corner's laden spring compression from the unladen static position (mm) and the stops'
     preload (N), one bar group per corner and one bar per condition (:class:`workbench.statics.Statics`
     of one design each)."""
-    fig = Figure(figsize=(11, 3.8), layout="constrained")
+    fig = _figure(fig, (11, 3.8))
     axes = fig.subplots(1, 2)
     x = np.arange(len(CORNERS))
     width = 0.8 / max(1, len(labels))
