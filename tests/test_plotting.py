@@ -198,3 +198,18 @@ def test_figures_draw_on_the_figure_or_axes_given(inputs, no_engines):
     assert not left.has_data() and right.get_ylabel() == "F1 (m/s²)"
     assert plotting.seat_history_figure(resp, ["x_R", "soft seat"], ax=left) is outer
     np.testing.assert_array_equal(left.get_lines()[1].get_ydata(), resp.seat_acceleration[1, 0])
+
+
+def test_heat_map_numbers_read_on_dark_and_light_cells(no_engines):
+    from workbench.compare import EquivalentSweep
+    time = np.ones((2, 2, 3))
+    estimate = time * np.array([[1.0, 1.5], [1.01, 0.5]])[..., None]  # errors 0, +50, +1, -50 %
+    zeros = np.zeros((2, 2))
+    sweep = EquivalentSweep(("B", "D"), (10.0, 30.0), time, 0.01 * time, estimate, zeros, zeros,
+                            np.array([[0.0, 0.02], [0.0, 0.9]]), zeros)
+    fig = plotting.equivalent_sweep_figure(sweep)
+    colours = {t.get_text(): t.get_color() for t in fig.axes[0].texts}  # F1 panel, cells in row order
+    # RdBu_r: the ends (±50 % on a ±50 % scale) are dark red and dark blue, 0 % is near white
+    assert colours == {"+0.0": "black", "+50.0": "white", "+1.0": "black", "-50.0": "white"}
+    engaged = {t.get_text(): t.get_color() for t in fig.axes[3].texts}  # the fourth panel (colour bars after)
+    assert engaged["90.0"] == "white" and engaged["0.0"] == "black"  # Oranges: dark at its top

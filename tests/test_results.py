@@ -131,3 +131,25 @@ def test_comfort_is_one_type_in_both_methods():
         assert getattr(time, key).shape == (2, 3) and getattr(freq, key).shape == (2, 1), key
     assert np.isnan(freq.vdv).all() and np.isnan(freq.mtvv).all()  # they need the record
     assert freq.duration == time.duration == 10.0
+
+
+def test_contacts_and_equivalent_sweep_tables_carry_their_values_in_per_cent():
+    from workbench.compare import EquivalentSweep
+    from workbench.nonlinear import Contacts
+    rng = np.random.default_rng(3)
+    fields = {n: rng.random((2, 3, 4)) for n in ("airborne_fraction", "lift_offs", "bump_fraction",
+                                                  "rebound_fraction", "peak_stop_force")}
+    contacts = Contacts(**fields, newton_iterations=np.ones((2, 3)))
+    frame = contacts.to_frame(1)
+    assert list(frame.index) == ["FR", "FL", "RL", "RR"]
+    np.testing.assert_allclose(frame["airborne (%)"], 100 * fields["airborne_fraction"][1].mean(axis=0), rtol=1e-15)
+    np.testing.assert_allclose(frame["peak stop force (N)"], fields["peak_stop_force"][1].mean(axis=0), rtol=1e-15)
+    time = np.ones((2, 2, 3))
+    estimate = time * np.array([[1.0, 1.5], [1.01, 0.5]])[..., None]
+    zeros = np.zeros((2, 2))
+    sweep = EquivalentSweep(("B", "D"), (10.0, 30.0), time, 0.01 * time, estimate, zeros, zeros,
+                            np.array([[0.0, 0.02], [0.0, 0.9]]), np.array([[0.1, 0.2], [0.3, 0.4]]))
+    table = sweep.to_frame()
+    np.testing.assert_allclose(table["F2 error (%)"], [0.0, 50.0, 1.0, -50.0], atol=1e-12)  # rounding of 1.01
+    assert table.loc[("D", 30.0), "engaged (% of time)"] == pytest.approx(90.0)
+    assert table.loc[("B", 30.0), "Gaussian P(lift) (%)"] == pytest.approx(20.0)

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.defaults import SEED, REALIZATIONS
 from workbench.comfort import COMFORT_UNITS
+from workbench.defaults import REALIZATIONS, SEED
 from workbench.errors import InputError
 from workbench.evaluation import Evaluation, evaluate, mean_confidence
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
@@ -224,6 +224,16 @@ class EquivalentSweep:
     def contact_fraction(self) -> np.ndarray:
         """The largest of the airborne, bump-stop and rebound-stop fractions, shape (C, S)."""
         return np.maximum(self.airborne_fraction, np.maximum(self.bump_fraction, self.rebound_fraction))
+
+    def to_frame(self):
+        """pandas DataFrame, a row per (road class, speed): the share of the time the elements act and the
+        estimate's Gaussian lift-off probability (worst wheel, %), and each objective's estimate error (%)."""
+        import pandas as pd
+        index = pd.MultiIndex.from_product([self.classes, self.speeds], names=["class", "speed (m/s)"])
+        err = 100.0 * self.relative_error.reshape(-1, 3)
+        return pd.DataFrame({"engaged (% of time)": 100.0 * self.contact_fraction.ravel(),
+                             "Gaussian P(lift) (%)": 100.0 * self.lift_probability.ravel(),
+                             **{f"{n} error (%)": err[:, j] for j, n in enumerate(("F1", "F2", "F3"))}}, index=index)
 
 
 def equivalent_sweep(design: Design, vehicle: Vehicle, *, classes=("A", "B", "C", "D", "E"), speeds=(10.0, 20.0, 30.0),

@@ -29,9 +29,9 @@ from typing import TYPE_CHECKING, Callable, Literal, Sequence
 
 import numpy as np
 
-from workbench.defaults import SEED, REALIZATIONS, INITIAL, ENGINE
 from workbench.blas import serial_blas
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
+from workbench.defaults import ENGINE, INITIAL, REALIZATIONS, SEED
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands
 from workbench.conditions import Condition, Mission, MissionResult  # noqa: F401  (Condition: the signature's)

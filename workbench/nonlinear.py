@@ -32,9 +32,9 @@ from typing import Sequence
 import llvmlite.ir
 import numpy as np
 
-from workbench.defaults import SEED
 from workbench._numba import cgutils, in_chunks, numba, types
 from workbench.comfort import ComfortMetrics
+from workbench.defaults import SEED
 from workbench.ride import RideBands
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
@@ -81,6 +81,19 @@ class Contacts:
                for f in dataclasses.fields(self) if f.name != "newton_iterations"}
         out["newton_iterations_per_step"] = float(self.newton_iterations[index].mean())
         return out
+
+    def to_frame(self, index: int = 0):
+        """pandas DataFrame of design ``index``, a row per wheel: the means over realizations of the
+        airborne, bump-stop and rebound-stop shares of the time (%), the lift-offs and the peak stop
+        force (N)."""
+        import pandas as pd
+        mean = {f: getattr(self, f)[index].mean(axis=0) for f in
+                ("airborne_fraction", "lift_offs", "bump_fraction", "rebound_fraction", "peak_stop_force")}
+        return pd.DataFrame({"airborne (%)": 100.0 * mean["airborne_fraction"], "lift-offs": mean["lift_offs"],
+                             "bump stop (%)": 100.0 * mean["bump_fraction"],
+                             "rebound stop (%)": 100.0 * mean["rebound_fraction"],
+                             "peak stop force (N)": mean["peak_stop_force"]},
+                            index=pd.Index(CORNERS, name="wheel"))
 
 
 #: The kernels' floating-point contract: a multiply and an add may fuse into one FMA (one rounding

@@ -496,7 +496,7 @@ def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive
     from pymoo.operators.mutation.nom import NoMutation
     from pymoo.operators.sampling.rnd import FloatRandomSampling
     from pymoo.problems.static import StaticProblem
-    from tqdm import tqdm
+    from tqdm.auto import tqdm  # a widget in a notebook, a text bar in a terminal
 
     opt = study.optimizer
     problem = SuspensionProblem(study.space, n_constraints=len(study.constraints))
@@ -607,7 +607,7 @@ def _surrogate_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Ar
     from pymoo.operators.mutation.nom import NoMutation
     from pymoo.operators.sampling.rnd import FloatRandomSampling
     from pymoo.optimize import minimize
-    from tqdm import tqdm
+    from tqdm.auto import tqdm  # a widget in a notebook, a text bar in a terminal
 
     from surrogates.gp import SurrogateModel  # scikit-learn: imported only by surrogate studies
     from surrogates.screening import lower_confidence_bound, select_infill

@@ -526,8 +526,9 @@ def nonlinear_history_figure(linear, nonlinear, states: dict, *, corner: int = 0
                              fig: Figure | None = None) -> Figure:
     """The same road through the linear and the nonlinear car (design 0 of each
     :class:`~workbench.timedomain.TimeResponse`): seat acceleration, the stroke of one corner with the
-    stop gaps (``gaps``: bump, rebound, m) and stop contacts shaded, and its tyre load factor with the
-    lift-offs of the nonlinear car marked (``states``: :func:`workbench.nonlinear.contact_states`)."""
+    stop gaps (``gaps``: bump, rebound, m) and stop contacts shaded and marked along the top edge (a
+    contact of a few samples is narrower than a pixel of shading), and its tyre load factor with the
+    lift-offs of the nonlinear car marked so (``states``: :func:`workbench.nonlinear.contact_states`)."""
     t, k, w = nonlinear.time, realization, corner
     fig = _figure(fig, (11, 7.5))
     ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
@@ -538,26 +539,35 @@ def nonlinear_history_figure(linear, nonlinear, states: dict, *, corner: int = 0
 
     def shade(ax, mask, colour, label):
         if mask.any():
-            ax.fill_between(t, 0, 1, where=mask, transform=ax.get_xaxis_transform(), color=colour, alpha=0.25,
-                            lw=0, label=label)
+            ax.fill_between(t, 0, 1, where=mask, transform=ax.get_xaxis_transform(), color=colour, alpha=0.35,
+                            lw=0, label=f"{label} (shaded, ▼)")
+            ax.plot(t[mask], np.full(int(mask.sum()), 1.0), "v", ms=6, color=colour, clip_on=False,
+                    transform=ax.get_xaxis_transform())
 
     shade(ax2, states["bump"][0, k, w], "tab:red", "bump stop in contact")
     shade(ax2, states["rebound"][0, k, w], "tab:purple", "rebound stop in contact")
-    shade(ax3, states["airborne"][0, k, w], "tab:orange", "wheel airborne")
+    shade(ax3, states["airborne"][0, k, w], "tab:green", "wheel airborne")
     bump, rebound = gaps
     if bump is not None:
         ax2.axhline(-1000.0 * bump, color="tab:red", lw=0.8, ls="--")
     if rebound is not None:
         ax2.axhline(1000.0 * rebound, color="tab:purple", lw=0.8, ls="--")
-    ax3.axhline(-1.0, color="tab:orange", lw=0.8, ls="--")
+    ax3.axhline(-1.0, color="tab:green", lw=0.8, ls="--")
     ax1.set(ylabel="seat z̈1 (m/s²)", title="Seat acceleration")
     ax2.set(ylabel=f"stroke f_d {CORNERS[w]} (mm)", title=f"Suspension stroke, wheel {CORNERS[w]} (dashed: stop gaps)")
     ax3.set(xlabel="time (s)", ylabel=f"F_d / G {CORNERS[w]} (-)",
             title=f"Tyre load factor, wheel {CORNERS[w]} (−1: the tyre force is zero)")
     for ax in (ax1, ax2, ax3):
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize="small", ncols=3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")  # beside: covers no sample
     return fig
+
+
+def _text_colour(im, value: float) -> str:
+    """Black or white, whichever reads on the cell colour of ``value`` in the image ``im`` (its relative
+    luminance, ITU-R BT.709 weights, against 0.5)."""
+    r, g, b, _ = im.cmap(im.norm(value))
+    return "black" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.5 else "white"
 
 
 def equivalent_sweep_figure(sweep, *, fig: Figure | None = None) -> Figure:
@@ -574,7 +584,7 @@ def equivalent_sweep_figure(sweep, *, fig: Figure | None = None) -> Figure:
         for i in range(values.shape[0]):
             for j in range(values.shape[1]):
                 ax.text(j, i, f"{values[i, j]:+.1f}" if cmap == "RdBu_r" else f"{values[i, j]:.1f}", ha="center",
-                        va="center", fontsize="small")
+                        va="center", fontsize="small", color=_text_colour(im, values[i, j]))
         ax.set(xticks=range(len(sweep.speeds)), xticklabels=[f"{s:g}" for s in sweep.speeds], xlabel="speed (m/s)",
                yticks=range(len(sweep.classes)), yticklabels=sweep.classes, ylabel="road class", title=title)
         fig.colorbar(im, ax=ax, shrink=0.8)

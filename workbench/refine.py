@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from workbench.defaults import SEED, REALIZATIONS
 from workbench.comfort import COMFORT_KEYS
+from workbench.defaults import REALIZATIONS, SEED
 from workbench.errors import InputError, require_int
 from workbench.evaluation import evaluate, mean_confidence, time_quantity
 from workbench.nlp import MEAN_SCALE, casadi_equivalent_objectives, casadi_objectives

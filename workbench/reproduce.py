@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.defaults import SEED, REALIZATIONS
+from workbench.defaults import REALIZATIONS, SEED
 from workbench.evaluation import Evaluation, evaluate
 from workbench.modal import modal_analysis
 from workbench.objectives import LoadFactorMode, check_load_factor

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from workbench.defaults import INITIAL, REALIZATIONS, SEARCH_REALIZATIONS, SEED
 from workbench.conditions import Condition, Mission
+from workbench.defaults import INITIAL, REALIZATIONS, SEARCH_REALIZATIONS, SEED
 from workbench.errors import InputError, one_of, require_fits
 from workbench.road import ROAD_CLASSES, Road, RoadEvent
 import numpy as np

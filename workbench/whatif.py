@@ -12,8 +12,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from workbench.defaults import SEED, REALIZATIONS, WHATIF_REALIZATIONS
 from workbench.comfort import WK_BAND_CENTRES, WK_TABLE, band_rms_from_psd, comfort_reaction
+from workbench.defaults import REALIZATIONS, SEED, WHATIF_REALIZATIONS
 from workbench.errors import InputError, one_of
 from workbench.evaluation import Evaluation, evaluate
 from workbench.frequency import frequency_evaluate
