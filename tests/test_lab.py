@@ -38,9 +38,13 @@ def test_the_explorer_shows_the_picked_point_beside_x_r(small_result):
     assert list(frame.index) == ["x_R", f"point {k}"]
     np.testing.assert_array_equal(frame.loc[f"point {k}", list(in_memory.data.names)].to_numpy(float),
                                   small_result.front_X[k])
-    np.testing.assert_array_equal(frame.loc[f"point {k}", ["F1", "F2", "F3"]].to_numpy(float), small_result.front_F[k])
-    np.testing.assert_array_equal(frame.loc[f"point {k}", ["F1 verified", "F2 verified", "F3 verified"]].to_numpy(float),
-                                  small_result.verified_F[k])
+    # each objective column names its fidelity: the search's (1 realization) and the designs of interest's (4)
+    search, verified = [f"{n} (1-realization means)" for n in "F1 F2 F3".split()], \
+        [f"{n} (4-realization means)" for n in "F1 F2 F3".split()]
+    np.testing.assert_array_equal(frame.loc[f"point {k}", search].to_numpy(float), small_result.front_F[k])
+    np.testing.assert_array_equal(frame.loc[f"point {k}", verified].to_numpy(float), small_result.verified_F[k])
+    np.testing.assert_array_equal(frame.loc["x_R", verified].to_numpy(float), small_result.interest["x_R"]["objectives"])
+    assert frame.loc["x_R", search].isna().all()  # x_R was never searched: no search value is made up for it
     assert spectrum.data[:4] == history.data[:4] == b"\x89PNG" and "no per-condition" in conditions.data
     in_memory.select(k)
     marker = in_memory.figure.data[0].marker

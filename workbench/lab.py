@@ -17,6 +17,7 @@ from IPython.display import DisplayHandle, Image, Markdown, display
 
 from workbench.errors import InputError
 from workbench.interactive import FRONT_MARKER, SELECTED_MARKER
+from workbench.objectives import OBJECTIVES
 
 
 class Panel:
@@ -114,11 +115,18 @@ class FrontExplorer:
         from workbench.whatif import seat_spectrum
         study, data = self.study, self.data
         ref_design = data.interest["x_R"][1]
-        rows = {"x_R": {**ref_design, **dict(zip(("F1", "F2", "F3"), data.interest["x_R"][2]))},
-                f"point {index}": {**dict(zip(data.names, data.X[index])), **dict(zip(("F1", "F2", "F3"), data.F[index]))}}
+        # Each objective column names the fidelity it was computed at: the search's, and the designs of
+        # interest's (x_R's own means, the point's verified ones); x_R was never searched.
+        doi = f"{study.designs_of_interest['realizations']}-realization means"
+        search = [f"{k} ({data.fidelity})" for k in OBJECTIVES]
+        verified = [f"{k} ({doi})" for k in OBJECTIVES]
+        rows = {"x_R": {**ref_design, **dict(zip(verified, data.interest["x_R"][2]))},
+                f"point {index}": {**dict(zip(data.names, data.X[index])), **dict(zip(search, data.F[index]))}}
         if data.verified is not None:
-            rows[f"point {index}"] |= {f"{k} verified": v for k, v in zip(("F1", "F2", "F3"), data.verified[index])}
-        table = pd.DataFrame(rows).T.style.format("{:.5g}")  # five significant digits: the objectives' noise is larger
+            rows[f"point {index}"] |= dict(zip(verified, data.verified[index]))
+        table = (pd.DataFrame(rows).T[[*data.names, *search, *verified]]
+                 .style.format("{:.5g}", na_rep="—")  # five significant digits: the objectives' noise is larger
+                 .set_caption("F1 in m/s², F3 in mm; the spectrum below is the frequency-domain estimate"))
         X = np.array([[ref_design[k] for k in data.names], data.X[index]])
         first = None if study.mission is None else study.mission.conditions[0]
         road = study.road if first is None else first.road

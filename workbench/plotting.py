@@ -386,7 +386,8 @@ def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("desig
     wk = ax1.twinx()
     wk.semilogx(current.f, np.abs(wk_response(current.f)), "k--", lw=0.8)
     wk.set(ylim=(0, 1.2), ylabel="Wk (-), dashed")
-    ax1.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.16), ncols=1)  # below: covers no line
+    ax1.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.16), ncols=1,  # below: covers no line
+               title="frequency-domain estimates (noise-free)", title_fontsize="small")
     x = np.arange(current.band_centre.size)
     width = 0.8 / len(items)  # bars in the same order and colours as the spectra
     for k, (label, w) in enumerate(items):
