@@ -5,7 +5,8 @@ notebooks and studies, a random token), opens each notebook in headless Chromium
 selenium, runs all its cells, and reports what a user sees: whether any cell shows an error,
 how many widgets rendered as controls, for ``03_design_session`` the time from a click on a
 front point of its FrontExplorer to the linked panel changing on screen, and for ``04_what_if``
-the time from a slider key press to the what-if image changing (the kernel idle before each).
+the time from a slider key press to the what-if image changing and to the kernel being idle again
+(the kernel idle before each); with ``--screenshots DIR`` each notebook's screens after run-all.
 
 Needs Debian's ``chromium`` and ``chromium-driver`` (``apt-get install chromium chromium-driver``)
 and ``pip install selenium``; run on demand, never as a timed test.
@@ -50,6 +51,13 @@ _CLICK = """const gd = document.querySelector('.js-plotly-plot'); if (!gd || !gd
   gd.emit('plotly_click', {points: [{curveNumber: 0, pointNumber: k, pointIndex: k, x: t.x[k], y: t.y[k], z: t.z[k],
                                      data: gd.data[0], fullData: t}], event: {}});
   return true;"""
+_KERNEL_IDLE = """const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
+  return !!(w && w.sessionContext.session && w.sessionContext.session.kernel.status === 'idle');"""
+#: Scroll the notebook by ``arguments[0]`` screens (0: to the top); false once at the bottom.
+_SCROLL = """const w = window.jupyterapp.shell.currentWidget; window.jupyterapp.shell.collapseLeft();
+  const n = w.content.node.querySelector('.jp-WindowedPanel-outer') || w.content.node;
+  if (arguments[0] === 0) { n.scrollTop = 0; return true; }
+  const before = n.scrollTop; n.scrollTop = before + 0.9 * n.clientHeight; return n.scrollTop > before;"""
 #: The figures shown in output areas, outside widgets (a lab.Panel's display handles), by their sources.
 _PANEL = """return Array.from(document.querySelectorAll('.jp-OutputArea-output img'))
   .filter(i => !i.closest('.jupyter-widgets')).map(i => i.src.length + ':' + i.src.slice(-64)).join('|');"""
@@ -72,6 +80,11 @@ class Lab:
         from selenium import webdriver
         from selenium.webdriver.chrome.service import Service
         env = {k: v for k, v in os.environ.items() if not k.startswith("WORKBENCH_")}  # as a user runs them
+        # a settings folder of its own: JupyterLab's defaults, but no news toast over the notebook
+        settings = self.folder / "settings" / "@jupyterlab" / "apputils-extension"
+        settings.mkdir(parents=True)
+        (settings / "notification.jupyterlab-settings").write_text('{"fetchNews": "false"}')
+        env["JUPYTERLAB_SETTINGS_DIR"] = str(self.folder / "settings")
         self.server = subprocess.Popen(
             [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", "--expose-app-in-browser",
              f"--ServerApp.port={self.port}", "--ServerApp.port_retries=0", "--ServerApp.ip=127.0.0.1",
@@ -137,13 +150,15 @@ class Lab:
             times.append(time.perf_counter() - t0)
         return times
 
-    def slider_to_image(self, presses: int = 10) -> list[float]:
-        """Seconds from a key press on the first slider to the what-if image changing (04_what_if)."""
+    def slider_to_image(self, presses: int = 10) -> dict[str, list[float]]:
+        """Seconds from a key press on the first slider of 04_what_if to the what-if image changing
+        (``image``) and to the kernel being idle again (``idle``: the what-if figure and both sweeps,
+        which follow the sliders, redrawn)."""
         from selenium.webdriver.common.by import By
         from selenium.webdriver.common.keys import Keys
         handle = self.driver.find_elements(By.CSS_SELECTOR, ".widget-slider .noUi-handle")[0]
         self.driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", handle)
-        times = []
+        times = {"image": [], "idle": []}
         for _ in range(presses):
             self._wait(lambda: self.driver.execute_script(_STATE)["idle"], "the kernel to be idle")
             time.sleep(0.3)
@@ -151,32 +166,56 @@ class Lab:
             t0 = time.perf_counter()
             handle.send_keys(Keys.ARROW_RIGHT)
             self._wait(lambda: self.driver.execute_script(_IMAGE) != before, "the what-if image", timeout=30)
-            times.append(time.perf_counter() - t0)
+            times["image"].append(time.perf_counter() - t0)
+            self._wait(lambda: self.driver.execute_script(_KERNEL_IDLE), "the kernel to be idle", timeout=30)
+            times["idle"].append(time.perf_counter() - t0)
         return times
 
+    def screenshots(self, folder: Path, stem: str, *, pages: int = 12) -> list[Path]:
+        """The open notebook as a user scrolls through it: a viewport screenshot per screen height, from
+        the top, at most ``pages`` (PNG files ``stem-01.png``, ...)."""
+        folder.mkdir(parents=True, exist_ok=True)
+        self.driver.execute_script(_SCROLL, 0)
+        time.sleep(0.5)
+        paths = []
+        for k in range(pages):
+            path = folder / f"{stem}-{k + 1:02d}.png"
+            self.driver.save_screenshot(str(path))
+            paths.append(path)
+            if not self.driver.execute_script(_SCROLL, 1):
+                break
+            time.sleep(0.5)  # the cells scrolled into view render
+        return paths
 
-def run(presses: int = 10) -> dict:
+
+def run(presses: int = 10, screenshots: Path | None = None) -> dict:
     import numpy as np
     out = {}
     with Lab() as lab:
         for name in NOTEBOOKS:
             out[name] = lab.run_notebook(name)
+            if screenshots is not None:
+                out[name]["screenshots"] = [str(p) for p in lab.screenshots(screenshots, name.split("_")[0])]
             if name == "03_design_session.ipynb":
                 t = lab.click_to_panel(points=tuple(range(1, 11)))
                 out["click_to_panel_s"] = {"median": float(np.median(t)), "min": min(t), "max": max(t),
                                            "clicks": t, "target": 0.5}
             if name == "04_what_if.ipynb":
                 t = lab.slider_to_image(presses)
-                out["slider_to_image_s"] = {"median": float(np.median(t)), "min": min(t), "max": max(t),
-                                            "presses": t, "target": 0.25}
+                out["slider_to_image_s"] = {"median": float(np.median(t["image"])), "min": min(t["image"]),
+                                            "max": max(t["image"]), "presses": t["image"], "target": 0.25}
+                out["slider_to_idle_s"] = {"median": float(np.median(t["idle"])), "min": min(t["idle"]),
+                                           "max": max(t["idle"]), "presses": t["idle"]}
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.browser", description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("--screenshots", type=Path, default=None, metavar="DIR",
+                        help="save each notebook's screens after run-all in DIR (01-01.png, ...)")
     args = parser.parse_args(argv)
-    result = run()
+    result = run(screenshots=args.screenshots)
     print(json.dumps(result) if args.json else json.dumps(result, indent=1))
     return 0
 

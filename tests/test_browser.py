@@ -26,10 +26,14 @@ def lab():
 
 
 @pytest.mark.parametrize("name", NOTEBOOKS)
-def test_every_cell_runs_without_error_and_widgets_render(lab, name):
+def test_every_cell_runs_without_error_and_widgets_render(lab, name, tmp_path):
     state = lab.run_notebook(name)
     assert state["pending"] == 0 and state["errors"] == 0, state
     assert not state["broken"], state  # no "Error displaying widget"
+    # what a user sees after run-all, screen by screen: real pictures, not blank pages
+    from PIL import Image
+    shots = lab.screenshots(tmp_path, name.split("_")[0])
+    assert shots and all(len(Image.open(p).convert("RGB").getcolors(1 << 20) or range(1 << 20)) > 50 for p in shots)
     if name == "03_design_session.ipynb":
         # the FrontExplorer's 3-D front renders (click_to_panel waits for it), and a click on a front point
         # redraws the linked panel (its display handles) in place, on screen
@@ -38,7 +42,8 @@ def test_every_cell_runs_without_error_and_widgets_render(lab, name):
         assert state["widgets"] >= 2, state  # rendered as controls, not as text
     if name == "04_what_if.ipynb":
         # moving a slider changes the what-if figure on screen
-        assert len(lab.slider_to_image(presses=2)) == 2
+        times = lab.slider_to_image(presses=2)
+        assert len(times["image"]) == len(times["idle"]) == 2
 
 
 def test_the_html_report_opens_offline_with_its_front(lab, small_result):

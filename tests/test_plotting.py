@@ -213,3 +213,25 @@ def test_heat_map_numbers_read_on_dark_and_light_cells(no_engines):
     assert colours == {"+0.0": "black", "+50.0": "white", "+1.0": "black", "-50.0": "white"}
     engaged = {t.get_text(): t.get_color() for t in fig.axes[3].texts}  # the fourth panel (colour bars after)
     assert engaged["90.0"] == "white" and engaged["0.0"] == "black"  # Oranges: dark at its top
+
+
+def test_a_figure_view_shows_what_its_builder_draws_and_lays_out_once(no_engines):
+    values = np.linspace(7500.0, 22500.0, 5)
+    objectives = np.column_stack([np.linspace(0.4, 0.5, 5), np.full(5, 0.1), np.linspace(30.0, 31.0, 5)])
+    view = plotting.FigureView(plotting.parameter_sweep_figure)
+    first = view.update("k_seat", values, objectives, "N/m", current=9000.0)
+    assert first[:4] == b"\x89PNG" and view.full_draws == 1
+    moved = objectives * np.array([1.2, 1.0, 0.5])
+    view.update("k_seat", values, moved, "N/m", current=12000.0)
+    fresh = plotting.parameter_sweep_figure("k_seat", values, moved, "N/m", current=12000.0)
+    assert view.full_draws == 1  # the same structure: the data copied, the layout kept
+    for shown, built in zip(view.figure.axes, fresh.axes):
+        for a, b in zip(shown.get_lines(), built.get_lines()):
+            np.testing.assert_array_equal(a.get_xydata(), b.get_xydata())
+        assert shown.get_ylim() == built.get_ylim() and shown.get_title() == built.get_title()
+    assert view.figure.axes[1].get_title().startswith("varies by")  # F2 is flat: the 5 % rule's title
+    # another structure (a road sweep with one class more) is drawn in full
+    road = plotting.FigureView(plotting.road_sweep_figure)
+    road.update(np.ones((2, 3, 3)), ["A", "B"], [10.0, 20.0, 30.0])
+    road.update(np.ones((3, 3, 3)), ["A", "B", "C"], [10.0, 20.0, 30.0])
+    assert road.full_draws == 2 and len(road.figure.axes[0].get_lines()) == 3

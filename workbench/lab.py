@@ -79,7 +79,8 @@ class FrontExplorer:
         tp = self.data.interest.get("x_TP", (None,))[0]
         self.selected = 0 if tp is None else tp
         self.panel: Panel | None = None
-        self._reference = self._spectrum = None  # x_R's spectrum and the spectrum's view, made at the first pick
+        # x_R's spectrum, the spectrum's and the time history's views: made at the first pick
+        self._reference = self._spectrum = self._history = None
 
     def _ipython_display_(self) -> None:
         display(self.figure)
@@ -146,7 +147,9 @@ class FrontExplorer:
         seed = study.designs_of_interest["seed"]
         response = simulate(X6, road=road, vehicle=per if isinstance(vehicles, list) else vehicles, seed=seed,
                             realizations=[0]).window(self.history_seconds)
-        figures.append(Image(data=plotting.png(plotting.seat_history_figure(response, labels, seed=seed, dpi=80))))
+        if self._history is None:  # drawn in full once; later picks copy their lines onto it
+            self._history = plotting.FigureView(plotting.seat_history_figure)
+        figures.append(Image(data=self._history.update(response, labels, seed=seed)))
         if data.conditions is not None:
             conditions = pd.DataFrame({c["name"]: c["objectives"] for c in data.conditions[index]}).T
         else:
