@@ -33,7 +33,7 @@ def module_name(path: Path) -> str:
 
 
 def sources() -> dict[str, ast.Module]:
-    files = sorted((ROOT / "workbench").glob("*.py")) + sorted((ROOT / "surrogates").glob("*.py"))
+    files = sorted((ROOT / "workbench").rglob("*.py")) + sorted((ROOT / "surrogates").glob("*.py"))
     return {module_name(p): ast.parse(p.read_text()) for p in files}
 
 
@@ -74,8 +74,8 @@ GRAPH = {m: {i for i in imports(t) if i in MODULES and i != m} for m, t in SOURC
 def layer(module: str) -> int:
     short = module.removeprefix("workbench.")
     for i, name in enumerate(ORDER):
-        if short in LAYERS[name] or module in LAYERS[name]:
-            return i
+        if short in LAYERS[name] or module in LAYERS[name] or short.split(".")[0] in LAYERS[name]:
+            return i  # a package's modules (workbench.cli.*) are in the package's layer
     raise AssertionError(f"{module} has no layer in tests/test_layout.py")
 
 
@@ -112,6 +112,15 @@ def test_no_import_cycle():
 @pytest.mark.parametrize("face", ["workbench.plotting", "workbench.report"])
 def test_faces_import_no_engine(face):
     assert not GRAPH[face] & ENGINES, GRAPH[face] & ENGINES
+
+
+def test_no_command_imports_an_engine():
+    # The commands reach the engines through the evaluation and driver layers only.
+    commands = [m for m in MODULES if m == "workbench.cli" or m.startswith("workbench.cli.")]
+    assert len(commands) >= 6
+    engines = {"workbench." + m for m in LAYERS["engines"]}
+    for module in commands:
+        assert not GRAPH[module] & engines, f"{module} imports {GRAPH[module] & engines}"
 
 
 def test_surrogates_import_only_definitions():

@@ -53,6 +53,16 @@ def save_figure(fig, path: Path) -> Path:
     return path
 
 
+def write_frequency_figures(beside, folder: str | Path) -> list[Path]:
+    """The transmissibility and seat-PSD figures of a :class:`~workbench.whatif.BesideReference`, as
+    ``transmissibility.png`` and ``seat_psd.png`` in ``folder`` (made if missing)."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return [save_figure(plotting.transmissibility_figure(beside.transfer, ["x_R", "design"]),
+                        folder / "transmissibility.png"),
+            save_figure(plotting.what_if_figure(beside.design, beside.reference), folder / "seat_psd.png")]
+
+
 def study_pictures(result) -> dict:
     """Every figure of a :class:`~workbench.optimize.StudyResult`, by the file name it is saved under."""
     front, projections = plotting.study_front_figures(result)

@@ -1,4 +1,5 @@
-"""The figures a ride engineer reads first, for one design on one road: Olley's flat-ride figures and
+"""The figures a ride engineer reads first, for one design: its modes and static position with Olley's
+flat-ride figures (:func:`modal_report`), and on one road (:func:`ride_figures`) Olley's flat-ride figures and
 the wheel hop (:func:`workbench.modal.flat_ride`), the primary- and secondary-ride bands
 (:mod:`workbench.ride`) and the contact-force probability, from the frequency-domain estimate (cheap
 and noise-free; the equivalent-linear car for a nonlinear vehicle).
@@ -12,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 
 from workbench.frequency import frequency_evaluate
-from workbench.modal import flat_ride
+from workbench.modal import FlatRide, ModalResult, flat_ride, modal_analysis
 from workbench.objectives import DEFAULT_CONTACT_THRESHOLD
 from workbench.road import Road
 from workbench.vehicle import CORNERS, Design, Vehicle
@@ -27,3 +28,21 @@ def ride_figures(design: Design, vehicle: Vehicle, road: Road, *,
             "contact_probability": {"threshold": contact_threshold, "method": "Gaussian (frequency domain)",
                                     "mean": dict(zip(CORNERS, fe.contact_probability(contact_threshold)[0].tolist()))},
             "road": random_part.label}
+
+
+@dataclasses.dataclass(frozen=True)
+class ModalReport:
+    """One design's modes and static position (:class:`~workbench.modal.ModalResult`) with its flat-ride
+    figures at one speed (:class:`~workbench.modal.FlatRide`)."""
+
+    modes: ModalResult
+    flat_ride: FlatRide
+
+    def to_dict(self) -> dict:
+        """The modes' JSON object with the flat-ride figures under ``flat_ride``."""
+        return {**self.modes.to_dict(), "flat_ride": self.flat_ride.to_dict()}
+
+
+def modal_report(design: Design, vehicle: Vehicle, *, speed: float) -> ModalReport:
+    """The modal analysis of ``design`` on ``vehicle`` and its flat-ride figures at ``speed`` (m/s)."""
+    return ModalReport(modal_analysis(design, vehicle), flat_ride(design, vehicle, speed=speed))

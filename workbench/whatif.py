@@ -77,6 +77,35 @@ def seat_spectrum(design: Design, *, road: Road | None = None, vehicle: Vehicle 
                   fe.rms_load_factor[0])
 
 
+@dataclass(frozen=True)
+class BesideReference:
+    """A design beside x_R in the frequency domain.
+
+    Attributes
+    ----------
+    transfer : TransferFunctions; x_R (design 0) and the design (1), the continuous model, on
+        ``TRANSMISSIBILITY_LINES`` (Hz)
+    reference, design : WhatIf; their seat spectra and objectives on the road
+    """
+
+    transfer: object  # a workbench.transfer.TransferFunctions
+    reference: WhatIf
+    design: WhatIf
+
+
+#: The lines (Hz) of :func:`beside_reference`'s transmissibility: 600, log-spaced over 0.1-50 Hz.
+TRANSMISSIBILITY_LINES = np.geomspace(0.1, 50.0, 600)
+
+
+def beside_reference(design: Design, *, road: Road | None = None, vehicle: Vehicle | None = None) -> BesideReference:
+    """The transmissibility (continuous model) and the seat spectrum of ``design`` and of x_R."""
+    from workbench.transfer import transfer_functions
+    reference = Design.reference()
+    tf = transfer_functions([reference, design], TRANSMISSIBILITY_LINES, vehicle=vehicle, discretisation="exact")
+    return BesideReference(tf, seat_spectrum(reference, road=road, vehicle=vehicle),
+                           seat_spectrum(design, road=road, vehicle=vehicle))
+
+
 def sweep_road(design: Design, *, classes: Sequence[str] = tuple(ROAD_CLASSES), speeds: Sequence[float] = (
         10.0, 15.0, 20.0, 25.0, 30.0, 35.0), vehicle: Vehicle | None = None) -> np.ndarray:
     """Objectives over road class × speed, shape (n_classes, n_speeds, 3): F1 (m/s²), F2, F3 (mm)."""

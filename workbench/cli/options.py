@@ -1,0 +1,218 @@
+"""The options the commands share, and their parsing into the library's inputs (designs, vehicles, roads,
+executors); each bad value is an :class:`~workbench.errors.InputError` naming the option as typed.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Sequence
+
+from workbench.defaults import ENGINE, INITIAL, REALIZATIONS, SEED
+from workbench.errors import InputError, one_of, require_positive
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        self.exit(2, f"workbench: error: {message} (see '{self.prog} --help')\n")
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.2g} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.3g} min"
+    return f"{seconds / 3600:.3g} h"
+
+
+def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[str], example: str,
+                      kind: str, strings: Sequence[str] = ()) -> dict[str, float | str]:
+    """Parse ``"name=value,name=value"`` (a CLI override) into floats (``strings``: kept as text),
+    each name known and given once."""
+    accepted = f"name=value pairs separated by commas, e.g. {example}"
+    if not text.strip():
+        raise InputError(option, text, accepted)
+    values: dict[str, float] = {}
+    for item in text.split(","):
+        name, sep, raw = item.partition("=")
+        name, raw = name.strip(), raw.strip()
+        if not sep or not name or not raw:
+            raise InputError(option, text, accepted)
+        if name not in names:
+            raise InputError(kind, name, one_of(names, name))
+        if name in values:
+            raise InputError(option, text, f"each name at most once ({name} repeated)")
+        if name in strings:
+            values[name] = raw
+            continue
+        try:
+            values[name] = float(raw)
+        except ValueError:
+            raise InputError(f"{prefix}.{name}", raw, "a finite number > 0") from None
+    return values
+
+
+def _design(args):
+    """The design of ``--design`` (repeatable: the options merge in order, each name given once)."""
+    from workbench.vehicle import DESIGN_NAMES, Design
+    if args.design is None:
+        return Design.reference()
+    return Design.from_mapping(parse_assignments(",".join(args.design), option="--design", prefix="design",
+                                                 names=DESIGN_NAMES, example="k_seat=12000,c_front=3000",
+                                                 kind="design variable"))
+
+
+def _vehicle(args, base=None):
+    """The vehicle of ``--vehicle`` (fields of ``base``, default the paper's car) with the ``--payload`` masses."""
+    from workbench.statics import Payload
+    from workbench.vehicle import ALL_VEHICLE_FIELDS, OVERALL_FIELDS, Vehicle
+    vehicle = base or Vehicle()
+    if args.vehicle is not None:
+        values = parse_assignments(",".join(args.vehicle), option="--vehicle", prefix="vehicle",
+                                   names=ALL_VEHICLE_FIELDS + OVERALL_FIELDS, example="b_r=0.25",
+                                   kind="vehicle parameter", strings=("tyre_contact",))
+        overall = {k: values.pop(k) for k in OVERALL_FIELDS if k in values}
+        vehicle = Vehicle.from_overall(base=vehicle, **overall, **values)
+    payloads = [Payload.parse(text) for text in (getattr(args, "payload", None) or [])]
+    return vehicle.with_payload(*payloads) if payloads else vehicle
+
+
+def _road(args):
+    from workbench.road import ROAD_CLASSES, Road
+    road_class = "C" if args.road_class is None else args.road_class
+    if road_class.strip().upper() not in ROAD_CLASSES:
+        raise InputError("--road-class", road_class, "one of " + ", ".join(ROAD_CLASSES))
+    kwargs = {"road_class": road_class, "speed": require_positive("--speed", args.speed)}
+    if getattr(args, "iri", None) is not None:
+        from workbench.iri import roughness_for_iri
+        if args.road_class is not None:
+            raise InputError("--iri", args.iri, "no value with a road class (the IRI stands for a class)")
+        kwargs["roughness"] = roughness_for_iri(args.iri)
+    if args.duration is not None:
+        kwargs["duration"] = require_positive("--duration", args.duration)
+    if args.dt is not None:
+        kwargs["dt"] = require_positive("--dt", args.dt)
+    kwargs["velocity"] = args.road_velocity
+    if getattr(args, "event", None) or getattr(args, "flat", False):
+        from workbench.road import parse_event
+        kwargs["events"] = tuple(parse_event(text) for text in (args.event or []))
+        kwargs["random"] = not args.flat
+    return Road(**kwargs)
+
+
+def _add_design_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--design", metavar="NAME=VALUE,...", action="append", default=None,
+                   help="override entries of the reference design x_R, e.g. k_seat=12000,c_front=3000 (SI units); "
+                        "repeatable, merged in order (each name once)")
+    p.add_argument("--vehicle", metavar="NAME=VALUE,...", action="append", default=None,
+                   help="override vehicle parameters, e.g. b_r=0.25 (SI units; see workbench.Vehicle); repeatable, "
+                        "merged in order (each name once)")
+    p.add_argument("--payload", action="append", default=None, metavar="MASS[@X,Y]",
+                   help="a payload on the body, repeatable: MASS kg at X m ahead of and Y m left of the unladen "
+                        "centre of gravity (default 0,0), e.g. 300@-0.6,0; the car is analysed about its laden "
+                        "static position")
+
+
+def _add_road_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--road-class", default=None, metavar="A..H", help="ISO 8608 road class (default C)")
+    p.add_argument("--iri", type=float, default=None, metavar="M_PER_KM",
+                   help="the road by its International Roughness Index instead of a class: the ISO 8608 G_d(n0) "
+                        "(w = 2) whose IRI this is")
+    p.add_argument("--speed", type=float, default=20.0, metavar="M_PER_S", help="vehicle speed, m/s (default 20)")
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="record length, s (default 50)")
+    p.add_argument("--dt", type=float, default=None, metavar="S", help="time step, s (default 0.01)")
+    p.add_argument("--road-velocity", choices=("analytic", "difference"), default="analytic",
+                   help="road velocity at the tyre dampers: exact derivative (default) or finite differences")
+    p.add_argument("--event", action="append", default=None, metavar="KIND:NAME=VALUE,...",
+                   help="a road event on top of the random road, repeatable (time domain): bump:height,length; "
+                        "hump:height,length[,ramp]; pothole:depth,length[,ramp]; cleat:height,length[,ramp]; each "
+                        "with at= (m along the road) and track=both|right|left, e.g. hump:height=0.075,length=3.7,at=20")
+    p.add_argument("--flat", action="store_true", help="no random road under the events: the events alone")
+
+
+def _add_load_factor_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
+                   help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
+
+
+def _add_statistics_options(p: argparse.ArgumentParser, realizations: int = REALIZATIONS, seed: int = SEED, *,
+                            unset: bool = False) -> None:
+    """``unset``: the options default to None, so that a command can tell which were given."""
+    p.add_argument("--realizations", default=None if unset else str(realizations), metavar="R",
+                   help=f"independent road realizations (default {realizations})")
+    p.add_argument("--seed", default=None if unset else str(seed), metavar="S",
+                   help=f"random seed, integer >= 0 (default {seed})")
+    p.add_argument("--initial", choices=("periodic", "rest"), default=None if unset else INITIAL,
+                   help=f"initial state: periodic steady state or rest (default {INITIAL})")
+
+
+#: evaluate's options that belong to one method only, with the default of the method they belong to.
+_TIME_ONLY = {"realizations": str(REALIZATIONS), "seed": str(SEED), "initial": INITIAL, "engine": ENGINE, "dask": None}
+
+
+_FREQUENCY_ONLY = {"discretisation": "newmark"}
+
+
+def _method_options(args) -> None:
+    """Refuse an option of the other method (one line, exit 2); fill in the defaults of this one."""
+    mine, other = (_TIME_ONLY, _FREQUENCY_ONLY) if args.method == "time" else (_FREQUENCY_ONLY, _TIME_ONLY)
+    for name in other:
+        if getattr(args, name) is not None:
+            raise InputError(f"--{name}", getattr(args, name), f"no value with --method {args.method} (it applies "
+                             f"to --method {'frequency' if args.method == 'time' else 'time'} only)")
+    for name, default in mine.items():
+        if getattr(args, name) is None:
+            setattr(args, name, default)
+
+
+def _add_engine_option(p: argparse.ArgumentParser, *, unset: bool = False) -> None:
+    p.add_argument("--engine", choices=("auto", "periodic", "recurrence", "compiled", "nonlinear"),
+                   default=None if unset else ENGINE,
+                   help="time method: how the Newmark records are computed (the same numbers to rounding on the "
+                        "linear car): periodic records by the DFT, stepping the recurrence in numpy, the compiled "
+                        "recurrence (linear car), or the compiled Newmark-Newton stepper (the only one for "
+                        "nonlinear elements); auto (default) picks the fastest")
+
+
+def _add_dask_options(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help=what + "'local' (a LocalCluster on loopback), 'local-tls' (the same, encrypted and "
+                        "authenticated with temporary TLS credentials), tls://HOST:PORT (certificates from the Dask "
+                        "configuration or --dask-tls) or tcp://HOST:PORT (plain: warned about unless on loopback)")
+    p.add_argument("--dask-tls", metavar="CA,CERT,KEY",
+                   help="certificate files for a tls:// scheduler: the CA, this client's certificate and its key")
+
+
+def _pool(args):
+    """The executor of --dask (and --dask-tls), validated."""
+    from workbench.parallel import executor
+    tls = None
+    if args.dask_tls is not None:
+        parts = [x.strip() for x in args.dask_tls.split(",")]
+        if len(parts) != 3 or not all(parts):
+            raise InputError("--dask-tls", args.dask_tls, "three comma-separated paths: CA,CERT,KEY")
+        for part in parts:
+            if not Path(part).is_file():
+                raise InputError("--dask-tls", part, "an existing certificate or key file")
+        if not (args.dask or "").startswith("tls://"):
+            raise InputError("--dask-tls", args.dask_tls, "no value unless --dask is a tls:// address")
+        tls = tuple(parts)
+    return executor(args.dask, tls=tls)
+
+
+def _with_contact_threshold(args, result):
+    """The result with the command's contact-probability threshold (checked against the thresholds counted)."""
+    import dataclasses
+    from workbench.objectives import contact_threshold_index
+    contact_threshold_index(args.contact_threshold)
+    return dataclasses.replace(result, contact_threshold=float(args.contact_threshold))
+
+
+def _design_argument(text: str):
+    from workbench.vehicle import DESIGN_NAMES, Design
+    if text.strip() == "x_R":
+        return Design.reference()
+    return Design.from_mapping(parse_assignments(text, option="DESIGN", prefix="design", names=DESIGN_NAMES,
+                                                 example="k_seat=12000,c_front=3000", kind="design variable"))
