@@ -378,8 +378,9 @@ def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("desig
         ax1.loglog(w.f, w.seat_psd, lw=1, label=f"{label}: F1 {o['F1']:.3f} m/s², F2 {o['F2']:.4f}, "
                    f"F3 {o['F3']:.1f} mm")
     peak = max(w.seat_psd.max() for _, w in items)
-    low = min(w.seat_psd[w.seat_psd > 0].min() for _, w in items)
-    ax1.set_ylim(low / 2, peak * 3)  # every line of the spectrum inside the axes
+    # Seven decades below the peak: F1's bands lie well inside them; the Newmark response's zero at the
+    # Nyquist line (near 1e-60 of the peak) would squash the spectrum into the top of the panel.
+    ax1.set_ylim(peak * 1e-7, peak * 3)
     ax1.set(xlabel="frequency (Hz)", ylabel="seat acceleration PSD ((m/s²)²/Hz)",
             title=f"Class {current.road.road_class} at {current.road.speed:g} m/s: {current.comfort}")
     ax1.grid(True, which="both", alpha=0.3)
