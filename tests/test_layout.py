@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LAYERS = {
     "definitions": ["errors", "defaults", "blas", "_numba", "elements", "statics", "vehicle", "newmark", "conditions", "space", "road", "_synthesis", "iri", "ride", "comfort",
                     "objectives", "results", "paper", "study", "indicators"],
-    "engines": ["timedomain", "transfer", "periodic", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
+    "engines": ["timedomain", "transfer", "periodic", "kernels", "compiled", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
     "evaluation": ["evaluation", "parallel", "ridefigures"],
     "surrogates": ["surrogates.gp", "surrogates.screening"],
     "drivers": ["archive", "nsga", "switch", "optimize", "problem", "refine", "compare", "whatif", "reproduce", "sensitivity"],

@@ -13,10 +13,9 @@ from workbench import Design, InputError, Vehicle
 from workbench.evaluation import evaluate
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
 from workbench.errors import NyquistWarning
-from workbench.nonlinear import (
-    PREROLL_TOLERANCE, casadi_equation_of_motion, nonlinear_evaluation, periodic_start, preroll_lengths,
-    simulate_nonlinear, step_records, suspension_force, tyre_force,
-)
+from workbench.compiled import PREROLL_TOLERANCE, periodic_start, preroll_lengths
+from workbench.kernels.laws import suspension_force, tyre_force
+from workbench.nonlinear import casadi_equation_of_motion, nonlinear_evaluation, simulate_nonlinear, step_records
 from workbench.periodic import realization_amplitudes
 from workbench.road import Road, RoadEvent, road_profile_parts
 from workbench.timedomain import newmark_recurrence, record_metrics, record_peaks, simulate

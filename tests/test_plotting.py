@@ -63,9 +63,12 @@ def test_what_if_and_discretisation_figures(inputs, no_engines):
     np.testing.assert_array_equal(fig.axes[0].get_lines()[1].get_ydata(), current.seat_psd)
     bars = [p.get_height() for p in fig.axes[1].patches]
     np.testing.assert_array_equal(bars[30:60], current.weighted_band_rms)
-    low, high = fig.axes[0].get_ylim()  # seven decades below the higher peak, not down to the Nyquist zero
-    peak = max(current.seat_psd.max(), ref.seat_psd.max())
-    assert (low, high) == pytest.approx((1e-7 * peak, 3 * peak), rel=1e-12)
+    # every line in view but the Newmark response's zero at the Nyquist line (50 Hz), which is marked instead
+    low, high = fig.axes[0].get_ylim()
+    below = [w.seat_psd[w.f < plotting.NYQUIST_MARGIN * 50.0] for w in (current, ref)]
+    assert low <= min(b.min() for b in below) and high >= max(current.seat_psd.max(), ref.seat_psd.max())
+    assert min(current.seat_psd.min(), ref.seat_psd.min()) < 1e-40 * high  # the zero, out of view
+    assert any(t.get_text().startswith(" Nyquist 50 Hz") for t in fig.axes[0].texts)
     fig = plotting.discretisation_figure(inputs["exact"], inputs["newmark"], 0.01)
     np.testing.assert_array_equal(fig.axes[0].get_lines()[1].get_ydata(), np.abs(inputs["newmark"].zddot[0, :, 4, 0]))
     low, high = fig.axes[0].get_ylim()  # four decades below the peak, not down to rounding (1e-32)

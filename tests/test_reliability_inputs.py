@@ -288,7 +288,8 @@ def test_figures_draw_equal_curves_once_and_keep_the_data_in_view():
     ax = fig.axes[0]
     assert len(ax.get_lines()) == 1 and "identical" in ax.get_legend().get_texts()[0].get_text()
     lo, hi = ax.get_ylim()
-    assert lo <= w.seat_psd[w.seat_psd > 0].min() and hi >= w.seat_psd.max()  # the whole spectrum in view
+    # the whole spectrum in view, but the Newmark response's zero at the Nyquist line (marked in its place)
+    assert lo <= w.seat_psd[w.f < plotting.NYQUIST_MARGIN * 0.5 / w.road.dt].min() and hi >= w.seat_psd.max()
     assert _legend_below_axes(ax)  # the legend covers neither the spectra nor Wk
     fig = plotting.what_if_figure(what_if(Design(k_seat=9000)), w)
     assert len(fig.axes[0].get_lines()) == 2

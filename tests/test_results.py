@@ -135,7 +135,7 @@ def test_comfort_is_one_type_in_both_methods():
 
 def test_contacts_and_equivalent_sweep_tables_carry_their_values_in_per_cent():
     from workbench.compare import EquivalentSweep
-    from workbench.nonlinear import Contacts
+    from workbench.compiled import Contacts
     rng = np.random.default_rng(3)
     fields = {n: rng.random((2, 3, 4)) for n in ("airborne_fraction", "lift_offs", "bump_fraction",
                                                   "rebound_fraction", "peak_stop_force")}

@@ -53,7 +53,7 @@ from workbench.vehicle import (
 )
 
 if TYPE_CHECKING:
-    from workbench.nonlinear import Contacts
+    from workbench.compiled import Contacts
 
 Engine = Literal["auto", "periodic", "recurrence", "compiled", "nonlinear"]
 ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "compiled", "nonlinear")
@@ -368,7 +368,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
             progress(x.shape[0] * R)
     blocks, contacts, comforts, peaks, k = [], [], [], [], 0
     if engine == "nonlinear":
-        from workbench.nonlinear import Contacts  # numba: imported only where the compiled stepper runs
+        from workbench.compiled import Contacts  # numba: imported only where the compiled stepper runs
     for batches in plan:  # the realization batches of each design block, in order
         part = results[k:k + len(batches)]
         blocks.append(Metrics.concatenate([m for m, _, _, _ in part], axis=1))
@@ -514,11 +514,13 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
             metrics, iso = periodic_evaluation(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode,
                                                comfort=b.comfort)
             return metrics, None, iso, None
-        if b.engine in ("nonlinear", "compiled"):
-            from workbench.nonlinear import nonlinear_evaluation  # numba: imported only when it runs
-            return nonlinear_evaluation(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
-                                        initial=b.initial, stroke_mode=b.stroke_mode, comfort=b.comfort,
-                                        newton=b.engine == "nonlinear")
+        if b.engine in ("nonlinear", "compiled"):  # numba: imported only when it runs
+            if b.engine == "compiled":
+                from workbench.compiled import compiled_evaluation as compiled
+            else:
+                from workbench.nonlinear import nonlinear_evaluation as compiled
+            return compiled(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
+                            initial=b.initial, stroke_mode=b.stroke_mode, comfort=b.comfort)
         response = simulate_linear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                             initial=b.initial)
         return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None,

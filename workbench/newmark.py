@@ -10,6 +10,10 @@ import numpy as np
 from workbench.errors import InputError, TimeStepWarning
 from workbench.vehicle import SystemMatrices, highest_natural_frequency
 
+#: The average-acceleration (trapezoidal) Newmark method's parameters: unconditionally stable, no numerical
+#: damping, second-order accurate.
+BETA, GAMMA = 0.25, 0.5
+
 #: The period error of the average-acceleration method at the model's highest natural frequency
 #: above which an evaluation warns (JSON ``warnings``) and above which it is refused. The paper's
 #: dt = 0.01 s gives 8.3 % at x_R's wheel hop (16.4 Hz), which moves F1 and F2 by under 1 % against

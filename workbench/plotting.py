@@ -362,6 +362,11 @@ def convergence_figure(conv, frequency_value: float, label: str, unit: str, *, a
     return ax.figure
 
 
+#: Lines above this fraction of the Nyquist frequency are left out of the what-if spectrum's y-range:
+#: the Newmark response vanishes at the Nyquist frequency (the recurrence responds at (2/dt) tan(ω dt/2)).
+NYQUIST_MARGIN = 0.95
+
+
 def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("design", "x_R"),
                    merge_identical: bool = True, fig: Figure | None = None) -> Figure:
     """Seat-acceleration PSD with Wk, and Wk-weighted band RMS, of a :class:`~workbench.whatif.WhatIf`
@@ -378,9 +383,15 @@ def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("desig
         ax1.loglog(w.f, w.seat_psd, lw=1, label=f"{label}: F1 {o['F1']:.3f} m/s², F2 {o['F2']:.4f}, "
                    f"F3 {o['F3']:.1f} mm")
     peak = max(w.seat_psd.max() for _, w in items)
-    # Seven decades below the peak: F1's bands lie well inside them; the Newmark response's zero at the
-    # Nyquist line (near 1e-60 of the peak) would squash the spectrum into the top of the panel.
-    ax1.set_ylim(peak * 1e-7, peak * 3)
+    # Every line in view but the Newmark response's zero at the Nyquist frequency (1e-60 of the peak, which
+    # would squash the spectrum into the top of the panel): marked and named instead.
+    nyquist = 0.5 / current.road.dt
+    low = min(w.seat_psd[(w.seat_psd > 0) & (w.f < NYQUIST_MARGIN * nyquist)].min() for _, w in items)
+    ax1.set_ylim(low / 2, peak * 3)
+    if current.f.max() >= NYQUIST_MARGIN * nyquist:
+        ax1.vlines(nyquist, 0, 1, transform=ax1.get_xaxis_transform(), color="0.4", lw=0.8, ls=":")  # not a line
+        ax1.text(nyquist, low, f" Nyquist {nyquist:g} Hz:\n Newmark's zero ", rotation=90, ha="right", va="bottom",
+                 fontsize="x-small", color="0.3")
     ax1.set(xlabel="frequency (Hz)", ylabel="seat acceleration PSD ((m/s²)²/Hz)",
             title=f"Class {current.road.road_class} at {current.road.speed:g} m/s: {current.comfort}")
     ax1.grid(True, which="both", alpha=0.3)

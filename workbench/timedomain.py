@@ -34,6 +34,7 @@ import numpy as np
 
 from workbench.defaults import SEED
 from workbench.errors import InputError, NumericalError
+from workbench.newmark import BETA, GAMMA
 from workbench.objectives import (
     Metrics, PeakMetrics, StrokeMode, comfort_objective, contact_fraction, rms, road_holding_absolute,
     road_holding_objective, stroke_objective, wheel_peaks,
@@ -51,8 +52,6 @@ def check_initial(initial: str) -> str:
     if initial not in INITIAL_STATES:
         raise InputError("initial", initial, "'periodic' or 'rest'")
     return initial
-BETA = 0.25
-GAMMA = 0.5
 
 
 def newmark_recurrence(M: np.ndarray, C: np.ndarray, K: np.ndarray, B: np.ndarray, dt: float,
