@@ -127,23 +127,41 @@ def test_changed_study_refuses_the_old_archive_unless_forced(tmp_path):
     assert len(moved) == 1 and (moved[0] / "archive.sqlite").exists()  # the old results are kept
 
 
-def test_paper_study_writes_every_output(paper_run):
+def test_paper_study_outputs_hold_the_front_it_reports(paper_run):
+    import csv
+
+    from pymoo.indicators.hv import HV
     out, summary = paper_run
-    for name in ("summary.json", "study.json", "front.csv", "evaluations.csv", "report.md", "archive.sqlite",
-                 "front_3d.png",
-                 "front_projections.png", "time_seat_acceleration.png", "time_load_factors.png", "time_strokes.png"):
-        assert (out / name).exists(), name
-    assert json.loads((out / "summary.json").read_text()) == summary
-    for key in ("study", "reference", "front", "designs_of_interest", "hypervolume", "evaluations", "seed"):
-        assert key in summary
+    assert json.loads((out / "summary.json").read_text()) == summary  # the file is what --json printed
+    # front.csv: the summary's front, number for number (both written from the same floats, repr)
+    with open(out / "front.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(summary["front"]) >= 10
+    names = list(summary["front"][0]["design"])
+    for row, point in zip(rows, summary["front"]):
+        assert [float(row[n]) for n in names] == [point["design"][n] for n in names]
+        assert [float(row[k]) for k in ("F1_m_per_s2", "F2", "F3_mm")] == \
+            [point["objectives"][k] for k in ("F1", "F2", "F3")]
+    # the hypervolume it reports is the front's, recomputed here with pymoo in the box it states
+    F = np.array([[p["objectives"][k] for k in ("F1", "F2", "F3")] for p in summary["front"]])
+    hv = summary["hypervolume"]
+    ideal, nadir = np.array(hv["ideal"]), np.array(hv["nadir"])
+    Fn = (F - ideal) / (nadir - ideal)
+    assert hv["value"] == pytest.approx(HV(ref_point=np.ones(3))(Fn[(Fn < 1).all(axis=1)]), rel=1e-12)
+    # evaluations.csv: a row per archived design evaluation; the counts add up
+    with open(out / "evaluations.csv", newline="") as fh:
+        evaluated = list(csv.DictReader(fh))
+    counts = summary["evaluations"]
+    assert counts["surrogate"] == 0 and counts["time_realizations"] > 600
+    assert len(evaluated) >= counts["optimisation_designs"] >= 20 * 2  # paper.toml: a population of 20, twice at least
+    # the designs of interest, each one of the front's designs (their numbers: test_paper_study_acceptance)
+    front_designs = [p["design"] for p in summary["front"]]
     assert set(summary["designs_of_interest"]) == {"x_T1", "x_T2", "x_T3", "x_TP"}
-    assert set(summary["hypervolume"]) >= {"value", "reference_point", "ideal", "nadir"}
-    assert summary["evaluations"]["surrogate"] == 0 and summary["evaluations"]["time_realizations"] > 600
+    assert all(d["design"] in front_designs for d in summary["designs_of_interest"].values())
     report = (out / "report.md").read_text()
+    assert f"{hv['value']:.5f}" in report  # the report states the same hypervolume
     for text in ("Designs of interest", "Natural frequencies before and after", "Mean RMS values", "paper's change"):
         assert text in report
-    front = (out / "front.csv").read_text().splitlines()
-    assert len(front) == len(summary["front"]) + 1
 
 
 def test_paper_study_acceptance(paper_run):

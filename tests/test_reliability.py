@@ -177,24 +177,46 @@ def _archive_is_sound(path: Path) -> int:
         return n
 
 
+# SIGKILLs this process at a named point of the study's archive: before or after the n-th call of one
+# of its methods (the archive claimed; a batch evaluated but not stored, or stored; a generation recorded).
+KILL_AT = """
+import os, signal, sys
+import workbench.archive as archive
+method, when, nth = {method!r}, {when!r}, {nth}
+original, calls = getattr(archive.Archive, method), []
+def killing(self, *args, **kwargs):
+    calls.append(1)
+    if when == "before" and len(calls) == nth:
+        os.kill(os.getpid(), signal.SIGKILL)
+    out = original(self, *args, **kwargs)
+    if when == "after" and len(calls) == nth:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return out
+setattr(archive.Archive, method, killing)
+"""
+#: Where a kill can leave the archive: claimed and empty; the first evaluations done, none stored; a
+#: batch stored mid-generation; a generation just recorded; the next one's record about to be written.
+KILL_POINTS = [("_claim", "after", 1), ("store", "before", 1), ("store", "after", 2), ("record_generation", "after", 1),
+               ("record_generation", "before", 3)]
+
+
 @pytest.mark.slow
-def test_sigkill_at_five_random_points_then_resume(small):
-    # Kill the study at 5 random moments (seeded), check the archive, resume, compare fronts.
-    folder, study, reference_front, wall = small
-    rng = random.Random(2026)
-    kills = sorted(rng.uniform(0.15, 0.95) * wall for _ in range(5))
-    for k, delay in enumerate(kills):
-        out = folder / f"killed{k}"
-        proc = subprocess.Popen(_cmd(study, out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(delay)
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
-        if (out / "archive.sqlite").exists():
-            _archive_is_sound(out / "archive.sqlite")
-        again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
-        assert again.returncode == 0, again.stderr
-        assert json.loads(again.stdout)["front"] == reference_front, f"kill {k} at {delay:.2f} s"
-        _archive_is_sound(out / "archive.sqlite")
+@pytest.mark.parametrize("method, when, nth", KILL_POINTS)
+def test_sigkill_at_a_named_point_then_resume(small, method, when, nth):
+    # Killed at a named point (deterministic, whatever the machine's speed), the archive is sound and the
+    # same command resumes to the uninterrupted front.
+    folder, study, reference_front, _ = small
+    out = folder / f"killed-{method}-{when}-{nth}"
+    proc = subprocess.run(_cmd_through(KILL_AT.format(method=method, when=when, nth=nth), study, out),
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr  # it was killed there, not finished
+    stored = _archive_is_sound(out / "archive.sqlite")
+    if (method, when) == ("store", "before") or method == "_claim":
+        assert stored == 0  # nothing evaluated was stored yet (x_R's record comes through store too)
+    again = subprocess.run(_cmd(study, out, "--json"), capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout)["front"] == reference_front
+    _archive_is_sound(out / "archive.sqlite")
 
 
 @pytest.mark.slow

@@ -161,8 +161,16 @@ def test_surrogate_study_is_seeded_and_resumable(tmp_path, trend):
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert summary["evaluations"]["optimisation_designs"] == 20  # the budget (x_R is archived as "reference")
     assert summary["evaluations"]["surrogate"] > 20  # screening predicted many more than it simulated
-    assert (tmp_path / "a" / "surrogate.json").exists()
-    SurrogateModel.load(tmp_path / "a" / "surrogate.json")  # the saved model loads
+    # the saved model is the run's: the same text, and loaded from the file it predicts what the run's
+    # model predicts on the front's designs, bit for bit
+    saved = (tmp_path / "a" / "surrogate.json").read_text()
+    assert saved == again.surrogate_json
+    at = {"trend": np.ones((len(again.front_X), 3))} if trend != "none" else {}  # any trend: the same to both
+    mean_file, sd_file = SurrogateModel.load(tmp_path / "a" / "surrogate.json").predict(again.front_X, **at)
+    mean_run, sd_run = SurrogateModel.from_json(again.surrogate_json).predict(again.front_X, **at)
+    np.testing.assert_array_equal(mean_file, mean_run)
+    np.testing.assert_array_equal(sd_file, sd_run)
+    assert mean_file.shape == (len(again.front_X), 3) and np.all(sd_file > 0)
 
 
 @pytest.mark.slow
