@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from studyfiles import run_killed_and_resumed, shrunk_study
 from workbench.comfort import vibration_dose_value
 from workbench.conditions import Condition, Mission, aggregate, aggregate_variance
 from workbench.errors import InputError
@@ -288,16 +289,13 @@ def test_a_mission_study_can_be_screened_by_gaussian_processes(tmp_path):
 def shrunk_mission(name: str, folder: Path) -> Path:
     """studies/mission.toml or mission-surrogate.toml made small enough for a test: the same keys and
     conditions, 8 designs a generation, 5 s records, 2 realizations per condition."""
-    text = (ROOT / "studies" / name).read_text()
-    for old, new in (("population = 40", "population = 8"), ("generations = 30", "generations = 4"),
-                     ("df = 0.02", "df = 0.2"), ("f_min = 0.22", "f_min = 0.2"), ("duration = 50.0", "duration = 5.0"),
-                     ("realizations = 8 ", "realizations = 2 "), ("realizations = 10 ", "realizations = 2 "),
-                     ("budget = 120", "budget = 16"), ("infill = 20 ", "infill = 4 "),
-                     ("candidates = 40", "candidates = 8"), ("screening_generations = 10", "screening_generations = 2")):
-        text = text.replace(old, new)
+    path = shrunk_study(name, folder, (
+        ("population = 40", "population = 8"), ("generations = 30", "generations = 4"), ("df = 0.02", "df = 0.2"),
+        ("f_min = 0.22", "f_min = 0.2"), ("duration = 50.0", "duration = 5.0"), ("realizations = 8 ", "realizations = 2 "),
+        ("realizations = 10 ", "realizations = 2 "), ("budget = 120", "budget = 16"), ("infill = 20 ", "infill = 4 "),
+        ("candidates = 40", "candidates = 8"), ("screening_generations = 10", "screening_generations = 2")))
+    text = path.read_text()
     assert "population = 8" in text and "duration = 5.0" in text and "realizations = 10" not in text
-    path = folder / name
-    path.write_text(text.replace('output = "out/', f'output = "{folder}/out-'))
     return path
 
 
@@ -306,16 +304,7 @@ def shrunk_mission(name: str, folder: Path) -> Path:
 def test_the_mission_studies_resume_after_sigkill_to_the_same_front(tmp_path, name, kill_after_generations):
     """SIGKILL two generations (iterations) in, then the same command: the same front and the same
     verified hypervolume as an uninterrupted run, through the CLI."""
-    study = shrunk_mission(name, tmp_path)
-    cmd = [sys.executable, "-m", "workbench", "optimize", str(study), "--no-progress", "--no-figures", "--json"]
-    ref = subprocess.run(cmd + ["--out", str(tmp_path / "ref")], capture_output=True, text=True, timeout=600)
-    assert ref.returncode == 0, ref.stderr
-    proc = subprocess.Popen(cmd + ["--out", str(tmp_path / "killed")], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    kill_after_generations(proc, tmp_path / "killed" / "archive.sqlite", 2)
-    again = subprocess.run(cmd + ["--out", str(tmp_path / "killed")], capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0, again.stderr
-    a, b = json.loads(ref.stdout), json.loads(again.stdout)
+    a, b = run_killed_and_resumed(shrunk_mission(name, tmp_path), tmp_path, kill_after_generations)
     assert a["front"] == b["front"] and len(a["front"][0]["conditions"]) == 6
     assert a["hypervolume"]["verified"] == b["hypervolume"]["verified"]
     assert b["evaluations"]["computed_this_run"]["from_archive"] > 0

@@ -3,14 +3,13 @@
 import dataclasses
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from studyfiles import run_killed_and_resumed, shrunk_study
 from workbench.equivalent import element_expectations
 from workbench.errors import InputError
 from workbench.evaluation import evaluate
@@ -191,31 +190,20 @@ def test_a_constrained_surrogate_study_returns_a_feasible_front(tmp_path):
 
 def _shrunk(name: str, tmp_path: Path) -> Path:
     """A study file of studies/ made small enough for a test: the same keys, fewer designs and seconds."""
-    text = (ROOT / "studies" / name).read_text()
-    for old, new in (("population = 40", "population = 8"), ("generations = 40", "generations = 6"),
-                     ("duration = 50.0", "duration = 5.0"), ("realizations = 50", "realizations = 2"),
-                     ("realizations = 4 ", "realizations = 2 "), ("budget = 220", "budget = 20"),
-                     ("infill = 20 ", "infill = 4 "), ("candidates = 40", "candidates = 12"),
-                     ("screening_generations = 10", "screening_generations = 2")):
-        text = text.replace(old, new)
+    path = shrunk_study(name, tmp_path, (
+        ("population = 40", "population = 8"), ("generations = 40", "generations = 6"),
+        ("duration = 50.0", "duration = 5.0"), ("realizations = 50", "realizations = 2"),
+        ("realizations = 4 ", "realizations = 2 "), ("budget = 220", "budget = 20"), ("infill = 20 ", "infill = 4 "),
+        ("candidates = 40", "candidates = 12"), ("screening_generations = 10", "screening_generations = 2")))
+    text = path.read_text()
     assert "population = 8" in text and "duration = 5.0" in text and "realizations = 2 " in text
-    out = tmp_path / name
-    out.write_text(text.replace('output = "out/', f'output = "{tmp_path}/out-'))
-    return out
+    return path
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["nonlinear.toml", "nonlinear-surrogate.toml"])
 def test_the_nonlinear_studies_resume_after_sigkill_to_the_same_front(tmp_path, name, kill_after_generations):
-    study = _shrunk(name, tmp_path)
-    cmd = [sys.executable, "-m", "workbench", "optimize", str(study), "--no-progress", "--no-figures", "--json"]
-    ref = subprocess.run(cmd + ["--out", str(tmp_path / "ref")], capture_output=True, text=True, timeout=600)
-    assert ref.returncode == 0, ref.stderr
-    proc = subprocess.Popen(cmd + ["--out", str(tmp_path / "killed")], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    kill_after_generations(proc, tmp_path / "killed" / "archive.sqlite", 2)  # two generations (iterations) in
-    again = subprocess.run(cmd + ["--out", str(tmp_path / "killed")], capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0, again.stderr
-    a, b = json.loads(ref.stdout), json.loads(again.stdout)
+    # two generations (iterations) in
+    a, b = run_killed_and_resumed(_shrunk(name, tmp_path), tmp_path, kill_after_generations)
     assert a["front"] == b["front"] and len(a["front"][0]["design"]) == 7
     assert b["evaluations"]["computed_this_run"]["from_archive"] > 0

@@ -10,33 +10,15 @@ import numpy as np
 import pytest
 
 import workbench.optimize as optimize
+from studyfiles import small_study_text
 from workbench.archive import ArchiveError
 from workbench.optimize import run_study
 from workbench.study import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 
-SMALL = """
-[study]
-name = "small"
-[road]
-duration = 10.0
-[fidelity]
-method = "{method}"
-{time_keys}
-[optimizer]
-population = 8
-generations = {generations}
-seed = 5
-stall_generations = 30
-[designs_of_interest]
-realizations = 4
-"""
-
-
 def small_text(method="frequency", generations=6) -> str:
-    time_keys = "realizations = 1\nseed = 3" if method == "time" else ""
-    return SMALL.format(method=method, generations=generations, time_keys=time_keys)
+    return small_study_text("small", method=method, generations=generations, stall_generations=30)
 
 
 def small_study(tmp_path, method="frequency", generations=6, name="study.toml"):

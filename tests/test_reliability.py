@@ -5,7 +5,6 @@ import ast
 import json
 import math
 import os
-import random
 import signal
 import sqlite3
 import subprocess
@@ -17,6 +16,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
+from studyfiles import small_study_text
 from workbench import Design, InputError, NumericalError, Vehicle
 from workbench.cli import main
 from workbench.road import Road
@@ -24,23 +24,7 @@ from workbench.vehicle import DESIGN_NAMES, NearSingularError, system_matrices
 
 ROOT = Path(__file__).resolve().parents[1]
 
-SMALL = """
-[study]
-name = "rel"
-[road]
-duration = 10.0
-[fidelity]
-method = "time"
-realizations = 1
-seed = 3
-[optimizer]
-population = 8
-generations = 10
-seed = 5
-stall_generations = 30
-[designs_of_interest]
-realizations = 4
-"""
+SMALL = small_study_text("rel", generations=10, stall_generations=30)
 
 
 def cli_exit(argv) -> int:

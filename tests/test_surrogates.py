@@ -10,6 +10,7 @@ import pytest
 
 from surrogates.gp import SurrogateFileError, SurrogateModel
 from surrogates.screening import select_infill
+from studyfiles import small_study_text
 from workbench.frequency import frequency_evaluate
 from workbench.evaluation import evaluate
 from workbench.vehicle import PAPER_BOUNDS
@@ -119,29 +120,9 @@ def test_infill_selection_prefers_hypervolume_and_skips_known():
     assert select_infill(cands, pred, front, 2, ideal=ideal, nadir=nadir, known=cands[[1]]) == [0, 2]
 
 
-SMALL = """
-[study]
-name = "sur"
-[road]
-duration = 10.0
-[fidelity]
-method = "time"
-realizations = 1
-seed = 3
-[optimizer]
-population = 8
-seed = 5
-[designs_of_interest]
-realizations = 4
-[surrogate]
-enabled = true
-budget = 20
-infill = 4
-candidates = 16
-screening_generations = 4
-trend = "{trend}"
-restarts = 0
-"""
+def small_surrogate_text(trend: str) -> str:
+    return small_study_text("sur", surrogate={"enabled": True, "budget": 20, "infill": 4, "candidates": 16,
+                                              "screening_generations": 4, "trend": trend, "restarts": 0})
 
 
 @pytest.mark.parametrize("trend", ["none", "frequency"])
@@ -150,7 +131,7 @@ def test_surrogate_study_is_seeded_and_resumable(tmp_path, trend):
     from workbench.output import write_study
     from workbench.study import load_study
     p = tmp_path / "sur.toml"
-    p.write_text(SMALL.format(trend=trend))
+    p.write_text(small_surrogate_text(trend))
     s = load_study(p)
     a = run_study(s, out=tmp_path / "a", progress=False)
     b = run_study(s, out=tmp_path / "b", progress=False)

@@ -146,22 +146,16 @@ def test_out_of_bounds_design_is_flagged_not_refused():
 bad_values = st.sampled_from([0.0, -1.0, -1e-300, math.nan, math.inf, -math.inf])
 
 
-@settings(max_examples=60, deadline=None)
-@given(field=st.sampled_from(DESIGN_NAMES), value=bad_values)
-def test_bad_design_value_names_field_and_range(field, value):
+@settings(max_examples=140, deadline=None)
+@given(which=st.sampled_from([(Design, "design", name) for name in DESIGN_NAMES]
+                             + [(Vehicle, "vehicle", name) for name in VEHICLE_FIELDS]), value=bad_values)
+def test_a_bad_design_or_vehicle_value_names_its_field(which, value):
+    cls, prefix, field = which
     with pytest.raises(InputError) as err:
-        Design(**{field: value})
-    assert err.value.parameter == f"design.{field}"
-    assert "> 0" in str(err.value)
-
-
-@settings(max_examples=80, deadline=None)
-@given(field=st.sampled_from(VEHICLE_FIELDS), value=bad_values)
-def test_bad_vehicle_value_names_field_and_range(field, value):
-    with pytest.raises(InputError) as err:
-        Vehicle(**{field: value})
-    assert err.value.parameter == f"vehicle.{field}"
-    assert isinstance(err.value, ValueError)
+        cls(**{field: value})
+    assert err.value.parameter == f"{prefix}.{field}" and isinstance(err.value, ValueError)
+    if cls is Design:  # every design variable is a positive stiffness or damping
+        assert "> 0" in str(err.value)
 
 
 def test_bounds_validation():

@@ -30,7 +30,7 @@ from workbench._numba import in_chunks, numba
 from workbench.kernels.laws import branch_code, corner_stroke, stop_force, stroke_rows, suspension_force, tyre_force
 from workbench.kernels.linalg import factor4, lu_solve4
 from workbench.kernels.stack import KERNEL_MATH, stack_array
-from workbench.kernels.statistics import N_STATS, accumulate, start_statistics
+from workbench.kernels.statistics import N_STATS, accumulate, keep_accelerations, start_statistics
 from workbench.newmark import BETA, GAMMA
 
 
@@ -247,11 +247,7 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                     break
             airborne = accumulate(st, z, v, a, Ts, Sh, sw, Gd, qd, unilateral, stops, airborne)
             if accelerations:
-                acc_out[d, rr, 0, step] = a[0]
-                acc_out[d, rr, 1, step] = a[2]
-                acc_out[d, rr, 2, step] = a[3]
-                if acc_out.shape[2] > 3:  # the body's heave, for the ride bands
-                    acc_out[d, rr, 3, step] = a[1]
+                keep_accelerations(acc_out, d, rr, step, a)
             if records:
                 for j in range(8):
                     z_out[d, rr, j, step] = z[j]

@@ -11,7 +11,7 @@ from workbench._numba import in_chunks, numba
 from workbench.kernels.laws import stroke_rows
 from workbench.kernels.linalg import copy2d, frobenius, product_into
 from workbench.kernels.stack import KERNEL_MATH, stack_array
-from workbench.kernels.statistics import N_STATS, accumulate, start_statistics
+from workbench.kernels.statistics import N_STATS, accumulate, keep_accelerations, start_statistics
 
 
 @numba.njit(cache=True, nogil=True, fastmath=KERNEL_MATH)
@@ -76,11 +76,7 @@ def _linear_pairs(lo, hi, KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period
                 Ts[i] = kt * (ru[i, k] - z[4 + i]) + ct * (rdu[i, k] - v[4 + i])
             accumulate(st, z, v, a, Ts, Sh, sw, Gd, no_stops, 0.0, False, 0)
             if accelerations:
-                acc_out[d, rr, 0, step] = a[0]
-                acc_out[d, rr, 1, step] = a[2]
-                acc_out[d, rr, 2, step] = a[3]
-                if acc_out.shape[2] > 3:  # the body's heave, for the ride bands
-                    acc_out[d, rr, 3, step] = a[1]
+                keep_accelerations(acc_out, d, rr, step, a)
         for j in range(8):
             final[d, rr, j] = z[j]
             final[d, rr, 8 + j] = v[j]

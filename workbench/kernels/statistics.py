@@ -89,6 +89,17 @@ def accumulate(st, z, v, a, Ts, Sh, sw, G, q, unilateral, stops, airborne_before
     return airborne
 
 
+@numba.njit(cache=True, inline="always")
+def keep_accelerations(acc_out, d, rr, step, a):
+    """The accelerations ISO 2631-1 weights, of design d, realization rr at ``step``: the seat (z̈1),
+    the body's pitch (z̈3) and roll (z̈4), and its heave (z̈2) where ``acc_out`` has a fourth row."""
+    acc_out[d, rr, 0, step] = a[0]
+    acc_out[d, rr, 1, step] = a[2]
+    acc_out[d, rr, 2, step] = a[3]
+    if acc_out.shape[2] > 3:  # the body's heave, for the ride bands
+        acc_out[d, rr, 3, step] = a[1]
+
+
 class Streamed(NamedTuple):
     """The statistics of one kernel call decoded (shapes (D, R, ·) over n samples): RMS values, F2's
     signals' RMS, extremes, shares of the time and counts."""
