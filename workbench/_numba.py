@@ -3,15 +3,15 @@
 **The import.** numba's C extension imports its siblings itself; a KeyboardInterrupt that
 arrives in the middle is printed as a traceback and re-raised as ``ImportError:
 numba._devicearray failed to import``, which the command line could only report as an internal
-error. The import takes 0.3-1 s, so a Ctrl-C in that window is deferred and raised as the
-KeyboardInterrupt it was once numba is in. Imported only by the modules that compile kernels, so
+error. A Ctrl-C during the import is therefore deferred and raised as a KeyboardInterrupt once
+numba is in. Imported only by the modules that compile kernels, so
 a process that never runs one never imports numba.
 
 **The threads.** The kernels are plain loops that release the GIL; :func:`in_chunks` runs one
 over its items in equal contiguous chunks on :data:`THREADS` threads. Not numba's
-``parallel=True``: its passes analyse and optimize a kernel's whole body a second time (the
-Newton kernel compiled in 50-60 s instead of 14-16 s, its steps no faster), and its OpenMP threads
-spin for milliseconds after each parallel loop, taking the cores from the next kernel's threads.
+``parallel=True``: its passes analyse and optimize a kernel's whole body a second time (several
+times the compile time, for steps no faster; benchmarks/README.md), and its OpenMP threads spin
+after each parallel loop, taking the cores from the next kernel's threads.
 """
 
 from __future__ import annotations

@@ -57,9 +57,8 @@ if TYPE_CHECKING:
 
 Engine = Literal["auto", "periodic", "recurrence", "compiled", "nonlinear"]
 ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "compiled", "nonlinear")
-# 'auto' on the linear car takes the compiled recurrence: since its work arrays moved to the stack it is
-# faster than the periodic engine at every batch measured, 1 × 8 to 1 × 128 and 16 × 4 to 16 × 50
-# (1.2-5.5 times; benchmarks/README.md). The periodic engine stays on request and as a second method.
+# 'auto' on the linear car takes the compiled recurrence, the fastest engine at every batch size measured
+# (benchmarks/README.md). The periodic engine stays on request and as a second method.
 # Realizations per periodic block: the per-design transfer functions are shared within a block
 # (about 7 % of its cost at this size), and blocks are the unit of work on a cluster.
 PERIODIC_REALIZATION_BLOCK = 128

@@ -182,8 +182,8 @@ def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, 
     Exact derivatives by algorithmic differentiation (``F3`` — Davenport's maximum over the
     wheels — is only piecewise smooth; NLP solvers should use ``F3_smooth``). Same lines, weights
     and formulas as :func:`frequency_evaluate`. The per-line function is compiled by CasADi's JIT
-    when a C compiler is available (``jit=None``): about 10× faster evaluations and gradients,
-    after a compilation of about half a second. Built functions are cached per road and vehicle.
+    when a C compiler is available (``jit=None``), for faster evaluations and gradients after a
+    compilation of a fraction of a second. Built functions are cached per road and vehicle.
     ``load_factor='absolute'`` gives F2 in the absolute convention (its exact Gaussian value, as
     :func:`frequency_evaluate`).
     """

@@ -114,7 +114,7 @@ def run_recurrence(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, u: np.ndarra
     n = u.shape[-1]
     ut = np.ascontiguousarray(np.swapaxes(u, -1, -2))  # (R, n, m)
     # Input terms of every step at once: w_k = Γ0 u_k + Γ1 u_{k+1}, shape (D, R, n-1, S).
-    # (matmul broadcasting runs BLAS per design; einsum here was half the cost of a simulation)
+    # (matmul broadcasting runs BLAS per design)
     G0T, G1T = np.swapaxes(G0, -1, -2)[:, None], np.swapaxes(G1, -1, -2)[:, None]  # (D, 1, m, S)
     w = np.matmul(ut[None, :, :-1], G0T)
     w += np.matmul(ut[None, :, 1:], G1T)

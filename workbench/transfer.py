@@ -355,8 +355,8 @@ def responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[n
     L = Rz @ V[:, :8, :] + Rv @ V[:, 8:, :] + (Ra @ V[:, 8:, :]) * lam[:, None, :]
     Y = L @ xi
     # Feedthrough R_a M⁻¹ P: the road force acts on the wheels only, and only rows with an
-    # acceleration term see it; each track drives four of the eight inputs. (Cast to complex:
-    # a real @ complex product misses BLAS and is several times slower.)
+    # acceleration term see it; each track drives four of the eight inputs. (Cast to complex: a
+    # real @ complex product does not reach BLAS.)
     feed = ((Ra @ Minv)[:, :, 4:] @ B[:, 4:, :]).astype(complex)  # (D, r, 8)
     fed = np.flatnonzero(np.any(feed != 0, axis=(0, 2)))
     if fed.size:

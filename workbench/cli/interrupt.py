@@ -10,13 +10,10 @@ import sys
 import threading
 
 
-
 def _quiet_after_interrupt(unraisable) -> None:
     """The console script's hook for errors in finalizers: none is printed once a Ctrl-C has reached
-    the command. An interrupt can leave a library's object half closed (llvmlite's ``ObjectRef``,
-    between freeing its LLVM object and marking it closed); the garbage collector, finalizing it
-    while the command cleans up, then raised an AttributeError in ``detach`` below the resume
-    message. ``WORKBENCH_DEBUG=1`` prints them all."""
+    the command. An interrupt can leave a library's object half closed (freed but not marked so),
+    and its finalizer then raises below the resume message. ``WORKBENCH_DEBUG=1`` prints them all."""
     if (_SIGINTS or issubclass(unraisable.exc_type, KeyboardInterrupt)) and not os.environ.get("WORKBENCH_DEBUG"):
         return
     sys.__unraisablehook__(unraisable)
@@ -26,11 +23,10 @@ def _exit_without_finalizers(code: int) -> None:
     """Leave after a Ctrl-C without finalizing the libraries' objects.
 
     A KeyboardInterrupt lands between any two bytecodes, so it can leave a library's object half
-    closed: llvmlite's ``ObjectRef.close`` interrupted after freeing its LLVM object but before
-    marking it closed frees it again when the interpreter finalizes it at exit (seen as a
-    traceback after the resume message, and a double free). The command's outputs are complete by
-    now (archive committed and unlocked, files written), so the process flushes its streams, runs
-    the ``atexit`` callbacks (the CasADi JIT's temporary folder is removed there) and exits.
+    closed (freed but not marked so), which finalizing it at exit would free again. The command's
+    outputs are complete by now (archive committed and unlocked, files written), so the process
+    flushes its streams, runs the ``atexit`` callbacks (the CasADi JIT's temporary folder is removed
+    there) and exits.
     """
     import atexit
     for stream in (sys.stdout, sys.stderr):
@@ -69,7 +65,7 @@ def _on_unraisable(unraisable) -> None:
 
     A KeyboardInterrupt raised in a ``__del__``, a weakref callback or a garbage-collector
     callback cannot propagate: Python prints it as "Exception ignored in ..." and the command
-    runs on (llvmlite's ``ObjectRef.__del__`` during a numba compile is such a window). Here it
+    runs on (a library's ``__del__`` during a numba compile is such a window). Here it
     is sent again from a helper thread a moment later, when the main thread runs ordinary code
     once more; should it land in a finalizer again, this repeats. Other unraisable errors go to
     the hook that was there before.

@@ -99,10 +99,9 @@ def _same_branches(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
     return True
 
 
-#: Entries of the Newton kernel's table of factors, indexed by the corners' branches (a power of two).
-#: On the class D benchmark a design-realization visits about 320 combinations of the four corners'
-#: branches: 64 entries rebuilt the factors 0.40 times a step, 256 0.18 and 1 024 0.11 (8-10 %
-#: faster steps than 64), for 256 kB of the kernel thread's stack.
+#: Entries of the Newton kernel's table of factors, indexed by the corners' branch codes (a power of
+#: two): more entries rebuild the factors less often when the corners change branch, for 256 bytes of
+#: the kernel thread's stack each (the size is chosen in benchmarks/README.md).
 FACTOR_SLOTS = 1024
 
 

@@ -20,8 +20,7 @@ def stack_array(typingctx, n, dtype):
 
     The kernels' work arrays (``numba.carray`` views of it) live on the stack instead of the heap:
     the compiler then knows they alias nothing else and keeps them in registers and vectorizes
-    the products over them (1.3 to 1.8 times faster steps, ``benchmarks/README.md``). Only for
-    arrays that never leave the kernel's body."""
+    the products over them. Only for arrays that never leave the kernel's body."""
     if not isinstance(n, types.IntegerLiteral) or not isinstance(dtype, types.NumberClass):
         raise numba.core.errors.TypingError("stack_array(n, dtype) takes a literal size and a numpy scalar type")
     item = dtype.instance_type
