@@ -109,7 +109,8 @@ def test_no_import_cycle():
             visit(m, [m])
 
 
-@pytest.mark.parametrize("face", ["workbench.plotting", "workbench.report"])
+@pytest.mark.parametrize("face", ["workbench.plotting", "workbench.plotting.common", "workbench.plotting.fronts",
+                                  "workbench.plotting.responses", "workbench.plotting.sweeps", "workbench.report"])
 def test_faces_import_no_engine(face):
     assert not GRAPH[face] & ENGINES, GRAPH[face] & ENGINES
 
@@ -143,7 +144,7 @@ def test_drivers_write_no_files(driver):
 def test_plotting_alone_imports_matplotlib():
     for module, tree in SOURCES.items():
         uses = any(isinstance(n, (ast.Import, ast.ImportFrom)) and "matplotlib" in ast.unparse(n) for n in ast.walk(tree))
-        assert uses == (module == "workbench.plotting"), module
+        assert uses == module.startswith("workbench.plotting."), module  # the package's modules
 
 
 def test_numba_is_imported_only_through_its_guard():

@@ -177,7 +177,7 @@ BUNDLES = {"front_figures", "study_front_figures", "time_history_figures", "png"
 def test_every_plotting_function_takes_the_axes_or_figure_it_draws_on():
     import inspect
     names = [n for n, f in inspect.getmembers(plotting, inspect.isfunction)
-             if f.__module__ == plotting.__name__ and not n.startswith("_") and n not in BUNDLES]
+             if f.__module__.startswith(plotting.__name__ + ".") and not n.startswith("_") and n not in BUNDLES]
     missing = [n for n in names if not {"ax", "fig"} & set(inspect.signature(getattr(plotting, n)).parameters)]
     assert len(names) >= 24 and missing == []  # the 24 of today: the filter must not empty the list
 
