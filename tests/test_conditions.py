@@ -13,7 +13,6 @@ from studyfiles import run_killed_and_resumed, shrunk_study
 from workbench.comfort import vibration_dose_value
 from workbench.conditions import Condition, Mission, aggregate, aggregate_variance
 from workbench.errors import InputError
-from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.road import Road
 from workbench.statics import Payload
@@ -263,7 +262,8 @@ def test_refinement_refuses_a_mission_study(small_mission):
 def test_a_mission_study_can_be_screened_by_gaussian_processes(tmp_path):
     """GP screening over conditions: the GPs model the aggregate objectives, the trend is the frequency
     domain aggregated by the same rules, and every simulated record keeps its conditions."""
-    from workbench.optimize import make_evaluator, run_study, study_frequency_objectives
+    from workbench.optimize import run_study
+    from workbench.studyeval import make_evaluator, study_frequency_objectives
     raw = {"study": {"name": "m"}, "road": {**GRID},
            "condition": [{"name": "a", "weight": 1.0, "class": "D", "speed": 12.0},
                          {"name": "b", "weight": 3.0, "class": "B", "speed": 30.0,

@@ -58,7 +58,7 @@ def test_a_study_may_constrain_the_contact_probability():
     study = study_from_mapping({"study": {"name": "c"}, "fidelity": {"method": "frequency"},
                                 "optimizer": {"population": 4, "generations": 1},
                                 "constraints": {"contact_probability": "<= 0.01"}})
-    from workbench.optimize import make_evaluator
+    from workbench.studyeval import make_evaluator
     F, _, rms, _ = make_evaluator(study)(study.reference_vector[None, :])
     expected = frequency_evaluate(Design(), road=study.road).contact_probability()[0].max()
     assert rms[0]["constraints"]["contact_probability"] == pytest.approx(expected, rel=1e-12)

@@ -125,7 +125,7 @@ def test_vehicles_with_different_linear_models_are_refused_together():
 
 
 def test_a_linear_model_variable_groups_designs_by_model(tmp_path):
-    from workbench.optimize import make_evaluator
+    from workbench.studyeval import make_evaluator
     text = STUDY.replace("damper_ratio = [1.0, 4.0]", "tyre_stiffness = [150000, 350000]").replace(
         'method = "time"\nrealizations = 2', 'method = "frequency"') + "generations = 2\n"
     s = load_study(write(tmp_path, text))

@@ -19,7 +19,7 @@ LAYERS = {
     "engines": ["timedomain", "transfer", "periodic", "kernels", "compiled", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
     "evaluation": ["evaluation", "parallel", "ridefigures"],
     "surrogates": ["surrogates.gp", "surrogates.screening"],
-    "drivers": ["archive", "nsga", "switch", "optimize", "problem", "refine", "compare", "whatif", "reproduce", "sensitivity"],
+    "drivers": ["archive", "nsga", "switch", "studyeval", "screened", "interest", "optimize", "problem", "refine", "compare", "whatif", "reproduce", "sensitivity"],
     "faces": ["report", "plotting", "interactive", "htmlreport", "output", "lab", "cli", "__main__"],
 }
 ORDER = list(LAYERS)

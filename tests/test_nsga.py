@@ -5,7 +5,7 @@ from numpy.testing import assert_allclose
 
 from workbench.indicators import hypervolume, non_dominated
 from workbench.nsga import PaperVariation, SuspensionProblem
-from workbench.optimize import select_designs_of_interest
+from workbench.interest import select_designs_of_interest
 from workbench.vehicle import DesignBounds
 
 PROBLEM = SuspensionProblem(DesignBounds())

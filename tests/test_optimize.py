@@ -258,12 +258,12 @@ def test_the_front_is_verified_on_seeds_the_search_never_used(small_result):
     evaluate of it there (1e-12: the same engine on the same inputs), and the hypervolume of those."""
     from workbench.evaluation import evaluate
     from workbench.indicators import hypervolume
-    from workbench.optimize import _normalisation
+    from workbench.studyeval import normalisation
     r = small_result
     assert r.study.fidelity["seed"] == 3
     again = evaluate(r.front_X, road=r.study.road, realizations=4, seed=1003).objectives()
     np.testing.assert_allclose(r.verified_F, again, rtol=1e-12)
-    ideal, nadir = _normalisation(r.study)
+    ideal, nadir = normalisation(r.study)
     assert r.hypervolume["verified"] == pytest.approx(hypervolume(again, ideal, nadir), rel=1e-12)
     assert sum(rec.purpose == "verification" for rec in r.archive_records) == len(r.front_X)
 

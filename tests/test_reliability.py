@@ -367,14 +367,14 @@ def test_a_ctrl_c_where_a_library_or_python_mishandles_it_stops_the_study_with_a
 HELD_AT_THE_FIRST_EVALUATION = """
 import os, sys, time
 from pathlib import Path
-import workbench.optimize as optimize
-go, evaluate = Path(os.environ["WORKBENCH_TEST_GO"]), optimize.evaluate
+import workbench.studyeval as studyeval
+go, evaluate = Path(os.environ["WORKBENCH_TEST_GO"]), studyeval.evaluate
 def held(*args, **kwargs):
     deadline = time.time() + 120
     while not go.exists() and time.time() < deadline:
         time.sleep(0.01)
     return evaluate(*args, **kwargs)
-optimize.evaluate = held
+studyeval.evaluate = held
 """
 
 

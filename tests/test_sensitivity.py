@@ -67,7 +67,7 @@ def test_a_surrogate_reproduces_the_indices_of_its_trend(tmp_path):
     """A GP trained on data equal to its trend (plus 1e-6 of noise) predicts the trend: its indices
     are the trend's, from the same sample."""
     from surrogates.gp import SurrogateModel
-    from workbench.optimize import surrogate_trend
+    from workbench.screened import surrogate_trend
 
     study = load_study(ROOT / "studies" / "paper-surrogate.toml")
     trend = surrogate_trend(study)

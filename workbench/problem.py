@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.nsga import SuspensionProblem
-from workbench.optimize import make_evaluator
+from workbench.studyeval import make_evaluator
 from workbench.study import Study, violations
 
 

@@ -141,7 +141,7 @@ def sensitivity(study: Study, *, samples: int = 512, method: str = "frequency", 
     """Sobol indices of a study's objectives and constrained quantities over its design space and
     conditions (module docstring). ``surrogate``: the ``surrogate.json`` of a screened study, for
     ``method='surrogate'``."""
-    from workbench.optimize import make_evaluator
+    from workbench.studyeval import make_evaluator
 
     if method not in METHODS:
         raise InputError("method", method, " or ".join(repr(m) for m in METHODS))
@@ -173,7 +173,7 @@ def sensitivity(study: Study, *, samples: int = 512, method: str = "frequency", 
 
 def _surrogate_function(study: Study, path: str | Path | None):
     from surrogates.gp import SurrogateModel
-    from workbench.optimize import surrogate_trend
+    from workbench.screened import surrogate_trend
 
     if path is None:
         raise InputError("surrogate", None, "the surrogate.json a screened study wrote, for method 'surrogate'")

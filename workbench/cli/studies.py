@@ -78,7 +78,7 @@ def add_parsers(sub) -> None:
 def _study_estimate(study) -> str:
     """At most how many designs a study evaluates, and about how long that takes (serially)."""
     from workbench.evaluation import estimate_seconds
-    from workbench.optimize import time_engine
+    from workbench.studyeval import time_engine
     opt, fid = study.optimizer, study.fidelity
     designs = study.surrogate["budget"] if study.surrogate_mode == "on" else opt["population"] * opt["generations"]
     if fid["method"] == "time":
