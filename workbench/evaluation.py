@@ -304,37 +304,44 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     if method not in ("time", "frequency"):
         raise InputError("method", method, one_of(("time", "frequency"), method))
     if method == "frequency":
-        given = {k: v for k, v, default in (("seed", seed, SEED), ("realizations", realizations, REALIZATIONS),
-                                            ("initial", initial, INITIAL), ("engine", engine, ENGINE),
-                                            ("chunk", chunk, 64), ("pool", pool, None), ("progress", progress, None),
-                                            ("exposure_hours", exposure_hours, 8.0)) if v != default}
-        if given:
-            name, value = next(iter(given.items()))
-            raise InputError(name, value, "no value with method='frequency' (a time-domain setting; the frequency "
-                             "domain has no realizations, start or engine)")
+        _refuse_time_settings(seed=(seed, SEED), realizations=(realizations, REALIZATIONS), initial=(initial, INITIAL),
+                              engine=(engine, ENGINE), chunk=(chunk, 64), pool=(pool, None), progress=(progress, None),
+                              exposure_hours=(exposure_hours, 8.0))
         return frequency_evaluate(designs, road=road, vehicle=vehicle, discretisation=discretisation,
                                   stroke_mode=stroke_mode, bounds=bounds, load_factor=load_factor, conditions=conditions,
                                   ride_bands=comfort if isinstance(comfort, RideBands) else None)
     if discretisation != "newmark":
         raise InputError("discretisation", discretisation, "'newmark' with method='time' (the time domain steps "
                          "Newmark; 'exact' is a frequency-method option)")
+    settings = dict(realizations=realizations, initial=initial, stroke_mode=stroke_mode, bounds=bounds, chunk=chunk,
+                    progress=progress, engine=engine, pool=pool, comfort=comfort, exposure_hours=exposure_hours,
+                    load_factor=load_factor)
     if conditions is not None:
         if road is not None:
             raise InputError("road", road, "none with conditions (each condition has its own road)")
         mission = Mission.of(conditions)
         seeds = mission.seeds(require_int("seed", seed, 0))
-        return MissionResult(mission, tuple(
-            evaluate(designs, road=c.road, vehicle=c.vehicle(vehicle), seed=s, realizations=realizations,
-                     initial=initial, stroke_mode=stroke_mode, bounds=bounds, chunk=chunk, progress=progress,
-                     engine=engine, pool=pool, comfort=comfort, exposure_hours=exposure_hours, load_factor=load_factor)
-            for c, s in zip(mission.conditions, seeds)), seeds)
-    road = road or Road()
+        return MissionResult(mission, tuple(evaluate(designs, road=c.road, vehicle=c.vehicle(vehicle), seed=s, **settings)
+                                            for c, s in zip(mission.conditions, seeds)), seeds)
+    return _evaluate_time(designs, road or Road(), vehicle, require_int("seed", seed, 0), **settings)
+
+
+def _refuse_time_settings(**given: tuple) -> None:
+    """With method='frequency': the first time-domain setting given (name=(value, default)) is refused."""
+    for name, (value, default) in given.items():
+        if value != default:
+            raise InputError(name, value, "no value with method='frequency' (a time-domain setting; the frequency "
+                             "domain has no realizations, start or engine)")
+
+
+def _evaluate_time(designs, road: Road, vehicle, seed: int, *, realizations, initial, stroke_mode, bounds, chunk,
+                   progress, engine, pool, comfort, exposure_hours, load_factor) -> Evaluation:
+    """:func:`evaluate` on one road in the time domain: checked settings, the blocks, their results gathered."""
     x = as_design_array(designs)
     vehicle_in = vehicle
     vehicle, elements = vehicle_batch(vehicle, x.shape[0])
     per_design = None if elements is None else tuple(vehicle_in)
     R = require_int("realizations", realizations, 1)
-    seed = require_int("seed", seed, 0)
     chunk = require_int("chunk", chunk, 1)
     check_stroke_mode(stroke_mode)
     check_load_factor(load_factor)
@@ -346,25 +353,40 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     check_size(x.shape[0], R)
     check_time_step(system_matrices(x, vehicle, elements), road.dt)  # refuses, or warns, a coarse dt
     road.warn_nyquist()  # once, from the driving process; the blocks (and Dask workers) stay quiet
-    starts = range(0, x.shape[0], chunk)
-    design_blocks = [x[d0:d0 + chunk] for d0 in starts]
-    block_vehicles = [vehicle if per_design is None else per_design[d0:d0 + chunk] for d0 in starts]
-    plan = [_realization_batches(engine, R, xb.shape[0], chunk) for xb in design_blocks]
     if comfort:  # the ride bands' edges: True for the defaults, or a RideBands
         comfort = RideBands.of(comfort)
         comfort.check_nyquist(road.dt)
-    tasks = [_Block(xb, indices, road, vb, seed, initial, stroke_mode, engine, comfort or False)
-             for xb, vb, batches in zip(design_blocks, block_vehicles, plan) for indices in batches]
-    if pool is None:
-        results = []
-        for task in tasks:
-            results.append(_run_block(task))
-            if progress is not None:
-                progress(len(task.indices) * task.x.shape[0])
-    else:
+    starts = range(0, x.shape[0], chunk)
+    plan = [_realization_batches(engine, R, x[d0:d0 + chunk].shape[0], chunk) for d0 in starts]
+    tasks = [_Block(x[d0:d0 + chunk], indices, road, vehicle if per_design is None else per_design[d0:d0 + chunk],
+                    seed, initial, stroke_mode, engine, comfort or False)
+             for d0, batches in zip(starts, plan) for indices in batches]
+    metrics, contacts, comforts, peaks = _gather(plan, _run_blocks(tasks, pool, progress, x.shape[0] * R),
+                                                 engine, bool(comfort), road.stationary)
+    return Evaluation(designs=x, metrics=metrics, road=road, vehicle=vehicle, seed=seed, realizations=tuple(range(R)),
+                      initial=initial, stroke_mode=stroke_mode, bounds=bounds or PAPER_BOUNDS, engine=engine,
+                      contacts=contacts, comfort=comforts, exposure_hours=exposure_hours, load_factor=load_factor,
+                      peaks=peaks, vehicles=per_design)
+
+
+def _run_blocks(tasks: list, pool, progress, total: int) -> list:
+    """Each block's results, in order: serially (``progress`` after each) or on ``pool``."""
+    if pool is not None:
         results = pool.map(_run_block, tasks)
         if progress is not None:
-            progress(x.shape[0] * R)
+            progress(total)
+        return results
+    results = []
+    for task in tasks:
+        results.append(_run_block(task))
+        if progress is not None:
+            progress(len(task.indices) * task.x.shape[0])
+    return results
+
+
+def _gather(plan: list, results: list, engine: str, comfort: bool, stationary: bool):
+    """The blocks' (metrics, contacts, comfort, peaks) joined: realization batches along axis 1 within a
+    design block, design blocks along axis 0; None for what was not computed."""
     blocks, contacts, comforts, peaks, k = [], [], [], [], 0
     if engine == "nonlinear":
         from workbench.compiled import Contacts  # numba: imported only where the compiled stepper runs
@@ -375,14 +397,12 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
             contacts.append(Contacts.concatenate([c for _, c, _, _ in part], axis=1))
         if comfort:
             comforts.append(ComfortMetrics.concatenate([c for _, _, c, _ in part], axis=1))
-        if not road.stationary:
+        if not stationary:
             peaks.append(PeakMetrics.concatenate([p for _, _, _, p in part], axis=1))
         k += len(batches)
-    return Evaluation(x, Metrics.concatenate(blocks, axis=0), road, vehicle, seed, tuple(range(R)), initial,
-                      stroke_mode, bounds or PAPER_BOUNDS, engine,
-                      Contacts.concatenate(contacts, axis=0) if contacts else None,
-                      ComfortMetrics.concatenate(comforts, axis=0) if comforts else None, exposure_hours,
-                      load_factor, None, PeakMetrics.concatenate(peaks, axis=0) if peaks else None, per_design)
+    return (Metrics.concatenate(blocks, axis=0), Contacts.concatenate(contacts, axis=0) if contacts else None,
+            ComfortMetrics.concatenate(comforts, axis=0) if comforts else None,
+            PeakMetrics.concatenate(peaks, axis=0) if peaks else None)
 
 
 def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
