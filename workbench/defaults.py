@@ -17,5 +17,16 @@ SEARCH_REALIZATIONS = 1
 WHATIF_REALIZATIONS = 8
 #: The Newmark start: 'periodic' (the steady state of the periodic road) or 'rest'.
 INITIAL = "periodic"
+#: F3 conventions: the paper's signed maximum of the strokes (extension), or the largest absolute stroke.
+STROKE_MODES: tuple[str, ...] = ("signed", "absolute")
+#: F2 conventions: ``signed``, Eq. 25 as printed (the mean of the signed F_di/G_i); ``absolute``,
+#: the mean of |F_di/G_i| (within 2 % of the paper's Table 9 for x_R).
+LOAD_FACTOR_MODES: tuple[str, ...] = ("signed", "absolute")
+#: How the road's velocity input is computed: exactly from its harmonics, or by differences of the samples.
+ROAD_VELOCITIES: tuple[str, ...] = ("analytic", "difference")
+#: The methods of an evaluation or a study's fidelity: Newmark in the time domain, or the frequency domain.
+METHODS: tuple[str, ...] = ("time", "frequency")
+#: The time-domain engines (:func:`workbench.evaluation.evaluate`); 'auto' picks one.
+ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "compiled", "nonlinear")
 #: The time-domain engine: 'auto' picks the fastest that applies (:func:`workbench.evaluation.resolve_engine`).
 ENGINE = "auto"

@@ -31,7 +31,7 @@ import numpy as np
 
 from workbench.blas import serial_blas
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
-from workbench.defaults import ENGINE, INITIAL, REALIZATIONS, SEED
+from workbench.defaults import ENGINE, ENGINES, INITIAL, REALIZATIONS, SEED
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands
 from workbench.conditions import Condition, Mission, MissionResult  # noqa: F401  (Condition: the signature's)
@@ -56,7 +56,6 @@ if TYPE_CHECKING:
     from workbench.compiled import Contacts
 
 Engine = Literal["auto", "periodic", "recurrence", "compiled", "nonlinear"]
-ENGINES: tuple[str, ...] = ("auto", "periodic", "recurrence", "compiled", "nonlinear")
 # 'auto' on the linear car takes the compiled recurrence, the fastest engine at every batch size measured
 # (benchmarks/README.md). The periodic engine stays on request and as a second method.
 # Realizations per periodic block: the per-design transfer functions are shared within a block
@@ -128,7 +127,7 @@ class Evaluation(ResultTable):
     contacts: "Contacts | None" = None  # what the nonlinear elements did (engine 'nonlinear'; workbench.nonlinear)
     comfort: ComfortMetrics | None = None  # ISO 2631-1 beyond F1 (evaluate(comfort=True))
     exposure_hours: float = 8.0  # daily exposure of the health guidance in ``comfort``
-    load_factor: str = "signed"  # F2 convention of objectives() (workbench.objectives.LOAD_FACTOR_MODES)
+    load_factor: str = "signed"  # F2 convention of objectives() (workbench.defaults.LOAD_FACTOR_MODES)
     profile: dict | None = None  # a given road profile (evaluate_profile): its source and length, in place of ``road``
     peaks: PeakMetrics | None = None  # the records' largest values (a road with events, or a given profile)
     vehicles: tuple[Vehicle, ...] | None = None  # one per design, when they differ (``vehicle`` is then a nonlinear one)

@@ -13,6 +13,10 @@ from workbench.vehicle import SystemMatrices, highest_natural_frequency
 #: The average-acceleration (trapezoidal) Newmark method's parameters: unconditionally stable, no numerical
 #: damping, second-order accurate.
 BETA, GAMMA = 0.25, 0.5
+#: The Newmark start of a record: the periodic steady state of the road's period, or rest.
+INITIAL_STATES: tuple[str, ...] = ("periodic", "rest")
+#: The frequency domain's model: the Newmark recurrence's response at dt, or the continuous model.
+DISCRETISATIONS: tuple[str, ...] = ("newmark", "exact")
 
 #: The period error of the average-acceleration method at the model's highest natural frequency
 #: above which an evaluation warns (JSON ``warnings``) and above which it is refused. The paper's

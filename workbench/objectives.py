@@ -33,14 +33,11 @@ import casadi as ca
 import numpy as np
 
 from workbench.comfort import weighted_rms_bands
+from workbench.defaults import LOAD_FACTOR_MODES, STROKE_MODES
 from workbench.errors import InputError
 
 StrokeMode = Literal["signed", "absolute"]
-STROKE_MODES: tuple[str, ...] = ("signed", "absolute")
 LoadFactorMode = Literal["signed", "absolute"]
-#: F2 conventions: ``signed``, Eq. 25 as printed (the mean of the signed F_di/G_i); ``absolute``,
-#: the mean of |F_di/G_i| (within 2 % of the paper's Table 9 for x_R).
-LOAD_FACTOR_MODES: tuple[str, ...] = ("signed", "absolute")
 OBJECTIVES: tuple[str, ...] = ("F1", "F2", "F3")
 OBJECTIVE_UNITS: dict[str, str] = {"F1": "m/s^2", "F2": "1", "F3": "mm"}
 EULER_GAMMA = 0.5772156649015329

@@ -28,6 +28,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
+from workbench.defaults import ROAD_VELOCITIES
 from workbench.errors import InputError, NyquistWarning, require_int, require_positive
 
 #: Geometric-mean G_d(n0) of the ISO 8608 classes (paper Table 1), m³.
@@ -283,7 +284,7 @@ class Road:
                              f"of dt = {self.dt:g} s (every harmonic would alias)")
         if self.duration < self.dt:
             raise InputError("road.duration", self.duration, f"a duration >= road.dt = {self.dt} s")
-        if self.velocity not in ("analytic", "difference"):
+        if self.velocity not in ROAD_VELOCITIES:
             raise InputError("road.velocity", self.velocity, "'analytic' or 'difference'")
         if self.speed > MAX_SPEED:
             raise InputError("road.speed", self.speed, f"a speed > 0 and at most {MAX_SPEED:g} m/s "

@@ -18,15 +18,19 @@ from pathlib import Path
 from typing import Any, Callable
 
 from workbench.conditions import Condition, Mission
-from workbench.defaults import INITIAL, REALIZATIONS, SEARCH_REALIZATIONS, SEED
+from workbench.defaults import (
+    INITIAL, LOAD_FACTOR_MODES, METHODS, REALIZATIONS, ROAD_VELOCITIES, SEARCH_REALIZATIONS, SEED, STROKE_MODES,
+)
 from workbench.errors import InputError, one_of, require_fits
 from workbench.road import ROAD_CLASSES, Road, RoadEvent
 import numpy as np
 
 from workbench.space import VARIABLE_FIELDS, DesignSpace
-from workbench.newmark import check_time_step
+from workbench.newmark import DISCRETISATIONS, INITIAL_STATES, check_time_step
 from workbench.statics import as_payloads
-from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle, system_matrices
+from workbench.vehicle import (
+    DESIGN_NAMES, TYRE_CONTACTS, VEHICLE_FIELDS, Design, DesignBounds, Vehicle, system_matrices,
+)
 
 
 class StudyError(InputError):
@@ -48,6 +52,17 @@ class Key:
     default: Any
     check: Callable[[Any], bool] = lambda v: True
     accepted: str = ""
+
+
+def _choice(default, values: tuple[str, ...]) -> Key:
+    """A key that takes one of ``values``, the tuple its owner checks against (one rule, one place)."""
+    accepted = ", ".join(f"'{v}'" for v in values[:-1]) + f" or '{values[-1]}'"
+    return Key((str,), default, lambda v: v in values, accepted)
+
+
+#: The trends of a screened study's GPs: the study's frequency-domain objectives, those of its linear
+#: counterpart, or none.
+SURROGATE_TRENDS: tuple[str, ...] = ("frequency", "linear", "none")
 
 
 def _num(lo: float | None = None, hi: float | None = None, *, strict_lo: bool = True) -> Callable[[Any], bool]:
@@ -147,8 +162,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                 **{name: Key((int, float), None, _num(0.0, strict_lo=False), "a finite number >= 0")
                    for name in ("bump_gap", "bump_stiffness", "bump_stiffness_cubic", "rebound_gap",
                                 "rebound_stiffness")},
-                "tyre_contact": Key((str,), None, lambda v: v in ("bilateral", "unilateral"),
-                                    "'bilateral' or 'unilateral'"),
+                "tyre_contact": _choice(None, TYRE_CONTACTS),
                 "payload": PAYLOAD},
     "design": {
         "reference": Key((dict,), None),
@@ -163,25 +177,25 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "f_min": Key((int, float), 0.22, _num(0.0), "a frequency > 0 Hz"),
         "f_max": Key((int, float), 56.6, _num(0.0), "a frequency > 0 Hz"),
         "df": Key((int, float), 0.02, _num(0.0), "a frequency step > 0 Hz"),
-        "velocity": Key((str,), "analytic", lambda v: v in ("analytic", "difference"), "'analytic' or 'difference'"),
+        "velocity": _choice("analytic", ROAD_VELOCITIES),
         "event": Key((list,), None, lambda v: all(isinstance(e, dict) for e in v),
                      "an array of tables [[road.event]] with kind, at and the kind's sizes"),
         "random": Key((bool,), None, accepted="true or false (false: the events alone on a flat road)"),
     },
     "objectives": {
-        "stroke": Key((str,), "signed", lambda v: v in ("signed", "absolute"), "'signed' or 'absolute'"),
-        "load_factor": Key((str,), "signed", lambda v: v in ("signed", "absolute"), "'signed' or 'absolute'"),
+        "stroke": _choice("signed", STROKE_MODES),
+        "load_factor": _choice("signed", LOAD_FACTOR_MODES),
         "comfort": Key((str,), "a_w", lambda v: v in COMFORT_OBJECTIVES, "'a_w' (the paper's F1), 'a_v' or 'vdv'"),
         # Only with [[condition]] tables (no default otherwise: a study without conditions keeps its signature).
         "over_conditions": Key((dict,), None, accepted="a table such as {F1 = \"energy\", F2 = \"energy\", "
                                "F3 = \"worst\"} (energy, weighted or worst)"),
     },
     "fidelity": {
-        "method": Key((str,), REQUIRED, lambda v: v in ("time", "frequency"), "'time' or 'frequency'"),
+        "method": _choice(REQUIRED, METHODS),
         "realizations": Key((int,), SEARCH_REALIZATIONS, lambda v: v >= 1, "an integer >= 1"),
         "seed": Key((int,), SEED, lambda v: v >= 0, "an integer >= 0"),
-        "initial": Key((str,), INITIAL, lambda v: v in ("periodic", "rest"), "'periodic' or 'rest'"),
-        "discretisation": Key((str,), "newmark", lambda v: v in ("newmark", "exact"), "'newmark' or 'exact'"),
+        "initial": _choice(INITIAL, INITIAL_STATES),
+        "discretisation": _choice("newmark", DISCRETISATIONS),
     },
     "optimizer": {
         "population": Key((int,), REQUIRED, lambda v: v >= 4, "an integer >= 4"),
@@ -218,8 +232,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         # 'frequency': the frequency-domain estimate of the study's car (the equivalent-linear one for a
         # nonlinear car); 'linear': that of the car's linear part (about 10x cheaper there, the same on
         # a linear car); 'none'.
-        "trend": Key((str,), "linear", lambda v: v in ("frequency", "linear", "none"),
-                     "'frequency', 'linear' or 'none'"),
+        "trend": _choice("linear", SURROGATE_TRENDS),
         # The frequency trend on every trend_line_step-th line of the road's grid (df × step): the
         # GP models truth − trend with the same trend at training and prediction, so a coarser,
         # cheaper trend is consistent; 10 cuts the screening's trend cost about tenfold.
@@ -273,7 +286,7 @@ class Study:
     bounds: DesignBounds
     road: Road
     stroke_mode: str
-    load_factor: str  # the F2 convention (workbench.objectives.LOAD_FACTOR_MODES)
+    load_factor: str  # the F2 convention (workbench.defaults.LOAD_FACTOR_MODES)
     comfort: str  # the comfort objective behind F1 (COMFORT_OBJECTIVES)
     constraints: tuple[Constraint, ...]  # from [constraints], in file order
     fidelity: dict

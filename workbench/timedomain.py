@@ -34,7 +34,7 @@ import numpy as np
 
 from workbench.defaults import SEED
 from workbench.errors import InputError, NumericalError
-from workbench.newmark import BETA, GAMMA
+from workbench.newmark import BETA, GAMMA, INITIAL_STATES
 from workbench.objectives import (
     Metrics, PeakMetrics, StrokeMode, comfort_objective, contact_fraction, rms, road_holding_absolute,
     road_holding_objective, stroke_objective, wheel_peaks,
@@ -44,7 +44,6 @@ from workbench.vehicle import Design, SystemMatrices, Vehicle, check_linear, sys
 
 InitialState = Literal["periodic", "rest"]
 _SIGNALS = ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor", "mean_load_factor")
-INITIAL_STATES: tuple[str, ...] = ("periodic", "rest")
 
 
 def check_initial(initial: str) -> str:

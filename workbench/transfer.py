@@ -34,11 +34,11 @@ import numpy as np
 
 from workbench.comfort import band_weight
 from workbench.errors import InputError
+from workbench.newmark import DISCRETISATIONS
 from workbench.road import Road
 from workbench.vehicle import Design, SystemMatrices, Vehicle, as_design_array, symbolic_model, system_matrices
 
 Discretisation = Literal["newmark", "exact"]
-DISCRETISATIONS: tuple[str, ...] = ("newmark", "exact")
 #: Designs per batch of the transfer-function products (about 4 MB of work arrays per design on
 #: the paper's grid; small batches stay in cache). Parallel chunks are multiples of it, so that a
 #: design is computed in the same batch composition serially and on a cluster.

@@ -39,6 +39,8 @@ DOF_LABELS: tuple[str, ...] = (
     "wheel FR", "wheel FL", "wheel RL", "wheel RR",
 )
 CORNERS: tuple[str, ...] = ("FR", "FL", "RL", "RR")
+#: The tyre's contact with the road: it pulls as it pushes, or it lifts off (the total force clipped at zero).
+TYRE_CONTACTS: tuple[str, ...] = ("bilateral", "unilateral")
 DESIGN_NAMES: tuple[str, ...] = ("k_seat", "c_seat", "k_front", "c_front", "k_rear", "c_rear")
 DESIGN_UNITS: tuple[str, ...] = ("N/m", "N s/m", "N/m", "N s/m", "N/m", "N s/m")
 #: The largest spring (N/m) or damper (N s/m) accepted: a thousand times a passenger car's.
@@ -107,7 +109,7 @@ class Vehicle:
                 set_(self, name, require_nonnegative(f"vehicle.{name}", value, strict=name == "damper_knee_velocity"))
         for name in ("bump_stiffness", "bump_stiffness_cubic", "rebound_stiffness"):
             set_(self, name, require_nonnegative(f"vehicle.{name}", getattr(self, name)))
-        if self.tyre_contact not in ("bilateral", "unilateral"):
+        if self.tyre_contact not in TYRE_CONTACTS:
             raise InputError("vehicle.tyre_contact", self.tyre_contact, "'bilateral' or 'unilateral'")
         # Every accepted parameter acts: a stop needs both its gap and a stiffness, a knee slope its knee.
         if (self.bump_gap is None) != (self.bump_stiffness == 0 and self.bump_stiffness_cubic == 0):

@@ -16,7 +16,8 @@ from workbench.cli.render import (
     _design_text, _print_equivalent, _print_evaluation, _print_ride, _print_rms_table, _with_range_notes,
     emit_json,
 )
-from workbench.defaults import SEED, WHATIF_REALIZATIONS
+from workbench.defaults import METHODS, SEED, STROKE_MODES, WHATIF_REALIZATIONS
+from workbench.newmark import DISCRETISATIONS
 from workbench.errors import InputError, one_of, require_int, require_positive
 
 
@@ -27,11 +28,11 @@ def add_evaluate_parser(sub) -> None:
     _add_road_options(p)
     _add_statistics_options(p, unset=True)
     _add_load_factor_option(p)
-    p.add_argument("--stroke", choices=("signed", "absolute"), default="signed",
+    p.add_argument("--stroke", choices=STROKE_MODES, default="signed",
                    help="F3 variant: the paper's signed maximum (default) or the absolute stroke")
-    p.add_argument("--method", choices=("time", "frequency"), default="time",
+    p.add_argument("--method", choices=METHODS, default="time",
                    help="time: Newmark over road realizations (default); frequency: stationary PSD estimate")
-    p.add_argument("--discretisation", choices=("newmark", "exact"), default=None,
+    p.add_argument("--discretisation", choices=DISCRETISATIONS, default=None,
                    help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
     p.add_argument("--exposure", type=float, default=8.0, metavar="HOURS",
                    help="time method: daily exposure of the ISO 2631-1 / 2002/44/EC health guidance (default 8 h)")
@@ -70,7 +71,7 @@ def add_parsers(sub) -> None:
     _add_design_options(p)
     _add_road_options(p)
     _add_statistics_options(p)
-    p.add_argument("--stroke", choices=("signed", "absolute"), default="signed", help="F3 variant")
+    p.add_argument("--stroke", choices=STROKE_MODES, default="signed", help="F3 variant")
     _add_load_factor_option(p)
     _add_engine_option(p)
     p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
@@ -84,7 +85,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--payload", action="append", default=None, metavar="MASS[@X,Y]", help="a payload (as for evaluate)")
     _add_road_options(p)
     _add_statistics_options(p, realizations=20)
-    p.add_argument("--method", choices=("time", "frequency"), default="time", help="time (default) or frequency")
+    p.add_argument("--method", choices=METHODS, default="time", help="time (default) or frequency")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("sweep", help="F1, F2, F3 with one design variable swept, the others at x_R or --design")

@@ -8,7 +8,8 @@ import argparse
 from pathlib import Path
 from typing import Sequence
 
-from workbench.defaults import ENGINE, INITIAL, REALIZATIONS, SEED
+from workbench.defaults import ENGINE, ENGINES, INITIAL, LOAD_FACTOR_MODES, REALIZATIONS, ROAD_VELOCITIES, SEED
+from workbench.newmark import INITIAL_STATES
 from workbench.errors import InputError, one_of, require_positive
 
 
@@ -123,7 +124,7 @@ def _add_road_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed", type=float, default=20.0, metavar="M_PER_S", help="vehicle speed, m/s (default 20)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="record length, s (default 50)")
     p.add_argument("--dt", type=float, default=None, metavar="S", help="time step, s (default 0.01)")
-    p.add_argument("--road-velocity", choices=("analytic", "difference"), default="analytic",
+    p.add_argument("--road-velocity", choices=ROAD_VELOCITIES, default="analytic",
                    help="road velocity at the tyre dampers: exact derivative (default) or finite differences")
     p.add_argument("--event", action="append", default=None, metavar="KIND:NAME=VALUE,...",
                    help="a road event on top of the random road, repeatable (time domain): bump:height,length; "
@@ -133,7 +134,7 @@ def _add_road_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_load_factor_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--load-factor", choices=("signed", "absolute"), default="signed",
+    p.add_argument("--load-factor", choices=LOAD_FACTOR_MODES, default="signed",
                    help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
 
 
@@ -144,7 +145,7 @@ def _add_statistics_options(p: argparse.ArgumentParser, realizations: int = REAL
                    help=f"independent road realizations (default {realizations})")
     p.add_argument("--seed", default=None if unset else str(seed), metavar="S",
                    help=f"random seed, integer >= 0 (default {seed})")
-    p.add_argument("--initial", choices=("periodic", "rest"), default=None if unset else INITIAL,
+    p.add_argument("--initial", choices=INITIAL_STATES, default=None if unset else INITIAL,
                    help=f"initial state: periodic steady state or rest (default {INITIAL})")
 
 
@@ -168,7 +169,7 @@ def _method_options(args) -> None:
 
 
 def _add_engine_option(p: argparse.ArgumentParser, *, unset: bool = False) -> None:
-    p.add_argument("--engine", choices=("auto", "periodic", "recurrence", "compiled", "nonlinear"),
+    p.add_argument("--engine", choices=ENGINES,
                    default=None if unset else ENGINE,
                    help="time method: how the Newmark records are computed (the same numbers to rounding on the "
                         "linear car): periodic records by the DFT, stepping the recurrence in numpy, the compiled "
