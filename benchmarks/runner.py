@@ -83,7 +83,7 @@ def _lsim_one(design, road) -> Callable[[], object]:
     """scipy.signal.lsim of the same model and the same road input (x_R, realization 0)."""
     import scipy.signal
     from workbench.road import road_profile
-    from workbench.vehicle import system_matrices
+    from workbench.model import system_matrices
     s = system_matrices(design)
     M, C, K = s.M[0], s.C[0], s.K[0]
     Minv = np.linalg.inv(M)

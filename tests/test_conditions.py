@@ -234,7 +234,7 @@ def test_the_mission_study_resumes_without_recomputing(small_mission):
 
 def test_payloads_reach_modal_and_compare_from_the_cli():
     static = _cli("modal", "--payload", "300@-0.6,0", "--payload", "50@0.3,0.2")["static"]
-    from workbench.vehicle import laden_statics
+    from workbench.model import laden_statics
     expected = laden_statics(Design(), Vehicle().with_payload(Payload(300, -0.6, 0), Payload(50, 0.3, 0.2)))
     assert static["corner_loads"] == expected.corner_loads[0].tolist() and static["mass"] == 1450.0
     rows = _cli("compare", "--payload", "300@-0.6,0", "--realizations", "2")["rows"]

@@ -31,7 +31,7 @@ def test_static_gain_is_a_rigid_lift():
 
 def test_casadi_block_form_equals_a_complex_solve():
     # The real block form [[K − ω²M, −ωC], [ωC, K − ω²M]] is the complex system written in reals.
-    from workbench.vehicle import system_matrices
+    from workbench.model import system_matrices
     f = np.array([0.5, 3.0, 12.3, 40.0])
     tf = transfer_functions(Design(k_seat=9000), f, discretisation="exact")
     s = system_matrices(Design(k_seat=9000))

@@ -21,7 +21,8 @@ from workbench.road import Road, RoadEvent, road_profile_parts
 from workbench.timedomain import newmark_recurrence, record_metrics, record_peaks, simulate
 from workbench.transfer import responses, road_lines
 from workbench.elements import element_laws
-from workbench.vehicle import as_design_array, system_matrices
+from workbench.model import system_matrices
+from workbench.vehicle import as_design_array
 
 STOPS = dict(bump_gap=0.03, bump_stiffness=1e5, bump_stiffness_cubic=2e7, rebound_gap=0.04, rebound_stiffness=8e4)
 FULL = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.25, damper_knee_slope=0.4, tyre_contact="unilateral", **STOPS)

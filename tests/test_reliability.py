@@ -20,7 +20,8 @@ from studyfiles import small_study_text
 from workbench import Design, InputError, NumericalError, Vehicle
 from workbench.cli import main
 from workbench.road import Road
-from workbench.vehicle import DESIGN_NAMES, NearSingularError, system_matrices
+from workbench.model import NearSingularError, system_matrices
+from workbench.vehicle import DESIGN_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -15,7 +15,8 @@ import pytest
 from workbench.cli import main, refined_cells
 from workbench.errors import InputError
 from workbench.study import StudyError, load_study, study_from_mapping
-from workbench.vehicle import Design, Vehicle, system_matrices
+from workbench.model import system_matrices
+from workbench.vehicle import Design, Vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"study": {"name": "s"}, "fidelity": {"method": "time"}, "optimizer": {"population": 4, "generations": 1}}

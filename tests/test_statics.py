@@ -8,7 +8,8 @@ from workbench.evaluation import evaluate
 from workbench.modal import modal_analysis
 from workbench.road import Road
 from workbench.statics import Payload
-from workbench.vehicle import Design, Vehicle, laden_statics, system_matrices
+from workbench.model import laden_statics, system_matrices
+from workbench.vehicle import Design, Vehicle
 
 G = 9.807
 #: The nonlinear car of studies/nonlinear.toml (and studies/mission.toml).

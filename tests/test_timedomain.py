@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 from workbench import Design, InputError, NumericalError
 from workbench.road import Road, RoadProfile
 from workbench.timedomain import newmark_recurrence, run_recurrence, simulate, simulate_profile
-from workbench.vehicle import system_matrices
+from workbench.model import system_matrices
 
 XR = Design.reference()
 

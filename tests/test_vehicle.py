@@ -181,7 +181,7 @@ def test_raw_design_arrays_are_validated():
 
 def test_casadi_expressions_are_differentiable():
     import casadi as ca
-    from workbench.vehicle import symbolic_model
+    from workbench.model import symbolic_model
     m = symbolic_model()
     dK = ca.Function("dK", [m.x, m.p], [ca.jacobian(ca.vec(m.K), m.x)])
     J = np.asarray(dK(Design().to_array(), Vehicle().to_array()))

@@ -1,9 +1,8 @@
 """suspension-workbench: multi-objective design of a passenger car's passive suspension."""
 
 from workbench.errors import InputError, NumericalError, NyquistWarning, OutOfBoundsWarning
-from workbench.vehicle import (
-    DESIGN_NAMES, PAPER_BOUNDS, Design, DesignBounds, Vehicle, symbolic_model, system_matrices,
-)
+from workbench.model import symbolic_model, system_matrices
+from workbench.vehicle import DESIGN_NAMES, PAPER_BOUNDS, Design, DesignBounds, Vehicle
 
 __version__ = "0.1.0"
 
@@ -13,7 +12,7 @@ _LAZY = {"evaluate": "workbench.evaluation", "frequency_evaluate": "workbench.fr
          "simulate": "workbench.evaluation", "modal_analysis": "workbench.modal", "flat_ride": "workbench.modal",
          "load_study": "workbench.study", "run_study": "workbench.optimize", "Road": "workbench.road",
          "Payload": "workbench.statics", "Condition": "workbench.conditions", "Mission": "workbench.conditions",
-         "laden_statics": "workbench.vehicle", "Problem": "workbench.problem",
+         "laden_statics": "workbench.model", "Problem": "workbench.problem",
          "sensitivity": "workbench.sensitivity"}
 
 

@@ -27,9 +27,8 @@ from workbench.objectives import (
 from workbench.ride import RideBands
 from workbench.road import Road, road_profile_parts
 from workbench.timedomain import InitialState, check_initial, newmark_recurrence, simulation_road
-from workbench.vehicle import (
-    CORNERS, Design, SystemMatrices, Vehicle, as_design_array, corner_elements, system_matrices, vehicle_batch,
-)
+from workbench.model import SystemMatrices, corner_elements, system_matrices
+from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle_batch
 
 
 @dataclass(frozen=True)

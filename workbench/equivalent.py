@@ -32,7 +32,8 @@ from workbench.errors import NumericalError
 from workbench.road import Road
 from workbench.transfer import Discretisation, responses, road_lines
 from workbench.statics import corner_element_parameters
-from workbench.vehicle import CORNERS, SystemMatrices, Vehicle, corner_elements
+from workbench.model import SystemMatrices, corner_elements
+from workbench.vehicle import CORNERS, Vehicle
 
 MAX_ITERATIONS = 200
 TOLERANCE = 1e-9
@@ -191,7 +192,7 @@ class EquivalentLinear:
 def _with_elements(system: SystemMatrices, outer: np.ndarray, k: np.ndarray, c: np.ndarray, k_eq: np.ndarray,
                    c_eq: np.ndarray) -> SystemMatrices:
     """The linear model with each corner's spring and damper replaced by (k_eq, c_eq); ``outer`` the
-    s_iᵀ s_i of the corners (:func:`workbench.vehicle.corner_elements`)."""
+    s_iᵀ s_i of the corners (:func:`workbench.model.corner_elements`)."""
     K = system.K + np.einsum("di,dijk->djk", k_eq - k, outer)
     C = system.C + np.einsum("di,dijk->djk", c_eq - c, outer)
     # Dynamic wheel loads F_di = k (z_w − z_corner) + c (...) + m z̈_w: rows scale with the element.

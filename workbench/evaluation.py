@@ -48,9 +48,8 @@ from workbench.timedomain import (
     InitialState, TimeResponse, check_initial, record_metrics, record_peaks, simulate_profile,
 )
 from workbench.timedomain import simulate as simulate_linear
-from workbench.vehicle import (
-    CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array, system_matrices, vehicle_batch,
-)
+from workbench.model import system_matrices
+from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array, vehicle_batch
 
 if TYPE_CHECKING:
     from workbench.compiled import Contacts

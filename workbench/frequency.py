@@ -41,10 +41,8 @@ from workbench.transfer import (
 )
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands, RideMetrics
-from workbench.vehicle import (
-    CORNERS, PAPER_BOUNDS, Design, DesignBounds, SystemMatrices, Vehicle, as_design_array, system_matrices,
-    vehicle_batch,
-)
+from workbench.model import SystemMatrices, system_matrices
+from workbench.vehicle import CORNERS, PAPER_BOUNDS, Design, DesignBounds, Vehicle, as_design_array, vehicle_batch
 
 
 #: Designs per batch of the equivalent linearization: its fixed-point iterations cost mostly per

@@ -9,9 +9,8 @@ import scipy.linalg
 
 from workbench.errors import InputError, NumericalError, require_positive
 from workbench.statics import Statics
-from workbench.vehicle import (
-    DOF_NAMES, VEHICLE_FIELDS, Design, Vehicle, as_design_array, laden_statics, system_matrices,
-)
+from workbench.model import laden_statics, system_matrices
+from workbench.vehicle import DOF_NAMES, VEHICLE_FIELDS, Design, Vehicle, as_design_array
 
 
 @dataclass(frozen=True)
@@ -29,7 +28,7 @@ class ModalResult:
         the modal damping matrix; C is not proportional, so this is the classical
         approximation).
     static : Statics
-        The static equilibrium the modes are about (:func:`workbench.vehicle.laden_statics`): the
+        The static equilibrium the modes are about (:func:`workbench.model.laden_statics`): the
         corner loads, and with a payload the laden deflections and stop preloads.
     """
 

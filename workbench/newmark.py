@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 
 from workbench.errors import InputError, TimeStepWarning
-from workbench.vehicle import SystemMatrices, highest_natural_frequency
+from workbench.model import SystemMatrices, highest_natural_frequency
 
 #: The average-acceleration (trapezoidal) Newmark method's parameters: unconditionally stable, no numerical
 #: damping, second-order accurate.

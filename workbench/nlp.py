@@ -27,7 +27,8 @@ from workbench.objectives import (
 )
 from workbench.road import Road
 from workbench.transfer import Discretisation, check_analytic_velocity, road_lines
-from workbench.vehicle import Vehicle, check_linear, symbolic_model
+from workbench.model import check_linear, symbolic_model
+from workbench.vehicle import Vehicle
 
 HUB = (1, 2, 3)  # body heave, pitch, roll: every element of the model joins one other DOF to these
 LEAVES = (0, 4, 5, 6, 7)  # seat and wheels

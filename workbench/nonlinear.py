@@ -25,7 +25,8 @@ from workbench.objectives import Metrics, PeakMetrics, StrokeMode
 from workbench.road import Road
 from workbench.statics import corner_element_parameters
 from workbench.timedomain import InitialState, TimeResponse
-from workbench.vehicle import Design, SystemMatrices, Vehicle, system_matrices
+from workbench.model import SystemMatrices, system_matrices
+from workbench.vehicle import Design, Vehicle
 
 
 def casadi_equation_of_motion(design: Design, vehicle: Vehicle):

@@ -6,7 +6,7 @@
   the same band factor (:func:`workbench.comfort.band_weight`).
 * F2, road holding (Eqs. 25-33): RMS over time of the four-wheel mean of the dynamic load factor
   F_di/G_i. The mean is a row of the symbolic model (``mean_factor_*`` in
-  :func:`workbench.vehicle.symbolic_model`); F2 is its RMS (:func:`road_holding_objective`).
+  :func:`workbench.model.symbolic_model`); F2 is its RMS (:func:`road_holding_objective`).
   The ``absolute`` convention (a reading of Eq. 25 that reproduces the paper's Table 9) takes the
   mean of the magnitudes |F_di/G_i| instead (:func:`road_holding_absolute`); the frequency domain
   gives its exact Gaussian value (:func:`road_holding_absolute_gaussian`).

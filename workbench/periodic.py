@@ -48,7 +48,8 @@ from workbench.objectives import (
 )
 from workbench.road import Road, draw_phases, unit_phasors
 from workbench.transfer import DESIGN_BATCH, responses, road_lines
-from workbench.vehicle import Vehicle, check_linear, system_matrices
+from workbench.model import check_linear, system_matrices
+from workbench.vehicle import Vehicle
 
 
 def periodic_supported(road: Road, initial: str) -> str | None:

@@ -196,7 +196,7 @@ class EpsilonConstraint:
         """The equivalent linearization's state at design vector ``x`` (16: k_eq/k, c_eq/c, μ/MEAN_SCALE),
         by the iteration of :func:`workbench.equivalent.equivalent_linearization`."""
         from workbench.equivalent import equivalent_linearization
-        from workbench.vehicle import system_matrices
+        from workbench.model import system_matrices
         x = np.asarray(x, dtype=float)
         vehicle = self.study.space.vehicle_of(x, self.study.vehicle)
         eq = equivalent_linearization(system_matrices(x[:6], vehicle), self.study.road, vehicle)

@@ -28,9 +28,8 @@ import numpy as np
 from workbench.space import VARIABLE_FIELDS, DesignSpace
 from workbench.newmark import DISCRETISATIONS, INITIAL_STATES, check_time_step
 from workbench.statics import as_payloads
-from workbench.vehicle import (
-    DESIGN_NAMES, TYRE_CONTACTS, VEHICLE_FIELDS, Design, DesignBounds, Vehicle, system_matrices,
-)
+from workbench.model import system_matrices
+from workbench.vehicle import DESIGN_NAMES, TYRE_CONTACTS, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
 
 
 class StudyError(InputError):

@@ -40,7 +40,8 @@ from workbench.objectives import (
     road_holding_objective, stroke_objective, wheel_peaks,
 )
 from workbench.road import Road, RoadProfile, road_profile_parts
-from workbench.vehicle import Design, SystemMatrices, Vehicle, check_linear, system_matrices
+from workbench.model import SystemMatrices, check_linear, system_matrices
+from workbench.vehicle import Design, Vehicle
 
 InitialState = Literal["periodic", "rest"]
 _SIGNALS = ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor", "mean_load_factor")

@@ -36,7 +36,8 @@ from workbench.comfort import band_weight
 from workbench.errors import InputError
 from workbench.newmark import DISCRETISATIONS
 from workbench.road import Road
-from workbench.vehicle import Design, SystemMatrices, Vehicle, as_design_array, symbolic_model, system_matrices
+from workbench.model import SystemMatrices, symbolic_model, system_matrices
+from workbench.vehicle import Design, Vehicle, as_design_array
 
 Discretisation = Literal["newmark", "exact"]
 #: Designs per batch of the transfer-function products (about 4 MB of work arrays per design on
