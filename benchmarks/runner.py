@@ -71,7 +71,8 @@ def best_time(fn: Callable[[], object], repeat: int = 5, number: int = 1) -> flo
 
 
 def bench_road() -> dict:
-    from workbench.road import Road, road_profile
+    from workbench.profiles import road_profile
+    from workbench.road import Road
     road = Road()
     fast = best_time(lambda: road_profile(road, wheelbase=2.6, seed=1, realizations=1, method="fft"), repeat=7)
     slow = best_time(lambda: road_profile(road, wheelbase=2.6, seed=1, realizations=1, method="direct"), repeat=2)
@@ -82,7 +83,7 @@ def bench_road() -> dict:
 def _lsim_one(design, road) -> Callable[[], object]:
     """scipy.signal.lsim of the same model and the same road input (x_R, realization 0)."""
     import scipy.signal
-    from workbench.road import road_profile
+    from workbench.profiles import road_profile
     from workbench.model import system_matrices
     s = system_matrices(design)
     M, C, K = s.M[0], s.C[0], s.K[0]
@@ -309,7 +310,8 @@ def bench_nonlinear() -> dict:
 
     from workbench.evaluation import evaluate
     from workbench.nonlinear import simulate_nonlinear
-    from workbench.road import Road, road_profile
+    from workbench.profiles import road_profile
+    from workbench.road import Road
     from workbench.vehicle import Design, Vehicle
     vehicle = Vehicle(damper_ratio=3.0, bump_gap=0.03, bump_stiffness=1e5, rebound_gap=0.04, rebound_stiffness=8e4,
                       tyre_contact="unilateral")

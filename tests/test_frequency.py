@@ -11,7 +11,8 @@ from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.nlp import casadi_objectives
 from workbench.transfer import alias_frequency, road_lines, transfer_functions, warped_omega
-from workbench.road import Road, draw_phases, harmonic_sum_fft
+from workbench.profiles import draw_phases, harmonic_sum_fft
+from workbench.road import Road
 from workbench.timedomain import simulate
 from workbench.vehicle import Vehicle
 

@@ -17,7 +17,8 @@ from workbench.compiled import PREROLL_TOLERANCE, periodic_start, preroll_length
 from workbench.kernels.laws import suspension_force, tyre_force
 from workbench.nonlinear import casadi_equation_of_motion, nonlinear_evaluation, simulate_nonlinear, step_records
 from workbench.periodic import realization_amplitudes
-from workbench.road import Road, RoadEvent, road_profile_parts
+from workbench.profiles import road_profile_parts
+from workbench.road import Road, RoadEvent
 from workbench.timedomain import newmark_recurrence, record_metrics, record_peaks, simulate
 from workbench.transfer import responses, road_lines
 from workbench.elements import element_laws

@@ -6,7 +6,8 @@ import pytest
 from workbench import Design, plotting
 from workbench.compare import compare, convergence
 from workbench.modal import modal_analysis
-from workbench.road import Road, profile_spatial_psd, road_profile
+from workbench.profiles import profile_spatial_psd, road_profile
+from workbench.road import Road
 from workbench.timedomain import simulate
 from workbench.transfer import transfer_functions
 from workbench.whatif import what_if

@@ -73,7 +73,7 @@ def test_road_parameters_are_valid_or_refused(speed, dt, duration, f_min, f_max,
 def test_band_beyond_nyquist_warns_and_meaningless_band_is_refused(monkeypatch):
     import workbench.road
     from workbench.errors import NyquistWarning
-    from workbench.road import road_profile
+    from workbench.profiles import road_profile
     monkeypatch.setattr(workbench.road, "_WARNED_GRIDS", set())  # as in a fresh process
     with pytest.warns(NyquistWarning):
         road_profile(Road(duration=1.0), wheelbase=2.6, seed=0)

@@ -9,10 +9,8 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 from workbench import InputError, NyquistWarning
-from workbench.road import (
-    ROAD_CLASSES, Road, coherence, draw_phases, harmonic_sum_direct, harmonic_sum_fft,
-    road_profile, spatial_psd, temporal_psd,
-)
+from workbench.profiles import draw_phases, harmonic_sum_direct, harmonic_sum_fft, road_profile
+from workbench.road import ROAD_CLASSES, Road, coherence, spatial_psd, temporal_psd
 
 WHEELBASE = 2.6
 
@@ -261,7 +259,7 @@ def test_an_iri_stands_for_its_roughness_and_class():
 
 def test_measured_profiles_are_read_as_data_and_drive_the_car(tmp_path):
     from workbench.evaluation import evaluate_profile
-    from workbench.road import profile_inputs, read_profile_csv
+    from workbench.profiles import profile_inputs, read_profile_csv
     from workbench.vehicle import Design, Vehicle
     path = tmp_path / "flat.csv"
     path.write_text("distance_m,elevation_m\n" + "".join(f"{0.1 * i:.1f},0.05\n" for i in range(2000)))
@@ -282,7 +280,8 @@ def test_measured_profiles_are_read_as_data_and_drive_the_car(tmp_path):
 # Road events (issue 17, part 2).
 
 def test_event_shapes_and_the_rear_axles_delay():
-    from workbench.road import RoadEvent, parse_event, road_profile
+    from workbench.profiles import road_profile
+    from workbench.road import RoadEvent, parse_event
     bump = RoadEvent("bump", at=10.0, height=0.05, length=0.8)
     s = np.linspace(9.0, 12.0, 30001)
     y, dy = bump.elevation(s)

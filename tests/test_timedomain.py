@@ -6,7 +6,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from workbench import Design, InputError, NumericalError
-from workbench.road import Road, RoadProfile
+from workbench.profiles import RoadProfile
+from workbench.road import Road
 from workbench.timedomain import newmark_recurrence, run_recurrence, simulate, simulate_profile
 from workbench.model import system_matrices
 
@@ -102,7 +103,7 @@ def test_dynamic_wheel_load_equals_the_tyre_force():
     # because the method satisfies the wheel's equation of motion at every step; rounding only.
     road = Road(duration=5.0)
     r = simulate(XR, road=road, seed=3, realizations=1)
-    from workbench.road import road_profile
+    from workbench.profiles import road_profile
     from workbench.timedomain import simulation_road
     from workbench.vehicle import Vehicle
     v = Vehicle()

@@ -1,4 +1,4 @@
-"""The compiled kernel of the road's FFT synthesis (:func:`workbench.road.harmonic_sums_fft`).
+"""The compiled kernel of the road's FFT synthesis (:func:`workbench.profiles.harmonic_sums_fft`).
 
 Imported on first synthesis, so that a process that never synthesizes a road does not import numba.
 """

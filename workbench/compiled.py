@@ -25,7 +25,8 @@ from workbench.objectives import (
     Metrics, PeakMetrics, StrokeMode, check_stroke_mode, comfort_objective, concatenate_fields, stroke_objective,
 )
 from workbench.ride import RideBands
-from workbench.road import Road, road_profile_parts
+from workbench.profiles import road_profile_parts
+from workbench.road import Road
 from workbench.timedomain import InitialState, check_initial, newmark_recurrence, simulation_road
 from workbench.model import SystemMatrices, corner_elements, system_matrices
 from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle_batch
@@ -174,7 +175,7 @@ def preroll_lengths(system: SystemMatrices, dt: float, period: int) -> np.ndarra
 
 def periodic_start(system: SystemMatrices, vehicle: Vehicle, random, period: int, dt: float) -> np.ndarray:
     """The periodic steady state (z, ż) at t = 0 of the linear part of ``vehicle`` (D, R, 16) on the
-    periodic road inputs ``random`` (a :class:`~workbench.road.RoadProfile` holding at least one period).
+    periodic road inputs ``random`` (a :class:`~workbench.profiles.RoadProfile` holding at least one period).
 
     The state at t = 0 of a periodic record is its state at t = N dt. The linear part stepped from
     rest over the ``preroll_lengths`` samples of the period before it (wrapped around as often as

@@ -1,7 +1,7 @@
 """The defaults every face shares: the Python API, the CLI and the study files read them from here.
 
 A seeded evaluation draws road realization r of seed S from ``SeedSequence(S, spawn_key=(r,))``
-(:func:`workbench.road.realization_rng`), so two runs with the same (seed, realizations) see the same
+(:func:`workbench.profiles.realization_rng`), so two runs with the same (seed, realizations) see the same
 roads whichever face started them.
 """
 

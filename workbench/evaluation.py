@@ -42,7 +42,8 @@ from workbench.objectives import (
 )
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
 from workbench.periodic import periodic_evaluation, periodic_supported
-from workbench.road import Road, RoadProfile
+from workbench.profiles import RoadProfile
+from workbench.road import Road
 from workbench.newmark import check_time_step
 from workbench.timedomain import (
     InitialState, TimeResponse, check_initial, record_metrics, record_peaks, simulate_profile,
@@ -444,7 +445,7 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
                      load_factor: LoadFactorMode = "signed", comfort: bool = True, exposure_hours: float = 8.0,
                      source: str = "profile", bounds: DesignBounds | None = None) -> Evaluation:
     """Objectives, RMS values and (``comfort``) ISO 2631-1 quantities of designs driven from rest
-    over one given road profile (:func:`workbench.road.profile_inputs` of a measured profile, or a
+    over one given road profile (:func:`workbench.profiles.profile_inputs` of a measured profile, or a
     road event): one realization, the recurrence (linear car) or the nonlinear stepper.
 
     ``source`` names the profile in the results (``to_dict()['road']``).

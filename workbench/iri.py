@@ -149,7 +149,7 @@ def generated_profile(road: Road, *, length: float = 1000.0, seed: int = SEED, r
     """
     import dataclasses
 
-    from workbench.road import road_profile
+    from workbench.profiles import road_profile
 
     length = require_positive("length", length)
     spacing = require_positive("spacing", spacing)

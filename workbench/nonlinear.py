@@ -153,7 +153,7 @@ def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, roa
 
 def respond_nonlinear(system: SystemMatrices, vehicle: Vehicle, profile, dt: float,
                       elements: np.ndarray | None = None) -> tuple[TimeResponse, Contacts]:
-    """The nonlinear car from rest over a given :class:`~workbench.road.RoadProfile` (a measured
+    """The nonlinear car from rest over a given :class:`~workbench.profiles.RoadProfile` (a measured
     profile, a road event): the compiled stepper on any input (``elements``: as :func:`step_records`)."""
     rec = step_records(system, vehicle, profile.displacement, profile.velocity, dt, elements=elements)
     return _response(system, vehicle, rec, profile.time, profile.realizations, "rest", None)

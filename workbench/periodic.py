@@ -46,7 +46,8 @@ from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
     CONTACT_THRESHOLDS, Metrics, StrokeMode, contact_fraction, stroke_objective, wheel_peaks,
 )
-from workbench.road import Road, draw_phases, unit_phasors
+from workbench.profiles import draw_phases, unit_phasors
+from workbench.road import Road
 from workbench.transfer import DESIGN_BATCH, responses, road_lines
 from workbench.model import check_linear, system_matrices
 from workbench.vehicle import Vehicle

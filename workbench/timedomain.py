@@ -39,7 +39,8 @@ from workbench.objectives import (
     Metrics, PeakMetrics, StrokeMode, comfort_objective, contact_fraction, rms, road_holding_absolute,
     road_holding_objective, stroke_objective, wheel_peaks,
 )
-from workbench.road import Road, RoadProfile, road_profile_parts
+from workbench.profiles import RoadProfile, road_profile_parts
+from workbench.road import Road
 from workbench.model import SystemMatrices, check_linear, system_matrices
 from workbench.vehicle import Design, Vehicle
 

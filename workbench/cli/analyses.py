@@ -173,7 +173,7 @@ def _analysis_inputs(args, min_realizations: int):
 def _evaluate_profile(args):
     """``evaluate --profile FILE``: the design from rest over a measured profile (one run)."""
     from workbench.evaluation import evaluate_profile
-    from workbench.road import profile_inputs, read_profile_csv
+    from workbench.profiles import profile_inputs, read_profile_csv
     given = [f"--{n.replace('_', '-')}" for n in ("realizations", "seed", "initial", "engine", "road_class", "iri",
                                                    "duration", "discretisation") if getattr(args, n) is not None]
     if args.method != "time" or args.dask or given:

@@ -135,7 +135,7 @@ def mode_shape_figure(modal, *, fig: Figure | None = None) -> Figure:
 
 def road_psd_figure(road: Road, profile, n: np.ndarray, psd: np.ndarray, *, fig: Figure | None = None) -> Figure:
     """One realization's right track: its spatial PSD (``n``, ``psd`` from
-    :func:`workbench.road.profile_spatial_psd`) against the ISO 8608 class levels, and the
+    :func:`workbench.profiles.profile_spatial_psd`) against the ISO 8608 class levels, and the
     first 10 s of the four wheel inputs of ``profile``."""
     fig = _figure(fig, (10, 4.2))
     ax1, ax2 = fig.subplots(1, 2)
