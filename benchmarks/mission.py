@@ -30,7 +30,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> dict:
     from workbench.optimize import run_study
     from workbench.studyeval import make_evaluator
-    from workbench.study import load_study, violations
+    from workbench.constraints import violations
+    from workbench.study import load_study
 
     single, mission = load_study(ROOT / "studies" / "nonlinear.toml"), load_study(ROOT / "studies" / "mission.toml")
     walls = {}

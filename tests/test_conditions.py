@@ -16,7 +16,8 @@ from workbench.errors import InputError
 from workbench.frequency import frequency_evaluate
 from workbench.road import Road
 from workbench.statics import Payload
-from workbench.study import StudyError, load_study, study_from_mapping
+from workbench.schema import StudyError
+from workbench.study import load_study, study_from_mapping
 from workbench.vehicle import Design, Vehicle
 
 ROOT = Path(__file__).resolve().parents[1]

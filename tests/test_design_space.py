@@ -15,7 +15,8 @@ from workbench.errors import InputError
 from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.road import Road
-from workbench.study import StudyError, load_study
+from workbench.schema import StudyError
+from workbench.study import load_study
 from workbench.vehicle import Design, Vehicle, vehicle_batch
 
 ROOT = Path(__file__).resolve().parents[1]

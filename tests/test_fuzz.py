@@ -21,7 +21,8 @@ from hypothesis import strategies as st
 
 from workbench.cli import build_parser, main
 from workbench.errors import InputError
-from workbench.study import SCHEMA, study_from_mapping
+from workbench.schema import SCHEMA
+from workbench.study import study_from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "40"))

@@ -52,6 +52,6 @@ def test_constraints_reach_pymoo_as_g(tmp_path):
     X = np.array([s.reference_vector, s.space.lower])
     out = problem.evaluate(X, return_values_of=["F", "G"], return_as_dictionary=True)
     # g = (F3 - 30 mm) / 30 mm: pymoo's convention, feasible where g <= 0, scaled by the limit so that
-    # constraints of other units weigh alike (workbench.study.Constraint); rounding only, as above.
+    # constraints of other units weigh alike (workbench.constraints.Constraint); rounding only, as above.
     np.testing.assert_allclose(out["G"][:, 0], (out["F"][:, 2] - 30.0) / 30.0, rtol=1e-12)
     assert out["G"][0, 0] < 0 < out["G"][1, 0]  # x_R meets 30 mm, the softest corner of the box does not

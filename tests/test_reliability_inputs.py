@@ -14,7 +14,8 @@ import pytest
 
 from workbench.cli import main, refined_cells
 from workbench.errors import InputError
-from workbench.study import StudyError, load_study, study_from_mapping
+from workbench.schema import StudyError
+from workbench.study import load_study, study_from_mapping
 from workbench.model import system_matrices
 from workbench.vehicle import Design, Vehicle
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from workbench.study import StudyError, load_study
+from workbench.schema import StudyError
+from workbench.study import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "studies" / "paper.toml"
@@ -170,7 +171,7 @@ def run_tiny(tmp_path, text, name, log=None):
 
 @pytest.mark.filterwarnings("ignore::surrogates.gp.SurrogateWarning", "ignore::RuntimeWarning")  # 12 designs: a toy GP
 def test_every_key_the_driver_holds_is_read(tmp_path):
-    from workbench.study import SCHEMA
+    from workbench.schema import SCHEMA
     read: set[str] = set()
     for i, text in enumerate((TINY, TINY_TIME, TINY_SURROGATE)):
         run_tiny(tmp_path, text, f"run{i}", read)

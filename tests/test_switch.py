@@ -12,7 +12,8 @@ import pytest
 
 from workbench.archive import Archive, ArchiveError
 from workbench.errors import InputError
-from workbench.study import StudyError, load_study
+from workbench.schema import StudyError
+from workbench.study import load_study
 from workbench.switch import FirstRound, decision, predict
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -546,7 +546,7 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
 
 
 def time_quantity(ev, F: np.ndarray, quantity: str, i: int) -> float:
-    """The value of a constraint quantity (:data:`workbench.study.CONSTRAINT_QUANTITIES`) for design i
+    """The value of a constraint quantity (:data:`workbench.constraints.CONSTRAINT_QUANTITIES`) for design i
     of a time-domain evaluation: a mean over realizations, the worst wheel where there are four."""
     if quantity in OBJECTIVES:
         return float(F[i, OBJECTIVES.index(quantity)])

@@ -13,7 +13,8 @@ import numpy as np
 
 from workbench.nsga import SuspensionProblem
 from workbench.studyeval import make_evaluator
-from workbench.study import Study, violations
+from workbench.constraints import violations
+from workbench.study import Study
 
 
 class Problem(SuspensionProblem):

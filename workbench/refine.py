@@ -40,7 +40,8 @@ from workbench.errors import InputError, require_int
 from workbench.evaluation import evaluate, mean_confidence, time_quantity
 from workbench.nlp import MEAN_SCALE, casadi_equivalent_objectives, casadi_objectives
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
-from workbench.study import Study, is_feasible
+from workbench.constraints import is_feasible
+from workbench.study import Study
 from workbench.vehicle import DESIGN_NAMES, ELEMENT_FIELDS
 
 #: Step (fraction of each range) of the central differences of the equivalent-linear model in a correction.

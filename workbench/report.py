@@ -13,7 +13,7 @@ import io
 import numpy as np
 
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
-from workbench.study import is_feasible
+from workbench.constraints import is_feasible
 from workbench.vehicle import DESIGN_NAMES, DOF_LABELS, DOF_NAMES
 
 INTEREST_ORDER = ("x_R", "x_T1", "x_T2", "x_T3", "x_TP")

@@ -1,275 +1,31 @@
 """Declarative study files (TOML): what to optimise and how. Data only, never code.
 
 Loading parses the file with :mod:`tomllib` (which executes nothing) and validates every key
-against :data:`SCHEMA`. An unknown key, a wrong type, a value out of range, inverted bounds or
+against :data:`workbench.schema.SCHEMA`. An unknown key, a wrong type, a value out of range, inverted bounds or
 a missing required value raises :class:`StudyError`, naming the key path and the file.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
-import math
-import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from workbench.conditions import Condition, Mission
-from workbench.defaults import (
-    INITIAL, LOAD_FACTOR_MODES, METHODS, REALIZATIONS, ROAD_VELOCITIES, SEARCH_REALIZATIONS, SEED, STROKE_MODES,
-)
 from workbench.errors import InputError, one_of, require_fits
-from workbench.road import ROAD_CLASSES, Road, RoadEvent
+from workbench.road import Road, RoadEvent
 import numpy as np
 
 from workbench.space import VARIABLE_FIELDS, DesignSpace
-from workbench.newmark import DISCRETISATIONS, INITIAL_STATES, check_time_step
+from workbench.newmark import check_time_step
 from workbench.statics import as_payloads
 from workbench.model import system_matrices
-from workbench.vehicle import DESIGN_NAMES, TYRE_CONTACTS, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
-
-
-class StudyError(InputError):
-    """A study file that cannot be used: names the file and the key path."""
-
-    def __init__(self, path: str | Path, key: str, value: Any, accepted: str) -> None:
-        self.path = str(path)
-        super().__init__(f"{path}: {key}", value, accepted)
-
-
-REQUIRED = object()
-
-
-@dataclass(frozen=True)
-class Key:
-    """One study-file key: its type(s), its default (or REQUIRED) and a check of the value."""
-
-    types: tuple[type, ...]
-    default: Any
-    check: Callable[[Any], bool] = lambda v: True
-    accepted: str = ""
-
-
-def _choice(default, values: tuple[str, ...]) -> Key:
-    """A key that takes one of ``values``, the tuple its owner checks against (one rule, one place)."""
-    accepted = ", ".join(f"'{v}'" for v in values[:-1]) + f" or '{values[-1]}'"
-    return Key((str,), default, lambda v: v in values, accepted)
-
-
-#: The trends of a screened study's GPs: the study's frequency-domain objectives, those of its linear
-#: counterpart, or none.
-SURROGATE_TRENDS: tuple[str, ...] = ("frequency", "linear", "none")
-
-
-def _num(lo: float | None = None, hi: float | None = None, *, strict_lo: bool = True) -> Callable[[Any], bool]:
-    def check(v):
-        if isinstance(v, bool) or not math.isfinite(v):
-            return False
-        if lo is not None and (v <= lo if strict_lo else v < lo):
-            return False
-        return hi is None or v <= hi
-    return check
-
-
-POSITIVE = Key((int, float), None, _num(0.0), "a finite number > 0")
-PAYLOAD = Key((list,), None, lambda v: all(isinstance(e, dict) for e in v),
-              "an array of tables [{mass = 300, x = -0.6, y = 0.0}] (kg; m ahead of, left of the unladen CG)")
-
-#: The comfort objective of a study (``[objectives] comfort``): the paper's F1 (the band-method Wk RMS,
-#: m/s²), the ISO 2631-1 total value a_v (m/s²) or the vibration dose value (m/s^1.75).
-COMFORT_OBJECTIVES = ("a_w", "a_v", "vdv")
-
-#: What a ``[constraints]`` key may limit: the quantity, with its unit and how it is taken over
-#: realizations and wheels. Each is the value the study reports for a design.
-CONSTRAINT_QUANTITIES: dict[str, str] = {
-    "F1": "F1, m/s² (the comfort objective)", "F2": "F2 (in the study's load_factor convention)",
-    "F3": "F3, mm (the stroke objective)",
-    "a_w": "ISO 2631-1 Wk filter-method RMS, m/s²", "a_v": "ISO 2631-1 total value, m/s²",
-    "vdv": "vibration dose value, m/s^1.75", "mtvv": "maximum transient vibration value, m/s²",
-    "crest_factor": "crest factor of the weighted seat acceleration", "peak": "peak |a_w|, m/s²",
-    "airborne_fraction": "fraction of the time a wheel is airborne (the worst wheel)",
-    "bump_fraction": "fraction of the time a bump stop is in contact (the worst wheel)",
-    "rebound_fraction": "fraction of the time a rebound stop is in contact (the worst wheel)",
-    "peak_load_factor": "largest |F_di|/G_i over wheels and realizations",
-    "contact_probability": "P(contact force <= 0.2 × static load), the worst wheel (time: the measured fraction; "
-                           "frequency: the Gaussian estimate)",
-}
-#: Constraint quantities that only the time domain gives (they need the records).
-TIME_ONLY_QUANTITIES = frozenset({"vdv", "mtvv", "airborne_fraction", "bump_fraction", "rebound_fraction",
-                                  "peak_load_factor"})
-_LIMIT = re.compile(r"^\s*(<=|>=)\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*$")
-_LIMIT_WORDS = "a limit such as \"<= 0.315\" or \">= 0.1\" (a bare number means <=)"
-
-
-@dataclass(frozen=True)
-class Constraint:
-    """``quantity op limit`` from a study's ``[constraints]`` (op '<=' or '>=')."""
-
-    quantity: str
-    op: str
-    limit: float
-
-    def violation(self, value: float) -> float:
-        """pymoo's inequality g (feasible when g <= 0), scaled by the limit so that constraints of
-        different units weigh alike in constrained domination."""
-        g = value - self.limit if self.op == "<=" else self.limit - value
-        return g / (abs(self.limit) if self.limit != 0 else 1.0)
-
-    def text(self) -> str:
-        return f"{self.quantity} {self.op} {self.limit:g}"
-
-
-def violations(constraints: "tuple[Constraint, ...]", values: dict) -> list[float]:
-    """pymoo's g of each constraint for a design's constrained ``values`` (quantity -> value)."""
-    return [c.violation(values[c.quantity]) for c in constraints]
-
-
-def is_feasible(constraints: "tuple[Constraint, ...]", values: dict) -> bool:
-    """Whether a design's constrained ``values`` meet every constraint (g <= 0)."""
-    return all(g <= 0.0 for g in violations(constraints, values))
-
-
-def _limit_ok(value: Any) -> bool:
-    if isinstance(value, bool):
-        return False
-    if isinstance(value, (int, float)):
-        return math.isfinite(value)
-    match = _LIMIT.match(value)
-    return match is not None and math.isfinite(float(match.group(2)))
-
-
-def parse_constraint(quantity: str, value: Any) -> Constraint:
-    """A constraint from a ``[constraints]`` entry (already checked by :data:`SCHEMA`)."""
-    if isinstance(value, (int, float)):
-        return Constraint(quantity, "<=", float(value))
-    match = _LIMIT.match(value)
-    return Constraint(quantity, match.group(1), float(match.group(2)))
-
-SCHEMA: dict[str, dict[str, Key]] = {
-    "study": {
-        "name": Key((str,), REQUIRED, lambda v: bool(v.strip()) and "/" not in v and "\\" not in v and ".." not in v
-                    and v.strip() not in (".",), "a non-empty name without '/', '\\' or '..' (it names the default "
-                    "output folder out/NAME)"),
-        "description": Key((str,), ""),
-        "output": Key((str,), None, lambda v: bool(v.strip()), "a folder path"),
-    },
-    "vehicle": {**{name: POSITIVE for name in VEHICLE_FIELDS},
-                "damper_ratio": POSITIVE, "damper_knee_velocity": POSITIVE, "damper_knee_slope": POSITIVE,
-                **{name: Key((int, float), None, _num(0.0, strict_lo=False), "a finite number >= 0")
-                   for name in ("bump_gap", "bump_stiffness", "bump_stiffness_cubic", "rebound_gap",
-                                "rebound_stiffness")},
-                "tyre_contact": _choice(None, TYRE_CONTACTS),
-                "payload": PAYLOAD},
-    "design": {
-        "reference": Key((dict,), None),
-        "bounds": Key((dict,), None),
-    },
-    "road": {
-        "class": Key((str,), "C", lambda v: v.strip().upper() in ROAD_CLASSES, "one of " + ", ".join(ROAD_CLASSES)),
-        "iri": Key((int, float), None, _num(0.0, 100.0), "an IRI in m/km, > 0 and at most 100 (instead of class)"),
-        "speed": Key((int, float), 20.0, _num(0.0), "a speed > 0 m/s"),
-        "duration": Key((int, float), 50.0, _num(0.0), "a duration > 0 s"),
-        "dt": Key((int, float), 0.01, _num(0.0), "a time step > 0 s"),
-        "f_min": Key((int, float), 0.22, _num(0.0), "a frequency > 0 Hz"),
-        "f_max": Key((int, float), 56.6, _num(0.0), "a frequency > 0 Hz"),
-        "df": Key((int, float), 0.02, _num(0.0), "a frequency step > 0 Hz"),
-        "velocity": _choice("analytic", ROAD_VELOCITIES),
-        "event": Key((list,), None, lambda v: all(isinstance(e, dict) for e in v),
-                     "an array of tables [[road.event]] with kind, at and the kind's sizes"),
-        "random": Key((bool,), None, accepted="true or false (false: the events alone on a flat road)"),
-    },
-    "objectives": {
-        "stroke": _choice("signed", STROKE_MODES),
-        "load_factor": _choice("signed", LOAD_FACTOR_MODES),
-        "comfort": Key((str,), "a_w", lambda v: v in COMFORT_OBJECTIVES, "'a_w' (the paper's F1), 'a_v' or 'vdv'"),
-        # Only with [[condition]] tables (no default otherwise: a study without conditions keeps its signature).
-        "over_conditions": Key((dict,), None, accepted="a table such as {F1 = \"energy\", F2 = \"energy\", "
-                               "F3 = \"worst\"} (energy, weighted or worst)"),
-    },
-    "fidelity": {
-        "method": _choice(REQUIRED, METHODS),
-        "realizations": Key((int,), SEARCH_REALIZATIONS, lambda v: v >= 1, "an integer >= 1"),
-        "seed": Key((int,), SEED, lambda v: v >= 0, "an integer >= 0"),
-        "initial": _choice(INITIAL, INITIAL_STATES),
-        "discretisation": _choice("newmark", DISCRETISATIONS),
-    },
-    "optimizer": {
-        "population": Key((int,), REQUIRED, lambda v: v >= 4, "an integer >= 4"),
-        "generations": Key((int,), REQUIRED, lambda v: v >= 1, "an integer >= 1"),
-        "seed": Key((int,), SEED, lambda v: v >= 0, "an integer >= 0"),
-        # A child is made by crossover with this probability, else by Gaussian mutation of one parent
-        # (MATLAB gamultiobj's crossover fraction: mutation has probability 1 - crossover_probability).
-        "crossover_probability": Key((int, float), 0.8, _num(0.0, 1.0, strict_lo=False), "a probability in [0, 1]"),
-        "crossover_ratio": Key((int, float), 1.0, _num(0.0, 2.0), "a ratio in (0, 2]"),
-        "mutation_scale": Key((int, float), 1.0, _num(0.0, 10.0), "a scale in (0, 10] (fraction of each range)"),
-        "mutation_shrink": Key((int, float), 1.0, _num(0.0, 1.0, strict_lo=False), "a shrink in [0, 1]"),
-        "stall_generations": Key((int,), 10, lambda v: v >= 1, "an integer >= 1"),
-        "tolerance": Key((int, float), 1e-3, _num(0.0, strict_lo=False), "a tolerance >= 0"),
-    },
-    "designs_of_interest": {
-        "realizations": Key((int,), REALIZATIONS, lambda v: v >= 2, "an integer >= 2"),
-        "seed": Key((int,), SEED, lambda v: v >= 0, "an integer >= 0"),
-        "comfort_limit": Key((int, float), 0.315, _num(0.0), "an acceleration > 0 m/s²"),
-        "stroke_limit_mm": Key((int, float), 127.0, _num(0.0), "a stroke > 0 mm"),
-    },
-    "hypervolume": {
-        "nadir_factor": Key((int, float), 2.0, _num(1.0), "a factor > 1"),
-    },
-    "surrogate": {
-        # true: screened; false: plain NSGA-II; 'auto': measured on the first population and the first
-        # screening round, then the faster predicted (workbench.switch).
-        "enabled": Key((bool, str), False, lambda v: isinstance(v, bool) or v == "auto", "true, false or 'auto'"),
-        "budget": Key((int,), 180, lambda v: v >= 4, "an integer >= 4 (time-domain designs in all)"),
-        # The defaults are the settings measured on the nonlinear car and the mission (docs/studies.md).
-        "infill": Key((int,), 20, lambda v: v >= 1, "an integer >= 1 (designs simulated per iteration)"),
-        "candidates": Key((int,), 40, lambda v: v >= 8, "an integer >= 8 (population of the screening NSGA-II)"),
-        "screening_generations": Key((int,), 10, lambda v: v >= 1, "an integer >= 1"),
-        "kappa": Key((int, float), 1.0, _num(0.0, 10.0, strict_lo=False), "a number in [0, 10]"),
-        # 'frequency': the frequency-domain estimate of the study's car (the equivalent-linear one for a
-        # nonlinear car); 'linear': that of the car's linear part (about 10x cheaper there, the same on
-        # a linear car); 'none'.
-        "trend": _choice("linear", SURROGATE_TRENDS),
-        # The frequency trend on every trend_line_step-th line of the road's grid (df × step): the
-        # GP models truth − trend with the same trend at training and prediction, so a coarser,
-        # cheaper trend is consistent; 10 cuts the screening's trend cost about tenfold.
-        "trend_line_step": Key((int,), 10, lambda v: 1 <= v <= 50, "an integer in [1, 50]"),
-        "restarts": Key((int,), 0, lambda v: 0 <= v <= 20, "an integer in [0, 20]"),
-        # Each GP's hyper-parameters start from the previous iteration's fit (restarts only at the first):
-        # a few added designs move the optimum little, so the fits cost less (docs/studies.md).
-        "warm_start": Key((bool,), True, accepted="true or false"),
-        # The hyper-parameters are re-estimated once the simulated designs have grown by this fraction
-        # since their last estimate; in between the GPs condition on every design with them (0: always).
-        "refit_growth": Key((int, float), 0.5, _num(0.0, 10.0, strict_lo=False), "a fraction in [0, 10]"),
-    },
-}
-SCHEMA["constraints"] = {q: Key((str, int, float), None, _limit_ok, _LIMIT_WORDS) for q in CONSTRAINT_QUANTITIES}
-REQUIRED_SECTIONS = ("study", "fidelity", "optimizer")
-#: The keys of a ``[[condition]]`` table: its name and weight, a payload, and any ``[road]`` key it overrides.
-CONDITION_SCHEMA: dict[str, Key] = {
-    "name": Key((str,), REQUIRED, lambda v: bool(v.strip()), "a non-empty string"),
-    "weight": Key((int, float), REQUIRED, _num(0.0), "a finite number > 0 (its share of the usage)"),
-    "payload": PAYLOAD,
-    **{k: dataclasses.replace(v, default=None) for k, v in SCHEMA["road"].items()},
-}
-
-# Keys that apply only in some studies, with the condition in words. Given where they do not
-# apply, they are refused (a key that is accepted changes the result); not given, they are left out.
-_CONDITIONS: dict[str, tuple[Callable[[dict], bool], str]] = {
-    "time": (lambda s: s["fidelity"]["method"] == "time", "with fidelity.method = 'time'"),
-    "frequency": (lambda s: s["fidelity"]["method"] == "frequency", "with fidelity.method = 'frequency'"),
-    "plain": (lambda s: s["surrogate"]["enabled"] is not True,
-              "to plain NSGA-II or surrogate.enabled = 'auto' (a surrogate study runs until surrogate.budget is spent)"),
-    "surrogate": (lambda s: s["surrogate"]["enabled"] is not False, "with surrogate.enabled = true or 'auto'"),
-}
-APPLIES: dict[str, str] = {
-    "fidelity.realizations": "time", "fidelity.seed": "time", "fidelity.initial": "time",
-    "fidelity.discretisation": "frequency",
-    "optimizer.generations": "plain", "optimizer.stall_generations": "plain", "optimizer.tolerance": "plain",
-    **{f"surrogate.{k}": "surrogate" for k in SCHEMA["surrogate"] if k != "enabled"},
-}
+from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
+from workbench.constraints import Constraint, TIME_ONLY_QUANTITIES, parse_constraint
+from workbench.schema import APPLIES, CONDITION_SCHEMA, MAX_NESTING, REQUIRED, REQUIRED_SECTIONS, SCHEMA, StudyError, _CONDITIONS, _check, _check_nesting
 
 
 @dataclass(frozen=True)
@@ -354,26 +110,6 @@ class Study:
         return (self.road,) if self.mission is None else tuple(c.road for c in self.mission.conditions)
 
 
-def _check(path: Path, section: str, name: str, spec: Key, value: Any) -> Any:
-    key = f"{section}.{name}"
-    if isinstance(value, bool) and bool not in spec.types:
-        raise StudyError(path, key, value, _type_words(spec))
-    if not isinstance(value, spec.types):
-        raise StudyError(path, key, value, _type_words(spec))
-    if isinstance(value, int) and float in spec.types and int not in spec.types:
-        value = float(value)
-    if not spec.check(value):
-        raise StudyError(path, key, value, spec.accepted)
-    return value
-
-
-def _type_words(spec: Key) -> str:
-    names = {int: "an integer", float: "a number", str: "a string", dict: "a table", bool: "true or false",
-             list: "an array"}
-    words = " or ".join(dict.fromkeys(names[t] for t in spec.types))
-    return f"{words}" + (f" ({spec.accepted})" if spec.accepted else "")
-
-
 #: ``--surrogate`` modes and the ``surrogate.enabled`` value each sets.
 SURROGATE_MODES = {"on": True, "off": False, "auto": "auto"}
 
@@ -416,23 +152,6 @@ def _with_surrogate_mode(raw: dict, mode: str) -> dict:
             raw.get(section, {}).pop(name, None)
     raw["surrogate"]["enabled"] = enabled
     return raw
-
-
-#: How deep a study file's arrays and tables may nest (the deepest the schema uses is 4: a payload table
-#: in the array of a condition table).
-MAX_NESTING = 16
-
-
-def _check_nesting(path: Path, raw: Any) -> None:
-    """Refuse arrays and tables nested deeper than :data:`MAX_NESTING` (iteratively: no recursion)."""
-    stack = [(raw, 1)]
-    while stack:
-        value, depth = stack.pop()
-        if depth > MAX_NESTING:
-            raise StudyError(path, "invalid study file: TOML nesting", f"(deeper than {MAX_NESTING})",
-                             f"arrays and tables nested at most {MAX_NESTING} deep")
-        children = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
-        stack.extend((v, depth + 1) for v in children if isinstance(v, (dict, list)))
 
 
 def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:

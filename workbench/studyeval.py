@@ -21,7 +21,8 @@ from workbench.evaluation import evaluate, resolve_engine, time_quantity
 from workbench.frequency import frequency_evaluate
 from workbench.objectives import OBJECTIVES
 from workbench.parallel import map_designs
-from workbench.study import Study, violations
+from workbench.constraints import violations
+from workbench.study import Study
 from workbench.errors import InputError
 from workbench.road import Road
 from workbench.vehicle import Vehicle
