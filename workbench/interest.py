@@ -13,11 +13,13 @@ import dataclasses
 
 import numpy as np
 
+from workbench.indicators import hypervolume
 from workbench.modal import modal_analysis
 from workbench.objectives import OBJECTIVES
 from workbench.paper import paper_data
 from workbench.ridefigures import ride_figures
 from workbench.study import Study
+from workbench.studyeval import ArchivedEvaluator, constraint_violations, make_evaluator
 from workbench.timedomain import TimeResponse, simulate
 from workbench.vehicle import Design, Vehicle
 
@@ -90,3 +92,63 @@ def _join_responses(parts: list[TimeResponse]) -> TimeResponse:
     """Responses of design groups on one road and time grid, joined along the design axis."""
     per_design = ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor", "mean_load_factor", "designs")
     return dataclasses.replace(parts[0], **{f: np.concatenate([getattr(p, f) for p in parts]) for f in per_design})
+
+
+def designs_of_interest(study: Study, archive, evaluate_opt, front_X: np.ndarray, front_F: np.ndarray,
+                        reference_F: np.ndarray, counter, *, pool=None, log) -> tuple[dict, str, dict, dict]:
+    """x_R and the designs of interest of the front, re-evaluated at the designs-of-interest fidelity
+    (archived): ``(interest, note, fidelity, archive key)``; none is named when no front design meets
+    the constraints."""
+    doi = study.designs_of_interest
+    # comfort_limit is an acceleration (m/s²): it applies to a_w and a_v, not to a dose in m/s^1.75
+    limit = doi["comfort_limit"] if study.comfort != "vdv" else np.inf
+    picks, note = select_designs_of_interest(front_F, reference_F, comfort_limit=limit,
+                                             stroke_limit=doi["stroke_limit_mm"])
+    if study.constraints:  # designs of interest are named among feasible designs only
+        G = constraint_violations(study, evaluate_opt(front_X, generation=None, purpose="optimisation"))
+        if not np.any(np.all(G <= 0.0, axis=1)):
+            picks = {}
+            note = (f"no design found meets the constraints ({', '.join(c.text() for c in study.constraints)}): "
+                    "no design of interest is named; the front holds the least infeasible designs")
+    log(f"re-evaluating x_R and the designs of interest with {doi['realizations']} realizations ...")
+    doi_fidelity = {"method": "time", "realizations": doi["realizations"], "seed": doi["seed"],
+                    "initial": study.fidelity.get("initial", "periodic")}
+    doi_key = {**doi_fidelity, "stroke": study.stroke_mode, "road": study.settings["road"],
+               "vehicle": study.vehicle.to_dict(),  # and the conventions that are not the defaults:
+               **{k: v for k, v in study.fidelity_key().items()
+                  if k in ("load_factor", "comfort", "constraint_quantities", "conditions", "over_conditions")}}
+    evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity, make_evaluator(study, fidelity=doi_fidelity,
+                                                                                    pool=pool),
+                                     counter, len(study.roads))
+    names = ["x_R"] + [n for n, i in picks.items() if i is not None]
+    X_doi = np.stack([study.reference_vector] + [front_X[picks[n]] for n in names[1:]])
+    interest = {}
+    for n, r in zip(names, evaluate_doi(X_doi, generation=None, purpose="interest")):
+        interest[n] = {"design": study.space.to_dict(r.design), "objectives": r.objectives,
+                       "variance": r.variances, "rms": r.rms,
+                       "front_index": None if n == "x_R" else picks[n],
+                       "front_objectives": reference_F if n == "x_R" else front_F[picks[n]]}
+    return interest, note, doi_fidelity, doi_key
+
+
+def verify_front(result, archive, doi_fidelity: dict, doi_key: dict, ideal: np.ndarray, nadir: np.ndarray, *,
+                 pool=None, log) -> None:
+    """The verified front: every front design again at the designs-of-interest fidelity, on seeds the
+    search never used, so that fronts found on noisy estimates compare on what they truly give; into
+    ``result`` (``verified_F``, ``verified_feasible`` and the hypervolume's ``verified``)."""
+    study = result.study
+    verify_fidelity = {**doi_fidelity, "seed": verification_seed(study)}
+    evaluate_verify = ArchivedEvaluator(archive, {**doi_key, "seed": verify_fidelity["seed"]}, verify_fidelity,
+                                        make_evaluator(study, fidelity=verify_fidelity, pool=pool), result.counter,
+                                        len(study.roads))
+    log(f"verifying the {len(result.front_X)} front designs with {doi_fidelity['realizations']} realizations "
+        f"(seed {verify_fidelity['seed']}) ...")
+    verified = evaluate_verify(result.front_X, generation=None, purpose="verification")
+    result.verified_F = np.stack([r.objectives for r in verified])
+    ok = np.ones(len(verified), bool) if not study.constraints else \
+        np.all(constraint_violations(study, verified) <= 0.0, axis=1)
+    result.verified_feasible = None if not study.constraints else ok
+    result.hypervolume["verified"] = hypervolume(result.verified_F[ok], ideal, nadir) if ok.any() else 0.0
+    result.hypervolume["verified_fidelity"] = {**verify_fidelity, "definition": (
+        "the final front re-evaluated at the designs-of-interest fidelity on seeds the search never used "
+        f"(the search's seed + {VERIFY_SEED_OFFSET}); its feasible designs' hypervolume in the same box")}

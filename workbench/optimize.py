@@ -36,9 +36,7 @@ from workbench.objectives import OBJECTIVES
 from workbench.study import Study
 from workbench.timedomain import TimeResponse
 from workbench.errors import InputError
-from workbench.interest import (
-    VERIFY_SEED_OFFSET, analyse_designs_of_interest, select_designs_of_interest, verification_seed,
-)
+from workbench.interest import analyse_designs_of_interest, designs_of_interest, verify_front
 from workbench.screened import surrogate_choice, surrogate_loop
 from workbench.studyeval import (
     ArchivedEvaluator, EvaluationCounter, constraint_violations, make_evaluator, normalisation,
@@ -239,6 +237,41 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
     replays the file's generations from the archive (the same seed, the same mutation schedule, so
     nothing is recomputed) and goes on, without the stall test (plain NSGA-II only).
     """
+    _check_run(study, out, force, generations, archive)
+    log = log or (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
+    out_dir = Path(out or study.output or Path("out") / study.name) if archive else None
+    moved = prepare_output(study, out_dir, force=force) if archive else None
+    if moved is not None:
+        log(f"moved the previous study folder aside to {moved}")
+    counter = EvaluationCounter()
+    path = out_dir / "archive.sqlite" if archive else None
+    with Archive(path, signature=study.signature(), study_name=study.name) as archive:
+        if archive.count() > 0:
+            log(f"resuming from {archive.count()} archived evaluations in {path}")
+        evaluate_opt = ArchivedEvaluator(archive, study.fidelity_key(), study.fidelity,
+                                         make_evaluator(study, pool=pool), counter, len(study.roads))
+        ideal, nadir = normalisation(study)
+        reference_F = evaluate_opt(study.reference_vector, generation=None, purpose="reference")[0].objectives
+        (front_X, front_F, history, generation, stop_reason, model), decision = _search(
+            study, evaluate_opt, archive, ideal, nadir, counter, progress=progress, generations=generations, log=log)
+        interest, note, doi_fidelity, doi_key = designs_of_interest(study, archive, evaluate_opt, front_X, front_F,
+                                                                    reference_F, counter, pool=pool, log=log)
+        result = StudyResult(study, out_dir, front_X, front_F, reference_F, interest, note,
+                             {"value": hypervolume(front_F, ideal, nadir), "reference_point": nadir.tolist(),
+                              "ideal": ideal.tolist(), "nadir": nadir.tolist(),
+                              "normalisation": "(F - ideal) / (nadir - ideal); reference point (1, 1, 1); "
+                                               "nadir = nadir_factor x frequency-domain F(x_R)"},
+                             history, counter, generation, stop_reason, [],  # the records: after the verification
+                             surrogate_json=None if model is None else model.to_json(), surrogate_decision=decision)
+        verify_front(result, archive, doi_fidelity, doi_key, ideal, nadir, pool=pool, log=log)
+        result.archive_records = archive.records()  # with the verification's records
+    _archive_front(result, ideal, nadir)
+    analyse_designs_of_interest(result)
+    return result
+
+
+def _check_run(study: Study, out, force: bool, generations: int | None, archive) -> None:
+    """Refuse the arguments of :func:`run_study` that cannot go together, naming them."""
     if generations is not None:
         if study.surrogate_mode != "off":
             raise InputError("--generations", generations, "no value for a surrogate study or surrogate.enabled = "
@@ -251,88 +284,28 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
     if not archive and (out is not None or force):
         raise InputError("out" if out is not None else "force", out if out is not None else force,
                          "no value with archive=None: a study in memory has no folder")
-    log = log or (lambda msg: print(f"workbench: {msg}", file=sys.stderr))
-    out_dir = Path(out or study.output or Path("out") / study.name) if archive else None
-    moved = prepare_output(study, out_dir, force=force) if archive else None
-    if moved is not None:
-        log(f"moved the previous study folder aside to {moved}")
-    counter = EvaluationCounter()
-    path = out_dir / "archive.sqlite" if archive else None
-    with Archive(path, signature=study.signature(), study_name=study.name) as archive:
-        resumed = archive.count() > 0
-        if resumed:
-            log(f"resuming from {archive.count()} archived evaluations in {path}")
-        evaluate_opt = ArchivedEvaluator(archive, study.fidelity_key(), study.fidelity,
-                                         make_evaluator(study, pool=pool), counter, len(study.roads))
-        ideal, nadir = normalisation(study)
-        reference_F = evaluate_opt(study.reference_vector, generation=None, purpose="reference")[0].objectives
 
-        model, searched = None, None
-        screened, decide, decision = surrogate_choice(study, archive, log)
-        if screened:
-            searched = surrogate_loop(study, evaluate_opt, archive, ideal, nadir, counter, progress=progress,
-                                       decide=decide)
-            decision = decision or getattr(decide, "decision", None)
-        if searched is not None:
-            front_X, front_F, history, generation, stop_reason, model = searched
-        else:
-            front_X, front_F, history, generation, stop_reason = _nsga_loop(
-                study, evaluate_opt, archive, ideal, nadir, counter, progress=progress, extend_to=generations)
 
-        doi = study.designs_of_interest
-        # comfort_limit is an acceleration (m/s²): it applies to a_w and a_v, not to a dose in m/s^1.75
-        limit = doi["comfort_limit"] if study.comfort != "vdv" else np.inf
-        picks, note = select_designs_of_interest(front_F, reference_F, comfort_limit=limit,
-                                                 stroke_limit=doi["stroke_limit_mm"])
-        if study.constraints:  # designs of interest are named among feasible designs only
-            G = constraint_violations(study, evaluate_opt(front_X, generation=None, purpose="optimisation"))
-            if not np.any(np.all(G <= 0.0, axis=1)):
-                picks = {}
-                note = (f"no design found meets the constraints ({', '.join(c.text() for c in study.constraints)}): "
-                        "no design of interest is named; the front holds the least infeasible designs")
-        log(f"re-evaluating x_R and the designs of interest with {doi['realizations']} realizations ...")
-        doi_fidelity = {"method": "time", "realizations": doi["realizations"], "seed": doi["seed"],
-                        "initial": study.fidelity.get("initial", "periodic")}
-        doi_key = {**doi_fidelity, "stroke": study.stroke_mode, "road": study.settings["road"],
-                   "vehicle": study.vehicle.to_dict(),  # and the conventions that are not the defaults:
-                   **{k: v for k, v in study.fidelity_key().items()
-                      if k in ("load_factor", "comfort", "constraint_quantities", "conditions", "over_conditions")}}
-        evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity,
-                                         make_evaluator(study, fidelity=doi_fidelity, pool=pool), counter,
-                                         len(study.roads))
-        names = ["x_R"] + [n for n, i in picks.items() if i is not None]
-        X_doi = np.stack([study.reference_vector] + [front_X[picks[n]] for n in names[1:]])
-        recs = evaluate_doi(X_doi, generation=None, purpose="interest")
-        interest = {}
-        for n, r in zip(names, recs):
-            interest[n] = {"design": study.space.to_dict(r.design), "objectives": r.objectives,
-                           "variance": r.variances, "rms": r.rms,
-                           "front_index": None if n == "x_R" else picks[n],
-                           "front_objectives": reference_F if n == "x_R" else front_F[picks[n]]}
-        # The verified front: every front design again at the designs-of-interest fidelity, on seeds the
-        # search never used, so that fronts found on noisy estimates compare on what they truly give.
-        verify_fidelity = {**doi_fidelity, "seed": verification_seed(study)}
-        evaluate_verify = ArchivedEvaluator(archive, {**doi_key, "seed": verify_fidelity["seed"]}, verify_fidelity,
-                                            make_evaluator(study, fidelity=verify_fidelity, pool=pool), counter,
-                                            len(study.roads))
-        log(f"verifying the {len(front_X)} front designs with {doi['realizations']} realizations (seed "
-            f"{verify_fidelity['seed']}) ...")
-        verified = evaluate_verify(front_X, generation=None, purpose="verification")
-        result = StudyResult(study, out_dir, front_X, front_F, reference_F, interest, note,
-                             {"value": hypervolume(front_F, ideal, nadir), "reference_point": nadir.tolist(),
-                              "ideal": ideal.tolist(), "nadir": nadir.tolist(),
-                              "normalisation": "(F - ideal) / (nadir - ideal); reference point (1, 1, 1); "
-                                               "nadir = nadir_factor x frequency-domain F(x_R)"},
-                             history, counter, generation, stop_reason, archive.records(),
-                             surrogate_json=None if model is None else model.to_json(), surrogate_decision=decision)
-        result.verified_F = np.stack([r.objectives for r in verified])
-        ok = np.ones(len(verified), bool) if not study.constraints else \
-            np.all(constraint_violations(study, verified) <= 0.0, axis=1)
-        result.verified_feasible = None if not study.constraints else ok
-        result.hypervolume["verified"] = hypervolume(result.verified_F[ok], ideal, nadir) if ok.any() else 0.0
-        result.hypervolume["verified_fidelity"] = {**verify_fidelity, "definition": (
-            "the final front re-evaluated at the designs-of-interest fidelity on seeds the search never used "
-            f"(the search's seed + {VERIFY_SEED_OFFSET}); its feasible designs' hypervolume in the same box")}
+def _search(study: Study, evaluate_opt: ArchivedEvaluator, archive: Archive, ideal, nadir, counter, *,
+            progress: bool, generations: int | None, log):
+    """The search: the screened loop where the study asks for it (or the auto switch chooses it), else
+    plain NSGA-II. ``((front_X, front_F, history, generation, stop_reason, model), decision)``."""
+    searched, decision = None, None
+    screened, decide, decision = surrogate_choice(study, archive, log)
+    if screened:
+        searched = surrogate_loop(study, evaluate_opt, archive, ideal, nadir, counter, progress=progress,
+                                  decide=decide)
+        decision = decision or getattr(decide, "decision", None)
+    if searched is None:
+        searched = (*_nsga_loop(study, evaluate_opt, archive, ideal, nadir, counter, progress=progress,
+                                extend_to=generations), None)
+    return searched, decision
+
+
+def _archive_front(result: StudyResult, ideal, nadir) -> None:
+    """The non-dominated (feasible) designs among every design the search evaluated, with each front
+    design's objectives at each condition and its constraints' quantities."""
+    study = result.study
     searched = [r for r in result.archive_records if r.purpose == "optimisation"]
     if study.mission is not None:  # each front design's objectives, constraints and contacts at each condition
         by_design = {r.design.tobytes(): r for r in searched}
@@ -353,5 +326,3 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
     result.archive_front_X = np.stack([searched[i].design for i in keep])
     result.archive_front_F = F_all[keep]
     result.hypervolume["archive_value"] = hypervolume(result.archive_front_F, ideal, nadir)
-    analyse_designs_of_interest(result)
-    return result
