@@ -157,6 +157,37 @@ def _with_surrogate_mode(raw: dict, mode: str) -> dict:
 def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     """Validate a parsed study (the dict of a TOML file)."""
     path = Path(path)
+    given_all, settings = _settings(path, raw)
+
+    def build(key: str, fn: Callable[[], Any]) -> Any:
+        try:
+            return fn()
+        except StudyError:
+            raise
+        except InputError as exc:
+            raise StudyError(path, f"{key} ({exc.parameter})", exc.value, exc.accepted) from None
+
+    vehicle = build("vehicle", lambda: Vehicle(**settings["vehicle"]))
+    reference, bounds, given_bounds, corners = _design_box(path, settings["design"], vehicle, build)
+    space = _design_space(path, bounds, given_bounds, vehicle)
+    road = _road(path, "road", settings["road"], set(given_all["road"]), build)
+    mission = _mission(path, raw.get("condition"), settings, set(given_all["road"]), build)
+    _check_roads(path, settings, road, mission, corners, build)
+    _check_sizes(path, settings)
+    settings["design"] = {"reference": reference.to_dict(), "bounds": space.bounds_dict()}
+    settings["vehicle"] = {k: v for k, v in vehicle.to_dict().items() if v is not None}
+    study = settings["study"]
+    return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
+                 bounds, road, settings["objectives"]["stroke"], settings["objectives"]["load_factor"],
+                 _comfort(path, settings), _constraints(path, settings, vehicle),
+                 settings["fidelity"], settings["optimizer"],
+                 settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings, space,
+                 mission)
+
+
+def _settings(path: Path, raw: dict) -> tuple[dict[str, dict], dict[str, dict]]:
+    """The keys given, checked against :data:`SCHEMA`, and every section's settings with the defaults
+    of the keys that apply (fidelity.method and surrogate.enabled decide which do)."""
     for section in raw:
         if section not in SCHEMA and section != "condition":
             raise StudyError(path, section, "(unknown section)", "one of " + ", ".join(SCHEMA) + " or [[condition]]")
@@ -172,7 +203,6 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
             if name not in keys:
                 raise StudyError(path, f"{section}.{name}", "(unknown key)", one_of(keys, name))
         given_all[section] = {name: _check(path, section, name, keys[name], value) for name, value in given.items()}
-    # The keys that decide which others apply: fidelity.method (required) and surrogate.enabled.
     if "method" not in given_all["fidelity"]:
         raise StudyError(path, "fidelity.method", "(missing)", "a value: " + SCHEMA["fidelity"]["method"].accepted)
     deciding = {"fidelity": given_all["fidelity"], "surrogate": {"enabled": given_all["surrogate"].get("enabled", False)}}
@@ -194,17 +224,12 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
             elif spec.default is not None:
                 out[name] = spec.default
         settings[section] = out
+    return given_all, settings
 
-    def build(key: str, fn: Callable[[], Any]) -> Any:
-        try:
-            return fn()
-        except StudyError:
-            raise
-        except InputError as exc:
-            raise StudyError(path, f"{key} ({exc.parameter})", exc.value, exc.accepted) from None
 
-    vehicle = build("vehicle", lambda: Vehicle(**settings["vehicle"]))
-    design = settings["design"]
+def _design_box(path: Path, design: dict, vehicle: Vehicle, build):
+    """``[design]``'s reference design and bounds, checked: ``(reference, bounds, the bounds given, the
+    box's softest and stiffest corners' system)``. Every design of the box must have usable dynamics."""
     for name in design.get("reference", {}) or {}:
         if name in VARIABLE_FIELDS:
             raise StudyError(path, f"design.reference.{name}", design["reference"][name],
@@ -228,49 +253,46 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     given_bounds = design.get("bounds") or {}
     bounds = build("design.bounds", lambda: DesignBounds.from_mapping(
         {n: b for n, b in given_bounds.items() if n in DESIGN_NAMES}))
-    # every design of the box must have usable dynamics: its softest and stiffest corners are tried
     corners = build("design.bounds", lambda: system_matrices(
         [Design.from_array(bounds.lower), Design.from_array(bounds.upper)], vehicle))
     outside = reference.out_of_bounds(bounds)
     if outside:
         raise StudyError(path, f"design.reference.{outside[0]}", getattr(reference, outside[0]),
                          "a reference design inside design.bounds")
-    space = _design_space(path, bounds, given_bounds, vehicle)
-    road = _road(path, "road", settings["road"], set(given_all["road"]), build)
-    mission = _mission(path, raw.get("condition"), settings, set(given_all["road"]), build)
-    if settings["fidelity"]["method"] == "time" or settings["fidelity"].get("discretisation") == "newmark":
+    return reference, bounds, given_bounds, corners
+
+
+def _check_roads(path: Path, settings: dict, road: Road, mission, corners, build) -> None:
+    """The study's road and each condition's against its fidelity: the time step at the box's stiffest
+    corner, a periodic grid for the periodic start, no events or differenced velocity in the frequency domain."""
+    fidelity = settings["fidelity"]
+    if fidelity["method"] == "time" or fidelity.get("discretisation") == "newmark":
         for r in {road.dt} | ({c.road.dt for c in mission.conditions} if mission else set()):
             build("road.dt", lambda dt=r: check_time_step(corners, dt))  # before any work: the box's stiffest corner
     for where, r in [("road", road)] + ([] if mission is None else
                                         [(f"condition[{i}]", c.road) for i, c in enumerate(mission.conditions)]):
-        if settings["fidelity"]["method"] == "time" and settings["fidelity"]["initial"] == "periodic" \
-                and r.period_samples is None:
+        if fidelity["method"] == "time" and fidelity["initial"] == "periodic" and r.period_samples is None:
             raise StudyError(path, "fidelity.initial", "periodic", f"'rest' on a road grid that is not periodic "
                              f"({where}: periodic needs f_min/df and 1/(df dt) integers)")
-        if not r.stationary and settings["fidelity"]["method"] == "frequency":
+        if not r.stationary and fidelity["method"] == "frequency":
             raise StudyError(path, f"{where}.event", [e.to_dict() for e in r.events], "no events with fidelity.method "
                              "= 'frequency' (a discrete obstacle is time domain only)")
-        if r.velocity != "analytic" and (settings["fidelity"]["method"] == "frequency" or
+        if r.velocity != "analytic" and (fidelity["method"] == "frequency" or
                                          settings["surrogate"]["enabled"] is not False):
             raise StudyError(path, f"{where}.velocity", r.velocity, "'analytic' with fidelity.method = 'frequency' or "
                              "a surrogate (frequency-domain analyses use the exact road velocity)")
+
+
+def _check_sizes(path: Path, settings: dict) -> None:
+    """The population fits in memory, and a screened study's budget covers its initial population."""
     population = settings["optimizer"]["population"]
     try:  # a pymoo individual and its archive record take about 4 KiB
         require_fits("optimizer.population", population, 4096.0 * population, f"a population of {population}")
     except InputError as exc:
         raise StudyError(path, "optimizer.population", population, exc.accepted) from None
     sur = settings["surrogate"]
-    if sur["enabled"] is not False and sur["budget"] < settings["optimizer"]["population"]:
+    if sur["enabled"] is not False and sur["budget"] < population:
         raise StudyError(path, "surrogate.budget", sur["budget"], "at least optimizer.population (the initial designs)")
-    settings["design"] = {"reference": reference.to_dict(), "bounds": space.bounds_dict()}
-    settings["vehicle"] = {k: v for k, v in vehicle.to_dict().items() if v is not None}
-    study = settings["study"]
-    return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
-                 bounds, road, settings["objectives"]["stroke"], settings["objectives"]["load_factor"],
-                 _comfort(path, settings), _constraints(path, settings, vehicle),
-                 settings["fidelity"], settings["optimizer"],
-                 settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings, space,
-                 mission)
 
 
 def _road(path: Path, key: str, r: dict, given: set, build: Callable) -> Road:
