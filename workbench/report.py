@@ -271,7 +271,18 @@ def _arrow(new: float, old: float) -> str:
 
 def report_markdown(result, figures: list[str] | None = None) -> str:
     """``report.md`` of a study; ``figures`` names the PNG files written beside it (None: none)."""
-    study, interest = result.study, result.interest
+    names = [n for n in INTEREST_ORDER if n in result.interest]
+    lines = _header_section(result) + _constraints_section(result) + _interest_section(result, names)
+    lines += _conditions_section(result, names) + _contacts_section(result, names) + _tp_section(result)
+    lines += _ride_section(result.ride_figures)
+    if figures:
+        lines += ["## Figures", ""] + [f"- `{name}`: {STUDY_FIGURES[name]}" for name in figures] + [""]
+    return "\n".join(lines)
+
+
+def _header_section(result) -> list[str]:
+    """The study's title, its search, the fidelity of its objectives and its fronts' hypervolumes."""
+    study = result.study
     doi = study.designs_of_interest
     lines = [f"# Study `{study.name}`", ""]
     if study.description:
@@ -320,6 +331,12 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
         f"{doi['seed']}, common random numbers); the tables below show those means.",
         "",
     ]
+    return lines
+
+
+def _constraints_section(result) -> list[str]:
+    """The constraints and each front design's quantities at the search fidelity (none: no section)."""
+    study, lines = result.study, []
     if study.constraints:
         n_ok = int(result.front_feasible.sum())
         lines += ["## Constraints", "",
@@ -333,9 +350,14 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
         for i, (values, ok) in enumerate(zip(result.front_constraints, result.front_feasible)):
             lines.append(f"| {i} | " + " | ".join(f"{v:.4g}" for v in values) + f" | {'yes' if ok else 'no'} |")
         lines.append("")
+    return lines
+
+
+def _interest_section(result, names: list[str]) -> list[str]:
+    """The designs of interest at the designs-of-interest fidelity (with the note of how x_TP was chosen)."""
+    study, interest, lines = result.study, result.interest, []
     if result.interest_note:
         lines += [f"**Note:** {result.interest_note}.", ""]
-    names = [n for n in INTEREST_ORDER if n in interest]
     space = study.space
     lines += ["## Designs of interest", "",
               "| design | meaning | " + " | ".join(f"{n} ({u})" for n, u in zip(space.names, space.units))
@@ -346,8 +368,13 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
         lines.append(f"| {n} | {INTEREST_MEANING[n]} | " + " | ".join(_value(d[k]) for k in space.names)
                      + f" | {f[0]:.4f} | {f[1]:.5f} | {f[2]:.2f} |")
     lines.append("")
-    lines += _conditions_section(result, names)
-    lines += _contacts_section(result, names)
+    return lines
+
+
+def _tp_section(result) -> list[str]:
+    """x_TP against x_R: the objectives (with the paper's change where it is the paper's problem), the
+    natural frequencies and the mean RMS values (none without x_TP)."""
+    study, interest, lines = result.study, result.interest, []
     if "x_TP" in interest:
         ref, tp = interest["x_R"], interest["x_TP"]
         paper_change = result.paper_change_percent
@@ -377,10 +404,7 @@ def report_markdown(result, figures: list[str] | None = None) -> str:
                 cells += [f"{a:.4g}", f"{b:.4g}", _arrow(b, a)]
             lines.append(f"| {dof} {lab} | " + " | ".join(cells) + " |")
         lines += ["", "Units: m, m/s, m/s² (z3, z4: rad, rad/s, rad/s²). ↑ higher, ↓ lower, = within 0.1 %.", ""]
-    lines += _ride_section(result.ride_figures)
-    if figures:
-        lines += ["## Figures", ""] + [f"- `{name}`: {STUDY_FIGURES[name]}" for name in figures] + [""]
-    return "\n".join(lines)
+    return lines
 
 
 def refined_csv(refinement) -> str:
