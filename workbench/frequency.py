@@ -262,17 +262,8 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         band_f = alias_frequency(lines.f, road.dt)
     ride = (bands, bands.masks(band_f, lines.df).astype(float))
     with serial_blas():  # the same bits here and on a Dask worker
-        if vehicle.is_linear:
-            parts = [_evaluate_block(system[i:i + chunk], lines, stroke_mode, outputs, ride=ride)
-                     for i in range(0, x.shape[0], chunk)]
-            equivalent = None
-        else:  # the equivalent-linear car, in batches (each design to its own fixed point)
-            size = max(chunk, EQUIVALENT_BATCH)
-            batches = [equivalent_linearization(system[i:i + size], road, vehicle, discretisation,
-                                                None if elements is None else elements[i:i + size])
-                       for i in range(0, x.shape[0], size)]
-            parts = [_evaluate_block(eq.system, lines, stroke_mode, outputs, eq, ride=ride) for eq in batches]
-            equivalent = [eq.design(i) for eq in batches for i in range(eq.system.n_designs)]
+        parts, equivalent = _evaluate_blocks(system, lines, road, vehicle, elements, discretisation, stroke_mode,
+                                             outputs, ride, chunk)
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)
               for k in parts[0] if k != "comfort"}
     fields["comfort"] = None if parts[0]["comfort"] is None else ComfortMetrics.estimate(
@@ -281,6 +272,21 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
                                stroke_mode=stroke_mode, bounds=bounds or PAPER_BOUNDS, equivalent=equivalent,
                                load_factor=load_factor, **fields)
+
+
+def _evaluate_blocks(system: SystemMatrices, lines: RoadLines, road: Road, vehicle: Vehicle, elements,
+                     discretisation: str, stroke_mode: StrokeMode, outputs: str, ride: tuple, chunk: int):
+    """The blocks' estimates (``chunk`` designs each) and, for a nonlinear vehicle, each design's
+    equivalent-linear car (each design to its own fixed point, in batches): ``(parts, equivalent)``."""
+    if vehicle.is_linear:
+        return [_evaluate_block(system[i:i + chunk], lines, stroke_mode, outputs, ride=ride)
+                for i in range(0, system.n_designs, chunk)], None
+    size = max(chunk, EQUIVALENT_BATCH)
+    batches = [equivalent_linearization(system[i:i + size], road, vehicle, discretisation,
+                                        None if elements is None else elements[i:i + size])
+               for i in range(0, system.n_designs, size)]
+    return ([_evaluate_block(eq.system, lines, stroke_mode, outputs, eq, ride=ride) for eq in batches],
+            [eq.design(i) for eq in batches for i in range(eq.system.n_designs)])
 
 
 def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: StrokeMode, outputs: str,

@@ -65,39 +65,9 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
     def run_group(X: np.ndarray, vehicle, road, seed) -> tuple[np.ndarray, np.ndarray | None, list[dict]]:
         """One batch of suspension designs (n, 6) on one vehicle or one per design, on one road."""
         if fidelity["method"] == "frequency":
-            fe = frequency_evaluate(X, road=road, vehicle=vehicle,
-                                    discretisation=fidelity["discretisation"], stroke_mode=study.stroke_mode,
-                                    bounds=study.bounds, load_factor=study.load_factor)
-            F = frequency_objectives(study, fe)
-            rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
-                    "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
-            var = None
-            def value(q: str, i: int) -> float:
-                if q in OBJECTIVES:
-                    return float(F[i, OBJECTIVES.index(q)])
-                if q == "contact_probability":
-                    return float(fe.contact_probability()[i].max())
-                return float(getattr(fe.comfort, q)[i, 0])
+            F, var, rms, value = _frequency_group(study, fidelity, X, vehicle, road)
         else:
-            engine = time_engine(study, fidelity)
-            ev = evaluate(X, road=road, vehicle=vehicle, seed=seed,
-                          realizations=fidelity["realizations"], initial=fidelity["initial"],
-                          stroke_mode=study.stroke_mode, bounds=study.bounds, engine=engine,
-                          load_factor=study.load_factor, comfort=comfort)
-            F = ev.objectives()
-            var = ev.objective_variances()
-            if study.comfort != "a_w":  # the study's comfort objective in F1's place
-                per = getattr(ev.comfort, study.comfort)
-                F[:, 0] = per.mean(axis=1)
-                if var is not None:
-                    var[:, 0] = per.var(axis=1, ddof=1)
-            lift = ev.wheel_lift()
-            rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
-                    "zddot": ev.mean("rms_zddot")[i].tolist(), "stroke": ev.mean("rms_stroke")[i].tolist(),
-                    "wheel_lift": lift[i].tolist()} for i in range(len(X))]
-            if ev.contacts is not None:  # what the nonlinear elements did, for the report
-                rms = [{**r, "contacts": _contact_summary(ev.contacts, i)} for i, r in enumerate(rms)]
-            value = partial(time_quantity, ev, F)
+            F, var, rms, value = _time_group(study, fidelity, X, vehicle, road, seed, comfort)
         if quantities:  # archived with the record: feasibility is read back, never recomputed
             for i, r in enumerate(rms):
                 r["constraints"] = {q: value(q, i) for q in quantities}
@@ -129,6 +99,50 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         return F, var, rms, (time.perf_counter() - t0) / len(X)
 
     return run
+
+
+def _frequency_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, road: Road):
+    """A batch in the frequency domain: ``(F, None, rms dicts, value(quantity, i))``."""
+    fe = frequency_evaluate(X, road=road, vehicle=vehicle, discretisation=fidelity["discretisation"],
+                            stroke_mode=study.stroke_mode, bounds=study.bounds, load_factor=study.load_factor)
+    F = frequency_objectives(study, fe)
+    rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
+            "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
+
+    def value(q: str, i: int) -> float:
+        if q in OBJECTIVES:
+            return float(F[i, OBJECTIVES.index(q)])
+        if q == "contact_probability":
+            return float(fe.contact_probability()[i].max())
+        return float(getattr(fe.comfort, q)[i, 0])
+    return F, None, rms, value
+
+
+def _time_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, road: Road, seed, comfort: bool):
+    """A batch in the time domain: ``(F, variances, rms dicts, value(quantity, i))``."""
+    ev = evaluate(X, road=road, vehicle=vehicle, seed=seed, realizations=fidelity["realizations"],
+                  initial=fidelity["initial"], stroke_mode=study.stroke_mode, bounds=study.bounds,
+                  engine=time_engine(study, fidelity), load_factor=study.load_factor, comfort=comfort)
+    F, var = time_objectives(study, ev)
+    lift = ev.wheel_lift()
+    rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
+            "zddot": ev.mean("rms_zddot")[i].tolist(), "stroke": ev.mean("rms_stroke")[i].tolist(),
+            "wheel_lift": lift[i].tolist()} for i in range(len(X))]
+    if ev.contacts is not None:  # what the nonlinear elements did, for the report
+        rms = [{**r, "contacts": _contact_summary(ev.contacts, i)} for i, r in enumerate(rms)]
+    return F, var, rms, partial(time_quantity, ev, F)
+
+
+def time_objectives(study: Study, ev) -> tuple[np.ndarray, np.ndarray | None]:
+    """(D, 3) means and variances of a time-domain evaluation in the study's conventions: F1 is the
+    study's comfort objective (a_w, or a_v or the VDV from ``ev.comfort``)."""
+    F, var = ev.objectives(), ev.objective_variances()
+    if study.comfort != "a_w":  # the study's comfort objective in F1's place
+        per = getattr(ev.comfort, study.comfort)
+        F[:, 0] = per.mean(axis=1)
+        if var is not None:
+            var[:, 0] = per.var(axis=1, ddof=1)
+    return F, var
 
 
 def aggregate_records(study: Study, parts: list, seeds: tuple) -> tuple[np.ndarray, np.ndarray | None, list[dict]]:
