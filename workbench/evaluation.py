@@ -242,57 +242,36 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     ----------
     designs : Design, sequence of Design or array_like, shape (D, 6)
     road, vehicle : optional
-        Defaults: the paper's road and vehicle. ``vehicle`` may be one per design if they differ in
-        their nonlinear elements only (a study with vehicle fields among its design variables,
-        :func:`workbench.vehicle.vehicle_batch`): they run together on the nonlinear engine.
-    seed : int
-        Realization r is drawn from (seed, r): common random numbers across designs.
-    realizations : int
-        R >= 1.
-    initial : {'periodic', 'rest'}
-    stroke_mode : {'signed', 'absolute'}
-        F3 variant.
+        Defaults: the paper's. ``vehicle`` may be one per design if they differ in their nonlinear
+        elements only (:func:`workbench.vehicle.vehicle_batch`).
+    seed, realizations : int
+        Realization r of R >= 1 is drawn from (seed, r): common random numbers across designs.
+    initial : {'periodic', 'rest'};  stroke_mode : {'signed', 'absolute'} (F3's variant)
     bounds : DesignBounds, optional
         For the out-of-bounds flag only; default the paper's.
     chunk : int
-        Designs per block (the recurrence simulates about ``chunk`` design-realizations at once,
-        about 3 MB each on the paper's grid).
+        Designs per block (about 3 MB per design-realization on the paper's grid).
     progress : callable, optional
-        Called with the number of design-realizations finished after each block (for a
-        progress bar).
+        Called with the number of design-realizations finished after each block.
     engine : {'auto', 'periodic', 'recurrence', 'compiled', 'nonlinear'}
-        How the Newmark records are computed; all give the same numbers to rounding on the linear
-        car. 'recurrence' steps the method in numpy; 'periodic' computes the periodic records from
-        the recurrence's transfer function (periodic initial state on a commensurate grid only);
-        'compiled' steps the recurrence compiled, accumulating the statistics (the linear car);
-        'nonlinear' steps implicit Newmark with Newton iterations on the element laws (the only
-        engine for a nonlinear vehicle). 'auto' takes 'nonlinear' for a nonlinear vehicle, else
-        'compiled', the fastest (:func:`resolve_engine`).
+        How the Newmark records are computed (the same numbers to rounding on the linear car; each
+        engine in docs/method.md). 'auto' takes 'nonlinear' for a nonlinear vehicle, else 'compiled'.
     pool : executor, optional
-        Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel`
-        executor, e.g. a Dask cluster. The blocks do not depend on the pool, so the numbers
-        are the same as serial, bit for bit.
+        Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel` executor, e.g.
+        a Dask cluster: the same numbers as serial, bit for bit.
     comfort : bool or RideBands
-        Also compute the ISO 2631-1 quantities beyond F1 (:class:`workbench.comfort.ComfortMetrics`:
-        filter-method a_w, VDV, MTVV, crest factor, roll and pitch, total value) from the seat's
-        records: periodic records weighted exactly line by line, the others (from rest, the
-        nonlinear car, road events) through the filters in the time domain; and the primary- and
-        secondary-ride band RMS (:mod:`workbench.ride`) at the default edges 0.5-5-25 Hz, or at the
-        edges of a :class:`workbench.ride.RideBands` given as ``comfort``.
+        Also compute the ISO 2631-1 quantities beyond F1 (:class:`workbench.comfort.ComfortMetrics`)
+        and the primary- and secondary-ride band RMS (:mod:`workbench.ride`) at 0.5-5-25 Hz, or at
+        the edges of a :class:`workbench.ride.RideBands` given as ``comfort``.
     exposure_hours : float
         Daily exposure (h, up to 24) of the health guidance reported with ``comfort``.
     load_factor : {'signed', 'absolute'}
-        The F2 convention of :meth:`Evaluation.objectives`: Eq. 25 as printed, or the mean of
-        |F_di/G_i| (docs/method.md). Both are always computed (``Metrics.F2``, ``F2_absolute``).
+        The F2 convention of ``objectives()``: Eq. 25 as printed, or the mean of |F_di/G_i|.
     conditions : Mission or sequence of Condition, optional
-        Evaluate over operating conditions (:mod:`workbench.conditions`) instead of one ``road``:
-        each condition's road, the vehicle with its payload, and its own seed
-        (:meth:`Mission.seeds`); a :class:`MissionResult` holds the aggregate and each condition's
-        :class:`Evaluation`.
+        Over operating conditions instead of one ``road`` (each its road, payload and seed,
+        :meth:`Mission.seeds`): a :class:`MissionResult` of the aggregate and each condition.
     method : {'time', 'frequency'}
-        'frequency': noise-free estimates on the road's lines; the time-domain settings (seed,
-        realizations, initial, engine, chunk, pool, progress, exposure_hours) do not apply and are
-        refused if given. ``comfort`` a :class:`RideBands` sets the ride bands' edges.
+        'frequency': noise-free estimates on the road's lines; the time-domain settings are refused.
     discretisation : {'newmark', 'exact'}
         The frequency method's transfer functions (``method='frequency'`` only).
 
