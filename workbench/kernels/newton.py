@@ -118,6 +118,59 @@ def _factor_slot(codes):
     return ((key * 2654435761) & 0xFFFFFFFF) >> (32 - _SLOT_BITS)  # the top bits of a 32-bit product
 
 
+@numba.njit(cache=True, inline="always")
+def _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, A, perm, jww, cached, rhs, dz, work):
+    """One Newton update of z by J dz = −res. The wheels couple to DOFs 0-3 only through their stroke
+    rows: they are eliminated (a Schur complement), the 4 × 4 system solved, and the wheels
+    back-substituted. The factors (A, perm, the wheels' 1 / Schur diagonal jww) depend on the tangents
+    alone, constant within a branch of piecewise-linear laws: the table entry's are kept, and rebuilt
+    only when the tangents it was built with (``cached``) differ."""
+    same = True
+    for i in range(4):
+        same = same and kappa[i] == cached[i] and tau[i] == cached[4 + i]
+    if not same:
+        for j in range(4):
+            for m in range(4):
+                A[j, m] = K0d[j, m] + b1 * C0d[j, m]
+            A[j, j] += b0 * Md[j]
+        for i in range(4):
+            jww[i] = 1.0 / (b0 * Md[4 + i] + kappa[i] * sw[i] * sw[i] + tau[i])  # its reciprocal
+            reduced = kappa[i] * (1.0 - kappa[i] * sw[i] * sw[i] * jww[i])
+            for j in range(4):
+                for m in range(4):
+                    A[j, m] += reduced * Sh[i, j] * Sh[i, m]
+            cached[i] = kappa[i]
+            cached[4 + i] = tau[i]
+        factor4(A, perm)
+    for j in range(4):
+        rhs[j] = -res[j]
+    for i in range(4):
+        back = kappa[i] * sw[i] * (-res[4 + i]) * jww[i]
+        for j in range(4):
+            rhs[j] -= Sh[i, j] * back
+    lu_solve4(A, perm, rhs, dz, work)
+    for j in range(4):
+        z[j] += dz[j]
+    for i in range(4):
+        w = 4 + i
+        coupling = 0.0
+        for m in range(4):
+            coupling += Sh[i, m] * dz[m]
+        z[w] += (-res[w] - kappa[i] * sw[i] * coupling) * jww[i]
+
+
+@numba.njit(cache=True, inline="always")
+def _keep_record(z_out, v_out, a_out, tyre_out, stop_out, d, rr, step, z, v, a, Ts, Sh, sw, qd):
+    """The state, tyre forces and stop forces of design d, realization rr at ``step`` into the records."""
+    for j in range(8):
+        z_out[d, rr, j, step] = z[j]
+        v_out[d, rr, j, step] = v[j]
+        a_out[d, rr, j, step] = a[j]
+    for i in range(4):
+        tyre_out[d, rr, i, step] = Ts[i]
+        stop_out[d, rr, i, step] = stop_force(corner_stroke(z, v, Sh, sw, i)[0], qd[i])
+
+
 @numba.njit(cache=True, nogil=True, fastmath=KERNEL_MATH)
 def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v0, dt, records,
                   accelerations, z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
@@ -192,45 +245,10 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                     if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
                         converged = True
                         break
-                    # Newton: J dz = -res. The wheels couple to DOFs 0-3 only through their stroke rows:
-                    # eliminate them (a Schur complement), solve 4×4, then back-substitute. The factors
-                    # depend on the tangents alone, which are constant within a branch of piecewise-linear
-                    # laws: they are kept in a table indexed by the four corners' branches, and rebuilt
-                    # only when the tangents found there differ (another branch on the slot, a cubic stop).
+                    # Newton (_newton_update), with the factors of the table entry of the corners' branches
                     slot = _factor_slot(codes)
-                    A, perm, jww, cached = factors[slot], pivots[slot], inverse_wheel[slot], tangents[slot]
-                    same = True
-                    for i in range(4):
-                        same = same and kappa[i] == cached[i] and tau[i] == cached[4 + i]
-                    if not same:
-                        for j in range(4):
-                            for m in range(4):
-                                A[j, m] = K0d[j, m] + b1 * C0d[j, m]
-                            A[j, j] += b0 * Md[j]
-                        for i in range(4):
-                            jww[i] = 1.0 / (b0 * Md[4 + i] + kappa[i] * sw[i] * sw[i] + tau[i])  # its reciprocal
-                            reduced = kappa[i] * (1.0 - kappa[i] * sw[i] * sw[i] * jww[i])
-                            for j in range(4):
-                                for m in range(4):
-                                    A[j, m] += reduced * Sh[i, j] * Sh[i, m]
-                            cached[i] = kappa[i]
-                            cached[4 + i] = tau[i]
-                        factor4(A, perm)
-                    for j in range(4):
-                        rhs[j] = -res[j]
-                    for i in range(4):
-                        back = kappa[i] * sw[i] * (-res[4 + i]) * jww[i]
-                        for j in range(4):
-                            rhs[j] -= Sh[i, j] * back
-                    lu_solve4(A, perm, rhs, dz, work)
-                    for j in range(4):
-                        z[j] += dz[j]
-                    for i in range(4):
-                        w = 4 + i
-                        coupling = 0.0
-                        for m in range(4):
-                            coupling += Sh[i, m] * dz[m]
-                        z[w] += (-res[w] - kappa[i] * sw[i] * coupling) * jww[i]
+                    _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, factors[slot], pivots[slot],
+                                   inverse_wheel[slot], tangents[slot], rhs, dz, work)
                     # Within one branch of piecewise-linear laws this Newton step is exact: if no element
                     # changed branch, the step has converged (its residual is rounding).
                     if not cubic:
@@ -248,13 +266,7 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
             if accelerations:
                 keep_accelerations(acc_out, d, rr, step, a)
             if records:
-                for j in range(8):
-                    z_out[d, rr, j, step] = z[j]
-                    v_out[d, rr, j, step] = v[j]
-                    a_out[d, rr, j, step] = a[j]
-                for i in range(4):
-                    tyre_out[d, rr, i, step] = Ts[i]
-                    stop_out[d, rr, i, step] = stop_force(corner_stroke(z, v, Sh, sw, i)[0], qd[i])
+                _keep_record(z_out, v_out, a_out, tyre_out, stop_out, d, rr, step, z, v, a, Ts, Sh, sw, qd)
         for j in range(8):
             final[d, rr, j] = z[j]
             final[d, rr, 8 + j] = v[j]
