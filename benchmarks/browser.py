@@ -34,7 +34,7 @@ _READY = """const app = window.jupyterapp; if (!app) return 'loading'; const w =
   return w.sessionContext.session.kernel.status;"""
 _STATE = """const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
   if (!w || !w.content || !w.sessionContext || !w.sessionContext.session || !w.sessionContext.session.kernel)
-    return {idle: false, pending: -1, errors: 0, widgets: 0, broken: false};
+    return {idle: false, pending: -1, errors: 0, widgets: 0, unshown: 0, broken: false};
   const cells = w.content.widgets;
   const pending = cells.filter(c => c.model.type === 'code'
     && (c.model.executionCount === null || c.promptNode.textContent.includes('*'))).length;
@@ -42,6 +42,8 @@ _STATE = """const w = window.jupyterapp && window.jupyterapp.shell.currentWidget
     && c.model.outputs.toJSON().some(o => o.output_type === 'error')).length;
   return {idle: w.sessionContext.session.kernel.status === 'idle', pending: pending, errors: errors,
           widgets: document.querySelectorAll('.jupyter-widgets').length,
+          unshown: Array.from(document.querySelectorAll('.widget-image'))
+                   .filter(i => i.naturalWidth > 0 && i.getBoundingClientRect().width === 0).length,
           broken: document.body.innerText.includes('Error displaying widget')
                   || document.body.innerText.includes('could not be displayed')};"""
 _IMAGE = "const i = document.querySelector('.widget-image'); return i ? i.src : null;"

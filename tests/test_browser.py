@@ -30,6 +30,9 @@ def test_every_cell_runs_without_error_and_widgets_render(lab, name, tmp_path):
     state = lab.run_notebook(name)
     assert state["pending"] == 0 and state["errors"] == 0, state
     assert not state["broken"], state  # no "Error displaying widget"
+    # every image widget that holds a picture shows it: 04's what-if figure, its value set after display, was
+    # laid out at 0 × 0 in about two runs of three
+    assert state["unshown"] == 0, state
     # what a user sees after run-all, screen by screen: real pictures, not blank pages
     from PIL import Image
     shots = lab.screenshots(tmp_path, name.split("_")[0])
