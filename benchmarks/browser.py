@@ -53,8 +53,6 @@ _CLICK = """const gd = document.querySelector('.js-plotly-plot'); if (!gd || !gd
   gd.emit('plotly_click', {points: [{curveNumber: 0, pointNumber: k, pointIndex: k, x: t.x[k], y: t.y[k], z: t.z[k],
                                      data: gd.data[0], fullData: t}], event: {}});
   return true;"""
-_KERNEL_IDLE = """const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
-  return !!(w && w.sessionContext.session && w.sessionContext.session.kernel.status === 'idle');"""
 #: Scroll the notebook by ``arguments[0]`` screens (0: to the top); false once at the bottom.
 _SCROLL = """const w = window.jupyterapp.shell.currentWidget; window.jupyterapp.shell.collapseLeft();
   const n = w.content.node.querySelector('.jp-WindowedPanel-outer') || w.content.node;
@@ -169,7 +167,7 @@ class Lab:
             handle.send_keys(Keys.ARROW_RIGHT)
             self._wait(lambda: self.driver.execute_script(_IMAGE) != before, "the what-if image", timeout=30)
             times["image"].append(time.perf_counter() - t0)
-            self._wait(lambda: self.driver.execute_script(_KERNEL_IDLE), "the kernel to be idle", timeout=30)
+            self._wait(lambda: self.driver.execute_script(_READY) == "idle", "the kernel to be idle", timeout=30)
             times["idle"].append(time.perf_counter() - t0)
         return times
 

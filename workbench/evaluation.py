@@ -31,7 +31,7 @@ import numpy as np
 
 from workbench.blas import serial_blas
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
-from workbench.defaults import ENGINE, ENGINES, INITIAL, REALIZATIONS, SEED
+from workbench.defaults import ENGINE, ENGINES, INITIAL, METHODS, REALIZATIONS, SEED
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands
 from workbench.conditions import Condition, Mission, MissionResult  # noqa: F401  (Condition: the signature's)
@@ -279,8 +279,8 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     -------
     Evaluation (FrequencyEvaluation), or MissionResult with ``conditions``
     """
-    if method not in ("time", "frequency"):
-        raise InputError("method", method, one_of(("time", "frequency"), method))
+    if method not in METHODS:
+        raise InputError("method", method, one_of(METHODS, method))
     if method == "frequency":
         _refuse_time_settings(seed=(seed, SEED), realizations=(realizations, REALIZATIONS), initial=(initial, INITIAL),
                               engine=(engine, ENGINE), chunk=(chunk, 64), pool=(pool, None), progress=(progress, None),

@@ -290,7 +290,7 @@ def _search(study: Study, evaluate_opt: ArchivedEvaluator, archive: Archive, ide
             progress: bool, generations: int | None, log):
     """The search: the screened loop where the study asks for it (or the auto switch chooses it), else
     plain NSGA-II. ``((front_X, front_F, history, generation, stop_reason, model), decision)``."""
-    searched, decision = None, None
+    searched = None
     screened, decide, decision = surrogate_choice(study, archive, log)
     if screened:
         searched = surrogate_loop(study, evaluate_opt, archive, ideal, nadir, counter, progress=progress,
