@@ -56,6 +56,7 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from workbench.settings import TimeFidelity
 
 
 def best_time(fn: Callable[[], object], repeat: int = 5, number: int = 1) -> float:
@@ -119,15 +120,16 @@ def bench_time_domain() -> dict:
     out: dict = {"lsim_ms_per_realization": 1e3 * lsim, "steps": road.n_samples}
     for name, (X, R) in batches.items():
         n = X.shape[0] * R
-        auto = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1), repeat=5) / n
-        rec = best_time(lambda: evaluate(X, road=road, realizations=R, seed=1, engine="recurrence"),
+        auto = best_time(lambda: evaluate(X, road=road, fidelity=TimeFidelity(realizations=R, seed=1)), repeat=5) / n
+        rec = best_time(lambda: evaluate(X, road=road,
+                                         fidelity=TimeFidelity(realizations=R, seed=1, engine="recurrence")),
                         repeat=3 if n <= 100 else 1) / n
-        engine = evaluate(X, road=road, realizations=R, seed=1).engine
+        engine = evaluate(X, road=road, fidelity=TimeFidelity(realizations=R, seed=1)).engine
         out[name] = {"designs": X.shape[0], "realizations": R, "engine": engine,
                      "ms_per_design_realization": 1e3 * auto, "recurrence_ms_per_design_realization": 1e3 * rec,
                      "speedup_vs_lsim": lsim / auto, "recurrence_speedup_vs_lsim": lsim / rec}
     out["workbench_ms_single_realization"] = 1e3 * best_time(
-        lambda: evaluate(Design(), road=road, realizations=1, seed=1), repeat=5)
+        lambda: evaluate(Design(), road=road, fidelity=TimeFidelity(realizations=1, seed=1)), repeat=5)
     out["time_speedup"] = out["statistics"]["speedup_vs_lsim"]
     out["time_speedup_population"] = out["population"]["speedup_vs_lsim"]
     out["floor"] = _time_floor(road, lsim)
@@ -158,8 +160,9 @@ def bench_frequency() -> dict:
     designs = Design().to_array() * rng.uniform(0.7, 1.3, (64, 6))
     objectives = best_time(lambda: frequency_evaluate(designs, road=road, outputs="objectives"), repeat=5) / 64
     full = best_time(lambda: frequency_evaluate(designs, road=road, outputs="all"), repeat=3) / 64
-    one_time = best_time(lambda: evaluate(Design(), road=road, realizations=1, seed=1), repeat=5)
-    one_recurrence = best_time(lambda: evaluate(Design(), road=road, realizations=1, seed=1, engine="recurrence"),
+    one_time = best_time(lambda: evaluate(Design(), road=road, fidelity=TimeFidelity(realizations=1, seed=1)), repeat=5)
+    one_recurrence = best_time(lambda: evaluate(Design(), road=road,
+                                                fidelity=TimeFidelity(realizations=1, seed=1, engine="recurrence")),
                                repeat=5)
     lsim = best_time(_lsim_one(Design(), road), repeat=3)
     floor = _frequency_floor(road)
@@ -200,7 +203,7 @@ def bench_what_if() -> dict:
 
     from workbench import plotting
     update = best_time(lambda: what_if(Design(k_seat=12000), road_class="D", speed=25.0), repeat=10)
-    one_time = best_time(lambda: evaluate(Design(), realizations=1, seed=1), repeat=5)
+    one_time = best_time(lambda: evaluate(Design(), fidelity=TimeFidelity(realizations=1, seed=1)), repeat=5)
     # slider to image, in the kernel: the analysis and a new figure rendered to PNG (what the
     # notebook did) against the analysis and the blitted WhatIfView (what it does)
     reference = what_if(Design(), road_class="D", speed=25.0)
@@ -256,21 +259,23 @@ def bench_scaling() -> dict:
     batch = {}
     for n in (1, 10, 100, 1000):
         X = Design().to_array() * rng.uniform(0.7, 1.3, (n, 6))
-        t = best_time(lambda: evaluate(X, realizations=1, seed=1, engine="recurrence"), repeat=3 if n < 1000 else 1)
+        t = best_time(lambda: evaluate(X, fidelity=TimeFidelity(realizations=1, seed=1, engine="recurrence")),
+                      repeat=3 if n < 1000 else 1)
         batch[str(n)] = 1e3 * t / n
     record = {}
     for duration in (10.0, 50.0, 200.0):
         df = 1.0 / duration  # one road period = the record
         road = Road(duration=duration, df=df, f_min=df * max(1, round(0.22 / df)))
         X = Design().to_array() * rng.uniform(0.7, 1.3, (10, 6))
-        t = best_time(lambda: evaluate(X, road=road, realizations=1, seed=1, engine="recurrence"), repeat=2)
+        t = best_time(lambda: evaluate(X, road=road,
+                                       fidelity=TimeFidelity(realizations=1, seed=1, engine="recurrence")), repeat=2)
         record[f"{duration:g}s"] = {"ms_per_design_realization": 1e3 * t / 10, "samples": road.n_samples,
                                     "harmonics": road.n_harmonics}
     realizations = {}
     for R in (1, 4, 16, 64):  # one design: the periodic engine's per-design cost is shared by R
-        t = best_time(lambda: evaluate(Design(), realizations=R, seed=1), repeat=3)
+        t = best_time(lambda: evaluate(Design(), fidelity=TimeFidelity(realizations=R, seed=1)), repeat=3)
         realizations[str(R)] = {"ms_per_design_realization": 1e3 * t / R,
-                                "engine": evaluate(Design(), realizations=R, seed=1).engine}
+                                "engine": evaluate(Design(), fidelity=TimeFidelity(realizations=R, seed=1)).engine}
     return {"batch_ms_per_design_realization": batch, "record": record, "realizations": realizations}
 
 
@@ -324,20 +329,28 @@ def bench_nonlinear() -> dict:
                                                         rtol=1e-6, atol=1e-9, t_eval=profile.time), repeat=1)
     one_short = best_time(lambda: simulate_nonlinear(Design(), road=short, vehicle=vehicle, seed=1, initial="rest"),
                           repeat=3)
-    batch = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4), repeat=3)
-    batch16 = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=16), repeat=2)
-    rest_batch = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4, initial="rest"),
+    batch = best_time(lambda: evaluate(X, road=road, vehicle=vehicle, fidelity=TimeFidelity(seed=1, realizations=4)),
+                      repeat=3)
+    batch16 = best_time(lambda: evaluate(X, road=road, vehicle=vehicle,
+                                         fidelity=TimeFidelity(seed=1, realizations=16)), repeat=2)
+    rest_batch = best_time(lambda: evaluate(X, road=road, vehicle=vehicle,
+                                            fidelity=TimeFidelity(seed=1, realizations=4, initial="rest")),
                            repeat=3)
-    contacts = evaluate(X, road=road, vehicle=vehicle, seed=1, realizations=4).contacts
+    contacts = evaluate(X, road=road, vehicle=vehicle, fidelity=TimeFidelity(seed=1, realizations=4)).contacts
     pop = Design().to_array() * np.random.default_rng(1).uniform(0.6, 1.4, (20, 6))
     # 15 repeats each: a call of the compiled batch takes about 12 ms, and on a shared machine the
     # best of 5 still varied by a third between runs
-    linear_rec = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="recurrence"), repeat=15)
-    linear_compiled = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="compiled"), repeat=15)
-    linear_newton = best_time(lambda: evaluate(pop, realizations=1, seed=1, engine="nonlinear"), repeat=3)
-    rest_rec = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="recurrence"),
+    linear_rec = best_time(lambda: evaluate(pop, fidelity=TimeFidelity(realizations=1, seed=1, engine="recurrence")),
+                           repeat=15)
+    linear_compiled = best_time(lambda: evaluate(pop, fidelity=TimeFidelity(realizations=1, seed=1, engine="compiled")),
+                                repeat=15)
+    linear_newton = best_time(lambda: evaluate(pop, fidelity=TimeFidelity(realizations=1, seed=1, engine="nonlinear")),
+                              repeat=3)
+    rest_rec = best_time(lambda: evaluate(Design(), fidelity=TimeFidelity(realizations=50, seed=1, initial="rest",
+                                                                          engine="recurrence")),
                          repeat=15)
-    rest_compiled = best_time(lambda: evaluate(Design(), realizations=50, seed=1, initial="rest", engine="compiled"),
+    rest_compiled = best_time(lambda: evaluate(Design(), fidelity=TimeFidelity(realizations=50, seed=1, initial="rest",
+                                                                               engine="compiled")),
                               repeat=15)
     rest_road = best_time(lambda: road_profile(Road(), wheelbase=vehicle.wheelbase, seed=1, realizations=50), repeat=5)
     return {

@@ -10,6 +10,7 @@ import pytest
 from workbench.evaluation import evaluate
 from workbench.paper import paper_data
 from workbench.vehicle import Design
+from workbench.settings import TimeFidelity
 
 
 @pytest.fixture(scope="session")
@@ -27,12 +28,12 @@ def paper() -> dict:
 @pytest.fixture(scope="session")
 def xr_evaluation():
     """x_R, 50 realizations, seed 1, periodic start: the acceptance settings of the foundation issue."""
-    return evaluate(Design.reference(), realizations=50, seed=1)
+    return evaluate(Design.reference(), fidelity=TimeFidelity(realizations=50, seed=1))
 
 
 @pytest.fixture(scope="session")
 def xr_evaluation_rest():
-    return evaluate(Design.reference(), realizations=50, seed=1, initial="rest")
+    return evaluate(Design.reference(), fidelity=TimeFidelity(realizations=50, seed=1, initial="rest"))
 
 
 

@@ -11,6 +11,7 @@ from workbench.comfort import (
     crest_factor, daily_exposure, exposure_vdv, mtvv, record_rms, third_octave_bands, total_value,
     vibration_dose_value, weighted_rms_bands, weighted_rms_filter, weighting_response, wk_filter, wk_response,
 )
+from workbench.settings import TimeFidelity
 
 DT = 0.01
 T = np.arange(5001) * DT
@@ -171,7 +172,7 @@ def test_time_domain_iso_quantities_match_the_frequency_domain():
     from workbench.road import Road
     from workbench.vehicle import Design
     road = Road(duration=50.0)
-    ev = evaluate(Design(), road=road, realizations=16, seed=3, comfort=True)
+    ev = evaluate(Design(), road=road, fidelity=TimeFidelity(realizations=16, seed=3), comfort=True)
     fe = frequency_evaluate(Design(), road=road)
     for key in ("a_w", "a_roll", "a_pitch", "a_v"):
         # 2 %: the 16-realization mean's 95 % interval is about ±1.2 % (compare), plus the filter

@@ -10,6 +10,7 @@ from workbench.compare import compare, convergence
 from workbench.evaluation import evaluate, mean_confidence
 from workbench.frequency import frequency_evaluate
 from workbench.road import Road
+from workbench.settings import TimeFidelity
 
 ROAD = Road(duration=10.0)
 
@@ -31,11 +32,11 @@ def test_convergence_ends_at_the_full_mean():
 
 @pytest.fixture(scope="module")
 def comparison():
-    return compare(Design(k_front=12000), road=ROAD, realizations=6, seed=2)
+    return compare(Design(k_front=12000), road=ROAD, fidelity=TimeFidelity(realizations=6, seed=2))
 
 
 def test_rows_are_the_evaluations_numbers(comparison):
-    ev = evaluate(Design(k_front=12000), road=ROAD, realizations=6, seed=2)
+    ev = evaluate(Design(k_front=12000), road=ROAD, fidelity=TimeFidelity(realizations=6, seed=2))
     fe = frequency_evaluate(Design(k_front=12000), road=ROAD)
     exact = frequency_evaluate(Design(k_front=12000), road=ROAD, discretisation="exact")
     rows = {(r.group, r.name): r for r in comparison.rows}
@@ -47,7 +48,8 @@ def test_rows_are_the_evaluations_numbers(comparison):
     assert r.discretisation_error == pytest.approx(fe.rms_zddot[0, 4] / exact.rms_zddot[0, 4] - 1, rel=1e-10)
     f1 = rows[("objective", "F1")]
     assert f1.relative_difference == pytest.approx((ev.mean("F1")[0] - fe.F1[0]) / fe.F1[0], rel=1e-10)
-    iso = evaluate(Design(k_front=12000), road=ROAD, realizations=6, seed=2, comfort=True).comfort
+    iso = evaluate(Design(k_front=12000), road=ROAD, fidelity=TimeFidelity(realizations=6, seed=2),
+                   comfort=True).comfort
     for key in ("a_w", "a_v", "vdv"):
         mean, half = mean_confidence(getattr(iso, key)[0])
         r = rows[("iso 2631", key)]

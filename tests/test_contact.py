@@ -15,6 +15,7 @@ from workbench.objectives import CONTACT_THRESHOLDS
 from workbench.road import Road
 from workbench.study import study_from_mapping
 from workbench.vehicle import Design
+from workbench.settings import TimeFidelity
 
 ROAD_D = Road(road_class="D", speed=20.0)
 
@@ -23,7 +24,7 @@ def test_the_frequency_domain_is_the_gaussian_formula_on_the_reported_rms():
     out = subprocess.run([sys.executable, "-m", "workbench", "evaluate", "--method", "frequency", "--road-class", "D",
                           "--contact-threshold", "0.5", "--json"], capture_output=True, text=True, timeout=120)
     data = json.loads(out.stdout)
-    rms = data["rms"]["load_factor"]["mean"]
+    rms = data["rms"]["wheel_load_factor"]["mean"]
     expected = norm.cdf((0.5 - 1.0) / np.array(rms))  # zero-mean load factors on the linear car
     got = [data["contact_probability"]["mean"][c] for c in ("FR", "FL", "RL", "RR")]
     np.testing.assert_allclose(got, expected, rtol=1e-12)  # the same formula, scipy's ndtr against norm.cdf
@@ -33,7 +34,7 @@ def test_the_time_fraction_agrees_with_the_gaussian_estimate_within_its_interval
     """50 realizations on class D at 20 m/s, c = 0.5 (about 6-17 % of the time per wheel): the measured
     fraction's 95 % interval (Student's t over realizations) holds the Gaussian value of the same
     Newmark records' spectrum."""
-    ev = evaluate(Design(), road=ROAD_D, realizations=50, seed=11)
+    ev = evaluate(Design(), road=ROAD_D, fidelity=TimeFidelity(realizations=50, seed=11))
     import dataclasses
     d = dataclasses.replace(ev, contact_threshold=0.5).to_dict()["contact_probability"]
     gauss = frequency_evaluate(Design(), road=ROAD_D).contact_probability(0.5)[0]
@@ -45,7 +46,8 @@ def test_every_engine_counts_the_same_samples():
     """The compiled kernel, the periodic engine and the numpy recurrence see the same records (to
     rounding): the same counts at every threshold."""
     x = [Design(), Design(k_front=9000.0, c_front=1500.0)]
-    fractions = [evaluate(x, road=ROAD_D, realizations=2, seed=3, engine=e).metrics.contact_fraction
+    fractions = [evaluate(x, road=ROAD_D,
+                          fidelity=TimeFidelity(realizations=2, seed=3, engine=e)).metrics.contact_fraction
                  for e in ("compiled", "periodic", "recurrence")]
     assert fractions[0].shape == (2, 2, len(CONTACT_THRESHOLDS), 4)
     n = ROAD_D.n_samples

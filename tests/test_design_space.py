@@ -18,6 +18,7 @@ from workbench.road import Road
 from workbench.schema import StudyError
 from workbench.study import load_study
 from workbench.vehicle import Design, Vehicle, vehicle_batch
+from workbench.settings import TimeFidelity
 
 ROOT = Path(__file__).resolve().parents[1]
 NONLINEAR = Vehicle(bump_gap=0.06, bump_stiffness=1e5, bump_stiffness_cubic=5e7, rebound_gap=0.04,
@@ -91,8 +92,8 @@ def test_a_reference_value_outside_its_bounds_is_refused(tmp_path):
 
 def test_per_design_vehicles_give_each_design_its_own_numbers():
     vehicles = [dataclasses.replace(NONLINEAR, damper_ratio=r) for r in (1.0, 2.5, 4.0)]
-    together = evaluate(X, road=ROAD, vehicle=vehicles, realizations=2, seed=4)
-    alone = np.vstack([evaluate(X[i], road=ROAD, vehicle=v, realizations=2, seed=4).objectives()
+    together = evaluate(X, road=ROAD, vehicle=vehicles, fidelity=TimeFidelity(realizations=2, seed=4))
+    alone = np.vstack([evaluate(X[i], road=ROAD, vehicle=v, fidelity=TimeFidelity(realizations=2, seed=4)).objectives()
                        for i, v in enumerate(vehicles)])
     # The same kernel steps each design-realization pair independently: identical bits.
     assert np.array_equal(together.objectives(), alone)
@@ -160,7 +161,8 @@ def test_a_study_on_vehicle_variables_reports_them(tmp_path):
     # x_R's archived record is x_R on the study's own vehicle (damper ratio 3)
     x_r = result.interest["x_R"]
     assert x_r["design"]["damper_ratio"] == 3.0
-    direct = evaluate(s.reference, road=s.road, vehicle=s.vehicle, realizations=2, seed=1).objectives()[0]
+    direct = evaluate(s.reference, road=s.road, vehicle=s.vehicle,
+                      fidelity=TimeFidelity(realizations=2, seed=1)).objectives()[0]
     assert_allclose(x_r["objectives"], direct, rtol=1e-12)  # the DOI seed and realizations: the same roads
 
 

@@ -13,6 +13,7 @@ from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.road import Road
 from workbench.elements import element_laws
+from workbench.settings import TimeFidelity
 
 ELEMENTS = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.2, damper_knee_slope=0.4, bump_gap=0.02,
                    bump_stiffness=1e5, bump_stiffness_cubic=3e7, rebound_gap=0.025, rebound_stiffness=8e4)
@@ -71,7 +72,7 @@ def cases():
     out = {}
     for name, v in vehicles.items():
         out[name] = (frequency_evaluate(Design(), road=road, vehicle=v),
-                     evaluate(Design(), road=road, vehicle=v, realizations=30, seed=1))
+                     evaluate(Design(), road=road, vehicle=v, fidelity=TimeFidelity(realizations=30, seed=1)))
     return out
 
 

@@ -15,6 +15,7 @@ from workbench.profiles import draw_phases, harmonic_sum_fft
 from workbench.road import Road
 from workbench.timedomain import simulate
 from workbench.vehicle import Vehicle
+from workbench.settings import Conventions, TimeFidelity
 
 DESIGNS = {
     "x_R": Design(),
@@ -87,7 +88,7 @@ def test_warped_frequency_and_aliasing():
 
 @pytest.fixture(scope="module")
 def time_runs():
-    return {name: evaluate(d, realizations=50, seed=1) for name, d in DESIGNS.items()}
+    return {name: evaluate(d, fidelity=TimeFidelity(realizations=50, seed=1)) for name, d in DESIGNS.items()}
 
 
 @pytest.mark.parametrize("name", list(DESIGNS))
@@ -113,8 +114,8 @@ def test_newmark_frequency_matches_50_time_realizations(name, time_runs):
 
 
 def test_absolute_stroke_estimate_matches_time_domain():
-    ev = evaluate(Design(), realizations=50, seed=1, stroke_mode="absolute")
-    fe = frequency_evaluate(Design(), stroke_mode="absolute")
+    ev = evaluate(Design(), fidelity=TimeFidelity(realizations=50, seed=1), conventions=Conventions(stroke="absolute"))
+    fe = frequency_evaluate(Design(), conventions=Conventions(stroke="absolute"))
     assert fe.F3[0] > frequency_evaluate(Design()).F3[0]  # two-sided crossings: a larger peak
     assert_allclose(ev.mean("F3")[0], fe.F3[0], rtol=0.10)  # the 10 % for F3
 
@@ -183,7 +184,7 @@ def test_bad_design_and_options():
     with pytest.raises(InputError, match="discretisation"):
         frequency_evaluate(Design(), discretisation="euler")
     with pytest.raises(InputError, match="stroke"):
-        frequency_evaluate(Design(), stroke_mode="rms")
+        frequency_evaluate(Design(), conventions=Conventions(stroke="rms"))
 
 
 def test_frequency_analyses_refuse_a_finite_difference_road_velocity():

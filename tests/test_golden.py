@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from workbench.settings import TimeFidelity
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).with_name("data") / "golden.json"
@@ -59,14 +60,16 @@ def compute_engines() -> dict:
     road = Road()  # the paper's grid: 50 s, one period of the road (the periodic engine needs whole periods)
     out = {}
     for engine in ("periodic", "recurrence", "compiled"):
-        out[engine] = _figures(evaluate(designs, road=road, realizations=3, seed=7, engine=engine))
-    out["compiled_rest"] = _figures(evaluate(designs, road=road, realizations=2, seed=7, engine="compiled",
-                                             initial="rest"))
-    out["comfort"] = {"vdv": evaluate(designs, road=road, realizations=2, seed=7, comfort=True)
+        out[engine] = _figures(evaluate(designs, road=road,
+                                        fidelity=TimeFidelity(realizations=3, seed=7, engine=engine)))
+    out["compiled_rest"] = _figures(evaluate(designs, road=road,
+                                             fidelity=TimeFidelity(realizations=2, seed=7, engine="compiled",
+                                                                   initial="rest")))
+    out["comfort"] = {"vdv": evaluate(designs, road=road, fidelity=TimeFidelity(realizations=2, seed=7), comfort=True)
                       .comfort.vdv.mean(axis=1).tolist()}
     nonlinear = Vehicle(**NONLINEAR)
     out["nonlinear"] = _figures(evaluate(designs, road=Road(road_class="D", speed=12.0, duration=10.0),
-                                         vehicle=nonlinear, realizations=2, seed=7))
+                                         vehicle=nonlinear, fidelity=TimeFidelity(realizations=2, seed=7)))
     out["frequency"] = {"objectives": frequency_evaluate(designs).objectives().tolist()}
     out["equivalent_linear"] = {"objectives": frequency_evaluate(
         designs, road=Road(road_class="D", speed=12.0), vehicle=nonlinear).objectives().tolist()}

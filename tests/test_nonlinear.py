@@ -24,6 +24,7 @@ from workbench.transfer import responses, road_lines
 from workbench.elements import element_laws
 from workbench.model import system_matrices
 from workbench.vehicle import as_design_array
+from workbench.settings import TimeFidelity
 
 STOPS = dict(bump_gap=0.03, bump_stiffness=1e5, bump_stiffness_cubic=2e7, rebound_gap=0.04, rebound_stiffness=8e4)
 FULL = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.25, damper_knee_slope=0.4, tyre_contact="unilateral", **STOPS)
@@ -60,12 +61,12 @@ def test_linear_car_equals_the_recurrence():
     for initial in ("periodic", "rest"):
         resp, contacts = simulate_nonlinear(x, seed=3, realizations=2, initial=initial)
         ref = simulate(x, seed=3, realizations=2, initial=initial)
-        for name in ("z", "zdot", "zddot", "stroke", "load_factor"):
+        for name in ("z", "zdot", "zddot", "stroke", "wheel_load_factor"):
             a, b = getattr(resp, name), getattr(ref, name)
             assert_allclose(a, b, rtol=0, atol=1e-10 * np.abs(b).max(), err_msg=f"{name}, {initial}")
         assert np.all(contacts.airborne_fraction == 0) and np.all(contacts.bump_fraction == 0)
-    ev = evaluate(x, seed=3, realizations=2, engine="nonlinear")
-    ref = evaluate(x, seed=3, realizations=2, engine="recurrence")
+    ev = evaluate(x, fidelity=TimeFidelity(seed=3, realizations=2, engine="nonlinear"))
+    ref = evaluate(x, fidelity=TimeFidelity(seed=3, realizations=2, engine="recurrence"))
     assert_allclose(ev.objectives(), ref.objectives(), rtol=1e-10)
 
 
@@ -150,8 +151,11 @@ def test_the_compiled_recurrence_equals_the_numpy_recurrence(road, initial):
     x = [Design(), Design(k_seat=7500, c_seat=75, c_front=1250, c_rear=1250)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NyquistWarning)
-        got = evaluate(x, road=road, seed=4, realizations=3, initial=initial, engine="compiled", comfort=True)
-        want = evaluate(x, road=road, seed=4, realizations=3, initial=initial, engine="recurrence", comfort=True)
+        got = evaluate(x, road=road, fidelity=TimeFidelity(seed=4, realizations=3, initial=initial, engine="compiled"),
+                       comfort=True)
+        want = evaluate(x, road=road,
+                        fidelity=TimeFidelity(seed=4, realizations=3, initial=initial,
+                                              engine="recurrence"), comfort=True)
     assert got.engine == "compiled"
     for f in dataclasses.fields(want.metrics):
         b = getattr(want.metrics, f.name)
@@ -274,14 +278,16 @@ def test_a_unilateral_tyre_never_pulls():
                                         vehicle=Vehicle(tyre_contact="unilateral"), seed=1, realizations=2)
     G = system_matrices(Design()).static_load[0]
     assert np.all(resp.wheel_load + G[None, None, :, None] >= -1e-9 * G.max())  # total tyre force >= 0
-    assert resp.load_factor.min() >= -1 - 1e-12 and resp.load_factor.min() == pytest.approx(-1.0)
+    assert resp.wheel_load_factor.min() >= -1 - 1e-12 and resp.wheel_load_factor.min() == pytest.approx(-1.0)
     assert contacts.airborne_fraction.max() > 0 and contacts.lift_offs.max() >= 1
 
 
 def test_rough_roads_lift_wheels_and_smooth_ones_do_not():
     v = Vehicle(tyre_contact="unilateral")
-    rough = evaluate(Design(), road=Road(road_class="E", speed=30.0), vehicle=v, realizations=2, seed=1)
-    smooth = evaluate(Design(), road=Road(road_class="A", speed=10.0), vehicle=v, realizations=2, seed=1)
+    rough = evaluate(Design(), road=Road(road_class="E", speed=30.0), vehicle=v,
+                     fidelity=TimeFidelity(realizations=2, seed=1))
+    smooth = evaluate(Design(), road=Road(road_class="A", speed=10.0), vehicle=v,
+                      fidelity=TimeFidelity(realizations=2, seed=1))
     assert rough.contacts.airborne_fraction.sum() > 0 and rough.contacts.lift_offs.sum() > 0
     assert smooth.contacts.airborne_fraction.sum() == 0 and smooth.contacts.lift_offs.sum() == 0
 
@@ -321,12 +327,13 @@ def test_stops_limit_the_stroke_on_class_d():
 def test_linear_analyses_refuse_a_nonlinear_vehicle():
     from workbench.nlp import casadi_objectives
     for call in (lambda: casadi_objectives(vehicle=FULL), lambda: simulate(Design(), vehicle=FULL),
-                 lambda: evaluate(Design(), vehicle=FULL, engine="periodic", realizations=2),
-                 lambda: evaluate(Design(), vehicle=FULL, engine="compiled", realizations=2),
+                 lambda: evaluate(Design(), vehicle=FULL, fidelity=TimeFidelity(engine="periodic", realizations=2)),
+                 lambda: evaluate(Design(), vehicle=FULL, fidelity=TimeFidelity(engine="compiled", realizations=2)),
                  lambda: nonlinear_evaluation(Design(), vehicle=FULL, newton=False)):
         with pytest.raises(InputError, match="vehicle|engine"):
             call()
-    assert evaluate(Design(), vehicle=FULL, realizations=2, road=Road(duration=5.0)).engine == "nonlinear"
+    assert evaluate(Design(), vehicle=FULL, fidelity=TimeFidelity(realizations=2),
+                    road=Road(duration=5.0)).engine == "nonlinear"
 
 
 @pytest.mark.parametrize("changes, key", [

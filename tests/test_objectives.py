@@ -9,6 +9,7 @@ from workbench.evaluation import evaluate
 from workbench.objectives import road_holding_objective, stroke_objective, wheel_peaks
 from workbench.road import Road
 from workbench.timedomain import simulate
+from workbench.settings import Conventions, Execution, TimeFidelity
 
 
 def test_table_8_mean_rms_within_8_percent(xr_evaluation, paper):
@@ -58,7 +59,7 @@ def test_variance_is_the_sample_variance(xr_evaluation):
 
 
 def test_single_realization_has_no_variance():
-    ev = evaluate(Design(), road=Road(duration=5.0), realizations=1)
+    ev = evaluate(Design(), road=Road(duration=5.0), fidelity=TimeFidelity(realizations=1))
     assert ev.var("F1") is None
     assert ev.to_dict()["objectives"]["F1"]["var"] is None
 
@@ -68,8 +69,8 @@ def test_common_random_numbers_across_designs():
     # same per-realization metrics as evaluating each alone (1e-12: BLAS summation order only).
     road = Road(duration=10.0)
     other = Design(k_seat=10000, c_front=3000)
-    both = evaluate([Design(), other], road=road, seed=4, realizations=3)
-    alone = evaluate(other, road=road, seed=4, realizations=3)
+    both = evaluate([Design(), other], road=road, fidelity=TimeFidelity(seed=4, realizations=3))
+    alone = evaluate(other, road=road, fidelity=TimeFidelity(seed=4, realizations=3))
     assert_allclose(both.metrics.F1[1], alone.metrics.F1[0], rtol=1e-12)
     assert_allclose(both.metrics.F3[1], alone.metrics.F3[0], rtol=1e-12)
 
@@ -77,8 +78,8 @@ def test_common_random_numbers_across_designs():
 def test_chunking_does_not_change_results():
     road = Road(duration=5.0)
     designs = np.array([Design().to_array(), Design(k_rear=20000).to_array(), Design(c_seat=90).to_array()])
-    a = evaluate(designs, road=road, seed=3, realizations=4, chunk=64)
-    b = evaluate(designs, road=road, seed=3, realizations=4, chunk=2)
+    a = evaluate(designs, road=road, fidelity=TimeFidelity(seed=3, realizations=4), execution=Execution(chunk=64))
+    b = evaluate(designs, road=road, fidelity=TimeFidelity(seed=3, realizations=4), execution=Execution(chunk=2))
     assert_allclose(a.metrics.F2, b.metrics.F2, rtol=1e-12)
     assert_allclose(a.metrics.rms_zddot, b.metrics.rms_zddot, rtol=1e-12)
 
@@ -87,10 +88,11 @@ def test_stroke_variants():
     s = np.zeros((4, 5))
     s[2, 3] = -0.05
     s[1, 1] = 0.02
-    assert stroke_objective(wheel_peaks(s, "signed")) == pytest.approx(20.0)
-    assert stroke_objective(wheel_peaks(s, "absolute")) == pytest.approx(50.0)
-    with pytest.raises(InputError, match="stroke_mode"):
-        wheel_peaks(s, "peak")
+    signed, absolute = wheel_peaks(s)
+    assert stroke_objective(signed) == pytest.approx(20.0)
+    assert stroke_objective(absolute) == pytest.approx(50.0)
+    with pytest.raises(InputError, match="stroke = 'peak'.*'signed', 'absolute'"):
+        Conventions(stroke="peak")
 
 
 def test_road_holding_is_rms_of_the_four_wheel_mean():
@@ -100,25 +102,27 @@ def test_road_holding_is_rms_of_the_four_wheel_mean():
     # The model's mean-load-factor rows are the mean of its four wheels' rows: the records agree to
     # rounding (1e-13 of the signal; two sums of the same terms in another order).
     resp = simulate(Design(), road=Road(duration=2.0), seed=1, initial="rest")
-    assert_allclose(resp.mean_load_factor, resp.load_factor.mean(axis=-2), rtol=0,
+    assert_allclose(resp.mean_load_factor, resp.wheel_load_factor.mean(axis=-2), rtol=0,
                     atol=1e-13 * np.abs(resp.mean_load_factor).max())
 
 
 def test_wheel_lift_flag():
     # Class H at 30 m/s throws the light front wheels off the road; class A at 10 m/s does not.
-    rough = evaluate(Design(), road=Road(road_class="H", speed=30.0, duration=10.0), realizations=1)
-    smooth = evaluate(Design(), road=Road(road_class="A", speed=10.0, duration=10.0), realizations=1)
+    rough = evaluate(Design(), road=Road(road_class="H", speed=30.0, duration=10.0),
+                     fidelity=TimeFidelity(realizations=1))
+    smooth = evaluate(Design(), road=Road(road_class="A", speed=10.0, duration=10.0),
+                      fidelity=TimeFidelity(realizations=1))
     assert rough.wheel_lift().any() and not smooth.wheel_lift().any()
     assert rough.metrics.peak_load_factor.max() > 1 > smooth.metrics.peak_load_factor.max()
 
 
 def test_bad_evaluation_input():
     with pytest.raises(InputError, match="realizations"):
-        evaluate(Design(), realizations=0)
+        evaluate(Design(), fidelity=TimeFidelity(realizations=0))
     with pytest.raises(InputError, match="seed"):
-        evaluate(Design(), seed=-1)
+        evaluate(Design(), fidelity=TimeFidelity(seed=-1))
     with pytest.raises(InputError, match="stroke"):
-        evaluate(Design(), stroke_mode="max")
+        evaluate(Design(), conventions=Conventions(stroke="max"))
 
 
 # The F2 convention of Eq. 25 read with magnitudes (issue 17, part 5): the mean of |F_di/G_i|.
@@ -141,17 +145,18 @@ def test_absolute_f2_time_domain_equals_frequency_domain_and_casadi():
 
     from workbench.frequency import frequency_evaluate
     from workbench.nlp import casadi_objectives
-    ev = {e: evaluate(Design(), realizations=30, seed=1, engine=e, load_factor="absolute")
+    ev = {e: evaluate(Design(), fidelity=TimeFidelity(realizations=30, seed=1, engine=e),
+                      conventions=Conventions(load_factor="absolute"))
           for e in ("periodic", "recurrence")}
     # the two engines compute the same records: rounding
     assert_allclose(ev["periodic"].metrics.F2_absolute, ev["recurrence"].metrics.F2_absolute, rtol=1e-11)
-    fe = frequency_evaluate(Design(), load_factor="absolute")
+    fe = frequency_evaluate(Design(), conventions=Conventions(load_factor="absolute"))
     time_mean = ev["periodic"].objectives()[0, 1]
     # 1 %: the 30-realization mean's 95 % interval is about ±0.2 % (var 3.9e-7 around 0.178)
     assert_allclose(time_mean, fe.objectives()[0, 1], rtol=1e-2)
     assert ev["periodic"].objectives()[0, 1] == pytest.approx(ev["periodic"].mean("F2_absolute")[0], rel=1e-15)
     assert ev["periodic"].to_dict()["load_factor"] == "absolute"
-    f = casadi_objectives(load_factor="absolute", jit=False)
+    f = casadi_objectives(conventions=Conventions(load_factor="absolute"), jit=False)
     assert_allclose(float(f(Design().to_array())[1]), fe.F2_absolute[0], rtol=1e-10)  # the same lines and formula
     x = ca.MX.sym("x", 6)
     grad = np.array(ca.Function("g", [x], [ca.jacobian(f(x)[1], x)])(Design().to_array())).ravel()
@@ -165,6 +170,6 @@ def test_absolute_f2_refuses_what_it_cannot_compute():
     from workbench.frequency import frequency_evaluate
     from workbench.vehicle import Vehicle
     with pytest.raises(InputError, match="load_factor"):
-        evaluate(Design(), realizations=2, load_factor="magnitude")
+        evaluate(Design(), fidelity=TimeFidelity(realizations=2), conventions=Conventions(load_factor="magnitude"))
     with pytest.raises(InputError, match="zero-mean load factors"):
-        frequency_evaluate(Design(), vehicle=Vehicle(damper_ratio=2.0), load_factor="absolute")
+        frequency_evaluate(Design(), vehicle=Vehicle(damper_ratio=2.0), conventions=Conventions(load_factor="absolute"))

@@ -14,6 +14,7 @@ from studyfiles import small_study_text
 from workbench.archive import ArchiveError
 from workbench.optimize import run_study
 from workbench.study import load_study
+from workbench.settings import TimeFidelity
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -211,7 +212,8 @@ def test_time_domain_constraints_read_the_records(tmp_path):
     study = load_study(p)
     result = run_study(study, out=tmp_path / "t", progress=False, log=lambda m: None)
     X = result.front_X[:2]
-    ev = evaluate(X, road=study.road, seed=3, realizations=1, comfort=True)  # the search fidelity, again
+    ev = evaluate(X, road=study.road, fidelity=TimeFidelity(seed=3, realizations=1),
+                  comfort=True)  # the search fidelity, again
     np.testing.assert_allclose(result.front_constraints[:2, 0], ev.comfort.vdv[:, 0], rtol=1e-12)
     np.testing.assert_allclose(result.front_constraints[:2, 1], ev.metrics.peak_load_factor[:, 0].max(axis=-1),
                                rtol=1e-12)
@@ -227,7 +229,7 @@ def test_the_comfort_objective_of_a_study(tmp_path):
     p.write_text(small_text("time", 2).replace("[fidelity]", '[objectives]\ncomfort = "vdv"\n[fidelity]'))
     study = load_study(p)
     result = run_study(study, out=tmp_path / "v", progress=False, log=lambda m: None)
-    ev = evaluate(result.front_X, road=study.road, seed=3, realizations=1, comfort=True)
+    ev = evaluate(result.front_X, road=study.road, fidelity=TimeFidelity(seed=3, realizations=1), comfort=True)
     np.testing.assert_allclose(result.front_F[:, 0], ev.comfort.vdv[:, 0], rtol=1e-12)  # F1's column is the VDV
     assert "vibration dose value" in report_markdown(result)
     from workbench.errors import InputError
@@ -248,7 +250,7 @@ def test_the_speed_hump_study_optimises_the_vdv_over_the_hump(tmp_path):
     small = replace_settings(study, optimizer={"population": 8, "generations": 2}, designs_of_interest={"realizations": 2},
                              fidelity={"realizations": 1}, road={"duration": 20.0})
     result = run_study(small, out=tmp_path / "hump", progress=False, log=lambda m: None)
-    ev = evaluate(result.front_X[:2], road=small.road, seed=1, realizations=1, comfort=True)
+    ev = evaluate(result.front_X[:2], road=small.road, fidelity=TimeFidelity(seed=1, realizations=1), comfort=True)
     np.testing.assert_allclose(result.front_F[:2, 0], ev.comfort.vdv[:, 0], rtol=1e-12)  # F1's column: the VDV
     assert result.front_feasible.all() and np.all(result.front_F[:, 2] <= 127)
 
@@ -261,7 +263,7 @@ def test_the_front_is_verified_on_seeds_the_search_never_used(small_result):
     from workbench.studyeval import normalisation
     r = small_result
     assert r.study.fidelity["seed"] == 3
-    again = evaluate(r.front_X, road=r.study.road, realizations=4, seed=1003).objectives()
+    again = evaluate(r.front_X, road=r.study.road, fidelity=TimeFidelity(realizations=4, seed=1003)).objectives()
     np.testing.assert_allclose(r.verified_F, again, rtol=1e-12)
     ideal, nadir = normalisation(r.study)
     assert r.hypervolume["verified"] == pytest.approx(hypervolume(again, ideal, nadir), rel=1e-12)

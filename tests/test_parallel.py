@@ -14,6 +14,7 @@ from workbench.optimize import run_study  # noqa: E402
 from workbench.parallel import DaskExecutor, SerialExecutor, design_chunks, frequency_sweep  # noqa: E402
 from workbench.study import load_study  # noqa: E402
 from workbench.vehicle import Design  # noqa: E402
+from workbench.settings import Execution, TimeFidelity
 
 STUDY = """
 [study]
@@ -106,9 +107,10 @@ def test_realization_batches_on_dask_equal_serial(pool):
     # realization are three recurrence blocks. The blocks do not depend on the pool: bit for bit.
     from workbench.evaluation import evaluate
     X = Design().to_array() * np.random.default_rng(4).uniform(0.7, 1.3, (6, 6))
-    for kwargs in ({"designs": X[:1], "realizations": 300}, {"designs": X, "realizations": 1, "chunk": 2}):
-        serial_ev = evaluate(**kwargs, seed=9)
-        dask_ev = evaluate(**kwargs, seed=9, pool=pool)
+    for designs, realizations, chunk in ((X[:1], 300, 64), (X, 1, 2)):
+        fidelity = TimeFidelity(realizations=realizations, seed=9)
+        serial_ev = evaluate(designs, fidelity=fidelity, execution=Execution(chunk=chunk))
+        dask_ev = evaluate(designs, fidelity=fidelity, execution=Execution(pool=pool, chunk=chunk))
         assert dask_ev.engine == serial_ev.engine
         for name in serial_ev.metrics.__dataclass_fields__:
             assert np.array_equal(getattr(dask_ev.metrics, name), getattr(serial_ev.metrics, name)), name

@@ -20,6 +20,7 @@ from workbench.road import NyquistWarning, Road
 from workbench.periodic import periodic_metrics, periodic_plan, periodic_supported
 from workbench.timedomain import record_metrics, simulate
 from workbench.vehicle import Vehicle
+from workbench.settings import TimeFidelity
 
 DESIGNS = Design().to_array() * np.array([[1.0] * 6, [0.6, 1.4, 0.8, 1.3, 0.7, 1.2], [1.4, 0.6, 1.3, 0.7, 1.2, 0.8]])
 REALIZATIONS = (0, 3, 7)
@@ -41,9 +42,9 @@ GRIDS = {
 }
 
 
-def recurrence_metrics(x, road, stroke_mode="signed"):
+def recurrence_metrics(x, road):
     response = simulate(x, road=road, seed=5, realizations=REALIZATIONS)
-    return record_metrics(response, road.dt, stroke_mode=stroke_mode)
+    return record_metrics(response, road.dt)
 
 
 @pytest.mark.parametrize("grid", list(GRIDS))
@@ -61,10 +62,10 @@ def test_periodic_absolute_stroke_equals_the_recurrence():
     road = GRIDS["double-alias"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NyquistWarning)
-        ref = recurrence_metrics(DESIGNS[:2], road, "absolute")
-        got = periodic_metrics(DESIGNS[:2], road, Vehicle(), 5, REALIZATIONS, "absolute")
-    assert_allclose(got.F3, ref.F3, rtol=RTOL)
-    assert np.all(got.F3 >= recurrence_metrics(DESIGNS[:2], road).F3 - 1e-9)  # |max| >= signed max
+        ref = recurrence_metrics(DESIGNS[:2], road)
+        got = periodic_metrics(DESIGNS[:2], road, Vehicle(), 5, REALIZATIONS)
+    assert_allclose(got.F3_absolute, ref.F3_absolute, rtol=RTOL)
+    assert np.all(got.F3_absolute >= got.F3 - 1e-9)  # |max| >= signed max
 
 
 def test_plan_pairs_cover_every_aliased_bin():
@@ -83,11 +84,11 @@ def test_plan_pairs_cover_every_aliased_bin():
 def test_evaluate_engines_agree_and_auto_chooses():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NyquistWarning)
-        per = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="periodic")
-        rec = evaluate(DESIGNS[:2], realizations=5, seed=2, engine="recurrence")
-        auto = evaluate(DESIGNS[:1], realizations=40, seed=2)
-        many = evaluate(DESIGNS[:1], realizations=40, seed=2, engine="periodic")
-        rest = evaluate(DESIGNS[:1], realizations=5, seed=2, initial="rest")
+        per = evaluate(DESIGNS[:2], fidelity=TimeFidelity(realizations=5, seed=2, engine="periodic"))
+        rec = evaluate(DESIGNS[:2], fidelity=TimeFidelity(realizations=5, seed=2, engine="recurrence"))
+        auto = evaluate(DESIGNS[:1], fidelity=TimeFidelity(realizations=40, seed=2))
+        many = evaluate(DESIGNS[:1], fidelity=TimeFidelity(realizations=40, seed=2, engine="periodic"))
+        rest = evaluate(DESIGNS[:1], fidelity=TimeFidelity(realizations=5, seed=2, initial="rest"))
     assert (per.engine, rec.engine, rest.engine, auto.engine) == ("periodic", "recurrence", "compiled", "compiled")
     # the same realizations on both engines: the same numbers, to the rounding of the two methods
     for name in ("F1", "F2", "F3", "rms_zddot"):
@@ -106,13 +107,13 @@ def test_evaluate_engines_agree_and_auto_chooses():
 def test_periodic_engine_refuses_records_it_cannot_reproduce(road, initial, needle):
     assert needle in periodic_supported(road, initial)
     with pytest.raises(InputError, match="engine") as err:
-        evaluate(Design(), road=road, realizations=4, initial=initial, engine="periodic")
+        evaluate(Design(), road=road, fidelity=TimeFidelity(realizations=4, initial=initial, engine="periodic"))
     assert needle in str(err.value)
 
 
 def test_bad_engine_is_named():
-    with pytest.raises(InputError, match="engine.*'auto', 'periodic', 'recurrence', 'compiled' or 'nonlinear'"):
-        evaluate(Design(), realizations=2, engine="fast")
+    with pytest.raises(InputError, match="engine = 'fast'.*'auto', 'periodic', 'recurrence', 'compiled', 'nonlinear'"):
+        evaluate(Design(), fidelity=TimeFidelity(realizations=2, engine="fast"))
 
 
 def test_band_method_over_whole_periods_is_the_line_spectrum():

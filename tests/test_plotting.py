@@ -11,6 +11,7 @@ from workbench.road import Road
 from workbench.timedomain import simulate
 from workbench.transfer import transfer_functions
 from workbench.whatif import what_if
+from workbench.settings import TimeFidelity
 
 F = np.geomspace(0.5, 40.0, 60)
 
@@ -25,7 +26,7 @@ def inputs():
         "response": simulate([Design(), Design(k_seat=9000)], road=road, seed=1, realizations=[0]).window(5.0),
         "what_if": (what_if(Design(k_seat=9000)), what_if(Design())),
         "modal": modal_analysis(Design()),
-        "comparison": compare(Design(), road=road, realizations=4, seed=1),
+        "comparison": compare(Design(), road=road, fidelity=TimeFidelity(realizations=4, seed=1)),
         "road": (road, road_profile(road, wheelbase=2.6, seed=1)),
     }
 
@@ -135,7 +136,8 @@ def test_results_plot_themselves_onto_given_axes(inputs, small_result):
     assert ax.get_ylabel() == "relative displacement f_d RL (mm)"
     with pytest.raises(wb.InputError, match="signal = 'heave'"):
         resp.plot(signal="heave")
-    ev = wb.evaluate([Design(), Design(k_seat=9000)], road=Road(duration=10.0), realizations=4, seed=1)
+    ev = wb.evaluate([Design(), Design(k_seat=9000)], road=Road(duration=10.0),
+                     fidelity=wb.TimeFidelity(realizations=4, seed=1))
     panels = ev.plot().axes
     assert [a.get_ylabel() for a in panels] == ["F1 comfort (m/s²)", "F2 road holding (-)", "F3 stroke (mm)"]
     np.testing.assert_array_equal([p.get_height() for p in panels[2].patches], ev.objectives()[:, 2])

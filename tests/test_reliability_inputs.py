@@ -18,6 +18,7 @@ from workbench.schema import StudyError
 from workbench.study import load_study, study_from_mapping
 from workbench.model import system_matrices
 from workbench.vehicle import Design, Vehicle
+from workbench.settings import TimeFidelity
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"study": {"name": "s"}, "fidelity": {"method": "time"}, "optimizer": {"population": 4, "generations": 1}}
@@ -324,7 +325,7 @@ def test_compare_designs_side_by_side_on_common_random_numbers(capsys):
                        "--realizations", "3", "--json")
     rows = json.loads(out)["designs"]
     assert code == 0 and len(rows) == 3 and rows[1]["design"]["k_seat"] == 10000.0
-    alone = evaluate(Design(k_seat=10000), realizations=3, seed=1).objectives()[0]
+    alone = evaluate(Design(k_seat=10000), fidelity=TimeFidelity(realizations=3, seed=1)).objectives()[0]
     np.testing.assert_allclose([rows[1]["objectives"][n]["mean"] for n in ("F1", "F2", "F3")], alone, rtol=1e-12)
 
 

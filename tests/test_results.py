@@ -11,6 +11,7 @@ from workbench.results import STATISTICS
 from workbench.road import Road
 from workbench.statics import Payload
 from workbench.vehicle import DESIGN_NAMES
+from workbench.settings import TimeFidelity
 
 DESIGNS = [wb.Design(), wb.Design(k_seat=9000.0, c_front=1500.0)]
 R = 16
@@ -18,7 +19,8 @@ R = 16
 
 @pytest.fixture(scope="module")
 def pair():
-    return wb.evaluate(DESIGNS, realizations=R, seed=2), wb.evaluate(DESIGNS, method="frequency")
+    time = wb.evaluate(DESIGNS, fidelity=wb.TimeFidelity(realizations=R, seed=2))
+    return time, wb.evaluate(DESIGNS, method="frequency")
 
 
 def test_both_methods_share_accessors_and_columns(pair):
@@ -52,7 +54,7 @@ def test_the_two_methods_agree_within_their_tolerances(pair):
 
 
 def test_one_realization_has_no_variance():
-    one = wb.evaluate(DESIGNS[0], realizations=1)
+    one = wb.evaluate(DESIGNS[0], fidelity=wb.TimeFidelity(realizations=1))
     assert one.var("F1") is None and one.objective_variances() is None
     assert one.to_frame()[["F1_var", "F2_var", "F3_var"]].isna().all(axis=None)
 
@@ -75,12 +77,16 @@ def test_a_wrong_name_or_setting_is_named():
     ev = wb.evaluate(DESIGNS[0], method="frequency")
     with pytest.raises(InputError, match="'rms_q'.*one of F1, F2, F3"):
         ev.mean("rms_q")
-    with pytest.raises(InputError, match="realizations = 3 .* no value with method='frequency'"):
-        wb.evaluate(DESIGNS[0], method="frequency", realizations=3)
+    with pytest.raises(InputError, match="fidelity = .*TimeFidelity.* a FrequencyFidelity with method='frequency'"):
+        wb.evaluate(DESIGNS[0], method="frequency", fidelity=wb.TimeFidelity(realizations=3))
     with pytest.raises(InputError, match="did you mean frequency"):
         wb.evaluate(DESIGNS[0], method="freq")
-    with pytest.raises(InputError, match="discretisation = 'exact'"):
-        wb.evaluate(DESIGNS[0], discretisation="exact", realizations=1)
+    with pytest.raises(InputError, match="fidelity = .*FrequencyFidelity.* a TimeFidelity with method='time'"):
+        wb.evaluate(DESIGNS[0], method="time", fidelity=wb.FrequencyFidelity(discretisation="exact"))
+    with pytest.raises(InputError, match="discretisation = 'fine'.*'newmark'"):
+        wb.FrequencyFidelity(discretisation="fine")
+    with pytest.raises(InputError, match="execution = .* the default with method='frequency'"):
+        wb.evaluate(DESIGNS[0], method="frequency", execution=wb.Execution(chunk=3))
     objectives_only = wb.frequency_evaluate(DESIGNS[0], outputs="objectives")
     with pytest.raises(InputError, match="outputs='all'"):
         objectives_only.mean("rms_z")
@@ -105,7 +111,7 @@ def test_simulate_picks_the_engine_from_the_vehicle():
 def test_the_reproduction_and_comparison_tables_are_frames():
     from workbench.compare import compare
     from workbench.reproduce import reproduce
-    rep = reproduce(realizations=4, seed=1, road=Road(duration=10.0))
+    rep = reproduce(fidelity=TimeFidelity(realizations=4, seed=1), road=Road(duration=10.0))
     frame = rep.to_frame()
     assert len(frame) == len(rep.rows)
     np.testing.assert_array_equal(frame["workbench"].to_numpy(), [r.workbench for r in rep.rows])
@@ -113,7 +119,7 @@ def test_the_reproduction_and_comparison_tables_are_frames():
     assert frame["quantity"].str.contains(r"\|F_di/G_i\|", regex=True).sum() == 2
     # the same verdicts as the Markdown table's flags (which adds one row: Table 11's mode shapes, within)
     assert (frame["verdict"] == "within").sum() == rep.to_markdown().count("| ✔") - 1
-    cmp = compare(DESIGNS[0], road=Road(duration=10.0), realizations=4, seed=1)
+    cmp = compare(DESIGNS[0], road=Road(duration=10.0), fidelity=TimeFidelity(realizations=4, seed=1))
     table = cmp.to_frame()
     assert table.loc[("objective", "F3"), "unit"] == "mm" and table.loc[("rms z", "z3"), "unit"] == "rad"
     assert table.loc[("iso 2631", "a_w"), "unit"] == "m/s^2" and table.loc[("rms z", "z1"), "unit"] == "m"
@@ -124,7 +130,8 @@ def test_the_reproduction_and_comparison_tables_are_frames():
 
 def test_comfort_is_one_type_in_both_methods():
     from workbench.comfort import COMFORT_KEYS, ComfortMetrics
-    time = wb.evaluate(DESIGNS, road=Road(duration=10.0), realizations=3, seed=1, comfort=True).comfort
+    time = wb.evaluate(DESIGNS, road=Road(duration=10.0), fidelity=wb.TimeFidelity(realizations=3, seed=1),
+                       comfort=True).comfort
     freq = wb.evaluate(DESIGNS, road=Road(duration=10.0), method="frequency").comfort
     assert type(time) is type(freq) is ComfortMetrics
     for key in COMFORT_KEYS:  # (D, R) and (D, 1): the estimate in the place of the realizations

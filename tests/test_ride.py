@@ -14,6 +14,7 @@ from workbench.frequency import frequency_evaluate
 from workbench.ride import RIDE_SIGNALS, RideBands, RideMetrics
 from workbench.road import Road
 from workbench.vehicle import Design, Vehicle
+from workbench.settings import TimeFidelity
 
 SOFT = Design(k_seat=9000.0, c_seat=120.0, k_front=12000.0, c_front=1800.0, k_rear=15000.0, c_rear=2000.0)
 
@@ -49,7 +50,7 @@ def test_time_domain_bands_add_up_and_agree_with_the_frequency_domain():
     """The periodic Newmark records over 50 realizations against the expected value of the same
     records (the frequency domain's Newmark discretisation), band by band and signal by signal."""
     R = 50
-    ev = evaluate([Design()], realizations=R, seed=3, comfort=True, engine="periodic")
+    ev = evaluate([Design()], fidelity=TimeFidelity(realizations=R, seed=3, engine="periodic"), comfort=True)
     fe = frequency_evaluate([Design()])
     ms = ev.comfort.ride.rms[0] ** 2  # (R, 3, 4)
     # 1e-12: primary, secondary and total are sums of the same periodogram over disjoint bins
@@ -62,17 +63,20 @@ def test_time_domain_bands_add_up_and_agree_with_the_frequency_domain():
 
 
 def test_every_engine_gives_the_same_bands():
-    kwargs = dict(realizations=2, seed=5, comfort=True)
-    periodic = evaluate([Design(), SOFT], engine="periodic", **kwargs).comfort.ride.rms
+    def bands(engine):
+        fidelity = TimeFidelity(realizations=2, seed=5, engine=engine)
+        return evaluate([Design(), SOFT], fidelity=fidelity, comfort=True).comfort.ride.rms
+    periodic = bands("periodic")
     for engine in ("recurrence", "compiled"):
-        other = evaluate([Design(), SOFT], engine=engine, **kwargs).comfort.ride.rms
+        other = bands(engine)
         # 1e-9: the engines agree to rounding on the linear car (test_golden: 1e-10 on the objectives)
         np.testing.assert_allclose(other, periodic, rtol=1e-9)
 
 
 def test_nonlinear_car_bands_add_up_and_default_edges():
     car = Vehicle(bump_gap=0.03, bump_stiffness=2e5)
-    ev = evaluate([Design()], vehicle=car, realizations=2, seed=1, comfort=True, road=Road(road_class="D", duration=10.0))
+    ev = evaluate([Design()], vehicle=car, fidelity=TimeFidelity(realizations=2, seed=1), comfort=True,
+                  road=Road(road_class="D", duration=10.0))
     ms = ev.comfort.ride.rms ** 2
     np.testing.assert_allclose(ms[..., 0, :] + ms[..., 1, :], ms[..., 2, :], rtol=1e-12)  # as above
     assert ev.comfort.ride.bands.edges == (0.5, 5.0, 25.0)
@@ -89,7 +93,7 @@ def test_bad_edges_are_refused(edges):
 
 def test_an_edge_above_nyquist_is_refused_before_any_work():
     with pytest.raises(InputError, match="Nyquist"):
-        evaluate([Design()], realizations=1, comfort=RideBands((0.5, 5.0, 80.0)))
+        evaluate([Design()], fidelity=TimeFidelity(realizations=1), comfort=RideBands((0.5, 5.0, 80.0)))
     with pytest.raises(InputError, match="Nyquist"):
         frequency_evaluate([Design()], ride_bands=(0.5, 5.0, 80.0))
 
@@ -111,7 +115,8 @@ def test_cli_reports_ride_primary_and_secondary_in_both_methods(capsys):
     assert p**2 + s**2 == pytest.approx(t**2, rel=1e-9)  # as test_frequency_domain_bands_add_up...
     # The time method reports the mean over realizations of each realization's band RMS (as F1):
     # the API's numbers at the CLI's seed 1, to 1e-12 (the same computation, JSON's 17 digits).
-    api = evaluate([Design()], realizations=2, seed=1, comfort=RideBands((1.0, 6.0, 20.0))).comfort.ride
+    api = evaluate([Design()], fidelity=TimeFidelity(realizations=2, seed=1),
+                   comfort=RideBands((1.0, 6.0, 20.0))).comfort.ride
     for band in ("primary", "secondary"):
         for signal in RIDE_SIGNALS:
             assert rides["time"][band][signal]["mean"] == pytest.approx(api.band(band)[signal][0].mean(), rel=1e-12)

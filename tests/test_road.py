@@ -11,6 +11,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 from workbench import InputError, NyquistWarning
 from workbench.profiles import draw_phases, harmonic_sum_direct, harmonic_sum_fft, road_profile
 from workbench.road import ROAD_CLASSES, Road, coherence, spatial_psd, temporal_psd
+from workbench.settings import TimeFidelity
 
 WHEELBASE = 2.6
 
@@ -323,10 +324,10 @@ def test_events_superpose_on_the_random_road_and_need_the_time_domain():
     with pytest.raises(InputError, match="events"):
         frequency_evaluate(Design(), road=Road(events=(hump,)))
     with pytest.raises(InputError, match="events"):
-        evaluate(Design(), road=Road(events=(hump,)), realizations=2, engine="periodic")
+        evaluate(Design(), road=Road(events=(hump,)), fidelity=TimeFidelity(realizations=2, engine="periodic"))
     pothole = parse_event("pothole:depth=0.08,length=0.6,at=30")
-    ev = evaluate(Design(), road=Road(events=(pothole,), random=False, duration=5.0), realizations=1,
-                  vehicle=Vehicle(tyre_contact="unilateral"), comfort=True)
+    ev = evaluate(Design(), road=Road(events=(pothole,), random=False, duration=5.0),
+                  fidelity=TimeFidelity(realizations=1), vehicle=Vehicle(tyre_contact="unilateral"), comfort=True)
     # an 8 cm pothole at 20 m/s throws every wheel off the road (bilateral tyres would pull)
     assert (ev.contacts.lift_offs[0, 0] >= 1).all() and (ev.contacts.airborne_fraction[0, 0] > 0).all()
     peaks = ev.to_dict()["peaks"]

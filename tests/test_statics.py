@@ -10,6 +10,7 @@ from workbench.road import Road
 from workbench.statics import Payload
 from workbench.model import laden_statics, system_matrices
 from workbench.vehicle import Design, Vehicle
+from workbench.settings import TimeFidelity
 
 G = 9.807
 #: The nonlinear car of studies/nonlinear.toml (and studies/mission.toml).
@@ -89,9 +90,9 @@ def test_a_laden_corner_rests_on_its_bump_stop():
 
 def test_the_laden_stop_is_in_contact_more_often_on_class_d():
     road = Road(road_class="D", speed=12.0, duration=10.0, f_min=0.2, df=0.1)
-    unladen = evaluate(Design(), road=road, vehicle=NONLINEAR, realizations=2, seed=1)
+    unladen = evaluate(Design(), road=road, vehicle=NONLINEAR, fidelity=TimeFidelity(realizations=2, seed=1))
     laden = evaluate(Design(), road=road, vehicle=NONLINEAR.with_payload(Payload(300.0, -0.6, 0.0)),
-                     realizations=2, seed=1)
+                     fidelity=TimeFidelity(realizations=2, seed=1))
     assert laden.contacts.bump_fraction[0, :, 3].mean() > unladen.contacts.bump_fraction[0, :, 3].mean() + 0.1
 
 

@@ -9,6 +9,7 @@ from numpy.testing import assert_allclose
 
 from workbench.schema import StudyError
 from workbench.study import load_study
+from workbench.settings import Conventions
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "studies" / "paper.toml"
@@ -193,7 +194,7 @@ def test_every_key_read_at_loading_changes_the_study(tmp_path, key, value):
     raw.setdefault(section, {})[name] = value
     from workbench.study import study_from_mapping
     changed = study_from_mapping(raw, tmp_path / "changed.toml")
-    fields = ("name", "description", "output", "reference", "bounds", "road", "stroke_mode", "vehicle")
+    fields = ("name", "description", "output", "reference", "bounds", "road", "conventions", "vehicle")
     assert any(getattr(changed, f) != getattr(base, f) for f in fields), key
 
 
@@ -268,7 +269,7 @@ def test_a_study_in_the_absolute_convention_optimises_that_f2(tmp_path):
     from workbench.optimize import run_study
     study = load_study(write(tmp_path, BASE + "[objectives]\nload_factor = 'absolute'\n"))
     result = run_study(study, out=tmp_path / "out", progress=False, log=lambda line: None)
-    fe = frequency_evaluate(result.front_X, load_factor="absolute")
+    fe = frequency_evaluate(result.front_X, conventions=Conventions(load_factor="absolute"))
     # the front's F2 is the absolute-convention value (0.14-0.2), not Eq. 25's (about 0.1)
     assert_allclose(result.front_F[:, 1], fe.F2_absolute, rtol=1e-12)
     assert np.all(fe.F2_absolute > 1.3 * fe.F2)

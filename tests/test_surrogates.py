@@ -14,6 +14,7 @@ from studyfiles import small_study_text
 from workbench.frequency import frequency_evaluate
 from workbench.evaluation import evaluate
 from workbench.vehicle import PAPER_BOUNDS
+from workbench.settings import TimeFidelity
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,8 +27,8 @@ def data():
     rng = np.random.default_rng(0)
     X = LO * (HI / LO) ** rng.random((40, 6))
     Xt = LO * (HI / LO) ** rng.random((40, 6))
-    Y = evaluate(X, realizations=1, seed=1).objectives()
-    Yt = evaluate(Xt, realizations=1, seed=1).objectives()
+    Y = evaluate(X, fidelity=TimeFidelity(realizations=1, seed=1)).objectives()
+    Yt = evaluate(Xt, fidelity=TimeFidelity(realizations=1, seed=1)).objectives()
     T = frequency_evaluate(X, outputs="objectives").objectives()
     Tt = frequency_evaluate(Xt, outputs="objectives").objectives()
     return X, Y, T, Xt, Yt, Tt

@@ -11,6 +11,7 @@ from workbench import Design, DesignBounds, InputError, Vehicle, system_matrices
 from workbench.modal import modal_analysis
 from workbench.reproduce import align_mode_shapes
 from workbench.vehicle import DESIGN_NAMES, PAPER_BOUNDS, VEHICLE_FIELDS, as_design_array
+from workbench.settings import TimeFidelity
 
 
 def hand_assembled(design: Design, v: Vehicle):
@@ -215,7 +216,7 @@ def test_reproduction_flags_exactly_the_rows_outside_their_tolerance():
     # tolerance, and they say why; F1 and the signed F2 do not reproduce (their note says so); every
     # other row is within its stated tolerance, the absolute-convention F2 mean within 3 %.
     from workbench.reproduce import reproduce
-    rep = reproduce(realizations=50, seed=1)
+    rep = reproduce(fidelity=TimeFidelity(realizations=50, seed=1))
     outside = {r.quantity for r in rep.rows if r.within is False}
     assert outside == {"RMS zddot z5 var", "RMS zddot z8 var", "F2 (absolute |F_di/G_i|) var"}
     assert all("Nyquist" in r.note or "signed convention" in r.note for r in rep.rows if r.within is False)

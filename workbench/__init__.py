@@ -13,7 +13,9 @@ _LAZY = {"evaluate": "workbench.evaluation", "frequency_evaluate": "workbench.fr
          "load_study": "workbench.study", "run_study": "workbench.optimize", "Road": "workbench.road",
          "Payload": "workbench.statics", "Condition": "workbench.conditions", "Mission": "workbench.conditions",
          "laden_statics": "workbench.model", "Problem": "workbench.problem",
-         "sensitivity": "workbench.sensitivity"}
+         "sensitivity": "workbench.sensitivity", "TimeFidelity": "workbench.settings",
+         "FrequencyFidelity": "workbench.settings", "Conventions": "workbench.settings",
+         "Execution": "workbench.settings"}
 
 
 def __getattr__(name: str):

@@ -17,13 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.comfort import COMFORT_UNITS
-from workbench.defaults import REALIZATIONS, SEED
+from workbench.defaults import SEED
 from workbench.errors import InputError
 from workbench.evaluation import Evaluation, evaluate, mean_confidence
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
-from workbench.objectives import LoadFactorMode, StrokeMode
 from workbench.road import Road
-from workbench.timedomain import InitialState
+from workbench.settings import Conventions, TimeFidelity
 from workbench.vehicle import CORNERS, DOF_NAMES, Design, Vehicle
 
 QUANTITIES: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
@@ -121,8 +120,7 @@ class Comparison:
     def to_dict(self) -> dict:
         return {"design": Design.from_array(self.time.designs[0]).to_dict(),
                 "realizations": self.time.n_realizations, "seed": self.time.seed,
-                "initial": self.time.initial, "engine": self.time.engine, "stroke_mode": self.time.stroke_mode,
-                "load_factor": self.time.load_factor,
+                "initial": self.time.initial, "engine": self.time.engine, **self.time.conventions.to_dict(),
                 "discretisation": "newmark", "road": self.time.road.to_dict(),
                 "rows": [r.to_dict() for r in self.rows],
                 **({"contacts": self.time.contacts.to_dict()} if self.time.contacts is not None else {}),
@@ -132,14 +130,12 @@ class Comparison:
 
 
 def compare(design: Design | None = None, *, road: Road | None = None, vehicle: Vehicle | None = None,
-            realizations: int = REALIZATIONS, seed: int = SEED, initial: InitialState = "periodic",
-            stroke_mode: StrokeMode = "signed", engine: str = "auto",
-            load_factor: LoadFactorMode = "signed") -> Comparison:
+            fidelity: TimeFidelity = TimeFidelity(), conventions: Conventions = Conventions()) -> Comparison:
     """Time-domain statistics beside the frequency-domain values for one design.
 
-    ``engine`` chooses how the time-domain records are computed (:func:`workbench.evaluation.evaluate`);
-    ``load_factor`` the F2 convention of the F2 row (the frequency domain's absolute F2 is its exact
-    Gaussian value).
+    ``fidelity``: the time method's realizations, seed, start and engine (:func:`workbench.evaluation.evaluate`);
+    ``conventions``: those of the F2 and F3 rows (the frequency domain's absolute F2 is its exact
+    Gaussian value, its absolute F3 Davenport's peak of |f_di|).
     """
     design = design or Design()
     road = road or Road()
@@ -147,17 +143,15 @@ def compare(design: Design | None = None, *, road: Road | None = None, vehicle: 
         raise InputError("road.events", [e.to_dict() for e in road.events], "none in compare (the frequency domain "
                          "has no discrete obstacles: use evaluate)")
     vehicle = vehicle or Vehicle()
-    time = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, initial=initial,
-                    stroke_mode=stroke_mode, engine=engine, comfort=True, load_factor=load_factor)
-    freq, exact = (frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=d, stroke_mode=stroke_mode,
-                                      load_factor=load_factor) for d in ("newmark", "exact"))
+    time = evaluate(design, road=road, vehicle=vehicle, fidelity=fidelity, conventions=conventions, comfort=True)
+    freq, exact = (frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=d, conventions=conventions)
+                   for d in ("newmark", "exact"))
     rows = []
     for group, field, labels, unit in QUANTITIES:
-        if field == "F2" and load_factor == "absolute":
-            field = "F2_absolute"
+        field = conventions.field(field)  # F2_absolute, F3_absolute in the absolute conventions
         mean, half = mean_confidence(getattr(time.metrics, field)[0])  # per realization: (R,) or (R, n)
-        fv = np.atleast_1d(getattr(freq, field)[0])
-        ev = np.atleast_1d(getattr(exact, field)[0])
+        fv = np.atleast_1d(freq.mean(field)[0])
+        ev = np.atleast_1d(exact.mean(field)[0])
         for i, label in enumerate(labels):
             m, h = np.atleast_1d(mean)[i], np.atleast_1d(half)[i]
             linear, angular = (unit.split("|") * 2)[:2]  # pitch z3 and roll z4 in rad
@@ -248,7 +242,8 @@ def equivalent_sweep(design: Design, vehicle: Vehicle, *, classes=("A", "B", "C"
     for i, cls in enumerate(classes):
         for j, v in enumerate(speeds):
             road = Road(road_class=cls, speed=float(v), duration=duration)
-            ev = evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed)
+            ev = evaluate(design, road=road, vehicle=vehicle,
+                          fidelity=TimeFidelity(realizations=realizations, seed=seed))
             per = np.stack([ev.metrics.F1[0], ev.metrics.F2[0], ev.metrics.F3[0]], axis=-1)
             t[i, j], h[i, j] = mean_confidence(per)
             fe = frequency_evaluate(design, road=road, vehicle=vehicle, outputs="objectives")

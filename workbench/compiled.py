@@ -22,7 +22,7 @@ from workbench.errors import InputError, NumericalError
 from workbench.kernels.recurrence import decay_steps, linear_newmark
 from workbench.kernels.statistics import N_STATS, decode
 from workbench.objectives import (
-    Metrics, PeakMetrics, StrokeMode, check_stroke_mode, comfort_objective, concatenate_fields, stroke_objective,
+    Metrics, PeakMetrics, comfort_objective, concatenate_fields, stroke_objective,
 )
 from workbench.ride import RideBands
 from workbench.profiles import road_profile_parts
@@ -215,7 +215,7 @@ def prepare_batch(designs, road: Road | None, vehicle, seed: int, realizations, 
     return road, vehicle, elements, system, profile, profile.displacement[..., :n], profile.velocity[..., :n], s0, period
 
 
-def streamed_results(out: Stepped, road: Road, period: int | None, stroke_mode: StrokeMode, comfort,
+def streamed_results(out: Stepped, road: Road, period: int | None, comfort,
                      *, periodic: bool) -> tuple[Metrics, Contacts, ComfortMetrics | None, PeakMetrics | None]:
     """Metrics, contacts, the ISO 2631-1 quantities (``comfort``) and, on a road with events, the peaks
     of a kernel call that streamed its statistics (:func:`workbench.kernels.statistics.decode`) and kept
@@ -227,7 +227,7 @@ def streamed_results(out: Stepped, road: Road, period: int | None, stroke_mode: 
     metrics = Metrics(
         rms_z=st.rms_z, rms_zdot=st.rms_zdot, rms_zddot=st.rms_zddot,
         F1=comfort_objective(seat, road.dt, period=period), F2=st.F2,
-        F3=stroke_objective(st.stroke_max if check_stroke_mode(stroke_mode) == "signed" else largest),
+        F3=stroke_objective(st.stroke_max), F3_absolute=stroke_objective(largest),
         rms_stroke=st.rms_stroke, peak_load_factor=st.peak_load_factor, F2_absolute=st.F2_absolute,
         contact_fraction=st.contact_fraction)
     contacts = Contacts(airborne_fraction=st.airborne_fraction, lift_offs=st.lift_offs, bump_fraction=st.bump_fraction,
@@ -243,7 +243,7 @@ def streamed_results(out: Stepped, road: Road, period: int | None, stroke_mode: 
 
 def compiled_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                         vehicle: Vehicle | None = None, seed: int = SEED, realizations: int | Sequence[int] = 1,
-                        initial: InitialState = "periodic", stroke_mode: StrokeMode = "signed", comfort=False
+                        initial: InitialState = "periodic", comfort=False
                         ) -> tuple[Metrics, Contacts, ComfortMetrics | None, PeakMetrics | None]:
     """The linear car's compiled engine ('compiled' of :func:`workbench.evaluation.evaluate`): the Newmark
     recurrence stepped by :func:`workbench.kernels.recurrence.linear_newmark`, which accumulates the
@@ -254,4 +254,4 @@ def compiled_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, road
     if not vehicle.is_linear or elements is not None:
         raise InputError("engine", "compiled", "'nonlinear' for a vehicle with nonlinear elements")
     out = step_linear(system, vehicle, r, rd, road.dt, s0, statistics=True, accelerations=True, heave=bool(comfort))
-    return streamed_results(out, road, period, stroke_mode, comfort, periodic=period is not None)
+    return streamed_results(out, road, period, comfort, periodic=period is not None)

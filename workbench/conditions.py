@@ -27,6 +27,7 @@ import numpy as np
 from workbench.errors import InputError, one_of
 from workbench.results import ResultTable
 from workbench.road import Road
+from workbench.settings import Conventions
 from workbench.statics import Payload, as_payloads
 from workbench.vehicle import Vehicle
 
@@ -243,7 +244,7 @@ class MissionResult(ResultTable):
         """The aggregate as ``objectives`` and each condition's JSON object under ``conditions``."""
         agg, var = self.objectives()[index], self.objective_variances()
         first = self.results[0].to_dict(index)
-        shared = ("design", "method", "realizations", "initial", "engine", "stroke_mode", "load_factor",
+        shared = ("design", "method", "realizations", "initial", "engine", *Conventions().to_dict(),
                   "discretisation", "out_of_bounds", "units")
         out = {k: first[k] for k in shared if k in first}  # the settings every condition shares
         out["objectives"] = {n: {"mean": float(agg[j]), "var": None if var is None else float(var[index, j])}

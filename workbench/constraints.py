@@ -21,7 +21,7 @@ COMFORT_OBJECTIVES = ("a_w", "a_v", "vdv")
 #: What a ``[constraints]`` key may limit: the quantity, with its unit and how it is taken over
 #: realizations and wheels. Each is the value the study reports for a design.
 CONSTRAINT_QUANTITIES: dict[str, str] = {
-    "F1": "F1, m/s² (the comfort objective)", "F2": "F2 (in the study's load_factor convention)",
+    "F1": "F1, m/s² (the comfort objective)", "F2": "F2 (in the study's F2 convention)",
     "F3": "F3, mm (the stroke objective)",
     "a_w": "ISO 2631-1 Wk filter-method RMS, m/s²", "a_v": "ISO 2631-1 total value, m/s²",
     "vdv": "vibration dose value, m/s^1.75", "mtvv": "maximum transient vibration value, m/s²",

@@ -250,7 +250,7 @@ def equivalent_linearization(system: SystemMatrices, road: Road, vehicle: Vehicl
                              f"{np.array2string(system.designs[worst], separator=', ')}")
     eq = _with_elements(system, outer, k, c, k_eq, c_eq)
     Y, rows = responses(eq, lines, "all")
-    sigma_lf = np.sqrt(np.abs(Y[:, rows["load_factor"]]) ** 2 @ G)
+    sigma_lf = np.sqrt(np.abs(Y[:, rows["wheel_load_factor"]]) ** 2 @ G)
     mean_tyre = -vehicle.tyre_stiffness * mu[:, 4:]  # the road's mean is zero
     mean_lf = mean_tyre / system.static_load
     lift = _cdf((-1.0 - mean_lf) / np.maximum(sigma_lf, 1e-300))

@@ -24,33 +24,33 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable, Literal, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, Sequence
 
 import numpy as np
 
 from workbench.blas import serial_blas
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
-from workbench.defaults import ENGINE, ENGINES, INITIAL, METHODS, REALIZATIONS, SEED
+from workbench.defaults import INITIAL, METHODS, SEED
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands
 from workbench.conditions import Condition, Mission, MissionResult  # noqa: F401  (Condition: the signature's)
-from workbench.errors import InputError, NyquistWarning, one_of, require_fits, require_int, require_positive
+from workbench.errors import InputError, NyquistWarning, one_of, require_fits, require_positive
 from workbench.objectives import (
-    DEFAULT_CONTACT_THRESHOLD, OBJECTIVE_UNITS, OBJECTIVES, LoadFactorMode, Metrics, PeakMetrics, StrokeMode,
-    check_load_factor, check_stroke_mode, contact_threshold_index,
+    DEFAULT_CONTACT_THRESHOLD, OBJECTIVE_UNITS, OBJECTIVES, Metrics, PeakMetrics, contact_threshold_index,
 )
+from workbench.settings import Conventions, Execution, FrequencyFidelity, TimeFidelity
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
 from workbench.periodic import periodic_evaluation, periodic_supported
 from workbench.profiles import RoadProfile
 from workbench.road import Road
 from workbench.newmark import check_time_step
 from workbench.timedomain import (
-    InitialState, TimeResponse, check_initial, record_metrics, record_peaks, simulate_profile,
+    InitialState, TimeResponse, record_metrics, record_peaks, simulate_profile,
 )
 from workbench.timedomain import simulate as simulate_linear
 from workbench.model import system_matrices
-from workbench.vehicle import CORNERS, Design, PAPER_BOUNDS, DesignBounds, Vehicle, as_design_array, vehicle_batch
+from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle_batch
 
 if TYPE_CHECKING:
     from workbench.compiled import Contacts
@@ -121,21 +121,14 @@ class Evaluation(ResultTable):
     seed: int
     realizations: tuple[int, ...]
     initial: str
-    stroke_mode: str
-    bounds: DesignBounds = field(default=PAPER_BOUNDS)
+    conventions: Conventions = Conventions()  # how F2 and F3 are read, and what is flagged (workbench.settings)
     engine: str = "recurrence"
     contacts: "Contacts | None" = None  # what the nonlinear elements did (engine 'nonlinear'; workbench.nonlinear)
     comfort: ComfortMetrics | None = None  # ISO 2631-1 beyond F1 (evaluate(comfort=True))
-    exposure_hours: float = 8.0  # daily exposure of the health guidance in ``comfort``
-    load_factor: str = "signed"  # F2 convention of objectives() (workbench.defaults.LOAD_FACTOR_MODES)
     profile: dict | None = None  # a given road profile (evaluate_profile): its source and length, in place of ``road``
     peaks: PeakMetrics | None = None  # the records' largest values (a road with events, or a given profile)
     vehicles: tuple[Vehicle, ...] | None = None  # one per design, when they differ (``vehicle`` is then a nonlinear one)
     contact_threshold: float = DEFAULT_CONTACT_THRESHOLD  # the c of to_dict's contact_probability
-
-    def _field(self, objective: str) -> str:
-        """The Metrics field behind an objective name in this evaluation's F2 convention."""
-        return "F2_absolute" if objective == "F2" and self.load_factor == "absolute" else objective
 
     @property
     def n_realizations(self) -> int:
@@ -159,12 +152,12 @@ class Evaluation(ResultTable):
                 f"{self.seed}, {self.engine} engine, {self.initial} start; road {road}")
 
     def objectives(self) -> np.ndarray:
-        """Mean objectives, shape (D, 3): F1 (m/s²), F2 (in the ``load_factor`` convention), F3 (mm)."""
-        return np.stack([self.mean(self._field(n)) for n in OBJECTIVES], axis=-1)
+        """Mean objectives, shape (D, 3): F1 (m/s²), F2 and F3 (mm) in the evaluation's :attr:`conventions`."""
+        return np.stack([self.mean(self.conventions.field(n)) for n in OBJECTIVES], axis=-1)
 
     def objective_variances(self) -> np.ndarray | None:
         """Sample variances of the objectives over realizations, shape (D, 3); None when R = 1."""
-        v = [self.var(self._field(n)) for n in OBJECTIVES]
+        v = [self.var(self.conventions.field(n)) for n in OBJECTIVES]
         return None if v[0] is None else np.stack(v, axis=-1)
 
     def wheel_lift(self) -> np.ndarray:
@@ -199,18 +192,17 @@ class Evaluation(ResultTable):
             "seed": self.seed,
             "initial": self.initial,
             "engine": self.engine,
-            "stroke_mode": self.stroke_mode,
-            "load_factor": self.load_factor,
+            **self.conventions.to_dict(),
             "road": self.road.to_dict() if self.profile is None else self.profile,
-            "objectives": {n: stat(self._field(n)) for n in OBJECTIVES},
+            "objectives": {n: stat(self.conventions.field(n)) for n in OBJECTIVES},
             "rms": {"z": stat("rms_z"), "zdot": stat("rms_zdot"), "zddot": stat("rms_zddot"),
                     "stroke": stat("rms_stroke")},
             "wheel_lift": dict(zip(CORNERS, map(bool, self.wheel_lift()[index]))),
             "contact_probability": self._contact_dict(index),
             "peak_load_factor": {"max": dict(zip(CORNERS, self.metrics.peak_load_factor[index].max(axis=0).tolist()))},
-            "out_of_bounds": list(design.out_of_bounds(self.bounds)),
+            "out_of_bounds": list(design.out_of_bounds(self.conventions.bounds)),
             **({"contacts": self.contacts.to_dict(index)} if self.contacts is not None else {}),
-            **({"comfort": self.comfort.to_dict(index, exposure_hours=self.exposure_hours)}
+            **({"comfort": self.comfort.to_dict(index, exposure_hours=self.conventions.exposure_hours)}
                if self.comfort is not None else {}),
             **({"ride": self.comfort.ride.to_dict(index)} if self.comfort is not None and self.comfort.ride else {}),
             **({"peaks": self.peaks.to_dict(index, CORNERS)} if self.peaks is not None else {}),
@@ -224,14 +216,11 @@ def _tolist(x):
 
 
 def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
-             vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED, realizations: int = REALIZATIONS,
-             initial: InitialState = INITIAL, stroke_mode: StrokeMode = "signed",
-             bounds: DesignBounds | None = None, chunk: int = 64,
-             progress: "Callable[[int], None] | None" = None, engine: Engine = ENGINE,
-             pool=None, comfort: "bool | RideBands" = False, exposure_hours: float = 8.0,
-             load_factor: LoadFactorMode = "signed",
-             conditions: "Mission | Sequence[Condition] | None" = None, method: str = "time",
-             discretisation: str = "newmark") -> "Evaluation | FrequencyEvaluation | MissionResult":
+             vehicle: Vehicle | Sequence[Vehicle] | None = None,
+             conditions: "Mission | Sequence[Condition] | None" = None, method: str | None = None,
+             fidelity: "TimeFidelity | FrequencyFidelity | None" = None, conventions: Conventions = Conventions(),
+             comfort: "bool | RideBands" = False, execution: Execution = Execution(),
+             ) -> "Evaluation | FrequencyEvaluation | MissionResult":
     """Time-domain objectives and RMS statistics of designs over seeded realizations, or with
     ``method='frequency'`` the frequency-domain estimates (:func:`workbench.frequency.frequency_evaluate`).
 
@@ -244,90 +233,85 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     road, vehicle : optional
         Defaults: the paper's. ``vehicle`` may be one per design if they differ in their nonlinear
         elements only (:func:`workbench.vehicle.vehicle_batch`).
-    seed, realizations : int
-        Realization r of R >= 1 is drawn from (seed, r): common random numbers across designs.
-    initial : {'periodic', 'rest'};  stroke_mode : {'signed', 'absolute'} (F3's variant)
-    bounds : DesignBounds, optional
-        For the out-of-bounds flag only; default the paper's.
-    chunk : int
-        Designs per block (about 3 MB per design-realization on the paper's grid).
-    progress : callable, optional
-        Called with the number of design-realizations finished after each block.
-    engine : {'auto', 'periodic', 'recurrence', 'compiled', 'nonlinear'}
-        How the Newmark records are computed (the same numbers to rounding on the linear car; each
-        engine in docs/method.md). 'auto' takes 'nonlinear' for a nonlinear vehicle, else 'compiled'.
-    pool : executor, optional
-        Runs the blocks (designs × realization batches) on a :mod:`workbench.parallel` executor, e.g.
-        a Dask cluster: the same numbers as serial, bit for bit.
+    conditions : Mission or sequence of Condition, optional
+        Over operating conditions instead of one ``road`` (each its road, payload and seed,
+        :meth:`Mission.seeds`): a :class:`MissionResult` of the aggregate and each condition.
+    method : {'time', 'frequency'}, optional
+        'frequency': noise-free estimates on the road's lines. Default: the ``fidelity``'s method, else 'time'.
+    fidelity : TimeFidelity or FrequencyFidelity, optional
+        The time method's realizations, seed, start and engine (:class:`workbench.settings.TimeFidelity`:
+        realization r of R is drawn from (seed, r), common random numbers across designs; each engine in
+        docs/method.md, 'auto' takes 'nonlinear' for a nonlinear vehicle, else 'compiled'), or the
+        frequency method's discretisation (:class:`workbench.settings.FrequencyFidelity`).
+    conventions : Conventions
+        F2's and F3's conventions, the health guidance's daily exposure and the bounds flagged
+        (:class:`workbench.settings.Conventions`); they change no computed record, only what is read from it.
     comfort : bool or RideBands
         Also compute the ISO 2631-1 quantities beyond F1 (:class:`workbench.comfort.ComfortMetrics`)
         and the primary- and secondary-ride band RMS (:mod:`workbench.ride`) at 0.5-5-25 Hz, or at
         the edges of a :class:`workbench.ride.RideBands` given as ``comfort``.
-    exposure_hours : float
-        Daily exposure (h, up to 24) of the health guidance reported with ``comfort``.
-    load_factor : {'signed', 'absolute'}
-        The F2 convention of ``objectives()``: Eq. 25 as printed, or the mean of |F_di/G_i|.
-    conditions : Mission or sequence of Condition, optional
-        Over operating conditions instead of one ``road`` (each its road, payload and seed,
-        :meth:`Mission.seeds`): a :class:`MissionResult` of the aggregate and each condition.
-    method : {'time', 'frequency'}
-        'frequency': noise-free estimates on the road's lines; the time-domain settings are refused.
-    discretisation : {'newmark', 'exact'}
-        The frequency method's transfer functions (``method='frequency'`` only).
+    execution : Execution
+        A :mod:`workbench.parallel` pool (e.g. a Dask cluster), the designs per block and a progress
+        callback (:class:`workbench.settings.Execution`): the same numbers as serial, bit for bit.
 
     Returns
     -------
     Evaluation (FrequencyEvaluation), or MissionResult with ``conditions``
     """
-    if method not in METHODS:
-        raise InputError("method", method, one_of(METHODS, method))
+    method, fidelity = _method_fidelity(method, fidelity)
+    _check_type("conventions", conventions, Conventions)
+    _check_type("execution", execution, Execution)
     if method == "frequency":
-        _refuse_time_settings(seed=(seed, SEED), realizations=(realizations, REALIZATIONS), initial=(initial, INITIAL),
-                              engine=(engine, ENGINE), chunk=(chunk, 64), pool=(pool, None), progress=(progress, None),
-                              exposure_hours=(exposure_hours, 8.0))
-        return frequency_evaluate(designs, road=road, vehicle=vehicle, discretisation=discretisation,
-                                  stroke_mode=stroke_mode, bounds=bounds, load_factor=load_factor, conditions=conditions,
+        if execution != _SERIAL:
+            raise InputError("execution", execution, "the default with method='frequency' (the frequency domain "
+                             "runs in one process, in its own blocks)")
+        return frequency_evaluate(designs, road=road, vehicle=vehicle, discretisation=fidelity.discretisation,
+                                  conventions=conventions, conditions=conditions,
                                   ride_bands=comfort if isinstance(comfort, RideBands) else None)
-    if discretisation != "newmark":
-        raise InputError("discretisation", discretisation, "'newmark' with method='time' (the time domain steps "
-                         "Newmark; 'exact' is a frequency-method option)")
-    settings = dict(realizations=realizations, initial=initial, stroke_mode=stroke_mode, bounds=bounds, chunk=chunk,
-                    progress=progress, engine=engine, pool=pool, comfort=comfort, exposure_hours=exposure_hours,
-                    load_factor=load_factor)
     if conditions is not None:
         if road is not None:
             raise InputError("road", road, "none with conditions (each condition has its own road)")
         mission = Mission.of(conditions)
-        seeds = mission.seeds(require_int("seed", seed, 0))
-        return MissionResult(mission, tuple(evaluate(designs, road=c.road, vehicle=c.vehicle(vehicle), seed=s, **settings)
-                                            for c, s in zip(mission.conditions, seeds)), seeds)
-    return _evaluate_time(designs, road or Road(), vehicle, require_int("seed", seed, 0), **settings)
+        seeds = mission.seeds(fidelity.seed)
+        return MissionResult(mission, tuple(
+            _evaluate_time(designs, c.road, c.vehicle(vehicle), dataclasses.replace(fidelity, seed=s), conventions,
+                           comfort, execution) for c, s in zip(mission.conditions, seeds)), seeds)
+    return _evaluate_time(designs, road or Road(), vehicle, fidelity, conventions, comfort, execution)
 
 
-def _refuse_time_settings(**given: tuple) -> None:
-    """With method='frequency': the first time-domain setting given (name=(value, default)) is refused."""
-    for name, (value, default) in given.items():
-        if value != default:
-            raise InputError(name, value, "no value with method='frequency' (a time-domain setting; the frequency "
-                             "domain has no realizations, start or engine)")
+_SERIAL = Execution()
 
 
-def _evaluate_time(designs, road: Road, vehicle, seed: int, *, realizations, initial, stroke_mode, bounds, chunk,
-                   progress, engine, pool, comfort, exposure_hours, load_factor) -> Evaluation:
+def _method_fidelity(method: str | None, fidelity) -> tuple[str, "TimeFidelity | FrequencyFidelity"]:
+    """The method and its fidelity: each given, or the other's default; a mismatch is refused."""
+    kinds = {"time": TimeFidelity, "frequency": FrequencyFidelity}
+    if method is not None and method not in METHODS:
+        raise InputError("method", method, one_of(METHODS, method))
+    if fidelity is None:
+        return method or "time", kinds[method or "time"]()
+    given = next((m for m, kind in kinds.items() if isinstance(fidelity, kind)), None)
+    if given is None:
+        raise InputError("fidelity", fidelity, "a workbench.TimeFidelity or a workbench.FrequencyFidelity")
+    if method is not None and method != given:
+        raise InputError("fidelity", fidelity, f"a {kinds[method].__name__} with method={method!r} (the "
+                         "frequency domain has no realizations, start or engine; the time domain steps Newmark)")
+    return given, fidelity
+
+
+def _check_type(name: str, value, kind: type) -> None:
+    if not isinstance(value, kind):
+        raise InputError(name, value, f"a workbench.{kind.__name__}")
+
+
+def _evaluate_time(designs, road: Road, vehicle, fidelity: TimeFidelity, conventions: Conventions, comfort,
+                   execution: Execution) -> Evaluation:
     """:func:`evaluate` on one road in the time domain: checked settings, the blocks, their results gathered."""
     x = as_design_array(designs)
     vehicle_in = vehicle
     vehicle, elements = vehicle_batch(vehicle, x.shape[0])
     per_design = None if elements is None else tuple(vehicle_in)
-    R = require_int("realizations", realizations, 1)
-    chunk = require_int("chunk", chunk, 1)
-    check_stroke_mode(stroke_mode)
-    check_load_factor(load_factor)
-    check_initial(initial)
-    engine = resolve_engine(engine, road, initial, vehicle)
-    exposure_hours = require_positive("exposure_hours", exposure_hours)
-    if exposure_hours > 24.0:
-        raise InputError("exposure_hours", exposure_hours, "at most 24 hours a day")
+    R, chunk = fidelity.realizations, execution.chunk
+    engine = resolve_engine(fidelity.engine, road, fidelity.initial, vehicle)
     check_size(x.shape[0], R)
     check_time_step(system_matrices(x, vehicle, elements), road.dt)  # refuses, or warns, a coarse dt
     road.warn_nyquist()  # once, from the driving process; the blocks (and Dask workers) stay quiet
@@ -337,14 +321,13 @@ def _evaluate_time(designs, road: Road, vehicle, seed: int, *, realizations, ini
     starts = range(0, x.shape[0], chunk)
     plan = [_realization_batches(engine, R, x[d0:d0 + chunk].shape[0], chunk) for d0 in starts]
     tasks = [_Block(x[d0:d0 + chunk], indices, road, vehicle if per_design is None else per_design[d0:d0 + chunk],
-                    seed, initial, stroke_mode, engine, comfort or False)
+                    fidelity.seed, fidelity.initial, engine, comfort or False)
              for d0, batches in zip(starts, plan) for indices in batches]
-    metrics, contacts, comforts, peaks = _gather(plan, _run_blocks(tasks, pool, progress, x.shape[0] * R),
-                                                 engine, bool(comfort), road.stationary)
-    return Evaluation(designs=x, metrics=metrics, road=road, vehicle=vehicle, seed=seed, realizations=tuple(range(R)),
-                      initial=initial, stroke_mode=stroke_mode, bounds=bounds or PAPER_BOUNDS, engine=engine,
-                      contacts=contacts, comfort=comforts, exposure_hours=exposure_hours, load_factor=load_factor,
-                      peaks=peaks, vehicles=per_design)
+    results = _run_blocks(tasks, execution.pool, execution.progress, x.shape[0] * R)
+    metrics, contacts, comforts, peaks = _gather(plan, results, engine, bool(comfort), road.stationary)
+    return Evaluation(designs=x, metrics=metrics, road=road, vehicle=vehicle, seed=fidelity.seed,
+                      realizations=tuple(range(R)), initial=fidelity.initial, conventions=conventions, engine=engine,
+                      contacts=contacts, comfort=comforts, peaks=peaks, vehicles=per_design)
 
 
 def _run_blocks(tasks: list, pool, progress, total: int) -> list:
@@ -414,15 +397,14 @@ def warm_up() -> dict[str, float]:
         t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", NyquistWarning)
-            evaluate(Design(), road=road, vehicle=vehicle, realizations=2, seed=0)
+            evaluate(Design(), road=road, vehicle=vehicle, fidelity=TimeFidelity(realizations=2, seed=0))
         out[name] = time.perf_counter() - t0
     return out
 
 
 def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: RoadProfile, *, dt: float,
-                     speed: float, vehicle: Vehicle | None = None, stroke_mode: StrokeMode = "signed",
-                     load_factor: LoadFactorMode = "signed", comfort: bool = True, exposure_hours: float = 8.0,
-                     source: str = "profile", bounds: DesignBounds | None = None) -> Evaluation:
+                     speed: float, vehicle: Vehicle | None = None, conventions: Conventions = Conventions(),
+                     comfort: bool = True, source: str = "profile") -> Evaluation:
     """Objectives, RMS values and (``comfort``) ISO 2631-1 quantities of designs driven from rest
     over one given road profile (:func:`workbench.profiles.profile_inputs` of a measured profile, or a
     road event): one realization, the recurrence (linear car) or the nonlinear stepper.
@@ -431,8 +413,7 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
     """
     vehicle = vehicle or Vehicle()
     x = as_design_array(designs)
-    check_stroke_mode(stroke_mode)
-    check_load_factor(load_factor)
+    _check_type("conventions", conventions, Conventions)
     dt = require_positive("dt", dt)
     system = system_matrices(x, vehicle)
     check_time_step(system, dt)
@@ -442,21 +423,20 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
         else:
             from workbench.nonlinear import respond_nonlinear  # numba: imported only where it runs
             response, contacts = respond_nonlinear(system, vehicle, profile, dt)
-        metrics = record_metrics(response, dt, stroke_mode=stroke_mode)
+        metrics = record_metrics(response, dt)
         iso = _comfort(response, dt, comfort) if comfort else None
     road = Road(speed=speed, dt=dt, duration=max(dt, (profile.time.size - 1) * dt))  # the record's grid
     info = {"profile": source, "speed": speed, "dt": dt, "duration": float(profile.time[-1]),
             "distance_m": float(profile.time[-1] * speed)}
-    return Evaluation(x, metrics, road, vehicle, 0, (0,), "rest", stroke_mode, bounds or PAPER_BOUNDS,
-                      "recurrence" if vehicle.is_linear else "nonlinear", contacts, iso, exposure_hours, load_factor,
-                      info, record_peaks(response))
+    return Evaluation(designs=x, metrics=metrics, road=road, vehicle=vehicle, seed=0, realizations=(0,),
+                      initial="rest", conventions=conventions,
+                      engine="recurrence" if vehicle.is_linear else "nonlinear",
+                      contacts=contacts, comfort=iso, profile=info, peaks=record_peaks(response))
 
 
 def resolve_engine(engine: str, road: Road, initial: str, vehicle: Vehicle | None = None) -> str:
     """The engine :func:`evaluate` uses: 'periodic', 'recurrence', 'compiled' or 'nonlinear' (see its
-    ``engine``); every engine gives the ISO 2631-1 quantities (``comfort``)."""
-    if engine not in ENGINES:
-        raise InputError("engine", engine, "'auto', 'periodic', 'recurrence', 'compiled' or 'nonlinear'")
+    ``engine``, one of :data:`workbench.defaults.ENGINES`); every engine gives the ISO 2631-1 quantities."""
     if vehicle is not None and not vehicle.is_linear:
         if engine not in ("auto", "nonlinear"):
             raise InputError("engine", engine, "'nonlinear' or 'auto' for a vehicle with nonlinear elements")
@@ -484,7 +464,6 @@ class _Block:
     vehicle: "Vehicle | tuple[Vehicle, ...]"  # one, or one per design of x
     seed: int
     initial: str
-    stroke_mode: str
     engine: str
     comfort: "RideBands | bool" = False  # the ride bands when the ISO 2631-1 quantities are asked for
 
@@ -508,8 +487,7 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
     with serial_blas(), warnings.catch_warnings():  # the same bits here and on a Dask worker
         warnings.simplefilter("ignore", NyquistWarning)  # evaluate() said it once
         if b.engine == "periodic":
-            metrics, iso = periodic_evaluation(b.x, b.road, b.vehicle, b.seed, b.indices, b.stroke_mode,
-                                               comfort=b.comfort)
+            metrics, iso = periodic_evaluation(b.x, b.road, b.vehicle, b.seed, b.indices, comfort=b.comfort)
             return metrics, None, iso, None
         if b.engine in ("nonlinear", "compiled"):  # numba: imported only when it runs
             if b.engine == "compiled":
@@ -517,10 +495,10 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
             else:
                 from workbench.nonlinear import nonlinear_evaluation as compiled
             return compiled(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
-                            initial=b.initial, stroke_mode=b.stroke_mode, comfort=b.comfort)
+                            initial=b.initial, comfort=b.comfort)
         response = simulate_linear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                             initial=b.initial)
-        return (record_metrics(response, b.road.dt, stroke_mode=b.stroke_mode), None,
+        return (record_metrics(response, b.road.dt), None,
                 _comfort(response, b.road.dt, b.comfort) if b.comfort else None, _peaks(response, b))
 
 

@@ -31,7 +31,7 @@ from workbench.equivalent import equivalent_linearization
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
     DEFAULT_CONTACT_THRESHOLD, contact_probability_gaussian,
-    OBJECTIVE_UNITS, LoadFactorMode, StrokeMode, check_load_factor, check_stroke_mode, davenport_peak,
+    OBJECTIVE_UNITS, davenport_peak,
     peak_estimates, road_holding_absolute_gaussian, stroke_objective,
 )
 from workbench.road import Road
@@ -42,7 +42,8 @@ from workbench.transfer import (
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands, RideMetrics
 from workbench.model import SystemMatrices, system_matrices
-from workbench.vehicle import CORNERS, PAPER_BOUNDS, Design, DesignBounds, Vehicle, as_design_array, vehicle_batch
+from workbench.settings import Conventions
+from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle_batch
 
 
 #: Designs per batch of the equivalent linearization: its fixed-point iterations cost mostly per
@@ -65,7 +66,8 @@ class FrequencyEvaluation(ResultTable):
     rms_load_factor : ndarray, shape (D, 4); RMS of F_di/G_i (None with ``outputs='objectives'``)
     F1 : ndarray, shape (D,), m/s²
     F2 : ndarray, shape (D,)
-    F3 : ndarray, shape (D,), mm; max over wheels of Davenport's expected peak
+    F3 : ndarray, shape (D,), mm; max over wheels of Davenport's expected peak, in ``conventions.stroke``
+    F3_absolute : ndarray, shape (D,), mm; the same of |f_di| (the absolute convention)
     F3_smooth : ndarray, shape (D,), mm; Poisson expected maximum over the four wheels
     peak_stroke : ndarray, shape (D, 4), mm; Davenport's expected peak per wheel
     crossing_rate : ndarray, shape (D, 4), Hz; zero up-crossing rate of each f_di (×2 for absolute)
@@ -92,6 +94,7 @@ class FrequencyEvaluation(ResultTable):
     F1: np.ndarray
     F2: np.ndarray
     F3: np.ndarray
+    F3_absolute: np.ndarray
     F3_smooth: np.ndarray
     peak_stroke: np.ndarray
     crossing_rate: np.ndarray
@@ -100,18 +103,16 @@ class FrequencyEvaluation(ResultTable):
     road: Road
     vehicle: Vehicle
     discretisation: str
-    stroke_mode: str
-    bounds: DesignBounds = PAPER_BOUNDS
+    conventions: Conventions = Conventions()  # how F2 and F3 are read (F3's estimates are of conventions.stroke)
     equivalent: list | None = None  # per design, the EquivalentLinear car of a nonlinear vehicle
     comfort: ComfortMetrics | None = None
     F2_absolute: np.ndarray | None = None  # F2 in the 'absolute' convention (linear vehicle, outputs='all')
-    load_factor: str = "signed"  # the F2 convention of objectives()
     contact_threshold: float = DEFAULT_CONTACT_THRESHOLD  # the c of to_dict's contact_probability
     ride: RideMetrics | None = None  # the ride bands (outputs='all'; workbench.ride)
 
     def objectives(self) -> np.ndarray:
-        """(D, 3): F1 (m/s²), F2 (in the ``load_factor`` convention), F3 (mm)."""
-        return np.stack([self.F1, self.F2_absolute if self.load_factor == "absolute" else self.F2, self.F3], axis=-1)
+        """(D, 3): F1 (m/s²), F2 and F3 (mm) in the result's :attr:`conventions`."""
+        return np.stack([self.F1, self.F2_absolute if self.conventions.absolute_f2 else self.F2, self.F3], axis=-1)
 
     def mean(self, name: str) -> np.ndarray:
         """The estimate of a statistic by the time method's name, shape (D, ...)."""
@@ -158,13 +159,12 @@ class FrequencyEvaluation(ResultTable):
             "seed": None,
             "initial": None,
             "engine": None,
-            "stroke_mode": self.stroke_mode,
+            **self.conventions.to_dict(),
             "road": self.road.to_dict(),
-            "load_factor": self.load_factor,
             "objectives": {"F1": stat(self.F1), "F2": stat(self.objectives()[:, 1]), "F3": stat(self.F3),
                            "F3_smooth": stat(self.F3_smooth)},
             "rms": {"z": stat(self.rms_z), "zdot": stat(self.rms_zdot), "zddot": stat(self.rms_zddot),
-                    "stroke": stat(self.rms_stroke), "load_factor": stat(self.rms_load_factor)},
+                    "stroke": stat(self.rms_stroke), "wheel_load_factor": stat(self.rms_load_factor)},
             "wheel_lift": dict.fromkeys(CORNERS),
             **({} if self.rms_load_factor is None else {"contact_probability": {
                 "threshold": self.contact_threshold, "method": "Gaussian, from each load factor's mean and RMS",
@@ -173,7 +173,7 @@ class FrequencyEvaluation(ResultTable):
             "peak_load_factor": {"max": dict.fromkeys(CORNERS)},
             "peak_stroke_mm": dict(zip(CORNERS, self.peak_stroke[index].tolist())),
             "crossing_rate_hz": dict(zip(CORNERS, self.crossing_rate[index].tolist())),
-            "out_of_bounds": list(design.out_of_bounds(self.bounds)),
+            "out_of_bounds": list(design.out_of_bounds(self.conventions.bounds)),
             **({"equivalent_linear": self.equivalent[index].to_dict()} if self.equivalent else {}),
             **({"comfort": self._comfort_dict(index)} if self.comfort is not None else {}),
             **({"ride": self.ride.to_dict(index)} if self.ride is not None else {}),
@@ -194,9 +194,7 @@ class FrequencyEvaluation(ResultTable):
 
 def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                        vehicle: Vehicle | Sequence[Vehicle] | None = None, discretisation: Discretisation = "newmark",
-                       stroke_mode: StrokeMode = "signed", bounds: DesignBounds | None = None,
-                       outputs: str = "all", chunk: int = DESIGN_BATCH,
-                       load_factor: LoadFactorMode = "signed",
+                       conventions: Conventions = Conventions(), outputs: str = "all", chunk: int = DESIGN_BATCH,
                        conditions: "Mission | Sequence[Condition] | None" = None,
                        ride_bands: "RideBands | Sequence[float] | None" = None) -> "FrequencyEvaluation | MissionResult":
     """Frequency-domain RMS values and objectives of a batch of designs.
@@ -210,19 +208,19 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     discretisation : {'newmark', 'exact'}
         'newmark' (default) equals the expected time-domain value at the road's Δt;
         'exact' is the continuous response.
-    stroke_mode : {'signed', 'absolute'}
-        F3 variant.
+    conventions : Conventions
+        How F2 and F3 are read (:class:`workbench.settings.Conventions`). F3's estimates (Davenport's
+        peak, the smooth maximum, the crossing rates) are of the stroke convention's process. F2's
+        absolute convention is the exact Gaussian value
+        (:func:`workbench.objectives.road_holding_absolute_gaussian`) from the covariance of the four
+        load factors; it needs zero-mean load factors, so a linear vehicle, and their rows (it
+        computes ``outputs='all'``).
     outputs : {'all', 'objectives'}
         'objectives' computes F1, F2, F3 and the stroke statistics only (about 3× less work,
         for optimisers and sweeps); the per-DOF RMS fields are then None.
     chunk : int
         Designs per batch (about 4 MB of work arrays per design on the paper's grid; small
         batches stay in cache).
-    load_factor : {'signed', 'absolute'}
-        The F2 convention of :meth:`FrequencyEvaluation.objectives`. The absolute one is the
-        exact Gaussian value (:func:`workbench.objectives.road_holding_absolute_gaussian`) from the
-        covariance of the four load factors; it needs zero-mean load factors, so a linear vehicle,
-        and their rows (it computes ``outputs='all'``).
     conditions : Mission or sequence of Condition, optional
         Evaluate over operating conditions (:mod:`workbench.conditions`) instead of one ``road``: a
         :class:`workbench.conditions.MissionResult` with the aggregate and each condition's result.
@@ -235,8 +233,8 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         mission = Mission.of(conditions)
         return MissionResult(mission, tuple(
             frequency_evaluate(designs, road=c.road, vehicle=c.vehicle(vehicle),
-                               discretisation=discretisation, stroke_mode=stroke_mode, bounds=bounds, outputs=outputs,
-                               chunk=chunk, load_factor=load_factor, ride_bands=ride_bands)
+                               discretisation=discretisation, conventions=conventions, outputs=outputs,
+                               chunk=chunk, ride_bands=ride_bands)
             for c in mission.conditions), (None,) * len(mission.conditions))
     road = check_analytic_velocity(road or Road())
     if not road.stationary:
@@ -244,12 +242,10 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
                          "obstacle is not a stationary random process: use the time domain)")
     x = as_design_array(designs)
     vehicle, elements = vehicle_batch(vehicle, x.shape[0])
-    if check_load_factor(load_factor) == "absolute":
+    if conventions.absolute_f2:
         if not vehicle.is_linear:
-            raise InputError("load_factor", load_factor, "'signed' in the frequency domain for a vehicle with nonlinear "
-                             "elements (the Gaussian |x||y| formula needs zero-mean load factors; use the time domain)")
+            conventions.require_zero_mean_f2("the frequency domain of a vehicle with nonlinear elements")
         outputs = "all"
-    check_stroke_mode(stroke_mode)
     lines = road_lines(road, vehicle.linear_part(), discretisation)
     if outputs not in ("all", "objectives"):
         raise InputError("outputs", outputs, "'all' or 'objectives'")
@@ -262,41 +258,40 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         band_f = alias_frequency(lines.f, road.dt)
     ride = (bands, bands.masks(band_f, lines.df).astype(float))
     with serial_blas():  # the same bits here and on a Dask worker
-        parts, equivalent = _evaluate_blocks(system, lines, road, vehicle, elements, discretisation, stroke_mode,
-                                             outputs, ride, chunk)
+        parts, equivalent = _evaluate_blocks(system, lines, road, vehicle, elements, discretisation,
+                                             conventions.stroke == "absolute", outputs, ride, chunk)
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)
               for k in parts[0] if k != "comfort"}
     fields["comfort"] = None if parts[0]["comfort"] is None else ComfortMetrics.estimate(
         {k: np.concatenate([p["comfort"][k] for p in parts]) for k in parts[0]["comfort"]}, road.duration)
     fields["ride"] = None if fields["ride"] is None else RideMetrics(bands, fields["ride"])
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
-                               stroke_mode=stroke_mode, bounds=bounds or PAPER_BOUNDS, equivalent=equivalent,
-                               load_factor=load_factor, **fields)
+                               conventions=conventions, equivalent=equivalent, **fields)
 
 
 def _evaluate_blocks(system: SystemMatrices, lines: RoadLines, road: Road, vehicle: Vehicle, elements,
-                     discretisation: str, stroke_mode: StrokeMode, outputs: str, ride: tuple, chunk: int):
+                     discretisation: str, absolute: bool, outputs: str, ride: tuple, chunk: int):
     """The blocks' estimates (``chunk`` designs each) and, for a nonlinear vehicle, each design's
     equivalent-linear car (each design to its own fixed point, in batches): ``(parts, equivalent)``."""
     if vehicle.is_linear:
-        return [_evaluate_block(system[i:i + chunk], lines, stroke_mode, outputs, ride=ride)
+        return [_evaluate_block(system[i:i + chunk], lines, absolute, outputs, ride=ride)
                 for i in range(0, system.n_designs, chunk)], None
     size = max(chunk, EQUIVALENT_BATCH)
     batches = [equivalent_linearization(system[i:i + size], road, vehicle, discretisation,
                                         None if elements is None else elements[i:i + size])
                for i in range(0, system.n_designs, size)]
-    return ([_evaluate_block(eq.system, lines, stroke_mode, outputs, eq, ride=ride) for eq in batches],
+    return ([_evaluate_block(eq.system, lines, absolute, outputs, eq, ride=ride) for eq in batches],
             [eq.design(i) for eq in batches for i in range(eq.system.n_designs)])
 
 
-def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: StrokeMode, outputs: str,
+def _evaluate_block(system: SystemMatrices, lines: RoadLines, absolute: bool, outputs: str,
                     equivalent=None, *, ride: tuple) -> dict:
     """Objectives and RMS values of a block of designs; with ``equivalent`` (the equivalent-linear
     car of one design) the mean state is added to the fluctuations (RMS² = mean² + variance).
     ``ride``: the RideBands and their (3, F) line masks."""
     x = system.designs
     mean = (lambda name, default: default) if equivalent is None else {  # noqa: E731
-        "stroke": equivalent.mean_stroke, "z": equivalent.mean_state, "load_factor": equivalent.mean_load_factor,
+        "stroke": equivalent.mean_stroke, "z": equivalent.mean_state, "wheel_load_factor": equivalent.mean_load_factor,
         "mean_load_factor": equivalent.mean_load_factor.mean(axis=-1)}.get
     Y, rows = responses(system, lines, outputs)  # (D, r, 2·F)
     F, df = lines.f.size, lines.df
@@ -309,12 +304,14 @@ def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: Strok
     seat2 = Y2[:, rows["seat_acceleration"].start]
     S2 = Y2[:, rows["stroke"]]
     m0, m2 = S2 @ w_ms, S2 @ w_rate
-    dav, smooth, nu = peak_estimates(m0, m2, lines.duration, stroke_mode,
-                                     None if equivalent is None else equivalent.mean_stroke)
+    mean_stroke = None if equivalent is None else equivalent.mean_stroke
+    dav, smooth, nu = peak_estimates(m0, m2, lines.duration, absolute=absolute, mean=mean_stroke)
+    dav_abs = dav if absolute else peak_estimates(m0, m2, lines.duration, absolute=True, mean=mean_stroke)[0]
     out = {
         "F1": np.sqrt(seat2 @ w_f1),
         "F2": np.sqrt(Y2[:, rows["mean_load_factor"].start] @ w_ms + np.square(mean("mean_load_factor", 0.0))),
-        "F3": stroke_objective(dav), "F3_smooth": 1000.0 * smooth, "peak_stroke": 1000.0 * dav,
+        "F3": stroke_objective(dav), "F3_absolute": stroke_objective(dav_abs), "F3_smooth": 1000.0 * smooth,
+        "peak_stroke": 1000.0 * dav,
         "crossing_rate": nu, "rms_stroke": np.sqrt(m0 + np.square(mean("stroke", 0.0))),
         "seat_acceleration_psd": None, "comfort": None, "F2_absolute": None,
         "rms_z": None, "rms_zdot": None, "rms_zddot": None, "rms_load_factor": None, "ride": None,
@@ -325,12 +322,13 @@ def _evaluate_block(system: SystemMatrices, lines: RoadLines, stroke_mode: Strok
         out["comfort"] = _comfort_estimates(Y2, rows, lines, G, w_rate / w_ms, lines.duration)
         out["ride"] = _ride_bands(Y2, rows, lines, G, ride[1])
         if equivalent is None:  # zero-mean load factors: the exact Gaussian absolute-convention F2
-            L = Y[:, rows["load_factor"]]  # (D, 4, 2F)
+            L = Y[:, rows["wheel_load_factor"]]  # (D, 4, 2F)
             cov = np.einsum("dic,djc,c->dij", L, L.conj(), w_ms).real
             out["F2_absolute"] = road_holding_absolute_gaussian(cov)
         out.update(rms_z=np.sqrt(Z2 @ w_ms + np.square(mean("z", 0.0))), rms_zdot=np.sqrt(Z2 @ w_rate),
                    rms_zddot=np.sqrt(Y2[:, rows["zddot"]] @ w_ms),
-                   rms_load_factor=np.sqrt(Y2[:, rows["load_factor"]] @ w_ms + np.square(mean("load_factor", 0.0))))
+                   rms_load_factor=np.sqrt(Y2[:, rows["wheel_load_factor"]] @ w_ms
+                                           + np.square(mean("wheel_load_factor", 0.0))))
     for name in ("F1", "F2", "F3", "F3_smooth"):
         bad = ~np.isfinite(out[name])
         if bad.any():

@@ -57,6 +57,10 @@ def select_designs_of_interest(F: np.ndarray, F_ref: np.ndarray, *, comfort_limi
     return idx, note
 
 
+#: The keys of a study's fidelity key that its search's fidelity sets (the designs of interest set their own).
+_SEARCH_FIDELITY = ("method", "realizations", "seed", "initial", "discretisation")
+
+
 def analyse_designs_of_interest(result) -> None:
     """Natural frequencies and time histories of x_R and x_TP, and the paper's changes, for the report."""
     study = result.study
@@ -90,7 +94,7 @@ def analyse_designs_of_interest(result) -> None:
 
 def _join_responses(parts: list[TimeResponse]) -> TimeResponse:
     """Responses of design groups on one road and time grid, joined along the design axis."""
-    per_design = ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor", "mean_load_factor", "designs")
+    per_design = ("z", "zdot", "zddot", "stroke", "wheel_load", "wheel_load_factor", "mean_load_factor", "designs")
     return dataclasses.replace(parts[0], **{f: np.concatenate([getattr(p, f) for p in parts]) for f in per_design})
 
 
@@ -113,10 +117,8 @@ def designs_of_interest(study: Study, archive, evaluate_opt, front_X: np.ndarray
     log(f"re-evaluating x_R and the designs of interest with {doi['realizations']} realizations ...")
     doi_fidelity = {"method": "time", "realizations": doi["realizations"], "seed": doi["seed"],
                     "initial": study.fidelity.get("initial", "periodic")}
-    doi_key = {**doi_fidelity, "stroke": study.stroke_mode, "road": study.settings["road"],
-               "vehicle": study.vehicle.to_dict(),  # and the conventions that are not the defaults:
-               **{k: v for k, v in study.fidelity_key().items()
-                  if k in ("load_factor", "comfort", "constraint_quantities", "conditions", "over_conditions")}}
+    # the study's key (its road, vehicle, conventions and quantities) at the designs of interest's fidelity
+    doi_key = {**{k: v for k, v in study.fidelity_key().items() if k not in _SEARCH_FIDELITY}, **doi_fidelity}
     evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity, make_evaluator(study, fidelity=doi_fidelity,
                                                                                     pool=pool),
                                      counter, len(study.roads))

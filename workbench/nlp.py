@@ -21,10 +21,8 @@ import casadi as ca
 import numpy as np
 
 from workbench.errors import InputError, NumericalError
-from workbench.objectives import (
-    LoadFactorMode, StrokeMode, check_load_factor, check_stroke_mode, peak_estimates, road_holding_absolute_gaussian,
-    stroke_objective,
-)
+from workbench.objectives import peak_estimates, road_holding_absolute_gaussian, stroke_objective
+from workbench.settings import Conventions
 from workbench.road import Road
 from workbench.transfer import Discretisation, check_analytic_velocity, road_lines
 from workbench.model import check_linear, symbolic_model
@@ -102,13 +100,12 @@ def _jit_directory() -> str:
 
 
 @functools.cache
-def _casadi_line_compiled(jit: bool, load_factor: str = "signed", equivalent: bool = False) -> ca.Function:
+def _casadi_line_compiled(jit: bool, absolute_f2: bool = False, equivalent: bool = False) -> ca.Function:
     """:func:`_casadi_line`, compiled to C by CasADi's JIT (with its derivatives) when ``jit``."""
-    line = _casadi_line(load_factor, equivalent)
+    line = _casadi_line(absolute_f2, equivalent)
     if not jit:
         return line
-    name = ("workbench_line" if load_factor == "signed" else "workbench_line_absolute") \
-        + ("_equivalent" if equivalent else "")
+    name = "workbench_line" + ("_absolute" if absolute_f2 else "") + ("_equivalent" if equivalent else "")
     base = {"jit": True, "compiler": "shell", "jit_temp_suffix": True, "jit_name": name, "jit_cleanup": False,
             "jit_options": {"flags": ["-O2"], "directory": _jit_directory(), "verbose": False,
                                 "cleanup": False}}
@@ -121,9 +118,9 @@ _PAIRS = [(i, j) for i in range(4) for j in range(i, 4)]
 
 
 @functools.cache
-def _casadi_line(load_factor: str = "signed", equivalent: bool = False) -> ca.Function:
+def _casadi_line(absolute_f2: bool = False, equivalent: bool = False) -> ca.Function:
     """Per-line contributions, before the Δf factor: [W²·S_seat, S_F2, S_stroke (4), S_stroke_rate (4)],
-    and for the ``absolute`` F2 convention the ten cross-spectra Re S_ij of the wheels' load factors.
+    and for F2's absolute convention (``absolute_f2``) the ten cross-spectra Re S_ij of the wheels' load factors.
 
     ``equivalent``: two more inputs after (x, p), the changes dk, dc (4 each) of each corner's spring
     and damper (the equivalent-linear car: k_eq = k + dk, c_eq = c + dc), which also scale the
@@ -168,7 +165,7 @@ def _casadi_line(load_factor: str = "signed", equivalent: bool = False) -> ca.Fu
     S_stroke = power(m.stroke @ Zr, m.stroke @ Zi)
     S_stroke_rate = power(m.stroke @ Vr, m.stroke @ Vi)
     out = ca.vertcat(W**2 * seat, S_f2, S_stroke, S_stroke_rate)
-    if load_factor == "absolute":
+    if absolute_f2:
         Lr = m.factor_z @ Zr + m.factor_v @ Vr + m.factor_a @ Ar  # (4, 2): each wheel's F_di/G_i per track
         Li = m.factor_z @ Zi + m.factor_v @ Vi + m.factor_a @ Ai
         out = ca.vertcat(out, *[(Lr[i, :] * Lr[j, :] + Li[i, :] * Li[j, :]) @ G.T for i, j in _PAIRS])
@@ -176,8 +173,8 @@ def _casadi_line(load_factor: str = "signed", equivalent: bool = False) -> ca.Fu
 
 
 def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, *,
-                      discretisation: Discretisation = "newmark", stroke_mode: StrokeMode = "signed",
-                      jit: bool | None = None, load_factor: LoadFactorMode = "signed") -> ca.Function:
+                      discretisation: Discretisation = "newmark", conventions: Conventions = Conventions(),
+                      jit: bool | None = None) -> ca.Function:
     """CasADi function ``x -> [F1, F2, F3_smooth, F3]`` of the frequency-domain objectives.
 
     Exact derivatives by algorithmic differentiation (``F3`` — Davenport's maximum over the
@@ -185,23 +182,23 @@ def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, 
     and formulas as :func:`frequency_evaluate`. The per-line function is compiled by CasADi's JIT
     when a C compiler is available (``jit=None``), for faster evaluations and gradients after a
     compilation of a fraction of a second. Built functions are cached per road and vehicle.
-    ``load_factor='absolute'`` gives F2 in the absolute convention (its exact Gaussian value, as
-    :func:`frequency_evaluate`).
+    F2 and F3 are in the ``conventions`` (:class:`workbench.settings.Conventions`; F2's absolute one
+    is its exact Gaussian value, as :func:`frequency_evaluate`).
     """
     if jit is None:
         jit = compiler_available()
     road = check_analytic_velocity(road or Road())
     vehicle = check_linear(vehicle or Vehicle(), "the CasADi frequency-domain objectives")
-    return _casadi_objectives(road, vehicle, discretisation, check_stroke_mode(stroke_mode), bool(jit),
-                              check_load_factor(load_factor))
+    return _casadi_objectives(road, vehicle, discretisation, conventions.stroke == "absolute", bool(jit),
+                              conventions.absolute_f2)
 
 
 @functools.lru_cache(maxsize=16)
-def _casadi_objectives(road: Road, vehicle: Vehicle, discretisation: str, stroke_mode: str, jit: bool,
-                       load_factor: str = "signed") -> ca.Function:
+def _casadi_objectives(road: Road, vehicle: Vehicle, discretisation: str, absolute_f3: bool, jit: bool,
+                       absolute_f2: bool) -> ca.Function:
     lines = road_lines(road, vehicle, discretisation)
     F = lines.f.size
-    line = _casadi_line_compiled(jit, load_factor).map(F, "serial")
+    line = _casadi_line_compiled(jit, absolute_f2).map(F, "serial")
     data = [ca.DM(a).T for a in (lines.omega, lines.omega_sys, lines.G_right, lines.G_left,
                                  lines.delay_phase.real, -lines.delay_phase.imag, lines.band_weight)]
     x = ca.MX.sym("x", 6)
@@ -209,14 +206,14 @@ def _casadi_objectives(road: Road, vehicle: Vehicle, discretisation: str, stroke
     sums = ca.sum2(contrib) * lines.df
     F1 = ca.sqrt(sums[0])
     F2 = ca.sqrt(sums[1])
-    if load_factor == "absolute":
+    if absolute_f2:
         cov = ca.MX(4, 4)
         for k, (i, j) in enumerate(_PAIRS):
             cov[i, j] = sums[10 + k]
             cov[j, i] = sums[10 + k]
         F2 = road_holding_absolute_gaussian(cov)
     m0, m2 = sums[2:6], sums[6:10]
-    dav, smooth, _ = peak_estimates(m0, m2, lines.duration, stroke_mode)
+    dav, smooth, _ = peak_estimates(m0, m2, lines.duration, absolute=absolute_f3)
     F3 = stroke_objective(dav)
     return ca.Function("objectives", [x], [ca.vertcat(F1, F2, 1000 * smooth, F3)], ["x"], ["F"])
 
@@ -228,7 +225,7 @@ MEAN_SCALE = 0.01
 
 def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | None = None, *,
                                  variables: tuple[str, ...] = (), discretisation: Discretisation = "newmark",
-                                 stroke_mode: StrokeMode = "signed", jit: bool | None = None) -> ca.Function:
+                                 conventions: Conventions = Conventions(), jit: bool | None = None) -> ca.Function:
     """The equivalent-linear car's frequency-domain objectives as a CasADi function, for Ipopt.
 
     ``(x, a, b, m) -> (F, R)``: x the design vector (the six, then the element fields named in
@@ -238,10 +235,12 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     nonlinear vehicle; R (16) the residuals of the fixed point (a − E[∂F/∂f]/k, b − E[∂F/∂ḟ]/c) and of
     the mean equation (forces over the mean static wheel load). Where R = 0, F is the equivalent-linear
     estimate, and an NLP that keeps R = 0 as equality constraints has exact derivatives of it through
-    the fixed point (the implicit function theorem, by Ipopt's Newton steps).
+    the fixed point (the implicit function theorem, by Ipopt's Newton steps). F3 is in the ``conventions``'
+    stroke convention; F2 in the signed one only (:meth:`Conventions.require_zero_mean_f2`).
     """
     from workbench.equivalent import _CasadiOps, gaussian_element
     from workbench.vehicle import ELEMENT_FIELDS, ELEMENT_PARAMETERS
+    conventions.require_zero_mean_f2("the equivalent-linear objectives of a nonlinear car (Ipopt refinement)")
     if jit is None:
         jit = compiler_available()
     road = check_analytic_velocity(road or Road())
@@ -253,7 +252,7 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
                              "stiffnesses)")
     lines = road_lines(road, vehicle.linear_part(), discretisation)
     F = lines.f.size
-    line = _casadi_line_compiled(bool(jit), "signed", True).map(F, "serial")
+    line = _casadi_line_compiled(bool(jit), False, True).map(F, "serial")
     data = [ca.DM(a).T for a in (lines.omega, lines.omega_sys, lines.G_right, lines.G_left,
                                  lines.delay_phase.real, -lines.delay_phase.imag, lines.band_weight)]
     n = 6 + len(variables)
@@ -282,7 +281,7 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     mean_lf = -vehicle.tyre_stiffness * mu[4:] / G  # the road's mean is zero
     F1 = ca.sqrt(sums[0])
     F2 = ca.sqrt(sums[1] + (ca.sum1(mean_lf) / 4) ** 2)
-    dav, smooth, _ = peak_estimates(m0, m2, lines.duration, check_stroke_mode(stroke_mode), mu_f)
+    dav, smooth, _ = peak_estimates(m0, m2, lines.duration, absolute=conventions.stroke == "absolute", mean=mu_f)
     F3 = stroke_objective(dav)
     return ca.Function("equivalent_objectives", [x, a, b, mm], [ca.vertcat(F1, F2, 1000 * smooth, F3), residual],
                        ["x", "a", "b", "m"], ["F", "R"])

@@ -21,7 +21,7 @@ from workbench.defaults import SEED
 from workbench.errors import NumericalError
 from workbench.kernels.newton import MAX_ITERATIONS, newmark_newton
 from workbench.kernels.statistics import N_STATS
-from workbench.objectives import Metrics, PeakMetrics, StrokeMode
+from workbench.objectives import Metrics, PeakMetrics
 from workbench.road import Road
 from workbench.statics import corner_element_parameters
 from workbench.timedomain import InitialState, TimeResponse
@@ -116,7 +116,7 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     ``initial='periodic'`` starts from the periodic steady state of the linear part of the vehicle
     (:meth:`Vehicle.linear_part`, :func:`periodic_start`; exact for the linear car), ``'rest'`` from
     zero. The response's ``wheel_load`` is the dynamic tyre force (for the linear car it equals
-    Eqs. 26-29 by the wheel's equilibrium) and ``load_factor`` that over G_i. ``vehicle`` may be one
+    Eqs. 26-29 by the wheel's equilibrium) and ``wheel_load_factor`` that over G_i. ``vehicle`` may be one
     per design, if they differ in their nonlinear elements only (:func:`workbench.vehicle.vehicle_batch`).
     """
     road, vehicle, elements, system, profile, r, rd, s0, period = prepare_batch(designs, road, vehicle, seed,
@@ -129,7 +129,7 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
 def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                          vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED,
                          realizations: int | Sequence[int] = 1, initial: InitialState = "periodic",
-                         stroke_mode: StrokeMode = "signed", comfort: bool = False, newton: bool = True
+                         comfort: bool = False, newton: bool = True
                          ) -> tuple[Metrics, Contacts, ComfortMetrics | None, PeakMetrics | None]:
     """What :func:`workbench.timedomain.record_metrics`, :class:`Contacts`, the ISO 2631-1 quantities
     (``comfort``) and, on a road with events, :func:`workbench.timedomain.record_peaks` give on the
@@ -143,12 +143,12 @@ def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, roa
     if not newton:  # the engine 'compiled': the linear car's recurrence
         from workbench.compiled import compiled_evaluation
         return compiled_evaluation(designs, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
-                                   initial=initial, stroke_mode=stroke_mode, comfort=comfort)
+                                   initial=initial, comfort=comfort)
     road, vehicle, elements, system, profile, r, rd, s0, period = prepare_batch(designs, road, vehicle, seed,
                                                                                 realizations, initial)
     out = step_newton(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:], elements, records=False,
                       accelerations=True, heave=bool(comfort))
-    return streamed_results(out, road, period, stroke_mode, comfort, periodic=False)
+    return streamed_results(out, road, period, comfort, periodic=False)
 
 
 def respond_nonlinear(system: SystemMatrices, vehicle: Vehicle, profile, dt: float,
@@ -184,6 +184,6 @@ def contact_states(response: TimeResponse, vehicle: Vehicle) -> dict[str, np.nda
     for marking them on time histories."""
     f = response.stroke
     never = np.zeros(f.shape, dtype=bool)
-    return {"airborne": response.load_factor <= -1.0 if vehicle.tyre_contact == "unilateral" else never,
+    return {"airborne": response.wheel_load_factor <= -1.0 if vehicle.tyre_contact == "unilateral" else never,
             "bump": -f > vehicle.bump_gap if vehicle.bump_gap is not None else never,
             "rebound": f > vehicle.rebound_gap if vehicle.rebound_gap is not None else never}

@@ -27,17 +27,14 @@ S. O. Rice, Mathematical analysis of random noise, Bell Syst. Tech. J. 23-24 (19
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, Sequence
+from typing import Sequence
 
 import casadi as ca
 import numpy as np
 
 from workbench.comfort import weighted_rms_bands
-from workbench.defaults import LOAD_FACTOR_MODES, STROKE_MODES
 from workbench.errors import InputError
 
-StrokeMode = Literal["signed", "absolute"]
-LoadFactorMode = Literal["signed", "absolute"]
 OBJECTIVES: tuple[str, ...] = ("F1", "F2", "F3")
 OBJECTIVE_UNITS: dict[str, str] = {"F1": "m/s^2", "F2": "1", "F3": "mm"}
 EULER_GAMMA = 0.5772156649015329
@@ -62,20 +59,6 @@ def range_notes(speed: float, F3: float | None = None, *, bump_stops: bool = Fal
             "check the inputs (the car's bump stops did not hold it)" if bump_stops else
             "the car has no bump stops: add them (--vehicle bump_gap=...,bump_stiffness=...) or check the inputs"))
     return notes
-
-
-def check_stroke_mode(mode: str) -> str:
-    """Return ``mode`` if it is a stroke mode, else raise :class:`InputError` naming ``stroke_mode``."""
-    if mode not in STROKE_MODES:
-        raise InputError("stroke_mode", mode, "'signed' or 'absolute'")
-    return mode
-
-
-def check_load_factor(mode: str) -> str:
-    """Return ``mode`` if it is an F2 convention, else raise :class:`InputError` naming ``load_factor``."""
-    if mode not in LOAD_FACTOR_MODES:
-        raise InputError("load_factor", mode, "'signed' or 'absolute'")
-    return mode
 
 
 def rms(x: np.ndarray) -> np.ndarray:
@@ -119,11 +102,11 @@ def contact_threshold_index(threshold: float) -> int:
                      + " (the contact force as a fraction of the static load)")
 
 
-def contact_fraction(load_factor: np.ndarray) -> np.ndarray:
+def contact_fraction(factors: np.ndarray) -> np.ndarray:
     """The fraction of the samples with F_di/G_i <= c − 1 (the contact force at or below c G_i), for each c of
     :data:`CONTACT_THRESHOLDS`: records (..., 4, n) give (..., len(CONTACT_THRESHOLDS), 4)."""
     levels = np.asarray(CONTACT_THRESHOLDS)[:, None, None] - 1.0
-    return (load_factor[..., None, :, :] <= levels).mean(axis=-1)
+    return (factors[..., None, :, :] <= levels).mean(axis=-1)
 
 
 def contact_probability_gaussian(mean: np.ndarray, std: np.ndarray, threshold: float) -> np.ndarray:
@@ -134,10 +117,10 @@ def contact_probability_gaussian(mean: np.ndarray, std: np.ndarray, threshold: f
     return ndtr(z)
 
 
-def road_holding_absolute(load_factor: np.ndarray) -> np.ndarray:
+def road_holding_absolute(factors: np.ndarray) -> np.ndarray:
     """F2 in the ``absolute`` convention from records of F_di/G_i, shape (..., 4, n): the RMS over
     time of the four-wheel mean of |F_di/G_i|."""
-    return rms(np.abs(load_factor).mean(axis=-2))
+    return rms(np.abs(factors).mean(axis=-2))
 
 
 def road_holding_absolute_gaussian(cov):
@@ -164,14 +147,10 @@ def road_holding_absolute_gaussian(cov):
     return sqrt(total / 16.0)
 
 
-def wheel_peaks(stroke: np.ndarray, mode: StrokeMode = "signed") -> np.ndarray:
-    """Per-wheel peak (m) of relative-displacement records f_di of shape (..., 4, n).
-
-    ``signed``: the largest f_di over time, as the paper (Eq. 34); ``absolute``: the largest |f_di|.
-    """
-    if check_stroke_mode(mode) == "signed":
-        return stroke.max(axis=-1)
-    return np.abs(stroke).max(axis=-1)
+def wheel_peaks(stroke: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-wheel peaks (m) of relative-displacement records f_di of shape (..., 4, n), in both F3
+    conventions: the largest f_di over time, as the paper (Eq. 34), and the largest |f_di|."""
+    return stroke.max(axis=-1), np.abs(stroke).max(axis=-1)
 
 
 class _NumpyOps:
@@ -250,7 +229,7 @@ def davenport_peak(m0, m2, duration: float, *, two_sided: bool = False):
     return ops.sqrt(m0) * (a + EULER_GAMMA / a), nu
 
 
-def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed", mean=None):
+def peak_estimates(m0, m2, duration: float, *, absolute: bool = False, mean=None):
     """Expected peaks of the four relative displacements from their spectral moments.
 
     Parameters
@@ -259,8 +238,8 @@ def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed", mean=No
         Spectral moments Σ S Δf and Σ ω'² S Δf of each f_di (m², m²/s²).
     duration : float, s
         Record length T_r.
-    mode : {'signed', 'absolute'}
-        ``absolute`` counts crossings of ±u (twice the rate).
+    absolute : bool
+        The peaks of |f_di| (F3's absolute convention): crossings of ±u, twice the rate.
     mean : ndarray, shape (..., 4), or a CasADi column vector, m, optional
         Mean of each process (a settled body): the level u is crossed at the rate of u − mean
         (and of u + mean for ``absolute``), and Davenport's peak is mean + peak (|mean| + peak).
@@ -278,7 +257,6 @@ def peak_estimates(m0, m2, duration: float, mode: StrokeMode = "signed", mean=No
         ν of each wheel (2ν for ``absolute``).
     """
     ops = _ops(m0)
-    absolute = check_stroke_mode(mode) == "absolute"
     davenport, nu = davenport_peak(m0, m2, duration, two_sided=absolute)
     sigma_ref = ops.sqrt(ops.mean_wheels(m0))  # scale of the integration nodes
     if mean is None:
@@ -317,7 +295,8 @@ class Metrics:
         RMS of each DOF's displacement (m, rad), velocity and acceleration.
     F1 : ndarray, shape (D, R), m/s²
     F2 : ndarray, shape (D, R); Eq. 25 as printed (``signed`` convention)
-    F3 : ndarray, shape (D, R), mm
+    F3 : ndarray, shape (D, R), mm; the largest signed stroke (Eq. 34, the ``signed`` convention)
+    F3_absolute : ndarray, shape (D, R), mm; the largest |f_di| (the ``absolute`` convention)
     rms_stroke : ndarray, shape (D, R, 4), m
     peak_load_factor : ndarray, shape (D, R, 4)
         max over time of |F_di|/G_i; above 1 the wheel leaves the road.
@@ -336,6 +315,7 @@ class Metrics:
     peak_load_factor: np.ndarray
     F2_absolute: np.ndarray
     contact_fraction: np.ndarray
+    F3_absolute: np.ndarray
 
     @classmethod
     def concatenate(cls, parts: Sequence["Metrics"], *, axis: int) -> "Metrics":

@@ -44,7 +44,7 @@ from workbench.comfort import ComfortMetrics, band_weight
 from workbench.ride import RideBands
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
-    CONTACT_THRESHOLDS, Metrics, StrokeMode, contact_fraction, stroke_objective, wheel_peaks,
+    CONTACT_THRESHOLDS, Metrics, contact_fraction, stroke_objective, wheel_peaks,
 )
 from workbench.profiles import draw_phases, unit_phasors
 from workbench.road import Road
@@ -181,14 +181,13 @@ def realization_amplitudes(road: Road, seed: int, realizations: tuple[int, ...])
 
 
 def periodic_metrics(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, realizations: tuple[int, ...],
-                     stroke_mode: StrokeMode = "signed", *, chunk: int = 8) -> Metrics:
+                     *, chunk: int = 8) -> Metrics:
     """:func:`periodic_evaluation` without the ISO 2631-1 quantities."""
-    return periodic_evaluation(x, road, vehicle, seed, realizations, stroke_mode, chunk=chunk)[0]
+    return periodic_evaluation(x, road, vehicle, seed, realizations, chunk=chunk)[0]
 
 
 def periodic_evaluation(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, realizations: tuple[int, ...],
-                        stroke_mode: StrokeMode = "signed", *, chunk: int = 8,
-                        comfort: bool = False) -> tuple[Metrics, ComfortMetrics | None]:
+                        *, chunk: int = 8, comfort: bool = False) -> tuple[Metrics, ComfortMetrics | None]:
     """Time-domain :class:`Metrics` of the periodic Newmark records, computed by the DFT.
 
     Equal to :func:`workbench.timedomain.record_metrics` of
@@ -200,7 +199,6 @@ def periodic_evaluation(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, 
     road : Road
         Must satisfy :func:`periodic_supported`.
     realizations : tuple of int
-    stroke_mode : {'signed', 'absolute'}
     chunk : int
         Design-realization pairs whose records are held at once (the FFT stage; small chunks
         stay in cache).
@@ -225,22 +223,21 @@ def periodic_evaluation(x: np.ndarray, road: Road, vehicle: Vehicle, seed: int, 
     # Re(Y a) = Σ Re Y Re a − Im Y Im a, on Y's interleaved (re, im) view: rows (Re a, −Im a) interleaved.
     a_flat = np.stack([a.real, -a.imag], axis=-1).reshape(R, 4 * F).T  # (4F, R)
     system = system_matrices(x, vehicle)  # one CasADi call for the batch
-    parts = [_design_block(system[d:d + DESIGN_BATCH], plan, lines, a, rho, A2, a_flat, stroke_mode, chunk, comfort,
-                           road.dt) for d in range(0, x.shape[0], DESIGN_BATCH)]
+    parts = [_design_block(system[d:d + DESIGN_BATCH], plan, lines, a, rho, A2, a_flat, chunk, comfort, road.dt)
+             for d in range(0, x.shape[0], DESIGN_BATCH)]
     metrics = Metrics.concatenate([m for m, _ in parts], axis=0)
     return metrics, ComfortMetrics.concatenate([c for _, c in parts], axis=0) if comfort else None
 
 
-def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk, comfort=False,
+def _design_block(system, plan, lines, a, rho, A2, a_flat, chunk, comfort=False,
                   dt=None) -> tuple[Metrics, ComfortMetrics | None]:
     x = system.designs
     D, R, F, N, q = x.shape[0], a.shape[0], a.shape[-1], plan.N, plan.periods
     Y, rows = responses(system, lines, "record")  # (D, 33, 2F), track-major columns
-    # Rows with mean squares: z, ż, z̈, f_d and the mean load factor (contiguous, in this order);
-    # rows with maxima: f_d and F_di/G_i.
+    # Rows with mean squares: z, ż, z̈, f_d, the mean load factor (contiguous); with maxima: f_d, F_di/G_i.
     n_ms = rows["mean_load_factor"].stop
     seat = rows["zddot"].start  # z̈1
-    stroke_rows, factor_rows = rows["stroke"], rows["load_factor"]
+    stroke_rows, factor_rows = rows["stroke"], rows["wheel_load_factor"]
     peak_rows = [*range(stroke_rows.start, stroke_rows.stop), *range(factor_rows.start, factor_rows.stop)]
     if comfort:  # the records of the seat's z̈1, the body's pitch z̈3, roll z̈4 and heave z̈2 (ISO 2631-1, ride bands)
         peak_rows += [seat, seat + 2, seat + 3, seat + 1]
@@ -277,7 +274,7 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk, c
     F1 = np.sqrt(np.maximum(Q[:, -1], 0.0))
     # Records of the strokes and wheel load factors, for their maxima: lines into bins, one irfft.
     Yp = Yc[:, peak_rows] * plan.scale  # (D, 8, 2, F), weighted for irfft
-    maxima = np.empty((D, R, 8))
+    maxima = np.empty((D, R, 12))  # per wheel: the largest f_di, the largest |F_di/G_i|, the largest |f_di|
     iso = []
     ms_absolute = np.empty((D, R))  # F2 in the absolute convention, from the load-factor records
     contact = np.empty((D, R, len(CONTACT_THRESHOLDS), 4))  # the contact-force fractions, from the same records
@@ -291,8 +288,8 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk, c
             C[..., bins] += T.conj() if conj else T
         rec = scipy.fft.irfft(C, n=N, axis=-1, overwrite_x=True)  # (D, 8, r, N): one period
         part = maxima[:, r0:r0 + per]
-        part[..., :4] = wheel_peaks(rec[:, :4].transpose(0, 2, 1, 3), stroke_mode)
-        part[..., 4:] = np.abs(rec[:, 4:8]).max(axis=-1).transpose(0, 2, 1)
+        part[..., :4], part[..., 8:] = wheel_peaks(rec[:, :4].transpose(0, 2, 1, 3))
+        part[..., 4:8] = np.abs(rec[:, 4:8]).max(axis=-1).transpose(0, 2, 1)
         if comfort:  # q periods and the closing sample: the record record_metrics would see
             full = np.concatenate([np.tile(rec[:, 8:], q), rec[:, 8:, :, :1]], axis=-1).transpose(0, 2, 1, 3)
             iso.append(ComfortMetrics.from_records(full[:, :, 0], full[:, :, 1], full[:, :, 2], dt, periodic=True,
@@ -308,7 +305,8 @@ def _design_block(system, plan, lines, a, rho, A2, a_flat, stroke_mode, chunk, c
                              f"{np.array2string(x[bad], separator=', ')}")
     metrics = Metrics(rms_z=rms[..., rows["z"]], rms_zdot=rms[..., rows["zdot"]], rms_zddot=rms[..., rows["zddot"]],
                       F1=F1, F2=rms[..., rows["mean_load_factor"].start], F3=stroke_objective(maxima[..., :4]),
-                      rms_stroke=rms[..., stroke_rows], peak_load_factor=maxima[..., 4:],
+                      F3_absolute=stroke_objective(maxima[..., 8:]),
+                      rms_stroke=rms[..., stroke_rows], peak_load_factor=maxima[..., 4:8],
                       F2_absolute=np.sqrt(ms_absolute), contact_fraction=contact)
     return metrics, ComfortMetrics.concatenate(iso, axis=1) if comfort else None
 

@@ -41,6 +41,8 @@ from workbench.evaluation import evaluate, mean_confidence, time_quantity
 from workbench.nlp import MEAN_SCALE, casadi_equivalent_objectives, casadi_objectives
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.constraints import is_feasible
+from workbench.defaults import INITIAL
+from workbench.settings import TimeFidelity
 from workbench.study import Study
 from workbench.vehicle import DESIGN_NAMES, ELEMENT_FIELDS
 
@@ -150,9 +152,6 @@ class EpsilonConstraint:
             raise InputError("design.bounds", [v[0] for v in space.vehicle_variables if v[0] not in ELEMENT_FIELDS],
                              "vehicle variables among the nonlinear elements only for Ipopt refinement (the "
                              "CasADi objectives take the linear model as a fixed parameter)")
-        if self.equivalent and study.load_factor != "signed":
-            raise InputError("objectives.load_factor", study.load_factor, "'signed' for Ipopt refinement of a "
-                             "nonlinear car (the equivalent-linear F2 has no Gaussian absolute form)")
         self.study = study
         self.minimise = minimise
         self.constrained = tuple(n for n in OBJECTIVES if n != minimise)
@@ -161,14 +160,13 @@ class EpsilonConstraint:
         n = space.n_var
         y = ca.MX.sym("y", n)
         if self.equivalent:  # the equivalent-linear car: its fixed point joins the NLP as equality constraints
-            self.fun = casadi_equivalent_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode,
+            self.fun = casadi_equivalent_objectives(study.road, study.vehicle, conventions=study.conventions,
                                                     variables=tuple(v[0] for v in space.vehicle_variables), jit=jit)
             aux = ca.MX.sym("aux", 16)  # k_eq/k, c_eq/c per corner, the mean state / MEAN_SCALE
             F, R = self.fun(lo + y * (hi - lo), aux[:4], aux[4:8], aux[8:])
             w, n_aux = ca.vertcat(y, aux), 16
         else:
-            self.fun = casadi_objectives(study.road, study.vehicle, stroke_mode=study.stroke_mode,
-                                         load_factor=study.load_factor, jit=jit)
+            self.fun = casadi_objectives(study.road, study.vehicle, conventions=study.conventions, jit=jit)
             F, R, w, n_aux = self.fun(lo + y * (hi - lo)), ca.MX(0, 1), y, 0
         self.n_aux = n_aux
         self.scale = np.array([self.objectives(study.reference_vector)[k] for k in ("F1", "F2", "F3_smooth")])
@@ -376,11 +374,15 @@ def _time_gradient(study: Study, problem: EpsilonConstraint, x0: np.ndarray, *, 
     Y = np.vstack([y0, y0 + np.diag(step)])
     X = problem.lo + Y * (problem.hi - problem.lo)
     X6, vehicles = study.space.split(X, study.vehicle)
-    ev = evaluate(X6, road=study.road, vehicle=vehicles, seed=seed, realizations=realizations,
-                  initial=study.fidelity.get("initial", "periodic"), stroke_mode=study.stroke_mode,
-                  load_factor=study.load_factor)
+    ev = evaluate(X6, road=study.road, vehicle=vehicles, fidelity=_time_fidelity(study, realizations, seed),
+                  conventions=study.conventions)
     F = ev.objectives()
     return F[0], ((F[1:] - F[0]) / step[:, None]).T.reshape(3, n)
+
+
+def _time_fidelity(study: Study, realizations: int, seed: int) -> TimeFidelity:
+    """The time method of a refinement's checks: the study's start, on ``realizations`` roads from ``seed``."""
+    return TimeFidelity(realizations=realizations, seed=seed, initial=study.fidelity.get("initial", INITIAL))
 
 
 def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, realizations: int,
@@ -391,12 +393,9 @@ def _verify_in_time(study: Study, points: list[RefinedPoint], *, minimise: str, 
     X = np.concatenate([np.stack([p.start for p in ok]), np.stack([p.refined for p in ok])])
     X, vehicles = study.space.split(X, study.vehicle)  # the nonlinear car in the time domain, where it is one
     quantities = sorted({c.quantity for c in study.constraints})
-    ev = evaluate(X, road=study.road, vehicle=vehicles, seed=seed, realizations=realizations,
-                  initial=study.fidelity.get("initial", "periodic"), stroke_mode=study.stroke_mode,
-                  bounds=study.bounds, load_factor=study.load_factor,
-                  comfort=any(q in COMFORT_KEYS for q in quantities))
-    F2 = ev.metrics.F2_absolute if study.load_factor == "absolute" else ev.metrics.F2  # the study's convention
-    per = np.stack([ev.metrics.F1, F2, ev.metrics.F3], axis=-1)  # (2n, R, 3)
+    ev = evaluate(X, road=study.road, vehicle=vehicles, fidelity=_time_fidelity(study, realizations, seed),
+                  conventions=study.conventions, comfort=any(q in COMFORT_KEYS for q in quantities))
+    per = np.stack([getattr(ev.metrics, study.conventions.field(n)) for n in OBJECTIVES], axis=-1)  # (2n, R, 3)
     n = len(ok)
     for i, p in enumerate(ok):
         mean, half = mean_confidence(per[n + i] - per[i])  # paired: the same roads

@@ -76,7 +76,7 @@ def summary(result) -> dict:
                       {"conditions": _conditions_json(result.front_conditions[i])})}
                   for i, (x, f) in enumerate(zip(result.front_X, result.front_F))],
         "constraints": [c.text() for c in study.constraints],
-        "load_factor": study.load_factor,
+        **study.conventions.to_dict(),
         **({} if study.mission is None else {"conditions": study.mission.to_dict()}),
         "archive_front": [{"design": study.space.to_dict(x), "objectives": _obj(f)}
                           for x, f in zip(result.archive_front_X, result.archive_front_F)],
@@ -317,7 +317,7 @@ def _header_section(result) -> list[str]:
         f"Objectives during the search: {fid_text}. "
         + (f"Road class {study.road.road_class} at {study.road.speed:g} m/s." if study.mission is None else
            f"Over {len(study.mission.conditions)} operating conditions (below).")
-        + (" F2 in the absolute convention (the mean of |F_di/G_i|)." if study.load_factor == "absolute" else "")
+        + (" F2 in the absolute convention (the mean of |F_di/G_i|)." if study.conventions.absolute_f2 else "")
         + ({"a_v": " Comfort objective (the F1 column): the ISO 2631-1 total value a_v (m/s²).",
             "vdv": " Comfort objective (the F1 column): the vibration dose value VDV (m/s^1.75)."}.get(study.comfort, "")),
         "",

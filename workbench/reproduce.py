@@ -13,13 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.defaults import REALIZATIONS, SEED
 from workbench.evaluation import Evaluation, evaluate
 from workbench.modal import modal_analysis
-from workbench.objectives import LoadFactorMode, check_load_factor
 from workbench.paper import NOT_REPRODUCED, paper_data
 from workbench.road import Road
-from workbench.timedomain import InitialState
+from workbench.settings import Conventions, TimeFidelity
 from workbench.vehicle import DOF_NAMES, Design, Vehicle
 
 @dataclass(frozen=True)
@@ -114,8 +112,7 @@ class Reproduction:
     def to_dict(self) -> dict:
         return {
             "settings": {"realizations": self.evaluation.n_realizations, "seed": self.evaluation.seed,
-                         "initial": self.evaluation.initial, "stroke_mode": self.evaluation.stroke_mode,
-                         "load_factor": self.evaluation.load_factor,
+                         "initial": self.evaluation.initial, **self.evaluation.conventions.to_dict(),
                          "road": self.evaluation.road.to_dict(), "vehicle": self.evaluation.vehicle.to_dict()},
             "rows": [r.to_dict() for r in self.rows],
             "table_11_max_abs_error_per_mode": self.mode_shape_max_abs_error.tolist(),
@@ -138,13 +135,12 @@ F2_ABSOLUTE_VARIANCE = ("the paper's F2 variance (2.7e-6) is that of the signed 
                         "absolute one (3.9e-7): its mean reads as the absolute convention, its variance as the signed")
 
 
-def reproduce(*, realizations: int = REALIZATIONS, seed: int = SEED, initial: InitialState = "periodic",
-              road: Road | None = None, vehicle: Vehicle | None = None,
-              load_factor: LoadFactorMode = "signed") -> Reproduction:
-    """Compute Tables 8-11 for x_R and pair them with the paper's values.
+def reproduce(*, fidelity: TimeFidelity = TimeFidelity(), road: Road | None = None, vehicle: Vehicle | None = None,
+              conventions: Conventions = Conventions()) -> Reproduction:
+    """Compute Tables 8-11 for x_R and pair them with the paper's values (the time method at ``fidelity``).
 
-    Table 9's F2 is shown in both conventions (Eq. 25 as printed, and the mean of |F_di/G_i|);
-    ``load_factor`` chooses which comes first and which the evaluation's objectives use."""
+    Table 9's F2 is shown in both conventions (Eq. 25 as printed, and the mean of |F_di/G_i|); the
+    ``conventions``' F2 comes first and is the evaluation's. F3 is the paper's signed maximum (Eq. 34)."""
     data = paper_data()
     vehicle = vehicle or Vehicle()
     design = Design.reference()
@@ -156,9 +152,8 @@ def reproduce(*, realizations: int = REALIZATIONS, seed: int = SEED, initial: In
     aligned = align_mode_shapes(modes.mode_shapes, ref_shapes)
     shape_err = np.abs(aligned - ref_shapes).max(axis=1)
 
-    ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations, initial=initial,
-                  load_factor=check_load_factor(load_factor))
-    factor = _variance_factor(realizations)
+    ev = evaluate(design, road=road, vehicle=vehicle, fidelity=fidelity, conventions=conventions)
+    factor = _variance_factor(fidelity.realizations)
     var_tol = dict(tolerance=f"factor {factor:.2g}", bound=factor)
     t8 = data["table_8_reference_rms"]
     for key, field, unit in (("z", "rms_z", "m|rad"), ("zdot", "rms_zdot", "m/s|rad/s"),
@@ -173,7 +168,7 @@ def reproduce(*, realizations: int = REALIZATIONS, seed: int = SEED, initial: In
                                 ALIASED if key == "zddot" and i >= 4 else "", **var_tol))
     t9 = data["table_9_reference_objectives"]
     f2_rows = {"signed": ("F2", "F2 (signed, Eq. 25)"), "absolute": ("F2_absolute", "F2 (absolute |F_di/G_i|)")}
-    order = [load_factor, "absolute" if load_factor == "signed" else "signed"]
+    order = ["absolute", "signed"] if conventions.absolute_f2 else ["signed", "absolute"]
     objectives = [("F1", "F1", "F1_m_per_s2")] + [(f2_rows[m][0], f2_rows[m][1], "F2") for m in order] \
         + [("F3", "F3", "F3_mm")]
     for field, label, key in objectives:

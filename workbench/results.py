@@ -17,7 +17,7 @@ from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.vehicle import DESIGN_NAMES, DESIGN_UNITS
 
 #: The statistics both methods give by name (per design: a value, or (8,) for the DOFs, (4,) for the strokes).
-STATISTICS = ("F1", "F2", "F3", "F2_absolute", "rms_z", "rms_zdot", "rms_zddot", "rms_stroke")
+STATISTICS = ("F1", "F2", "F3", "F2_absolute", "F3_absolute", "rms_z", "rms_zdot", "rms_zddot", "rms_stroke")
 
 #: Rows shown by ``_repr_html_`` before the table is cut (``to_frame()`` has them all).
 HTML_ROWS = 20

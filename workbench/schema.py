@@ -12,12 +12,13 @@ from pathlib import Path
 from typing import Any, Callable
 
 from workbench.defaults import (
-    INITIAL, LOAD_FACTOR_MODES, METHODS, REALIZATIONS, ROAD_VELOCITIES, SEARCH_REALIZATIONS, SEED, STROKE_MODES,
+    INITIAL, METHODS, REALIZATIONS, ROAD_VELOCITIES, SEARCH_REALIZATIONS, SEED,
 )
 from workbench.errors import InputError
 from workbench.road import ROAD_CLASSES
 
 from workbench.newmark import DISCRETISATIONS, INITIAL_STATES
+from workbench.settings import CONVENTION_CHOICES
 from workbench.vehicle import TYRE_CONTACTS, VEHICLE_FIELDS
 from workbench.constraints import COMFORT_OBJECTIVES, CONSTRAINT_QUANTITIES, _LIMIT_WORDS, _limit_ok
 
@@ -105,8 +106,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "random": Key((bool,), None, accepted="true or false (false: the events alone on a flat road)"),
     },
     "objectives": {
-        "stroke": _choice("signed", STROKE_MODES),
-        "load_factor": _choice("signed", LOAD_FACTOR_MODES),
+        **{name: _choice(default, choices) for name, (default, choices) in CONVENTION_CHOICES.items()},
         "comfort": Key((str,), "a_w", lambda v: v in COMFORT_OBJECTIVES, "'a_w' (the paper's F1), 'a_v' or 'vdv'"),
         # Only with [[condition]] tables (no default otherwise: a study without conditions keeps its signature).
         "over_conditions": Key((dict,), None, accepted="a table such as {F1 = \"energy\", F2 = \"energy\", "

@@ -19,6 +19,7 @@ from workbench.errors import InputError, one_of, require_fits
 from workbench.road import Road, RoadEvent
 import numpy as np
 
+from workbench.settings import Conventions
 from workbench.space import VARIABLE_FIELDS, DesignSpace
 from workbench.newmark import check_time_step
 from workbench.statics import as_payloads
@@ -40,8 +41,7 @@ class Study:
     reference: Design
     bounds: DesignBounds
     road: Road
-    stroke_mode: str
-    load_factor: str  # the F2 convention (workbench.defaults.LOAD_FACTOR_MODES)
+    conventions: Conventions  # F2's and F3's conventions ([objectives] stroke, load_factor), the bounds flagged
     comfort: str  # the comfort objective behind F1 (COMFORT_OBJECTIVES)
     constraints: tuple[Constraint, ...]  # from [constraints], in file order
     fidelity: dict
@@ -81,16 +81,16 @@ class Study:
     def is_paper_problem(self) -> bool:
         """The paper's objectives on a random road with the paper's (linear) car and design variables
         (its F1, Eq. 25's F2, no events): only then do the paper's changes of x_TP compare."""
-        return (self.comfort == "a_w" and self.load_factor == "signed" and self.road.stationary
+        return (self.comfort == "a_w" and not self.conventions.absolute_f2 and self.road.stationary
                 and self.vehicle.is_linear and not self.space.has_vehicle_variables)
 
     def fidelity_key(self) -> dict:
         """What an optimisation evaluation depends on, besides the design."""
         f = self.fidelity
-        key = {"method": f["method"], "stroke": self.stroke_mode, "road": self.settings["road"],
+        key = {"method": f["method"], "stroke": self.conventions.stroke, "road": self.settings["road"],
                "vehicle": self.vehicle.to_dict()}
-        if self.load_factor != "signed":  # keys of the default convention stay those of older archives
-            key["load_factor"] = self.load_factor
+        if self.conventions.absolute_f2:  # keys of the default convention stay those of older archives
+            key["load_factor"] = self.conventions.load_factor
         if self.comfort != "a_w":
             key["comfort"] = self.comfort
         if self.constraints:  # their quantities are part of each record
@@ -178,11 +178,16 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     settings["vehicle"] = {k: v for k, v in vehicle.to_dict().items() if v is not None}
     study = settings["study"]
     return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
-                 bounds, road, settings["objectives"]["stroke"], settings["objectives"]["load_factor"],
-                 _comfort(path, settings), _constraints(path, settings, vehicle),
+                 bounds, road, _conventions(settings["objectives"], bounds), _comfort(path, settings),
+                 _constraints(path, settings, vehicle),
                  settings["fidelity"], settings["optimizer"],
                  settings["designs_of_interest"], settings["hypervolume"], settings["surrogate"], settings, space,
                  mission)
+
+
+def _conventions(objectives: dict, bounds: DesignBounds) -> Conventions:
+    """The study's reading of the records: [objectives] stroke and load_factor (checked by the schema)."""
+    return Conventions(stroke=objectives["stroke"], load_factor=objectives["load_factor"], bounds=bounds)
 
 
 def _settings(path: Path, raw: dict) -> tuple[dict[str, dict], dict[str, dict]]:

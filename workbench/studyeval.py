@@ -18,6 +18,7 @@ from workbench.archive import Archive, Record
 from workbench.comfort import COMFORT_KEYS
 from workbench.conditions import aggregate, aggregate_variance
 from workbench.evaluation import evaluate, resolve_engine, time_quantity
+from workbench.settings import TimeFidelity
 from workbench.frequency import frequency_evaluate
 from workbench.objectives import OBJECTIVES
 from workbench.parallel import map_designs
@@ -104,7 +105,7 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
 def _frequency_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, road: Road):
     """A batch in the frequency domain: ``(F, None, rms dicts, value(quantity, i))``."""
     fe = frequency_evaluate(X, road=road, vehicle=vehicle, discretisation=fidelity["discretisation"],
-                            stroke_mode=study.stroke_mode, bounds=study.bounds, load_factor=study.load_factor)
+                            conventions=study.conventions)
     F = frequency_objectives(study, fe)
     rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
             "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
@@ -120,9 +121,9 @@ def _frequency_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, road:
 
 def _time_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, road: Road, seed, comfort: bool):
     """A batch in the time domain: ``(F, variances, rms dicts, value(quantity, i))``."""
-    ev = evaluate(X, road=road, vehicle=vehicle, seed=seed, realizations=fidelity["realizations"],
-                  initial=fidelity["initial"], stroke_mode=study.stroke_mode, bounds=study.bounds,
-                  engine=time_engine(study, fidelity), load_factor=study.load_factor, comfort=comfort)
+    ev = evaluate(X, road=road, vehicle=vehicle, fidelity=TimeFidelity(
+        realizations=fidelity["realizations"], seed=seed, initial=fidelity["initial"],
+        engine=time_engine(study, fidelity)), conventions=study.conventions, comfort=comfort)
     F, var = time_objectives(study, ev)
     lift = ev.wheel_lift()
     rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
@@ -218,8 +219,8 @@ def study_frequency_objectives(study: Study, X: np.ndarray, *, line_step: int = 
         F = np.empty((len(X), 3))
         for idx, X6, vehicle in study.space.groups(X, study.vehicle):
             F[idx] = frequency_objectives(study, frequency_evaluate(
-                X6, road=road, vehicle=vehicle_of(vehicle), stroke_mode=study.stroke_mode,
-                outputs="objectives" if study.comfort == "a_w" else "all", load_factor=study.load_factor))
+                X6, road=road, vehicle=vehicle_of(vehicle), conventions=study.conventions,
+                outputs="objectives" if study.comfort == "a_w" else "all"))
         return F
     if study.mission is None:
         return on(study.road, lambda v: v)
@@ -300,8 +301,8 @@ def normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
     def reference(road: Road, vehicle: Vehicle) -> np.ndarray:
         road = dataclasses.replace(road, velocity="analytic", events=(), random=True)  # the random road's scale
         fe = frequency_evaluate(study.reference, road=road, vehicle=vehicle.linear_part(),
-                                stroke_mode=study.stroke_mode, outputs="objectives" if study.comfort == "a_w" else "all",
-                                load_factor=study.load_factor)
+                                conventions=study.conventions,
+                                outputs="objectives" if study.comfort == "a_w" else "all")
         ref = fe.objectives()[0]
         if study.comfort == "a_v":
             ref[0] = fe.comfort.a_v[0, 0]

@@ -36,7 +36,7 @@ from workbench.defaults import SEED
 from workbench.errors import InputError, NumericalError
 from workbench.newmark import BETA, GAMMA, INITIAL_STATES
 from workbench.objectives import (
-    Metrics, PeakMetrics, StrokeMode, comfort_objective, contact_fraction, rms, road_holding_absolute,
+    Metrics, PeakMetrics, comfort_objective, contact_fraction, rms, road_holding_absolute,
     road_holding_objective, stroke_objective, wheel_peaks,
 )
 from workbench.profiles import RoadProfile, road_profile_parts
@@ -45,7 +45,7 @@ from workbench.model import SystemMatrices, check_linear, system_matrices
 from workbench.vehicle import Design, Vehicle
 
 InitialState = Literal["periodic", "rest"]
-_SIGNALS = ("z", "zdot", "zddot", "stroke", "wheel_load", "load_factor", "mean_load_factor")
+_SIGNALS = ("z", "zdot", "zddot", "stroke", "wheel_load", "wheel_load_factor", "mean_load_factor")
 
 
 def check_initial(initial: str) -> str:
@@ -169,7 +169,7 @@ class TimeResponse:
         Relative displacements f_d1..f_d4 (body corner − wheel; Eqs. 35-38).
     wheel_load : ndarray, shape (D, R, 4, n), N
         Dynamic wheel loads F_d1..F_d4 (Eqs. 26-29).
-    load_factor : ndarray, shape (D, R, 4, n)
+    wheel_load_factor : ndarray, shape (D, R, 4, n)
         F_di / G_i.
     mean_load_factor : ndarray, shape (D, R, n)
         The four-wheel mean of F_di / G_i (the signal of F2).
@@ -189,7 +189,7 @@ class TimeResponse:
     zddot: np.ndarray
     stroke: np.ndarray
     wheel_load: np.ndarray
-    load_factor: np.ndarray
+    wheel_load_factor: np.ndarray
     mean_load_factor: np.ndarray
     designs: np.ndarray
     realizations: tuple[int, ...]
@@ -204,7 +204,7 @@ class TimeResponse:
 
     def plot(self, ax=None, *, signal: str = "seat", design: int = 0, realization: int = 0, wheel: int = 0):
         """One signal against time on ``ax`` (:func:`workbench.plotting.response_plot`): 'seat', 'stroke'
-        or 'load_factor' (of ``wheel``), of one design and realization; returns the axes."""
+        or 'wheel_load_factor' (of ``wheel``), of one design and realization; returns the axes."""
         from workbench import plotting
         return plotting.response_plot(self, ax=ax, signal=signal, design=design, realization=realization,
                                       wheel=wheel)
@@ -329,17 +329,19 @@ def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     return response
 
 
-def record_metrics(response: TimeResponse, dt: float, *, stroke_mode: StrokeMode = "signed") -> Metrics:
-    """Objectives and RMS values of every design and realization of a :class:`TimeResponse`."""
+def record_metrics(response: TimeResponse, dt: float) -> Metrics:
+    """Objectives (F2 and F3 in both conventions) and RMS values of every design and realization of a
+    :class:`TimeResponse`."""
+    signed, absolute = wheel_peaks(response.stroke)
     return Metrics(
         rms_z=rms(response.z), rms_zdot=rms(response.zdot), rms_zddot=rms(response.zddot),
         F1=comfort_objective(response.seat_acceleration, dt, period=response.period),
         F2=road_holding_objective(response.mean_load_factor),
-        F3=stroke_objective(wheel_peaks(response.stroke, stroke_mode)),
+        F3=stroke_objective(signed), F3_absolute=stroke_objective(absolute),
         rms_stroke=rms(response.stroke),
-        peak_load_factor=np.abs(response.load_factor).max(axis=-1),
-        F2_absolute=road_holding_absolute(response.load_factor),
-        contact_fraction=contact_fraction(response.load_factor),
+        peak_load_factor=np.abs(response.wheel_load_factor).max(axis=-1),
+        F2_absolute=road_holding_absolute(response.wheel_load_factor),
+        contact_fraction=contact_fraction(response.wheel_load_factor),
     )
 
 

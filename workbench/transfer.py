@@ -265,7 +265,7 @@ class OutputRows:
     ----------
     z, v, a : ndarray, shape (D, r, 8); R_z, R_v, R_a
     slices : dict of str to slice; the rows of each named output (``"seat_acceleration"``,
-        ``"z"``, ``"zdot"``, ``"zddot"``, ``"stroke"``, ``"mean_load_factor"``, ``"load_factor"``)
+        ``"z"``, ``"zdot"``, ``"zddot"``, ``"stroke"``, ``"mean_load_factor"``, ``"wheel_load_factor"``)
     """
 
     z: np.ndarray
@@ -295,13 +295,13 @@ def output_rows(system: SystemMatrices, outputs: str) -> OutputRows:
         blocks = [("z", (eye, zero(8), zero(8))), ("zdot", (zero(8), eye, zero(8)))]
     elif outputs == "record":
         blocks = [("z", (eye, zero(8), zero(8))), ("zdot", (zero(8), eye, zero(8))), ("zddot", (zero(8), zero(8), eye)),
-                  stroke, ("mean_load_factor", mean_factor), ("load_factor", factor)]
+                  stroke, ("mean_load_factor", mean_factor), ("wheel_load_factor", factor)]
     else:
         seat = np.zeros((D, 1, 8))
         seat[:, 0, 0] = 1.0
         blocks = [("seat_acceleration", (zero(1), zero(1), seat)), stroke, ("mean_load_factor", mean_factor)]
     if outputs == "all":
-        blocks += [("z", (eye, zero(8), zero(8))), ("zddot", (zero(8), zero(8), eye)), ("load_factor", factor)]
+        blocks += [("z", (eye, zero(8), zero(8))), ("zddot", (zero(8), zero(8), eye)), ("wheel_load_factor", factor)]
     slices, start = {}, 0
     for name, (rz, _, _) in blocks:
         slices[name] = slice(start, start + rz.shape[1])

@@ -20,6 +20,7 @@ from workbench.frequency import frequency_evaluate
 from workbench.road import ROAD_CLASSES, Road
 from workbench.transfer import alias_frequency
 from workbench.vehicle import DESIGN_NAMES, Design, Vehicle
+from workbench.settings import Execution, TimeFidelity
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,8 @@ def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road:
     X = np.tile(design.to_array(), (values.size, 1))
     X[:, DESIGN_NAMES.index(name)] = values
     if method == "time":
-        return evaluate(X, road=road, vehicle=vehicle, realizations=realizations, seed=seed).objectives()
+        return evaluate(X, road=road, vehicle=vehicle,
+                        fidelity=TimeFidelity(realizations=realizations, seed=seed)).objectives()
     return frequency_evaluate(X, road=road, vehicle=vehicle, outputs="objectives").objectives()
 
 
@@ -147,7 +149,7 @@ def time_check(design: Design, *, road: Road | None = None, vehicle: Vehicle | N
         if callback is not None:
             callback(n)
     try:
-        return evaluate(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed, chunk=10,
-                        progress=step)
+        return evaluate(design, road=road, vehicle=vehicle, fidelity=TimeFidelity(realizations=realizations, seed=seed),
+                        execution=Execution(chunk=10, progress=step))
     finally:
         bar.close()

@@ -8,15 +8,16 @@ import sys
 from pathlib import Path
 
 from workbench.cli.options import (
-    _add_dask_options, _add_design_options, _add_engine_option, _add_load_factor_option, _add_road_options,
-    _add_statistics_options, _design, _design_argument, _duration, _method_options, _pool, _road, _vehicle,
-    _with_contact_threshold,
+    _add_conventions_options, _add_dask_options, _add_design_options, _add_engine_option, _add_road_options,
+    _add_statistics_options, _conventions, _design, _design_argument, _duration, _method_options, _pool, _road,
+    _time_fidelity, _vehicle, _with_contact_threshold,
 )
 from workbench.cli.render import (
     _design_text, _print_equivalent, _print_evaluation, _print_ride, _print_rms_table, _with_range_notes,
     emit_json,
 )
-from workbench.defaults import METHODS, SEED, STROKE_MODES, WHATIF_REALIZATIONS
+from workbench.defaults import METHODS, SEED, WHATIF_REALIZATIONS
+from workbench.settings import Execution, FrequencyFidelity
 from workbench.newmark import DISCRETISATIONS
 from workbench.errors import InputError, one_of, require_int, require_positive
 
@@ -27,15 +28,11 @@ def add_evaluate_parser(sub) -> None:
     _add_design_options(p)
     _add_road_options(p)
     _add_statistics_options(p, unset=True)
-    _add_load_factor_option(p)
-    p.add_argument("--stroke", choices=STROKE_MODES, default="signed",
-                   help="F3 variant: the paper's signed maximum (default) or the absolute stroke")
+    _add_conventions_options(p, exposure=True)
     p.add_argument("--method", choices=METHODS, default="time",
                    help="time: Newmark over road realizations (default); frequency: stationary PSD estimate")
     p.add_argument("--discretisation", choices=DISCRETISATIONS, default=None,
                    help="frequency method: response of the Newmark recurrence at dt (default) or the continuous model")
-    p.add_argument("--exposure", type=float, default=8.0, metavar="HOURS",
-                   help="time method: daily exposure of the ISO 2631-1 / 2002/44/EC health guidance (default 8 h)")
     p.add_argument("--contact-threshold", type=float, default=0.2, metavar="C",
                    help="the contact probability's threshold: P(contact force <= C × static load), per wheel "
                         "(time: the measured fraction; frequency: the Gaussian estimate); C in 0, 0.1, ..., 0.5 "
@@ -71,8 +68,7 @@ def add_parsers(sub) -> None:
     _add_design_options(p)
     _add_road_options(p)
     _add_statistics_options(p)
-    p.add_argument("--stroke", choices=STROKE_MODES, default="signed", help="F3 variant")
-    _add_load_factor_option(p)
+    _add_conventions_options(p)
     _add_engine_option(p)
     p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -186,9 +182,8 @@ def _evaluate_profile(args):
     x, y = read_profile_csv(args.profile)
     profile = profile_inputs(x, y, speed=require_positive("--speed", args.speed), dt=dt, wheelbase=vehicle.wheelbase)
     print(f"workbench: driving {args.profile} ({x[-1] - x[0]:g} m) at {args.speed:g} m/s ...", file=sys.stderr)
-    ev = evaluate_profile(design, profile, dt=dt, speed=args.speed, vehicle=vehicle, stroke_mode=args.stroke,
-                          load_factor=args.load_factor, comfort=args.ride_bands, exposure_hours=args.exposure,
-                          source=str(args.profile))
+    ev = evaluate_profile(design, profile, dt=dt, speed=args.speed, vehicle=vehicle, conventions=_conventions(args),
+                          comfort=args.ride_bands, source=str(args.profile))
     return design, ev
 
 
@@ -222,10 +217,9 @@ def cmd_evaluate(args) -> int:
     bar = tqdm(total=realizations, desc="evaluate", unit="realization", file=sys.stderr,
                disable=args.no_progress or seconds < 1.0)
     try:
-        ev = evaluate(design, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
-                      initial=args.initial, stroke_mode=args.stroke, engine=args.engine,
-                      pool=pool if args.dask else None, progress=bar.update, comfort=args.ride_bands,
-                      exposure_hours=args.exposure, load_factor=args.load_factor)
+        ev = evaluate(design, road=road, vehicle=vehicle, fidelity=_time_fidelity(args, realizations, seed),
+                      conventions=_conventions(args), comfort=args.ride_bands,
+                      execution=Execution(pool=pool if args.dask else None, progress=bar.update))
     finally:
         bar.close()
         pool.close()
@@ -244,9 +238,8 @@ def _evaluate_conditions(args) -> int:
     design, vehicle = _design(args), _vehicle(args, base)
     design.warn_if_out_of_bounds()
     if args.method == "frequency":
-        result = evaluate(design, vehicle=vehicle, method="frequency", discretisation=args.discretisation,
-                          load_factor=args.load_factor, stroke_mode=args.stroke, conditions=mission,
-                          comfort=args.ride_bands or False)
+        result = evaluate(design, vehicle=vehicle, fidelity=FrequencyFidelity(args.discretisation),
+                          conventions=_conventions(args), conditions=mission, comfort=args.ride_bands or False)
     else:
         realizations = require_int("--realizations", args.realizations, 1)
         seed = require_int("--seed", args.seed, 0)
@@ -254,10 +247,9 @@ def _evaluate_conditions(args) -> int:
               "conditions ...", file=sys.stderr)
         pool = _pool(args)
         try:
-            result = evaluate(design, vehicle=vehicle, seed=seed, realizations=realizations, initial=args.initial,
-                              stroke_mode=args.stroke, engine=args.engine, pool=pool if args.dask else None,
-                              comfort=args.ride_bands, exposure_hours=args.exposure, load_factor=args.load_factor,
-                              conditions=mission)
+            result = evaluate(design, vehicle=vehicle, fidelity=_time_fidelity(args, realizations, seed),
+                              conventions=_conventions(args), comfort=args.ride_bands, conditions=mission,
+                              execution=Execution(pool=pool if args.dask else None))
         finally:
             pool.close()
     out = {**result.to_dict(), "vehicle": vehicle.to_dict(), "conditions_file": str(args.conditions)}
@@ -281,8 +273,8 @@ def _evaluate_conditions(args) -> int:
 def _evaluate_frequency(args, design, vehicle, road) -> int:
     from workbench.comfort import comfort_reaction
     from workbench.evaluation import evaluate
-    fe = evaluate(design, road=road, vehicle=vehicle, method="frequency", discretisation=args.discretisation,
-                  load_factor=args.load_factor, stroke_mode=args.stroke, comfort=args.ride_bands or False)
+    fe = evaluate(design, road=road, vehicle=vehicle, fidelity=FrequencyFidelity(args.discretisation),
+                  conventions=_conventions(args), comfort=args.ride_bands or False)
     fe = _with_contact_threshold(args, fe)
     out = _with_range_notes(fe.to_dict(), road.speed, vehicle)
     if args.json:
@@ -295,8 +287,9 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
     print()
     o = out["objectives"]
     print(f"F1 comfort (m/s²)          {o['F1']['mean']:12.4f}   {comfort_reaction(o['F1']['mean'])}")
-    print(f"{'F2 road holding (' + args.load_factor + ')':<27}{o['F2']['mean']:12.5f}")
-    print(f"F3 stroke, {args.stroke} (mm)   {o['F3']['mean']:12.3f}   (smooth variant {o['F3_smooth']['mean']:.3f})")
+    print(f"{'F2 road holding (' + fe.conventions.convention('F2') + ')':<27}{o['F2']['mean']:12.5f}")
+    print(f"F3 stroke, {fe.conventions.convention('F3')} (mm)   {o['F3']['mean']:12.3f}   (smooth variant "
+          f"{o['F3_smooth']['mean']:.3f})")
     cp = out.get("contact_probability")
     if cp is not None:
         print(f"P(contact force <= {cp['threshold']:g} × static load), Gaussian: "
@@ -316,8 +309,8 @@ def cmd_compare(args) -> int:
         from workbench.output import writable_folder
         writable_folder(args.plot, "--plot")  # before the work, not after it
     print(f"workbench: simulating {realizations} realization(s) and the frequency-domain estimate ...", file=sys.stderr)
-    comp = compare(design, road=road, vehicle=vehicle, realizations=realizations, seed=seed,
-                   initial=args.initial, stroke_mode=args.stroke, engine=args.engine, load_factor=args.load_factor)
+    comp = compare(design, road=road, vehicle=vehicle, fidelity=_time_fidelity(args, realizations, seed),
+                   conventions=_conventions(args))
     if args.plot:
         for path in _write_frequency_figures(design, Path(args.plot), road=road, vehicle=vehicle):
             print(f"workbench: wrote {path}", file=sys.stderr)
@@ -389,8 +382,7 @@ def cmd_compare_designs(args) -> int:
     if args.method == "time":
         realizations = require_int("--realizations", args.realizations, 1)
         seed = require_int("--seed", args.seed, 0)
-        result = evaluate(designs, road=road, vehicle=vehicle, realizations=realizations, seed=seed,
-                          initial=args.initial)
+        result = evaluate(designs, road=road, vehicle=vehicle, fidelity=_time_fidelity(args, realizations, seed))
     else:
         result = evaluate(designs, road=road, vehicle=vehicle, method="frequency")
     rows = [result.to_dict(i) for i in range(len(designs))]

@@ -69,7 +69,7 @@ def run() -> None:
 CLI_NAMES = {"exposure_hours": "--exposure", "dt": "--dt", "road.dt": "--dt", "road.speed": "--speed",
              "road.duration": "--duration", "signal length": "--duration (the record, in samples)",
              "road.roughness": "--iri", "realizations": "--realizations", "seed": "--seed",
-             "stroke_mode": "--stroke", "load_factor": "--load-factor", "engine": "--engine",
+             "stroke": "--stroke", "load_factor": "--load-factor", "engine": "--engine",
              "contact_threshold": "--contact-threshold"}
 
 

@@ -8,7 +8,10 @@ import argparse
 from pathlib import Path
 from typing import Sequence
 
-from workbench.defaults import ENGINE, ENGINES, INITIAL, LOAD_FACTOR_MODES, REALIZATIONS, ROAD_VELOCITIES, SEED
+from workbench.defaults import (
+    ENGINE, ENGINES, INITIAL, LOAD_FACTOR_MODES, REALIZATIONS, ROAD_VELOCITIES, SEED, STROKE_MODES,
+)
+from workbench.settings import Conventions, TimeFidelity
 from workbench.newmark import INITIAL_STATES
 from workbench.errors import InputError, one_of, require_positive
 
@@ -133,9 +136,30 @@ def _add_road_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--flat", action="store_true", help="no random road under the events: the events alone")
 
 
-def _add_load_factor_option(p: argparse.ArgumentParser) -> None:
+def _add_conventions_options(p: argparse.ArgumentParser, *, stroke: bool = True, exposure: bool = False) -> None:
+    """The options of :class:`workbench.settings.Conventions` a command reads (:func:`_conventions`)."""
     p.add_argument("--load-factor", choices=LOAD_FACTOR_MODES, default="signed",
                    help="F2 convention: Eq. 25 as printed (default) or the mean of |F_di/G_i| (docs/method.md)")
+    if stroke:
+        p.add_argument("--stroke", choices=STROKE_MODES, default="signed",
+                       help="F3 convention: the paper's signed maximum (default) or the absolute stroke")
+    if exposure:
+        p.add_argument("--exposure", type=float, default=8.0, metavar="HOURS",
+                       help="time method: daily exposure of the ISO 2631-1 / 2002/44/EC health guidance (default 8 h)")
+
+
+def _conventions(args) -> Conventions:
+    """The command's :class:`~workbench.settings.Conventions` (the defaults for the options it has not)."""
+    given = {"stroke": getattr(args, "stroke", None), "load_factor": getattr(args, "load_factor", None),
+             "exposure_hours": getattr(args, "exposure", None)}
+    return Conventions(**{k: v for k, v in given.items() if v is not None})
+
+
+def _time_fidelity(args, realizations: int, seed: int) -> TimeFidelity:
+    """The command's :class:`~workbench.settings.TimeFidelity`: ``realizations`` and ``seed`` as checked
+    under their option names, --initial and --engine (the defaults for the options it has not)."""
+    return TimeFidelity(realizations=realizations, seed=seed, initial=getattr(args, "initial", None) or INITIAL,
+                        engine=getattr(args, "engine", None) or ENGINE)
 
 
 def _add_statistics_options(p: argparse.ArgumentParser, realizations: int = REALIZATIONS, seed: int = SEED, *,

@@ -94,8 +94,8 @@ def _print_evaluation(args, design, ev, road, realizations: int, seed: int) -> i
               f"{realizations} realization(s), seed {seed}, initial state {args.initial}")
     print()
     print(f"{'objective':<28} {'mean':>12} {'variance':>12}")
-    labels = {"F1": "F1 comfort (m/s²)", "F2": f"F2 road holding, {args.load_factor}",
-              "F3": f"F3 stroke, {args.stroke} (mm)"}
+    labels = {"F1": "F1 comfort (m/s²)", "F2": f"F2 road holding, {ev.conventions.convention('F2')}",
+              "F3": f"F3 stroke, {ev.conventions.convention('F3')} (mm)"}
     for name, label in labels.items():
         o = out["objectives"][name]
         var = "n/a" if o["var"] is None else f"{o['var']:.4e}"

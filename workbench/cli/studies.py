@@ -9,7 +9,8 @@ from pathlib import Path
 
 from workbench.cli.interrupt import _interrupted
 from workbench.cli.options import (
-    _add_dask_options, _add_load_factor_option, _add_statistics_options, _duration, _pool,
+    _add_conventions_options, _add_dask_options, _add_statistics_options, _conventions, _duration, _pool,
+    _time_fidelity,
 )
 from workbench.cli.render import _WARNINGS, _print_study, emit_json, refined_cells
 from workbench.defaults import SEED
@@ -71,7 +72,7 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
     _add_statistics_options(p)
-    _add_load_factor_option(p)
+    _add_conventions_options(p, stroke=False)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
@@ -179,7 +180,7 @@ def cmd_reference(args) -> int:
     realizations = require_int("--realizations", args.realizations, 1)
     seed = require_int("--seed", args.seed, 0)
     print(f"workbench: reproducing Tables 8-11 with {realizations} realization(s) ...", file=sys.stderr)
-    rep = reproduce(realizations=realizations, seed=seed, initial=args.initial, load_factor=args.load_factor)
+    rep = reproduce(fidelity=_time_fidelity(args, realizations, seed), conventions=_conventions(args))
     if args.json:
         emit_json(rep.to_dict())
         return 0

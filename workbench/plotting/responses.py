@@ -51,12 +51,13 @@ class TimeHistoryFigures(NamedTuple):
 def response_plot(response, *, ax=None, signal: str = "seat", design: int = 0, realization: int = 0,
                   wheel: int = 0, label: str | None = None, **style):
     """One signal of a :class:`~workbench.timedomain.TimeResponse` against time on ``ax`` (a new
-    figure's if None): ``signal`` 'seat' (z̈1, m/s²), 'stroke' (f_d of ``wheel``, mm) or 'load_factor'
+    figure's if None): ``signal`` 'seat' (z̈1, m/s²), 'stroke' (f_d of ``wheel``, mm) or 'wheel_load_factor'
     (F_d/G of ``wheel``); returns the axes."""
     series = {"seat": (response.seat_acceleration[design, realization], "seat acceleration z̈1 (m/s²)"),
               "stroke": (1000.0 * response.stroke[design, realization, wheel],
                          f"relative displacement f_d {CORNERS[wheel]} (mm)"),
-              "load_factor": (response.load_factor[design, realization, wheel], f"F_d / G {CORNERS[wheel]} (-)")}
+              "wheel_load_factor": (response.wheel_load_factor[design, realization, wheel],
+                                    f"F_d / G {CORNERS[wheel]} (-)")}
     if signal not in series:
         raise InputError("signal", signal, "one of " + ", ".join(series))
     y, ylabel = series[signal]
@@ -83,7 +84,7 @@ def seat_history_figure(response, names: Sequence[str], *, realization: int = 0,
 
 def wheel_histories_figure(response, names: Sequence[str], signal: str, *, realization: int = 0,
                            seed: int | None = None, fig: Figure | None = None) -> Figure:
-    """One signal ('load_factor' or 'stroke') of the named designs at the four wheels (paper Figs. 5-7), one
+    """One signal ('wheel_load_factor' or 'stroke') of the named designs at the four wheels (paper Figs. 5-7), one
     panel per wheel on ``fig`` (a new figure if None), on realization ``realization`` of the response."""
     k = realization
     road_text = f"road realization {response.realizations[k]}" + (f" (seed {seed})" if seed is not None else "")
@@ -94,14 +95,14 @@ def wheel_histories_figure(response, names: Sequence[str], signal: str, *, reali
             response_plot(response, ax=ax, signal=signal, design=i, realization=k, wheel=w, label=name,
                           lw=1.6 if i == 0 else 0.8, ls="-" if i == 0 else "--", alpha=0.7 if i == 0 else 1.0)
         if len(names) == 2:  # close designs hide each other: draw their difference too
-            series = response.load_factor if signal == "load_factor" else 1000.0 * response.stroke
+            series = response.wheel_load_factor if signal == "wheel_load_factor" else 1000.0 * response.stroke
             ax.plot(response.time, series[1, k, w] - series[0, k, w], lw=0.8, color="0.35",
                     label=f"{names[1]} − {names[0]}")
         ax.set(title=f"wheel {CORNERS[w]}", xlabel="time (s)" if w >= 2 else "",
-               ylabel=("F_d / G (-)" if signal == "load_factor" else "relative displacement f_d (mm)")
+               ylabel=("F_d / G (-)" if signal == "wheel_load_factor" else "relative displacement f_d (mm)")
                if w % 2 == 0 else "")
     fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3)
-    fig.suptitle(("Dynamic load factors" if signal == "load_factor" else "Suspension strokes") + f", {road_text}")
+    fig.suptitle(("Dynamic load factors" if signal == "wheel_load_factor" else "Suspension strokes") + f", {road_text}")
     return fig
 
 
@@ -112,7 +113,7 @@ def time_history_figures(response, names: Sequence[str], *, realization: int = 0
     displacements f_di (:func:`wheel_histories_figure`) of the named designs on realization ``realization``."""
     return TimeHistoryFigures(*(seat_history_figure(response, names, realization=realization, seed=seed),
                                 *(wheel_histories_figure(response, names, signal, realization=realization, seed=seed)
-                                  for signal in ("load_factor", "stroke"))))
+                                  for signal in ("wheel_load_factor", "stroke"))))
 
 
 def mode_shape_figure(modal, *, fig: Figure | None = None) -> Figure:
@@ -213,7 +214,7 @@ def nonlinear_history_figure(linear, nonlinear, states: dict, *, corner: int = 0
     for resp, label, lw in ((linear, labels[0], 0.8), (nonlinear, labels[1], 0.9)):
         ax1.plot(t, resp.seat_acceleration[0, k], lw=lw, label=label)
         ax2.plot(t, 1000.0 * resp.stroke[0, k, w], lw=lw, label=label)
-        ax3.plot(t, resp.load_factor[0, k, w], lw=lw, label=label)
+        ax3.plot(t, resp.wheel_load_factor[0, k, w], lw=lw, label=label)
 
     def shade(ax, mask, colour, label):
         if mask.any():
