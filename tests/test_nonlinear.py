@@ -30,11 +30,11 @@ STOPS = dict(bump_gap=0.03, bump_stiffness=1e5, bump_stiffness_cubic=2e7, reboun
 FULL = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.25, damper_knee_slope=0.4, tyre_contact="unilateral", **STOPS)
 
 
-def test_compiled_laws_equal_the_casadi_laws():
-    # The kernel transcribes the CasADi expressions by hand: forces and tangents must agree on a grid
-    # of states spanning every branch (rebound/compression, knee, both stops, lift-off). 1e-12
-    # relative: the same arithmetic in another order. The grid avoids the kinks themselves, where a
-    # tangent is a convention (CasADi takes the mean of both sides, the kernel the outer one).
+def test_compiled_laws_equal_the_symbolic_laws():
+    # One source (workbench.elements.LAWS), two evaluations: numba's compiled code and CasADi's SX
+    # graph must give the same forces, tangents and branch bits on a grid of states spanning every
+    # branch (rebound/compression, knee, both stops, lift-off). 1e-12 relative: CasADi's virtual
+    # machine and LLVM may order or fuse the same operations differently.
     laws = element_laws()
     q = FULL.element_array()
     for f in np.linspace(-0.08, 0.08, 33) + 1e-4 * np.pi:
@@ -48,10 +48,49 @@ def test_compiled_laws_equal_the_casadi_laws():
             assert_allclose(tyre_force(d, dd, 250e3, 150.0, 3000.0, 1.0), want, rtol=1e-12, atol=1e-9)
 
 
+def test_the_laws_tangents_are_the_derivatives_of_their_forces():
+    # The tangents are written beside the forces in the table; CasADi's algorithmic derivative of each
+    # force is a second method. 1e-12 relative: both are exact within a branch (the grid avoids the
+    # kinks, where a one-sided tangent is a convention), so only rounding separates them.
+    import casadi as ca
+    from workbench.elements import suspension_law, tyre_law
+    f, v, k, c, q = ca.SX.sym("f"), ca.SX.sym("v"), ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("q", 8)
+    F, dF_df, dF_dv, _ = suspension_law(f, v, k, c, q)
+    check = ca.Function("check", [f, v, k, c, q], [dF_df, ca.jacobian(F, f), dF_dv, ca.jacobian(F, v)])
+    d, dd, kt, ct, G, u = (ca.SX.sym(n) for n in ("d", "dd", "kt", "ct", "G", "u"))
+    T, dT_dd, dT_ddd = tyre_law(d, dd, kt, ct, G, u)
+    check_tyre = ca.Function("check_tyre", [d, dd, kt, ct, G, u], [dT_dd, ca.jacobian(T, d), dT_ddd,
+                                                                    ca.jacobian(T, dd)])
+    engaged = set()
+    for q_values in (FULL.element_array()[:8], Vehicle().element_array()[:8]):
+        for x in np.linspace(-0.08, 0.08, 33) + 1e-4 * np.pi:
+            for rate in np.linspace(-1.2, 1.2, 25) + 1e-3 * np.e:
+                table_df, ad_df, table_dv, ad_dv = (float(a) for a in check(x, rate, 15000.0, 2500.0, q_values))
+                assert_allclose([table_df, table_dv], [ad_df, ad_dv], rtol=1e-12, err_msg=f"f={x}, v={rate}")
+                engaged.add(int(suspension_force(x, rate, 15000.0, 2500.0, q_values)[3]))
+    assert engaged >= {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}  # every branch of the suspension law was checked
+    for x in np.linspace(-0.03, 0.03, 41) + 1e-5 * np.pi:
+        for rate in (-0.5, 0.0, 0.7):
+            a = [float(v) for v in check_tyre(x, rate, 250e3, 150.0, 3000.0, 1.0)]
+            assert_allclose(a[0::2], a[1::2], rtol=1e-12, err_msg=f"delta={x}")
+
+
+def test_an_absent_knee_or_stop_never_reaches_the_force():
+    # An absent knee or stop is an infinite knee velocity or gap: its unselected branch is 0 × inf =
+    # NaN, which the laws' select must drop (exactly: the default car is the paper's linear element).
+    q = Vehicle().element_array()[:8]
+    laws = element_laws()
+    for f, v in ((0.03, 0.4), (-0.03, -0.4), (0.0, 0.0)):
+        exact = 15000.0 * f + 2500.0 * v
+        assert suspension_force(f, v, 15000.0, 2500.0, q)[:3] == (exact, 15000.0, 2500.0)
+        assert [float(x) for x in laws.suspension(f, v, 15000.0, 2500.0, q)][:3] == [exact, 15000.0, 2500.0]
+
+
 def test_default_laws_are_the_linear_elements():
     q = Vehicle().element_array()
-    F, df, dv = suspension_force(0.012, -0.3, 15000.0, 2500.0, q[:8])
+    F, df, dv, branch = suspension_force(0.012, -0.3, 15000.0, 2500.0, q[:8])
     assert (F, df, dv) == pytest.approx((15000 * 0.012 - 2500 * 0.3, 15000, 2500), rel=1e-15)
+    assert branch == 0  # symmetric damper, no knee, no stop: the one linear branch
 
 
 def test_linear_car_equals_the_recurrence():

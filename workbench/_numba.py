@@ -46,7 +46,38 @@ _import_deferring_interrupts()
 import numba  # noqa: E402 - already imported above; bound here for the importers
 from numba.core import cgutils, types  # noqa: E402
 
-__all__ = ["numba", "cgutils", "types", "THREADS", "in_chunks"]
+__all__ = ["numba", "cgutils", "types", "THREADS", "in_chunks", "KERNEL_SOURCES"]
+
+#: The sources the compiled kernels are built from, relative to the package: the kernels, the element laws
+#: they compile (workbench.elements) and the modules whose constants they freeze at compile time.
+KERNEL_SOURCES = ("_numba.py", "_synthesis.py", "elements.py", "objectives.py", "newmark.py", "kernels")
+
+
+def kernel_cache_dir() -> str | None:
+    """The folder of the compiled kernels' cache, named by a hash of :data:`KERNEL_SOURCES`.
+
+    numba's cache checks only the file of each cached function, not the files of the functions it inlines
+    nor the constants it froze; a kernel edited in one file would otherwise run stale code compiled from
+    another. Under the user's ``NUMBA_CACHE_DIR`` when set, else under ``$XDG_CACHE_HOME`` (``~/.cache``);
+    None (numba's own places) when that cannot be written."""
+    import hashlib
+    from pathlib import Path
+    package, digest = Path(__file__).parent, hashlib.sha256()
+    for name in KERNEL_SOURCES:
+        path = package / name
+        for source in (sorted(path.glob("*.py")) if path.is_dir() else [path]):
+            digest.update(f"{source.relative_to(package)}\n".encode() + source.read_bytes())
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "suspension-workbench")
+    folder = os.path.join(base, "numba-" + digest.hexdigest()[:16])
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError:
+        return None
+    return folder if os.access(folder, os.W_OK) else None
+
+
+numba.config.CACHE_DIR = kernel_cache_dir() or numba.config.CACHE_DIR  # read by each cached kernel as it is defined
 
 #: Threads a kernel runs on: numba's setting (NUMBA_NUM_THREADS, by default the CPU count).
 THREADS = numba.config.NUMBA_NUM_THREADS

@@ -124,20 +124,9 @@ class Conventions:
             raise InputError("load_factor", self.load_factor, f"'signed' for {where} (the Gaussian |x||y| formula "
                              "needs zero-mean load factors; use the time domain)")
 
-    @property
-    def is_default(self) -> bool:
-        """The paper's reading: signed F2 (Eq. 25 as printed) and signed F3 (Eq. 34)."""
-        return self.stroke == "signed" and self.load_factor == "signed"
-
     def to_dict(self) -> dict:
         """The conventions as the results' JSON names them."""
         return {"stroke_mode": self.stroke, "load_factor": self.load_factor}
-
-    def describe(self) -> str:
-        """One line for a report: F2's and F3's conventions."""
-        f2 = "F2 of |F_di/G_i| (absolute)" if self.absolute_f2 else "F2 as Eq. 25 (signed)"
-        f3 = "F3 of |f_di| (absolute)" if self.stroke == "absolute" else "F3 of the signed f_di (Eq. 34)"
-        return f"{f2}; {f3}"
 
 
 @dataclass(frozen=True)
