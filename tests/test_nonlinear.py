@@ -14,14 +14,14 @@ from workbench.evaluation import evaluate
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
 from workbench.errors import NyquistWarning
 from workbench.compiled import PREROLL_TOLERANCE, periodic_start, preroll_lengths
-from workbench.kernels.laws import suspension_force, tyre_force
+from workbench.kernels.laws import branch_code, suspension_force, tyre_force
 from workbench.nonlinear import casadi_equation_of_motion, nonlinear_evaluation, simulate_nonlinear, step_records
 from workbench.periodic import realization_amplitudes
 from workbench.profiles import road_profile_parts
 from workbench.road import Road, RoadEvent
 from workbench.timedomain import newmark_recurrence, record_metrics, record_peaks, simulate
 from workbench.transfer import responses, road_lines
-from workbench.elements import element_laws
+from workbench.elements import element_laws, symbolic_laws
 from workbench.model import system_matrices
 from workbench.vehicle import as_design_array
 from workbench.settings import TimeFidelity
@@ -31,10 +31,11 @@ FULL = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.25, damper_knee_slope=0.
 
 
 def test_compiled_laws_equal_the_symbolic_laws():
-    # One source (workbench.elements.LAWS), two evaluations: numba's compiled code and CasADi's SX
-    # graph must give the same forces, tangents and branch bits on a grid of states spanning every
+    # One source (workbench.elements.LAWS), evaluated three ways: numba's compiled code, CasADi's SX
+    # graph of the transformed source and plain Python must give the same forces, tangents and branches on a grid of states spanning every
     # branch (rebound/compression, knee, both stops, lift-off). 1e-12 relative: CasADi's virtual
     # machine and LLVM may order or fuse the same operations differently.
+    from workbench.elements import suspension_branch, suspension_law
     laws = element_laws()
     q = FULL.element_array()
     for f in np.linspace(-0.08, 0.08, 33) + 1e-4 * np.pi:
@@ -42,6 +43,9 @@ def test_compiled_laws_equal_the_symbolic_laws():
             want = [float(x) for x in laws.suspension(f, v, 15000.0, 2500.0, q[:8])]
             got = suspension_force(f, v, 15000.0, 2500.0, q[:8])
             assert_allclose(got, want, rtol=1e-12, atol=1e-9, err_msg=f"f={f}, v={v}")
+            assert branch_code(f, v, q[:8], False)[0] == suspension_branch(f, v, q[:8])  # compiled = as written
+            # as written, in Python: 1e-15, as Python's e_b ** 3 is libm's pow and numba's a product
+            assert_allclose(got, suspension_law(f, v, 15000.0, 2500.0, q[:8]), rtol=1e-15, atol=1e-12)
     for d in np.linspace(-0.03, 0.03, 41) + 1e-5 * np.pi:
         for dd in (-0.5, 0.0, 0.7):
             want = [float(x) for x in laws.tyre(d, dd, 250e3, 150.0, 3000.0, 1.0)]
@@ -53,9 +57,10 @@ def test_the_laws_tangents_are_the_derivatives_of_their_forces():
     # force is a second method. 1e-12 relative: both are exact within a branch (the grid avoids the
     # kinks, where a one-sided tangent is a convention), so only rounding separates them.
     import casadi as ca
-    from workbench.elements import suspension_law, tyre_law
+    symbolic = symbolic_laws()
+    suspension_law, tyre_law = symbolic["suspension_law"], symbolic["tyre_law"]
     f, v, k, c, q = ca.SX.sym("f"), ca.SX.sym("v"), ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("q", 8)
-    F, dF_df, dF_dv, _ = suspension_law(f, v, k, c, q)
+    F, dF_df, dF_dv = suspension_law(f, v, k, c, q)
     check = ca.Function("check", [f, v, k, c, q], [dF_df, ca.jacobian(F, f), dF_dv, ca.jacobian(F, v)])
     d, dd, kt, ct, G, u = (ca.SX.sym(n) for n in ("d", "dd", "kt", "ct", "G", "u"))
     T, dT_dd, dT_ddd = tyre_law(d, dd, kt, ct, G, u)
@@ -67,7 +72,7 @@ def test_the_laws_tangents_are_the_derivatives_of_their_forces():
             for rate in np.linspace(-1.2, 1.2, 25) + 1e-3 * np.e:
                 table_df, ad_df, table_dv, ad_dv = (float(a) for a in check(x, rate, 15000.0, 2500.0, q_values))
                 assert_allclose([table_df, table_dv], [ad_df, ad_dv], rtol=1e-12, err_msg=f"f={x}, v={rate}")
-                engaged.add(int(suspension_force(x, rate, 15000.0, 2500.0, q_values)[3]))
+                engaged.add(int(branch_code(x, rate, q_values, False)[0]))
     assert engaged >= {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}  # every branch of the suspension law was checked
     for x in np.linspace(-0.03, 0.03, 41) + 1e-5 * np.pi:
         for rate in (-0.5, 0.0, 0.7):
@@ -82,15 +87,15 @@ def test_an_absent_knee_or_stop_never_reaches_the_force():
     laws = element_laws()
     for f, v in ((0.03, 0.4), (-0.03, -0.4), (0.0, 0.0)):
         exact = 15000.0 * f + 2500.0 * v
-        assert suspension_force(f, v, 15000.0, 2500.0, q)[:3] == (exact, 15000.0, 2500.0)
-        assert [float(x) for x in laws.suspension(f, v, 15000.0, 2500.0, q)][:3] == [exact, 15000.0, 2500.0]
+        assert suspension_force(f, v, 15000.0, 2500.0, q) == (exact, 15000.0, 2500.0)
+        assert [float(x) for x in laws.suspension(f, v, 15000.0, 2500.0, q)] == [exact, 15000.0, 2500.0]
 
 
 def test_default_laws_are_the_linear_elements():
     q = Vehicle().element_array()
-    F, df, dv, branch = suspension_force(0.012, -0.3, 15000.0, 2500.0, q[:8])
+    F, df, dv = suspension_force(0.012, -0.3, 15000.0, 2500.0, q[:8])
     assert (F, df, dv) == pytest.approx((15000 * 0.012 - 2500 * 0.3, 15000, 2500), rel=1e-15)
-    assert branch == 0  # symmetric damper, no knee, no stop: the one linear branch
+    assert branch_code(0.012, -0.3, q[:8], False) == (0, False)  # symmetric, no knee, no stop: one branch
 
 
 def test_linear_car_equals_the_recurrence():

@@ -139,9 +139,7 @@ def compare(design: Design | None = None, *, road: Road | None = None, vehicle: 
     """
     design = design or Design()
     road = road or Road()
-    if not road.stationary:
-        raise InputError("road.events", [e.to_dict() for e in road.events], "none in compare (the frequency domain "
-                         "has no discrete obstacles: use evaluate)")
+    road.require_stationary("in compare (beside the frequency domain)")
     vehicle = vehicle or Vehicle()
     time = evaluate(design, road=road, vehicle=vehicle, fidelity=fidelity, conventions=conventions, comfort=True)
     freq, exact = (frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=d, conventions=conventions)

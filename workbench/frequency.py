@@ -37,7 +37,7 @@ from workbench.objectives import (
 from workbench.road import Road
 from workbench.newmark import check_time_step
 from workbench.transfer import (
-    DESIGN_BATCH, Discretisation, RoadLines, alias_frequency, check_analytic_velocity, responses, road_lines,
+    DESIGN_BATCH, Discretisation, RoadLines, alias_frequency, responses, road_lines,
 )
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands, RideMetrics
@@ -236,10 +236,7 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
                                discretisation=discretisation, conventions=conventions, outputs=outputs,
                                chunk=chunk, ride_bands=ride_bands)
             for c in mission.conditions), (None,) * len(mission.conditions))
-    road = check_analytic_velocity(road or Road())
-    if not road.stationary:
-        raise InputError("road.events", [e.to_dict() for e in road.events], "none in the frequency domain (a discrete "
-                         "obstacle is not a stationary random process: use the time domain)")
+    road = (road or Road()).require_analytic_velocity().require_stationary("in the frequency domain")
     x = as_design_array(designs)
     vehicle, elements = vehicle_batch(vehicle, x.shape[0])
     if conventions.absolute_f2:

@@ -24,7 +24,7 @@ from workbench.errors import InputError, NumericalError
 from workbench.objectives import peak_estimates, road_holding_absolute_gaussian, stroke_objective
 from workbench.settings import Conventions
 from workbench.road import Road
-from workbench.transfer import Discretisation, check_analytic_velocity, road_lines
+from workbench.transfer import Discretisation, road_lines
 from workbench.model import check_linear, symbolic_model
 from workbench.vehicle import Vehicle
 
@@ -187,7 +187,7 @@ def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, 
     """
     if jit is None:
         jit = compiler_available()
-    road = check_analytic_velocity(road or Road())
+    road = (road or Road()).require_analytic_velocity()
     vehicle = check_linear(vehicle or Vehicle(), "the CasADi frequency-domain objectives")
     return _casadi_objectives(road, vehicle, discretisation, conventions.stroke == "absolute", bool(jit),
                               conventions.absolute_f2)
@@ -243,7 +243,7 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     conventions.require_zero_mean_f2("the equivalent-linear objectives of a nonlinear car (Ipopt refinement)")
     if jit is None:
         jit = compiler_available()
-    road = check_analytic_velocity(road or Road())
+    road = (road or Road()).require_analytic_velocity()
     vehicle = vehicle or Vehicle()
     for name in variables:
         if name not in ELEMENT_FIELDS or name == "tyre_contact":

@@ -141,9 +141,7 @@ def harmonic_sums_fft(road: Road, amplitude: np.ndarray, phase: np.ndarray, *,
     inverse FFT per record of the folded half spectrum (:func:`_fold_plan`), which a compiled
     kernel fills (:func:`workbench._synthesis.fold_harmonics`; the FFTs run on all CPUs, which
     changes no bit: each record is transformed on its own). Shapes as :func:`harmonic_sum_fft`."""
-    if road.period_samples is None:
-        raise InputError("road grid", (road.f_min, road.df, road.dt),
-                         "f_min/df and 1/(df dt) integers for the FFT synthesis (use method='direct')")
+    road.require_period("road grid", (road.f_min, road.df, road.dt), "method='direct' (the FFT synthesis needs a period)")
     import scipy.fft
 
     from workbench._synthesis import fold_harmonics

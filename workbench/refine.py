@@ -134,9 +134,7 @@ class EpsilonConstraint:
         self.trust_region = trust_region
         if minimise not in OBJECTIVES:
             raise InputError("minimise", minimise, "one of F1, F2, F3")
-        if not study.road.stationary:
-            raise InputError("road.event", [e.to_dict() for e in study.road.events], "none for Ipopt refinement (the "
-                             "CasADi objectives are frequency-domain: the random road only)")
+        study.road.require_stationary("for Ipopt refinement (its CasADi objectives are frequency-domain)")
         if study.mission is not None:
             raise InputError("condition", f"{len(study.mission.conditions)} [[condition]] tables", "a study without "
                              "operating conditions for Ipopt refinement (its CasADi objectives are one road's)")

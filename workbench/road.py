@@ -341,6 +341,31 @@ class Road:
             return None
         return int(round(n_period))
 
+    # -- the road's rules, checked where an analysis needs them -----------------------------------
+    def require_stationary(self, purpose: str) -> "Road":
+        """This road, or refuse its events ``purpose`` (e.g. 'in the frequency domain'): a discrete
+        obstacle is not a stationary random process."""
+        if not self.stationary:
+            raise InputError("road.events", [e.to_dict() for e in self.events], f"none {purpose} (a discrete "
+                             "obstacle is not a stationary random process: use the time domain)")
+        return self
+
+    def require_analytic_velocity(self, purpose: str = "for a frequency-domain analysis") -> "Road":
+        """This road, or refuse a finite-difference velocity ``purpose``: a transfer function needs the
+        exact ṙ = iωr."""
+        if self.velocity != "analytic":
+            raise InputError("road.velocity", self.velocity, f"'analytic' {purpose} (the transfer functions use "
+                             "the exact road velocity; finite differences exist only in the time domain)")
+        return self
+
+    def require_period(self, parameter: str, value, instead: str) -> int:
+        """The period N (:attr:`period_samples`), or refuse ``parameter`` = ``value`` (``instead``: what
+        works) on a grid that is not periodic."""
+        if self.period_samples is None:
+            raise InputError(parameter, value, f"{instead} on a road grid that is not periodic (periodic needs "
+                             "f_min/df and 1/(df dt) integers)")
+        return self.period_samples
+
     def delay(self, wheelbase: float) -> float:
         """Rear-wheel delay T = wheelbase / v (Eq. 9), s."""
         return require_positive("wheelbase", wheelbase) / self.speed

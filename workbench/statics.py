@@ -192,7 +192,7 @@ def _stop_law(f: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     D = f.shape[0]
     law = element_laws().suspension.map(4 * D)
     zeros = np.zeros((1, 4 * D))
-    F, dF, _, _ = law(f.reshape(1, -1), zeros, zeros, zeros, np.repeat(q, 4, axis=0).T)
+    F, dF, _ = law(f.reshape(1, -1), zeros, zeros, zeros, np.repeat(q, 4, axis=0).T)
     return np.asarray(F).reshape(D, 4), np.asarray(dF).reshape(D, 4)
 
 

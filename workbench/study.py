@@ -276,16 +276,13 @@ def _check_roads(path: Path, settings: dict, road: Road, mission, corners, build
             build("road.dt", lambda dt=r: check_time_step(corners, dt))  # before any work: the box's stiffest corner
     for where, r in [("road", road)] + ([] if mission is None else
                                         [(f"condition[{i}]", c.road) for i, c in enumerate(mission.conditions)]):
-        if fidelity["method"] == "time" and fidelity["initial"] == "periodic" and r.period_samples is None:
-            raise StudyError(path, "fidelity.initial", "periodic", f"'rest' on a road grid that is not periodic "
-                             f"({where}: periodic needs f_min/df and 1/(df dt) integers)")
-        if not r.stationary and fidelity["method"] == "frequency":
-            raise StudyError(path, f"{where}.event", [e.to_dict() for e in r.events], "no events with fidelity.method "
-                             "= 'frequency' (a discrete obstacle is time domain only)")
-        if r.velocity != "analytic" and (fidelity["method"] == "frequency" or
-                                         settings["surrogate"]["enabled"] is not False):
-            raise StudyError(path, f"{where}.velocity", r.velocity, "'analytic' with fidelity.method = 'frequency' or "
-                             "a surrogate (frequency-domain analyses use the exact road velocity)")
+        if fidelity["method"] == "time" and fidelity["initial"] == "periodic":
+            build(f"fidelity.initial, on {where}", lambda r=r: r.require_period("initial", "periodic", "'rest'"))
+        if fidelity["method"] == "frequency":
+            build(f"{where}.event", lambda r=r: r.require_stationary("with fidelity.method = 'frequency'"))
+        if fidelity["method"] == "frequency" or settings["surrogate"]["enabled"] is not False:
+            build(f"{where}.velocity", lambda r=r: r.require_analytic_velocity(
+                "with fidelity.method = 'frequency' or a surrogate"))
 
 
 def _check_sizes(path: Path, settings: dict) -> None:

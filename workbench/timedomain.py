@@ -282,10 +282,7 @@ def _check_finite(response: TimeResponse) -> None:
 def simulation_road(road: Road, initial: InitialState) -> Road:
     """The road to synthesize for a record: at least one full period when the start is periodic."""
     if initial == "periodic":
-        if road.period_samples is None:
-            raise InputError("initial", initial, "'rest' on a road grid that is not periodic "
-                             "(periodic needs f_min/df and 1/(df dt) integers)")
-        period_duration = road.period_samples * road.dt
+        period_duration = road.require_period("initial", initial, "'rest'") * road.dt
         if road.duration < period_duration:
             return dataclasses.replace(road, duration=period_duration)
     return road

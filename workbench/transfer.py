@@ -53,14 +53,6 @@ def check_discretisation(discretisation: str) -> str:
     return discretisation
 
 
-def check_analytic_velocity(road: Road) -> Road:
-    """Refuse a road whose velocity is a finite difference: a transfer function needs the exact ṙ = iωr."""
-    if road.velocity != "analytic":
-        raise InputError("road.velocity", road.velocity, "'analytic' for a frequency-domain analysis (the transfer "
-                         "functions use the exact road velocity; finite differences exist only in the time domain)")
-    return road
-
-
 def warped_omega(omega: np.ndarray, dt: float) -> np.ndarray:
     """ω' = (2/Δt) tan(ωΔt/2): the frequency at which the Newmark recurrence responds to ω, rad/s."""
     return 2.0 / dt * np.tan(np.asarray(omega, dtype=float) * dt / 2.0)

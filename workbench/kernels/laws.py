@@ -1,7 +1,7 @@
 """The element laws in the kernels: the code of :data:`workbench.elements.LAWS` (one source), compiled
-by numba with the selectors below in place of CasADi's; and the corner strokes f_di = s_i z.
+by numba on the ``fabs`` and ``sign`` below and on each other; and the corner strokes f_di = s_i z.
 ``tests/test_nonlinear.py`` checks the compiled laws against the symbolic ones and their tangents
-against CasADi's derivatives of the force.
+against CasADi's derivatives of the forces.
 """
 
 from __future__ import annotations
@@ -13,17 +13,6 @@ from workbench._numba import numba
 
 
 @numba.njit(cache=True, inline="always")
-def if_else(cond, a, b):
-    """``a`` where ``cond``, else ``b`` (a select: the other is never used)."""
-    return a if cond else b
-
-
-@numba.njit(cache=True, inline="always")
-def logic_and(a, b):
-    return a and b
-
-
-@numba.njit(cache=True, inline="always")
 def sign(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
@@ -31,29 +20,35 @@ def sign(x):
 fabs = abs
 
 
-def _compiled(law):
-    """``law`` (a function of :data:`workbench.elements.LAWS`) compiled with this module's selectors: its
-    own code object, bound to these globals."""
-    return numba.njit(cache=True, inline="always")(types.FunctionType(law.__code__, globals(), law.__name__))
+def _compile_laws() -> dict:
+    """Each law of :data:`workbench.elements.LAWS`, in its order, compiled: its own code object bound to this
+    module's globals, where it finds ``fabs``, ``sign`` and the laws compiled before it by their names."""
+    for name, law in elements.LAWS.items():
+        globals()[name] = numba.njit(cache=True, inline="always")(types.FunctionType(law.__code__, globals(), name))
+    return {name: globals()[name] for name in elements.LAWS}
 
 
-#: ``(f, v, k, c, q) -> (F, dF/df, dF/dv, branch)``: :func:`workbench.elements.suspension_law`.
-suspension_force = _compiled(elements.suspension_law)
+_LAWS = _compile_laws()
+#: ``(f, v, k, c, q) -> (F, dF/df, dF/dv)``: :func:`workbench.elements.suspension_law`.
+suspension_force = _LAWS["suspension_law"]
 #: ``(delta, delta_dot, k_t, c_t, G, unilateral) -> (T, dT/dδ, dT/dδ̇)``: :func:`workbench.elements.tyre_law`.
-tyre_force = _compiled(elements.tyre_law)
+tyre_force = _LAWS["tyre_law"]
+_stop_law, _suspension_branch = _LAWS["stop_law"], _LAWS["suspension_branch"]
 
 
 @numba.njit(cache=True, inline="always")
 def stop_force(f, q):
-    """The stops' share of the suspension force at stroke f: < 0 bump (compression), > 0 rebound (the
-    suspension law without spring and damper)."""
-    return suspension_force(f, 0.0, 0.0, 0.0, q)[0]
+    """The stops' share of the suspension force at stroke f: < 0 bump (compression), > 0 rebound."""
+    bump, rebound, _ = _stop_law(f, q)
+    return bump + rebound
 
 
 @numba.njit(cache=True, inline="always")
-def branch_code(branch, q, lifted):
-    """The kernel's branch code of a corner: the suspension law's ``branch`` bits and a bit for lift-off
-    (16); and whether a cubic bump stop is engaged (the law is then not linear within its branch)."""
+def branch_code(f, fd, q, lifted):
+    """The kernel's branch code of a corner: the suspension law's branch bits
+    (:func:`workbench.elements.suspension_branch`) and a bit for lift-off (16); and whether a cubic bump
+    stop is engaged (the law is then not linear within its branch)."""
+    branch = _suspension_branch(f, fd, q)
     return branch + (16 if lifted else 0), (branch & 4) != 0 and q[5] != 0.0
 
 

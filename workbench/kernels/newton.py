@@ -69,7 +69,7 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, P, unilater
     for i in range(4):
         w = 4 + i
         f, fd = corner_stroke(z, v, Sh, sw, i)
-        F, df, dv, branch = suspension_force(f, fd, k[i], c[i], q[i])
+        F, df, dv = suspension_force(f, fd, k[i], c[i], q[i])
         F -= P[i]
         delta, delta_dot = r[i] - z[w], rd[i] - v[w]
         T, dd, ddd = tyre_force(delta, delta_dot, kt, ct, G[i], unilateral)
@@ -79,7 +79,7 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, P, unilater
         for m in range(4):
             res[m] += Sh[i, m] * F
         res[w] = M[w] * a[w] + sw[i] * F - T
-        codes[i], engaged = branch_code(branch, q[i], unilateral > 0.0 and dd == 0.0)  # a clipped tyre: no tangent
+        codes[i], engaged = branch_code(f, fd, q[i], unilateral > 0.0 and dd == 0.0)  # a clipped tyre has no tangent
         cubic = cubic or engaged
     worst = 0.0
     for j in range(8):
@@ -94,8 +94,7 @@ def _same_branches(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
     for i in range(4):
         w = 4 + i
         f, fd = corner_stroke(z, v, Sh, sw, i)
-        branch = suspension_force(f, fd, 0.0, 0.0, q[i])[3]  # the branch bits only (the rest is not computed)
-        code, cubic = branch_code(branch, q[i], unilateral > 0.0 and kt * (r[i] - z[w]) + ct * (rd[i] - v[w]) < -G[i])
+        code, cubic = branch_code(f, fd, q[i], unilateral > 0.0 and kt * (r[i] - z[w]) + ct * (rd[i] - v[w]) < -G[i])
         if cubic or code != codes[i]:
             return False
     return True
