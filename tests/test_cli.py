@@ -317,3 +317,13 @@ def test_road_events_from_the_command_line():
     assert bad.returncode == 2 and "hump.length" in bad.stderr and bad.stderr.count("\n") <= 3
     freq = run("evaluate", "--event", "bump:height=0.05,length=0.5,at=10", "--method", "frequency")
     assert freq.returncode == 2 and "time domain" in freq.stderr
+
+
+def test_an_owners_refusal_names_the_option_as_the_command_spells_it(capsys):
+    # The road class is checked once, by Road; each command names it by its own option.
+    assert main(["road", "--class", "Z"]) == 2
+    assert "--class = 'Z' is invalid: expected one of A, B, C, D, E, F, G, H" in capsys.readouterr().err
+    assert main(["evaluate", "--road-class", "q", "--method", "frequency"]) == 2
+    assert "--road-class = 'q' is invalid: expected one of A, B" in capsys.readouterr().err
+    assert main(["evaluate", "--exposure", "30", "--realizations", "2"]) == 2
+    assert "--exposure = 30.0 is invalid: expected at most 24 hours a day" in capsys.readouterr().err

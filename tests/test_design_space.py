@@ -73,6 +73,8 @@ def test_vehicle_fields_extend_the_design_vector(tmp_path):
     ("[design.bounds]\ndamper_knee_velocity = [0.1, 0.5]\n", "design.bounds.damper_knee_velocity",
      "vehicle.damper_knee_velocity too"),  # no knee in [vehicle]: nothing to vary
     ("[design.bounds]\nrebound_gap = [0, 0.1]\n", "design.bounds.rebound_gap", "0 < lower"),
+    # reversed: refused by the space's own rule, before the reference value is looked for inside them
+    ("[design.bounds]\ndamper_ratio = [4.0, 1.0]\n", "design.bounds.damper_ratio", "0 < lower < upper"),
     ("[design.reference]\ndamper_ratio = 2\n", "design.reference.damper_ratio", "vehicle.damper_ratio"),
 ])
 def test_bad_vehicle_variables_are_refused_naming_the_key(tmp_path, extra, key, words):

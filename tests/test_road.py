@@ -335,3 +335,17 @@ def test_events_superpose_on_the_random_road_and_need_the_time_domain():
                                     vehicle=Vehicle(tyre_contact="unilateral"))
     assert peaks["seat_acceleration"]["max"] == pytest.approx(np.abs(records.seat_acceleration).max(), rel=1e-12)
     assert peaks["tyre_force"]["max"]["FR"] == pytest.approx(np.abs(records.wheel_load[0, 0, 0]).max(), rel=1e-12)
+
+
+def test_the_roads_rules_name_what_they_refuse():
+    # Each rule lives on Road; the engines and the study call it with their purpose.
+    from workbench.road import RoadEvent
+    bumpy = Road(duration=5.0, events=(RoadEvent("bump", at=10.0, height=0.05, length=0.5),))
+    with pytest.raises(InputError, match=r"road.events = .* none in the frequency domain \(a discrete obstacle"):
+        bumpy.require_stationary("in the frequency domain")
+    assert Road().require_stationary("anywhere") == Road()
+    with pytest.raises(InputError, match=r"road.velocity = 'difference' .* 'analytic' for a frequency-domain"):
+        Road(velocity="difference").require_analytic_velocity()
+    assert Road().require_period("initial", "periodic", "'rest'") == 5000  # 1 / (0.02 Hz × 0.01 s)
+    with pytest.raises(InputError, match=r"initial = 'periodic' .* 'rest' on a road grid that is not periodic"):
+        Road(df=0.03).require_period("initial", "periodic", "'rest'")

@@ -270,8 +270,8 @@ class Road:
         if not self.random and not self.events:
             raise InputError("road.random", self.random, "True unless the road has events (a flat road alone "
                              "excites nothing)")
+        class_level(self.road_class)  # refuses an unknown class as given
         object.__setattr__(self, "road_class", str(self.road_class).strip().upper())
-        class_level(self.road_class)
         if self.roughness is not None:
             level = require_positive("road.roughness", self.roughness)
             object.__setattr__(self, "roughness", level)

@@ -38,6 +38,14 @@ VEHICLE_UNITS: dict[str, str] = {
 }
 
 
+def check_variable_bounds(name: str, lo: float, hi: float) -> None:
+    """Refuse the bounds of a searched vehicle field unless 0 < lower < upper, finite (the search scales
+    the variables logarithmically)."""
+    if not 0 < lo < hi or not np.isfinite(hi):
+        raise InputError(f"bounds.{name}", [lo, hi], "0 < lower < upper, finite (the search scales the variables "
+                         "logarithmically)")
+
+
 @dataclass(frozen=True)
 class DesignSpace:
     """The variables a study searches, with their box bounds.
@@ -59,8 +67,7 @@ class DesignSpace:
             if name in seen:
                 raise InputError("design variable", name, "each vehicle field once")
             seen.add(name)
-            if not 0 < lo < hi or not np.isfinite(hi):
-                raise InputError(f"bounds.{name}", [lo, hi], "0 < lower < upper, finite")
+            check_variable_bounds(name, lo, hi)
 
     @property
     def names(self) -> tuple[str, ...]:

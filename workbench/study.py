@@ -20,7 +20,7 @@ from workbench.road import Road, RoadEvent
 import numpy as np
 
 from workbench.settings import Conventions
-from workbench.space import VARIABLE_FIELDS, DesignSpace
+from workbench.space import VARIABLE_FIELDS, DesignSpace, check_variable_bounds
 from workbench.newmark import check_time_step
 from workbench.statics import as_payloads
 from workbench.model import system_matrices
@@ -165,7 +165,7 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
         except StudyError:
             raise
         except InputError as exc:
-            raise StudyError(path, f"{key} ({exc.parameter})", exc.value, exc.accepted) from None
+            raise StudyError(path, _key_path(key, exc.parameter), exc.value, exc.accepted) from None
 
     vehicle = build("vehicle", lambda: Vehicle(**settings["vehicle"]))
     reference, bounds, given_bounds, corners = _design_box(path, settings["design"], vehicle, build)
@@ -188,6 +188,15 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
 def _conventions(objectives: dict, bounds: DesignBounds) -> Conventions:
     """The study's reading of the records: [objectives] stroke and load_factor (checked by the schema)."""
     return Conventions(stroke=objectives["stroke"], load_factor=objectives["load_factor"], bounds=bounds)
+
+
+def _key_path(key: str, parameter: str) -> str:
+    """Where an owner's refusal of ``parameter`` lies in the file, while building ``key``: 'design.bounds'
+    and 'bounds.k_seat' give 'design.bounds.k_seat'; else 'key (parameter)'."""
+    head, _, last = key.rpartition(".")
+    if parameter == last or parameter.startswith(last + "."):
+        return f"{head}.{parameter}" if head else parameter
+    return f"{key} ({parameter})"
 
 
 def _settings(path: Path, raw: dict) -> tuple[dict[str, dict], dict[str, dict]]:
@@ -253,8 +262,6 @@ def _design_box(path: Path, design: dict, vehicle: Vehicle, build):
         if (not isinstance(pair, list) or len(pair) != 2
                 or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in pair)):
             raise StudyError(path, f"design.bounds.{name}", pair, "[lower, upper], two numbers")
-        if not pair[0] < pair[1]:
-            raise StudyError(path, f"design.bounds.{name}", pair, "lower < upper")
     given_bounds = design.get("bounds") or {}
     bounds = build("design.bounds", lambda: DesignBounds.from_mapping(
         {n: b for n, b in given_bounds.items() if n in DESIGN_NAMES}))
@@ -361,8 +368,10 @@ def _design_space(path: Path, bounds: DesignBounds, given: dict, vehicle: Vehicl
         if getattr(vehicle, name) is None:
             raise StudyError(path, key, [lo, hi], f"a value of vehicle.{name} too (the reference design's; "
                              "the element it belongs to must be present)")
-        if not 0 < lo:
-            raise StudyError(path, key, [lo, hi], "0 < lower < upper (the search scales variables logarithmically)")
+        try:
+            check_variable_bounds(name, lo, hi)
+        except InputError as exc:
+            raise StudyError(path, key, [lo, hi], exc.accepted) from None
         value = getattr(vehicle, name)
         if not lo <= value <= hi:
             raise StudyError(path, f"vehicle.{name}", value, f"a reference value inside design.bounds.{name} = {[lo, hi]}")

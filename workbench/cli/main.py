@@ -73,11 +73,17 @@ CLI_NAMES = {"exposure_hours": "--exposure", "dt": "--dt", "road.dt": "--dt", "r
              "contact_threshold": "--contact-threshold"}
 
 
+def _option_names(parser: argparse.ArgumentParser, command: str) -> dict[str, str]:
+    """Each of a command's options by its destination, as the user types it (``road_class`` is
+    ``--road-class`` for evaluate, ``--class`` for road)."""
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    return {a.dest: (a.option_strings[0] if a.option_strings else a.metavar or a.dest)
+            for a in commands[command]._actions}
+
+
 def _refuse_empty_values(parser: argparse.ArgumentParser, args) -> None:
     """An option given an empty value is an error (never silently its default), named as typed."""
-    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
-    names = {a.dest: (a.option_strings[0] if a.option_strings else a.metavar or a.dest)
-             for a in commands[args.command]._actions}
+    names = _option_names(parser, args.command)
     for dest, value in vars(args).items():
         for item in value if isinstance(value, list) else [value]:
             if isinstance(item, str) and not item.strip():
@@ -105,7 +111,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _refuse_empty_values(parser, args)
         return _exit_status(COMMANDS[args.command](args))
     except InputError as exc:
-        name = CLI_NAMES.get(exc.parameter)
+        name = CLI_NAMES.get(exc.parameter) or _option_names(parser, args.command).get(exc.parameter)
         text = str(exc) if name is None else str(InputError(name, exc.value, exc.accepted))
         print(f"workbench: error: {text}", file=sys.stderr)
         return 2

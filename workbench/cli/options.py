@@ -84,10 +84,8 @@ def _vehicle(args, base=None):
 
 
 def _road(args):
-    from workbench.road import ROAD_CLASSES, Road
-    road_class = "C" if args.road_class is None else args.road_class
-    if road_class.strip().upper() not in ROAD_CLASSES:
-        raise InputError("--road-class", road_class, "one of " + ", ".join(ROAD_CLASSES))
+    from workbench.road import Road
+    road_class = "C" if args.road_class is None else args.road_class  # checked by Road, named by the option
     kwargs = {"road_class": road_class, "speed": require_positive("--speed", args.speed)}
     if getattr(args, "iri", None) is not None:
         from workbench.iri import roughness_for_iri
