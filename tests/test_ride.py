@@ -121,7 +121,7 @@ def test_cli_reports_ride_primary_and_secondary_in_both_methods(capsys):
         for signal in RIDE_SIGNALS:
             assert rides["time"][band][signal]["mean"] == pytest.approx(api.band(band)[signal][0].mean(), rel=1e-12)
     code, _, err = run_cli(capsys, "evaluate", "--ride-bands", "5,1,20")
-    assert code == 2 and "ride_bands" in err
+    assert code == 2 and "--ride-bands = [5.0, 1.0, 20.0] is invalid" in err  # named as the option is typed
 
 
 def test_the_study_report_carries_the_ride_figures(paper_run):

@@ -26,6 +26,7 @@ import ast
 import functools
 import inspect
 import textwrap
+import types
 from dataclasses import dataclass
 
 import casadi as ca
@@ -143,8 +144,9 @@ def symbolic_laws() -> dict:
     for name, law in LAWS.items():
         tree = ast.parse(textwrap.dedent(inspect.getsource(law)))
         ast.increment_lineno(tree, law.__code__.co_firstlineno - 1)  # tracebacks point into this file
-        code = compile(ast.fix_missing_locations(_Selectors().visit(tree)), inspect.getsourcefile(law), "exec")
-        exec(code, namespace)  # defines the law (this module's own source, transformed) in ``namespace``
+        module = compile(ast.fix_missing_locations(_Selectors().visit(tree)), inspect.getsourcefile(law), "exec")
+        code = next(c for c in module.co_consts if isinstance(c, types.CodeType) and c.co_name == name)
+        namespace[name] = types.FunctionType(code, namespace, name)  # finds the laws before it in ``namespace``
     return {name: namespace[name] for name in LAWS}
 
 

@@ -172,6 +172,39 @@ def _keep_record(z_out, v_out, a_out, tyre_out, stop_out, d, rr, step, z, v, a, 
         stop_out[d, rr, i, step] = stop_force(corner_stroke(z, v, Sh, sw, i)[0], qd[i])
 
 
+@numba.njit(cache=True, inline="always")
+def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, pivots, inverse_wheel, tangents,
+                       ri, rdi, kt, ct, unilateral, b0, b1, dt, scale):
+    """One step's Newton iterations from the predictor in z (the work arrays are the caller's, on its stack;
+    fewer than 30 arguments, numba's limit for inlining): ``(converged, iterations)``, with z, ż, z̈ and the
+    tyre forces Ts of the converged state."""
+    z, v, a, res, zp, ap, vn, Md = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4], per_dof[5], \
+        per_dof[6], per_dof[7]
+    kappa, tau, Ts, rhs, work, dz, kd, cd, Gd = per_corner[0], per_corner[1], per_corner[2], per_corner[3], \
+        per_corner[4], per_corner[5], per_corner[6], per_corner[7], per_corner[8]
+    C0d, K0d, Sh = square[0], square[1], square[2]
+    for it in range(MAX_ITERATIONS):
+        _state(z, v, a, zp, vn, ap, b0, dt)
+        worst, cubic = _residual(z, v, a, ri, rdi, Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, Pd,
+                                 unilateral, res, kappa, tau, Ts, b1, codes)
+        if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
+            return True, it + 1
+        # Newton (_newton_update), with the factors of the table entry of the corners' branches
+        slot = _factor_slot(codes)
+        _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, factors[slot], pivots[slot],
+                       inverse_wheel[slot], tangents[slot], rhs, dz, work)
+        # Within one branch of piecewise-linear laws this Newton step is exact: if no element
+        # changed branch, the step has converged (its residual is rounding).
+        if not cubic:
+            _state(z, v, a, zp, vn, ap, b0, dt)
+            if _same_branches(z, v, ri, rdi, Sh, sw, kt, ct, Gd, qd, unilateral, codes):
+                for i in range(4):  # the tyre forces of the converged state
+                    w = 4 + i
+                    Ts[i] = tyre_force(ri[i] - z[w], rdi[i] - v[w], kt, ct, Gd[i], unilateral)[0]
+                return True, it + 1
+    return False, MAX_ITERATIONS
+
+
 @numba.njit(cache=True, nogil=True, fastmath=KERNEL_MATH)
 def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v0, dt, records,
                   accelerations, z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
@@ -190,9 +223,8 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
         z[:], v[:], Md[:] = z0[d, rr], v0[d, rr], M[d]
         # tangents, tyre forces, Newton work space, springs, dampings, static loads
         per_corner = numba.carray(stack_array(36, np.float64), (9, 4))
-        kappa, tau, Ts, rhs, work, dz, kd, cd, Gd = (per_corner[0], per_corner[1], per_corner[2], per_corner[3],
-                                                     per_corner[4], per_corner[5], per_corner[6], per_corner[7],
-                                                     per_corner[8])
+        kappa, tau, Ts, kd, cd, Gd = (per_corner[0], per_corner[1], per_corner[2], per_corner[6], per_corner[7],
+                                      per_corner[8])  # rows 3-5: the Newton work space (_newton_iterations)
         per_corner[:] = 0.0
         kd[:], cd[:], Gd[:] = k[d], c[d], G[d]
         qd = numba.carray(stack_array(32, np.float64), (4, 8))  # each corner's element parameters
@@ -237,29 +269,10 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                     ap[j] = a[j]
                     vn[j] = v[j]
                     z[j] = zp[j] + BETA * dt * dt * a[j]
-                converged = False
-                for it in range(MAX_ITERATIONS):
-                    total += 1
-                    _state(z, v, a, zp, vn, ap, b0, dt)
-                    worst, cubic = _residual(z, v, a, ri, rdi, Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, Pd,
-                                             unilateral, res, kappa, tau, Ts, b1, codes)
-                    if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
-                        converged = True
-                        break
-                    # Newton (_newton_update), with the factors of the table entry of the corners' branches
-                    slot = _factor_slot(codes)
-                    _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, factors[slot], pivots[slot],
-                                   inverse_wheel[slot], tangents[slot], rhs, dz, work)
-                    # Within one branch of piecewise-linear laws this Newton step is exact: if no element
-                    # changed branch, the step has converged (its residual is rounding).
-                    if not cubic:
-                        _state(z, v, a, zp, vn, ap, b0, dt)
-                        if _same_branches(z, v, ri, rdi, Sh, sw, kt, ct, Gd, qd, unilateral, codes):
-                            for i in range(4):  # the tyre forces of the converged state
-                                w = 4 + i
-                                Ts[i] = tyre_force(ri[i] - z[w], rdi[i] - v[w], kt, ct, Gd[i], unilateral)[0]
-                            converged = True
-                            break
+                converged, used = _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, pivots,
+                                                     inverse_wheel, tangents, ri, rdi, kt, ct, unilateral, b0, b1, dt,
+                                                     scale)
+                total += used
                 if not converged:
                     fail[pair, 0] = step
                     break
@@ -268,12 +281,8 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                 keep_accelerations(acc_out, d, rr, step, a)
             if records:
                 _keep_record(z_out, v_out, a_out, tyre_out, stop_out, d, rr, step, z, v, a, Ts, Sh, sw, qd)
-        for j in range(8):
-            final[d, rr, j] = z[j]
-            final[d, rr, 8 + j] = v[j]
-        for j in range(N_STATS):
-            stats[d, rr, j] = st[j]
-        iterations[d, rr] = total
+        final[d, rr, :8], final[d, rr, 8:] = z, v  # the last state (a pre-roll's start), the statistics
+        stats[d, rr], iterations[d, rr] = st, total
 
 
 def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v0, dt, records, accelerations,
