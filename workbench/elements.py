@@ -3,15 +3,17 @@ digressive damper, bump and rebound stops) and the tyre (bilateral or unilateral
 exact tangent; docs/method.md "The nonlinear car".
 
 The laws below are the table every engine reads (:data:`LAWS`): plain Python on floats, each calling
-``fabs``, ``sign`` and the laws before it by name, with conditional expressions for its branches. One
+``fabs``, ``sign`` and the laws before it by name, with conditional expressions and ``if`` blocks of
+assignments for its branches. One
 source, three evaluations:
 
 * as written, on floats (the functions of this module);
 * compiled in the kernels: :mod:`workbench.kernels.laws` binds the same code objects to numba's
-  ``fabs``, ``sign`` and compiled laws; a branch is taken lazily, as in hand-written kernel code;
+  ``fabs``, ``sign`` and compiled laws; a branch is taken lazily, as in hand-written kernel code
+  (the arithmetic of the former hand-written kernel laws, bit for bit);
 * symbolically (:func:`symbolic_laws`, :func:`element_laws`, for the statics, the reference integrator
-  and the tests): each law's source with ``a if c else b`` read as CasADi's ``if_else(c, a, b)`` and
-  ``a and b`` as ``logic_and(a, b)``, on CasADi's ``fabs`` and ``sign``. CasADi's ``if_else`` selects: the
+  and the tests): each law's source with ``a if c else b`` and the ``if`` blocks of assignments read as
+  CasADi's ``if_else(c, a, b)`` and ``a and b`` as ``logic_and(a, b)``, on CasADi's ``fabs`` and ``sign``. CasADi's ``if_else`` selects: the
   unselected branch of an absent stop (``0 × inf``) never reaches a force.
 
 Arguments (SI units): f the stroke f_d (m, Eqs. 35-38, > 0 in extension), v its rate (m/s); k, c the
@@ -56,12 +58,18 @@ def stop_engagement(f, q):
 
 
 def stop_law(f, q):
-    """The stops' forces at stroke f: ``(bump, rebound, dF/df)``; the bump stop's (q[4] e_b + q[5] e_b³)
-    pushes body corner and wheel apart (< 0), the rebound stop's q[7] e_r pulls them together (> 0)."""
+    """The stops' force at stroke f and its tangent: ``(F, dF/df)``; the bump stop's q[4] e_b + q[5] e_b³
+    pushes body corner and wheel apart (F < 0), the rebound stop's q[7] e_r pulls them together (F > 0)."""
     e_b, e_r, bumped, rebounded = stop_engagement(f, q)
-    bump = -(q[4] * e_b + q[5] * e_b ** 3) if bumped else 0.0
-    rebound = q[7] * e_r if rebounded else 0.0
-    return bump, rebound, (q[4] + 3.0 * q[5] * e_b ** 2 if bumped else 0.0) + (q[7] if rebounded else 0.0)
+    F = 0.0
+    dF = 0.0
+    if bumped:
+        F -= q[4] * e_b + q[5] * e_b ** 3
+        dF += q[4] + 3.0 * q[5] * e_b ** 2
+    if rebounded:
+        F += q[7] * e_r
+        dF += q[7]
+    return F, dF
 
 
 def suspension_law(f, v, k, c, q):
@@ -72,9 +80,14 @@ def suspension_law(f, v, k, c, q):
     r, v_k, p = q[0], q[1], q[2]
     rebound, beyond, speed = damper_regime(v, q)
     c_v = 2.0 * r * c / (1.0 + r) if rebound else 2.0 * c / (1.0 + r)  # c_rebound, c_compression
-    damper = c_v * (sign(v) * (v_k + p * (speed - v_k)) if beyond else v)
-    bump, rebound_stop, stop_tangent = stop_law(f, q)
-    return k * f + damper + bump + rebound_stop, k + stop_tangent, c_v * p if beyond else c_v
+    if beyond:
+        damper = c_v * sign(v) * (v_k + p * (speed - v_k))
+        dF_dv = c_v * p
+    else:
+        damper = c_v * v
+        dF_dv = c_v
+    stop, stop_tangent = stop_law(f, q)
+    return k * f + damper + stop, k + stop_tangent, dF_dv
 
 
 def suspension_branch(f, v, q):
@@ -118,13 +131,44 @@ class ElementLaws:
 
 
 class _Selectors(ast.NodeTransformer):
-    """A law's branches as CasADi's selectors: ``a if c else b`` -> ``if_else(c, a, b)``, ``a and b`` ->
-    ``logic_and(a, b)`` (a symbolic condition has no truth value to branch on)."""
+    """A law's branches as CasADi's selectors: ``a if c else b`` -> ``if_else(c, a, b)``, an ``if`` block of
+    assignments -> one ``if_else`` per name, ``a and b`` -> ``logic_and(a, b)`` (a symbolic condition has no
+    truth value to branch on)."""
 
     def visit_IfExp(self, node: ast.IfExp) -> ast.AST:
         self.generic_visit(node)
         return ast.copy_location(ast.Call(ast.Name("if_else", ast.Load()), [node.test, node.body, node.orelse], []),
                                  node)
+
+    def visit_If(self, node: ast.If) -> list[ast.AST]:
+        """``if c:`` / ``else:`` blocks of assignments to names, each name once a block and no block reading
+        what it assigns: each name becomes ``name = if_else(c, its value if c, its value otherwise)``."""
+        self.generic_visit(node)
+        branches = [self._assignments(node.body), self._assignments(node.orelse)]
+        names = list(dict.fromkeys([*branches[0], *branches[1]]))
+        keep = lambda name: ast.Name(name, ast.Load())  # noqa: E731 - a name a block does not assign keeps its value
+        return [ast.copy_location(ast.Assign([ast.Name(name, ast.Store())], ast.Call(
+            ast.Name("if_else", ast.Load()), [node.test, branches[0].get(name) or keep(name),
+                                              branches[1].get(name) or keep(name)], [])), node) for name in names]
+
+    @staticmethod
+    def _assignments(block: list[ast.stmt]) -> dict[str, ast.expr]:
+        values: dict[str, ast.expr] = {}
+        for statement in block:
+            if isinstance(statement, ast.Assign) and len(statement.targets) == 1 \
+                    and isinstance(statement.targets[0], ast.Name):
+                name, value = statement.targets[0].id, statement.value
+            elif isinstance(statement, ast.AugAssign) and isinstance(statement.target, ast.Name):
+                name = statement.target.id
+                value = ast.BinOp(ast.Name(name, ast.Load()), statement.op, statement.value)
+            else:
+                raise TypeError(f"a law's if-block holds assignments to names only (line {statement.lineno})")
+            read = {n.id for n in ast.walk(value) if isinstance(n, ast.Name)}
+            if name in values or read & (set(values) - {name}):
+                raise TypeError(f"a law's if-block assigns {name} once and reads nothing it assigns "
+                                f"(line {statement.lineno})")
+            values[name] = value
+        return values
 
     def visit_BoolOp(self, node: ast.BoolOp) -> ast.AST:
         self.generic_visit(node)

@@ -39,8 +39,7 @@ _stop_law, _suspension_branch = _LAWS["stop_law"], _LAWS["suspension_branch"]
 @numba.njit(cache=True, inline="always")
 def stop_force(f, q):
     """The stops' share of the suspension force at stroke f: < 0 bump (compression), > 0 rebound."""
-    bump, rebound, _ = _stop_law(f, q)
-    return bump + rebound
+    return _stop_law(f, q)[0]
 
 
 @numba.njit(cache=True, inline="always")
