@@ -388,3 +388,17 @@ def test_linear_analyses_refuse_a_nonlinear_vehicle():
 def test_element_parameters_are_validated(changes, key):
     with pytest.raises(InputError, match=key):
         Vehicle(**changes)
+
+
+def test_the_symbolic_reading_refuses_a_branch_it_cannot_select():
+    # An if block becomes one if_else per name it assigns: only plain assignments to names, each once,
+    # none reading another the block assigns (its value would depend on the order of the selects).
+    import ast
+
+    from workbench.elements import _Selectors
+    for body, words in (("  y = x\n  z = y\n", "reads nothing it assigns"), ("  y = x\n  y = 2 * x\n", "assigns y once"),
+                        ("  x.a = 1\n", "assignments to names only")):
+        with pytest.raises(TypeError, match=words):
+            _Selectors().visit(ast.parse(f"def law(x):\n z = y = 0.0\n if x > 0:\n{body} return z\n"))
+    ok = _Selectors().visit(ast.parse("def law(x):\n y = 0.0\n if x > 0:\n  y += x\n return y\n"))
+    assert "if_else(x > 0, y + x, y)" in ast.unparse(ok)
