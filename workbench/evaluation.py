@@ -37,7 +37,7 @@ from workbench.ride import RideBands
 from workbench.conditions import Condition, Mission, MissionResult  # noqa: F401  (Condition: the signature's)
 from workbench.errors import InputError, NyquistWarning, one_of, require_fits, require_positive
 from workbench.objectives import (
-    DEFAULT_CONTACT_THRESHOLD, OBJECTIVE_UNITS, OBJECTIVES, Metrics, PeakMetrics, contact_threshold_index,
+    DEFAULT_CONTACT_THRESHOLD, OBJECTIVES, RESULT_UNITS, Metrics, PeakMetrics, contact_threshold_index,
 )
 from workbench.settings import Conventions, Execution, FrequencyFidelity, TimeFidelity
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
@@ -206,8 +206,7 @@ class Evaluation(ResultTable):
                if self.comfort is not None else {}),
             **({"ride": self.comfort.ride.to_dict(index)} if self.comfort is not None and self.comfort.ride else {}),
             **({"peaks": self.peaks.to_dict(index, CORNERS)} if self.peaks is not None else {}),
-            "units": {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)",
-                      "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
+            "units": dict(RESULT_UNITS),
         }
 
 

@@ -31,7 +31,7 @@ from workbench.equivalent import equivalent_linearization
 from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
     DEFAULT_CONTACT_THRESHOLD, contact_probability_gaussian,
-    OBJECTIVE_UNITS, davenport_peak,
+    RESULT_UNITS, davenport_peak,
     peak_estimates, road_holding_absolute_gaussian, stroke_objective,
 )
 from workbench.road import Road
@@ -177,8 +177,7 @@ class FrequencyEvaluation(ResultTable):
             **({"equivalent_linear": self.equivalent[index].to_dict()} if self.equivalent else {}),
             **({"comfort": self._comfort_dict(index)} if self.comfort is not None else {}),
             **({"ride": self.ride.to_dict(index)} if self.ride is not None else {}),
-            "units": {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)",
-                      "zdot": "m/s (rad/s)", "zddot": "m/s^2 (rad/s^2)", "stroke": "m"},
+            "units": dict(RESULT_UNITS),
         }
 
 

@@ -163,12 +163,11 @@ def _response(system: SystemMatrices, vehicle: Vehicle, rec: Records, time: np.n
               period: int | None) -> tuple[TimeResponse, Contacts]:
     """The :class:`TimeResponse` and :class:`Contacts` of the stepper's records."""
     z_out, v_out, a_out, tyre, stops = rec.z, rec.zdot, rec.zddot, rec.tyre, rec.stops
-    q = vehicle.element_array()  # the tyre contact, shared by the batch
     factor = tyre / system.static_load[:, None, :, None]
     stroke = np.matmul(system.stroke[:, None], z_out)
     response = TimeResponse(time, z_out, v_out, a_out, stroke, tyre, factor, factor.mean(axis=-2),
                             system.designs, realizations, initial, period)
-    airborne = (tyre <= -system.static_load[:, None, :, None]) if q[8] > 0 else np.zeros(tyre.shape, dtype=bool)
+    airborne = contact_states(response, vehicle)["airborne"]
     contacts = Contacts(
         airborne_fraction=airborne.mean(axis=-1),
         lift_offs=(airborne[..., 1:] & ~airborne[..., :-1]).sum(axis=-1) + airborne[..., 0],

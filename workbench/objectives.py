@@ -37,6 +37,9 @@ from workbench.errors import InputError
 
 OBJECTIVES: tuple[str, ...] = ("F1", "F2", "F3")
 OBJECTIVE_UNITS: dict[str, str] = {"F1": "m/s^2", "F2": "1", "F3": "mm"}
+#: The units of an evaluation's JSON object (``to_dict()``, either method): the objectives and the RMS values.
+RESULT_UNITS: dict[str, str] = {**OBJECTIVE_UNITS, "z": "m (z3, z4: rad)", "zdot": "m/s (rad/s)",
+                                "zddot": "m/s^2 (rad/s^2)", "stroke": "m"}
 EULER_GAMMA = 0.5772156649015329
 #: u/σ_ref nodes of the trapezoid rule of the smooth expected maximum (:func:`peak_estimates`).
 SMOOTH_NODES = np.linspace(0.0, 12.0, 481)
