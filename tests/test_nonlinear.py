@@ -33,9 +33,8 @@ FULL = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.25, damper_knee_slope=0.
 def test_compiled_laws_equal_the_symbolic_laws():
     # One source (workbench.elements.LAWS), evaluated three ways: numba's compiled code, CasADi's SX
     # graph of the transformed source and plain Python must give the same forces, tangents and branches
-    # on a grid of states spanning every
-    # branch (rebound/compression, knee, both stops, lift-off). 1e-12 relative: CasADi's virtual
-    # machine and LLVM may order or fuse the same operations differently.
+    # on a grid of states spanning every branch (rebound/compression, knee, both stops, lift-off). 1e-12
+    # relative: CasADi's virtual machine and LLVM may order or fuse the same operations differently.
     from workbench.elements import suspension_branch, suspension_law
     laws = element_laws()
     q = FULL.element_array()
