@@ -18,7 +18,6 @@ import numpy as np
 
 from workbench.comfort import COMFORT_UNITS
 from workbench.defaults import SEED
-from workbench.errors import InputError
 from workbench.evaluation import Evaluation, evaluate, mean_confidence
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
 from workbench.road import Road

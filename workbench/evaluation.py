@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -55,7 +55,6 @@ from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle
 if TYPE_CHECKING:
     from workbench.compiled import Contacts
 
-Engine = Literal["auto", "periodic", "recurrence", "compiled", "nonlinear"]
 # 'auto' on the linear car takes the compiled recurrence, the fastest engine at every batch size measured
 # (benchmarks/README.md). The periodic engine stays on request and as a second method.
 # Realizations per periodic block: the per-design transfer functions are shared within a block

@@ -32,7 +32,7 @@ from workbench.errors import InputError, NumericalError
 from workbench.objectives import (
     DEFAULT_CONTACT_THRESHOLD, contact_probability_gaussian,
     RESULT_UNITS, davenport_peak,
-    peak_estimates, road_holding_absolute_gaussian, stroke_objective,
+    expected_peaks, peak_estimates, road_holding_absolute_gaussian, stroke_objective,
 )
 from workbench.road import Road
 from workbench.newmark import check_time_step
@@ -255,7 +255,7 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     ride = (bands, bands.masks(band_f, lines.df).astype(float))
     with serial_blas():  # the same bits here and on a Dask worker
         parts, equivalent = _evaluate_blocks(system, lines, road, vehicle, elements, discretisation,
-                                             conventions.stroke == "absolute", outputs, ride, chunk)
+                                             conventions.absolute_f3, outputs, ride, chunk)
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)
               for k in parts[0] if k != "comfort"}
     fields["comfort"] = None if parts[0]["comfort"] is None else ComfortMetrics.estimate(
@@ -302,7 +302,7 @@ def _evaluate_block(system: SystemMatrices, lines: RoadLines, absolute: bool, ou
     m0, m2 = S2 @ w_ms, S2 @ w_rate
     mean_stroke = None if equivalent is None else equivalent.mean_stroke
     dav, smooth, nu = peak_estimates(m0, m2, lines.duration, absolute=absolute, mean=mean_stroke)
-    dav_abs = dav if absolute else peak_estimates(m0, m2, lines.duration, absolute=True, mean=mean_stroke)[0]
+    dav_abs = dav if absolute else expected_peaks(m0, m2, lines.duration, absolute=True, mean=mean_stroke)[0]
     out = {
         "F1": np.sqrt(seat2 @ w_f1),
         "F2": np.sqrt(Y2[:, rows["mean_load_factor"].start] @ w_ms + np.square(mean("mean_load_factor", 0.0))),

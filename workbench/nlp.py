@@ -189,7 +189,7 @@ def casadi_objectives(road: Road | None = None, vehicle: Vehicle | None = None, 
         jit = compiler_available()
     road = (road or Road()).require_analytic_velocity()
     vehicle = check_linear(vehicle or Vehicle(), "the CasADi frequency-domain objectives")
-    return _casadi_objectives(road, vehicle, discretisation, conventions.stroke == "absolute", bool(jit),
+    return _casadi_objectives(road, vehicle, discretisation, conventions.absolute_f3, bool(jit),
                               conventions.absolute_f2)
 
 
@@ -281,7 +281,7 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     mean_lf = -vehicle.tyre_stiffness * mu[4:] / G  # the road's mean is zero
     F1 = ca.sqrt(sums[0])
     F2 = ca.sqrt(sums[1] + (ca.sum1(mean_lf) / 4) ** 2)
-    dav, smooth, _ = peak_estimates(m0, m2, lines.duration, absolute=conventions.stroke == "absolute", mean=mu_f)
+    dav, smooth, _ = peak_estimates(m0, m2, lines.duration, absolute=conventions.absolute_f3, mean=mu_f)
     F3 = stroke_objective(dav)
     return ca.Function("equivalent_objectives", [x, a, b, mm], [ca.vertcat(F1, F2, 1000 * smooth, F3), residual],
                        ["x", "a", "b", "m"], ["F", "R"])

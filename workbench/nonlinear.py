@@ -167,13 +167,21 @@ def _response(system: SystemMatrices, vehicle: Vehicle, rec: Records, time: np.n
     stroke = np.matmul(system.stroke[:, None], z_out)
     response = TimeResponse(time, z_out, v_out, a_out, stroke, tyre, factor, factor.mean(axis=-2),
                             system.designs, realizations, initial, period)
-    airborne = contact_states(response, vehicle)["airborne"]
+    airborne = _airborne(response, vehicle)
     contacts = Contacts(
         airborne_fraction=airborne.mean(axis=-1),
         lift_offs=(airborne[..., 1:] & ~airborne[..., :-1]).sum(axis=-1) + airborne[..., 0],
         bump_fraction=(stops < 0).mean(axis=-1), rebound_fraction=(stops > 0).mean(axis=-1),
         peak_stop_force=np.abs(stops).max(axis=-1), newton_iterations=rec.iterations_per_step)
     return response, contacts
+
+
+def _airborne(response: TimeResponse, vehicle: Vehicle) -> np.ndarray:
+    """Sample by sample, whether each wheel is off the road: its total tyre force at zero (F_di/G_i at
+    −1), which only a unilateral tyre reaches; shape (D, R, 4, n), bool."""
+    if vehicle.tyre_contact != "unilateral":
+        return np.zeros(response.wheel_load_factor.shape, dtype=bool)
+    return response.wheel_load_factor <= -1.0
 
 
 def contact_states(response: TimeResponse, vehicle: Vehicle) -> dict[str, np.ndarray]:
@@ -183,6 +191,6 @@ def contact_states(response: TimeResponse, vehicle: Vehicle) -> dict[str, np.nda
     for marking them on time histories."""
     f = response.stroke
     never = np.zeros(f.shape, dtype=bool)
-    return {"airborne": response.wheel_load_factor <= -1.0 if vehicle.tyre_contact == "unilateral" else never,
+    return {"airborne": _airborne(response, vehicle),
             "bump": -f > vehicle.bump_gap if vehicle.bump_gap is not None else never,
             "rebound": f > vehicle.rebound_gap if vehicle.rebound_gap is not None else never}

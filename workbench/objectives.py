@@ -232,6 +232,18 @@ def davenport_peak(m0, m2, duration: float, *, two_sided: bool = False):
     return ops.sqrt(m0) * (a + EULER_GAMMA / a), nu
 
 
+def expected_peaks(m0, m2, duration: float, *, absolute: bool = False, mean=None):
+    """Davenport's expected largest peak of each wheel's f_di (or |f_di|, ``absolute``) over ``duration``
+    s, shifted by its ``mean`` (|mean|), and the crossing rate ν: :func:`peak_estimates` without the
+    smooth maximum over the wheels."""
+    davenport, nu = davenport_peak(m0, m2, duration, two_sided=absolute)
+    if mean is None:
+        return davenport, nu
+    if _ops(m0) is _NumpyOps:
+        mean = np.asarray(mean, dtype=float)
+    return (_ops(m0).abs(mean) if absolute else mean) + davenport, nu
+
+
 def peak_estimates(m0, m2, duration: float, *, absolute: bool = False, mean=None):
     """Expected peaks of the four relative displacements from their spectral moments.
 
@@ -260,7 +272,7 @@ def peak_estimates(m0, m2, duration: float, *, absolute: bool = False, mean=None
         ν of each wheel (2ν for ``absolute``).
     """
     ops = _ops(m0)
-    davenport, nu = davenport_peak(m0, m2, duration, two_sided=absolute)
+    peak, nu = expected_peaks(m0, m2, duration, absolute=absolute, mean=mean)
     sigma_ref = ops.sqrt(ops.mean_wheels(m0))  # scale of the integration nodes
     if mean is None:
         u = ops.nodes(sigma_ref)
@@ -268,7 +280,7 @@ def peak_estimates(m0, m2, duration: float, *, absolute: bool = False, mean=None
         for i in range(4):
             rate = rate + ops.wheel(nu, i) * ops.exp(-u**2 / (2 * ops.wheel(m0, i)))
         smooth = ops.trapezoid(1.0 - ops.exp(-duration * rate), sigma_ref * float(SMOOTH_NODES[1] - SMOOTH_NODES[0]))
-        return davenport, smooth, nu
+        return peak, smooth, nu
     if ops is _NumpyOps:
         mean = np.asarray(mean, dtype=float)
     reach = sigma_ref + ops.max_wheels_kept(ops.abs(mean)) / SMOOTH_NODES[-1]  # nodes cover the mean
@@ -280,7 +292,7 @@ def peak_estimates(m0, m2, duration: float, *, absolute: bool = False, mean=None
             up = 0.5 * (up + ops.exp(-(u + ops.wheel(mean, i)) ** 2 / (2 * ops.wheel(m0, i))))
         rate = rate + ops.wheel(nu, i) * up
     smooth = ops.trapezoid(1.0 - ops.exp(-duration * rate), reach * float(SMOOTH_NODES[1] - SMOOTH_NODES[0]))
-    return (ops.abs(mean) if absolute else mean) + davenport, smooth, nu
+    return peak, smooth, nu
 
 
 def stroke_objective(peaks):

@@ -104,7 +104,7 @@ class Conventions:
         ('F2_absolute' and 'F3_absolute' for the absolute variants)."""
         if objective == "F2" and self.load_factor == "absolute":
             return "F2_absolute"
-        if objective == "F3" and self.stroke == "absolute":
+        if objective == "F3" and self.absolute_f3:
             return "F3_absolute"
         return objective
 
@@ -116,6 +116,11 @@ class Conventions:
     def absolute_f2(self) -> bool:
         """Whether F2 is read in the absolute convention."""
         return self.load_factor == "absolute"
+
+    @property
+    def absolute_f3(self) -> bool:
+        """Whether F3 is read in the absolute convention (the largest |f_di|)."""
+        return self.stroke == "absolute"
 
     def require_zero_mean_f2(self, where: str) -> None:
         """Refuse F2's absolute convention ``where`` the load factors have a mean (a nonlinear car): its
