@@ -10,12 +10,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _cache_dir(package_parent: Path, env_cache: Path) -> str:
     env = {**os.environ, "PYTHONPATH": str(package_parent), "NUMBA_CACHE_DIR": str(env_cache)}
-    proc = subprocess.run([sys.executable, "-c", "import workbench._numba as n; print(n.numba.config.CACHE_DIR)"],
+    proc = subprocess.run([sys.executable, "-c", "import workbench._numba as n; print(n.KERNEL_CACHE)"],
                           capture_output=True, text=True, env=env, cwd=package_parent, timeout=120)
     assert proc.returncode == 0, proc.stderr
     return proc.stdout.strip()
@@ -36,3 +38,64 @@ def test_an_edit_to_a_kernel_source_moves_the_cache(tmp_path):
         path.write_text(original)
     (copy / "workbench" / "cli" / "main.py").write_text((copy / "workbench" / "cli" / "main.py").read_text() + "\n#\n")
     assert _cache_dir(copy, cache) == first  # a module no kernel is built from leaves the cache as it is
+
+
+#: Run in a child: every compiled kernel once (workbench.evaluation.warm_up, the linear and the nonlinear
+#: car) and then a road that is too large for the synthesis cache (writable inputs, where warm_up's are
+#: read-only cached ones); prints the package's path and numba's cache hits and misses over every kernel.
+_COUNT_COMPILES = """
+import json, sys, warnings
+import workbench, workbench.evaluation as ev
+from workbench.profiles import SYNTHESIS_CACHE_VALUES
+from workbench.road import Road
+from workbench.settings import TimeFidelity
+from workbench.vehicle import Design, Vehicle
+from numba.core.registry import CPUDispatcher
+ev.warm_up()
+road = Road(duration=10.0, f_min=0.2, df=0.1)
+many = SYNTHESIS_CACHE_VALUES // (4 * road.n_samples) + 1
+warnings.simplefilter("ignore")
+for vehicle in (Vehicle(), Vehicle(damper_ratio=2.0, tyre_contact="unilateral")):
+    ev.evaluate(Design(), road=road, vehicle=vehicle, fidelity=TimeFidelity(realizations=many, seed=0,
+                                                                             initial="rest"))
+kernels = {f"{m}.{n}": obj for m, mod in list(sys.modules.items()) if m.startswith("workbench")
+           for n, obj in vars(mod).items() if isinstance(obj, CPUDispatcher)}
+print(json.dumps({"package": workbench.__file__,
+                  "hits": sum(sum(k.stats.cache_hits.values()) for k in kernels.values()),
+                  "misses": sum(sum(k.stats.cache_misses.values()) for k in kernels.values()),
+                  "signatures": {name: len(k.signatures) for name, k in kernels.items()}}))
+"""
+
+
+def _compiles(package_parent: Path, cache: Path) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(package_parent), "NUMBA_CACHE_DIR": str(cache)}
+    proc = subprocess.run([sys.executable, "-c", _COUNT_COMPILES], capture_output=True, text=True, env=env,
+                          cwd=package_parent, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    import json
+    return json.loads(proc.stdout)
+
+
+@pytest.mark.slow
+def test_one_compile_serves_every_copy_of_the_package(tmp_path):
+    # Two copies of the package, as a CI run has them (the checkout pytest imports, and the copy pip
+    # installed for the notebooks, subprocesses and Dask workers), in one fresh cache: the first process
+    # compiles every kernel, the second loads them all and compiles nothing.
+    for name in ("first", "second"):
+        shutil.copytree(ROOT / "workbench", tmp_path / name / "workbench", ignore=shutil.ignore_patterns("__pycache__"))
+    cache = tmp_path / "cache"
+    first = _compiles(tmp_path / "first", cache)
+    second = _compiles(tmp_path / "second", cache)
+    assert first["package"] != second["package"]
+    assert first["misses"] > 0 and first["hits"] == 0  # a fresh cache: everything compiled
+    # (the kernels called only from inside others, decay_steps' products, are in their callers' code: the
+    # second process loads fewer functions than the first compiled)
+    assert second["misses"] == 0 and 0 < second["hits"] <= first["misses"]
+    # One signature a kernel, whether the road comes from the synthesis cache (read-only) or not: a second
+    # would be a second compile of the same kernel.
+    # (the inlined helpers are compiled only inside their callers: no signature of their own)
+    signatures = first["signatures"]
+    assert all(n <= 1 for n in signatures.values()), signatures
+    for kernel in ("kernels.newton._newton_pairs", "kernels.recurrence._linear_pairs", "_synthesis._fold",
+                   "kernels.recurrence.decay_steps"):
+        assert signatures["workbench." + kernel] == 1, kernel

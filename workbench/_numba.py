@@ -23,6 +23,9 @@ import os
 import signal
 import sys
 import threading
+from pathlib import Path
+
+import numpy as np
 
 
 def _import_deferring_interrupts():
@@ -44,9 +47,9 @@ def _import_deferring_interrupts():
 _import_deferring_interrupts()
 
 import numba  # noqa: E402 - already imported above; bound here for the importers
-from numba.core import cgutils, types  # noqa: E402
+from numba.core import caching, cgutils, types  # noqa: E402
 
-__all__ = ["numba", "cgutils", "types", "THREADS", "in_chunks", "KERNEL_SOURCES"]
+__all__ = ["numba", "cgutils", "types", "THREADS", "in_chunks", "read_only", "KERNEL_SOURCES"]
 
 #: The sources the compiled kernels are built from, relative to the package: the kernels, the element laws
 #: they compile (workbench.elements) and the modules whose constants they freeze at compile time.
@@ -61,8 +64,7 @@ def kernel_cache_dir() -> str | None:
     another. Under the user's ``NUMBA_CACHE_DIR`` when set, else under ``$XDG_CACHE_HOME`` (``~/.cache``);
     None (numba's own places) when that cannot be written."""
     import hashlib
-    from pathlib import Path
-    package, digest = Path(__file__).parent, hashlib.sha256()
+    package, digest = PACKAGE, hashlib.sha256()
     for name in KERNEL_SOURCES:
         path = package / name
         for source in (sorted(path.glob("*.py")) if path.is_dir() else [path]):
@@ -77,7 +79,54 @@ def kernel_cache_dir() -> str | None:
     return folder if os.access(folder, os.W_OK) else None
 
 
-numba.config.CACHE_DIR = kernel_cache_dir() or numba.config.CACHE_DIR  # read by each cached kernel as it is defined
+class PackageCacheLocator(caching._CacheLocator):
+    """Where numba caches a kernel of this package: in :data:`KERNEL_CACHE`, under the kernel's file's
+    path relative to the package, and stamped by the file's content.
+
+    numba's own locators name the cache by the source file's absolute path, so each copy of the package
+    (a checkout, its installed copy in site-packages) compiled every kernel again. Keyed by the package's
+    relative path and the sources' hash instead, one compile serves every copy on the machine: pytest on a
+    checkout, the installed ``workbench`` command, notebooks, subprocesses and Dask workers alike."""
+
+    def __init__(self, py_func, py_file: str, relative: Path):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = os.path.join(KERNEL_CACHE, *relative.parent.parts, relative.stem)
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+    def get_source_stamp(self) -> str:
+        import hashlib
+        return hashlib.sha256(Path(self._py_file).read_bytes()).hexdigest()
+
+    def get_disambiguator(self) -> str:
+        return str(self._lineno)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if KERNEL_CACHE is None:
+            return None
+        try:
+            relative = Path(py_file).resolve().relative_to(PACKAGE)
+        except (OSError, ValueError):  # not a file of this package: numba's own locators
+            return None
+        self = cls(py_func, py_file, relative)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None
+        return self
+
+
+PACKAGE = Path(__file__).resolve().parent
+#: The kernels' cache folder (:func:`kernel_cache_dir`), None where it cannot be written.
+KERNEL_CACHE = kernel_cache_dir()
+# First among numba's locators (it declines every file outside this package). The class list is numba's
+# own attribute (of CacheImpl, _CacheImpl before numba 0.61), read each time a cached function is defined.
+_LOCATORS = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+_LOCATORS._locator_classes[:] = [PackageCacheLocator] + [
+    cls for cls in _LOCATORS._locator_classes if cls.__name__ != PackageCacheLocator.__name__]
 
 #: Threads a kernel runs on: numba's setting (NUMBA_NUM_THREADS, by default the CPU count).
 THREADS = numba.config.NUMBA_NUM_THREADS
@@ -110,6 +159,19 @@ def _compile_notice(kernel) -> "threading.Timer | None":
     timer.daemon = True
     timer.start()
     return timer
+
+
+def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Read-only C-contiguous views of a kernel's input arrays. numba compiles a kernel once per
+    combination of argument types, and a read-only array is another type: a cached road (read-only)
+    and a fresh one (writable) would otherwise compile the same kernel twice. Passing every input
+    this way gives each kernel one signature."""
+    views = []
+    for array in arrays:
+        view = np.ascontiguousarray(array).view()
+        view.flags.writeable = False
+        views.append(view)
+    return tuple(views)
 
 
 def in_chunks(kernel, items: int, *args) -> None:

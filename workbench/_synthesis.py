@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from workbench._numba import in_chunks, numba
+from workbench._numba import in_chunks, numba, read_only
 
 
 def fold_harmonics(phase, scale, sign, omega, target, derivative, even, half):
@@ -22,7 +22,8 @@ def fold_harmonics(phase, scale, sign, omega, target, derivative, even, half):
     are added in their order, as the runs of :func:`workbench.road._fold_plan` add them. Bins 0 and,
     for an even N, N/2 keep their real parts only (each is its own conjugate).
     """
-    in_chunks(_fold, phase.shape[0], phase, scale, sign, omega, target, derivative, even, half)
+    phase, scale, sign, omega, target = read_only(phase, scale, sign, omega, target)
+    in_chunks(_fold, phase.shape[0], phase, scale, sign, omega, target, bool(derivative), bool(even), half)
 
 
 @numba.njit(cache=True, nogil=True)

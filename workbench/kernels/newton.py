@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench._numba import in_chunks, numba
+from workbench._numba import in_chunks, numba, read_only
 from workbench.kernels.laws import branch_code, corner_stroke, stop_force, stroke_rows, suspension_force, tyre_force
 from workbench.kernels.linalg import factor4, lu_solve4
 from workbench.kernels.stack import KERNEL_MATH, stack_array
@@ -102,8 +102,9 @@ def _same_branches(z, v, r, rd, Sh, sw, kt, ct, G, q, unilateral, codes):
 
 #: Entries of the Newton kernel's table of factors, indexed by the corners' branch codes (a power of
 #: two): more entries rebuild the factors less often when the corners change branch, for 256 bytes of
-#: the kernel thread's stack each (the size is chosen in benchmarks/README.md).
-FACTOR_SLOTS = 1024
+#: the kernel thread's stack each; a larger table costs compile time (LLVM's instruction combiner on the
+#: stack arrays). The size is chosen in benchmarks/README.md.
+FACTOR_SLOTS = 256
 
 
 _SLOT_BITS = FACTOR_SLOTS.bit_length() - 1
@@ -215,18 +216,25 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
     for pair in range(lo, hi):
         d = pair // R
         rr = pair % R
-        # work arrays on the stack (see stack_array)
+        # work arrays on the stack (see stack_array), filled by explicit loops (a slice assignment costs
+        # seconds of compile time)
         per_dof = numba.carray(stack_array(64, np.float64), (8, 8))  # z, ż, z̈, residual, predictor, z̈_n, ż_n, M
         z, v, a, res, zp, ap, vn, Md = (per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4], per_dof[5],
                                         per_dof[6], per_dof[7])
-        per_dof[:] = 0.0
-        z[:], v[:], Md[:] = z0[d, rr], v0[d, rr], M[d]
+        for j in range(8):
+            for m in range(8):
+                per_dof[j, m] = 0.0
+        for j in range(8):
+            z[j], v[j], Md[j] = z0[d, rr, j], v0[d, rr, j], M[d, j]
         # tangents, tyre forces, Newton work space, springs, dampings, static loads
         per_corner = numba.carray(stack_array(36, np.float64), (9, 4))
         kappa, tau, Ts, kd, cd, Gd = (per_corner[0], per_corner[1], per_corner[2], per_corner[6], per_corner[7],
                                       per_corner[8])  # rows 3-5: the Newton work space (_newton_iterations)
-        per_corner[:] = 0.0
-        kd[:], cd[:], Gd[:] = k[d], c[d], G[d]
+        for j in range(9):
+            for i in range(4):
+                per_corner[j, i] = 0.0
+        for i in range(4):
+            kd[i], cd[i], Gd[i] = k[d, i], c[d, i], G[d, i]
         qd = numba.carray(stack_array(32, np.float64), (4, 8))  # each corner's element parameters
         Pd = numba.carray(stack_array(4, np.float64), 4)  # and its stops' force at rest
         for i in range(4):
@@ -235,7 +243,9 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                 qd[i, j] = q[d, i, j]
         square = numba.carray(stack_array(48, np.float64), (3, 4, 4))  # C₀, K₀ on DOFs 0-3, stroke rows
         C0d, K0d, Sh = square[0], square[1], square[2]
-        C0d[:], K0d[:] = C0[d, :4, :4], K0[d, :4, :4]
+        for j in range(4):
+            for m in range(4):
+                C0d[j, m], K0d[j, m] = C0[d, j, m], K0[d, j, m]
         sw = numba.carray(stack_array(4, np.float64), 4)
         stroke_rows(S, d, Sh, sw)
         # the table of Newton factors (see _factor_slot): LU of the 4 × 4 matrix, its row order, the wheels'
@@ -244,9 +254,12 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
         pivots = numba.carray(stack_array(_SLOTS_4, np.int64), (FACTOR_SLOTS, 4))
         inverse_wheel = numba.carray(stack_array(_SLOTS_4, np.float64), (FACTOR_SLOTS, 4))
         tangents = numba.carray(stack_array(_SLOTS_8, np.float64), (FACTOR_SLOTS, 8))
-        tangents[:] = np.nan
+        for j in range(FACTOR_SLOTS):
+            for m in range(8):
+                tangents[j, m] = np.nan
         codes = numba.carray(stack_array(4, np.int64), 4)  # element branches at the Newton step's linearization point
-        codes[:] = 0
+        for i in range(4):
+            codes[i] = 0
         st = numba.carray(stack_array(N_STATS, np.float64), N_STATS)
         start_statistics(st)
         stops = False
@@ -281,8 +294,11 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                 keep_accelerations(acc_out, d, rr, step, a)
             if records:
                 _keep_record(z_out, v_out, a_out, tyre_out, stop_out, d, rr, step, z, v, a, Ts, Sh, sw, qd)
-        final[d, rr, :8], final[d, rr, 8:] = z, v  # the last state (a pre-roll's start), the statistics
-        stats[d, rr], iterations[d, rr] = st, total
+        for j in range(8):  # the last state (a pre-roll's start), the statistics
+            final[d, rr, j], final[d, rr, 8 + j] = z[j], v[j]
+        for j in range(N_STATS):
+            stats[d, rr, j] = st[j]
+        iterations[d, rr] = total
 
 
 def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v0, dt, records, accelerations,
@@ -299,6 +315,8 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v
     converge (-1: none).
     """
     fail = np.full((M.shape[0] * r.shape[0], 1), -1, dtype=np.int64)
-    in_chunks(_newton_pairs, len(fail), fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v0, dt,
-                records, accelerations, z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations)
+    M, C0, K0, S, k, c, G, q, P, r, rd, z0, v0 = read_only(M, C0, K0, S, k, c, G, q, P, r, rd, z0, v0)
+    in_chunks(_newton_pairs, len(fail), fail, M, C0, K0, S, k, c, G, float(kt), float(ct), q, P, float(unilateral),
+              r, rd, z0, v0, float(dt), bool(records), bool(accelerations), z_out, v_out, a_out, tyre_out, stop_out,
+              acc_out, stats, final, iterations)
     return fail

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench._numba import in_chunks, numba
+from workbench._numba import in_chunks, numba, read_only
 from workbench.kernels.laws import stroke_rows
 from workbench.kernels.linalg import copy2d, frobenius, product_into
 from workbench.kernels.stack import KERNEL_MATH, stack_array
@@ -28,15 +28,19 @@ def _linear_pairs(lo, hi, KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period
         d = pair // R
         rr = pair % R
         Kh, Cd = numba.carray(stack_array(64, np.float64), (8, 8)), numba.carray(stack_array(64, np.float64), (8, 8))
-        Kh[:], Cd[:] = KhatT[d], CT[d]
+        for i in range(8):  # explicit loops: a slice assignment costs seconds of compile time
+            for j in range(8):
+                Kh[i, j], Cd[i, j] = KhatT[d, i, j], CT[d, i, j]
         Sh, sw = numba.carray(stack_array(16, np.float64), (4, 4)), numba.carray(stack_array(4, np.float64), 4)
         stroke_rows(S, d, Sh, sw)
         per_dof = numba.carray(stack_array(48, np.float64), (6, 8))  # z, ż, z̈, right-hand side, work, masses
         z, v, a, rhs, w, Md = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4], per_dof[5]
-        z[:], v[:], Md[:] = s0[d, rr, :8], s0[d, rr, 8:], M[d]
+        for i in range(8):
+            z[i], v[i], Md[i] = s0[d, rr, i], s0[d, rr, 8 + i], M[d, i]
         per_corner = numba.carray(stack_array(8, np.float64), (2, 4))  # tyre forces, static loads
         Ts, Gd = per_corner[0], per_corner[1]
-        Gd[:] = G[d]
+        for i in range(4):
+            Gd[i] = G[d, i]
         st = numba.carray(stack_array(N_STATS, np.float64), N_STATS)
         start_statistics(st)
         ru, rdu = r[rr], rd[rr]
@@ -103,8 +107,9 @@ def linear_newmark(KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period, s0, d
     s0 (D, R, 16). Outputs as :func:`newmark_newton`'s ``stats``, ``final``, ``acc_out``; without
     ``statistics`` only ``final`` (a pre-roll).
     """
-    in_chunks(_linear_pairs, KhatT.shape[0] * r.shape[0], KhatT, CT, K, M, S, G, kt, ct, r, rd, first, n, period,
-                s0, dt, statistics, accelerations, acc_out, stats, final)
+    KhatT, CT, K, M, S, G, r, rd, first, n, s0 = read_only(KhatT, CT, K, M, S, G, r, rd, first, n, s0)
+    in_chunks(_linear_pairs, KhatT.shape[0] * r.shape[0], KhatT, CT, K, M, S, G, float(kt), float(ct), r, rd, first,
+              n, int(period), s0, float(dt), bool(statistics), bool(accelerations), acc_out, stats, final)
 
 
 @numba.njit(cache=True)
