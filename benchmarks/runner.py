@@ -31,6 +31,10 @@ nonlinear
     16 × 4 from rest: without the periodic start's pre-roll); and the linear car's population
     (20 × 1) and 50 realizations from rest on the compiled recurrence, against the numpy recurrence
     (with the road synthesis of those 50 realizations alone).
+coldstart
+    the wall time of ``workbench warmup`` (cold and warm), the README's main job and the first nonlinear
+    ``evaluate``, each in a subprocess with a fresh home and an empty kernel cache, beside the imports
+    they cannot skip (benchmarks/coldstart.py).
 surrogate
     plain against surrogate-assisted NSGA-II over 5 seeds (minutes; run only when named).
 what_if
@@ -42,7 +46,8 @@ frequency
     ``frequency_speedup`` one lsim realization over it, and ``frequency_speedup_bound`` lsim over
     the three products the exact line sum cannot skip.
 
-Timings take the best of several repeats (the least disturbed by other load on a shared machine).
+Timings take the best of several repeats (the least disturbed by other load on a shared machine), each
+repeat with the result caches cleared (:func:`clear_result_caches`), so that it times the work it names.
 """
 
 from __future__ import annotations
@@ -59,22 +64,38 @@ import numpy as np
 from workbench.settings import TimeFidelity
 
 
+def clear_result_caches() -> None:
+    """Empty the caches that hold a computation's result rather than its plan: the synthesized road
+    realizations (``workbench.profiles``' shared inputs, keyed by road, seed and realizations). A
+    repeat that found its road there would time a dictionary look-up, not the synthesis it names.
+    The plans (fold tables, line grids, CasADi maps) stay: every call of a user's session reuses them."""
+    from workbench.profiles import _shared_random_inputs
+    _shared_random_inputs.cache_clear()
+
+
 def best_time(fn: Callable[[], object], repeat: int = 5, number: int = 1) -> float:
-    """Best wall time of ``number`` calls, over ``repeat`` repeats, in seconds per call."""
-    fn()  # warm-up: caches, CasADi maps
+    """Best wall time of ``number`` calls, over ``repeat`` repeats, in seconds per call. The result
+    caches are cleared before each call (:func:`clear_result_caches`, outside the timing), so every
+    timed call does its work."""
+    fn()  # warm-up: plans, CasADi maps, compiled kernels
     best = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        elapsed = 0.0
         for _ in range(number):
+            clear_result_caches()
+            t0 = time.perf_counter()
             fn()
-        best = min(best, (time.perf_counter() - t0) / number)
+            elapsed += time.perf_counter() - t0
+        best = min(best, elapsed / number)
     return best
 
 
-def bench_road() -> dict:
+def bench_road(road=None) -> dict:
+    """ms per realization of the road's synthesis (``road``, default the paper's grid) by the exact FFT
+    and by the direct harmonic sum."""
     from workbench.profiles import road_profile
     from workbench.road import Road
-    road = Road()
+    road = road or Road()
     fast = best_time(lambda: road_profile(road, wheelbase=2.6, seed=1, realizations=1, method="fft"), repeat=7)
     slow = best_time(lambda: road_profile(road, wheelbase=2.6, seed=1, realizations=1, method="direct"), repeat=2)
     return {"fft_ms_per_realization": 1e3 * fast, "direct_ms_per_realization": 1e3 * slow,
@@ -418,6 +439,12 @@ def bench_sensitivity() -> dict:
             "target_s": 30.0}
 
 
+def bench_coldstart() -> dict:
+    """Each command a newcomer first runs, in a fresh home with an empty kernel cache (benchmarks/coldstart.py)."""
+    from benchmarks.coldstart import run
+    return run()
+
+
 def bench_surrogate() -> dict:
     """Plain against surrogate-assisted NSGA-II over 5 seeds (several minutes; see benchmarks/surrogate.py)."""
     from benchmarks.surrogate import run
@@ -435,6 +462,7 @@ SECTIONS: dict[str, Callable[[], dict]] = {
     "nonlinear": bench_nonlinear,
     "startup": bench_startup,
     "sensitivity": bench_sensitivity,
+    "coldstart": bench_coldstart,
     "surrogate": bench_surrogate,
 }
 
