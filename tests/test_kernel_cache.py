@@ -61,39 +61,46 @@ for vehicle in (Vehicle(), Vehicle(damper_ratio=2.0, tyre_contact="unilateral"))
 kernels = {f"{m}.{n}": obj for m, mod in list(sys.modules.items()) if m.startswith("workbench")
            for n, obj in vars(mod).items() if isinstance(obj, CPUDispatcher)}
 print(json.dumps({"package": workbench.__file__,
-                  "hits": sum(sum(k.stats.cache_hits.values()) for k in kernels.values()),
-                  "misses": sum(sum(k.stats.cache_misses.values()) for k in kernels.values()),
+                  "hits": {name: sum(k.stats.cache_hits.values()) for name, k in kernels.items()},
+                  "misses": {name: sum(k.stats.cache_misses.values()) for name, k in kernels.items()},
                   "signatures": {name: len(k.signatures) for name, k in kernels.items()}}))
 """
 
 
-def _compiles(package_parent: Path, cache: Path) -> dict:
+def _start(package_parent: Path, cache: Path) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(package_parent), "NUMBA_CACHE_DIR": str(cache)}
-    proc = subprocess.run([sys.executable, "-c", _COUNT_COMPILES], capture_output=True, text=True, env=env,
-                          cwd=package_parent, timeout=600)
-    assert proc.returncode == 0, proc.stderr
+    return subprocess.Popen([sys.executable, "-c", _COUNT_COMPILES], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env, cwd=package_parent)
+
+
+def _counts(proc: subprocess.Popen) -> dict:
     import json
-    return json.loads(proc.stdout)
+    out, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    return json.loads(out)
 
 
 @pytest.mark.slow
 def test_one_compile_serves_every_copy_of_the_package(tmp_path):
     # Two copies of the package, as a CI run has them (the checkout pytest imports, and the copy pip
-    # installed for the notebooks, subprocesses and Dask workers), in one fresh cache: the first process
-    # compiles every kernel, the second loads them all and compiles nothing.
+    # installed for the notebooks, subprocesses and Dask workers), started together on one fresh cache:
+    # one process compiles every kernel, the other waits for each and loads it, compiling nothing.
     for name in ("first", "second"):
         shutil.copytree(ROOT / "workbench", tmp_path / name / "workbench", ignore=shutil.ignore_patterns("__pycache__"))
     cache = tmp_path / "cache"
-    first = _compiles(tmp_path / "first", cache)
-    second = _compiles(tmp_path / "second", cache)
+    procs = [_start(tmp_path / name, cache) for name in ("first", "second")]
+    first, second = (_counts(proc) for proc in procs)
     assert first["package"] != second["package"]
-    assert first["misses"] > 0 and first["hits"] == 0  # a fresh cache: everything compiled
-    # (the kernels called only from inside others, decay_steps' products, are in their callers' code: the
-    # second process loads fewer functions than the first compiled)
-    assert second["misses"] == 0 and 0 < second["hits"] <= first["misses"]
+    compiled = {name for counts in (first, second) for name, n in counts["misses"].items() if n}
+    assert {"workbench.kernels.newton._newton_pairs", "workbench.kernels.recurrence._linear_pairs"} <= compiled
+    for name in compiled:  # each compiled by one process only (the two may share the kernels out)
+        assert first["misses"][name] + second["misses"][name] == 1, name
+    for name in ("kernels.newton._newton_pairs", "kernels.recurrence._linear_pairs", "_synthesis._fold",
+                 "kernels.recurrence.decay_steps"):  # and loaded by the other (the helpers they call are in them)
+        assert first["hits"]["workbench." + name] + second["hits"]["workbench." + name] == 1, name
     # One signature a kernel, whether the road comes from the synthesis cache (read-only) or not: a second
-    # would be a second compile of the same kernel.
-    # (the inlined helpers are compiled only inside their callers: no signature of their own)
+    # would be a second compile of the same kernel. (The inlined helpers are compiled only inside their
+    # callers: no signature of their own.)
     signatures = first["signatures"]
     assert all(n <= 1 for n in signatures.values()), signatures
     for kernel in ("kernels.newton._newton_pairs", "kernels.recurrence._linear_pairs", "_synthesis._fold",

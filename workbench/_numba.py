@@ -25,6 +25,11 @@ import sys
 import threading
 from pathlib import Path
 
+try:
+    import fcntl
+except ImportError:  # not on Windows: no lock, each process compiles what it needs
+    fcntl = None
+
 import numpy as np
 
 
@@ -49,7 +54,7 @@ _import_deferring_interrupts()
 import numba  # noqa: E402 - already imported above; bound here for the importers
 from numba.core import caching, cgutils, types  # noqa: E402
 
-__all__ = ["numba", "cgutils", "types", "THREADS", "in_chunks", "read_only", "KERNEL_SOURCES"]
+__all__ = ["numba", "cgutils", "types", "THREADS", "call_kernel", "in_chunks", "read_only", "KERNEL_SOURCES"]
 
 #: The sources the compiled kernels are built from, relative to the package: the kernels, the element laws
 #: they compile (workbench.elements) and the modules whose constants they freeze at compile time.
@@ -140,10 +145,10 @@ def _pool() -> concurrent.futures.ThreadPoolExecutor:
 os.register_at_fork(after_in_child=_pool.cache_clear)  # a forked child has none of its parent's threads
 
 
-#: What the first use of a kernel in an installation costs (seconds of compilation, measured on two cores;
+#: What the first use of a kernel on a machine costs (seconds of compilation, measured on two cores;
 #: docs/method.md), for the notice printed when a first call takes longer than COMPILE_NOTICE_AFTER_S.
-COMPILE_SECONDS = {"_newton_pairs": ("the nonlinear car's Newton kernel", 30), "_linear_pairs": ("the linear "
-                   "recurrence kernel", 15)}
+COMPILE_SECONDS = {"_newton_pairs": ("the nonlinear car's Newton kernel", 8), "_linear_pairs": ("the linear "
+                   "recurrence kernel", 2)}
 COMPILE_NOTICE_AFTER_S = 1.5
 
 
@@ -152,9 +157,9 @@ def _compile_notice(kernel) -> "threading.Timer | None":
     (a cached kernel loads in well under a second, and nothing is printed)."""
     if getattr(kernel, "signatures", True):  # compiled or loaded already in this process
         return None
-    what, seconds = COMPILE_SECONDS.get(kernel.__name__, (f"the kernel {kernel.__name__}", 30))
+    what, seconds = COMPILE_SECONDS.get(kernel.__name__, (f"the kernel {kernel.__name__}", 1))
     timer = threading.Timer(COMPILE_NOTICE_AFTER_S, lambda: print(
-        f"workbench: compiling {what} (its first use in this installation; about {seconds} s on two cores, "
+        f"workbench: compiling {what} (its first use on this machine; about {seconds} s on two cores, "
         "then cached; 'workbench warmup' compiles every kernel at once) ...", file=sys.stderr, flush=True))
     timer.daemon = True
     timer.start()
@@ -174,12 +179,37 @@ def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     return tuple(views)
 
 
+def _compile_once(kernel, args: tuple) -> None:
+    """A kernel's first use in this process, its compile for the types of ``args`` (or its load from the
+    cache), under an exclusive lock on a file in :data:`KERNEL_CACHE`: processes that start together on a
+    cold cache (pytest-xdist's workers, Dask workers, a notebook beside a command) then compile each
+    kernel once, and the others wait and load it. The lock goes with the process that holds it, whatever
+    ends it; the call itself runs outside it."""
+    if (getattr(kernel, "signatures", True) or not hasattr(kernel, "compile")  # compiled, or not a numba kernel
+            or KERNEL_CACHE is None or fcntl is None):
+        return
+    with open(os.path.join(KERNEL_CACHE, "compile.lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            kernel.compile(tuple(numba.typeof(arg) for arg in args))
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def call_kernel(kernel, *args):
+    """``kernel(*args)`` in this thread, its first use under :func:`_compile_once`'s lock (for the kernels
+    that are not run in chunks)."""
+    _compile_once(kernel, args)
+    return kernel(*args)
+
+
 def in_chunks(kernel, items: int, *args) -> None:
     """``kernel(lo, hi, *args)`` over the items 0 to ``items`` - 1 in equal contiguous chunks, one
     per thread of :data:`THREADS`, this thread among them. The kernels compute each item on its
     own, so their numbers do not depend on the chunking, nor on the thread count."""
     notice = _compile_notice(kernel)
     try:
+        _compile_once(kernel, (0, items, *args))
         _in_chunks(kernel, items, *args)
     finally:
         if notice is not None:

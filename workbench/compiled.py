@@ -19,6 +19,7 @@ import numpy as np
 from workbench.comfort import ComfortMetrics
 from workbench.defaults import SEED
 from workbench.errors import InputError, NumericalError
+from workbench._numba import call_kernel
 from workbench.kernels.recurrence import decay_steps, linear_newmark
 from workbench.kernels.statistics import N_STATS, decode
 from workbench.objectives import (
@@ -165,7 +166,7 @@ def preroll_lengths(system: SystemMatrices, dt: float, period: int) -> np.ndarra
     monotonically (:func:`decay_steps`: by squaring and bisection, checked at the n it returns)."""
     B = np.concatenate([system.B_disp, system.B_vel], axis=-1)
     Phi = newmark_recurrence(system.M, system.C, system.K, B, dt)[0]
-    n = decay_steps(np.ascontiguousarray(Phi), PREROLL_TOLERANCE, PREROLL_MAX_PERIODS * period)
+    n = call_kernel(decay_steps, np.ascontiguousarray(Phi), PREROLL_TOLERANCE, int(PREROLL_MAX_PERIODS * period))
     if np.any(n < 0):
         raise NumericalError("the periodic initial state is ill-defined: the free response of the linear part "
                              f"does not decay over {PREROLL_MAX_PERIODS} road periods (a mode is (nearly) "

@@ -434,8 +434,8 @@ def cmd_sweep(args) -> int:
 
 def cmd_warmup(args) -> int:
     from workbench.evaluation import warm_up
-    print("workbench: running every compiled kernel once (a first use in an installation compiles them: about "
-          "30 s; later runs load them from numba's cache) ...", file=sys.stderr)
+    print("workbench: running every compiled kernel once (a first use on this machine compiles them: about "
+          "11 s; later runs load them from numba's cache) ...", file=sys.stderr)
     seconds = warm_up()
     if args.json:
         emit_json({"seconds": seconds})
