@@ -18,9 +18,10 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 #: The widget notebooks: the headless stall was in a widget panel's cell (issue 27), 4 runs in 10.
 WIDGETS = ["03_design_session", "04_what_if"]
-#: Headless runs of notebook 03: five by nbconvert here and one by papermill below. Were the stall still
-#: as frequent as it was (0.4 a run), six clean runs would happen with probability 0.6^6 = 4.7 %; the
-#: suite would see it 95 times in 100.
+#: Headless runs of notebook 03 in the stress test (marker ``stress``, run on demand: CONTRIBUTING.md), beside
+#: the suite's one by nbconvert and one by papermill. Were the stall still as frequent as it was (0.4 a
+#: run), six clean runs would happen with probability 0.6^6 = 4.7 %: the stress run would see it 95 times
+#: in 100; the suite's two runs, 64 times in 100.
 REPEATS = 5
 #: Seconds per cell: the slowest takes about 10 s here; a stall fails fast, never waits out a timeout.
 CELL_TIMEOUT = 120
@@ -81,15 +82,10 @@ def fast_copy(path: Path, folder: Path, name: str) -> Path:
     return copy
 
 
-@pytest.mark.slow
-@pytest.mark.notebooks
-def test_every_notebook_runs_with_nbconvert_and_03_never_stalls(tmp_path):
-    # One nbconvert process for all the runs, as a user converts a folder of notebooks (the stall was seen
-    # with five notebooks in one nbclient process too): each notebook once, and 03 REPEATS times in all.
-    copies = [fast_copy(path, tmp_path, f"run0_{path.name}") for path in NOTEBOOKS]
-    copies += [fast_copy(ROOT / "notebooks" / f"{WIDGETS[0]}.ipynb", tmp_path, f"run{k}_{WIDGETS[0]}.ipynb")
-               for k in range(1, REPEATS)]
-    out = tmp_path / "executed"
+def _nbconvert(copies: list[Path], folder: Path) -> None:
+    """Run the copies in one nbconvert process, as a user converts a folder of notebooks (the stall was
+    seen with five notebooks in one nbclient process too): no error and a figure in each."""
+    out = folder / "executed"
     proc = subprocess.run(
         [sys.executable, "-m", "jupyter", "nbconvert", "--to", "notebook", "--execute", *map(str, copies),
          "--output-dir", str(out), f"--ExecutePreprocessor.timeout={CELL_TIMEOUT}"],
@@ -98,6 +94,21 @@ def test_every_notebook_runs_with_nbconvert_and_03_never_stalls(tmp_path):
     for copy in copies:
         errors, images = outputs(nbformat.read(out / copy.name, as_version=4))
         assert not errors and images >= 1, copy.name
+
+
+@pytest.mark.slow
+@pytest.mark.notebooks
+def test_every_notebook_runs_with_nbconvert(tmp_path):
+    _nbconvert([fast_copy(path, tmp_path, f"run0_{path.name}") for path in NOTEBOOKS], tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.stress
+@pytest.mark.notebooks
+def test_notebook_03_never_stalls(tmp_path):
+    # The widget notebook's headless stall (issue 27): REPEATS runs in one nbconvert process.
+    _nbconvert([fast_copy(ROOT / "notebooks" / f"{WIDGETS[0]}.ipynb", tmp_path, f"run{k}_{WIDGETS[0]}.ipynb")
+                for k in range(REPEATS)], tmp_path)
 
 
 def test_notebooks_are_stored_without_outputs():
