@@ -424,7 +424,7 @@ def bench_sensitivity() -> dict:
     """Sobol indices over the paper's design space (N = 512: 4096 frequency-domain designs) against the
     same designs evaluated in one frequency_evaluate batch: the ratio is what the study layer and SALib add."""
     from workbench.frequency import frequency_evaluate
-    from workbench.sensitivity import sensitivity
+    from workbench.sobol import sensitivity
     from workbench.study import load_study
     study = load_study(Path(__file__).resolve().parents[1] / "studies" / "paper.toml")
     t0 = time.perf_counter()

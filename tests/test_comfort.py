@@ -193,7 +193,8 @@ def test_comfort_metrics_from_records_take_the_seat_and_the_rotations():
     m = ComfortMetrics.from_records(seat, zero, zero, DT, periodic=True)
     # 6e-3: the filter method's discretisation (test_filter_method above)
     assert_allclose(m.a_w, np.abs(wk_response(4.0)) / np.sqrt(2), rtol=6e-3)
-    assert_allclose(m.a_v, m.a_w, rtol=1e-15) and m.duration == pytest.approx(20.0)
+    assert_allclose(m.a_v, m.a_w, rtol=1e-15)
+    assert m.duration == pytest.approx(20.0)
 
 
 def test_periodic_records_are_weighted_exactly_line_by_line():

@@ -61,7 +61,8 @@ def test_vehicle_fields_extend_the_design_vector(tmp_path):
     s = load_study(write(tmp_path, STUDY + "generations = 2\n"))
     assert s.space.names[-1] == "damper_ratio" and s.space.n_var == 7
     assert s.reference_vector[-1] == 3.0  # x_R's value is the [vehicle] one
-    assert_allclose(s.space.lower[-1], 1.0) and assert_allclose(s.space.upper[-1], 4.0)
+    assert_allclose(s.space.lower[-1], 1.0)
+    assert_allclose(s.space.upper[-1], 4.0)
     X6, vehicles = s.space.split(np.array([[*Design().to_array(), 2.5]]), s.vehicle)
     assert vehicles[0].damper_ratio == 2.5 and vehicles[0].bump_gap == 0.06
     assert not s.is_paper_problem  # the paper's changes of x_TP do not compare on another car

@@ -19,7 +19,7 @@ LAYERS = {
     "engines": ["timedomain", "transfer", "periodic", "kernels", "compiled", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
     "evaluation": ["evaluation", "parallel", "ridefigures"],
     "surrogates": ["surrogates.gp", "surrogates.screening"],
-    "drivers": ["archive", "nsga", "switch", "studyeval", "screened", "interest", "optimize", "problem", "refine", "compare", "whatif", "reproduce", "sensitivity"],
+    "drivers": ["archive", "nsga", "switch", "studyeval", "screened", "interest", "optimize", "problem", "refine", "compare", "whatif", "reproduce", "sobol"],
     "faces": ["report", "plotting", "interactive", "htmlreport", "output", "lab", "cli", "__main__"],
 }
 ORDER = list(LAYERS)
@@ -155,3 +155,37 @@ def test_numba_is_imported_only_through_its_guard():
                  {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
         if module != "workbench._numba":
             assert not {m for m in direct if m.split(".")[0] == "numba"}, f"{module} imports numba directly"
+
+
+def test_the_layers_table_in_the_docs_is_this_files():
+    # docs/method.md's table of layers names each module of LAYERS in its layer's row, and nothing else
+    # (a package's own modules may be listed beside it): the two cannot drift apart.
+    import re
+    text = (ROOT / "docs" / "method.md").read_text()
+    rows = {}
+    for line in text[text.index("| layer | modules |"):].splitlines()[2:]:
+        if not line.startswith("| "):
+            break
+        layer, modules = [cell.strip() for cell in line.strip("|").split("|")[:2]]
+        rows[layer] = set(re.findall(r"`([\w.]+)`", modules))
+    assert list(rows) == ORDER
+    for layer, names in LAYERS.items():
+        packages = [n for n in names if (ROOT / "workbench" / n).is_dir()]
+        inner = {p.stem for pkg in packages for p in (ROOT / "workbench" / pkg).glob("*.py")} - {"__init__"}
+        assert set(names) <= rows[layer], (layer, set(names) - rows[layer])
+        assert rows[layer] <= set(names) | inner, (layer, rows[layer] - set(names) - inner)
+
+
+def test_no_assertion_call_is_hidden_in_a_boolean_expression():
+    # assert_allclose(...) returns None: in "assert_allclose(a) and assert_allclose(b)" the second call never
+    # runs, and "assert_allclose(a) and x == y" never checks x == y. Each such call is its own statement.
+    def is_assertion(node) -> bool:
+        func = node.func if isinstance(node, ast.Call) else None
+        name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
+        return name.startswith("assert_")
+    hidden = []
+    for path in sorted((ROOT / "tests").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.BoolOp) and any(is_assertion(v) for v in node.values):
+                hidden.append(f"{path.name}:{node.lineno}")
+    assert not hidden, hidden

@@ -11,6 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 
 
+@pytest.mark.slow
 def test_the_python_block_runs_as_a_script(tmp_path):
     pytest.importorskip("distributed", reason="install the dask extra: pip install '.[dask]'")
     blocks = re.findall(r"```python\n(.*?)```", README, flags=re.S)

@@ -1,4 +1,4 @@
-"""Sobol sensitivity (workbench.sensitivity): the Ishigami function's known indices, the paper's
+"""Sobol sensitivity (workbench.sobol): the Ishigami function's known indices, the paper's
 design space in the frequency and time domains, a surrogate against its trend, and the CLI."""
 
 import json
@@ -10,7 +10,7 @@ import pytest
 
 from workbench.cli import main
 from workbench.errors import InputError, SensitivityWarning
-from workbench.sensitivity import sensitivity, sobol_indices
+from workbench.sobol import sensitivity, sobol_indices
 from workbench.study import load_study
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -72,6 +72,7 @@ def test_the_frequency_trend_helps(data):
     assert np.all(b > 0.9)
 
 
+@pytest.mark.slow
 def test_saved_surrogate_predicts_identically_in_a_fresh_process(data, tmp_path):
     X, Y, T, Xt, _, Tt = data
     model = SurrogateModel(LO, HI, random_state=0).fit(X, Y, trend=T)

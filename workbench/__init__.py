@@ -13,7 +13,7 @@ _LAZY = {"evaluate": "workbench.evaluation", "frequency_evaluate": "workbench.fr
          "load_study": "workbench.study", "run_study": "workbench.optimize", "Road": "workbench.road",
          "Payload": "workbench.statics", "Condition": "workbench.conditions", "Mission": "workbench.conditions",
          "laden_statics": "workbench.model", "Problem": "workbench.problem",
-         "sensitivity": "workbench.sensitivity", "TimeFidelity": "workbench.settings",
+         "sensitivity": "workbench.sobol", "TimeFidelity": "workbench.settings",
          "FrequencyFidelity": "workbench.settings", "Conventions": "workbench.settings",
          "Execution": "workbench.settings"}
 
@@ -25,6 +25,13 @@ def __getattr__(name: str):
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'workbench' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """The front door's names and the module's own: what tab completion offers (the lazy names included)."""
+    return sorted(set(globals()) | set(__all__))
+
+
 __all__ = [
     "DESIGN_NAMES", "PAPER_BOUNDS", "Design", "DesignBounds", "InputError", "NumericalError",
     "NyquistWarning", "OutOfBoundsWarning", "Vehicle", "symbolic_model", "system_matrices", "plotting", "lab",

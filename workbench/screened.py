@@ -34,7 +34,7 @@ def surrogate_trend(study: Study) -> "Callable[[np.ndarray], np.ndarray] | None"
     the frequency-domain objectives of the study (``'frequency'``) or of its linear counterpart
     (``'linear'``) on the random part of the study's road, or of each condition's (events have no
     frequency domain), on every ``trend_line_step``-th line; the same at training and prediction, so
-    that the GP stays consistent (and :mod:`workbench.sensitivity` predicts as the study did)."""
+    that the GP stays consistent (and :mod:`workbench.sobol` predicts as the study did)."""
     sur = study.surrogate
     if sur["trend"] == "none":
         return None

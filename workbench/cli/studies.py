@@ -245,7 +245,7 @@ def cmd_report(args) -> int:
 
 
 def cmd_sensitivity(args) -> int:
-    from workbench.sensitivity import check_samples, sensitivity
+    from workbench.sobol import check_samples, sensitivity
     from workbench.study import load_study
     samples, seed = check_samples(args.samples), require_int("--seed", args.seed, 0)
     study = load_study(args.study)

@@ -188,7 +188,7 @@ def equivalent_sweep_figure(sweep, *, fig: Figure | None = None) -> Figure:
 
 
 def sensitivity_bars(result, output: str, ax=None):
-    """One output's Sobol indices (a :class:`workbench.sensitivity.SensitivityResult`) as paired bars,
+    """One output's Sobol indices (a :class:`workbench.sobol.SensitivityResult`) as paired bars,
     first-order and total, with their 95 % intervals, drawn in ``ax`` (a new figure's if None); returns ``ax``."""
     j = result.outputs.index(output)
     ax = _axes(ax, (4.5, 3.8))
