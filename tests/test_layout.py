@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # Each module's layer. A module imports only from its own layer or below, and never from a
 # module that imports it back (no cycle, not even through a function-level import).
 LAYERS = {
-    "definitions": ["errors", "defaults", "settings", "blas", "_numba", "elements", "statics", "vehicle", "model", "newmark", "conditions", "space", "road", "profiles", "_synthesis", "iri", "ride", "comfort",
+    "definitions": ["errors", "defaults", "settings", "blas", "_numba", "realizations", "elements", "statics", "vehicle", "model", "newmark", "conditions", "space", "road", "profiles", "_synthesis", "iri", "ride", "comfort",
                     "objectives", "results", "paper", "constraints", "schema", "study", "indicators"],
     "engines": ["timedomain", "transfer", "periodic", "kernels", "compiled", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
     "evaluation": ["evaluation", "parallel", "ridefigures"],

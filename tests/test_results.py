@@ -11,7 +11,9 @@ from workbench.results import STATISTICS
 from workbench.road import Road
 from workbench.statics import Payload
 from workbench.vehicle import DESIGN_NAMES
-from workbench.settings import TimeFidelity
+from workbench.settings import FrequencyFidelity, TimeFidelity
+from workbench.evaluation import evaluate
+from workbench.vehicle import Design
 
 DESIGNS = [wb.Design(), wb.Design(k_seat=9000.0, c_front=1500.0)]
 R = 16
@@ -160,3 +162,34 @@ def test_contacts_and_equivalent_sweep_tables_carry_their_values_in_per_cent():
     np.testing.assert_allclose(table["F2 error (%)"], [0.0, 50.0, 1.0, -50.0], atol=1e-12)  # rounding of 1.01
     assert table.loc[("D", 30.0), "engaged (% of time)"] == pytest.approx(90.0)
     assert table.loc[("B", 30.0), "Gaussian P(lift) (%)"] == pytest.approx(20.0)
+
+
+def test_mean_var_has_one_answer_for_one_realization():
+    from workbench.realizations import mean_var
+    assert mean_var([[1.0, 3.0], [2.0, 5.0]]) == {"mean": [1.5, 4.0], "var": [0.5, 2.0]}  # ddof = 1
+    assert mean_var([2.0]) == {"mean": 2.0, "var": None}  # one realization: no sample variance
+    assert mean_var(2.0) == {"mean": 2.0, "var": None}
+    assert mean_var([1.0, 2.0, 3.0], exact=True) == {"mean": [1.0, 2.0, 3.0], "var": [0.0, 0.0, 0.0]}
+    assert mean_var([np.inf, 1.0]) == {"mean": None, "var": None}
+
+
+def test_every_statistic_of_one_realization_has_no_variance_and_of_the_frequency_domain_zero():
+    # The objectives, the RMS table, the ISO 2631-1 quantities and the ride bands of one JSON record say
+    # the same for one realization (their helpers disagreed: None, None, None and 0.0).
+    from workbench.ride import RideBands
+
+    def variances(record: dict):
+        for key in ("objectives", "rms", "comfort"):
+            for name, value in record[key].items():
+                if isinstance(value, dict) and "var" in value:
+                    yield f"{key}.{name}", value["var"]
+        for band in ("primary", "secondary", "total"):
+            for signal, value in record["ride"][band].items():
+                if isinstance(value, dict):
+                    yield f"ride.{band}.{signal}", value["var"]
+    one = evaluate(Design(), fidelity=TimeFidelity(realizations=1, seed=1), comfort=RideBands()).to_dict()
+    found = dict(variances(one))
+    assert len(found) > 20 and all(v is None for v in found.values()), found
+    exact = evaluate(Design(), fidelity=FrequencyFidelity(), comfort=RideBands()).to_dict()
+    found = {k: v for k, v in variances(exact) if not k.startswith("comfort.")}  # VDV, MTVV: no record
+    assert len(found) > 10 and all(np.all(np.asarray(v) == 0.0) for v in found.values()), found

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError, require_positive
+from workbench.realizations import mean_var
 from workbench.ride import RideBands, RideMetrics
 
 #: Nominal one-third-octave band centres of ISO 2631-1 Table 3, Hz.
@@ -476,11 +477,7 @@ class ComfortMetrics:
 
     def to_dict(self, index: int = 0, *, exposure_hours: float = 8.0) -> dict:
         """Mean and variance over realizations of design ``index``, with the standard's verdicts."""
-        def stat(values: np.ndarray) -> dict:  # variance None for one realization, as the objectives
-            if not np.all(np.isfinite(values)):  # the crest factor of no vibration
-                return {"mean": None, "var": None}
-            return {"mean": float(values.mean()), "var": float(values.var(ddof=1)) if values.size > 1 else None}
-        out = {k: stat(getattr(self, k)[index]) for k in COMFORT_KEYS}
+        out = {k: mean_var(getattr(self, k)[index]) for k in COMFORT_KEYS}
         out["units"] = dict(COMFORT_UNITS)
         out["verdicts"] = assessment(out["a_w"]["mean"], out["a_v"]["mean"], out["vdv"]["mean"],
                                      out["mtvv"]["mean"], float(np.nan_to_num(self.crest_factor[index]).max()),

@@ -36,6 +36,7 @@ from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands
 from workbench.conditions import Condition, Mission, MissionResult  # noqa: F401  (Condition: the signature's)
 from workbench.errors import InputError, NyquistWarning, one_of, require_fits, require_positive
+from workbench.realizations import mean_var
 from workbench.objectives import (
     DEFAULT_CONTACT_THRESHOLD, OBJECTIVES, RESULT_UNITS, Metrics, PeakMetrics, contact_threshold_index,
 )
@@ -179,8 +180,7 @@ class Evaluation(ResultTable):
     def to_dict(self, index: int = 0) -> dict:
         """The ``workbench evaluate --json`` object for design ``index``."""
         def stat(name: str) -> dict:
-            var = self.var(name)
-            return {"mean": _tolist(self.mean(name)[index]), "var": None if var is None else _tolist(var[index])}
+            return mean_var(getattr(self.metrics, check_statistic(name))[index])
 
         design = Design.from_array(self.designs[index])
         return {
@@ -207,10 +207,6 @@ class Evaluation(ResultTable):
             **({"peaks": self.peaks.to_dict(index, CORNERS)} if self.peaks is not None else {}),
             "units": dict(RESULT_UNITS),
         }
-
-
-def _tolist(x):
-    return x.tolist() if isinstance(x, np.ndarray) else float(x)
 
 
 def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,

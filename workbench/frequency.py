@@ -29,6 +29,7 @@ from workbench.comfort import (
 from workbench.conditions import Condition, Mission, MissionResult
 from workbench.equivalent import equivalent_linearization
 from workbench.errors import InputError, NumericalError
+from workbench.realizations import mean_var
 from workbench.objectives import (
     DEFAULT_CONTACT_THRESHOLD, contact_probability_gaussian,
     RESULT_UNITS, davenport_peak,
@@ -144,10 +145,7 @@ class FrequencyEvaluation(ResultTable):
     def to_dict(self, index: int = 0) -> dict:
         """The ``workbench evaluate --method frequency --json`` object (same schema as the time method)."""
         def stat(value) -> dict | None:
-            if value is None:
-                return None
-            value = np.asarray(value)[index]
-            return {"mean": value.tolist(), "var": (np.zeros_like(value)).tolist()}
+            return None if value is None else mean_var(np.asarray(value)[index], exact=True)
 
         design = Design.from_array(self.designs[index])
         return {

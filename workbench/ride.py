@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.realizations import mean_var
 
 #: The split signals and their units.
 RIDE_SIGNALS = ("seat_wk", "heave", "pitch", "roll")
@@ -135,13 +136,12 @@ class RideMetrics:
 
     def to_dict(self, index: int = 0) -> dict:
         """The ``ride`` object of ``evaluate --json`` for design ``index``: per band and signal, the
-        mean and the variance over realizations (0 for the frequency domain's single value)."""
-        def stat(values: np.ndarray) -> dict:
-            values = np.atleast_1d(values)
-            return {"mean": float(values.mean()), "var": float(values.var(ddof=1)) if values.size > 1 else 0.0}
+        mean and the variance over realizations (:func:`workbench.realizations.mean_var`: None for one
+        realization, 0 for the frequency domain's noise-free value, which has no realization axis)."""
         out = {"edges_hz": list(self.bands.edges)}
         for name, span in self.bands.spans().items():
-            out[name] = {"band_hz": list(span), **{s: stat(v[index]) for s, v in self.band(name).items()}}
+            out[name] = {"band_hz": list(span), **{s: mean_var(v[index], exact=np.ndim(v[index]) == 0)
+                                                    for s, v in self.band(name).items()}}
         out["units"] = dict(RIDE_UNITS)
         out["note"] = ("band RMS: seat_wk is the seat's Wk-weighted vertical acceleration, heave, pitch and roll the "
                        "body's unweighted accelerations; primary^2 + secondary^2 = total^2")
