@@ -5,10 +5,14 @@ run of this file as a script. They guard refactors and engine changes that must 
 number as it was (the physics is validated by the other tests against the paper, the standard,
 exact identities and second methods).
 
-Regenerate, only when a change is meant to move the numbers (a corrected equation, a changed
+Regenerate a section, only when a change is meant to move its numbers (a corrected equation, a changed
 default), and say why in the commit::
 
-    python tests/test_golden.py --write
+    python tests/test_golden.py --write engines          # or paper_study, signatures, or all
+
+Each section records the environment it was computed in (the versions of Python, numpy, scipy, numba,
+llvmlite and CasADi, the BLAS, the CPU); a failure prints the recorded and the current environments, so
+that a difference of machine or library is told from a change of the method.
 
 Tolerance: 1e-10 relative. The engines are deterministic on one machine (one BLAS thread in the
 kernels, explicit seeds); 1e-10 admits reordered floating-point sums (the compiled kernels may
@@ -102,6 +106,42 @@ def figures_of_summary(summary: dict) -> dict:
             "x_TP": list(summary["designs_of_interest"]["x_TP"]["objectives"].values())}
 
 
+#: The sections of golden.json and what computes each (``--write SECTION``).
+SECTIONS = ("engines", "paper_study", "signatures")
+
+
+def environment() -> dict:
+    """What the numbers may depend on besides the code: library versions, the BLAS and the CPU."""
+    import platform
+    from importlib.metadata import version
+
+    import threadpoolctl
+    blas = [{k: info.get(k) for k in ("internal_api", "version", "architecture")}
+            for info in threadpoolctl.threadpool_info() if info.get("user_api") == "blas"]
+    cpu = platform.processor() or platform.machine()
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                   if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"python": platform.python_version(), "machine": platform.machine(), "cpu": cpu, "blas": blas,
+            **{name: version(name) for name in ("numpy", "scipy", "numba", "llvmlite", "casadi")}}
+
+
+def _compare_section(actual, golden: dict, section: str, *keys: str) -> None:
+    """:func:`_compare` against ``golden[section][keys...]``; a failure says in which environments the
+    numbers were recorded and computed."""
+    expected = golden[section]
+    for key in keys:
+        expected = expected[key]
+    try:
+        _compare(actual, expected, ".".join((section, *keys)))
+    except AssertionError as error:
+        recorded = golden.get("environments", {}).get(section, "not recorded")
+        raise AssertionError(f"{error}\nrecorded in: {json.dumps(recorded)}\ncomputed in: "
+                             f"{json.dumps(environment())}") from None
+
+
 def _compare(actual, expected, where: str) -> None:
     if isinstance(expected, dict):
         assert set(actual) == set(expected), f"{where}: keys {sorted(actual)} != {sorted(expected)}"
@@ -125,12 +165,38 @@ def engines() -> dict:
 @pytest.mark.parametrize("engine", ["periodic", "recurrence", "compiled", "compiled_rest", "comfort", "nonlinear",
                                     "frequency", "equivalent_linear"])
 def test_engine_golden_values(engines, golden, engine):
-    _compare(engines[engine], golden["engines"][engine], engine)
+    _compare_section(engines[engine], golden, "engines", engine)
 
 
 def test_paper_study_front_golden_values(paper_run, golden):
     _, summary = paper_run
-    _compare(figures_of_summary(summary), golden["paper_study"], "paper_study")
+    _compare_section(figures_of_summary(summary), golden, "paper_study")
+
+
+def test_every_section_records_its_environment(golden):
+    assert set(golden["environments"]) == set(SECTIONS)
+    for section in SECTIONS:  # (a "note" may say how the entry was made)
+        assert set(golden["environments"][section]) - {"note"} == set(environment()), section
+
+
+def test_a_section_is_rewritten_alone(golden, tmp_path, monkeypatch, capsys):
+    module = sys.modules[__name__]
+    monkeypatch.setattr(module, "GOLDEN", tmp_path / "golden.json")
+    module.GOLDEN.write_text(json.dumps(golden))
+    monkeypatch.setattr(module, "compute_signatures", lambda: {"paper": {"signature": "new"}})
+    write(["signatures"])
+    data = json.loads(module.GOLDEN.read_text())
+    assert data["signatures"] == {"paper": {"signature": "new"}}
+    assert data["environments"]["signatures"] == environment()  # the writer's, without a note
+    for section in ("engines", "paper_study"):
+        assert data[section] == golden[section] and data["environments"][section] == golden["environments"][section]
+
+
+def test_a_failure_names_both_environments(engines, golden):
+    changed = json.loads(json.dumps(engines["compiled"]))
+    changed["objectives"][0][0] *= 1.0 + 1e-8
+    with pytest.raises(AssertionError, match="recorded in: .*numba.*\ncomputed in: .*numba"):
+        _compare_section(changed, golden, "engines", "compiled")
 
 
 def test_a_changed_value_fails(engines, golden):
@@ -141,13 +207,25 @@ def test_a_changed_value_fails(engines, golden):
         _compare(changed, golden["engines"]["compiled"], "compiled")
 
 
-if __name__ == "__main__":
-    if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/test_golden.py --write   (rewrites tests/data/golden.json)")
+def write(sections: list[str]) -> None:
+    """Recompute ``sections`` of golden.json and record their environment; the other sections stay."""
     import tempfile
+    data = json.loads(GOLDEN.read_text()) if GOLDEN.exists() else {}
+    data["source"] = "the workbench itself: python tests/test_golden.py --write SECTION (see that file's docstring)"
+    environments = data.setdefault("environments", {})
     with tempfile.TemporaryDirectory() as tmp:
-        data = {"source": "the workbench itself: python tests/test_golden.py --write (see that file's docstring)",
-                "engines": compute_engines(), "paper_study": compute_paper_front(Path(tmp) / "paper"),
-                "signatures": compute_signatures()}
+        compute = {"engines": compute_engines, "paper_study": lambda: compute_paper_front(Path(tmp) / "paper"),
+                   "signatures": compute_signatures}
+        for section in sections:
+            data[section] = compute[section]()
+            environments[section] = environment()
+    data = {key: data[key] for key in ("source", "environments", *SECTIONS) if key in data}
     GOLDEN.write_text(json.dumps(data, indent=1) + "\n")
-    print(f"wrote {GOLDEN}")
+    print(f"wrote {', '.join(sections)} of {GOLDEN}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3 or sys.argv[1] != "--write" or sys.argv[2] not in (*SECTIONS, "all"):
+        sys.exit(f"usage: python tests/test_golden.py --write {{{','.join(SECTIONS)},all}}   (rewrites that section "
+                 "of tests/data/golden.json)")
+    write(list(SECTIONS) if sys.argv[2] == "all" else [sys.argv[2]])
