@@ -17,7 +17,7 @@ LAYERS = {
     "definitions": ["errors", "defaults", "settings", "blas", "_numba", "realizations", "elements", "statics", "vehicle", "model", "newmark", "conditions", "space", "road", "profiles", "_synthesis", "iri", "ride", "comfort",
                     "objectives", "results", "paper", "constraints", "schema", "study", "indicators"],
     "engines": ["timedomain", "transfer", "periodic", "kernels", "compiled", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
-    "evaluation": ["evaluation", "parallel", "ridefigures"],
+    "evaluation": ["evaluation", "parallel", "ridesummary", "roadsummary"],
     "surrogates": ["surrogates.gp", "surrogates.screening"],
     "drivers": ["archive", "nsga", "switch", "studyeval", "screened", "interest", "optimize", "problem", "refine", "compare", "whatif", "reproduce", "sobol"],
     "faces": ["report", "plotting", "interactive", "htmlreport", "output", "lab", "cli", "__main__"],

@@ -141,3 +141,17 @@ def test_the_study_report_carries_the_ride_figures(paper_run):
             flat_ride(Design(**design), study.vehicle).ratio, rel=1e-12)
     report = (out / "report.md").read_text()
     assert "## What a ride engineer reads first" in report and "secondary ride 5-25 Hz, heave" in report
+
+
+def test_ride_figures_are_a_frozen_result_whose_record_is_the_summarys():
+    import dataclasses
+    from workbench.ridesummary import RideFigures, ride_figures
+    figures = ride_figures(Design(), Vehicle(), Road())
+    assert isinstance(figures, RideFigures)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        figures.road = "another"
+    with pytest.raises(ValueError):
+        figures.contact_probability[0] = 0.5  # read-only
+    record = figures.to_dict()
+    assert set(record) == {"flat_ride", "ride", "contact_probability", "road"}
+    assert list(record["contact_probability"]["mean"].values()) == figures.contact_probability.tolist()

@@ -237,7 +237,9 @@ def test_iri_of_a_sinusoid_is_the_golden_cars_gain():
 
 
 def test_iri_simulated_over_generated_profiles_matches_the_closed_form():
-    from workbench.iri import generated_profile, iri_from_psd, profile_iri
+    from workbench.iri import profile_iri
+    from workbench.road import iri_from_psd
+    from workbench.roadsummary import generated_profile
     road = Road(road_class="D")
     runs = [profile_iri(*generated_profile(road, length=1000.0, seed=s)) for s in (1, 2, 3)]
     closed = iri_from_psd(road.level)
@@ -248,7 +250,7 @@ def test_iri_simulated_over_generated_profiles_matches_the_closed_form():
 
 
 def test_an_iri_stands_for_its_roughness_and_class():
-    from workbench.iri import iri_from_psd, roughness_for_iri
+    from workbench.road import iri_from_psd, roughness_for_iri
     level = roughness_for_iri(2.5)
     assert iri_from_psd(level) == pytest.approx(2.5, rel=1e-12)
     road = Road(roughness=level)
@@ -256,6 +258,13 @@ def test_an_iri_stands_for_its_roughness_and_class():
     assert Road(roughness=300e-6).road_class == "C" and Road(roughness=600e-6).road_class == "D"
     with pytest.raises(InputError, match="iri"):
         roughness_for_iri(500.0)
+    # Road.from_iri: the road of that roughness, and both of the IRI's rules, which the CLI and the study use
+    assert Road.from_iri(2.5, speed=25.0) == Road(roughness=level, speed=25.0)
+    with pytest.raises(InputError, match="no value with a road class"):
+        Road.from_iri(2.5, road_class="C")
+    for bad in (0.0, -1.0, 100.5, float("nan")):
+        with pytest.raises(InputError, match="iri"):
+            Road.from_iri(bad)
 
 
 def test_measured_profiles_are_read_as_data_and_drive_the_car(tmp_path):

@@ -308,7 +308,7 @@ def test_the_vdv_objective_needs_the_time_domain(tmp_path):
 
 
 def test_a_study_road_may_be_given_by_its_iri(tmp_path):
-    from workbench.iri import iri_from_psd
+    from workbench.road import iri_from_psd
     s = load_study(write(tmp_path, BASE + "[road]\niri = 3.0\nspeed = 25.0\n"))
     assert iri_from_psd(s.road.level) == pytest.approx(3.0, rel=1e-12) and s.road.road_class == "A"
     with pytest.raises(StudyError, match="road.iri"):

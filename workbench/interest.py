@@ -17,7 +17,7 @@ from workbench.indicators import hypervolume
 from workbench.modal import modal_analysis
 from workbench.objectives import OBJECTIVES
 from workbench.paper import paper_data
-from workbench.ridefigures import ride_figures
+from workbench.ridesummary import ride_figures
 from workbench.study import Study
 from workbench.studyeval import ArchivedEvaluator, constraint_violations, make_evaluator
 from workbench.timedomain import TimeResponse, simulate
@@ -74,6 +74,7 @@ def analyse_designs_of_interest(result) -> None:
     first = None if study.mission is None else study.mission.conditions[0]
     road_first = study.road if first is None else first.road
     result.ride_figures = {n: ride_figures(Design.from_array(x), v if first is None else first.vehicle(v), road_first)
+                           .to_dict()
                            for n, x, v in zip(names, X6, per)}
     kwargs = dict(road=study.road if first is None else first.road, seed=study.designs_of_interest["seed"],
                   realizations=[0], initial=study.fidelity.get("initial", "periodic"))

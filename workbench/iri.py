@@ -1,4 +1,4 @@
-"""The International Roughness Index (IRI) of a road profile: the Golden Car quarter car.
+"""The International Roughness Index (IRI): the Golden Car quarter car over a profile or a spectrum.
 
 The IRI is the accumulated suspension motion of the standard "Golden Car" driven over the
 profile at 80 km/h, divided by the distance travelled (m/km). The quarter car, normalised by the
@@ -14,7 +14,8 @@ Two ways, tested against each other (``tests/test_road.py``):
 * :func:`profile_iri`: simulate a sampled profile, either generated or measured. The
   recurrence is exact for a profile that is linear between samples (the state transition
   matrix, as in ASTM E1926), started from the profile's first 11 m as the standard does.
-* :func:`iri_from_psd`: the closed form for a stationary Gaussian profile with an ISO 8608 PSD.
+* :func:`spectrum_iri`: the closed form for a stationary Gaussian profile of spatial PSD G_d(n)
+  (an ISO 8608 road's: :func:`workbench.road.iri_from_psd`, :meth:`workbench.road.Road.from_iri`).
   The relative velocity is then Gaussian, so E|ż_s − ż_u| = √(2/π) σ, with
   σ² = ∫ |H(2π n v)|² sinc²(π n b) G_d(n) dn. Here H is the Golden Car's response from elevation
   to relative velocity and b the 250 mm base of the moving average.
@@ -30,24 +31,16 @@ longitudinal profile measurements.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.defaults import SEED
-from workbench.errors import InputError, require_positive
-from workbench.road import ROAD_CLASSES, SPATIAL_BAND, Road, spatial_psd
+from workbench.errors import InputError
 
 #: The Golden Car (Sayers 1995): spring rates and damping per unit sprung mass, and μ = m_u/m_s.
 K1, K2, C, MU = 653.0, 63.3, 6.0, 0.15
 SPEED = 80.0 / 3.6  # m/s
 BASE = 0.25  # m, the moving average of the profile (the tyre's footprint)
 INIT_LENGTH = 11.0  # m of profile that sets the initial state (ASTM E1926)
-#: Sample spacing at which generated profiles are simulated, m. At 25 mm the linear
-#: interpolation loses under 0.5 % of amplitude at the band's top (2.83 cycles/m), where the
-#: moving average has already cut it to 0.36.
-GENERATED_SPACING = 0.025
-
 
 def _matrices() -> tuple[np.ndarray, np.ndarray]:
     A = np.array([[0.0, 1.0, 0.0, 0.0],
@@ -67,25 +60,11 @@ def golden_car_response(n: np.ndarray, speed: float = SPEED) -> np.ndarray:
     return x[..., 1] - x[..., 3]
 
 
-def iri_from_psd(roughness: float, *, waviness: float = 2.0, band: tuple[float, float] = SPATIAL_BAND,
-                 lines: int = 4000) -> float:
-    """Closed-form IRI (m/km) of a stationary Gaussian profile G_d(n) = roughness (n/n0)^(−w) over
-    ``band`` (cycles/m), by the midpoint rule on ``lines`` logarithmically spaced lines."""
-    roughness = require_positive("roughness", roughness)
-    edges = np.geomspace(band[0], band[1], lines + 1)
-    n = np.sqrt(edges[1:] * edges[:-1])
-    dn = np.diff(edges)
-    G = spatial_psd(n, waviness=waviness, level=roughness)
+def spectrum_iri(n: np.ndarray, G: np.ndarray, dn: np.ndarray) -> float:
+    """Closed-form IRI (m/km) of a stationary Gaussian profile whose spatial PSD is ``G`` (m³) on the
+    lines ``n`` (cycles/m) of widths ``dn``: √(2/π) σ / v, σ² = Σ |H|² sinc²(n b) G dn."""
     sigma2 = np.sum(np.abs(golden_car_response(n)) ** 2 * np.sinc(n * BASE) ** 2 * G * dn)
     return 1000.0 * math.sqrt(2.0 / math.pi) * math.sqrt(sigma2) / SPEED
-
-
-def roughness_for_iri(iri: float, *, waviness: float = 2.0, band: tuple[float, float] = SPATIAL_BAND) -> float:
-    """The G_d(n0) (m³) whose closed-form IRI is ``iri`` (m/km): the IRI scales with √G_d(n0)."""
-    iri = require_positive("iri", iri)
-    if iri > 100.0:
-        raise InputError("iri", iri, "an IRI in m/km up to 100 (a profile's IRI is 1-20 m/km on roads)")
-    return (iri / iri_from_psd(1.0, waviness=waviness, band=band)) ** 2
 
 
 def moving_average(y: np.ndarray, dx: float, base: float = BASE) -> np.ndarray:
@@ -136,63 +115,3 @@ def profile_iri(x: np.ndarray, y: np.ndarray) -> np.ndarray:
         state = state @ Phi.T + p[..., k, None] * G0 + p[..., k + 1, None] * G1
         total += np.abs(state[..., 1] - state[..., 3])
     return 1000.0 * total * dt / ((p.shape[-1] - 1) * dx)
-
-
-def generated_profile(road: Road, *, length: float = 1000.0, seed: int = SEED, realization: int = 0,
-                      spacing: float = GENERATED_SPACING) -> tuple[np.ndarray, np.ndarray]:
-    """One track of a seeded realization of ``road`` in space: the harmonics (spatial frequencies
-    f_k / v and amplitudes) and phases of the time domain's right track, ``length`` metres at
-    ``spacing``. Returns x (m) and y (m).
-
-    Space is the time of a road driven at 1 m/s, so the exact FFT synthesis of the time domain
-    applies whenever the spatial grid is commensurate; otherwise the harmonics are summed directly.
-    """
-    import dataclasses
-
-    from workbench.profiles import road_profile
-
-    length = require_positive("length", length)
-    spacing = require_positive("spacing", spacing)
-    space = dataclasses.replace(road, speed=1.0, f_min=road.f_min / road.speed, f_max=road.f_max / road.speed,
-                                df=road.df / road.speed, dt=spacing, duration=length)
-    profile = road_profile(space, wheelbase=1.0, seed=seed, realizations=[realization])
-    return profile.time, profile.displacement[0, 0]
-
-
-@dataclass(frozen=True)
-class RoadSummary:
-    """What ``workbench road`` reports for a road: its ISO 8608 class limits and statistics."""
-
-    road: Road
-    roughness: float  # G_d(n0), m³
-    class_limits: tuple[float, float]  # the class's G_d(n0) range, m³ (A from 0, H to infinity)
-    rms_elevation: float  # m, over the road's spatial band
-    rms_slope: float  # rad (m/m), over the band
-    iri: float  # m/km, closed form
-    iri_simulated: float  # m/km, over a generated profile
-    simulated_length: float  # m
-
-    def to_dict(self) -> dict:
-        lo, hi = self.class_limits
-        return {"road": self.road.to_dict(), "roughness_m3": self.roughness,
-                "class_limits_m3": [lo, hi if math.isfinite(hi) else None],  # class H has no upper limit
-                "spatial_band_cycles_per_m": [self.road.f_min / self.road.speed, self.road.f_max / self.road.speed],
-                "rms_elevation_m": self.rms_elevation, "rms_slope": self.rms_slope, "iri": self.iri,
-                "iri_simulated": self.iri_simulated, "simulated_length_m": self.simulated_length,
-                "units": {"iri": "m/km", "roughness_m3": "G_d(n0) at n0 = 0.1 cycles/m"}}
-
-
-def summarize_road(road: Road, *, seed: int = SEED, length: float = 1000.0) -> RoadSummary:
-    """Class limits, RMS elevation and slope over the road's band, and its IRI (closed form and
-    simulated over a ``length`` m realization)."""
-    level = road.level
-    geometric = ROAD_CLASSES[road.road_class]
-    band = (road.f_min / road.speed, road.f_max / road.speed)
-    n = road.frequencies / road.speed
-    dn = road.df / road.speed
-    G = spatial_psd(n, waviness=road.waviness, level=level)
-    x, y = generated_profile(road, length=length, seed=seed)
-    limits = (0.0 if road.road_class == "A" else geometric / 2.0, math.inf if road.road_class == "H" else 2.0 * geometric)
-    return RoadSummary(road, level, limits, float(np.sqrt(np.sum(G * dn))),
-                       float(np.sqrt(np.sum((2 * np.pi * n) ** 2 * G * dn))),
-                       iri_from_psd(level, waviness=road.waviness, band=band), float(profile_iri(x, y)), length)

@@ -65,7 +65,7 @@ class StudyResult:
     archive_records : list of Record; every archived evaluation
     natural_frequencies : dict; name -> ndarray (8,), Hz, of x_R and x_TP
     ride_figures : dict; name -> the flat-ride figures, ride bands and contact probability of x_R and
-        x_TP (:func:`workbench.ridefigures.ride_figures`; the first condition's road with conditions)
+        x_TP (:func:`workbench.ridesummary.ride_figures`; the first condition's road with conditions)
     time_histories : TimeResponse or None
         x_R and x_TP (in ``time_history_names`` order) on realization 0 of the designs-of-interest
         seed, first :data:`HISTORY_WINDOW` seconds.
@@ -105,7 +105,7 @@ class StudyResult:
     stop_reason: str
     archive_records: list[Record] = field(default_factory=list)
     natural_frequencies: dict = field(default_factory=dict)
-    ride_figures: dict = field(default_factory=dict)  # x_R and x_TP: workbench.ridefigures.ride_figures
+    ride_figures: dict = field(default_factory=dict)  # x_R and x_TP: workbench.ridesummary.ride_figures
     time_histories: TimeResponse | None = None
     time_history_names: tuple[str, ...] = ()
     paper_change_percent: dict = field(default_factory=dict)

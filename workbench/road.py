@@ -19,6 +19,7 @@ import numpy as np
 
 from workbench.defaults import ROAD_VELOCITIES
 from workbench.errors import InputError, NyquistWarning, require_positive
+from workbench.iri import spectrum_iri
 
 
 #: Geometric-mean G_d(n0) of the ISO 8608 classes (paper Table 1), m³.
@@ -82,6 +83,34 @@ def spatial_psd(n: np.ndarray, road_class: str = "C", *, waviness: float = 2.0,
     """
     n = np.asarray(n, dtype=float)
     return (class_level(road_class) if level is None else level) * (n / N0) ** (-waviness)
+
+
+#: The IRIs a road may be given by, m/km: a profile's is 1-20 on roads; beyond 100 no ISO 8608 road.
+MAX_IRI = 100.0
+
+
+def check_iri(iri: float) -> float:
+    """An IRI (m/km) a road may be given by: > 0 and at most :data:`MAX_IRI`."""
+    iri = require_positive("road.iri", iri)
+    if iri > MAX_IRI:
+        raise InputError("road.iri", iri, f"an IRI in m/km up to {MAX_IRI:g} (a profile's IRI is 1-20 m/km on roads)")
+    return iri
+
+
+def iri_from_psd(roughness: float, *, waviness: float = 2.0, band: tuple[float, float] = SPATIAL_BAND,
+                 lines: int = 4000) -> float:
+    """Closed-form IRI (m/km) of a stationary Gaussian profile G_d(n) = roughness (n/n0)^(−w) over
+    ``band`` (cycles/m), by the midpoint rule on ``lines`` logarithmically spaced lines
+    (:func:`workbench.iri.spectrum_iri`)."""
+    roughness = require_positive("roughness", roughness)
+    edges = np.geomspace(band[0], band[1], lines + 1)
+    n = np.sqrt(edges[1:] * edges[:-1])
+    return spectrum_iri(n, spatial_psd(n, waviness=waviness, level=roughness), np.diff(edges))
+
+
+def roughness_for_iri(iri: float, *, waviness: float = 2.0, band: tuple[float, float] = SPATIAL_BAND) -> float:
+    """The G_d(n0) (m³) whose closed-form IRI is ``iri`` (m/km): the IRI scales with √G_d(n0)."""
+    return (check_iri(iri) / iri_from_psd(1.0, waviness=waviness, band=band)) ** 2
 
 
 def temporal_psd(f: np.ndarray, road_class: str = "C", speed: float = 20.0, *,
@@ -238,7 +267,7 @@ class Road:
         v_l in the coherence function.
     roughness : float, m³, optional
         G_d(n0) in place of the class's geometric mean (for a road given by its IRI:
-        :func:`workbench.iri.roughness_for_iri`); ``road_class`` then names the class it falls in.
+        :meth:`Road.from_iri`); ``road_class`` then names the class it falls in.
     events : tuple of RoadEvent
         Discrete obstacles on top of the random road (time domain only).
     random : bool
@@ -421,6 +450,15 @@ class Road:
     def stationary(self) -> bool:
         """The random road alone (no events): what the periodic and frequency-domain engines need."""
         return self.random and not self.events
+
+    @classmethod
+    def from_iri(cls, iri: float, *, road_class: str | None = None, **fields) -> "Road":
+        """The road whose closed-form IRI is ``iri`` (m/km; :func:`roughness_for_iri` on its waviness and
+        the paper's spatial band), with the other ``fields`` of :class:`Road`. The IRI stands for a class:
+        ``road_class`` must not be given too."""
+        if road_class is not None:
+            raise InputError("road.iri", iri, "no value with a road class (the IRI stands for a class)")
+        return cls(roughness=roughness_for_iri(iri, waviness=fields.get("waviness", 2.0)), **fields)
 
     @classmethod
     def at_speed(cls, road_class: str, speed: float, *, base: "Road | None" = None) -> "Road":

@@ -93,7 +93,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "road": {
         "class": Key((str,), "C", lambda v: v.strip().upper() in ROAD_CLASSES, "one of " + ", ".join(ROAD_CLASSES)),
-        "iri": Key((int, float), None, _num(0.0, 100.0), "an IRI in m/km, > 0 and at most 100 (instead of class)"),
+        "iri": Key((int, float), None, accepted="an IRI in m/km, instead of class (its range is Road.from_iri's)"),
         "speed": Key((int, float), 20.0, _num(0.0), "a speed > 0 m/s"),
         "duration": Key((int, float), 50.0, _num(0.0), "a duration > 0 s"),
         "dt": Key((int, float), 0.01, _num(0.0), "a time step > 0 s"),

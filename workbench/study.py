@@ -306,18 +306,15 @@ def _check_sizes(path: Path, settings: dict) -> None:
 
 def _road(path: Path, key: str, r: dict, given: set, build: Callable) -> Road:
     """The Road of a ``[road]`` table (or a condition's merged one); ``given``: the keys given in the file."""
-    if "iri" in r and "class" in given:
-        raise StudyError(path, f"{key}.iri", r["iri"], f"no value with {key}.class (the IRI stands for a class)")
-    roughness = None
-    if "iri" in r:
-        from workbench.iri import roughness_for_iri
-        roughness = roughness_for_iri(r["iri"])
     events = []
     for i, table in enumerate(r.get("event") or []):
         events.append(build(f"{key}.event[{i}]", lambda t=table, i=i: RoadEvent.from_mapping(t, where=f"event[{i}]")))
-    return build(key, lambda: Road(road_class=r["class"], speed=r["speed"], f_min=r["f_min"], f_max=r["f_max"],
-                                   df=r["df"], duration=r["duration"], dt=r["dt"], velocity=r["velocity"],
-                                   roughness=roughness, events=tuple(events), random=r.get("random", True)))
+    fields = dict(speed=r["speed"], f_min=r["f_min"], f_max=r["f_max"], df=r["df"], duration=r["duration"],
+                  dt=r["dt"], velocity=r["velocity"], events=tuple(events), random=r.get("random", True))
+    if "iri" in r:  # Road.from_iri owns the conversion and its rules (no class beside it, the IRI's range)
+        return build(key, lambda: Road.from_iri(r["iri"], road_class=r["class"] if "class" in given else None,
+                                                **fields))
+    return build(key, lambda: Road(road_class=r["class"], **fields))
 
 
 def _mission(path: Path, tables: Any, settings: dict, road_given: set, build: Callable) -> Mission | None:

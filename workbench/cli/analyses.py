@@ -112,7 +112,7 @@ def add_parsers(sub) -> None:
 
 
 def cmd_modal(args) -> int:
-    from workbench.ridefigures import modal_report
+    from workbench.ridesummary import modal_report
     from workbench.vehicle import DOF_LABELS, DOF_NAMES
     design = _design(args)
     design.warn_if_out_of_bounds()
@@ -346,7 +346,7 @@ def _write_frequency_figures(design, folder: Path, *, road, vehicle) -> list[Pat
 
 
 def cmd_road(args) -> int:
-    from workbench.iri import summarize_road
+    from workbench.roadsummary import summarize_road
     from workbench.road import Road
     args.duration = args.dt = None
     args.road_velocity = "analytic"

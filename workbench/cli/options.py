@@ -85,13 +85,7 @@ def _vehicle(args, base=None):
 
 def _road(args):
     from workbench.road import Road
-    road_class = "C" if args.road_class is None else args.road_class  # checked by Road, named by the option
-    kwargs = {"road_class": road_class, "speed": require_positive("--speed", args.speed)}
-    if getattr(args, "iri", None) is not None:
-        from workbench.iri import roughness_for_iri
-        if args.road_class is not None:
-            raise InputError("--iri", args.iri, "no value with a road class (the IRI stands for a class)")
-        kwargs["roughness"] = roughness_for_iri(args.iri)
+    kwargs = {"speed": require_positive("--speed", args.speed)}
     if args.duration is not None:
         kwargs["duration"] = require_positive("--duration", args.duration)
     if args.dt is not None:
@@ -101,7 +95,9 @@ def _road(args):
         from workbench.road import parse_event
         kwargs["events"] = tuple(parse_event(text) for text in (args.event or []))
         kwargs["random"] = not args.flat
-    return Road(**kwargs)
+    if getattr(args, "iri", None) is not None:  # its rules are Road.from_iri's, named by the option
+        return Road.from_iri(args.iri, road_class=args.road_class, **kwargs)
+    return Road(road_class="C" if args.road_class is None else args.road_class, **kwargs)  # checked by Road
 
 
 def _add_design_options(p: argparse.ArgumentParser) -> None:
