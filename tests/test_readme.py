@@ -1,6 +1,7 @@
 """The README's code runs as written: its Python block as a script, its CLI commands' options."""
 
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -42,4 +43,4 @@ def test_every_cli_command_of_the_readme_parses():
     assert len(commands) >= 8
     parser = build_parser()
     for line in commands:
-        parser.parse_args(line.split())
+        parser.parse_args(shlex.split(line))  # as the shell splits it (quotes kept together)

@@ -58,14 +58,49 @@ def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[st
     return values
 
 
+def _point(args) -> tuple[dict, dict]:
+    """``--point``, a design point as the workbench prints it (summary.json's and refined.json's
+    ``design``, or ``NAME=VALUE,...``): its design variables and the vehicle fields a study searches,
+    apart."""
+    import json
+
+    from workbench.space import VARIABLE_FIELDS
+    from workbench.vehicle import DESIGN_NAMES
+    text = getattr(args, "point", None)
+    if text is None:
+        return {}, {}
+    names = DESIGN_NAMES + VARIABLE_FIELDS
+    if text.strip().startswith("{"):
+        try:
+            values = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputError("--point", text, f"a JSON object of numbers by name ({exc.msg})") from None
+        if not isinstance(values, dict):
+            raise InputError("--point", text, "a JSON object of numbers by name")
+        for name, value in values.items():
+            if name not in names:
+                raise InputError("design point", name, one_of(names, name))
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise InputError(f"--point {name}", value, "a number")
+        values = {k: float(v) for k, v in values.items()}
+    else:
+        values = parse_assignments(text, option="--point", prefix="point", names=names,
+                                   example="k_seat=12000,damper_ratio=2.5", kind="design point")
+    return ({k: v for k, v in values.items() if k in DESIGN_NAMES},
+            {k: v for k, v in values.items() if k not in DESIGN_NAMES})
+
+
 def _design(args):
-    """The design of ``--design`` (repeatable: the options merge in order, each name given once)."""
+    """The design of ``--design`` (repeatable: the options merge in order, each name given once) and
+    of ``--point``'s design variables."""
     from workbench.vehicle import DESIGN_NAMES, Design
-    if args.design is None:
+    point = _point(args)[0]
+    if args.design is None and not point:
         return Design.reference()
-    return Design.from_mapping(parse_assignments(",".join(args.design), option="--design", prefix="design",
-                                                 names=DESIGN_NAMES, example="k_seat=12000,c_front=3000",
-                                                 kind="design variable"))
+    given = {} if args.design is None else parse_assignments(
+        ",".join(args.design), option="--design", prefix="design", names=DESIGN_NAMES,
+        example="k_seat=12000,c_front=3000", kind="design variable")
+    return Design.from_mapping({**given, **point})  # the point last: it is the design as printed
 
 
 def _vehicle(args, base=None):
@@ -73,10 +108,12 @@ def _vehicle(args, base=None):
     from workbench.statics import Payload
     from workbench.vehicle import ALL_VEHICLE_FIELDS, OVERALL_FIELDS, Vehicle
     vehicle = base or Vehicle()
-    if args.vehicle is not None:
-        values = parse_assignments(",".join(args.vehicle), option="--vehicle", prefix="vehicle",
-                                   names=ALL_VEHICLE_FIELDS + OVERALL_FIELDS, example="b_r=0.25",
-                                   kind="vehicle parameter", strings=("tyre_contact",))
+    point = _point(args)[1]
+    if args.vehicle is not None or point:
+        values = {} if args.vehicle is None else parse_assignments(
+            ",".join(args.vehicle), option="--vehicle", prefix="vehicle", names=ALL_VEHICLE_FIELDS + OVERALL_FIELDS,
+            example="b_r=0.25", kind="vehicle parameter", strings=("tyre_contact",))
+        values = {**values, **point}  # the point's searched fields over the car of --vehicle
         overall = {k: values.pop(k) for k in OVERALL_FIELDS if k in values}
         vehicle = Vehicle.from_overall(base=vehicle, **overall, **values)
     payloads = [Payload.parse(text) for text in (getattr(args, "payload", None) or [])]
@@ -107,6 +144,11 @@ def _add_design_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", metavar="NAME=VALUE,...", action="append", default=None,
                    help="override vehicle parameters, e.g. b_r=0.25 (SI units; see workbench.Vehicle); repeatable, "
                         "merged in order (each name once)")
+    p.add_argument("--point", metavar="DESIGN", default=None,
+                   help="a design point as the workbench prints it: the 'design' object of summary.json, "
+                        "refined.json or a front explorer, as JSON ('{\"k_seat\": 12000, \"damper_ratio\": 2.5}') or "
+                        "NAME=VALUE,...; applied last, its design variables over x_R and --design, its vehicle fields over "
+                        "--vehicle")
     p.add_argument("--payload", action="append", default=None, metavar="MASS[@X,Y]",
                    help="a payload on the body, repeatable: MASS kg at X m ahead of and Y m left of the unladen "
                         "centre of gravity (default 0,0), e.g. 300@-0.6,0; the car is analysed about its laden "
