@@ -1,6 +1,7 @@
 """Operating conditions and missions (workbench/conditions.py): equivalence with single-condition
 runs, the aggregation rules against their definitions, study files and the mission study."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -13,10 +14,12 @@ from studyfiles import run_killed_and_resumed, shrunk_study
 from workbench.comfort import vibration_dose_value
 from workbench.conditions import Condition, Mission, aggregate, aggregate_variance
 from workbench.errors import InputError
+from workbench.evaluation import evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.road import Road
 from workbench.statics import Payload
 from workbench.schema import StudyError
+from workbench.settings import TimeFidelity
 from workbench.study import load_study, study_from_mapping
 from workbench.vehicle import Design, Vehicle
 
@@ -92,7 +95,7 @@ def test_the_frequency_domain_takes_conditions():
     laden = Vehicle().with_payload(Payload(300, -0.6, 0))
     mission = Mission((Condition("a", 1.0, road), Condition("b", 3.0, road, (Payload(300, -0.6, 0),))),
                       {"F3": "weighted"})
-    fe = frequency_evaluate([Design(), Design(k_rear=12000)], conditions=mission)
+    fe = evaluate([Design(), Design(k_rear=12000)], conditions=mission, method="frequency")
     a, b = frequency_evaluate([Design(), Design(k_rear=12000)], road=road).objectives(), \
         frequency_evaluate([Design(), Design(k_rear=12000)], road=road, vehicle=laden).objectives()
     np.testing.assert_allclose(fe.per_condition(), np.stack([a, b], axis=1), rtol=1e-12)
@@ -309,3 +312,24 @@ def test_the_mission_studies_resume_after_sigkill_to_the_same_front(tmp_path, na
     assert a["front"] == b["front"] and len(a["front"][0]["conditions"]) == 6
     assert a["hypervolume"]["verified"] == b["hypervolume"]["verified"]
     assert b["evaluations"]["computed_this_run"]["from_archive"] > 0
+
+
+def test_the_mission_aggregates_once_for_results_and_studies():
+    # Mission.aggregate is the one reading of the rules: a MissionResult's objectives and variances are
+    # its aggregate of the conditions' own, the VDV's fourth-power rule over the conditions' durations.
+    road = Road(road_class="D", speed=12.0, duration=10.0)
+    mission = Mission((Condition("a", 1.0, road), Condition("b", 3.0, dataclasses.replace(road, duration=20.0))),
+                      {"F1": "energy", "F2": "worst", "F3": "weighted"})
+    F = np.array([[[0.4, 0.1, 20.0], [0.6, 0.2, 30.0]]])  # (D = 1, C = 2, 3)
+    V = np.full_like(F, 1e-4)
+    A, var = mission.aggregate(F, V)
+    w = np.array([0.25, 0.75])
+    np.testing.assert_allclose(A[0], [np.sqrt(w @ F[0, :, 0] ** 2), F[0, :, 1].max(), w @ F[0, :, 2]], rtol=1e-15)
+    assert var.shape == (1, 3) and mission.aggregate(F)[1] is None
+    T = np.array([10.0, 20.0])
+    vdv = mission.aggregate(F, vdv=True)[0][0, 0]
+    np.testing.assert_allclose(vdv, ((F[0, :, 0] ** 4) @ (w * (w @ T) / T)) ** 0.25, rtol=1e-15)
+    result = evaluate([Design()], conditions=mission, fidelity=TimeFidelity(realizations=2, seed=1))
+    np.testing.assert_allclose(result.objectives(), mission.aggregate(result.per_condition())[0], rtol=0)
+    np.testing.assert_allclose(result.objective_variances(),
+                               mission.aggregate(result.per_condition(), result.per_condition_variances())[1], rtol=0)

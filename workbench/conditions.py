@@ -131,6 +131,35 @@ class Mission:
     def rules(self, objectives: Sequence[str] = ("F1", "F2", "F3")) -> tuple[str, ...]:
         return tuple(self.over[o] for o in objectives)
 
+    def aggregate(self, F: np.ndarray, variances: np.ndarray | None = None, *,
+                  vdv: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+        """Each condition's objectives combined by the mission's rules: the one place they are applied.
+
+        Parameters
+        ----------
+        F : ndarray, shape (..., C, 3)
+            F1, F2, F3 per condition, in the mission's order.
+        variances : ndarray, shape (..., C, 3), optional
+            Their variances over realizations.
+        vdv : bool
+            F1 is a VDV: its ``energy`` rule is the fourth-power one, over the conditions' durations.
+
+        Returns
+        -------
+        aggregate : ndarray, shape (..., 3)
+        variance : ndarray, shape (..., 3), or None without ``variances`` (first-order propagation)
+        """
+        F, w = np.asarray(F, dtype=float), self.weights
+        durations = np.array([c.road.duration for c in self.conditions])
+        fourth = (vdv, False, False)
+        A = np.stack([aggregate(F[..., j], w, rule, fourth_power=fourth[j], durations=durations)
+                      for j, rule in enumerate(self.rules())], axis=-1)
+        if variances is None:
+            return A, None
+        V = np.asarray(variances, dtype=float)
+        return A, np.stack([aggregate_variance(F[..., j], V[..., j], w, rule, fourth_power=fourth[j],
+                                               durations=durations) for j, rule in enumerate(self.rules())], axis=-1)
+
     def to_dict(self) -> dict:
         return {"over_conditions": dict(self.over),
                 "conditions": [{**c.to_dict(), "normalised_weight": float(w)}
@@ -209,19 +238,13 @@ class MissionResult(ResultTable):
         return None if any(x is None for x in v) else np.stack(v, axis=1)
 
     def objectives(self) -> np.ndarray:
-        """The aggregate objectives, shape (D, 3), by the mission's rules."""
-        F = self.per_condition()
-        w = self.mission.weights
-        return np.stack([aggregate(F[:, :, j], w, rule) for j, rule in enumerate(self.mission.rules())], axis=-1)
+        """The aggregate objectives, shape (D, 3), by the mission's rules (:meth:`Mission.aggregate`)."""
+        return self.mission.aggregate(self.per_condition())[0]
 
     def objective_variances(self) -> np.ndarray | None:
         """Variances of the aggregate objectives (first-order propagation), (D, 3); None without."""
-        F, V = self.per_condition(), self.per_condition_variances()
-        if V is None:
-            return None
-        w = self.mission.weights
-        return np.stack([aggregate_variance(F[:, :, j], V[:, :, j], w, rule)
-                         for j, rule in enumerate(self.mission.rules())], axis=-1)
+        V = self.per_condition_variances()
+        return None if V is None else self.mission.aggregate(self.per_condition(), V)[1]
 
     def samples(self) -> int:
         return self.results[0].samples()

@@ -255,22 +255,26 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     method, fidelity = _method_fidelity(method, fidelity)
     _check_type("conventions", conventions, Conventions)
     _check_type("execution", execution, Execution)
-    if method == "frequency":
-        if execution != _SERIAL:
-            raise InputError("execution", execution, "the default with method='frequency' (the frequency domain "
-                             "runs in one process, in its own blocks)")
-        return frequency_evaluate(designs, road=road, vehicle=vehicle, discretisation=fidelity.discretisation,
-                                  conventions=conventions, conditions=conditions,
-                                  ride_bands=comfort if isinstance(comfort, RideBands) else None)
-    if conditions is not None:
-        if road is not None:
-            raise InputError("road", road, "none with conditions (each condition has its own road)")
-        mission = Mission.of(conditions)
-        seeds = mission.seeds(fidelity.seed)
-        return MissionResult(mission, tuple(
-            _evaluate_time(designs, c.road, c.vehicle(vehicle), dataclasses.replace(fidelity, seed=s), conventions,
-                           comfort, execution) for c, s in zip(mission.conditions, seeds)), seeds)
-    return _evaluate_time(designs, road or Road(), vehicle, fidelity, conventions, comfort, execution)
+    if method == "frequency" and execution != _SERIAL:
+        raise InputError("execution", execution, "the default with method='frequency' (the frequency domain "
+                         "runs in one process, in its own blocks)")
+
+    def one(road: Road | None, vehicle, seed: int | None):
+        """The evaluation on one road: each condition's, or the one road's."""
+        if method == "frequency":
+            return frequency_evaluate(designs, road=road, vehicle=vehicle, discretisation=fidelity.discretisation,
+                                      conventions=conventions, ride_bands=comfort if isinstance(comfort, RideBands)
+                                      else None)
+        return _evaluate_time(designs, road or Road(), vehicle, dataclasses.replace(fidelity, seed=seed), conventions,
+                              comfort, execution)
+    if conditions is None:
+        return one(road, vehicle, None if method == "frequency" else fidelity.seed)
+    if road is not None:  # the one loop over conditions, for both methods
+        raise InputError("road", road, "none with conditions (each condition has its own road)")
+    mission = Mission.of(conditions)
+    seeds = (None,) * len(mission.conditions) if method == "frequency" else mission.seeds(fidelity.seed)
+    return MissionResult(mission, tuple(one(c.road, c.vehicle(vehicle), s) for c, s in zip(mission.conditions, seeds)),
+                         seeds)
 
 
 _SERIAL = Execution()

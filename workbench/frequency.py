@@ -26,7 +26,6 @@ from workbench.blas import serial_blas
 from workbench.comfort import (
     COMFORT_KEYS, COMFORT_UNITS, ComfortMetrics, comfort_reaction, total_value, weighting_response,
 )
-from workbench.conditions import Condition, Mission, MissionResult
 from workbench.equivalent import equivalent_linearization
 from workbench.errors import InputError, NumericalError
 from workbench.realizations import mean_var
@@ -192,8 +191,7 @@ class FrequencyEvaluation(ResultTable):
 def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                        vehicle: Vehicle | Sequence[Vehicle] | None = None, discretisation: Discretisation = "newmark",
                        conventions: Conventions = Conventions(), outputs: str = "all", chunk: int = DESIGN_BATCH,
-                       conditions: "Mission | Sequence[Condition] | None" = None,
-                       ride_bands: "RideBands | Sequence[float] | None" = None) -> "FrequencyEvaluation | MissionResult":
+                       ride_bands: "RideBands | Sequence[float] | None" = None) -> "FrequencyEvaluation":
     """Frequency-domain RMS values and objectives of a batch of designs.
 
     Parameters
@@ -218,21 +216,9 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
     chunk : int
         Designs per batch (about 4 MB of work arrays per design on the paper's grid; small
         batches stay in cache).
-    conditions : Mission or sequence of Condition, optional
-        Evaluate over operating conditions (:mod:`workbench.conditions`) instead of one ``road``: a
-        :class:`workbench.conditions.MissionResult` with the aggregate and each condition's result.
     ride_bands : RideBands or (lower, split, upper), optional
         The edges of the primary and secondary ride bands (default 0.5, 5, 25 Hz; ``outputs='all'``).
     """
-    if conditions is not None:
-        if road is not None:
-            raise InputError("road", road, "none with conditions (each condition has its own road)")
-        mission = Mission.of(conditions)
-        return MissionResult(mission, tuple(
-            frequency_evaluate(designs, road=c.road, vehicle=c.vehicle(vehicle),
-                               discretisation=discretisation, conventions=conventions, outputs=outputs,
-                               chunk=chunk, ride_bands=ride_bands)
-            for c in mission.conditions), (None,) * len(mission.conditions))
     road = (road or Road()).require_analytic_velocity().require_stationary("in the frequency domain")
     x = as_design_array(designs)
     vehicle, elements = vehicle_batch(vehicle, x.shape[0])

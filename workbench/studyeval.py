@@ -16,7 +16,6 @@ import numpy as np
 
 from workbench.archive import Archive, Record
 from workbench.comfort import COMFORT_KEYS
-from workbench.conditions import aggregate, aggregate_variance
 from workbench.evaluation import evaluate, resolve_engine, time_quantity
 from workbench.settings import TimeFidelity
 from workbench.frequency import frequency_evaluate
@@ -157,15 +156,8 @@ def aggregate_records(study: Study, parts: list, seeds: tuple) -> tuple[np.ndarr
     mission = study.mission
     w = mission.weights
     F_c = np.stack([p[0] for p in parts], axis=1)  # (n, C, 3)
-    durations = np.array([c.road.duration for c in mission.conditions])
-    vdv = [study.comfort == "vdv", False, False]
-    F = np.stack([aggregate(F_c[:, :, j], w, rule, fourth_power=vdv[j], durations=durations)
-                  for j, rule in enumerate(mission.rules())], axis=-1)
-    var = None
-    if all(p[1] is not None for p in parts):
-        V_c = np.stack([p[1] for p in parts], axis=1)
-        var = np.stack([aggregate_variance(F_c[:, :, j], V_c[:, :, j], w, rule, fourth_power=vdv[j],
-                                           durations=durations) for j, rule in enumerate(mission.rules())], axis=-1)
+    V_c = np.stack([p[1] for p in parts], axis=1) if all(p[1] is not None for p in parts) else None
+    F, var = mission.aggregate(F_c, V_c, vdv=study.comfort == "vdv")
     ops = {c.quantity: c.op for c in study.constraints}
     rms = []
     for i in range(F.shape[0]):
@@ -224,9 +216,7 @@ def study_frequency_objectives(study: Study, X: np.ndarray, *, line_step: int = 
         return F
     if study.mission is None:
         return on(study.road, lambda v: v)
-    per = np.stack([on(c.road, c.vehicle) for c in study.mission.conditions], axis=1)
-    w = study.mission.weights
-    return np.stack([aggregate(per[:, :, j], w, rule) for j, rule in enumerate(study.mission.rules())], axis=-1)
+    return study.mission.aggregate(np.stack([on(c.road, c.vehicle) for c in study.mission.conditions], axis=1))[0]
 
 
 def constraint_violations(study: Study, records) -> np.ndarray | None:
@@ -315,7 +305,5 @@ def normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
         ref = reference(study.road, study.vehicle)
     else:  # each condition's, aggregated by the mission's rules
         per = np.stack([reference(c.road, c.vehicle(study.vehicle)) for c in mission.conditions])  # (C, 3)
-        durations = np.array([c.road.duration for c in mission.conditions])
-        ref = np.array([aggregate(per[:, j], mission.weights, rule, fourth_power=j == 0 and study.comfort == "vdv",
-                                  durations=durations) for j, rule in enumerate(mission.rules())])
+        ref = mission.aggregate(per, vdv=study.comfort == "vdv")[0]
     return np.zeros(3), study.hypervolume["nadir_factor"] * ref
