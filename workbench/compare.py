@@ -18,6 +18,7 @@ import numpy as np
 
 from workbench.comfort import COMFORT_UNITS
 from workbench.defaults import SEED
+from workbench.errors import InputError
 from workbench.evaluation import Evaluation, evaluate, mean_confidence
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
 from workbench.road import Road
@@ -128,6 +129,14 @@ class Comparison:
                               "frequency_exact": float(self.exact.F3_smooth[0])}}
 
 
+def require_interval(fidelity: TimeFidelity) -> TimeFidelity:
+    """The rule of :func:`compare`'s fidelity: at least two realizations (Student's interval needs a
+    sample variance)."""
+    if fidelity.realizations < 2:
+        raise InputError("realizations", fidelity.realizations, "an integer >= 2 (a confidence interval needs two)")
+    return fidelity
+
+
 def compare(design: Design | None = None, *, road: Road | None = None, vehicle: Vehicle | None = None,
             fidelity: TimeFidelity = TimeFidelity(), conventions: Conventions = Conventions()) -> Comparison:
     """Time-domain statistics beside the frequency-domain values for one design.
@@ -137,6 +146,7 @@ def compare(design: Design | None = None, *, road: Road | None = None, vehicle: 
     Gaussian value, its absolute F3 Davenport's peak of |f_di|).
     """
     design = design or Design()
+    require_interval(fidelity)
     road = road or Road()
     road.require_stationary("in compare (beside the frequency domain)")
     vehicle = vehicle or Vehicle()

@@ -13,6 +13,7 @@ import dataclasses
 
 import numpy as np
 
+from workbench.defaults import INITIAL
 from workbench.indicators import hypervolume
 from workbench.modal import modal_analysis
 from workbench.objectives import OBJECTIVES
@@ -77,7 +78,7 @@ def analyse_designs_of_interest(result) -> None:
                            .to_dict()
                            for n, x, v in zip(names, X6, per)}
     kwargs = dict(road=study.road if first is None else first.road, seed=study.designs_of_interest["seed"],
-                  realizations=[0], initial=study.fidelity.get("initial", "periodic"))
+                  realizations=[0], initial=study.fidelity.get("initial", INITIAL))
     vehicle = study.vehicle if first is None else first.vehicle(study.vehicle)
     parts = []
     for idx, Xg, vg in study.space.groups(X, vehicle):  # one batch unless the linear model is searched
@@ -117,7 +118,7 @@ def designs_of_interest(study: Study, archive, evaluate_opt, front_X: np.ndarray
                     "no design of interest is named; the front holds the least infeasible designs")
     log(f"re-evaluating x_R and the designs of interest with {doi['realizations']} realizations ...")
     doi_fidelity = {"method": "time", "realizations": doi["realizations"], "seed": doi["seed"],
-                    "initial": study.fidelity.get("initial", "periodic")}
+                    "initial": study.fidelity.get("initial", INITIAL)}
     # the study's key (its road, vehicle, conventions and quantities) at the designs of interest's fidelity
     doi_key = {**{k: v for k, v in study.fidelity_key().items() if k not in _SEARCH_FIDELITY}, **doi_fidelity}
     evaluate_doi = ArchivedEvaluator(archive, doi_key, doi_fidelity, make_evaluator(study, fidelity=doi_fidelity,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 import warnings
 from dataclasses import dataclass
 from typing import Literal
@@ -473,6 +474,10 @@ class Road:
         f_min = max(1, round(SPATIAL_BAND[0] * speed / base.df)) * base.df
         f_max = max(f_min, round(SPATIAL_BAND[1] * speed / base.df) * base.df)
         return dataclasses.replace(base, road_class=road_class, speed=speed, f_min=f_min, f_max=f_max)
+
+
+#: Each :class:`Road` field's default: the study schema's and the command line's defaults are read here.
+ROAD_DEFAULTS = types.MappingProxyType({f.name: f.default for f in dataclasses.fields(Road)})
 
 
 #: The highest speed a road accepts, m/s.

@@ -15,7 +15,7 @@ from workbench.defaults import (
     INITIAL, METHODS, REALIZATIONS, ROAD_VELOCITIES, SEARCH_REALIZATIONS, SEED,
 )
 from workbench.errors import InputError
-from workbench.road import ROAD_CLASSES
+from workbench.road import ROAD_CLASSES, ROAD_DEFAULTS
 
 from workbench.newmark import DISCRETISATIONS, INITIAL_STATES
 from workbench.settings import CONVENTION_CHOICES
@@ -92,14 +92,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "bounds": Key((dict,), None),
     },
     "road": {
-        "class": Key((str,), "C", lambda v: v.strip().upper() in ROAD_CLASSES, "one of " + ", ".join(ROAD_CLASSES)),
+        "class": Key((str,), ROAD_DEFAULTS["road_class"], lambda v: v.strip().upper() in ROAD_CLASSES,
+                     "one of " + ", ".join(ROAD_CLASSES)),
         "iri": Key((int, float), None, accepted="an IRI in m/km, instead of class (its range is Road.from_iri's)"),
-        "speed": Key((int, float), 20.0, _num(0.0), "a speed > 0 m/s"),
-        "duration": Key((int, float), 50.0, _num(0.0), "a duration > 0 s"),
-        "dt": Key((int, float), 0.01, _num(0.0), "a time step > 0 s"),
-        "f_min": Key((int, float), 0.22, _num(0.0), "a frequency > 0 Hz"),
-        "f_max": Key((int, float), 56.6, _num(0.0), "a frequency > 0 Hz"),
-        "df": Key((int, float), 0.02, _num(0.0), "a frequency step > 0 Hz"),
+        "speed": Key((int, float), ROAD_DEFAULTS["speed"], _num(0.0), "a speed > 0 m/s"),
+        "duration": Key((int, float), ROAD_DEFAULTS["duration"], _num(0.0), "a duration > 0 s"),
+        "dt": Key((int, float), ROAD_DEFAULTS["dt"], _num(0.0), "a time step > 0 s"),
+        "f_min": Key((int, float), ROAD_DEFAULTS["f_min"], _num(0.0), "a frequency > 0 Hz"),
+        "f_max": Key((int, float), ROAD_DEFAULTS["f_max"], _num(0.0), "a frequency > 0 Hz"),
+        "df": Key((int, float), ROAD_DEFAULTS["df"], _num(0.0), "a frequency step > 0 Hz"),
         "velocity": _choice("analytic", ROAD_VELOCITIES),
         "event": Key((list,), None, lambda v: all(isinstance(e, dict) for e in v),
                      "an array of tables [[road.event]] with kind, at and the kind's sizes"),

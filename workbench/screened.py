@@ -20,6 +20,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from workbench.archive import Archive, Record
+from workbench.defaults import INITIAL
 from workbench.indicators import hypervolume, non_dominated
 from workbench.nsga import PaperVariation, SuspensionProblem
 from workbench.study import Study, linear_counterpart
@@ -59,7 +60,7 @@ def surrogate_choice(study: Study, archive: Archive, log: Callable[[str], None])
         return decision["choice"] == "screened", None, decision
 
     def decide(m: FirstRound) -> bool:
-        decide.decision = d = switch_decision(study, m, time_engine(study, {"initial": study.fidelity.get("initial", "periodic")}))
+        decide.decision = d = switch_decision(study, m, time_engine(study, {"initial": study.fidelity.get("initial", INITIAL)}))
         archive.set_meta("surrogate_decision", json.dumps(d))
         t = d["predicted_wall_s"]
         log(f"surrogate auto: {m.seconds_per_design * 1e3:.3g} ms per design, first screening round "

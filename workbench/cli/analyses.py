@@ -155,15 +155,14 @@ def cmd_modal(args) -> int:
     return 0
 
 
-def _analysis_inputs(args, min_realizations: int):
-    """Design, vehicle, road, realizations and seed of an analysis command, validated."""
+def _analysis_inputs(args):
+    """Design, vehicle, road and time fidelity of an analysis command, each checked by its owner."""
     design = _design(args)
     vehicle = _vehicle(args)
     road = _road(args)
-    realizations = require_int("--realizations", args.realizations, min_realizations)
-    seed = require_int("--seed", args.seed, 0)
+    fidelity = _time_fidelity(args)
     design.warn_if_out_of_bounds()
-    return design, vehicle, road, realizations, seed
+    return design, vehicle, road, fidelity
 
 
 def _evaluate_profile(args):
@@ -178,7 +177,8 @@ def _evaluate_profile(args):
                          "(one run from rest over it)")
     design, vehicle = _design(args), _vehicle(args)
     design.warn_if_out_of_bounds()
-    dt = 0.01 if args.dt is None else require_positive("--dt", args.dt)
+    from workbench.road import ROAD_DEFAULTS
+    dt = ROAD_DEFAULTS["dt"] if args.dt is None else require_positive("--dt", args.dt)
     x, y = read_profile_csv(args.profile)
     profile = profile_inputs(x, y, speed=require_positive("--speed", args.speed), dt=dt, wheelbase=vehicle.wheelbase)
     print(f"workbench: driving {args.profile} ({x[-1] - x[0]:g} m) at {args.speed:g} m/s ...", file=sys.stderr)
@@ -202,7 +202,8 @@ def cmd_evaluate(args) -> int:
         design, vehicle, road = _design(args), _vehicle(args), _road(args)
         design.warn_if_out_of_bounds()
         return _evaluate_frequency(args, design, vehicle, road)
-    design, vehicle, road, realizations, seed = _analysis_inputs(args, 1)
+    design, vehicle, road, fidelity = _analysis_inputs(args)
+    realizations, seed = fidelity.realizations, fidelity.seed
     from workbench.evaluation import evaluate
     from workbench.evaluation import check_size, estimate_seconds, resolve_engine
     check_size(1, realizations)
@@ -217,7 +218,7 @@ def cmd_evaluate(args) -> int:
     bar = tqdm(total=realizations, desc="evaluate", unit="realization", file=sys.stderr,
                disable=args.no_progress or seconds < 1.0)
     try:
-        ev = evaluate(design, road=road, vehicle=vehicle, fidelity=_time_fidelity(args, realizations, seed),
+        ev = evaluate(design, road=road, vehicle=vehicle, fidelity=fidelity,
                       conventions=_conventions(args), comfort=args.ride_bands,
                       execution=Execution(pool=pool if args.dask else None, progress=bar.update))
     finally:
@@ -241,13 +242,12 @@ def _evaluate_conditions(args) -> int:
         result = evaluate(design, vehicle=vehicle, fidelity=FrequencyFidelity(args.discretisation),
                           conventions=_conventions(args), conditions=mission, comfort=args.ride_bands or False)
     else:
-        realizations = require_int("--realizations", args.realizations, 1)
-        seed = require_int("--seed", args.seed, 0)
-        print(f"workbench: simulating {realizations} realization(s) at each of {len(mission.conditions)} "
+        fidelity = _time_fidelity(args)
+        print(f"workbench: simulating {fidelity.realizations} realization(s) at each of {len(mission.conditions)} "
               "conditions ...", file=sys.stderr)
         pool = _pool(args)
         try:
-            result = evaluate(design, vehicle=vehicle, fidelity=_time_fidelity(args, realizations, seed),
+            result = evaluate(design, vehicle=vehicle, fidelity=fidelity,
                               conventions=_conventions(args), comfort=args.ride_bands, conditions=mission,
                               execution=Execution(pool=pool if args.dask else None))
         finally:
@@ -303,14 +303,14 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
 
 
 def cmd_compare(args) -> int:
-    from workbench.compare import compare
-    design, vehicle, road, realizations, seed = _analysis_inputs(args, 2)
+    from workbench.compare import compare, require_interval
+    design, vehicle, road, fidelity = _analysis_inputs(args)
+    realizations, seed = require_interval(fidelity).realizations, fidelity.seed
     if args.plot is not None:
         from workbench.output import writable_folder
         writable_folder(args.plot, "--plot")  # before the work, not after it
     print(f"workbench: simulating {realizations} realization(s) and the frequency-domain estimate ...", file=sys.stderr)
-    comp = compare(design, road=road, vehicle=vehicle, fidelity=_time_fidelity(args, realizations, seed),
-                   conventions=_conventions(args))
+    comp = compare(design, road=road, vehicle=vehicle, fidelity=fidelity, conventions=_conventions(args))
     if args.plot:
         for path in _write_frequency_figures(design, Path(args.plot), road=road, vehicle=vehicle):
             print(f"workbench: wrote {path}", file=sys.stderr)
@@ -380,9 +380,7 @@ def cmd_compare_designs(args) -> int:
         raise InputError("DESIGN", args.designs, "two or more designs to compare")
     vehicle, road = _vehicle(args), _road(args)
     if args.method == "time":
-        realizations = require_int("--realizations", args.realizations, 1)
-        seed = require_int("--seed", args.seed, 0)
-        result = evaluate(designs, road=road, vehicle=vehicle, fidelity=_time_fidelity(args, realizations, seed))
+        result = evaluate(designs, road=road, vehicle=vehicle, fidelity=_time_fidelity(args))
     else:
         result = evaluate(designs, road=road, vehicle=vehicle, method="frequency")
     rows = [result.to_dict(i) for i in range(len(designs))]
@@ -416,8 +414,8 @@ def cmd_sweep(args) -> int:
     values = np.linspace(start, stop, n)
     kwargs = {}
     if args.method == "time":
-        kwargs = {"realizations": require_int("--realizations", args.realizations, 1),
-                  "seed": require_int("--seed", args.seed, 0)}
+        fidelity = _time_fidelity(args)
+        kwargs = {"realizations": fidelity.realizations, "seed": fidelity.seed}
     F = sweep_parameter(design, args.parameter, values, road=road, vehicle=vehicle, method=args.method, **kwargs)
     if args.json:
         emit_json({"parameter": args.parameter, "values": values.tolist(), "method": args.method,

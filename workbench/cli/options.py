@@ -191,10 +191,12 @@ def _conventions(args) -> Conventions:
     return Conventions(**{k: v for k, v in given.items() if v is not None})
 
 
-def _time_fidelity(args, realizations: int, seed: int) -> TimeFidelity:
-    """The command's :class:`~workbench.settings.TimeFidelity`: ``realizations`` and ``seed`` as checked
-    under their option names, --initial and --engine (the defaults for the options it has not)."""
-    return TimeFidelity(realizations=realizations, seed=seed, initial=getattr(args, "initial", None) or INITIAL,
+def _time_fidelity(args) -> TimeFidelity:
+    """The command's :class:`~workbench.settings.TimeFidelity` from --realizations, --seed, --initial and
+    --engine (the defaults for those not given): TimeFidelity checks them, its errors named by the options."""
+    realizations, seed = getattr(args, "realizations", None), getattr(args, "seed", None)
+    return TimeFidelity(realizations=REALIZATIONS if realizations is None else realizations,
+                        seed=SEED if seed is None else seed, initial=getattr(args, "initial", None) or INITIAL,
                         engine=getattr(args, "engine", None) or ENGINE)
 
 

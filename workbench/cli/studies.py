@@ -177,15 +177,14 @@ def cmd_refine(args) -> int:
 def cmd_reference(args) -> int:
     from workbench.paper import NOT_REPRODUCED
     from workbench.reproduce import reproduce
-    realizations = require_int("--realizations", args.realizations, 1)
-    seed = require_int("--seed", args.seed, 0)
-    print(f"workbench: reproducing Tables 8-11 with {realizations} realization(s) ...", file=sys.stderr)
-    rep = reproduce(fidelity=_time_fidelity(args, realizations, seed), conventions=_conventions(args))
+    fidelity = _time_fidelity(args)
+    print(f"workbench: reproducing Tables 8-11 with {fidelity.realizations} realization(s) ...", file=sys.stderr)
+    rep = reproduce(fidelity=fidelity, conventions=_conventions(args))
     if args.json:
         emit_json(rep.to_dict())
         return 0
     print("Paper (Fossati et al. 2019) beside the workbench, reference design x_R")
-    print(f"{realizations} realization(s), seed {seed}, initial state {args.initial}, b_r = 0.5 m "
+    print(f"{fidelity.realizations} realization(s), seed {fidelity.seed}, initial state {args.initial}, b_r = 0.5 m "
           "(Table 5 prints 0.25 m; only 0.5 m reproduces Tables 10-11)")
     titles = {"10": "Table 10: natural frequencies", "8": "Table 8: RMS values over realizations",
               "9": "Table 9: objectives"}
