@@ -193,3 +193,30 @@ def test_every_statistic_of_one_realization_has_no_variance_and_of_the_frequency
     exact = evaluate(Design(), fidelity=FrequencyFidelity(), comfort=RideBands()).to_dict()
     found = {k: v for k, v in variances(exact) if not k.startswith("comfort.")}  # VDV, MTVV: no record
     assert len(found) > 10 and all(np.all(np.asarray(v) == 0.0) for v in found.values()), found
+
+
+def test_a_mission_answers_mean_and_var_by_the_same_names():
+    road = Road(road_class="D", speed=12.0, duration=10.0, f_min=0.2, df=0.1)
+    mission = Mission((Condition("a", 1.0, road), Condition("b", 3.0, road, (Payload(300, -0.6, 0),))))
+    result = evaluate([Design(), Design(k_seat=10000)], conditions=mission, fidelity=TimeFidelity(realizations=3, seed=1))
+    F = result.objectives()
+    for j, name in enumerate(("F1", "F2", "F3")):  # the objectives' columns, by the mission's rules
+        np.testing.assert_allclose(result.mean(name), F[:, j], rtol=1e-15)
+        np.testing.assert_allclose(result.var(name), result.objective_variances()[:, j], rtol=1e-15)
+    w = mission.weights  # an RMS value: energy-equivalent over the conditions
+    per = np.stack([r.mean("rms_z") for r in result.results], axis=-1)
+    np.testing.assert_allclose(result.mean("rms_z"), np.sqrt((per**2) @ w), rtol=1e-14)
+    assert result.var("rms_z").shape == (2, 8)
+    one = evaluate([Design()], conditions=mission, fidelity=TimeFidelity(realizations=1, seed=1))
+    assert one.var("F1") is None
+
+
+def test_a_time_response_has_its_frame_and_notebook_table():
+    response = wb.simulate(Design(), road=Road(duration=2.0, f_min=0.5, df=0.5), realizations=2, seed=1)
+    frame = response.to_frame(design=0, realization=1)
+    assert frame.shape == (response.time.size, 3 * 8 + 3 * 4) and frame.index.name == "time_s"
+    np.testing.assert_array_equal(frame["zddot z1"], response.seat_acceleration[0, 1])
+    np.testing.assert_array_equal(frame["stroke RL"], response.stroke[0, 1, 2])
+    assert frame.attrs["units"]["z z3"] == "rad" and frame.attrs["units"]["zddot z1"] == "m/s²"
+    html = response._repr_html_()
+    assert "seat z̈1 [m/s²]" in html and html.count("<tr>") == 1 + 2  # the header and one row per realization

@@ -249,6 +249,27 @@ class MissionResult(ResultTable):
     def samples(self) -> int:
         return self.results[0].samples()
 
+    def _rule(self, name: str) -> str:
+        """The rule a statistic aggregates by: its objective's, or energy (an RMS over the usage)."""
+        objective = {"F2_absolute": "F2", "F3_absolute": "F3"}.get(name, name)
+        return self.mission.over.get(objective, "energy")
+
+    def mean(self, name: str) -> np.ndarray:
+        """The mission's value of a statistic (:data:`workbench.results.STATISTICS`), shape (D, ...): an
+        objective by its rule (F1 to F3: :meth:`objectives`' columns), an RMS value energy-equivalent,
+        sqrt(Σ w_c rms_c²)."""
+        per = np.stack([r.mean(name) for r in self.results], axis=-1)
+        return aggregate(per, self.mission.weights, self._rule(name))
+
+    def var(self, name: str) -> np.ndarray | None:
+        """The variance of :meth:`mean` by first-order propagation of each condition's; None where a
+        condition has none (one realization)."""
+        per_var = [r.var(name) for r in self.results]
+        if any(v is None for v in per_var):
+            return None
+        per = np.stack([r.mean(name) for r in self.results], axis=-1)
+        return aggregate_variance(per, np.stack(per_var, axis=-1), self.mission.weights, self._rule(name))
+
     def caption(self) -> str:
         names = ", ".join(f"{c.name} ({w:.3g})" for c, w in zip(self.mission.conditions, self.mission.weights))
         return f"Mission of {len(self.results)} conditions, normalised weights: {names}. " + \

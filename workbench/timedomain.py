@@ -42,7 +42,7 @@ from workbench.objectives import (
 from workbench.profiles import RoadProfile, road_profile_parts
 from workbench.road import Road
 from workbench.model import SystemMatrices, check_linear, system_matrices
-from workbench.vehicle import Design, Vehicle
+from workbench.vehicle import CORNERS, DOF_NAMES, Design, Vehicle
 
 InitialState = Literal["periodic", "rest"]
 _SIGNALS = ("z", "zdot", "zddot", "stroke", "wheel_load", "wheel_load_factor", "mean_load_factor")
@@ -208,6 +208,46 @@ class TimeResponse:
         from workbench import plotting
         return plotting.response_plot(self, ax=ax, signal=signal, design=design, realization=realization,
                                       wheel=wheel)
+
+    def to_frame(self, design: int = 0, realization: int = 0):
+        """One design's and realization's histories as a DataFrame indexed by time (s): the DOFs' z, ż, z̈
+        (z1..z8: m, m/s, m/s²; z3 and z4 in rad), the strokes (m), the dynamic wheel loads (N) and their
+        load factors, one column each; ``attrs['units']`` the unit of every column."""
+        import pandas as pd
+        d, r = design, self.realizations.index(realization) if realization in self.realizations else realization
+        columns, units = {}, {}
+        for name, signal, unit in (("z", self.z, "m"), ("zdot", self.zdot, "m/s"), ("zddot", self.zddot, "m/s²")):
+            for j, dof in enumerate(DOF_NAMES):
+                columns[f"{name} {dof}"] = signal[d, r, j]
+                units[f"{name} {dof}"] = unit.replace("m", "rad", 1) if dof in ("z3", "z4") else unit
+        for name, signal, unit in (("stroke", self.stroke, "m"), ("wheel_load", self.wheel_load, "N"),
+                                   ("wheel_load_factor", self.wheel_load_factor, "1")):
+            for i, corner in enumerate(CORNERS):
+                columns[f"{name} {corner}"] = signal[d, r, i]
+                units[f"{name} {corner}"] = unit
+        frame = pd.DataFrame(columns, index=pd.Index(self.time, name="time_s"))
+        frame.attrs = {"units": units, "caption": f"{self.caption()}; design {d}, realization {self.realizations[r]}"}
+        return frame
+
+    def caption(self) -> str:
+        return (f"Time histories: {len(self.designs)} design(s) × {len(self.realizations)} realization(s), "
+                f"{self.time.size} samples over {self.time[-1] - self.time[0]:g} s, {self.initial} start")
+
+    def _repr_html_(self) -> str:
+        """The notebook table: each design's and realization's RMS of the seat acceleration, the strokes and
+        the wheel load factors (the histories are ``to_frame()``'s)."""
+        import pandas as pd
+        rms = lambda x: np.sqrt(np.mean(np.square(x), axis=-1))  # noqa: E731
+        rows = {}
+        for d in range(len(self.designs)):
+            for k, r in enumerate(self.realizations):
+                row = {"seat z̈1 [m/s²]": rms(self.seat_acceleration[d, k])}
+                row.update({f"stroke {c} [m]": v for c, v in zip(CORNERS, rms(self.stroke[d, k]))})
+                row.update({f"F_d/G {c} [1]": v for c, v in zip(CORNERS, rms(self.wheel_load_factor[d, k]))})
+                rows[(d, r)] = row
+        frame = pd.DataFrame.from_dict(rows, orient="index")
+        frame.index.names = ["design", "realization"]
+        return f"<p>{self.caption()} (RMS over the record)</p>" + frame.to_html(float_format=lambda v: f"{v:.4g}")
 
     def window(self, t_end: float) -> "TimeResponse":
         """The response up to ``t_end`` seconds (copies, so the full record can be freed)."""
