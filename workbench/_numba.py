@@ -27,7 +27,7 @@ from pathlib import Path
 
 try:
     import fcntl
-except ImportError:  # not on Windows: no lock, each process compiles what it needs
+except ImportError:  # Windows has no fcntl: there each process compiles what it needs
     fcntl = None
 
 import numpy as np
