@@ -333,7 +333,7 @@ def test_sweep_from_the_command_line(capsys):
     from workbench.whatif import sweep_parameter
     code, out, _ = cli(capsys, "sweep", "k_seat", "--from", "8000", "--to", "22000", "--n", "5", "--json")
     data = json.loads(out)
-    F = sweep_parameter(Design(), "k_seat", np.linspace(8000, 22000, 5))
+    F = sweep_parameter(Design(), "k_seat", np.linspace(8000, 22000, 5)).objectives
     np.testing.assert_allclose(data["objectives"]["F1"], F[:, 0], rtol=1e-12)
     code, _, err = cli(capsys, "sweep", "k_sat", "--from", "1", "--to", "2")
     assert code == 2 and "did you mean k_seat" in err

@@ -1,6 +1,8 @@
 """One result protocol (workbench.results): the time and frequency results of the same designs have
 the same accessors and DataFrame columns, and their objectives agree within the methods' tolerances."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -220,3 +222,52 @@ def test_a_time_response_has_its_frame_and_notebook_table():
     assert frame.attrs["units"]["z z3"] == "rad" and frame.attrs["units"]["zddot z1"] == "m/s²"
     html = response._repr_html_()
     assert "seat z̈1 [m/s²]" in html and html.count("<tr>") == 1 + 2  # the header and one row per realization
+
+
+def test_every_result_speaks_the_protocol():
+    # Every result a user meets is frozen and has to_dict() (JSON), to_frame() (a DataFrame) and a notebook
+    # table; plot(...) returns a matplotlib object where there is a figure to draw; mean/var where there are
+    # statistics. StudyResult is not yet among them (issue 39: it is still filled in by its drivers).
+    import dataclasses
+    import json
+
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+    from workbench.compare import compare
+    from workbench.ridesummary import modal_report, ride_figures
+    from workbench.study import load_study
+    from workbench.whatif import sweep_parameter, sweep_road
+    road = Road(duration=10.0, f_min=0.2, df=0.1)
+    mission = Mission((Condition("a", 1.0, road), Condition("b", 2.0, road, (Payload(200, -0.5, 0),))))
+    fidelity = TimeFidelity(realizations=2, seed=1)
+    results = {
+        "Evaluation": evaluate(Design(), road=road, fidelity=fidelity),
+        "FrequencyEvaluation": evaluate(Design(), method="frequency"),
+        "MissionResult": evaluate(Design(), conditions=mission, fidelity=fidelity),
+        "TimeResponse": wb.simulate(Design(), road=road, realizations=1),
+        "ModalResult": wb.modal_analysis(Design()),
+        "SensitivityResult": wb.sensitivity(load_study(Path(__file__).resolve().parents[1] / "studies" / "paper.toml"),
+                                            samples=16),
+        "RoadSweep": sweep_road(Design(), classes=("A", "B"), speeds=(15.0, 20.0)),
+        "ParameterSweep": sweep_parameter(Design(), "k_seat", [1e4, 2e4]),
+        "Comparison": compare(Design(), road=road, fidelity=fidelity),
+        "RideFigures": ride_figures(Design(), wb.Vehicle(), road),
+        "ModalReport": modal_report(Design(), wb.Vehicle(), speed=20.0),
+    }
+    plots = {"Evaluation", "FrequencyEvaluation", "MissionResult", "TimeResponse", "ModalResult",
+             "SensitivityResult", "RoadSweep", "ParameterSweep", "ModalReport"}
+    statistics = {"Evaluation", "FrequencyEvaluation", "MissionResult"}
+    for name, result in results.items():
+        assert type(result).__name__ == name
+        assert dataclasses.is_dataclass(result) and type(result).__dataclass_params__.frozen, name
+        json.dumps(result.to_dict())  # JSON as the CLI prints it
+        assert isinstance(result.to_frame(), pd.DataFrame) and len(result.to_frame()) > 0, name
+        assert result._repr_html_().startswith("<p>"), name
+        if name in plots:
+            import matplotlib.pyplot as plt
+            drawn = result.plot()
+            assert isinstance(drawn if isinstance(drawn, Figure) else drawn.figure, Figure), name
+            plt.close("all")
+        if name in statistics:
+            assert np.asarray(result.mean("F1")).shape == (1,) and result.var("F1") is not None, name

@@ -31,14 +31,14 @@ def test_what_if_is_the_frequency_evaluation():
 def test_each_road_class_doubles_every_objective():
     # ISO 8608 classes step G_d(n0) by 4: amplitudes double, and F1, F2 (RMS) and F3 (σ times a peak
     # factor that depends on the crossing rate only) double exactly.
-    values = sweep_road(Design(), classes=("A", "B", "C"), speeds=(20.0,))
+    values = sweep_road(Design(), classes=("A", "B", "C"), speeds=(20.0,)).objectives
     assert_allclose(values[1, 0] / values[0, 0], 2.0, rtol=1e-10)
     assert_allclose(values[2, 0] / values[1, 0], 2.0, rtol=1e-10)
 
 
 def test_parameter_sweep_equals_single_evaluations():
     values = np.array([8000.0, 15000.0, 22000.0])
-    sweep = sweep_parameter(Design(), "k_front", values)
+    sweep = sweep_parameter(Design(), "k_front", values).objectives
     for v, row in zip(values, sweep):
         assert_allclose(row, frequency_evaluate(Design(k_front=v)).objectives()[0], rtol=1e-12)
     with pytest.raises(InputError):

@@ -46,6 +46,28 @@ class ModalResult:
             **({} if self.static is None else {"static": self.static.to_dict()}),
         }
 
+    def to_frame(self):
+        """DataFrame of the modes (index ``mode`` 1-8): natural frequency (Hz), damping ratio and the
+        mass-normalised shape over the DOFs z1..z8."""
+        import pandas as pd
+        frame = pd.DataFrame({"frequency_hz": self.natural_frequencies, "damping_ratio": self.damping_ratios,
+                              **{dof: self.mode_shapes[:, j] for j, dof in enumerate(DOF_NAMES)}},  # row k: mode k
+                             index=pd.Index(range(1, len(self.natural_frequencies) + 1), name="mode"))
+        frame.attrs = {"units": {"frequency_hz": "Hz", "damping_ratio": "1",
+                                 **{dof: "mass-normalised" for dof in DOF_NAMES}},
+                       "caption": "Natural frequencies, damping ratios and mode shapes"}
+        return frame
+
+    def _repr_html_(self) -> str:
+        from workbench.results import frame_html
+        frame = self.to_frame()
+        return frame_html(frame, frame.attrs["caption"])
+
+    def plot(self, fig=None):
+        """Each mode shape's bars over the DOFs (:func:`workbench.plotting.mode_shape_figure`)."""
+        from workbench import plotting
+        return plotting.mode_shape_figure(self, fig=fig)
+
 
 def _one_design(design) -> Design:
     """The one design of a modal analysis: a batch of several is refused, never cut to its first."""

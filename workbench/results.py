@@ -23,6 +23,11 @@ STATISTICS = ("F1", "F2", "F3", "F2_absolute", "F3_absolute", "rms_z", "rms_zdot
 HTML_ROWS = 20
 
 
+def frame_html(frame, caption: str, digits: int = 4) -> str:
+    """A result's notebook table: its caption over its frame, numbers to ``digits`` significant figures."""
+    return f"<p>{caption}</p>" + frame.to_html(float_format=lambda v: f"{v:.{digits}g}")
+
+
 def check_statistic(name: str) -> str:
     if name not in STATISTICS:
         raise InputError("name", name, f"one of {', '.join(STATISTICS)}")

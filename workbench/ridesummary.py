@@ -47,6 +47,26 @@ class RideFigures:
     contact_probability: np.ndarray
     road: str
 
+    def to_frame(self):
+        """The ride bands' RMS values (index band; a column per signal; m/s², pitch and roll rad/s²)."""
+        import pandas as pd
+        record = self.ride.to_dict(0)
+        bands = ("primary", "secondary", "total")
+        frame = pd.DataFrame({s: [record[b][s]["mean"] for b in bands] for s in record["units"]},
+                             index=pd.Index([f"{b} {record[b]['band_hz'][0]:g}-{record[b]['band_hz'][1]:g} Hz"
+                                             for b in bands], name="band"))
+        frame.attrs = {"units": dict(record["units"]), "caption": f"Ride bands on {self.road} (frequency domain)"}
+        return frame
+
+    def _repr_html_(self) -> str:
+        from workbench.results import frame_html
+        flat = self.flat_ride.to_dict()
+        contact = ", ".join(f"{w} {p:.2%}" for w, p in zip(CORNERS, self.contact_probability))
+        return (frame_html(self.to_frame(), self.to_frame().attrs["caption"])
+                + f"<p>Ride frequencies: front {flat['ride_frequency_front_hz']:.3g} Hz, rear "
+                f"{flat['ride_frequency_rear_hz']:.3g} Hz; P(contact force <= {self.contact_threshold:g} G): "
+                f"{contact}</p>")
+
     def to_dict(self) -> dict:
         """``{"flat_ride", "ride", "contact_probability", "road"}``, as ``summary.json`` keeps them."""
         return {"flat_ride": self.flat_ride.to_dict(), "ride": self.ride.to_dict(0),
@@ -77,6 +97,18 @@ class ModalReport:
     def to_dict(self) -> dict:
         """The modes' JSON object with the flat-ride figures under ``flat_ride``."""
         return {**self.modes.to_dict(), "flat_ride": self.flat_ride.to_dict()}
+
+    def to_frame(self):
+        """The modes' frame (:meth:`workbench.modal.ModalResult.to_frame`)."""
+        return self.modes.to_frame()
+
+    def _repr_html_(self) -> str:
+        flat = self.flat_ride.to_dict()
+        return self.modes._repr_html_() + (f"<p>Ride frequencies: front {flat['ride_frequency_front_hz']:.3g} Hz, "
+                                           f"rear {flat['ride_frequency_rear_hz']:.3g} Hz</p>")
+
+    def plot(self, fig=None):
+        return self.modes.plot(fig=fig)
 
 
 def modal_report(design: Design, vehicle: Vehicle, *, speed: float) -> ModalReport:

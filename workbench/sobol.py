@@ -89,6 +89,16 @@ class SensitivityResult:
         return pd.DataFrame({"S1": self.S1.ravel(), "S1_conf": self.S1_conf.ravel(), "ST": self.ST.ravel(),
                              "ST_conf": self.ST_conf.ravel()}, index=index)
 
+    def _repr_html_(self) -> str:
+        from workbench.results import frame_html
+        return frame_html(self.to_frame(), f"Sobol indices, N = {self.samples} ({self.evaluations} evaluations); "
+                          "_conf: the half-width of the 95 % bootstrap interval", 3)
+
+    def plot(self, fig=None):
+        """Every output's indices as paired bars (:func:`workbench.plotting.sensitivity_figure`)."""
+        from workbench import plotting
+        return plotting.sensitivity_figure(self, fig=fig)
+
 
 def check_samples(samples: int) -> int:
     n = require_int("samples", samples, MIN_SAMPLES)

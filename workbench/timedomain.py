@@ -229,6 +229,17 @@ class TimeResponse:
         frame.attrs = {"units": units, "caption": f"{self.caption()}; design {d}, realization {self.realizations[r]}"}
         return frame
 
+    def to_dict(self) -> dict:
+        """The record's shape and each design's and realization's RMS values (the histories are
+        :meth:`to_frame`'s): seat acceleration (m/s²), strokes (m), wheel load factors, (D, R, ...)."""
+        rms = lambda x: np.sqrt(np.mean(np.square(x), axis=-1)).tolist()  # noqa: E731
+        return {"samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0]),
+                "designs": [Design.from_array(x).to_dict() for x in self.designs],
+                "realizations": list(self.realizations), "initial": self.initial,
+                "rms": {"seat_acceleration": rms(self.seat_acceleration), "stroke": rms(self.stroke),
+                        "wheel_load_factor": rms(self.wheel_load_factor)},
+                "units": {"seat_acceleration": "m/s²", "stroke": "m", "wheel_load_factor": "1"}}
+
     def caption(self) -> str:
         return (f"Time histories: {len(self.designs)} design(s) × {len(self.realizations)} realization(s), "
                 f"{self.time.size} samples over {self.time[-1] - self.time[0]:g} s, {self.initial} start")

@@ -19,7 +19,8 @@ from workbench.evaluation import Evaluation, evaluate
 from workbench.frequency import frequency_evaluate
 from workbench.road import ROAD_CLASSES, Road
 from workbench.transfer import alias_frequency
-from workbench.vehicle import DESIGN_NAMES, Design, Vehicle
+from workbench.objectives import OBJECTIVE_UNITS
+from workbench.vehicle import DESIGN_NAMES, DESIGN_UNITS, Design, Vehicle
 from workbench.settings import Execution, TimeFidelity
 
 
@@ -107,23 +108,124 @@ def beside_reference(design: Design, *, road: Road | None = None, vehicle: Vehic
                            seat_spectrum(design, road=road, vehicle=vehicle))
 
 
+_OBJECTIVE_COLUMNS = ("F1", "F2", "F3")
+
+
+def _frozen(array) -> np.ndarray:
+    array = np.array(array, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class RoadSweep:
+    """A design's objectives over road class × speed (:func:`sweep_road`; frequency domain).
+
+    Attributes
+    ----------
+    design : Design
+    classes : tuple of str;  speeds : ndarray, shape (S,), m/s
+    objectives : ndarray, shape (C, S, 3): F1 (m/s²), F2, F3 (mm)
+    """
+
+    design: Design
+    classes: tuple
+    speeds: np.ndarray
+    objectives: np.ndarray
+
+    def to_frame(self):
+        """DataFrame indexed by (class, speed_m_s), a column per objective; ``attrs['units']``."""
+        import pandas as pd
+        index = pd.MultiIndex.from_product([list(self.classes), self.speeds.tolist()], names=["class", "speed_m_s"])
+        frame = pd.DataFrame(self.objectives.reshape(-1, 3), index=index, columns=list(_OBJECTIVE_COLUMNS))
+        frame.attrs = {"units": dict(OBJECTIVE_UNITS), "caption": "Road class × speed, frequency domain"}
+        return frame
+
+    def to_dict(self) -> dict:
+        return {"design": self.design.to_dict(), "classes": list(self.classes), "speeds_m_s": self.speeds.tolist(),
+                "objectives": {k: self.objectives[..., j].tolist() for j, k in enumerate(_OBJECTIVE_COLUMNS)},
+                "method": "frequency", "units": dict(OBJECTIVE_UNITS)}
+
+    def plot(self, fig=None):
+        """Each objective against speed, a line per class (:func:`workbench.plotting.road_sweep_figure`)."""
+        from workbench import plotting
+        return plotting.road_sweep_figure(self.objectives, self.classes, self.speeds, fig=fig)
+
+    def _repr_html_(self) -> str:
+        return f"<p>{self.to_frame().attrs['caption']}</p>" + self.to_frame().to_html(float_format=lambda v: f"{v:.4g}")
+
+
+@dataclass(frozen=True)
+class ParameterSweep:
+    """A design's objectives with one design variable swept (:func:`sweep_parameter`).
+
+    Attributes
+    ----------
+    design : Design;  parameter : str
+    values : ndarray, shape (n,), in the parameter's unit
+    objectives : ndarray, shape (n, 3): F1 (m/s²), F2, F3 (mm)
+    method : {'frequency', 'time'};  realizations, seed : int or None (time: the means' fidelity)
+    """
+
+    design: Design
+    parameter: str
+    values: np.ndarray
+    objectives: np.ndarray
+    method: str
+    realizations: int | None = None
+    seed: int | None = None
+
+    @property
+    def unit(self) -> str:
+        return DESIGN_UNITS[DESIGN_NAMES.index(self.parameter)]
+
+    def to_frame(self):
+        """DataFrame indexed by the parameter's values, a column per objective; ``attrs['units']``."""
+        import pandas as pd
+        frame = pd.DataFrame(self.objectives, index=pd.Index(self.values, name=self.parameter),
+                             columns=list(_OBJECTIVE_COLUMNS))
+        frame.attrs = {"units": {self.parameter: self.unit, **OBJECTIVE_UNITS},
+                       "caption": f"{self.parameter} swept, {self.method} domain"}
+        return frame
+
+    def to_dict(self) -> dict:
+        """``workbench sweep --json``'s parameter, values, method, fidelity and objectives."""
+        out = {"parameter": self.parameter, "values": self.values.tolist(), "method": self.method,
+               "design": self.design.to_dict()}
+        if self.method == "time":
+            out.update(realizations=self.realizations, seed=self.seed)
+        out["objectives"] = {k: self.objectives[:, j].tolist() for j, k in enumerate(_OBJECTIVE_COLUMNS)}
+        out["units"] = {self.parameter: self.unit, **OBJECTIVE_UNITS}
+        return out
+
+    def plot(self, fig=None, *, road: Road | None = None):
+        """The objectives against the parameter (:func:`workbench.plotting.parameter_sweep_figure`)."""
+        from workbench import plotting
+        return plotting.parameter_sweep_figure(self.parameter, self.values, self.objectives, self.unit,
+                                               getattr(self.design, self.parameter), road, fig=fig)
+
+    def _repr_html_(self) -> str:
+        return f"<p>{self.to_frame().attrs['caption']}</p>" + self.to_frame().to_html(float_format=lambda v: f"{v:.5g}")
+
+
 def sweep_road(design: Design, *, classes: Sequence[str] = tuple(ROAD_CLASSES), speeds: Sequence[float] = (
-        10.0, 15.0, 20.0, 25.0, 30.0, 35.0), vehicle: Vehicle | None = None) -> np.ndarray:
-    """Objectives over road class × speed, shape (n_classes, n_speeds, 3): F1 (m/s²), F2, F3 (mm)."""
+        10.0, 15.0, 20.0, 25.0, 30.0, 35.0), vehicle: Vehicle | None = None) -> RoadSweep:
+    """Objectives over road class × speed (:class:`RoadSweep`, ``objectives`` of shape (n_classes,
+    n_speeds, 3)), frequency domain."""
     out = np.empty((len(classes), len(speeds), 3))
     for j, v in enumerate(speeds):
         for i, c in enumerate(classes):
             road = Road.at_speed(c, v)
             out[i, j] = frequency_evaluate(design, road=road, vehicle=vehicle, outputs="objectives").objectives()[0]
-    return out
+    return RoadSweep(design, tuple(classes), _frozen(speeds), _frozen(out))
 
 
 def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road: Road | None = None,
                     vehicle: Vehicle | None = None, method: str = "frequency", realizations: int = WHATIF_REALIZATIONS,
-                    seed: int = SEED) -> np.ndarray:
-    """Objectives with one design variable swept (the others fixed), shape (n, 3), in one batch: the
-    frequency-domain estimate, or (``method='time'``) the time-domain means over ``realizations``
-    with common random numbers (every value on the same roads)."""
+                    seed: int = SEED) -> ParameterSweep:
+    """Objectives with one design variable swept (the others fixed; :class:`ParameterSweep`, ``objectives``
+    of shape (n, 3)), in one batch: the frequency-domain estimate, or (``method='time'``) the time-domain
+    means over ``realizations`` with common random numbers (every value on the same roads)."""
     if name not in DESIGN_NAMES:
         raise InputError("parameter", name, one_of(DESIGN_NAMES, name))
     if method not in ("frequency", "time"):
@@ -132,9 +234,11 @@ def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road:
     X = np.tile(design.to_array(), (values.size, 1))
     X[:, DESIGN_NAMES.index(name)] = values
     if method == "time":
-        return evaluate(X, road=road, vehicle=vehicle,
-                        fidelity=TimeFidelity(realizations=realizations, seed=seed)).objectives()
-    return frequency_evaluate(X, road=road, vehicle=vehicle, outputs="objectives").objectives()
+        fidelity = TimeFidelity(realizations=realizations, seed=seed)
+        F = evaluate(X, road=road, vehicle=vehicle, fidelity=fidelity).objectives()
+        return ParameterSweep(design, name, _frozen(values), _frozen(F), method, fidelity.realizations, fidelity.seed)
+    F = frequency_evaluate(X, road=road, vehicle=vehicle, outputs="objectives").objectives()
+    return ParameterSweep(design, name, _frozen(values), _frozen(F), method)
 
 
 def time_check(design: Design, *, road: Road | None = None, vehicle: Vehicle | None = None,

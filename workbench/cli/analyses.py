@@ -416,11 +416,10 @@ def cmd_sweep(args) -> int:
     if args.method == "time":
         fidelity = _time_fidelity(args)
         kwargs = {"realizations": fidelity.realizations, "seed": fidelity.seed}
-    F = sweep_parameter(design, args.parameter, values, road=road, vehicle=vehicle, method=args.method, **kwargs)
+    sweep = sweep_parameter(design, args.parameter, values, road=road, vehicle=vehicle, method=args.method, **kwargs)
+    F = sweep.objectives
     if args.json:
-        emit_json({"parameter": args.parameter, "values": values.tolist(), "method": args.method,
-                   "design": design.to_dict(), "vehicle": vehicle.record(), "road": road.to_dict(), **kwargs,
-                   "objectives": {k: F[:, j].tolist() for j, k in enumerate(("F1", "F2", "F3"))}})
+        emit_json({**sweep.to_dict(), "vehicle": vehicle.record(), "road": road.to_dict()})
         return 0
     print(f"{args.parameter} swept from {start:g} to {stop:g} ({n} values), {args.method} domain, road {road.label} "
           f"at {road.speed:g} m/s; the other variables of {_design_text(design)}; vehicle: {vehicle.describe()}")
