@@ -224,10 +224,10 @@ def test_a_time_response_has_its_frame_and_notebook_table():
     assert "seat z̈1 [m/s²]" in html and html.count("<tr>") == 1 + 2  # the header and one row per realization
 
 
-def test_every_result_speaks_the_protocol():
+def test_every_result_speaks_the_protocol(small_result):
     # Every result a user meets is frozen and has to_dict() (JSON), to_frame() (a DataFrame) and a notebook
     # table; plot(...) returns a matplotlib object where there is a figure to draw; mean/var where there are
-    # statistics. StudyResult is not yet among them (issue 39: it is still filled in by its drivers).
+    # statistics.
     import dataclasses
     import json
 
@@ -254,8 +254,9 @@ def test_every_result_speaks_the_protocol():
         "Comparison": compare(Design(), road=road, fidelity=fidelity),
         "RideFigures": ride_figures(Design(), wb.Vehicle(), road),
         "ModalReport": modal_report(Design(), wb.Vehicle(), speed=20.0),
+        "StudyResult": small_result,
     }
-    plots = {"Evaluation", "FrequencyEvaluation", "MissionResult", "TimeResponse", "ModalResult",
+    plots = {"StudyResult", "Evaluation", "FrequencyEvaluation", "MissionResult", "TimeResponse", "ModalResult",
              "SensitivityResult", "RoadSweep", "ParameterSweep", "ModalReport"}
     statistics = {"Evaluation", "FrequencyEvaluation", "MissionResult"}
     for name, result in results.items():

@@ -62,21 +62,21 @@ def select_designs_of_interest(F: np.ndarray, F_ref: np.ndarray, *, comfort_limi
 _SEARCH_FIDELITY = ("method", "realizations", "seed", "initial", "discretisation")
 
 
-def analyse_designs_of_interest(result) -> None:
-    """Natural frequencies and time histories of x_R and x_TP, and the paper's changes, for the report."""
-    study = result.study
-    names = tuple(n for n in ("x_R", "x_TP") if n in result.interest)
-    X = np.array([[result.interest[n]["design"][k] for k in study.space.names] for n in names])
+def analyse_designs_of_interest(study: Study, interest: dict) -> dict:
+    """Natural frequencies, ride figures and time histories of x_R and x_TP, and the paper's changes, for
+    the report: the :class:`~workbench.optimize.StudyResult` fields ``natural_frequencies``,
+    ``ride_figures``, ``time_histories``, ``time_history_names`` and ``paper_change_percent``."""
+    names = tuple(n for n in ("x_R", "x_TP") if n in interest)
+    X = np.array([[interest[n]["design"][k] for k in study.space.names] for n in names])
     X6, vehicles = study.space.split(X, study.vehicle)
     per = [vehicles] * len(names) if isinstance(vehicles, Vehicle) else vehicles
-    result.natural_frequencies = {n: modal_analysis(Design.from_array(x), v).natural_frequencies
-                                  for n, x, v in zip(names, X6, per)}
+    natural_frequencies = {n: modal_analysis(Design.from_array(x), v).natural_frequencies
+                           for n, x, v in zip(names, X6, per)}
     # With conditions: the time histories and the ride figures of the first condition (its road and payload).
     first = None if study.mission is None else study.mission.conditions[0]
     road_first = study.road if first is None else first.road
-    result.ride_figures = {n: ride_figures(Design.from_array(x), v if first is None else first.vehicle(v), road_first)
-                           .to_dict()
-                           for n, x, v in zip(names, X6, per)}
+    figures = {n: ride_figures(Design.from_array(x), v if first is None else first.vehicle(v), road_first).to_dict()
+               for n, x, v in zip(names, X6, per)}
     kwargs = dict(road=study.road if first is None else first.road, seed=study.designs_of_interest["seed"],
                   realizations=[0], initial=study.fidelity.get("initial", INITIAL))
     vehicle = study.vehicle if first is None else first.vehicle(study.vehicle)
@@ -88,10 +88,10 @@ def analyse_designs_of_interest(result) -> None:
             from workbench.nonlinear import simulate_nonlinear  # numba: imported only for the nonlinear car
             parts.append(simulate_nonlinear(Xg, vehicle=vg, **kwargs)[0])
     response = parts[0] if len(parts) == 1 else _join_responses(parts)
-    result.time_histories = response.window(HISTORY_WINDOW)
-    result.time_history_names = names
     headline = paper_data()["paper_headline"]
-    result.paper_change_percent = {n: headline[f"{n}_change_percent"] for n in OBJECTIVES}
+    return {"natural_frequencies": natural_frequencies, "ride_figures": figures,
+            "time_histories": response.window(HISTORY_WINDOW), "time_history_names": names,
+            "paper_change_percent": {n: headline[f"{n}_change_percent"] for n in OBJECTIVES}}
 
 
 def _join_responses(parts: list[TimeResponse]) -> TimeResponse:
@@ -135,24 +135,24 @@ def designs_of_interest(study: Study, archive, evaluate_opt, front_X: np.ndarray
     return interest, note, doi_fidelity, doi_key
 
 
-def verify_front(result, archive, doi_fidelity: dict, doi_key: dict, ideal: np.ndarray, nadir: np.ndarray, *,
-                 pool=None, log) -> None:
+def verify_front(study: Study, archive, front_X: np.ndarray, counter, doi_fidelity: dict, doi_key: dict,
+                 ideal: np.ndarray, nadir: np.ndarray, *, pool=None, log) -> tuple[dict, dict]:
     """The verified front: every front design again at the designs-of-interest fidelity, on seeds the
-    search never used, so that fronts found on noisy estimates compare on what they truly give; into
-    ``result`` (``verified_F``, ``verified_feasible`` and the hypervolume's ``verified``)."""
-    study = result.study
+    search never used, so that fronts found on noisy estimates compare on what they truly give:
+    ``(fields, hypervolume)``, the :class:`~workbench.optimize.StudyResult` fields ``verified_F`` and
+    ``verified_feasible``, and the hypervolume's ``verified`` and ``verified_fidelity`` entries."""
     verify_fidelity = {**doi_fidelity, "seed": verification_seed(study)}
     evaluate_verify = ArchivedEvaluator(archive, {**doi_key, "seed": verify_fidelity["seed"]}, verify_fidelity,
-                                        make_evaluator(study, fidelity=verify_fidelity, pool=pool), result.counter,
+                                        make_evaluator(study, fidelity=verify_fidelity, pool=pool), counter,
                                         len(study.roads))
-    log(f"verifying the {len(result.front_X)} front designs with {doi_fidelity['realizations']} realizations "
+    log(f"verifying the {len(front_X)} front designs with {doi_fidelity['realizations']} realizations "
         f"(seed {verify_fidelity['seed']}) ...")
-    verified = evaluate_verify(result.front_X, generation=None, purpose="verification")
-    result.verified_F = np.stack([r.objectives for r in verified])
+    verified = evaluate_verify(front_X, generation=None, purpose="verification")
+    verified_F = np.stack([r.objectives for r in verified])
     ok = np.ones(len(verified), bool) if not study.constraints else \
         np.all(constraint_violations(study, verified) <= 0.0, axis=1)
-    result.verified_feasible = None if not study.constraints else ok
-    result.hypervolume["verified"] = hypervolume(result.verified_F[ok], ideal, nadir) if ok.any() else 0.0
-    result.hypervolume["verified_fidelity"] = {**verify_fidelity, "definition": (
+    fields = {"verified_F": verified_F, "verified_feasible": None if not study.constraints else ok}
+    return fields, {"verified": hypervolume(verified_F[ok], ideal, nadir) if ok.any() else 0.0, "verified_fidelity": {
+        **verify_fidelity, "definition": (
         "the final front re-evaluated at the designs-of-interest fidelity on seeds the search never used "
-        f"(the search's seed + {VERIFY_SEED_OFFSET}); its feasible designs' hypervolume in the same box")}
+        f"(the search's seed + {VERIFY_SEED_OFFSET}); its feasible designs' hypervolume in the same box")}}

@@ -32,7 +32,7 @@ import numpy as np
 from workbench.archive import Archive, ArchiveError, Record, move_aside
 from workbench.indicators import hypervolume, non_dominated
 from workbench.nsga import PaperVariation, SuspensionProblem
-from workbench.objectives import OBJECTIVES
+from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.study import Study
 from workbench.timedomain import TimeResponse
 from workbench.errors import InputError
@@ -43,7 +43,7 @@ from workbench.studyeval import (
 )
 
 
-@dataclass
+@dataclass(frozen=True)
 class StudyResult:
     """Everything a finished (or resumed) study found, for the report, the figures and notebooks.
 
@@ -118,6 +118,12 @@ class StudyResult:
     surrogate_decision: dict | None = None  # surrogate.enabled = 'auto': the switch's choice (workbench.switch)
     verified_F: np.ndarray | None = None  # (n, 3): the front at the designs-of-interest fidelity, unseen seeds
     verified_feasible: np.ndarray | None = None  # (n,) with constraints: feasible at that fidelity
+
+    def to_dict(self) -> dict:
+        """What ``summary.json`` holds: the study, the front (search and verified objectives, feasibility,
+        conditions), the archive's front, the designs of interest, the hypervolumes, the evaluations'
+        counts, the settings and the units."""
+        return _summary(self)
 
     def to_frame(self):
         """The front as a pandas DataFrame, a row per front design (index ``front``): the design
@@ -224,6 +230,83 @@ def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive
     return opt_pop.get("X"), opt_pop.get("F"), history, generation, stop_reason
 
 
+def _obj(values) -> dict:
+    return {n: float(v) for n, v in zip(OBJECTIVES, values)}
+
+
+def _summary(result) -> dict:
+    """The JSON of a StudyResult (summary.json)."""
+    study = result.study
+    records = result.archive_records
+    time_realizations = sum((r.realizations or 0) for r in records if r.method == "time") * len(study.roads)
+    frequency = sum(1 for r in records if r.method == "frequency")
+    interest = {n: {"design": v["design"], "objectives": _obj(v["objectives"]),
+                    "variance": None if v["variance"] is None else _obj(v["variance"]),
+                    "front_objectives": _obj(v["front_objectives"]),
+                    **({"conditions": _conditions_json(v["rms"]["conditions"])} if "conditions" in v["rms"] else {})}
+                for n, v in result.interest.items() if n != "x_R"}
+    ref = result.interest["x_R"]
+    changes = {}
+    if "x_TP" in result.interest:
+        tp = result.interest["x_TP"]["objectives"]
+        changes = {n: 100.0 * (float(tp[j]) - float(ref["objectives"][j])) / float(ref["objectives"][j])
+                   for j, n in enumerate(OBJECTIVES)}
+    return {
+        "study": study.name,
+        "description": study.description,
+        "reference": {"design": ref["design"], "objectives": _obj(ref["objectives"]),
+                      "variance": None if ref["variance"] is None else _obj(ref["variance"]),
+                      **({"conditions": _conditions_json(ref["rms"]["conditions"])} if "conditions" in ref["rms"]
+                         else {}),
+                      "front_fidelity_objectives": _obj(result.reference_F)},
+        "front": [{"design": study.space.to_dict(x), "objectives": _obj(f),
+                   **({} if result.verified_F is None else {"verified_objectives": _obj(result.verified_F[i])}),
+                   **({} if result.front_feasible is None else
+                      {"feasible": bool(result.front_feasible[i]),
+                       "constraints": dict(zip([c.quantity for c in study.constraints],
+                                               map(float, result.front_constraints[i])))}),
+                   **({} if result.front_conditions is None else
+                      {"conditions": _conditions_json(result.front_conditions[i])})}
+                  for i, (x, f) in enumerate(zip(result.front_X, result.front_F))],
+        "constraints": [c.text() for c in study.constraints],
+        **study.conventions.to_dict(),
+        **({} if study.mission is None else {"conditions": study.mission.to_dict()}),
+        "archive_front": [{"design": study.space.to_dict(x), "objectives": _obj(f)}
+                          for x, f in zip(result.archive_front_X, result.archive_front_F)],
+        "designs_of_interest": interest,
+        "ride_figures": result.ride_figures,
+        "designs_of_interest_note": result.interest_note,
+        "x_TP_change_percent": changes,
+        "paper_x_TP_change_percent": dict(result.paper_change_percent),
+        "hypervolume": result.hypervolume,
+        "hypervolume_history": [{"generation": g, "value": hv, "front_size": n} for g, hv, n in result.history],
+        "evaluations": {"time_realizations": time_realizations, "frequency": frequency + result.counter.trend_frequency,
+                        "surrogate": result.counter.surrogate_predictions,
+                        "optimisation_designs": sum(1 for r in records if r.purpose == "optimisation"),
+                        "archive_records": len(records),
+                        "computed_this_run": {"time_realizations": result.counter.computed_time_realizations,
+                                              "frequency": result.counter.computed_frequency,
+                                              "from_archive": result.counter.from_archive}},
+        "seed": study.optimizer["seed"],
+        "fidelity": study.fidelity,
+        "optimizer": study.optimizer,
+        "generations_run": result.generations_run,
+        "stop_reason": result.stop_reason,
+        "designs_of_interest_settings": study.designs_of_interest,
+        "surrogate": {**study.surrogate, "diagnostics": result.counter.diagnostics,
+                      **({"timing_s": dict(result.counter.timing)} if study.surrogate_mode != "off" else {}),
+                      **({"decision": result.surrogate_decision} if result.surrogate_decision else {})},
+        "units": {**OBJECTIVE_UNITS, "design": dict(zip(study.space.names, study.space.units))},
+    }
+
+
+def _conditions_json(conditions: list[dict]) -> list[dict]:
+    """A record's per-condition figures for ``summary.json``: objectives by name."""
+    return [{"name": c["name"], "seed": c["seed"], "objectives": _obj(c["objectives"]),
+             "variance": None if c.get("variances") is None else _obj(c["variances"]),
+             **{k: c[k] for k in ("constraints", "contacts") if k in c}} for c in conditions]
+
+
 def run_study(study: Study, *, out: str | Path | None = None, force: bool = False,
               progress: bool = True, log: Callable[[str], None] | None = None,
               pool=None, generations: int | None = None, archive: bool | None = True) -> StudyResult:
@@ -256,18 +339,18 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
             study, evaluate_opt, archive, ideal, nadir, counter, progress=progress, generations=generations, log=log)
         interest, note, doi_fidelity, doi_key = designs_of_interest(study, archive, evaluate_opt, front_X, front_F,
                                                                     reference_F, counter, pool=pool, log=log)
-        result = StudyResult(study, out_dir, front_X, front_F, reference_F, interest, note,
-                             {"value": hypervolume(front_F, ideal, nadir), "reference_point": nadir.tolist(),
-                              "ideal": ideal.tolist(), "nadir": nadir.tolist(),
-                              "normalisation": "(F - ideal) / (nadir - ideal); reference point (1, 1, 1); "
-                                               "nadir = nadir_factor x frequency-domain F(x_R)"},
-                             history, counter, generation, stop_reason, [],  # the records: after the verification
-                             surrogate_json=None if model is None else model.to_json(), surrogate_decision=decision)
-        verify_front(result, archive, doi_fidelity, doi_key, ideal, nadir, pool=pool, log=log)
-        result.archive_records = archive.records()  # with the verification's records
-    _archive_front(result, ideal, nadir)
-    analyse_designs_of_interest(result)
-    return result
+        verified, verified_hv = verify_front(study, archive, front_X, counter, doi_fidelity, doi_key, ideal, nadir,
+                                             pool=pool, log=log)
+        records = archive.records()  # with the verification's records
+    archived, archive_hv = _archive_front(study, records, front_X, ideal, nadir)
+    hv = {"value": hypervolume(front_F, ideal, nadir), "reference_point": nadir.tolist(), "ideal": ideal.tolist(),
+          "nadir": nadir.tolist(), "normalisation": "(F - ideal) / (nadir - ideal); reference point (1, 1, 1); "
+                                                    "nadir = nadir_factor x frequency-domain F(x_R)"}
+    # built once, from what the search, the designs of interest, the verification and the archive returned
+    return StudyResult(study, out_dir, front_X, front_F, reference_F, interest, note, {**hv, **verified_hv, **archive_hv},
+                       history, counter, generation, stop_reason, records,
+                       surrogate_json=None if model is None else model.to_json(), surrogate_decision=decision,
+                       **verified, **archived, **analyse_designs_of_interest(study, interest))
 
 
 def _check_run(study: Study, out, force: bool, generations: int | None, archive) -> None:
@@ -302,27 +385,28 @@ def _search(study: Study, evaluate_opt: ArchivedEvaluator, archive: Archive, ide
     return searched, decision
 
 
-def _archive_front(result: StudyResult, ideal, nadir) -> None:
+def _archive_front(study: Study, records: list[Record], front_X: np.ndarray, ideal, nadir) -> tuple[dict, dict]:
     """The non-dominated (feasible) designs among every design the search evaluated, with each front
-    design's objectives at each condition and its constraints' quantities."""
-    study = result.study
-    searched = [r for r in result.archive_records if r.purpose == "optimisation"]
+    design's objectives at each condition and its constraints' quantities: ``(fields, hypervolume)``, the
+    :class:`StudyResult` fields and the hypervolume's ``archive_value``."""
+    searched = [r for r in records if r.purpose == "optimisation"]
+    fields: dict = {}
     if study.mission is not None:  # each front design's objectives, constraints and contacts at each condition
         by_design = {r.design.tobytes(): r for r in searched}
-        result.front_conditions = [by_design[np.asarray(x, dtype=float).tobytes()].rms["conditions"]
-                                   for x in result.front_X]
+        fields["front_conditions"] = [by_design[np.asarray(x, dtype=float).tobytes()].rms["conditions"]
+                                      for x in front_X]
     if study.constraints:  # the archive's front among the feasible designs, if any is feasible
         G = constraint_violations(study, searched)
         feasible = np.all(G <= 0.0, axis=1)
+        by_design = {r.design.tobytes(): r for r in searched}
         if feasible.any():
             searched = [r for r, ok in zip(searched, feasible) if ok]
-        by_design = {r.design.tobytes(): r for r in result.archive_records if r.purpose == "optimisation"}
-        front_records = [by_design[np.asarray(x, dtype=float).tobytes()] for x in result.front_X]
-        result.front_constraints = np.array([[r.rms["constraints"][c.quantity] for c in study.constraints]
-                                             for r in front_records])
-        result.front_feasible = np.all(constraint_violations(study, front_records) <= 0.0, axis=1)
+        front_records = [by_design[np.asarray(x, dtype=float).tobytes()] for x in front_X]
+        fields["front_constraints"] = np.array([[r.rms["constraints"][c.quantity] for c in study.constraints]
+                                                for r in front_records])
+        fields["front_feasible"] = np.all(constraint_violations(study, front_records) <= 0.0, axis=1)
     F_all = np.stack([r.objectives for r in searched])
     keep = non_dominated(F_all)
-    result.archive_front_X = np.stack([searched[i].design for i in keep])
-    result.archive_front_F = F_all[keep]
-    result.hypervolume["archive_value"] = hypervolume(result.archive_front_F, ideal, nadir)
+    fields["archive_front_X"] = np.stack([searched[i].design for i in keep])
+    fields["archive_front_F"] = F_all[keep]
+    return fields, {"archive_value": hypervolume(fields["archive_front_F"], ideal, nadir)}

@@ -38,80 +38,9 @@ def search_fidelity(fidelity: dict) -> str:
     return f"frequency domain ({fidelity.get('discretisation', 'newmark')})"
 
 
-def _obj(values) -> dict:
-    return {n: float(v) for n, v in zip(OBJECTIVES, values)}
-
-
 def summary(result) -> dict:
-    study = result.study
-    records = result.archive_records
-    time_realizations = sum((r.realizations or 0) for r in records if r.method == "time") * len(study.roads)
-    frequency = sum(1 for r in records if r.method == "frequency")
-    interest = {n: {"design": v["design"], "objectives": _obj(v["objectives"]),
-                    "variance": None if v["variance"] is None else _obj(v["variance"]),
-                    "front_objectives": _obj(v["front_objectives"]),
-                    **({"conditions": _conditions_json(v["rms"]["conditions"])} if "conditions" in v["rms"] else {})}
-                for n, v in result.interest.items() if n != "x_R"}
-    ref = result.interest["x_R"]
-    changes = {}
-    if "x_TP" in result.interest:
-        tp = result.interest["x_TP"]["objectives"]
-        changes = {n: 100.0 * (float(tp[j]) - float(ref["objectives"][j])) / float(ref["objectives"][j])
-                   for j, n in enumerate(OBJECTIVES)}
-    return {
-        "study": study.name,
-        "description": study.description,
-        "reference": {"design": ref["design"], "objectives": _obj(ref["objectives"]),
-                      "variance": None if ref["variance"] is None else _obj(ref["variance"]),
-                      **({"conditions": _conditions_json(ref["rms"]["conditions"])} if "conditions" in ref["rms"]
-                         else {}),
-                      "front_fidelity_objectives": _obj(result.reference_F)},
-        "front": [{"design": study.space.to_dict(x), "objectives": _obj(f),
-                   **({} if result.verified_F is None else {"verified_objectives": _obj(result.verified_F[i])}),
-                   **({} if result.front_feasible is None else
-                      {"feasible": bool(result.front_feasible[i]),
-                       "constraints": dict(zip([c.quantity for c in study.constraints],
-                                               map(float, result.front_constraints[i])))}),
-                   **({} if result.front_conditions is None else
-                      {"conditions": _conditions_json(result.front_conditions[i])})}
-                  for i, (x, f) in enumerate(zip(result.front_X, result.front_F))],
-        "constraints": [c.text() for c in study.constraints],
-        **study.conventions.to_dict(),
-        **({} if study.mission is None else {"conditions": study.mission.to_dict()}),
-        "archive_front": [{"design": study.space.to_dict(x), "objectives": _obj(f)}
-                          for x, f in zip(result.archive_front_X, result.archive_front_F)],
-        "designs_of_interest": interest,
-        "ride_figures": result.ride_figures,
-        "designs_of_interest_note": result.interest_note,
-        "x_TP_change_percent": changes,
-        "paper_x_TP_change_percent": dict(result.paper_change_percent),
-        "hypervolume": result.hypervolume,
-        "hypervolume_history": [{"generation": g, "value": hv, "front_size": n} for g, hv, n in result.history],
-        "evaluations": {"time_realizations": time_realizations, "frequency": frequency + result.counter.trend_frequency,
-                        "surrogate": result.counter.surrogate_predictions,
-                        "optimisation_designs": sum(1 for r in records if r.purpose == "optimisation"),
-                        "archive_records": len(records),
-                        "computed_this_run": {"time_realizations": result.counter.computed_time_realizations,
-                                              "frequency": result.counter.computed_frequency,
-                                              "from_archive": result.counter.from_archive}},
-        "seed": study.optimizer["seed"],
-        "fidelity": study.fidelity,
-        "optimizer": study.optimizer,
-        "generations_run": result.generations_run,
-        "stop_reason": result.stop_reason,
-        "designs_of_interest_settings": study.designs_of_interest,
-        "surrogate": {**study.surrogate, "diagnostics": result.counter.diagnostics,
-                      **({"timing_s": dict(result.counter.timing)} if study.surrogate_mode != "off" else {}),
-                      **({"decision": result.surrogate_decision} if result.surrogate_decision else {})},
-        "units": {**OBJECTIVE_UNITS, "design": dict(zip(study.space.names, study.space.units))},
-    }
-
-
-def _conditions_json(conditions: list[dict]) -> list[dict]:
-    """A record's per-condition figures for ``summary.json``: objectives by name."""
-    return [{"name": c["name"], "seed": c["seed"], "objectives": _obj(c["objectives"]),
-             "variance": None if c.get("variances") is None else _obj(c["variances"]),
-             **{k: c[k] for k in ("constraints", "contacts") if k in c}} for c in conditions]
+    """``summary.json`` of a study: :meth:`workbench.optimize.StudyResult.to_dict`."""
+    return result.to_dict()
 
 
 def _csv(rows: list[list], header: list[str]) -> str:
