@@ -150,6 +150,20 @@ class Lab:
             times.append(time.perf_counter() - t0)
         return times
 
+    def modebar(self) -> list[str]:
+        """What the toolbars of the page's plotly figures offer, after a hover over each (plotly.js draws a
+        figure's toolbar then): each button's title, and ``link <address>`` for each link in them (the
+        logo's)."""
+        from selenium.webdriver.common.action_chains import ActionChains
+        from selenium.webdriver.common.by import By
+        for plot in self.driver.find_elements(By.CSS_SELECTOR, ".js-plotly-plot"):
+            self.driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", plot)
+            ActionChains(self.driver).move_to_element(plot).perform()
+            time.sleep(0.3)
+        return self.driver.execute_script(
+            "return Array.from(document.querySelectorAll('.modebar-btn')).map(b => b.getAttribute('data-title') || '')"
+            ".concat(Array.from(document.querySelectorAll('.modebar a[href]')).map(a => 'link ' + a.href))")
+
     def slider_to_image(self, presses: int = 10) -> dict[str, list[float]]:
         """Seconds from a key press on the first slider of 04_what_if to the what-if image changing
         (``image``) and to the kernel being idle again (``idle``: the what-if figure and both sweeps,

@@ -41,6 +41,7 @@ def test_every_cell_runs_without_error_and_widgets_render(lab, name, tmp_path):
         # the FrontExplorer's 3-D front renders (click_to_panel waits for it), and a click on a front point
         # redraws the linked panel (its display handles) in place, on screen
         assert len(lab.click_to_panel(points=(1, 2))) == 2
+        _assert_nothing_leaves_the_machine(lab.modebar())
     if name == "04_what_if.ipynb":
         assert state["widgets"] >= 2, state  # rendered as controls, not as text
     if name == "04_what_if.ipynb":
@@ -62,3 +63,11 @@ def test_the_html_report_opens_offline_with_its_front(lab, small_result):
         tables: document.querySelectorAll('table').length}""")
     assert state["plotly"] and state["points"] == len(small_result.front_F), state
     assert state["images"] == [True] * 5 and state["tables"] >= 4, state
+    _assert_nothing_leaves_the_machine(lab.modebar())
+
+
+def _assert_nothing_leaves_the_machine(toolbar: list[str]) -> None:
+    # plotly's toolbar offered "Share chart...", an upload of the figure's data (the user's designs) to
+    # Plotly Cloud, and its logo linked to plotly's site: a figure's toolbar has its own buttons only
+    assert "Zoom" in " ".join(toolbar), toolbar  # the toolbar was drawn (its rotation and zoom buttons)
+    assert not [b for b in toolbar if "share" in b.lower() or "cloud" in b.lower() or b.startswith("link ")], toolbar

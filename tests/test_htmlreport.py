@@ -58,3 +58,21 @@ def test_the_report_command(small_result, tmp_path):
     missing = subprocess.run([sys.executable, "-m", "workbench", "report", str(tmp_path), "--html"],
                              capture_output=True, text=True)
     assert missing.returncode == 2 and "report.md" in missing.stderr, missing.stderr
+
+
+def test_no_plotly_figure_can_send_the_designs_away(small_result):
+    # plotly.py turns plotly.js's "Share chart..." (an upload to Plotly Cloud) on; every figure the workbench
+    # makes carries PLOTLY_CONFIG, which turns it and the logo off: the FrontExplorer's widget and report.html
+    import json
+    import re
+
+    from workbench.interactive import PLOTLY_CONFIG, front_figure, result_front_data
+    from workbench.output import write_study
+    assert PLOTLY_CONFIG["showSendToCloud"] is False and PLOTLY_CONFIG["displaylogo"] is False
+    assert "sendChartToCloud" in PLOTLY_CONFIG["modeBarButtonsToRemove"]
+    widget = front_figure(result_front_data(small_result), widget=True)
+    assert widget._config == PLOTLY_CONFIG
+    write_study(small_result)
+    page = (small_result.out / "report.html").read_text()
+    config = json.loads(re.search(r'Plotly\.newPlot\(\s*"front",.*?,\s*(\{"displaylogo".*?\})\s*\)', page, re.S).group(1))
+    assert config == PLOTLY_CONFIG

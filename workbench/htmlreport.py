@@ -15,7 +15,7 @@ import re
 from pathlib import Path
 
 from workbench.errors import InputError
-from workbench.interactive import front_data, front_figure
+from workbench.interactive import PLOTLY_CONFIG, front_data, front_figure
 from workbench.report import STUDY_FIGURES
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1150px;margin:1em auto;padding:0 1em;color:#222}
@@ -34,8 +34,8 @@ def report_html(folder: str | Path) -> str:
         raise InputError("study folder", str(folder), "a finished study's folder, with its report.md and "
                          "summary.json (written by workbench optimize)")
     data = front_data(folder)
-    front = pio.to_html(front_figure(data), include_plotlyjs=True, full_html=False,
-                        config={"displaylogo": False}, div_id="front")
+    front = pio.to_html(front_figure(data), include_plotlyjs=True, full_html=False, config=PLOTLY_CONFIG,
+                        div_id="front")
     body = mistune.html(markdown_path.read_text(encoding="utf-8"))
     body = re.sub(r"<h1>.*?</h1>", "", body, count=1, flags=re.S)  # the page's own title replaces it
     figures = "".join(

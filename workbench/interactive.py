@@ -93,6 +93,13 @@ def front_data(folder: str | Path) -> FrontData:
                      search_fidelity(summary["fidelity"]))
 
 
+#: plotly's configuration for every figure the workbench makes: nothing in it can send the user's designs off
+#: this machine. plotly.js offers "Share chart..." (an upload to Plotly Cloud) when ``showSendToCloud`` is on, as
+#: plotly.py turns it on; its logo links to plotly's site. Both are off, the buttons removed, no server named.
+PLOTLY_CONFIG = {"displaylogo": False, "showLink": False, "showSendToCloud": False, "showEditInChartStudio": False,
+                 "plotlyServerURL": "", "modeBarButtonsToRemove": ["sendChartToCloud", "sendDataToCloud"]}
+
+
 def front_figure(data: FrontData, *, widget: bool = False):
     """The 3-D front as a plotly figure (a ``FigureWidget`` with ``widget``): the search front, the
     verified front hollow, the designs of interest at their re-evaluated objectives; trace 0 holds the
@@ -118,4 +125,8 @@ def front_figure(data: FrontData, *, widget: bool = False):
                        scene=dict(xaxis_title=OBJECTIVE_AXES[0], yaxis_title=OBJECTIVE_AXES[1],
                                   zaxis_title=OBJECTIVE_AXES[2]),
                        legend=dict(x=0, y=1, font=dict(size=11)))
-    return (go.FigureWidget if widget else go.Figure)(data=traces, layout=layout)
+    if not widget:
+        return go.Figure(data=traces, layout=layout)  # its page takes PLOTLY_CONFIG (htmlreport.report_html)
+    figure = go.FigureWidget(data=traces, layout=layout)
+    figure._config = dict(PLOTLY_CONFIG)  # the widget's plotly.js configuration (synced to the browser)
+    return figure
