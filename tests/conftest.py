@@ -13,6 +13,18 @@ from workbench.vehicle import Design
 from workbench.settings import TimeFidelity
 
 
+@pytest.fixture(scope="session", autouse=True)
+def children_take_ctrl_c():
+    """The suite's children get SIGINT's default disposition, as a terminal gives it, even when the suite
+    itself was started with SIGINT ignored (in the background with '&', under nohup): an ignored SIGINT is
+    inherited through exec, and the tests that send Ctrl-C to a child would see it ignored. A test that wants
+    an ignored SIGINT in its child sets it there (tests/test_reliability_inputs.py)."""
+    import signal
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+
+
 @pytest.fixture(scope="session")
 def independent() -> dict:
     """An independent implementation's figures for x_R (tests/data/independent_reference.json, with its source)."""

@@ -215,6 +215,34 @@ def test_sigterm_and_sighup_stop_like_ctrl_c(tmp_path, kill_after_generations, s
     assert "Run the same command again to resume" in err and "Traceback" not in err
 
 
+#: Runs the command after it with SIGINT ignored, as a job started in the background with '&' or under
+#: nohup inherits it (exec keeps an ignored disposition).
+WITH_SIGINT_IGNORED = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+                       "os.execv(sys.executable, [sys.executable] + sys.argv[1:])")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig, status", [(signal.SIGTERM, 143), (signal.SIGHUP, 129), (signal.SIGINT, 0)])
+def test_a_background_study_stops_on_sigterm_and_keeps_sigint_ignored(tmp_path, kill_after_generations, sig,
+                                                                       status):
+    # SIGTERM and SIGHUP stop it with the resume message whatever SIGINT's disposition; the ignored SIGINT
+    # stays ignored, as a background job expects (it runs to the end). Before, an ignored SIGINT turned the
+    # handlers off, and SIGTERM ended the study without a word.
+    study = tmp_path / "s.toml"
+    generations = 200 if sig != signal.SIGINT else 6
+    study.write_text('[study]\nname = "s"\n[road]\nduration = 10.0\nf_min = 0.2\ndf = 0.1\n[fidelity]\n'
+                     f'method = "time"\n[optimizer]\npopulation = 8\ngenerations = {generations}\n'
+                     f'stall_generations = {generations}\n[designs_of_interest]\nrealizations = 2\n')
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-c", WITH_SIGINT_IGNORED, "-m", "workbench", "optimize", str(study),
+                             "--out", str(out), "--no-progress", "--no-figures"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    kill_after_generations(proc, out / "archive.sqlite", 2, signal_number=sig)
+    err = proc.stderr.read()
+    assert proc.returncode == status, err
+    assert ("Run the same command again to resume" in err) == (status != 0) and "Traceback" not in err
+
+
 # 14. Slips in messages and reports -----------------------------------------------------------
 
 def test_messages_name_what_the_user_typed(capsys):

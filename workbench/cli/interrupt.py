@@ -81,7 +81,7 @@ def _on_unraisable(unraisable) -> None:
 def _redeliver() -> None:
     if _PREVIOUS_UNRAISABLEHOOK:  # the command still runs (its handler may be numba's import guard)
         import _thread
-        _thread.interrupt_main(signal.SIGINT)
+        _thread.interrupt_main(_SIGINTS[-1] if _SIGINTS else signal.SIGINT)  # the signal that was dropped
 
 
 _PREVIOUS_UNRAISABLEHOOK: list = []  # the hook main replaced, while a command runs

@@ -98,12 +98,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     _WARNINGS.clear()
     _PREVIOUS_SHOWWARNING.append(warnings.showwarning)
     warnings.showwarning = _show_warning
-    previous_handler = None
-    if threading.current_thread() is threading.main_thread() and \
-            signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        previous_handler = signal.signal(signal.SIGINT, _on_sigint)  # Python's own handler, counting
-        previous_stops = {s: signal.signal(s, _on_sigint) for s in STOP_SIGNALS
-                          if signal.getsignal(s) in (signal.SIG_DFL, None)}
+    previous_handlers = {}
+    if threading.current_thread() is threading.main_thread():
+        # SIGINT as its owner left it: Python's own handler is replaced by the counting one, an ignored
+        # SIGINT (a background job's, nohup's) stays ignored. SIGTERM and SIGHUP stop the command with the
+        # resume message whatever SIGINT's disposition.
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            previous_handlers[signal.SIGINT] = signal.signal(signal.SIGINT, _on_sigint)
+        previous_handlers |= {s: signal.signal(s, _on_sigint) for s in STOP_SIGNALS
+                              if signal.getsignal(s) in (signal.SIG_DFL, None)}
+    if previous_handlers:
         _PREVIOUS_UNRAISABLEHOOK.append(sys.unraisablehook)
         sys.unraisablehook = _on_unraisable
     _SIGINTS.clear()
@@ -138,8 +142,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         warnings.formatwarning = previous_format
         warnings.showwarning = _PREVIOUS_SHOWWARNING.pop()
-        if previous_handler is not None:
-            signal.signal(signal.SIGINT, previous_handler)
-            for s, handler in previous_stops.items():
+        if previous_handlers:
+            for s, handler in previous_handlers.items():
                 signal.signal(s, handler)
             sys.unraisablehook = _PREVIOUS_UNRAISABLEHOOK.pop()
