@@ -391,3 +391,40 @@ def test_vehicle_by_its_overall_figures():
     assert Vehicle.from_overall() == Vehicle()
     with pytest.raises(InputError, match="weight_distribution"):
         Vehicle.from_overall(weight_distribution=1.2)
+
+
+def test_report_html_refuses_a_damaged_summary_by_name(paper_run, tmp_path, capsys):
+    # A truncated summary.json, one without its front, one without its reference: exit 2 naming the file and
+    # the key (they were internal errors: JSONDecodeError, KeyError)
+    import shutil
+    source, summary = paper_run
+    for name, damage in (("truncated", lambda text: text[:300]),
+                         ("no-front", lambda text: json.dumps({k: v for k, v in json.loads(text).items() if k != "front"})),
+                         ("no-reference", lambda text: json.dumps({k: v for k, v in json.loads(text).items()
+                                                                   if k != "reference"}))):
+        folder = tmp_path / name
+        shutil.copytree(source, folder)
+        path = folder / "summary.json"
+        path.write_text(damage(path.read_text()))
+        code, _, err = cli(capsys, "report", str(folder), "--html")
+        assert code == 2 and "summary.json" in err and "internal error" not in err, (name, err)
+        assert {"truncated": "unreadable", "no-front": "front", "no-reference": "reference"}[name] in err, err
+        assert not (folder / "report.html").exists() or (folder / "report.html").read_bytes() == \
+            (source / "report.html").read_bytes()  # nothing half written
+
+
+def test_a_read_only_study_folder_is_refused_before_the_work(paper_run, tmp_path, capsys, monkeypatch):
+    # refine ran 14 s of Ipopt and time-domain work, then failed writing refined.csv.tmp; report --html
+    # failed on report.html. Both now refuse the folder first (the test runs as root, who may write anywhere:
+    # the folder is made read-only to the check itself)
+    import shutil
+    folder = tmp_path / "ro"
+    shutil.copytree(paper_run[0], folder)
+    import workbench.output as output
+    real_access = output.os.access
+    monkeypatch.setattr(output.os, "access", lambda p, mode: False if Path(p) == folder else real_access(p, mode))
+    import workbench.refine as refine
+    monkeypatch.setattr(refine, "refine_front", lambda *a, **k: pytest.fail("the work started"))
+    for argv in (["refine", str(folder), "--points", "1"], ["report", str(folder), "--html"]):
+        code, _, err = cli(capsys, *argv)
+        assert code == 2 and "read-only" in err and "internal error" not in err, (argv, err)

@@ -114,10 +114,20 @@ def write_study(result, *, figures: bool = True, warnings: "list[str] | tuple" =
 
 
 def write_html_report(folder: str | Path) -> Path:
-    """Write ``report.html`` into a finished study's folder (:func:`workbench.htmlreport.report_html`)."""
+    """Write ``report.html`` into a finished study's folder (:func:`workbench.htmlreport.report_html`). Its
+    ``study.json`` and ``summary.json`` are validated and the folder checked writable first: a damaged file
+    or a read-only folder is an :class:`InputError` naming it, never an internal error."""
     from workbench.htmlreport import report_html  # plotly and mistune: imported only for the page
-    path = Path(folder) / "report.html"
-    atomic_write(path, report_html(folder))
+    folder = Path(folder)
+    load_study_output(folder)  # the files, each key of the front named where it is wrong
+    writable_folder(folder, "STUDY_OUT_DIR")
+    try:
+        page = report_html(folder)
+    except (KeyError, TypeError, IndexError) as exc:  # a key beside the front, hand-edited away
+        raise InputError(f"{folder / 'summary.json'}", f"(no {exc})" if isinstance(exc, KeyError) else "(damaged)",
+                         "the summary.json that 'workbench optimize' wrote") from None
+    path = folder / "report.html"
+    atomic_write(path, page)
     return path
 
 

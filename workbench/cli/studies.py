@@ -139,10 +139,11 @@ def cmd_optimize(args) -> int:
 
 
 def cmd_refine(args) -> int:
-    from workbench.output import load_study_output, write_refinement
+    from workbench.output import load_study_output, writable_folder, write_refinement
     from workbench.refine import refine_front
     points = require_int("--points", args.points, 1)
     saved = load_study_output(args.out_dir)
+    writable_folder(args.out_dir, "STUDY_OUT_DIR")  # before the Ipopt and time-domain work, not after it
     study, front_X, front_F = saved.study, saved.front_X, saved.front_F
     realizations = (study.designs_of_interest["realizations"] if args.realizations is None
                     else require_int("--realizations", args.realizations, 2))
