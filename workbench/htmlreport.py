@@ -24,15 +24,21 @@ th{background:#eee}td{text-align:right}td:first-child{text-align:left}img{max-wi
 figure{margin:1.2em 0}figcaption{color:#555;font-size:.9em}"""
 
 
+def require_report(folder: Path) -> Path:
+    """The ``report.md`` of a finished study's folder, or an InputError naming the folder."""
+    path = folder / "report.md"
+    if not path.is_file():
+        raise InputError("study folder", str(folder), "a finished study's folder, with its report.md and "
+                         "summary.json (written by workbench optimize)")
+    return path
+
+
 def report_html(folder: str | Path) -> str:
     """The HTML page of the finished study in ``folder``."""
     import mistune
     import plotly.io as pio
     folder = Path(folder)
-    markdown_path = folder / "report.md"
-    if not markdown_path.is_file():
-        raise InputError("study folder", str(folder), "a finished study's folder, with its report.md and "
-                         "summary.json (written by workbench optimize)")
+    markdown_path = require_report(folder)
     data = front_data(folder)
     front = pio.to_html(front_figure(data), include_plotlyjs=True, full_html=False, config=PLOTLY_CONFIG,
                         div_id="front")

@@ -117,8 +117,9 @@ def write_html_report(folder: str | Path) -> Path:
     """Write ``report.html`` into a finished study's folder (:func:`workbench.htmlreport.report_html`). Its
     ``study.json`` and ``summary.json`` are validated and the folder checked writable first: a damaged file
     or a read-only folder is an :class:`InputError` naming it, never an internal error."""
-    from workbench.htmlreport import report_html  # plotly and mistune: imported only for the page
+    from workbench.htmlreport import report_html, require_report  # plotly and mistune: only for the page
     folder = Path(folder)
+    require_report(folder)
     load_study_output(folder)  # the files, each key of the front named where it is wrong
     writable_folder(folder, "STUDY_OUT_DIR")
     try:
