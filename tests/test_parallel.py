@@ -8,6 +8,8 @@ import time
 import numpy as np
 import pytest
 
+from workbench.errors import InputError
+
 pytest.importorskip("distributed", reason="install the dask extra: pip install '.[dask]'")
 
 from workbench.optimize import run_study  # noqa: E402
@@ -156,3 +158,43 @@ def test_a_mission_study_on_dask_equals_serial(pool, tmp_path):
     np.testing.assert_array_equal(dask.front_F, serial.front_F)
     assert dask.hypervolume["verified"] == serial.hypervolume["verified"]
     assert dask.front_conditions == serial.front_conditions
+
+
+@pytest.mark.parametrize("address, named", [
+    ("tls://127.0.0.1:1", "--dask-tls"),  # a tls:// scheduler without credentials (was a TypeError)
+    ("tcp://127.0.0.1:8786x", "PORT from 1 to 65535"),  # not a port (was a ValueError)
+    ("tcp://127.0.0.1:0", "PORT from 1 to 65535"), ("tcp://127.0.0.1", "PORT from 1 to 65535"),
+    ("udp://127.0.0.1:8786", "tcp://HOST:PORT"),
+])
+def test_a_bad_scheduler_address_is_refused_by_name(address, named):
+    from workbench.parallel import executor
+    with pytest.raises(InputError, match="--dask") as info:
+        executor(address)
+    assert named in str(info.value)
+
+
+def test_a_peer_that_does_not_speak_dask_is_named_not_a_crash():
+    # Something on the address that is not a Dask scheduler: distributed read its bytes as a frame length
+    # (a MemoryError of exbibytes, or a ValueError). A loopback server answering garbage, bounded in time.
+    import socket
+    import threading
+    from workbench.parallel import executor
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    server.settimeout(30)
+
+    def answer():
+        for _ in range(4):
+            try:
+                peer, _ = server.accept()
+            except OSError:
+                return
+            with peer:
+                peer.sendall(b"\xff" * 64)
+    threading.Thread(target=answer, daemon=True).start()
+    try:
+        with pytest.raises(InputError, match="does not speak Dask's protocol"):
+            executor(f"tcp://127.0.0.1:{server.getsockname()[1]}")
+    finally:
+        server.close()

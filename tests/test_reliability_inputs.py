@@ -428,3 +428,12 @@ def test_a_read_only_study_folder_is_refused_before_the_work(paper_run, tmp_path
     for argv in (["refine", str(folder), "--points", "1"], ["report", str(folder), "--html"]):
         code, _, err = cli(capsys, *argv)
         assert code == 2 and "read-only" in err and "internal error" not in err, (argv, err)
+
+
+def test_report_answers_json_and_a_sweep_needs_a_range(paper_run, capsys):
+    # The README says every command takes --json; report refused it. A sweep from X to X gave n equal rows.
+    folder, summary = paper_run
+    code, out, _ = cli(capsys, "report", str(folder), "--json")
+    assert code == 0 and json.loads(out) == json.loads((folder / "summary.json").read_text())
+    code, _, err = cli(capsys, "sweep", "k_seat", "--from", "12000", "--to", "12000")
+    assert code == 2 and "--to = 12000.0" in err and "a range" in err

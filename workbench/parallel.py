@@ -74,9 +74,10 @@ class DaskExecutor:
                                          processes=True, host="127.0.0.1", dashboard_address=None, **secure)
             self.client = Client(self._cluster)
         else:
-            scheme = address.split("://", 1)[0] if "://" in address else "tcp"
-            if scheme not in ("tcp", "tls"):
-                raise InputError("--dask", address, "'local', 'local-tls', tls://HOST:PORT or tcp://HOST:PORT")
+            scheme = _check_address(address)
+            if scheme == "tls" and tls is None:
+                raise InputError("--dask", address, "a tls:// scheduler with its credentials, --dask-tls CA,CERT,KEY "
+                                 "(or 'local-tls' for a cluster on this machine)")
             security = None
             if tls is not None:
                 ca, cert, key = tls
@@ -90,6 +91,9 @@ class DaskExecutor:
                 self.client = Client(address, timeout=20, security=security)
             except (OSError, TimeoutError) as exc:
                 raise InputError("--dask", address, f"the address of a reachable Dask scheduler ({exc})") from None
+            except (MemoryError, ValueError, TypeError, EOFError) as exc:  # something answered, not in Dask's tongue
+                raise InputError("--dask", address, "the address of a Dask scheduler (what answers there does not "
+                                 f"speak Dask's protocol: {type(exc).__name__})") from None
         self.address = self.client.scheduler.address
 
     @property
@@ -108,6 +112,18 @@ class DaskExecutor:
 
 class SecurityWarning(UserWarning):
     """Traffic to a cluster that is neither encrypted nor authenticated."""
+
+
+def _check_address(address: str) -> str:
+    """The scheme of a scheduler's address SCHEME://HOST:PORT ('tcp' when none is written), its port an
+    integer from 1 to 65535; else an InputError naming --dask."""
+    accepted = "'local', 'local-tls', tls://HOST:PORT or tcp://HOST:PORT (PORT from 1 to 65535)"
+    scheme, _, rest = address.rpartition("://")
+    scheme = scheme or "tcp"
+    host, _, port = rest.rpartition(":")
+    if scheme not in ("tcp", "tls") or not host.strip("[]") or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise InputError("--dask", address, accepted)
+    return scheme
 
 
 def _loopback(address: str) -> bool:

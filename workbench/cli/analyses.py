@@ -407,6 +407,8 @@ def cmd_sweep(args) -> int:
     if args.parameter not in DESIGN_NAMES:
         raise InputError("PARAM", args.parameter, one_of(DESIGN_NAMES, args.parameter))
     start, stop = (require_positive(o, v) for o, v in (("--from", args.start), ("--to", args.stop)))
+    if start == stop:
+        raise InputError("--to", stop, "a value other than --from's (a sweep spans a range; evaluate takes one value)")
     n = require_int("--n", args.n, 2)
     if n > 1000:
         raise InputError("--n", n, "at most 1000 values")

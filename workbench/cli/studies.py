@@ -69,6 +69,7 @@ def add_parsers(sub) -> None:
                                       "self-contained page with the interactive 3-D front")
     p.add_argument("out_dir", metavar="STUDY_OUT_DIR", help="output folder of 'workbench optimize'")
     p.add_argument("--html", action="store_true", help="write STUDY_OUT_DIR/report.html (works offline)")
+    p.add_argument("--json", action="store_true", help="print the study's summary.json (validated) as one JSON object")
 
     p = sub.add_parser("reference", help="reproduce the paper's Tables 8-11 beside the workbench's values")
     _add_statistics_options(p)
@@ -233,10 +234,17 @@ def cmd_archive(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from workbench.output import write_html_report
+    from workbench.output import load_study_output, write_html_report
     folder = Path(args.out_dir)
     if args.html:
-        print(f"written: {write_html_report(folder)}")
+        path = write_html_report(folder)
+        if args.json:
+            emit_json({**load_study_output(folder).summary, "written": str(path)})
+        else:
+            print(f"written: {path}")
+        return 0
+    if args.json:
+        emit_json(load_study_output(folder).summary)  # study.json and the front validated, as refine reads them
         return 0
     if not (folder / "report.md").is_file():
         raise InputError("STUDY_OUT_DIR", str(folder), "a finished study's folder, with its report.md")
