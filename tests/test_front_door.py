@@ -9,9 +9,12 @@ import re
 import types
 from pathlib import Path
 
+import warnings
+
 import numpy as np
 
 import workbench as wb
+from workbench.errors import SensitivityWarning
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The names of ``wb`` that are subpackages or modules on purpose.
@@ -47,7 +50,9 @@ def test_no_name_is_shadowed_by_a_submodule_imported_before_it():
 def test_the_front_door_calls_answer_after_every_import():
     _import_every_submodule()
     study = wb.load_study(ROOT / "studies" / "paper.toml")
-    indices = wb.sensitivity(study, samples=16)  # 16 × 8 frequency-domain designs
+    with warnings.catch_warnings():  # 16 samples (16 × 8 designs) is a call, not an estimate: wide intervals
+        warnings.simplefilter("ignore", SensitivityWarning)
+        indices = wb.sensitivity(study, samples=16)
     assert indices.to_frame().shape[0] > 0
     time = wb.evaluate(wb.Design(), fidelity=wb.TimeFidelity(realizations=2, seed=1))
     freq = wb.evaluate(wb.Design(), fidelity=wb.FrequencyFidelity())

@@ -224,6 +224,18 @@ def test_a_time_response_has_its_frame_and_notebook_table():
     assert "seat z̈1 [m/s²]" in html and html.count("<tr>") == 1 + 2  # the header and one row per realization
 
 
+def _few_sobol_samples():
+    """Sobol indices of the paper study on 16 samples: a result to inspect, not an estimate (their intervals
+    are wide, and SALib says so; not here)."""
+    import warnings
+
+    from workbench.errors import SensitivityWarning
+    from workbench.study import load_study
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SensitivityWarning)
+        return wb.sensitivity(load_study(Path(__file__).resolve().parents[1] / "studies" / "paper.toml"), samples=16)
+
+
 def test_every_result_speaks_the_protocol(small_result):
     # Every result a user meets is frozen and has to_dict() (JSON), to_frame() (a DataFrame) and a notebook
     # table; plot(...) returns a matplotlib object where there is a figure to draw; mean/var where there are
@@ -247,8 +259,7 @@ def test_every_result_speaks_the_protocol(small_result):
         "MissionResult": evaluate(Design(), conditions=mission, fidelity=fidelity),
         "TimeResponse": wb.simulate(Design(), road=road, realizations=1),
         "ModalResult": wb.modal_analysis(Design()),
-        "SensitivityResult": wb.sensitivity(load_study(Path(__file__).resolve().parents[1] / "studies" / "paper.toml"),
-                                            samples=16),
+        "SensitivityResult": _few_sobol_samples(),
         "RoadSweep": sweep_road(Design(), classes=("A", "B"), speeds=(15.0, 20.0)),
         "ParameterSweep": sweep_parameter(Design(), "k_seat", [1e4, 2e4]),
         "Comparison": compare(Design(), road=road, fidelity=fidelity),

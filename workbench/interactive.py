@@ -95,9 +95,10 @@ def front_data(folder: str | Path) -> FrontData:
 
 #: plotly's configuration for every figure the workbench makes: nothing in it can send the user's designs off
 #: this machine. plotly.js offers "Share chart..." (an upload to Plotly Cloud) when ``showSendToCloud`` is on, as
-#: plotly.py turns it on; its logo links to plotly's site. Both are off, the buttons removed, no server named.
-PLOTLY_CONFIG = {"displaylogo": False, "showLink": False, "showSendToCloud": False, "showEditInChartStudio": False,
-                 "plotlyServerURL": "", "modeBarButtonsToRemove": ["sendChartToCloud", "sendDataToCloud"]}
+#: plotly.py turns it on; its logo links to plotly's site. Both are off, the buttons removed, no server named
+#: (plotly.py 7 knows no other sharing option: showLink and showEditInChartStudio are refused as unknown).
+PLOTLY_CONFIG = {"displaylogo": False, "showSendToCloud": False, "plotlyServerURL": "",
+                 "modeBarButtonsToRemove": ["sendChartToCloud", "sendDataToCloud"]}
 
 
 def front_figure(data: FrontData, *, widget: bool = False):
