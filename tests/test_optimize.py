@@ -288,3 +288,14 @@ def test_a_study_in_memory_writes_nothing_and_equals_the_archived_study(tmp_path
         write_study(in_memory)
     with pytest.raises(InputError, match="a study in memory has no folder"):
         run_study(s, archive=None, out=tmp_path / "x", progress=False)
+
+
+def test_a_stalled_study_s_bar_ends_complete_and_says_why(tmp_path, capsys):
+    # The paper study stalls after 26 of its 30 generations: its bar ended at 26/30 (red in a notebook)
+    from workbench.optimize import run_study
+    from workbench.study import load_study
+    result = run_study(load_study(ROOT / "studies" / "paper.toml"), out=tmp_path / "paper", progress=True,
+                       log=lambda m: None)
+    assert result.stop_reason.startswith("stalled") and result.generations_run < 30
+    last = capsys.readouterr().err.replace("\r", "\n").strip().splitlines()[-1]
+    assert f"{result.generations_run}/{result.generations_run}" in last and "stalled at generation" in last, last

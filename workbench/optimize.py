@@ -223,6 +223,7 @@ def _nsga_loop(study: Study, evaluate_opt: "ArchivedEvaluator", archive: Archive
                 if hv - old <= opt["tolerance"] * max(hv, 1e-300):
                     stop_reason = (f"stalled: hypervolume improved by less than {opt['tolerance']:g} (relative) "
                                    f"over {stall} generations")
+                    _finish(bar, f"{study.name} (stalled at generation {generation})")
                     break
     finally:
         bar.close()
@@ -351,6 +352,15 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
                        history, counter, generation, stop_reason, records,
                        surrogate_json=None if model is None else model.to_json(), surrogate_decision=decision,
                        **verified, **archived, **analyse_designs_of_interest(study, interest))
+
+
+def _finish(bar, description: str) -> None:
+    """A progress bar that stops short of its total on purpose ends complete, saying why: a bar left at 26/30
+    reads as a failure (tqdm's notebook widget turns it red)."""
+    bar.total = bar.n
+    if hasattr(bar, "container"):  # tqdm.notebook's widget keeps its own maximum
+        bar.container.children[1].max = bar.n
+    bar.set_description(description)
 
 
 def _check_run(study: Study, out, force: bool, generations: int | None, archive) -> None:
