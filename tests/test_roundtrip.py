@@ -1,6 +1,6 @@
 """Every design the workbench prints is accepted back as printed (``workbench evaluate --point``) and gives
 the objectives printed beside it: the front of a study that searches a vehicle field (damper_ratio), its
-designs of interest and x_R, and a refined point."""
+designs of interest and x_R, and a refined point (time and frequency domains)."""
 
 from __future__ import annotations
 
@@ -78,3 +78,24 @@ def test_a_point_is_refused_by_name(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["design"]["k_seat"] == 12000 and out["design"]["c_seat"] == 100
     assert out["vehicle"]["changed"] == {"b_r": 0.45, "damper_ratio": 2.0}
+
+
+@pytest.mark.slow
+def test_a_refined_design_evaluates_to_its_printed_objectives(paper_run, tmp_path, capsys):
+    # workbench refine prints each refined design and its objectives: in the time domain at the study's
+    # designs-of-interest realizations and seed, and in the frequency domain; --point takes it back as printed.
+    import shutil
+    folder = tmp_path / "paper"
+    shutil.copytree(paper_run[0], folder)
+    assert main(["refine", str(folder), "--points", "1", "--json"]) == 0
+    point = json.loads(capsys.readouterr().out)["points"][0]
+    doi = paper_run[1]["designs_of_interest_settings"]
+    assert main(["evaluate", "--point", json.dumps(point["refined_design"]), "--realizations", str(doi["realizations"]),
+                 "--seed", str(doi["seed"]), "--json"]) == 0
+    time = json.loads(capsys.readouterr().out)["objectives"]
+    assert_allclose(means(time), list(point["time_objectives"]["refined"].values()), rtol=RTOL)
+    assert main(["evaluate", "--point", json.dumps(point["refined_design"]), "--method", "frequency", "--json"]) == 0
+    freq = json.loads(capsys.readouterr().out)["objectives"]
+    # 1e-10: refine's frequency objectives are CasADi's evaluation of the symbolic model, evaluate's numpy's
+    # line sums: two evaluations of one estimate, which agree to rounding (4e-14 here)
+    assert_allclose(means(freq), [point["frequency_objectives"]["refined"][k] for k in ("F1", "F2", "F3")], rtol=1e-10)
