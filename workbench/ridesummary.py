@@ -62,7 +62,8 @@ class RideFigures:
         from workbench.results import frame_html
         flat = self.flat_ride.to_dict()
         contact = ", ".join(f"{w} {p:.2%}" for w, p in zip(CORNERS, self.contact_probability))
-        return (frame_html(self.to_frame(), self.to_frame().attrs["caption"])
+        frame = self.to_frame()
+        return (frame_html(frame, frame.attrs["caption"])
                 + f"<p>Ride frequencies: front {flat['ride_frequency_front_hz']:.3g} Hz, rear "
                 f"{flat['ride_frequency_rear_hz']:.3g} Hz; P(contact force <= {self.contact_threshold:g} G): "
                 f"{contact}</p>")

@@ -212,9 +212,10 @@ class TimeResponse:
     def to_frame(self, design: int = 0, realization: int = 0):
         """One design's and realization's histories as a DataFrame indexed by time (s): the DOFs' z, ż, z̈
         (z1..z8: m, m/s, m/s²; z3 and z4 in rad), the strokes (m), the dynamic wheel loads (N) and their
-        load factors, one column each; ``attrs['units']`` the unit of every column."""
+        load factors, one column each; ``attrs['units']`` the unit of every column. ``design`` and
+        ``realization`` are positions in ``designs`` and ``realizations``, as :meth:`plot` takes them."""
         import pandas as pd
-        d, r = design, self.realizations.index(realization) if realization in self.realizations else realization
+        d, r = design, realization
         columns, units = {}, {}
         for name, signal, unit in (("z", self.z, "m"), ("zdot", self.zdot, "m/s"), ("zddot", self.zddot, "m/s²")):
             for j, dof in enumerate(DOF_NAMES):
@@ -232,12 +233,11 @@ class TimeResponse:
     def to_dict(self) -> dict:
         """The record's shape and each design's and realization's RMS values (the histories are
         :meth:`to_frame`'s): seat acceleration (m/s²), strokes (m), wheel load factors, (D, R, ...)."""
-        rms = lambda x: np.sqrt(np.mean(np.square(x), axis=-1)).tolist()  # noqa: E731
         return {"samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0]),
                 "designs": [Design.from_array(x).to_dict() for x in self.designs],
                 "realizations": list(self.realizations), "initial": self.initial,
-                "rms": {"seat_acceleration": rms(self.seat_acceleration), "stroke": rms(self.stroke),
-                        "wheel_load_factor": rms(self.wheel_load_factor)},
+                "rms": {"seat_acceleration": _rms(self.seat_acceleration).tolist(), "stroke": _rms(self.stroke).tolist(),
+                        "wheel_load_factor": _rms(self.wheel_load_factor).tolist()},
                 "units": {"seat_acceleration": "m/s²", "stroke": "m", "wheel_load_factor": "1"}}
 
     def caption(self) -> str:
@@ -248,23 +248,30 @@ class TimeResponse:
         """The notebook table: each design's and realization's RMS of the seat acceleration, the strokes and
         the wheel load factors (the histories are ``to_frame()``'s)."""
         import pandas as pd
-        rms = lambda x: np.sqrt(np.mean(np.square(x), axis=-1))  # noqa: E731
+
+        from workbench.results import frame_html
+        seat, stroke, load = _rms(self.seat_acceleration), _rms(self.stroke), _rms(self.wheel_load_factor)
         rows = {}
         for d in range(len(self.designs)):
             for k, r in enumerate(self.realizations):
-                row = {"seat z̈1 [m/s²]": rms(self.seat_acceleration[d, k])}
-                row.update({f"stroke {c} [m]": v for c, v in zip(CORNERS, rms(self.stroke[d, k]))})
-                row.update({f"F_d/G {c} [1]": v for c, v in zip(CORNERS, rms(self.wheel_load_factor[d, k]))})
+                row = {"seat z̈1 [m/s²]": seat[d, k]}
+                row.update({f"stroke {c} [m]": v for c, v in zip(CORNERS, stroke[d, k])})
+                row.update({f"F_d/G {c} [1]": v for c, v in zip(CORNERS, load[d, k])})
                 rows[(d, r)] = row
         frame = pd.DataFrame.from_dict(rows, orient="index")
         frame.index.names = ["design", "realization"]
-        return f"<p>{self.caption()} (RMS over the record)</p>" + frame.to_html(float_format=lambda v: f"{v:.4g}")
+        return frame_html(frame, f"{self.caption()} (RMS over the record)")
 
     def window(self, t_end: float) -> "TimeResponse":
         """The response up to ``t_end`` seconds (copies, so the full record can be freed)."""
         n = int(np.searchsorted(self.time, t_end, side="right"))
         return dataclasses.replace(self, time=self.time[:n].copy(),
                                    **{f: getattr(self, f)[..., :n].copy() for f in _SIGNALS})
+
+
+def _rms(x: np.ndarray) -> np.ndarray:
+    """RMS over the last (time) axis."""
+    return np.sqrt(np.mean(np.square(x), axis=-1))
 
 
 def simulate_profile(system: SystemMatrices, profile: RoadProfile, dt: float, *,

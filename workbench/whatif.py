@@ -20,6 +20,7 @@ from workbench.frequency import frequency_evaluate
 from workbench.road import ROAD_CLASSES, Road
 from workbench.transfer import alias_frequency
 from workbench.objectives import OBJECTIVE_UNITS
+from workbench.results import frame_html
 from workbench.vehicle import DESIGN_NAMES, DESIGN_UNITS, Design, Vehicle
 from workbench.settings import Execution, TimeFidelity
 
@@ -152,7 +153,8 @@ class RoadSweep:
         return plotting.road_sweep_figure(self.objectives, self.classes, self.speeds, fig=fig)
 
     def _repr_html_(self) -> str:
-        return f"<p>{self.to_frame().attrs['caption']}</p>" + self.to_frame().to_html(float_format=lambda v: f"{v:.4g}")
+        frame = self.to_frame()
+        return frame_html(frame, frame.attrs["caption"])
 
 
 @dataclass(frozen=True)
@@ -205,7 +207,8 @@ class ParameterSweep:
                                                getattr(self.design, self.parameter), road, fig=fig)
 
     def _repr_html_(self) -> str:
-        return f"<p>{self.to_frame().attrs['caption']}</p>" + self.to_frame().to_html(float_format=lambda v: f"{v:.5g}")
+        frame = self.to_frame()
+        return frame_html(frame, frame.attrs["caption"], 5)
 
 
 def sweep_road(design: Design, *, classes: Sequence[str] = tuple(ROAD_CLASSES), speeds: Sequence[float] = (
