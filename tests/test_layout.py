@@ -15,11 +15,11 @@ ROOT = Path(__file__).resolve().parents[1]
 # module that imports it back (no cycle, not even through a function-level import).
 LAYERS = {
     "definitions": ["errors", "defaults", "settings", "blas", "_numba", "realizations", "elements", "statics", "vehicle", "model", "newmark", "conditions", "space", "road", "profiles", "_synthesis", "iri", "ride", "comfort",
-                    "objectives", "results", "paper", "constraints", "schema", "study", "indicators"],
-    "engines": ["timedomain", "transfer", "periodic", "kernels", "compiled", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
+                    "objectives", "results", "paper", "constraints", "schema", "study", "indicators", "control", "lqr"],
+    "engines": ["timedomain", "transfer", "periodic", "kernels", "compiled", "controlled", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
     "evaluation": ["evaluation", "parallel", "ridesummary", "roadsummary"],
     "surrogates": ["surrogates.gp", "surrogates.screening"],
-    "drivers": ["archive", "nsga", "switch", "studyeval", "screened", "interest", "optimize", "problem", "refine", "compare", "whatif", "reproduce", "sobol"],
+    "drivers": ["archive", "nsga", "switch", "studyeval", "screened", "interest", "optimize", "problem", "refine", "compare", "whatif", "reproduce", "sobol", "bound"],
     "faces": ["report", "plotting", "interactive", "htmlreport", "output", "lab", "cli", "__main__"],
 }
 ORDER = list(LAYERS)

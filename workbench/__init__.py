@@ -1,4 +1,4 @@
-"""suspension-workbench: multi-objective design of a passenger car's passive suspension."""
+"""suspension-workbench: multi-objective design of a passenger car's suspension, passive and controlled."""
 
 from workbench.errors import InputError, NumericalError, NyquistWarning, OutOfBoundsWarning
 from workbench.model import symbolic_model, system_matrices
@@ -15,7 +15,9 @@ _LAZY = {"evaluate": "workbench.evaluation", "frequency_evaluate": "workbench.fr
          "laden_statics": "workbench.model", "Problem": "workbench.problem",
          "sensitivity": "workbench.sobol", "TimeFidelity": "workbench.settings",
          "FrequencyFidelity": "workbench.settings", "Conventions": "workbench.settings",
-         "Execution": "workbench.settings"}
+         "Execution": "workbench.settings", "Skyhook": "workbench.control", "OnOff": "workbench.control",
+         "Groundhook": "workbench.control", "Hybrid": "workbench.control", "ADD": "workbench.control",
+         "LQR": "workbench.control", "parse_controller": "workbench.control", "optimal_bound": "workbench.bound"}
 
 
 def __getattr__(name: str):

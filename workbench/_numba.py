@@ -57,8 +57,8 @@ from numba.core import caching, cgutils, types  # noqa: E402
 __all__ = ["numba", "cgutils", "types", "THREADS", "call_kernel", "in_chunks", "read_only", "KERNEL_SOURCES"]
 
 #: The sources the compiled kernels are built from, relative to the package: the kernels, the element laws
-#: they compile (workbench.elements) and the modules whose constants they freeze at compile time.
-KERNEL_SOURCES = ("_numba.py", "_synthesis.py", "elements.py", "objectives.py", "newmark.py", "kernels")
+#: they compile (workbench.elements, workbench.control) and the modules whose constants they freeze at compile time.
+KERNEL_SOURCES = ("_numba.py", "_synthesis.py", "elements.py", "control.py", "objectives.py", "newmark.py", "kernels")
 
 
 def kernel_cache_dir() -> str | None:

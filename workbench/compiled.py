@@ -34,6 +34,26 @@ from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle
 
 
 @dataclass(frozen=True)
+class ControlStatistics:
+    """What a controller did, per design and realization (shape (D, R)).
+
+    Attributes
+    ----------
+    passivity_violations : samples × corners at which a semi-active damper's tension F and stroke rate v
+        had F·v < 0 (a force the damper cannot make; 0 for every semi-active law)
+    power_in : W; the mean over the samples of the positive part of the power the actuators put into the
+        car, −Σ_i F_i v_i (F the corner tension)
+    power_dissipated : W; the mean of Σ_i F_i v_i, the power the controlled forces take out
+    """
+
+    passivity_violations: np.ndarray
+    power_in: np.ndarray
+    power_dissipated: np.ndarray
+
+    concatenate = classmethod(concatenate_fields)
+
+
+@dataclass(frozen=True)
 class Contacts:
     """What the nonlinear elements did, per design and realization (shape (D, R, 4): FR, FL, RL, RR).
 
@@ -44,6 +64,7 @@ class Contacts:
     bump_fraction, rebound_fraction : fraction of the samples with the stop in contact
     peak_stop_force : largest force of either stop, N
     newton_iterations : shape (D, R); mean Newton iterations per step
+    control : ControlStatistics or None; what a controller did (None: the passive car)
     """
 
     airborne_fraction: np.ndarray
@@ -52,13 +73,20 @@ class Contacts:
     rebound_fraction: np.ndarray
     peak_stop_force: np.ndarray
     newton_iterations: np.ndarray
+    control: "ControlStatistics | None" = None
 
-    concatenate = classmethod(concatenate_fields)
+    @classmethod
+    def concatenate(cls, parts, *, axis: int) -> "Contacts":
+        joined = {n: np.concatenate([getattr(p, n) for p in parts], axis=axis) for n in cls.__dataclass_fields__
+                  if n != "control"}
+        control = None if parts[0].control is None else ControlStatistics.concatenate([p.control for p in parts],
+                                                                                      axis=axis)
+        return cls(**joined, control=control)
 
     def to_dict(self, index: int = 0) -> dict:
         """Means over realizations for design ``index``, per wheel."""
         out = {f.name: dict(zip(CORNERS, getattr(self, f.name)[index].mean(axis=0).tolist()))
-               for f in dataclasses.fields(self) if f.name != "newton_iterations"}
+               for f in dataclasses.fields(self) if f.name not in ("newton_iterations", "control")}
         out["newton_iterations_per_step"] = float(self.newton_iterations[index].mean())
         return out
 
@@ -102,6 +130,7 @@ class Records:
     tyre: np.ndarray
     stops: np.ndarray
     iterations_per_step: np.ndarray
+    force: np.ndarray | None = None  # (D, R, 4, n), N: each corner's controlled force (a controller's only)
 
 
 @dataclass(frozen=True)
@@ -113,6 +142,7 @@ class Stepped:
     accelerations: np.ndarray  # (D, R, 3, n): seat, pitch, roll (and heave: 4 rows); empty if not asked for
     iterations_per_step: np.ndarray  # (D, R): mean Newton iterations per step
     records: Records | None
+    control: "ControlStatistics | None" = None  # a controller's, over the samples
 
 
 #: The periodic start's pre-roll runs until the transient it starts from rest has decayed below this
@@ -174,8 +204,9 @@ def preroll_lengths(system: SystemMatrices, dt: float, period: int) -> np.ndarra
     return n
 
 
-def periodic_start(system: SystemMatrices, vehicle: Vehicle, random, period: int, dt: float) -> np.ndarray:
-    """The periodic steady state (z, ż) at t = 0 of the linear part of ``vehicle`` (D, R, 16) on the
+def periodic_start(system: SystemMatrices, vehicle: Vehicle, random, period: int, dt: float, at: int = 0
+                   ) -> np.ndarray:
+    """The periodic steady state (z, ż) at t = 0 (at sample ``at``) of the linear part of ``vehicle`` (D, R, 16) on the
     periodic road inputs ``random`` (a :class:`~workbench.profiles.RoadProfile` holding at least one period).
 
     The state at t = 0 of a periodic record is its state at t = N dt. The linear part stepped from
@@ -186,7 +217,7 @@ def periodic_start(system: SystemMatrices, vehicle: Vehicle, random, period: int
     compares them).
     """
     n = preroll_lengths(system, dt, period)
-    first = np.mod(period - n, period)
+    first = np.mod(at - n, period)
     return step_linear(system, vehicle.linear_part(), random.displacement[..., :period], random.velocity[..., :period],
                         dt, None, statistics=False, accelerations=False, first=first, steps=n + 1,
                         period=period).final
@@ -233,7 +264,7 @@ def streamed_results(out: Stepped, road: Road, period: int | None, comfort,
         contact_fraction=st.contact_fraction)
     contacts = Contacts(airborne_fraction=st.airborne_fraction, lift_offs=st.lift_offs, bump_fraction=st.bump_fraction,
                         rebound_fraction=st.rebound_fraction, peak_stop_force=st.peak_stop_force,
-                        newton_iterations=out.iterations_per_step)
+                        newton_iterations=out.iterations_per_step, control=out.control)
     acc = out.accelerations
     iso = ComfortMetrics.from_records(seat, acc[:, :, 1], acc[:, :, 2], road.dt, periodic=periodic, heave=acc[:, :, 3],
                                       bands=RideBands.of(comfort)) if comfort else None

@@ -31,6 +31,7 @@ import numpy as np
 
 from workbench.blas import serial_blas
 from workbench.comfort import COMFORT_KEYS, ComfortMetrics
+from workbench.control import controller_batch
 from workbench.defaults import INITIAL, METHODS, SEED
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands
@@ -55,6 +56,7 @@ from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle
 
 if TYPE_CHECKING:
     from workbench.compiled import Contacts
+    from workbench.control import Controller
 
 # 'auto' on the linear car takes the compiled recurrence, the fastest engine at every batch size measured
 # (benchmarks/README.md). The periodic engine stays on request and as a second method.
@@ -129,6 +131,7 @@ class Evaluation(ResultTable):
     peaks: PeakMetrics | None = None  # the records' largest values (a road with events, or a given profile)
     vehicles: tuple[Vehicle, ...] | None = None  # one per design, when they differ (``vehicle`` is then a nonlinear one)
     contact_threshold: float = DEFAULT_CONTACT_THRESHOLD  # the c of to_dict's contact_probability
+    controllers: "tuple[Controller, ...] | None" = None  # one per design (workbench.control); None: passive
 
     @property
     def n_realizations(self) -> int:
@@ -177,6 +180,13 @@ class Evaluation(ResultTable):
         return {"threshold": self.contact_threshold, "method": "measured fraction of the time",
                 "mean": dict(zip(CORNERS, mean.tolist())), "ci95": dict(zip(CORNERS, np.atleast_1d(half).tolist()))}
 
+    def _controller_dict(self, index: int) -> dict:
+        """The controller of design ``index``: its law and parameters, the passivity violations (samples ×
+        corners over every realization) and the mean power the actuators put in and the forces dissipate."""
+        c = self.contacts.control
+        return {**self.controllers[index].to_dict(), "passivity_violations": int(c.passivity_violations[index].sum()),
+                "mean_power_W": mean_var(c.power_in[index]), "dissipated_power_W": mean_var(c.power_dissipated[index])}
+
     def to_dict(self, index: int = 0) -> dict:
         """The ``workbench evaluate --json`` object for design ``index``."""
         def stat(name: str) -> dict:
@@ -201,6 +211,7 @@ class Evaluation(ResultTable):
             "peak_load_factor": {"max": dict(zip(CORNERS, self.metrics.peak_load_factor[index].max(axis=0).tolist()))},
             "out_of_bounds": list(design.out_of_bounds(self.conventions.bounds)),
             **({"contacts": self.contacts.to_dict(index)} if self.contacts is not None else {}),
+            **({"controller": self._controller_dict(index)} if self.controllers is not None else {}),
             **({"comfort": self.comfort.to_dict(index, exposure_hours=self.conventions.exposure_hours)}
                if self.comfort is not None else {}),
             **({"ride": self.comfort.ride.to_dict(index)} if self.comfort is not None and self.comfort.ride else {}),
@@ -214,6 +225,7 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
              conditions: "Mission | Sequence[Condition] | None" = None, method: str | None = None,
              fidelity: "TimeFidelity | FrequencyFidelity | None" = None, conventions: Conventions = Conventions(),
              comfort: "bool | RideBands" = False, execution: Execution = Execution(),
+             controller: "Controller | Sequence[Controller] | None" = None,
              ) -> "Evaluation | FrequencyEvaluation | MissionResult":
     """Time-domain objectives and RMS statistics of designs over seeded realizations, or with
     ``method='frequency'`` the frequency-domain estimates (:func:`workbench.frequency.frequency_evaluate`).
@@ -247,6 +259,10 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
     execution : Execution
         A :mod:`workbench.parallel` pool (e.g. a Dask cluster), the designs per block and a progress
         callback (:class:`workbench.settings.Execution`): the same numbers as serial, bit for bit.
+    controller : Controller, or one per design, optional
+        A controlled suspension (:mod:`workbench.control`: :class:`~workbench.control.Skyhook`,
+        :class:`~workbench.control.LQR`, ...), stepped by the engine 'nonlinear'; the frequency method
+        takes the LQR's unsaturated closed loop.
 
     Returns
     -------
@@ -264,9 +280,9 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         if method == "frequency":
             return frequency_evaluate(designs, road=road, vehicle=vehicle, discretisation=fidelity.discretisation,
                                       conventions=conventions, ride_bands=comfort if isinstance(comfort, RideBands)
-                                      else None)
+                                      else None, controller=controller)
         return _evaluate_time(designs, road or Road(), vehicle, dataclasses.replace(fidelity, seed=seed), conventions,
-                              comfort, execution)
+                              comfort, execution, controller)
     if conditions is None:
         return one(road, vehicle, None if method == "frequency" else fidelity.seed)
     if road is not None:  # the one loop over conditions, for both methods
@@ -302,14 +318,15 @@ def _check_type(name: str, value, kind: type) -> None:
 
 
 def _evaluate_time(designs, road: Road, vehicle, fidelity: TimeFidelity, conventions: Conventions, comfort,
-                   execution: Execution) -> Evaluation:
+                   execution: Execution, controller=None) -> Evaluation:
     """:func:`evaluate` on one road in the time domain: checked settings, the blocks, their results gathered."""
     x = as_design_array(designs)
     vehicle_in = vehicle
     vehicle, elements = vehicle_batch(vehicle, x.shape[0])
     per_design = None if elements is None else tuple(vehicle_in)
     R, chunk = fidelity.realizations, execution.chunk
-    engine = resolve_engine(fidelity.engine, road, fidelity.initial, vehicle)
+    controllers = controller_batch(controller, x.shape[0])
+    engine = resolve_engine(fidelity.engine, road, fidelity.initial, vehicle, controlled=controllers is not None)
     check_size(x.shape[0], R)
     check_time_step(system_matrices(x, vehicle, elements), road.dt)  # refuses, or warns, a coarse dt
     road.warn_nyquist()  # once, from the driving process; the blocks (and Dask workers) stay quiet
@@ -319,13 +336,14 @@ def _evaluate_time(designs, road: Road, vehicle, fidelity: TimeFidelity, convent
     starts = range(0, x.shape[0], chunk)
     plan = [_realization_batches(engine, R, x[d0:d0 + chunk].shape[0], chunk) for d0 in starts]
     tasks = [_Block(x[d0:d0 + chunk], indices, road, vehicle if per_design is None else per_design[d0:d0 + chunk],
-                    fidelity.seed, fidelity.initial, engine, comfort or False)
+                    fidelity.seed, fidelity.initial, engine, comfort or False,
+                    None if controllers is None else controllers[d0:d0 + chunk])
              for d0, batches in zip(starts, plan) for indices in batches]
     results = _run_blocks(tasks, execution.pool, execution.progress, x.shape[0] * R)
     metrics, contacts, comforts, peaks = _gather(plan, results, engine, bool(comfort), road.stationary)
     return Evaluation(designs=x, metrics=metrics, road=road, vehicle=vehicle, seed=fidelity.seed,
                       realizations=tuple(range(R)), initial=fidelity.initial, conventions=conventions, engine=engine,
-                      contacts=contacts, comfort=comforts, peaks=peaks, vehicles=per_design)
+                      contacts=contacts, comfort=comforts, peaks=peaks, vehicles=per_design, controllers=controllers)
 
 
 def _run_blocks(tasks: list, pool, progress, total: int) -> list:
@@ -366,18 +384,20 @@ def _gather(plan: list, results: list, engine: str, comfort: bool, stationary: b
 
 def simulate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
              vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED,
-             realizations: int | Sequence[int] = 1, initial: InitialState = INITIAL) -> TimeResponse:
+             realizations: int | Sequence[int] = 1, initial: InitialState = INITIAL,
+             controller: "Controller | Sequence[Controller] | None" = None) -> TimeResponse:
     """Time histories of designs over seeded road realizations, on the engine the vehicle needs:
     the linear Newmark recurrence (:func:`workbench.timedomain.simulate`) for the linear car, the
     Newmark-Newton stepper (:func:`workbench.nonlinear.simulate_nonlinear`) for a nonlinear one,
-    whose :class:`TimeResponse` then carries its ``contacts``. Arguments as those functions'."""
+    whose :class:`TimeResponse` then carries its ``contacts``; a ``controller`` takes the stepper too, and the
+    response's ``corner_force`` holds its forces. Arguments as those functions'."""
     vehicles = vehicle if isinstance(vehicle, Sequence) and not isinstance(vehicle, Vehicle) else [vehicle]
-    if all(v is None or v.is_linear for v in vehicles) and len(vehicles) == 1:
+    if all(v is None or v.is_linear for v in vehicles) and len(vehicles) == 1 and controller is None:
         return simulate_linear(designs, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
                                initial=initial)
     from workbench.nonlinear import simulate_nonlinear  # numba: imported only for the nonlinear car
     response, contacts = simulate_nonlinear(designs, road=road, vehicle=vehicle, seed=seed,
-                                            realizations=realizations, initial=initial)
+                                            realizations=realizations, initial=initial, controller=controller)
     return dataclasses.replace(response, contacts=contacts)
 
 
@@ -432,9 +452,16 @@ def evaluate_profile(designs: Design | Sequence[Design] | np.ndarray, profile: R
                       contacts=contacts, comfort=iso, profile=info, peaks=record_peaks(response))
 
 
-def resolve_engine(engine: str, road: Road, initial: str, vehicle: Vehicle | None = None) -> str:
+def resolve_engine(engine: str, road: Road, initial: str, vehicle: Vehicle | None = None, *,
+                   controlled: bool = False) -> str:
     """The engine :func:`evaluate` uses: 'periodic', 'recurrence', 'compiled' or 'nonlinear' (see its
-    ``engine``, one of :data:`workbench.defaults.ENGINES`); every engine gives the ISO 2631-1 quantities."""
+    ``engine``, one of :data:`workbench.defaults.ENGINES`); every engine gives the ISO 2631-1 quantities.
+    A controlled car runs in the 'nonlinear' stepper only."""
+    if controlled:
+        if engine not in ("auto", "nonlinear"):
+            raise InputError("engine", engine, "'nonlinear' or 'auto' for a controlled suspension (the controller "
+                             "runs in the Newton stepper)")
+        return "nonlinear"
     if vehicle is not None and not vehicle.is_linear:
         if engine not in ("auto", "nonlinear"):
             raise InputError("engine", engine, "'nonlinear' or 'auto' for a vehicle with nonlinear elements")
@@ -464,6 +491,7 @@ class _Block:
     initial: str
     engine: str
     comfort: "RideBands | bool" = False  # the ride bands when the ISO 2631-1 quantities are asked for
+    controllers: "tuple[Controller, ...] | None" = None  # one per design of x
 
 
 def _comfort(response, dt: float, bands: "RideBands | bool" = True) -> ComfortMetrics:
@@ -492,8 +520,9 @@ def _run_block(b: _Block) -> tuple[Metrics, "Contacts | None", ComfortMetrics | 
                 from workbench.compiled import compiled_evaluation as compiled
             else:
                 from workbench.nonlinear import nonlinear_evaluation as compiled
+            controlled = {} if b.controllers is None else {"controller": b.controllers}
             return compiled(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
-                            initial=b.initial, comfort=b.comfort)
+                            initial=b.initial, comfort=b.comfort, **controlled)
         response = simulate_linear(b.x, road=b.road, vehicle=b.vehicle, seed=b.seed, realizations=list(b.indices),
                             initial=b.initial)
         return (record_metrics(response, b.road.dt), None,

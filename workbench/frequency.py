@@ -41,7 +41,8 @@ from workbench.transfer import (
 )
 from workbench.results import ResultTable, check_statistic
 from workbench.ride import RideBands, RideMetrics
-from workbench.model import SystemMatrices, system_matrices
+from workbench.control import controller_batch
+from workbench.model import SystemMatrices, check_linear, system_matrices
 from workbench.settings import Conventions
 from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle_batch
 
@@ -109,6 +110,7 @@ class FrequencyEvaluation(ResultTable):
     F2_absolute: np.ndarray | None = None  # F2 in the 'absolute' convention (linear vehicle, outputs='all')
     contact_threshold: float = DEFAULT_CONTACT_THRESHOLD  # the c of to_dict's contact_probability
     ride: RideMetrics | None = None  # the ride bands (outputs='all'; workbench.ride)
+    controllers: tuple | None = None  # one LQR per design (workbench.control): the unsaturated closed loop
 
     def objectives(self) -> np.ndarray:
         """(D, 3): F1 (m/s²), F2 and F3 (mm) in the result's :attr:`conventions`."""
@@ -172,6 +174,9 @@ class FrequencyEvaluation(ResultTable):
             "crossing_rate_hz": dict(zip(CORNERS, self.crossing_rate[index].tolist())),
             "out_of_bounds": list(design.out_of_bounds(self.conventions.bounds)),
             **({"equivalent_linear": self.equivalent[index].to_dict()} if self.equivalent else {}),
+            **({"controller": {**self.controllers[index].to_dict(), "passivity_violations": None,
+                               "mean_power_W": None, "note": "the unsaturated closed loop"}}
+               if self.controllers is not None else {}),
             **({"comfort": self._comfort_dict(index)} if self.comfort is not None else {}),
             **({"ride": self.ride.to_dict(index)} if self.ride is not None else {}),
             "units": dict(RESULT_UNITS),
@@ -191,7 +196,8 @@ class FrequencyEvaluation(ResultTable):
 def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                        vehicle: Vehicle | Sequence[Vehicle] | None = None, discretisation: Discretisation = "newmark",
                        conventions: Conventions = Conventions(), outputs: str = "all", chunk: int = DESIGN_BATCH,
-                       ride_bands: "RideBands | Sequence[float] | None" = None) -> "FrequencyEvaluation":
+                       ride_bands: "RideBands | Sequence[float] | None" = None, controller=None
+                       ) -> "FrequencyEvaluation":
     """Frequency-domain RMS values and objectives of a batch of designs.
 
     Parameters
@@ -218,6 +224,9 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         batches stay in cache).
     ride_bands : RideBands or (lower, split, upper), optional
         The edges of the primary and secondary ride bands (default 0.5, 5, 25 Hz; ``outputs='all'``).
+    controller : LQR, or one per design, optional
+        The active car's unsaturated closed loop (:func:`workbench.lqr.closed_loop`); the semi-active laws
+        are refused by name (they are nonlinear: evaluate them in the time domain).
     """
     road = (road or Road()).require_analytic_velocity().require_stationary("in the frequency domain")
     x = as_design_array(designs)
@@ -237,24 +246,40 @@ def frequency_evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road:
         bands.check_nyquist(road.dt)
         band_f = alias_frequency(lines.f, road.dt)
     ride = (bands, bands.masks(band_f, lines.df).astype(float))
+    controllers, road_factor = controller_batch(controller, x.shape[0]), None
+    if controllers is not None:
+        system, road_factor = _closed_loop(system, vehicle, controllers, road)
     with serial_blas():  # the same bits here and on a Dask worker
         parts, equivalent = _evaluate_blocks(system, lines, road, vehicle, elements, discretisation,
-                                             conventions.absolute_f3, outputs, ride, chunk)
+                                             conventions.absolute_f3, outputs, ride, chunk, road_factor)
     fields = {k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)
               for k in parts[0] if k != "comfort"}
     fields["comfort"] = None if parts[0]["comfort"] is None else ComfortMetrics.estimate(
         {k: np.concatenate([p["comfort"][k] for p in parts]) for k in parts[0]["comfort"]}, road.duration)
     fields["ride"] = None if fields["ride"] is None else RideMetrics(bands, fields["ride"])
     return FrequencyEvaluation(x, f=lines.f, road=road, vehicle=vehicle, discretisation=discretisation,
-                               conventions=conventions, equivalent=equivalent, **fields)
+                               conventions=conventions, equivalent=equivalent, controllers=controllers, **fields)
+
+
+def _closed_loop(system: SystemMatrices, vehicle: Vehicle, controllers: tuple, road: Road):
+    """The LQR's closed loop and its road feedforward in the load factors; the semi-active laws refused."""
+    if controllers[0].semi_active:
+        raise InputError("controller", controllers[0].law, "'lqr' in the frequency domain: the semi-active laws "
+                         "switch and clip, so they have no transfer function (and no equivalent-linear "
+                         "car is offered for them); evaluate them with method='time'")
+    check_linear(vehicle, "the LQR's frequency domain")
+    from workbench.lqr import closed_loop, lqr_gains
+    return closed_loop(system, lqr_gains(system, vehicle, controllers, road.speed))
 
 
 def _evaluate_blocks(system: SystemMatrices, lines: RoadLines, road: Road, vehicle: Vehicle, elements,
-                     discretisation: str, absolute: bool, outputs: str, ride: tuple, chunk: int):
+                     discretisation: str, absolute: bool, outputs: str, ride: tuple, chunk: int,
+                     road_factor: np.ndarray | None = None):
     """The blocks' estimates (``chunk`` designs each) and, for a nonlinear vehicle, each design's
     equivalent-linear car (each design to its own fixed point, in batches): ``(parts, equivalent)``."""
     if vehicle.is_linear:
-        return [_evaluate_block(system[i:i + chunk], lines, absolute, outputs, ride=ride)
+        return [_evaluate_block(system[i:i + chunk], lines, absolute, outputs, ride=ride,
+                                road_factor=None if road_factor is None else road_factor[i:i + chunk])
                 for i in range(0, system.n_designs, chunk)], None
     size = max(chunk, EQUIVALENT_BATCH)
     batches = [equivalent_linearization(system[i:i + size], road, vehicle, discretisation,
@@ -265,7 +290,7 @@ def _evaluate_blocks(system: SystemMatrices, lines: RoadLines, road: Road, vehic
 
 
 def _evaluate_block(system: SystemMatrices, lines: RoadLines, absolute: bool, outputs: str,
-                    equivalent=None, *, ride: tuple) -> dict:
+                    equivalent=None, *, ride: tuple, road_factor: np.ndarray | None = None) -> dict:
     """Objectives and RMS values of a block of designs; with ``equivalent`` (the equivalent-linear
     car of one design) the mean state is added to the fluctuations (RMS² = mean² + variance).
     ``ride``: the RideBands and their (3, F) line masks."""
@@ -273,7 +298,7 @@ def _evaluate_block(system: SystemMatrices, lines: RoadLines, absolute: bool, ou
     mean = (lambda name, default: default) if equivalent is None else {  # noqa: E731
         "stroke": equivalent.mean_stroke, "z": equivalent.mean_state, "wheel_load_factor": equivalent.mean_load_factor,
         "mean_load_factor": equivalent.mean_load_factor.mean(axis=-1)}.get
-    Y, rows = responses(system, lines, outputs)  # (D, r, 2·F)
+    Y, rows = responses(system, lines, outputs, road_factor)  # (D, r, 2·F)
     F, df = lines.f.size, lines.df
     G = np.concatenate([lines.G_right, lines.G_left])  # track PSD of each (track-major) column
     # Every total is Σ_columns |y|² w with a weight per column: one matrix-vector product each.

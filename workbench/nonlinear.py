@@ -15,7 +15,7 @@ import numpy as np
 
 from workbench.comfort import ComfortMetrics
 from workbench.compiled import (
-    Contacts, Records, Stepped, element_rows, prepare_batch, split_linear_part, streamed_results,
+    Contacts, ControlStatistics, Records, Stepped, element_rows, prepare_batch, split_linear_part, streamed_results,
 )
 from workbench.defaults import SEED
 from workbench.errors import NumericalError
@@ -24,7 +24,8 @@ from workbench.kernels.statistics import N_STATS
 from workbench.objectives import Metrics, PeakMetrics
 from workbench.road import Road
 from workbench.statics import corner_element_parameters
-from workbench.timedomain import InitialState, TimeResponse
+from workbench.profiles import road_profile_parts
+from workbench.timedomain import InitialState, TimeResponse, simulation_road
 from workbench.model import SystemMatrices, system_matrices
 from workbench.vehicle import Design, Vehicle
 
@@ -57,8 +58,9 @@ def casadi_equation_of_motion(design: Design, vehicle: Vehicle):
 
 def step_newton(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.ndarray, dt: float,
           z0: np.ndarray | None, v0: np.ndarray | None, elements: np.ndarray | None, *,
-          records: bool, accelerations: bool, heave: bool = False) -> Stepped:
-    """Run the kernel over road inputs r, ṙ (R, 4, n) from z0, ż0 (D, R, 8; default rest)."""
+          records: bool, accelerations: bool, heave: bool = False, controls=None) -> Stepped:
+    """Run the kernel over road inputs r, ṙ (R, 4, n) from z0, ż0 (D, R, 8; default rest); ``controls``
+    the controller's arrays (cp, gain) of :func:`workbench.controlled.control_arrays` (None: passive)."""
     D, R, n = system.n_designs, r.shape[0], r.shape[-1]
     z0 = np.zeros((D, R, 8)) if z0 is None else z0
     v0 = np.zeros((D, R, 8)) if v0 is None else v0
@@ -71,12 +73,22 @@ def step_newton(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.
     stats, final = np.empty((D, R, N_STATS)), np.empty((D, R, 16))
     iterations = np.zeros((D, R), dtype=np.int64)
     q = element_rows(vehicle, elements, D)
+    if controls is None:
+        controls = (np.zeros((D, 4, 8)), np.zeros((D, 4, 20)))
+    cp, gain = controls
+    controlled = bool(np.any(cp[:, :, 7] != 0))
+    if controlled and np.any((cp[:, :, 7] >= 1) & (cp[:, :, 7] <= 3)):  # a semi-active damper replaces the damper
+        q = q.copy()
+        q[:, 0], q[:, 1] = 1.0, np.inf  # its law is c(t)·v: symmetric, without a knee
+    force = np.empty((D, R, 4, n)) if records and controlled else empty
+    ctl = np.zeros((D, R, 3))
     fail = newmark_newton(M, C0, K0, S, k, c, np.ascontiguousarray(system.static_load), vehicle.tyre_stiffness,
                           vehicle.tyre_damping, np.ascontiguousarray(corner_element_parameters(q, system.static_stroke)),
                           np.ascontiguousarray(system.static_stop_force), q[0, 8],
                           np.ascontiguousarray(np.swapaxes(r, 1, 2)), np.ascontiguousarray(np.swapaxes(rd, 1, 2)),
                           np.ascontiguousarray(z0), np.ascontiguousarray(v0), float(dt), records, accelerations,
-                          z_out, v_out, a_out, tyre, stops, acc, stats, final, iterations)
+                          z_out, v_out, a_out, tyre, stops, acc, stats, final, iterations,
+                          np.ascontiguousarray(cp, dtype=float), np.ascontiguousarray(gain, dtype=float), force, ctl)
     bad = np.flatnonzero(fail[:, 0] >= 0)
     if bad.size:
         d, rr, step = bad[0] // R, bad[0] % R, int(fail[bad[0], 0])
@@ -88,13 +100,15 @@ def step_newton(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.
         raise NumericalError(f"the nonlinear Newmark simulation produced NaN or Inf for design "
                              f"{np.array2string(system.designs[int(np.argmin(finite))], separator=', ')}")
     per_step = iterations / max(1, n - 1)
+    control = ControlStatistics(ctl[..., 0], ctl[..., 1] / n, ctl[..., 2] / n) if controlled else None
     return Stepped(stats, final, acc, per_step,
-                    Records(z_out, v_out, a_out, tyre, stops, per_step) if records else None)
+                   Records(z_out, v_out, a_out, tyre, stops, per_step, force if controlled else None)
+                   if records else None, control)
 
 
 def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.ndarray, dt: float,
                  z0: np.ndarray | None = None, v0: np.ndarray | None = None,
-                 elements: np.ndarray | None = None) -> Records:
+                 elements: np.ndarray | None = None, controls=None) -> Records:
     """Step the designs of ``system`` over road inputs r, ṙ (R, 4, n) from z0, ż0 (D, R, 8; default rest).
 
     ``elements`` (D, 9): per-design element parameters (:func:`workbench.vehicle.vehicle_batch`)
@@ -104,13 +118,14 @@ def step_records(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np
     Raises :class:`NumericalError` naming the design, the input and the time of a step that does
     not converge, or of a non-finite state.
     """
-    return step_newton(system, vehicle, r, rd, dt, z0, v0, elements, records=True, accelerations=False).records
+    return step_newton(system, vehicle, r, rd, dt, z0, v0, elements, records=True, accelerations=False,
+                       controls=controls).records
 
 
 def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                        vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED,
                        realizations: int | Sequence[int] = 1,
-                       initial: InitialState = "periodic") -> tuple[TimeResponse, Contacts]:
+                       initial: InitialState = "periodic", controller=None) -> tuple[TimeResponse, Contacts]:
     """Time histories of designs on a (possibly nonlinear) vehicle over seeded road realizations.
 
     ``initial='periodic'`` starts from the periodic steady state of the linear part of the vehicle
@@ -118,18 +133,37 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
     zero. The response's ``wheel_load`` is the dynamic tyre force (for the linear car it equals
     Eqs. 26-29 by the wheel's equilibrium) and ``wheel_load_factor`` that over G_i. ``vehicle`` may be one
     per design, if they differ in their nonlinear elements only (:func:`workbench.vehicle.vehicle_batch`).
+    ``controller`` (:mod:`workbench.control`, one or one per design) replaces the dampers or adds actuators;
+    the response's ``corner_force`` holds their forces.
     """
-    road, vehicle, elements, system, profile, r, rd, s0, period = prepare_batch(designs, road, vehicle, seed,
-                                                                            realizations, initial)
+    road, vehicle, elements, system, profile, r, rd, s0, period, controls = _controlled_batch(
+        designs, road, vehicle, seed, realizations, initial, controller)
     n = road.n_samples
-    rec = step_records(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:], elements)
+    rec = step_records(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:], elements, controls)
     return _response(system, vehicle, rec, profile.time[:n], profile.realizations, initial, period)
+
+
+def _controlled_batch(designs, road, vehicle, seed, realizations, initial, controller):
+    """:func:`workbench.compiled.prepare_batch`, with the controller's arrays and, on a periodic start, the
+    controlled car's state at t = 0 (:func:`workbench.controlled.controlled_start`)."""
+    road, vehicle, elements, system, profile, r, rd, s0, period = prepare_batch(designs, road, vehicle, seed,
+                                                                                realizations, initial)
+    if controller is None:
+        return road, vehicle, elements, system, profile, r, rd, s0, period, None
+    from workbench.controlled import control_arrays, controlled_start
+    controls = control_arrays(controller, system, vehicle, road.dt, road.speed)
+    if initial == "periodic" and road.random:
+        sim_road = simulation_road(road, initial)
+        random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)[1]
+        s0 = controlled_start(step_newton, system, vehicle, elements, random, sim_road.period_samples, road.dt,
+                              controls)
+    return road, vehicle, elements, system, profile, r, rd, s0, period, controls
 
 
 def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,
                          vehicle: Vehicle | Sequence[Vehicle] | None = None, seed: int = SEED,
                          realizations: int | Sequence[int] = 1, initial: InitialState = "periodic",
-                         comfort: bool = False, newton: bool = True
+                         comfort: bool = False, newton: bool = True, controller=None
                          ) -> tuple[Metrics, Contacts, ComfortMetrics | None, PeakMetrics | None]:
     """What :func:`workbench.timedomain.record_metrics`, :class:`Contacts`, the ISO 2631-1 quantities
     (``comfort``) and, on a road with events, :func:`workbench.timedomain.record_peaks` give on the
@@ -144,10 +178,10 @@ def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, roa
         from workbench.compiled import compiled_evaluation
         return compiled_evaluation(designs, road=road, vehicle=vehicle, seed=seed, realizations=realizations,
                                    initial=initial, comfort=comfort)
-    road, vehicle, elements, system, profile, r, rd, s0, period = prepare_batch(designs, road, vehicle, seed,
-                                                                                realizations, initial)
+    road, vehicle, elements, system, profile, r, rd, s0, period, controls = _controlled_batch(
+        designs, road, vehicle, seed, realizations, initial, controller)
     out = step_newton(system, vehicle, r, rd, road.dt, s0[..., :8], s0[..., 8:], elements, records=False,
-                      accelerations=True, heave=bool(comfort))
+                      accelerations=True, heave=bool(comfort), controls=controls)
     return streamed_results(out, road, period, comfort, periodic=False)
 
 
@@ -166,7 +200,7 @@ def _response(system: SystemMatrices, vehicle: Vehicle, rec: Records, time: np.n
     factor = tyre / system.static_load[:, None, :, None]
     stroke = np.matmul(system.stroke[:, None], z_out)
     response = TimeResponse(time, z_out, v_out, a_out, stroke, tyre, factor, factor.mean(axis=-2),
-                            system.designs, realizations, initial, period)
+                            system.designs, realizations, initial, period, corner_force=rec.force)
     airborne = _airborne(response, vehicle)
     contacts = Contacts(
         airborne_fraction=airborne.mean(axis=-1),

@@ -181,6 +181,9 @@ class TimeResponse:
     contacts : Contacts or None
         What the nonlinear elements did (:class:`workbench.nonlinear.Contacts`), for a nonlinear
         vehicle simulated by :func:`workbench.evaluation.simulate`; None for the linear car.
+    corner_force : ndarray, shape (D, R, 4, n), N, or None
+        A controlled car's corner forces (:mod:`workbench.control`): the semi-active damper's tension
+        c·v, or the actuator's tension u; None for the passive car.
     """
 
     time: np.ndarray
@@ -196,6 +199,7 @@ class TimeResponse:
     initial: str
     period: int | None = None
     contacts: "Contacts | None" = None  # noqa: F821  (workbench.nonlinear's, not imported here)
+    corner_force: np.ndarray | None = None
 
     @property
     def seat_acceleration(self) -> np.ndarray:
@@ -221,8 +225,11 @@ class TimeResponse:
             for j, dof in enumerate(DOF_NAMES):
                 columns[f"{name} {dof}"] = signal[d, r, j]
                 units[f"{name} {dof}"] = unit.replace("m", "rad", 1) if dof in ("z3", "z4") else unit
-        for name, signal, unit in (("stroke", self.stroke, "m"), ("wheel_load", self.wheel_load, "N"),
-                                   ("wheel_load_factor", self.wheel_load_factor, "1")):
+        signals = [("stroke", self.stroke, "m"), ("wheel_load", self.wheel_load, "N"),
+                   ("wheel_load_factor", self.wheel_load_factor, "1")]
+        if self.corner_force is not None:
+            signals.append(("corner_force", self.corner_force, "N"))
+        for name, signal, unit in signals:
             for i, corner in enumerate(CORNERS):
                 columns[f"{name} {corner}"] = signal[d, r, i]
                 units[f"{name} {corner}"] = unit
@@ -266,7 +273,8 @@ class TimeResponse:
         """The response up to ``t_end`` seconds (copies, so the full record can be freed)."""
         n = int(np.searchsorted(self.time, t_end, side="right"))
         return dataclasses.replace(self, time=self.time[:n].copy(),
-                                   **{f: getattr(self, f)[..., :n].copy() for f in _SIGNALS})
+                                   **{f: getattr(self, f)[..., :n].copy() for f in _SIGNALS},
+                                   corner_force=None if self.corner_force is None else self.corner_force[..., :n].copy())
 
 
 def _rms(x: np.ndarray) -> np.ndarray:

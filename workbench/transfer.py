@@ -302,7 +302,8 @@ def output_rows(system: SystemMatrices, outputs: str) -> OutputRows:
     return OutputRows(stack[0], stack[1], stack[2], slices)
 
 
-def responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[np.ndarray, dict[str, slice]]:
+def responses(system: SystemMatrices, lines: RoadLines, outputs: str,
+              road_factor: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, slice]]:
     """Output responses to the right and left tracks on every line, shape (D, r, 2·F), complex.
 
     The state response to the force P_c = (B_disp + iωB_vel) v_c of track c is, through the modal
@@ -320,7 +321,8 @@ def responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[n
 
     Columns are track-major: column c·F + k is track c (0 right, 1 left) on line k.
     ``outputs`` names a row set of :func:`output_rows`; the returned dict maps each output
-    name to its rows.
+    name to its rows. ``road_factor`` (D, 4, 4): a direct share of the road heights in the load factors
+    (a closed loop's feedforward, :func:`workbench.lqr.closed_loop`), added to their rows.
     """
     D, F = system.n_designs, lines.f.size
     Minv = np.linalg.inv(system.M)
@@ -347,10 +349,14 @@ def responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[n
     Rz, Rv, Ra, slices = rows.z, rows.v, rows.a, rows.slices
     L = Rz @ V[:, :8, :] + Rv @ V[:, 8:, :] + (Ra @ V[:, 8:, :]) * lam[:, None, :]
     Y = L @ xi
-    # Feedthrough R_a M⁻¹ P: the road force acts on the wheels only, and only rows with an
-    # acceleration term see it; each track drives four of the eight inputs. (Cast to complex: a
-    # real @ complex product does not reach BLAS.)
-    feed = ((Ra @ Minv)[:, :, 4:] @ B[:, 4:, :]).astype(complex)  # (D, r, 8)
+    # Feedthrough R_a M⁻¹ P: only rows with an acceleration term see it; each track drives four of the
+    # eight inputs. (Cast to complex: a real @ complex product does not reach BLAS.)
+    feed = ((Ra @ Minv) @ B).astype(complex)  # (D, r, 8)
+    if road_factor is not None:  # the load factors' direct share of the road heights
+        for name, rows_r in (("wheel_load_factor", road_factor), ("mean_load_factor", road_factor.mean(axis=1,
+                                                                                                      keepdims=True))):
+            if name in slices:
+                feed[:, slices[name], :4] += rows_r
     fed = np.flatnonzero(np.any(feed != 0, axis=(0, 2)))
     if fed.size:
         for c, (cols, basis_c) in enumerate(lines.track_bases):
@@ -363,5 +369,7 @@ def responses(system: SystemMatrices, lines: RoadLines, outputs: str) -> tuple[n
         zdot = 1j * ws * z
         zddot = Minv[d] @ (Pd - system.K[d] @ z - system.C[d] @ zdot)
         y = Rz[d] @ z + Rv[d] @ zdot + Ra[d] @ zddot  # (F, r, 2)
+        if road_factor is not None:
+            y += (feed[d] - (Ra[d] @ Minv[d] @ B[d])) @ lines.force_basis.reshape(8, F, 2).transpose(1, 0, 2)
         Y[d] = y.transpose(1, 2, 0).reshape(-1, 2 * F)  # track-major
     return Y, slices

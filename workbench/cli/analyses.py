@@ -48,11 +48,26 @@ def add_evaluate_parser(sub) -> None:
                    help="time method: drive a measured profile (CSV of distance m, elevation m; both tracks) from "
                         "rest instead of a random road")
     _add_engine_option(p, unset=True)
+    add_controller_option(p)
     _add_dask_options(p, "time method: run the realization batches on a dask.distributed cluster (same numbers "
                          "as serial): ")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar on stderr (shown for work estimated above a second)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def add_controller_option(p) -> None:
+    p.add_argument("--controller", default=None, metavar="LAW[:KEY=VALUE,...]",
+                   help="a controlled suspension: skyhook, on-off, groundhook, hybrid, add (semi-active dampers: "
+                        "c_min, c_max, c_min_front, c_min_rear, c_max_front, c_max_rear N s/m, tau s, and the "
+                        "law's c_sky, c_ground N s/m, alpha) or lqr (active: tyre, stroke, force, f_max N, "
+                        "road_wavenumber cycles/m), e.g. skyhook:c_sky=3000,c_max=4000")
+
+
+def _controller(args):
+    """The ``--controller`` of the command line, or None (the passive car)."""
+    from workbench.control import parse_controller
+    return None if getattr(args, "controller", None) is None else parse_controller(args.controller)
 
 
 def add_parsers(sub) -> None:
@@ -192,6 +207,10 @@ def cmd_evaluate(args) -> int:
     from workbench.ride import RideBands
     contact_threshold_index(args.contact_threshold)  # before any work
     args.ride_bands = RideBands.of(args.ride_bands)
+    controller = _controller(args)
+    if controller is not None and (args.profile is not None or args.conditions is not None):
+        raise InputError("--controller", args.controller, "no --profile or --conditions with a controller (a "
+                         "controlled car runs on a random road: use 'workbench bound' for a known profile)")
     if args.profile is not None:
         design, ev = _evaluate_profile(args)
         return _print_evaluation(args, design, ev, ev.road, 1, 0)
@@ -201,13 +220,13 @@ def cmd_evaluate(args) -> int:
     if args.method == "frequency":
         design, vehicle, road = _design(args), _vehicle(args), _road(args)
         design.warn_if_out_of_bounds()
-        return _evaluate_frequency(args, design, vehicle, road)
+        return _evaluate_frequency(args, design, vehicle, road, controller)
     design, vehicle, road, fidelity = _analysis_inputs(args)
     realizations, seed = fidelity.realizations, fidelity.seed
     from workbench.evaluation import evaluate
     from workbench.evaluation import check_size, estimate_seconds, resolve_engine
     check_size(1, realizations)
-    engine = resolve_engine(args.engine, road, args.initial, vehicle)
+    engine = resolve_engine(args.engine, road, args.initial, vehicle, controlled=controller is not None)
     seconds = estimate_seconds(engine, 1, realizations, comfort=True)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples "
           f"(about {_duration(seconds)}) ...", file=sys.stderr)
@@ -220,7 +239,8 @@ def cmd_evaluate(args) -> int:
     try:
         ev = evaluate(design, road=road, vehicle=vehicle, fidelity=fidelity,
                       conventions=_conventions(args), comfort=args.ride_bands,
-                      execution=Execution(pool=pool if args.dask else None, progress=bar.update))
+                      execution=Execution(pool=pool if args.dask else None, progress=bar.update),
+                      controller=controller)
     finally:
         bar.close()
         pool.close()
@@ -270,11 +290,11 @@ def _evaluate_conditions(args) -> int:
     return 0
 
 
-def _evaluate_frequency(args, design, vehicle, road) -> int:
+def _evaluate_frequency(args, design, vehicle, road, controller=None) -> int:
     from workbench.comfort import comfort_reaction
     from workbench.evaluation import evaluate
     fe = evaluate(design, road=road, vehicle=vehicle, fidelity=FrequencyFidelity(args.discretisation),
-                  conventions=_conventions(args), comfort=args.ride_bands or False)
+                  conventions=_conventions(args), comfort=args.ride_bands or False, controller=controller)
     fe = _with_contact_threshold(args, fe)
     out = _with_range_notes(fe.to_dict(), road.speed, vehicle)
     if args.json:
@@ -282,6 +302,8 @@ def _evaluate_frequency(args, design, vehicle, road) -> int:
         return 0
     print(f"Frequency-domain evaluation ({args.discretisation}) of {_design_text(design)}")
     print(f"vehicle: {vehicle.describe()}")
+    if controller is not None:
+        print(f"controller: {controller.describe()} (the unsaturated closed loop)")
     print(f"road {road.label} at {road.speed:g} m/s, {road.n_harmonics} lines of {road.df:g} Hz; "
           f"F3 over {road.duration:g} s")
     print()

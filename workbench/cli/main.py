@@ -13,6 +13,7 @@ import warnings
 from typing import Sequence
 
 from workbench.cli.analyses import add_parsers as add_analysis_parsers
+from workbench.cli.bound import add_parser as add_bound_parser, cmd_bound
 from workbench.cli.analyses import (
     cmd_compare, cmd_compare_designs, cmd_evaluate, cmd_modal, cmd_road, cmd_sweep, cmd_warmup,
 )
@@ -36,13 +37,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_analysis_parsers(sub)
     add_study_parsers(sub)
+    add_bound_parser(sub)
     return parser
 
 
 COMMANDS = {"modal": cmd_modal, "evaluate": cmd_evaluate, "compare": cmd_compare, "optimize": cmd_optimize,
             "refine": cmd_refine, "archive": cmd_archive, "reference": cmd_reference, "road": cmd_road,
             "warmup": cmd_warmup, "compare-designs": cmd_compare_designs, "sweep": cmd_sweep,
-            "sensitivity": cmd_sensitivity, "report": cmd_report}
+            "sensitivity": cmd_sensitivity, "report": cmd_report, "bound": cmd_bound}
 
 
 def run() -> None:

@@ -86,6 +86,11 @@ def _print_evaluation(args, design, ev, road, realizations: int, seed: int) -> i
         return 0
     print(f"Time-domain evaluation of {_design_text(design)}")
     print(f"vehicle: {ev.vehicle.describe()}; engine {ev.engine}")
+    if "controller" in out:
+        c = out["controller"]
+        print(f"controller: {ev.controllers[0].describe()}; passivity violations {c['passivity_violations']}, "
+              f"actuator power {c['mean_power_W']['mean']:.4g} W in, {c['dissipated_power_W']['mean']:.4g} W "
+              "dissipated")
     if ev.profile is not None:
         print(f"measured profile {ev.profile['profile']}: {ev.profile['distance_m']:.1f} m at {road.speed:g} m/s "
               f"from rest, dt = {road.dt:g} s (the same profile under both tracks)")

@@ -79,3 +79,41 @@ def frobenius(A):
         for j in range(A.shape[1]):
             total += A[i, j] * A[i, j]
     return np.sqrt(total)
+
+
+@numba.njit(cache=True, inline="always")
+def factor8(A, perm):
+    """LU factors of an 8×8 matrix in place, as :func:`factor4` (the controlled car's dense Newton step)."""
+    for j in range(8):
+        perm[j] = j
+    for col in range(8):
+        piv = col
+        for row in range(col + 1, 8):
+            if abs(A[row, col]) > abs(A[piv, col]):
+                piv = row
+        if piv != col:
+            for j in range(8):
+                A[col, j], A[piv, j] = A[piv, j], A[col, j]
+            perm[col], perm[piv] = perm[piv], perm[col]
+        inv = 1.0 / A[col, col]
+        for row in range(col + 1, 8):
+            A[row, col] *= inv
+            for j in range(col + 1, 8):
+                A[row, j] -= A[row, col] * A[col, j]
+    for col in range(8):
+        A[col, col] = 1.0 / A[col, col]
+
+
+@numba.njit(cache=True, inline="always")
+def lu_solve8(LU, perm, b, x, y):
+    """x = A⁻¹ b from the factors of :func:`factor8` (y: work space of 8)."""
+    for row in range(8):
+        acc = b[perm[row]]
+        for j in range(row):
+            acc -= LU[row, j] * y[j]
+        y[row] = acc
+    for row in range(7, -1, -1):
+        acc = y[row]
+        for j in range(row + 1, 8):
+            acc -= LU[row, j] * x[j]
+        x[row] = acc * LU[row, row]

@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench._numba import in_chunks, numba, read_only
+from workbench.kernels.control import active_forces, dense_update, semi_active_update
 from workbench.kernels.laws import branch_code, corner_stroke, stop_force, stroke_rows, suspension_force, tyre_force
 from workbench.kernels.linalg import factor4, lu_solve4
 from workbench.kernels.stack import KERNEL_MATH, stack_array
@@ -50,7 +51,7 @@ def _state(z, v, a, zp, vn, ap, b0, dt):
 
 
 @numba.njit(cache=True, inline="always")
-def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, P, unilateral, res, kappa, tau, Ts, b1, codes):
+def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, P, unilateral, res, kappa, tau, Ts, b1, codes, u):
     """Residual of the equation of motion at (z, ż, z̈) into ``res``; element tangents into kappa, tau;
     tyre forces into Ts; the branch of every element law into ``codes`` (a bit each for rebound,
     beyond the knee, bump stop, rebound stop and lift-off). Returns the residual's largest
@@ -58,7 +59,8 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, P, unilater
 
     DOFs 0-3 are the seat and the body (the linear part C₀, K₀ lives there), 4-7 the wheels; the
     stroke row of corner i is Sh[i] on DOFs 0-3 and sw[i] on its wheel 4 + i; q[i] its element
-    parameters and P[i] its stops' force at rest (the laden position, :mod:`workbench.statics`).
+    parameters and P[i] its stops' force at rest (the laden position, :mod:`workbench.statics`); u[i] an
+    actuator's tension in parallel (0 without one).
     """
     cubic = False
     for j in range(4):
@@ -70,7 +72,7 @@ def _residual(z, v, a, r, rd, M, C0, K0, Sh, sw, k, c, kt, ct, G, q, P, unilater
         w = 4 + i
         f, fd = corner_stroke(z, v, Sh, sw, i)
         F, df, dv = suspension_force(f, fd, k[i], c[i], q[i])
-        F -= P[i]
+        F += u[i] - P[i]
         delta, delta_dot = r[i] - z[w], rd[i] - v[w]
         T, dd, ddd = tyre_force(delta, delta_dot, kt, ct, G[i], unilateral)
         Ts[i] = T
@@ -174,11 +176,31 @@ def _keep_record(z_out, v_out, a_out, tyre_out, stop_out, d, rr, step, z, v, a, 
 
 
 @numba.njit(cache=True, inline="always")
+def _control_statistics(control, force_out, records, d, rr, step, z, v, Sh, sw, cd, u, semi):
+    """A controlled step's corner forces F (the damper's c·v, or the actuator's u) into the records, and its
+    counts: samples with F·v < 0 at a corner (a passivity violation), the energy the actuators put in
+    (the positive part of −Σ F_i v_i, times dt later) and the energy dissipated (Σ F_i v_i)."""
+    power = 0.0
+    for i in range(4):
+        fd = corner_stroke(z, v, Sh, sw, i)[1]
+        F = cd[i] * fd if semi else u[i]
+        if F * fd < 0.0 and semi:
+            control[0] += 1.0
+        power += F * fd
+        if records:
+            force_out[d, rr, i, step] = F
+    control[1] += max(-power, 0.0)
+    control[2] += power
+
+
+@numba.njit(cache=True, inline="always")
 def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, pivots, inverse_wheel, tangents,
-                       ri, rdi, kt, ct, unilateral, b0, b1, dt, scale):
+                       ri, rdi, kt, ct, unilateral, b0, b1, dt, scale, active, gd, ctl, dense, dperm, dvec):
     """One step's Newton iterations from the predictor in z (the work arrays are the caller's, on its stack;
     fewer than 30 arguments, numba's limit for inlining): ``(converged, iterations)``, with z, ż, z̈ and the
-    tyre forces Ts of the converged state."""
+    tyre forces Ts of the converged state. With ``active`` (an LQR, gain gd), the actuator tensions ctl[0]
+    (saturated: ctl[1], at ±ctl[2]) join the residual and the update is :func:`dense_update` (on the
+    dense work arrays), iterated until the residual converges."""
     z, v, a, res, zp, ap, vn, Md = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4], per_dof[5], \
         per_dof[6], per_dof[7]
     kappa, tau, Ts, rhs, work, dz, kd, cd, Gd = per_corner[0], per_corner[1], per_corner[2], per_corner[3], \
@@ -186,10 +208,16 @@ def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, 
     C0d, K0d, Sh = square[0], square[1], square[2]
     for it in range(MAX_ITERATIONS):
         _state(z, v, a, zp, vn, ap, b0, dt)
+        if active:
+            active_forces(z, v, ri, gd, ctl[2], ctl[0], ctl[1])
         worst, cubic = _residual(z, v, a, ri, rdi, Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, Pd,
-                                 unilateral, res, kappa, tau, Ts, b1, codes)
+                                 unilateral, res, kappa, tau, Ts, b1, codes, ctl[0])
         if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
             return True, it + 1
+        if active:
+            dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, ctl[1], dense, dperm, dvec[0],
+                         dvec[1], dvec[2])
+            continue
         # Newton (_newton_update), with the factors of the table entry of the corners' branches
         slot = _factor_slot(codes)
         _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, factors[slot], pivots[slot],
@@ -208,7 +236,8 @@ def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, 
 
 @numba.njit(cache=True, nogil=True, fastmath=KERNEL_MATH)
 def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v0, dt, records,
-                  accelerations, z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
+                  accelerations, z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations, cp, gain,
+                  force_out, ctl_out):
     """The pairs lo to hi - 1 of :func:`newmark_newton`, serially, without the GIL."""
     R, n = r.shape[0], r.shape[1]
     b0 = 1.0 / (BETA * dt * dt)
@@ -260,6 +289,29 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
         codes = numba.carray(stack_array(4, np.int64), 4)  # element branches at the Newton step's linearization point
         for i in range(4):
             codes[i] = 0
+        # the controller: each corner's parameters, the LQR's gain, its tensions, saturation flags and limits,
+        # and the dense Newton step's work arrays
+        law = int(cp[d, 0, 7])
+        semi, active = 1 <= law <= 3, law == 5
+        cpd = numba.carray(stack_array(32, np.float64), (4, 8))
+        gd = numba.carray(stack_array(80, np.float64), (4, 20))
+        ctl = numba.carray(stack_array(12, np.float64), (3, 4))
+        for i in range(4):
+            for j in range(8):
+                cpd[i, j] = cp[d, i, j]
+            for j in range(20):
+                gd[i, j] = gain[d, i, j] if active else 0.0
+            ctl[0, i], ctl[1, i], ctl[2, i] = 0.0, 0.0, cpd[i, 6]
+        dense = numba.carray(stack_array(64, np.float64), (8, 8))
+        dperm = numba.carray(stack_array(8, np.int64), 8)
+        dvec = numba.carray(stack_array(24, np.float64), (3, 8))
+        control = numba.carray(stack_array(3, np.float64), 3)  # violations, energy put in, energy dissipated
+        for j in range(3):
+            control[j] = 0.0
+        if semi:
+            semi_active_update(z, v, a, Sh, sw, cpd, cd, True)
+        if active:
+            active_forces(z, v, r[rr, 0], gd, ctl[2], ctl[0], ctl[1])
         st = numba.carray(stack_array(N_STATS, np.float64), N_STATS)
         start_statistics(st)
         stops = False
@@ -268,13 +320,15 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
         scale = TOL_FORCE * max(Gd[0], Gd[1], Gd[2], Gd[3])
         # z̈_0 from equilibrium: the residual at a = 0 is the force to balance
         _residual(z, v, a, r[rr, 0], rd[rr, 0], Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, Pd, unilateral,
-                  res, kappa, tau, Ts, b1, codes)
+                  res, kappa, tau, Ts, b1, codes, ctl[0])
         for j in range(8):
             a[j] = -res[j] / Md[j]
         total = 0
         airborne = 0
         for step in range(n):
             if step > 0:
+                if semi:  # the command from the last step's state, held over this one
+                    semi_active_update(z, v, a, Sh, sw, cpd, cd, False)
                 ri, rdi = r[rr, step], rd[rr, step]
                 # z_{n+1} = zp + β dt² a_{n+1} with zp = z_n + dt v_n + (1/2 − β) dt² a_n; predictor a_{n+1} = a_n
                 for j in range(8):
@@ -284,7 +338,7 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                     z[j] = zp[j] + BETA * dt * dt * a[j]
                 converged, used = _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, pivots,
                                                      inverse_wheel, tangents, ri, rdi, kt, ct, unilateral, b0, b1, dt,
-                                                     scale)
+                                                     scale, active, gd, ctl, dense, dperm, dvec)
                 total += used
                 if not converged:
                     fail[pair, 0] = step
@@ -294,15 +348,20 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                 keep_accelerations(acc_out, d, rr, step, a)
             if records:
                 _keep_record(z_out, v_out, a_out, tyre_out, stop_out, d, rr, step, z, v, a, Ts, Sh, sw, qd)
+            if semi or active:
+                _control_statistics(control, force_out, records, d, rr, step, z, v, Sh, sw, cd, ctl[0], semi)
         for j in range(8):  # the last state (a pre-roll's start), the statistics
             final[d, rr, j], final[d, rr, 8 + j] = z[j], v[j]
         for j in range(N_STATS):
             stats[d, rr, j] = st[j]
+        for j in range(3):
+            ctl_out[d, rr, j] = control[j]
         iterations[d, rr] = total
 
 
 def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v0, dt, records, accelerations,
-                   z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations):
+                   z_out, v_out, a_out, tyre_out, stop_out, acc_out, stats, final, iterations, cp, gain, force_out,
+                   ctl_out):
     """Step D designs × R realizations (in parallel over the pairs).
 
     M (D, 8) diagonal masses; C0, K0 (D, 8, 8) the linear part (non-zero on DOFs 0-3 only); S (D, 4, 8)
@@ -313,10 +372,16 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v
     and roll ``acc_out`` (D, R, 3, n); with ``records``: z, ż, z̈ (D, R, 8, n), tyre forces T
     (D, R, 4, n), signed stop forces (D, R, 4, n). Returns, per pair, the first step that did not
     converge (-1: none).
+
+    The controller: cp (D, 4, 8) each corner's parameters (:data:`workbench.control.CORNER_PARAMETERS`; law
+    0 the passive car), gain (D, 4, 20) the LQR's; outputs ``ctl_out`` (D, R, 3) the passivity violations,
+    and the sums over the samples of the power the actuators put in and of the power dissipated; with
+    ``records``, ``force_out`` (D, R, 4, n) each corner's controlled force.
     """
     fail = np.full((M.shape[0] * r.shape[0], 1), -1, dtype=np.int64)
-    M, C0, K0, S, k, c, G, q, P, r, rd, z0, v0 = read_only(M, C0, K0, S, k, c, G, q, P, r, rd, z0, v0)
+    M, C0, K0, S, k, c, G, q, P, r, rd, z0, v0, cp, gain = read_only(M, C0, K0, S, k, c, G, q, P, r, rd, z0, v0, cp,
+                                                                      gain)
     in_chunks(_newton_pairs, len(fail), fail, M, C0, K0, S, k, c, G, float(kt), float(ct), q, P, float(unilateral),
               r, rd, z0, v0, float(dt), bool(records), bool(accelerations), z_out, v_out, a_out, tyre_out, stop_out,
-              acc_out, stats, final, iterations)
+              acc_out, stats, final, iterations, cp, gain, force_out, ctl_out)
     return fail
