@@ -34,28 +34,30 @@ def semi_active_update(z, v, a, Sh, sw, cpd, cd, first):
 
 
 @numba.njit(cache=True, inline="always")
-def active_forces(z, v, ri, gd, f_max, u, saturated):
+def active_forces(z, v, ri, gd, f_max, u, saturated, flips):
     """The LQR tensions u = −K [z; ż; r] at the iterate, each clipped at ±f_max[i] (``saturated``: 1 where
-    clipped, which removes its row from the Newton tangent)."""
+    clipped, which removes its row from the Newton tangent; ``flips`` counts a corner's changes of regime
+    within the step)."""
     for i in range(4):
         acc = 0.0
         for j in range(8):
             acc -= gd[i, j] * z[j] + gd[i, 8 + j] * v[j]
         for j in range(4):
             acc -= gd[i, 16 + j] * ri[j]
-        if acc > f_max[i]:
-            u[i], saturated[i] = f_max[i], 1.0
-        elif acc < -f_max[i]:
-            u[i], saturated[i] = -f_max[i], 1.0
-        else:
-            u[i], saturated[i] = acc, 0.0
+        clipped = 1.0 if abs(acc) > f_max[i] else 0.0
+        if clipped != saturated[i]:
+            flips[i] += 1.0
+        saturated[i] = clipped
+        u[i] = f_max[i] if acc > f_max[i] else (-f_max[i] if acc < -f_max[i] else acc)
 
 
 @numba.njit(cache=True, inline="always")
-def dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, saturated, J, perm, rhs, dz, work):
+def dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, saturated, flips, J, perm, rhs, dz, work):
     """One Newton update of z by J dz = −res with the full 8 × 8 tangent: the passive car's (masses, the
     linear part, each corner's element tangent kappa on its stroke row and the tyre's tau on its wheel)
-    plus each unsaturated LQR row s_i ∂u_i/∂z, ∂u_i/∂z_j = −(K_ij + b₁ K_i,8+j)."""
+    plus each unsaturated LQR row s_i ∂u_i/∂z, ∂u_i/∂z_j = −(K_ij + b₁ K_i,8+j). A corner that has changed
+    regime twice in the step sits at its kink: it takes half its row (a generalized derivative of the
+    clip, between its two regimes), which ends the cycle between them."""
     for j in range(8):
         for m in range(8):
             J[j, m] = 0.0
@@ -70,11 +72,10 @@ def dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, saturated
             sj = Sh[i, j] if j < 4 else (sw[i] if j == w else 0.0)
             if sj == 0.0:
                 continue
+            share = 0.5 if flips[i] >= 2.0 else 1.0 - saturated[i]
             for m in range(8):
                 sm = Sh[i, m] if m < 4 else (sw[i] if m == w else 0.0)
-                J[j, m] += kappa[i] * sj * sm
-                if saturated[i] == 0.0:
-                    J[j, m] -= sj * (gd[i, m] + b1 * gd[i, 8 + m])
+                J[j, m] += kappa[i] * sj * sm - share * sj * (gd[i, m] + b1 * gd[i, 8 + m])
     factor8(J, perm)
     for j in range(8):
         rhs[j] = -res[j]

@@ -206,17 +206,24 @@ def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, 
     kappa, tau, Ts, rhs, work, dz, kd, cd, Gd = per_corner[0], per_corner[1], per_corner[2], per_corner[3], \
         per_corner[4], per_corner[5], per_corner[6], per_corner[7], per_corner[8]
     C0d, K0d, Sh = square[0], square[1], square[2]
+    last = np.inf  # the residual at the last accepted iterate (the active car's line search)
     for it in range(MAX_ITERATIONS):
         _state(z, v, a, zp, vn, ap, b0, dt)
         if active:
-            active_forces(z, v, ri, gd, ctl[2], ctl[0], ctl[1])
+            active_forces(z, v, ri, gd, ctl[2], ctl[0], ctl[1], ctl[3])
         worst, cubic = _residual(z, v, a, ri, rdi, Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, Pd,
                                  unilateral, res, kappa, tau, Ts, b1, codes, ctl[0])
         if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
             return True, it + 1
+        if active and it > 3 and worst > last:  # the saturations cycle: back half the step (a line search)
+            for j in range(8):
+                dvec[1, j] *= 0.5
+                z[j] -= dvec[1, j]
+            continue
+        last = worst
         if active:
-            dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, ctl[1], dense, dperm, dvec[0],
-                         dvec[1], dvec[2])
+            dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, ctl[1], ctl[3], dense, dperm,
+                         dvec[0], dvec[1], dvec[2])
             continue
         # Newton (_newton_update), with the factors of the table entry of the corners' branches
         slot = _factor_slot(codes)
@@ -295,13 +302,13 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
         semi, active = 1 <= law <= 3, law == 5
         cpd = numba.carray(stack_array(32, np.float64), (4, 8))
         gd = numba.carray(stack_array(80, np.float64), (4, 20))
-        ctl = numba.carray(stack_array(12, np.float64), (3, 4))
+        ctl = numba.carray(stack_array(16, np.float64), (4, 4))  # u, saturated, f_max, regime changes
         for i in range(4):
             for j in range(8):
                 cpd[i, j] = cp[d, i, j]
             for j in range(20):
                 gd[i, j] = gain[d, i, j] if active else 0.0
-            ctl[0, i], ctl[1, i], ctl[2, i] = 0.0, 0.0, cpd[i, 6]
+            ctl[0, i], ctl[1, i], ctl[2, i], ctl[3, i] = 0.0, 0.0, cpd[i, 6], 0.0
         dense = numba.carray(stack_array(64, np.float64), (8, 8))
         dperm = numba.carray(stack_array(8, np.int64), 8)
         dvec = numba.carray(stack_array(24, np.float64), (3, 8))
@@ -311,7 +318,7 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
         if semi:
             semi_active_update(z, v, a, Sh, sw, cpd, cd, True)
         if active:
-            active_forces(z, v, r[rr, 0], gd, ctl[2], ctl[0], ctl[1])
+            active_forces(z, v, r[rr, 0], gd, ctl[2], ctl[0], ctl[1], ctl[3])
         st = numba.carray(stack_array(N_STATS, np.float64), N_STATS)
         start_statistics(st)
         stops = False
@@ -329,6 +336,8 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
             if step > 0:
                 if semi:  # the command from the last step's state, held over this one
                     semi_active_update(z, v, a, Sh, sw, cpd, cd, False)
+                for i in range(4):
+                    ctl[3, i] = 0.0
                 ri, rdi = r[rr, step], rd[rr, step]
                 # z_{n+1} = zp + β dt² a_{n+1} with zp = z_n + dt v_n + (1/2 − β) dt² a_n; predictor a_{n+1} = a_n
                 for j in range(8):

@@ -1,0 +1,80 @@
+"""The bound (issue 36): its degenerate case, its order against every controller of the ladder, and the
+active bound against the semi-active one. Short windows keep the suite on its budget: the properties hold
+on any window."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+import workbench as wb
+from workbench.cli.main import main
+from workbench.control import Skyhook
+
+ROAD = wb.Road(road_class="C", speed=20.0)
+
+
+@pytest.fixture(autouse=True)
+def _quiet():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", wb.NyquistWarning)
+        yield
+
+
+def test_a_degenerate_range_has_one_feasible_point_the_passive_car():
+    """c_min = c_max = the design's damping: the semi-active bound's one feasible point is the passive
+    car, whose window F1 it reproduces within 1e-4 (Ipopt's bound relaxation, 1e-8, moves a fixed
+    coefficient by about that much)."""
+    c = wb.Design().c_front
+    result = wb.optimal_bound(road=ROAD, duration=2.0, damper=Skyhook(c_min=c, c_max=c), modes=("semi-active",))
+    passive, bound = result.ladder[0], result.bounds[0]
+    assert bound.status == "Solve_Succeeded"
+    assert abs(bound.F1 / passive["F1"] - 1) <= 1e-4
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
+def test_the_bound_is_at_or_below_every_controller_within_its_limits(seed):
+    """On five seeds: each bound at or below every ladder entry that meets the same limits (1e-3
+    relative, Ipopt's tolerance and its feasibility slack); the active bound, whose force limit exceeds every
+    entry's force, at or below the semi-active bound. The ladder's limits are loosened by 30 % so that the
+    semi-active laws meet them."""
+    passive = wb.optimal_bound(road=ROAD, seed=seed, duration=1.0, modes=())
+    limits = {"stroke_limit": 1.3 * passive.limits["stroke_mm"] / 1000,
+              "holding_limit": 1.3 * passive.limits["road_holding"]}
+    result = wb.optimal_bound(road=ROAD, seed=seed, duration=1.0, f_max=1e5, **limits)
+    semi, active = result.bounds
+    assert semi.status == active.status == "Solve_Succeeded"
+    entries = {e["name"]: e for e in result.ladder}
+    semi_laws = ("passive", "skyhook", "on-off", "groundhook", "hybrid", "add")
+    within = [n for n in semi_laws if entries[n]["within_limits"]]
+    assert within, "no semi-active law meets the limits: the test compares nothing"
+    for name in within:
+        assert semi.F1 <= entries[name]["F1"] * (1 + 1e-3), name
+    for name, entry in entries.items():
+        if entry["within_limits"] and name != "active bound":
+            assert active.F1 <= entry["F1"] * (1 + 1e-3), name
+    peak = max(np.abs(h["force"]).max() for h in result.histories.values())
+    assert peak <= 1e5
+
+
+def test_bound_on_the_command_line(capsys):
+    """``workbench bound --json``: the bound's and the ladder's fields, by name."""
+    assert main(["bound", "--duration", "1", "--mode", "active", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [b["mode"] for b in out["bound"]] == ["active"]
+    assert set(out["bound"][0]) == {"mode", "F1", "F2", "F3", "status", "iterations", "seconds"}
+    names = [e["name"] for e in out["ladder"]]
+    assert names == ["passive", "skyhook", "on-off", "groundhook", "hybrid", "add", "lqr", "active bound"]
+    assert all(set(e) == {"name", "F1", "F2", "F3", "within_limits"} for e in out["ladder"])
+    assert out["ladder"][-1]["F1"] < out["ladder"][0]["F1"]
+
+
+def test_bound_refuses_what_it_cannot_do():
+    with pytest.raises(wb.InputError, match="the linear car for the bound"):
+        wb.optimal_bound(vehicle=wb.Vehicle(bump_gap=0.05, bump_stiffness=1e5), duration=1.0)
+    with pytest.raises(wb.InputError, match="semi-active law"):
+        wb.optimal_bound(damper=wb.LQR(), duration=1.0)
+    with pytest.raises(wb.InputError, match="mode"):
+        wb.optimal_bound(modes=("passive",), duration=1.0)
