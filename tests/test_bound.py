@@ -78,3 +78,15 @@ def test_bound_refuses_what_it_cannot_do():
         wb.optimal_bound(damper=wb.LQR(), duration=1.0)
     with pytest.raises(wb.InputError, match="mode"):
         wb.optimal_bound(modes=("passive",), duration=1.0)
+
+
+def test_the_ladder_as_a_frame_and_a_figure():
+    """The ladder's frame (F1's change from the passive car, %) and its three-panel figure."""
+    result = wb.optimal_bound(road=ROAD, duration=0.5, modes=("active",))
+    frame = result.to_frame()
+    assert list(frame.index) == [e["name"] for e in result.ladder]
+    assert frame.loc["passive", "F1 change (%)"] == 0.0
+    assert frame.loc["active bound", "F1 change (%)"] == pytest.approx(
+        100 * (result.bounds[0].F1 / result.ladder[0]["F1"] - 1))
+    fig = result.plot()
+    assert len(fig.axes) == 3 and "the bound's limit" in [t.get_text() for t in fig.axes[1].get_legend().get_texts()]

@@ -99,8 +99,8 @@ def test_frequency_nan_is_reported_with_the_design(monkeypatch):
     import workbench.frequency as fr
     real = fr.responses
 
-    def poisoned(system, lines, outputs):
-        Y, rows = real(system, lines, outputs)
+    def poisoned(system, lines, outputs, road_factor=None):
+        Y, rows = real(system, lines, outputs, road_factor)
         Y[:, :, 7] = np.nan
         return Y, rows
     monkeypatch.setattr(fr, "responses", poisoned)

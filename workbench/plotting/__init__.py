@@ -21,7 +21,7 @@ from workbench.plotting.common import (
     FigureView, png,
 )
 from workbench.plotting.fronts import (
-    conditions_heatmap_figure, front_figures, front_plot, front_projections_figure, objectives_figure,
+    conditions_heatmap_figure, front_figures, front_plot, front_projections_figure, ladder_figure, objectives_figure,
     refinement_figure, static_positions_figure, study_front_figures, study_front_plot, two_fronts_figure,
     worst_condition_front_figure,
 )
@@ -38,7 +38,8 @@ from workbench.plotting.sweeps import (
 __all__ = [
     "FigureView", "NYQUIST_MARGIN", "SWEEP_MIN_SPAN", "TimeHistoryFigures", "WhatIfView",
     "conditions_heatmap_figure", "convergence_figure", "discretisation_figure", "equivalent_sweep_figure",
-    "front_figures", "front_plot", "front_projections_figure", "mode_shape_figure", "nonlinear_history_figure",
+    "front_figures", "front_plot", "front_projections_figure", "ladder_figure", "mode_shape_figure",
+    "nonlinear_history_figure",
     "objectives_figure", "parameter_sweep_figure", "png", "refinement_figure", "response_plot",
     "road_psd_figure", "road_sweep_figure", "seat_history_figure", "sensitivity_bars", "sensitivity_figure",
     "static_positions_figure", "study_front_figures", "study_front_plot", "time_history_figures",

@@ -215,3 +215,27 @@ def static_positions_figure(labels: Sequence[str], statics, *, fig: Figure | Non
     axes[1].legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.suptitle("Static position of the design at each condition's payload")
     return fig
+
+
+def ladder_figure(result, *, fig: Figure | None = None) -> Figure:
+    """The bound's ladder (:class:`workbench.bound.BoundResult`): F1, F2 and F3 of each entry, one panel
+    each, the entries that meet the bound's limits solid and the others hatched, the limits dashed."""
+    fig = fig if fig is not None else Figure(figsize=(12, 3.6), layout="constrained")
+    axes = fig.subplots(1, 3)
+    F, names = result.objectives(), [e["name"] for e in result.ladder]
+    within = [e["within_limits"] for e in result.ladder]
+    x = np.arange(len(names))
+    limits = (None, result.limits["road_holding"], result.limits["stroke_mm"])
+    labels = ("F1 window (m/s²)", "F2 window, quadratic mean (-)", "F3 window, largest |f| (mm)")
+    for j, ax in enumerate(axes):
+        for k in x:
+            ax.bar(k, F[k, j], color="tab:blue" if within[k] else "white", edgecolor="tab:blue",
+                   hatch=None if within[k] else "//")
+        if limits[j] is not None:
+            ax.axhline(limits[j], color="k", ls="--", lw=1, label="the bound's limit")
+            ax.legend(fontsize="small")
+        ax.set_xticks(x, names, rotation=60, ha="right", fontsize="small")
+        ax.set(ylabel=labels[j], title=labels[j].split(" (")[0])
+        ax.grid(True, axis="y", alpha=0.3)
+    fig.suptitle(result.caption() + " (hatched: beyond the limits)", fontsize="small")
+    return fig
