@@ -177,14 +177,10 @@ def simulate_window(window: Window, controller: Controller | None) -> dict:
     rec = out.records
     stroke = system.stroke[0] @ rec.z[0, 0]
     rate = system.stroke[0] @ rec.zdot[0, 0]
-    if rec.force is not None and controller is not None and not controller.semi_active:
-        _, _, _, _, c = corner_elements(system, window.vehicle)
-        force = rec.force[0, 0] + c[0][:, None] * rate  # the actuator and the damper beside it
-    elif rec.force is not None:
-        force = rec.force[0, 0]
-    else:
-        _, _, _, _, c = corner_elements(system, window.vehicle)
-        force = c[0][:, None] * rate
+    # the corner force replacing the damper: the semi-active damper's, or the design's damper and an actuator
+    damper = 0.0 if controller is not None and controller.semi_active else \
+        corner_elements(system, window.vehicle)[4][0][:, None] * rate
+    force = damper + (0.0 if rec.force is None else rec.force[0, 0])
     F1, F2, F3 = score_window(window, rec.zddot[0, 0, 0], stroke, rec.tyre[0, 0])
     return {"F1": F1, "F2": F2, "F3": F3, "seat": rec.zddot[0, 0, 0], "force": force, "stroke_rate": rate,
             "z": rec.z[0, 0], "zdot": rec.zdot[0, 0], "zddot": rec.zddot[0, 0]}
