@@ -144,6 +144,64 @@ def test_the_lqr_frequency_domain_equals_its_time_domain():
     np.testing.assert_array_less(np.abs(fe.objectives()[0] - F), 4 * se + 0.01 * np.abs(F))
 
 
+def _enumerated_lqr_steps(system, gain, f_max, r, rd, dt, n):
+    """Average-acceleration Newmark of M z̈ + C ż + K z = B_disp r + B_vel ṙ + B_u clip(−K_lqr x) from
+    rest, each step solved by trying the clip's 3⁴ saturation regimes (linear in each) until one is
+    consistent: (n, 4) tensions. Written here, independently of the kernel's Newton step."""
+    import itertools
+
+    from workbench.newmark import BETA, GAMMA
+    M, C, K, Bd, Bv = system.M[0], system.C[0], system.K[0], system.B_disp[0], system.B_vel[0]
+    Bu = -system.stroke[0].T
+    b0, z, v = 1.0 / (BETA * dt * dt), np.zeros(8), np.zeros(8)
+
+    def tension(z, v, ri, pattern):
+        raw = -gain @ np.concatenate([z, v, ri])
+        return np.where(pattern == 0, raw, pattern * f_max), raw
+
+    a = np.linalg.solve(M, Bd @ r[:, 0] + Bv @ rd[:, 0] + Bu @ np.clip(-gain[:, 16:] @ r[:, 0], -f_max, f_max))
+    out = [np.clip(-gain[:, 16:] @ r[:, 0], -f_max, f_max)]
+    for step in range(1, n):
+        zp, vn, ap = z + dt * v + (0.5 - BETA) * dt * dt * a, v, a
+
+        def residual(zi, pattern):
+            ai = b0 * (zi - zp)
+            vi = vn + dt * ((1 - GAMMA) * ap + GAMMA * ai)
+            u, raw = tension(zi, vi, r[:, step], pattern)
+            return M @ ai + C @ vi + K @ zi - Bd @ r[:, step] - Bv @ rd[:, step] - Bu @ u, raw, ai, vi, u
+        for pattern in map(np.array, itertools.product([0, 1, -1], repeat=4)):
+            r0 = residual(np.zeros(8), pattern)[0]
+            A = np.stack([residual(e, pattern)[0] - r0 for e in np.eye(8)], axis=1)
+            zi = np.linalg.solve(A, -r0)
+            _, raw, ai, vi, u = residual(zi, pattern)
+            if np.all(np.where(pattern == 0, np.abs(raw) <= f_max, pattern * raw >= f_max)):
+                break
+        else:
+            raise AssertionError(f"no consistent saturation regime at step {step}")
+        z, v, a = zi, vi, ai
+        out.append(u)
+    return np.array(out)
+
+
+def test_a_saturating_lqr_is_the_enumerated_newmark_step():
+    """From rest on class D at 20 m/s the default LQR at f_max = 1 kN saturates on many samples, where a Newton
+    step that linearizes the clip cycles between regimes. The compiled stepper's tensions equal those of a
+    Newmark step that tries every regime in numpy (written in this test). 1e-9 of f_max (1e-6 N): the two
+    solve the same linear equations in another order, and the stiff gain (1e6 N/m) amplifies the
+    displacements' rounding (1e-15 m) to the 1e-9 N seen."""
+    from workbench.compiled import prepare_batch
+    from workbench.controlled import control_arrays
+    rd_road = wb.Road(road_class="D", speed=20.0, duration=3.0)
+    controller = LQR(f_max=1000.0)
+    response = simulate(X_R, road=rd_road, seed=3, realizations=1, initial="rest", controller=controller)
+    _, vehicle, _, system, _, r, rd, _, _ = prepare_batch(X_R, rd_road, None, 3, 1, "rest")
+    cp, gain = control_arrays(controller, system, vehicle, rd_road.dt, rd_road.speed)
+    expected = _enumerated_lqr_steps(system, gain[0], cp[0, :, 6], r[0], rd[0], rd_road.dt, r.shape[-1])
+    force = response.corner_force[0, 0].T
+    assert np.mean(np.abs(expected) >= 1000.0 - 1e-9) > 0.1  # the clip is exercised
+    np.testing.assert_allclose(force, expected, rtol=0, atol=1e-9 * 1000.0)
+
+
 def test_controllers_are_checked_by_name():
     with pytest.raises(InputError, match="c_max_front"):
         Skyhook(c_min=3000, c_max_front=1000)

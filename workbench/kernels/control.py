@@ -10,7 +10,7 @@ import types
 
 from workbench import control
 from workbench._numba import numba
-from workbench.kernels.linalg import factor8, lu_solve8
+from workbench.kernels.linalg import factor4, factor8, lu_solve4, lu_solve8
 
 #: :func:`workbench.control.semi_active_command`, compiled from its own code object.
 command = numba.njit(cache=True, inline="always")(
@@ -34,30 +34,73 @@ def semi_active_update(z, v, a, Sh, sw, cpd, cd, first):
 
 
 @numba.njit(cache=True, inline="always")
-def active_forces(z, v, ri, gd, f_max, u, saturated, flips):
-    """The LQR tensions u = −K [z; ż; r] at the iterate, each clipped at ±f_max[i] (``saturated``: 1 where
-    clipped, which removes its row from the Newton tangent; ``flips`` counts a corner's changes of regime
-    within the step)."""
+def active_forces(z, v, ri, gd, f_max, u, raw):
+    """The LQR tensions u = clip(−K [z; ż; r], ±f_max[i]) at the iterate, and their arguments ``raw``."""
     for i in range(4):
         acc = 0.0
         for j in range(8):
             acc -= gd[i, j] * z[j] + gd[i, 8 + j] * v[j]
         for j in range(4):
             acc -= gd[i, 16 + j] * ri[j]
-        clipped = 1.0 if abs(acc) > f_max[i] else 0.0
-        if clipped != saturated[i]:
-            flips[i] += 1.0
-        saturated[i] = clipped
+        raw[i] = acc
         u[i] = f_max[i] if acc > f_max[i] else (-f_max[i] if acc < -f_max[i] else acc)
 
 
 @numba.njit(cache=True, inline="always")
-def dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, saturated, flips, J, perm, rhs, dz, work):
-    """One Newton update of z by J dz = −res with the full 8 × 8 tangent: the passive car's (masses, the
-    linear part, each corner's element tangent kappa on its stroke row and the tyre's tau on its wheel)
-    plus each unsaturated LQR row s_i ∂u_i/∂z, ∂u_i/∂z_j = −(K_ij + b₁ K_i,8+j). A corner that has changed
-    regime twice in the step sits at its kink: it takes half its row (a generalized derivative of the
-    clip, between its two regimes), which ends the cycle between them."""
+def _regime_solve(P, q, f, pattern, A4, perm4, rhs4, y, work4):
+    """y of y = q + P clip(y) in one saturation regime (pattern[i]: 0 within ±f[i], ±1 clipped at ±f[i]),
+    (I − P D) y = q + P (I − D) s f; returns whether y lies in that regime."""
+    for i in range(4):
+        acc = q[i]
+        for j in range(4):
+            A4[i, j] = (1.0 if i == j else 0.0) - (P[i, j] if pattern[j] == 0.0 else 0.0)
+            acc += P[i, j] * pattern[j] * f[j]
+        rhs4[i] = acc
+    factor4(A4, perm4)
+    lu_solve4(A4, perm4, rhs4, y, work4)
+    inside = True
+    for i in range(4):
+        p = pattern[i]
+        inside = inside and ((p == 0.0 and abs(y[i]) <= f[i]) or (p == 1.0 and y[i] >= f[i])
+                             or (p == -1.0 and y[i] <= -f[i]))
+    return inside
+
+
+@numba.njit(cache=True, inline="always")
+def _clipped_solve(P, q, f, pl, perm4):
+    """The solution y of the piecewise-linear y = q + P clip(y, ±f) into pl[2, 1], and clip(y) into pl[3, 1].
+    Each regime's linear solve is exact: the regime of the last solution is tried next, and if that
+    cycles, the 3⁴ regimes in turn (the equation has one solution when, as here, every I − P D has
+    the same sign of determinant). Returns whether a solution was found."""
+    A4, pattern = pl[0], pl[3, 0]
+    rhs4, y, work4 = pl[2, 0], pl[2, 1], pl[2, 2]
+    for i in range(4):
+        pattern[i] = 0.0 if abs(q[i]) <= f[i] else (1.0 if q[i] > 0.0 else -1.0)
+    found = False
+    for _ in range(4):
+        found = _regime_solve(P, q, f, pattern, A4, perm4, rhs4, y, work4)
+        if found:
+            break
+        for i in range(4):
+            pattern[i] = 0.0 if abs(y[i]) <= f[i] else (1.0 if y[i] > 0.0 else -1.0)
+    code = 0
+    while not found and code < 81:
+        rest = code
+        for i in range(4):
+            pattern[i] = float(rest % 3 - 1)
+            rest //= 3
+        found = _regime_solve(P, q, f, pattern, A4, perm4, rhs4, y, work4)
+        code += 1
+    for i in range(4):
+        pl[3, 1, i] = f[i] if y[i] > f[i] else (-f[i] if y[i] < -f[i] else y[i])
+    return found
+
+
+@numba.njit(cache=True, inline="always")
+def _passive_tangent(kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, J, perm, vec, pl):
+    """The LU factors of the passive car's 8 × 8 tangent J_p into J, perm (masses, the linear part, each
+    corner's element tangent kappa on its stroke row s_i and the tyre's tau on its wheel), the columns
+    J_p⁻¹ s_iᵀ into vec[4 + i] and P = −G J_p⁻¹ Sᵀ into pl[1] (see :func:`dense_update`)."""
     for j in range(8):
         for m in range(8):
             J[j, m] = 0.0
@@ -67,18 +110,64 @@ def dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, saturated
             J[j, m] += K0d[j, m] + b1 * C0d[j, m]
     for i in range(4):
         w = 4 + i
-        J[w, w] += tau[i]
-        for j in range(8):  # the stroke row s_i: Sh[i] on DOFs 0-3, sw[i] on the wheel
-            sj = Sh[i, j] if j < 4 else (sw[i] if j == w else 0.0)
-            if sj == 0.0:
-                continue
-            share = 0.5 if flips[i] >= 2.0 else 1.0 - saturated[i]
-            for m in range(8):
-                sm = Sh[i, m] if m < 4 else (sw[i] if m == w else 0.0)
-                J[j, m] += kappa[i] * sj * sm - share * sj * (gd[i, m] + b1 * gd[i, 8 + m])
+        J[w, w] += tau[i] + kappa[i] * sw[i] * sw[i]
+        for j in range(4):
+            J[j, w] += kappa[i] * Sh[i, j] * sw[i]
+            J[w, j] += kappa[i] * sw[i] * Sh[i, j]
+            for m in range(4):
+                J[j, m] += kappa[i] * Sh[i, j] * Sh[i, m]
     factor8(J, perm)
+    rhs, work = vec[0], vec[2]
+    for i in range(4):
+        for j in range(8):
+            rhs[j] = Sh[i, j] if j < 4 else (sw[i] if j == 4 + i else 0.0)
+        lu_solve8(J, perm, rhs, vec[4 + i], work)
+    P = pl[1]
+    for i in range(4):
+        for k in range(4):
+            acc = 0.0
+            for m in range(8):
+                acc += (gd[i, m] + b1 * gd[i, 8 + m]) * vec[4 + k, m]
+            P[i, k] = acc
+
+
+@numba.njit(cache=True, inline="always")
+def dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, u, raw, f_max, J, perm, vec, pl):
+    """One Newton update of z with the LQR's clip solved exactly, not linearized: with J_p the passive car's
+    8 × 8 tangent (masses, the linear part, each corner's element tangent kappa on its stroke row s_i and
+    the tyre's tau on its wheel), the update is dz = −J_p⁻¹ (res − Σ s_iᵀ u_i + Σ s_iᵀ clip(y_i)), where
+    the tensions' arguments y = raw + G dz (G = ∂raw/∂z, ∂raw_i/∂z_m = −(K_im + b₁ K_i,8+m)) solve the
+    4-dimensional piecewise-linear y = q + P clip(y) (:func:`_clipped_solve`). A Newton step that
+    linearizes the clip cycles between the saturated regimes when the gain is stiff (the step then
+    ignores the gain); this one is exact for linear element laws. J_p's factors, J_p⁻¹ Sᵀ and P are kept
+    while the tangents are those they were built with (vec[1]: kappa, then tau; NaN: none yet). ``u``,
+    ``raw``: the tensions at the iterate and their arguments (:func:`active_forces`). Work arrays: vec (8, 8) rows 0-2 vectors, rows 3-7
+    J_p⁻¹ [res − Σ s_iᵀ u_i, s_0ᵀ, …, s_3ᵀ]; pl (4, 4, 4); perm (12): J_p's row order, then the regime's.
+    Returns whether the clip's equation was solved."""
+    cached, rhs, work = vec[1], vec[0], vec[2]
+    same = True
+    for i in range(4):
+        same = same and kappa[i] == cached[i] and tau[i] == cached[4 + i]
+    if not same:
+        _passive_tangent(kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, J, perm, vec, pl)
+        for i in range(4):
+            cached[i], cached[4 + i] = kappa[i], tau[i]
     for j in range(8):
-        rhs[j] = -res[j]
-    lu_solve8(J, perm, rhs, dz, work)
+        rhs[j] = res[j]
+    for i in range(4):
+        for j in range(4):
+            rhs[j] -= Sh[i, j] * u[i]
+        rhs[4 + i] -= sw[i] * u[i]
+    lu_solve8(J, perm, rhs, vec[3], work)
+    P, q = pl[1], pl[2, 3]
+    for i in range(4):  # q = raw − G X₀, with G_im = −(K_im + b₁ K_i,8+m)
+        q[i] = raw[i]
+        for m in range(8):
+            q[i] += (gd[i, m] + b1 * gd[i, 8 + m]) * vec[3, m]
+    found = _clipped_solve(P, q, f_max, pl, perm[8:])
     for j in range(8):
-        z[j] += dz[j]
+        acc = vec[3, j]
+        for k in range(4):
+            acc += vec[4 + k, j] * pl[3, 1, k]
+        z[j] -= acc
+    return found

@@ -195,45 +195,41 @@ def _control_statistics(control, force_out, records, d, rr, step, z, v, Sh, sw, 
 
 @numba.njit(cache=True, inline="always")
 def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, pivots, inverse_wheel, tangents,
-                       ri, rdi, kt, ct, unilateral, b0, b1, dt, scale, active, gd, ctl, dense, dperm, dvec):
+                       ri, rdi, kt, ct, unilateral, b0, b1, dt, scale, active, gd, ctl, dense, dperm, dvec, pl):
     """One step's Newton iterations from the predictor in z (the work arrays are the caller's, on its stack;
     fewer than 30 arguments, numba's limit for inlining): ``(converged, iterations)``, with z, ż, z̈ and the
     tyre forces Ts of the converged state. With ``active`` (an LQR, gain gd), the actuator tensions ctl[0]
-    (saturated: ctl[1], at ±ctl[2]) join the residual and the update is :func:`dense_update` (on the
-    dense work arrays), iterated until the residual converges."""
+    (clipped from their arguments ctl[1] at ±ctl[2]) join the residual and the update is
+    :func:`dense_update` (on the dense work arrays), which is exact, as the passive update is, within one
+    branch of piecewise-linear laws."""
     z, v, a, res, zp, ap, vn, Md = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4], per_dof[5], \
         per_dof[6], per_dof[7]
     kappa, tau, Ts, rhs, work, dz, kd, cd, Gd = per_corner[0], per_corner[1], per_corner[2], per_corner[3], \
         per_corner[4], per_corner[5], per_corner[6], per_corner[7], per_corner[8]
     C0d, K0d, Sh = square[0], square[1], square[2]
-    last = np.inf  # the residual at the last accepted iterate (the active car's line search)
     for it in range(MAX_ITERATIONS):
         _state(z, v, a, zp, vn, ap, b0, dt)
         if active:
-            active_forces(z, v, ri, gd, ctl[2], ctl[0], ctl[1], ctl[3])
+            active_forces(z, v, ri, gd, ctl[2], ctl[0], ctl[1])
         worst, cubic = _residual(z, v, a, ri, rdi, Md, C0d, K0d, Sh, sw, kd, cd, kt, ct, Gd, qd, Pd,
                                  unilateral, res, kappa, tau, Ts, b1, codes, ctl[0])
         if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
             return True, it + 1
-        if active and it > 3 and worst > last:  # the saturations cycle: back half the step (a line search)
-            for j in range(8):
-                dvec[1, j] *= 0.5
-                z[j] -= dvec[1, j]
-            continue
-        last = worst
-        if active:
-            dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, ctl[1], ctl[3], dense, dperm,
-                         dvec[0], dvec[1], dvec[2])
-            continue
-        # Newton (_newton_update), with the factors of the table entry of the corners' branches
-        slot = _factor_slot(codes)
-        _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, factors[slot], pivots[slot],
-                       inverse_wheel[slot], tangents[slot], rhs, dz, work)
+        if active:  # the update solves the clip exactly (dense_update)
+            if not dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, ctl[0], ctl[1], ctl[2],
+                                dense, dperm, dvec, pl):
+                return False, it + 1
+        else:  # Newton (_newton_update), with the factors of the table entry of the corners' branches
+            slot = _factor_slot(codes)
+            _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, factors[slot], pivots[slot],
+                           inverse_wheel[slot], tangents[slot], rhs, dz, work)
         # Within one branch of piecewise-linear laws this Newton step is exact: if no element
         # changed branch, the step has converged (its residual is rounding).
         if not cubic:
             _state(z, v, a, zp, vn, ap, b0, dt)
             if _same_branches(z, v, ri, rdi, Sh, sw, kt, ct, Gd, qd, unilateral, codes):
+                if active:  # the tensions of the converged state
+                    active_forces(z, v, ri, gd, ctl[2], ctl[0], ctl[1])
                 for i in range(4):  # the tyre forces of the converged state
                     w = 4 + i
                     Ts[i] = tyre_force(ri[i] - z[w], rdi[i] - v[w], kt, ct, Gd[i], unilateral)[0]
@@ -302,23 +298,26 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
         semi, active = 1 <= law <= 3, law == 5
         cpd = numba.carray(stack_array(32, np.float64), (4, 8))
         gd = numba.carray(stack_array(80, np.float64), (4, 20))
-        ctl = numba.carray(stack_array(16, np.float64), (4, 4))  # u, saturated, f_max, regime changes
+        ctl = numba.carray(stack_array(12, np.float64), (3, 4))  # u, its argument before the clip, f_max
         for i in range(4):
             for j in range(8):
                 cpd[i, j] = cp[d, i, j]
             for j in range(20):
                 gd[i, j] = gain[d, i, j] if active else 0.0
-            ctl[0, i], ctl[1, i], ctl[2, i], ctl[3, i] = 0.0, 0.0, cpd[i, 6], 0.0
+            ctl[0, i], ctl[1, i], ctl[2, i] = 0.0, 0.0, cpd[i, 6]
         dense = numba.carray(stack_array(64, np.float64), (8, 8))
-        dperm = numba.carray(stack_array(8, np.int64), 8)
-        dvec = numba.carray(stack_array(24, np.float64), (3, 8))
+        dperm = numba.carray(stack_array(12, np.int64), 12)
+        dvec = numba.carray(stack_array(64, np.float64), (8, 8))
+        pl = numba.carray(stack_array(64, np.float64), (4, 4, 4))
+        for j in range(8):
+            dvec[1, j] = np.nan  # the tangents dense_update's factors were built with: none yet
         control = numba.carray(stack_array(3, np.float64), 3)  # violations, energy put in, energy dissipated
         for j in range(3):
             control[j] = 0.0
         if semi:
             semi_active_update(z, v, a, Sh, sw, cpd, cd, True)
         if active:
-            active_forces(z, v, r[rr, 0], gd, ctl[2], ctl[0], ctl[1], ctl[3])
+            active_forces(z, v, r[rr, 0], gd, ctl[2], ctl[0], ctl[1])
         st = numba.carray(stack_array(N_STATS, np.float64), N_STATS)
         start_statistics(st)
         stops = False
@@ -336,8 +335,6 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
             if step > 0:
                 if semi:  # the command from the last step's state, held over this one
                     semi_active_update(z, v, a, Sh, sw, cpd, cd, False)
-                for i in range(4):
-                    ctl[3, i] = 0.0
                 ri, rdi = r[rr, step], rd[rr, step]
                 # z_{n+1} = zp + β dt² a_{n+1} with zp = z_n + dt v_n + (1/2 − β) dt² a_n; predictor a_{n+1} = a_n
                 for j in range(8):
@@ -347,7 +344,7 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                     z[j] = zp[j] + BETA * dt * dt * a[j]
                 converged, used = _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, pivots,
                                                      inverse_wheel, tangents, ri, rdi, kt, ct, unilateral, b0, b1, dt,
-                                                     scale, active, gd, ctl, dense, dperm, dvec)
+                                                     scale, active, gd, ctl, dense, dperm, dvec, pl)
                 total += used
                 if not converged:
                     fail[pair, 0] = step
