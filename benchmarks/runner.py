@@ -35,6 +35,9 @@ coldstart
     the wall time of ``workbench warmup`` (cold and warm), the README's main job and the first nonlinear
     ``evaluate``, each in a subprocess with a fresh home and an empty kernel cache, beside the imports
     they cannot skip (benchmarks/coldstart.py).
+control
+    the controlled Newton stepper (each law) over the passive one on the same batch, and the bound's
+    wall time on a 10 s window (benchmarks/control.py; about 3 min).
 surrogate
     plain against surrogate-assisted NSGA-II over 5 seeds (minutes; run only when named).
 what_if
@@ -445,6 +448,12 @@ def bench_coldstart() -> dict:
     return run()
 
 
+def bench_control() -> dict:
+    """The controlled stepper against the passive one, and the bound's Ipopt solves (benchmarks/control.py)."""
+    from benchmarks.control import run
+    return run()
+
+
 def bench_surrogate() -> dict:
     """Plain against surrogate-assisted NSGA-II over 5 seeds (several minutes; see benchmarks/surrogate.py)."""
     from benchmarks.surrogate import run
@@ -463,6 +472,7 @@ SECTIONS: dict[str, Callable[[], dict]] = {
     "startup": bench_startup,
     "sensitivity": bench_sensitivity,
     "coldstart": bench_coldstart,
+    "control": bench_control,
     "surrogate": bench_surrogate,
 }
 

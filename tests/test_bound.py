@@ -65,10 +65,39 @@ def test_bound_on_the_command_line(capsys):
     out = json.loads(capsys.readouterr().out)
     assert [b["mode"] for b in out["bound"]] == ["active"]
     assert set(out["bound"][0]) == {"mode", "F1", "F2", "F3", "status", "iterations", "seconds"}
-    names = [e["name"] for e in out["ladder"]]
+    names = [e["name"] for e in out["ladder"] if "tuned" not in e["name"]]
     assert names == ["passive", "skyhook", "on-off", "groundhook", "hybrid", "add", "lqr", "active bound"]
-    assert all(set(e) == {"name", "F1", "F2", "F3", "within_limits"} for e in out["ladder"])
+    assert all(set(e) == {"name", "F1", "F2", "F3", "within_limits"} | ({"controller"} if "tuned" in e["name"]
+                                                                       else set()) for e in out["ladder"])
     assert out["ladder"][-1]["F1"] < out["ladder"][0]["F1"]
+
+
+def test_a_tuned_entry_is_the_best_of_its_sweep_within_the_limits():
+    """The tuned skyhook and LQR: the controller, stepped again on the window, gives the entry's numbers
+    (1e-12: the same stepper on the same inputs), meets the limits, and no point of its sweep that meets
+    them has a lower F1."""
+    from workbench.bound import LQR_SWEEP, SKYHOOK_SHARES, SKYHOOK_SWEEP, road_window, simulate_window
+    result = wb.optimal_bound(road=ROAD, duration=2.0, modes=())
+    entries = {e["name"]: e for e in result.ladder}
+    window = road_window(wb.Design(), wb.Vehicle(), ROAD, 1, 0, 2.0)
+    limits = result.limits
+    ranges = [(2500.0 - a * 2000.0, 2500.0 + b * 2500.0) for a in SKYHOOK_SHARES for b in SKYHOOK_SHARES]
+    sweeps = {"skyhook (tuned)": [Skyhook(c_sky=c, c_min=lo, c_max=hi) for lo, hi in ranges  # x_R's 2500 N s/m
+                                  for c in SKYHOOK_SWEEP],  # in the default damper's 500-5000 N s/m
+              "lqr (tuned)": [wb.LQR(tyre=t, stroke=s, force=f) for t, s, f in LQR_SWEEP]}
+    assert {"skyhook (tuned)", "lqr (tuned)"} <= set(entries)  # each meets x_R's limits on this window
+    for name, controllers in sweeps.items():
+        runs = [simulate_window(window, c) for c in controllers]
+        ok = [r["F1"] for r in runs if r["F3"] <= limits["stroke_mm"] * (1 + 1e-6)
+              and r["F2"] <= limits["road_holding"] * (1 + 1e-6)]
+        if name not in entries:
+            assert not ok
+            continue
+        entry = entries[name]
+        again = simulate_window(window, wb.control.controller_from_mapping(entry["controller"]))
+        for k in ("F1", "F2", "F3"):
+            assert abs(again[k] - entry[k]) <= 1e-12 * abs(entry[k])
+        assert entry["within_limits"] and entry["F1"] == min(ok)
 
 
 def test_bound_refuses_what_it_cannot_do():

@@ -12,11 +12,13 @@ that minimise the mean square of the Wk-weighted seat acceleration, subject to
 * the stroke limit |f_i(t)| ≤ the passive design's largest |f_i| on the window, and the road-holding
   limit (1/4N) Σ_t Σ_i (ΔF_t,i/G_i)² ≤ the passive design's quadratic mean of the load factors, squared;
 * the hardware: ``semi-active``, F_i = c_i(t) v_i(t) with c_min ≤ c_i ≤ c_max (bilinear, nonconvex:
-  solved from the passive car and from the best semi-active law of the ladder, the better kept), or
+  solved from the passive car's history; a second start from the tuned skyhook reached the same optimum,
+  1.4e-4 apart, at twice the cost: x_R, class C at 20 m/s, seed 1, 10 s), or
   ``active``, |F_i| ≤ f_max (a convex problem). F replaces the corner damper: S = k f + F.
 
 Every entry of the ladder (the passive design, each semi-active law at its defaults on the same damper
-range, the LQR, both bounds) is scored by the same measures on the same window: F1 the RMS of that Wk
+range, the LQR, a skyhook and an LQR tuned by a small sweep to the best F1 within the limits, both
+bounds) is scored by the same measures on the same window: F1 the RMS of that Wk
 realisation of the seat acceleration (m/s²), F2 the quadratic mean of the four wheels' RMS dynamic load
 factors, F3 the largest |f_i| (mm). The window's F1 differs from a study's (which interpolates the record
 to 800 Hz before weighting, :func:`workbench.comfort.wk_filter`) by the first-order hold's attenuation of
@@ -43,8 +45,13 @@ MODES = ("semi-active", "active")
 #: The default window, s.
 WINDOW = 10.0
 #: Ipopt's settings: exact Hessians, MUMPS, a tight tolerance (the ladder compares to 1e-3).
+#: Ipopt's settings: MUMPS with the AMF ordering (2; AMD and QAMD took 1.5× as long, PORD 3.5×).
 IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-9, "ipopt.max_iter": 3000,
          "ipopt.mumps_pivot_order": 2, "expand": True}
+#: Each mode's barrier update: the adaptive one for the semi-active bound (193 iterations and 34 s against 260 and
+#: 50 s with the monotone one; x_R, class C at 20 m/s, seed 1, 10 s); the monotone one for the convex active bound
+#: (26 s either way, where the adaptive one ended at Ipopt's acceptable level on a 1 s window of seed 2).
+MU_STRATEGY = {"semi-active": "adaptive", "active": "monotone"}
 FORCE_SCALE = 1000.0  # the problem's forces in kN, its damping coefficients in kN s/m
 
 
@@ -128,7 +135,7 @@ class BoundResult:
         """The ladder as a DataFrame indexed by entry name (F1 m/s², F2, F3 mm, within_limits, F1's change
         from the passive design %)."""
         import pandas as pd
-        frame = pd.DataFrame([{k: v for k, v in e.items() if k != "name"} for e in self.ladder],
+        frame = pd.DataFrame([{k: v for k, v in e.items() if k not in ("name", "controller")} for e in self.ladder],
                              index=pd.Index([e["name"] for e in self.ladder], name="entry"))
         frame["F1 change (%)"] = 100.0 * (frame["F1"] / frame["F1"].iloc[0] - 1.0)
         frame.attrs = {"units": {"F1": "m/s²", "F2": "1", "F3": "mm", "F1 change (%)": "%"},
@@ -186,6 +193,13 @@ def simulate_window(window: Window, controller: Controller | None) -> dict:
             "z": rec.z[0, 0], "zdot": rec.zdot[0, 0], "zddot": rec.zddot[0, 0]}
 
 
+def _free_damping(window: Window) -> np.ndarray:
+    """C (8, 8) without the corner dampers: the controlled force replaces them."""
+    c = corner_elements(window.system, window.vehicle)[4][0]
+    S = window.system.stroke[0]
+    return window.system.C[0] - S.T @ np.diag(c) @ S
+
+
 def _problem(window: Window, mode: str, lo: np.ndarray, hi: np.ndarray, f_max: float, stroke_limit: float,
              holding_limit: float, reference: float):
     """The bound's NLP (module docstring) as CasADi expressions: ``(x, f, g, lbg, ubg, lbx, ubx, pack)``, with
@@ -195,11 +209,18 @@ def _problem(window: Window, mode: str, lo: np.ndarray, hi: np.ndarray, f_max: f
     from workbench.comfort import wk_sos
     sys, N, dt = window.system, window.n, window.dt
     M, C, K, Bd, Bv, S = (np.asarray(a[0]) for a in (sys.M, sys.C, sys.K, sys.B_disp, sys.B_vel, sys.stroke))
-    _, _, _, _, c = corner_elements(sys, window.vehicle)
-    C_free = C - S.T @ np.diag(c[0]) @ S  # the car without its corner dampers: the controlled force replaces them
-    Z, V, A, U = ca.MX.sym("z", 8, N), ca.MX.sym("v", 8, N), ca.MX.sym("a", 8, N), ca.MX.sym("u", 4, N)
+    C_free = _free_damping(window)
+    Z, V, U = ca.MX.sym("z", 8, N), ca.MX.sym("v", 8, N), ca.MX.sym("u", 4, N)
     rate = ca.mtimes(ca.DM(S), V)
     F = FORCE_SCALE * (U * rate if mode == "semi-active" else U)
+    # The semi-active bound takes z̈ from the equation of motion (M is diagonal), an expression, not variables: the
+    # KKT system's blocks per step are smaller (34 s against 73 s, x_R, class C at 20 m/s, seed 1, 10 s). The
+    # convex active bound keeps z̈ as variables and the equation as constraints: with z̈ eliminated, Ipopt ended
+    # at its acceptable level, 1 % above the optimum, on two of five 1 s windows.
+    eliminate = mode == "semi-active"
+    A = (ca.mtimes(ca.DM(np.diag(1.0 / np.diag(M))), ca.DM(Bd @ window.r + Bv @ window.rd)
+                   - ca.mtimes(ca.DM(C_free), V) - ca.mtimes(ca.DM(K), Z) - ca.mtimes(ca.DM(S.T), F))
+         if eliminate else ca.MX.sym("a", 8, N))
     sos = wk_sos(dt)
     states = [ca.MX.sym(f"w{j}", 2, N) for j in range(len(sos))]
     g, lbg, ubg = [], [], []
@@ -208,12 +229,11 @@ def _problem(window: Window, mode: str, lo: np.ndarray, hi: np.ndarray, f_max: f
         g.append(ca.vec(expr))
         lbg.append(np.zeros(expr.numel()))
         ubg.append(np.zeros(expr.numel()))
-    equal((ca.mtimes(ca.DM(M), A) + ca.mtimes(ca.DM(C_free), V) + ca.mtimes(ca.DM(K), Z) - ca.DM(Bd @ window.r)
-           - ca.DM(Bv @ window.rd) + ca.mtimes(ca.DM(S.T), F)) / FORCE_SCALE)  # in kN
+    if not eliminate:
+        equal((ca.mtimes(ca.DM(M), A) + ca.mtimes(ca.DM(C_free), V) + ca.mtimes(ca.DM(K), Z) - ca.DM(Bd @ window.r)
+               - ca.DM(Bv @ window.rd) + ca.mtimes(ca.DM(S.T), F)) / FORCE_SCALE)  # in kN
     equal(Z[:, 1:] - Z[:, :-1] - dt * V[:, :-1] - dt * dt / 4 * (A[:, :-1] + A[:, 1:]))
     equal(V[:, 1:] - V[:, :-1] - dt / 2 * (A[:, :-1] + A[:, 1:]))
-    equal(Z[:, 0] - window.start[:8])
-    equal(V[:, 0] - window.start[8:])
     u = A[0, :]
     for (b0, b1, b2, _, a1, a2), w in zip(sos, states):  # direct form II transposed, from rest
         y = w[0, :] + b0 * u
@@ -240,17 +260,20 @@ def _problem(window: Window, mode: str, lo: np.ndarray, hi: np.ndarray, f_max: f
     g.append(e[-1])
     lbg.append([-np.inf])
     ubg.append([1.0])
-    x = ca.vertcat(*(ca.vec(v) for v in (Z, V, A, *states, e, U)))
-    n_free = 24 * N + 2 * len(sos) * N + N
+    kept = (Z, V) if eliminate else (Z, V, A)
+    x = ca.vertcat(*(ca.vec(v) for v in (*kept, *states, e, U)))
+    n_free = 8 * len(kept) * N + 2 * len(sos) * N + N
     if mode == "semi-active":
         ulo, uhi = np.repeat(lo[:, None], N, axis=1) / FORCE_SCALE, np.repeat(hi[:, None], N, axis=1) / FORCE_SCALE
     else:
         ulo, uhi = np.full((4, N), -f_max / FORCE_SCALE), np.full((4, N), f_max / FORCE_SCALE)
     lbx = np.concatenate([np.full(n_free, -np.inf), ulo.ravel(order="F")])
     ubx = np.concatenate([np.full(n_free, np.inf), uhi.ravel(order="F")])
+    for first, value in ((0, window.start[:8]), (8 * N, window.start[8:])):  # the start: fixed variables
+        lbx[first:first + 8] = ubx[first:first + 8] = value
 
     def pack(z, zdot, zddot, control):
-        parts, signal = [z, zdot, zddot], zddot[0]
+        parts, signal = ([z, zdot] if eliminate else [z, zdot, zddot]), zddot[0]
         for section in sos:  # the filter's states, as sosfilt's recurrence runs
             w = np.zeros((2, N))
             b0, b1, b2, _, a1, a2 = section
@@ -278,7 +301,7 @@ def solve_bound(window: Window, mode: str, lo: np.ndarray, hi: np.ndarray, f_max
     t0 = time.perf_counter()
     x, f, g, lbg, ubg, lbx, ubx, pack = _problem(window, mode, lo, hi, f_max, stroke_limit, holding_limit,
                                                  starts[0]["F1"])
-    solver = ca.nlpsol("bound", "ipopt", {"x": x, "f": f, "g": g}, dict(IPOPT))
+    solver = ca.nlpsol("bound", "ipopt", {"x": x, "f": f, "g": g}, {**IPOPT, "ipopt.mu_strategy": MU_STRATEGY[mode]})
     N, S = window.n, window.system.stroke[0]
     best, iterations = None, 0
     for start in starts:
@@ -293,10 +316,13 @@ def solve_bound(window: Window, mode: str, lo: np.ndarray, hi: np.ndarray, f_max
         if best is None or (stats["success"] and (not best[2]["success"] or value < best[1])):
             best = (np.asarray(sol["x"]).ravel(), value, stats)
     xs, _, stats = best
-    z, zdot, zddot = (xs[k * 8 * N:(k + 1) * 8 * N].reshape(8, N, order="F") for k in range(3))
+    z, zdot = (xs[k * 8 * N:(k + 1) * 8 * N].reshape(8, N, order="F") for k in range(2))
     control = xs[-4 * N:].reshape(4, N, order="F") * FORCE_SCALE
     rate = S @ zdot
     force = control * rate if mode == "semi-active" else control
+    sys = window.system
+    zddot = np.linalg.solve(sys.M[0], sys.B_disp[0] @ window.r + sys.B_vel[0] @ window.rd - _free_damping(window) @ zdot
+                            - sys.K[0] @ z - S.T @ force)
     kt, ct = window.vehicle.tyre_stiffness, window.vehicle.tyre_damping
     tyre = kt * (window.r - z[4:]) + ct * (window.rd - zdot[4:])
     F1, F2, F3 = score_window(window, zddot[0], S @ z, tyre)
@@ -306,6 +332,37 @@ def solve_bound(window: Window, mode: str, lo: np.ndarray, hi: np.ndarray, f_max
 
 #: The semi-active laws of the ladder, each at its defaults on the bound's damper range.
 LADDER_LAWS = (Skyhook, OnOff, Groundhook, Hybrid, ADD)
+
+#: The small sweeps of the tuned entries: the skyhook's c_sky (N s/m), and the floor and the ceiling it
+#: commands, each a share of the way from the design's own damping to the damper's c_min or c_max (share
+#: 0 at both: the passive design itself, so that the tuned skyhook is never worse than it); and the LQR's
+#: weights tyre × stroke × force at its f_max.
+SKYHOOK_SWEEP = tuple(float(c) for c in np.geomspace(250.0, 16000.0, 13))
+SKYHOOK_SHARES = (0.0, 0.5, 1.0)
+LQR_SWEEP = tuple((t, s, f) for t in (1.0, 10.0, 100.0, 1000.0) for s in (0.1, 1.0, 10.0, 100.0)
+                  for f in (0.01, 0.1, 1.0))
+
+
+def tuned_entries(window: Window, skyhook: Skyhook, lqr: LQR, within) -> dict:
+    """The ladder's tuned entries: of the skyhook over :data:`SKYHOOK_SWEEP` and the ranges of
+    :data:`SKYHOOK_SHARES`, and of the LQR over
+    :data:`LQR_SWEEP`, the lowest F1 that meets the limits (``within``), each with its controller; an entry
+    none of whose sweep meets them is left out."""
+    out = {}
+    own = window.design.to_array()[[3, 5]]  # c_front, c_rear
+    low, high = (np.array([skyhook.damping_range(a)[j] for a in ("front", "rear")]) for j in (0, 1))
+    ranges = [{"c_min_front": f[0], "c_min_rear": f[1], "c_max_front": c[0], "c_max_rear": c[1]}
+              for f in (own + a * (np.minimum(low, own) - own) for a in SKYHOOK_SHARES)
+              for c in (own + b * (np.maximum(high, own) - own) for b in SKYHOOK_SHARES)]
+    candidates = {"skyhook (tuned)": [skyhook.replace(c_sky=c, **{k: float(v) for k, v in r.items()})
+                                      for r in ranges for c in SKYHOOK_SWEEP],
+                  "lqr (tuned)": [lqr.replace(tyre=t, stroke=s, force=f) for t, s, f in LQR_SWEEP]}
+    for name, controllers in candidates.items():
+        runs = [{**simulate_window(window, c), "controller": c.to_dict()} for c in controllers]
+        ok = [r for r in runs if within(r)]
+        if ok:
+            out[name] = min(ok, key=lambda r: r["F1"])
+    return out
 
 
 def optimal_bound(design: Design | None = None, *, vehicle: Vehicle | None = None, road: Road | None = None,
@@ -355,18 +412,14 @@ def optimal_bound(design: Design | None = None, *, vehicle: Vehicle | None = Non
 
     def within(entry) -> bool:  # the limits, to the solver's feasibility tolerance
         return entry["F3"] <= limits["stroke_mm"] * (1 + 1e-6) and entry["F2"] <= limits["road_holding"] * (1 + 1e-6)
+    runs.update(tuned_entries(window, Skyhook(**hardware), lqr or LQR(f_max=f_max), within))
     rows = np.array([damper.damping_range(a) for a in ("front", "front", "rear", "rear")])
-    feasible = [runs[n] for n in ("passive",) + tuple(law.law for law in LADDER_LAWS) if within(runs[n])]
     bounds = []
     for mode in modes:
-        starts = [passive]
-        best = min(feasible, key=lambda e: e["F1"]) if feasible else passive
-        if mode == "semi-active" and best is not passive:  # the nonconvex problem: also from the best law
-            starts.append(best)
         bounds.append(solve_bound(window, mode, rows[:, 0], rows[:, 1], f_max, limits["stroke_mm"] / 1000.0,
-                                  limits["road_holding"], starts))
-    ladder = [{"name": name, "F1": e["F1"], "F2": e["F2"], "F3": e["F3"], "within_limits": within(e)}
-              for name, e in runs.items()]
+                                  limits["road_holding"], [passive]))
+    ladder = [{"name": name, "F1": e["F1"], "F2": e["F2"], "F3": e["F3"], "within_limits": within(e),
+               **({"controller": e["controller"]} if "controller" in e else {})} for name, e in runs.items()]
     histories = {name: {"seat": e["seat"], "force": e["force"], "stroke_rate": e["stroke_rate"]}
                  for name, e in runs.items()}
     for b in bounds:

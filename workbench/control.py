@@ -91,6 +91,11 @@ class Controller:
     def semi_active(self) -> bool:
         return isinstance(self, SemiActive)
 
+    @classmethod
+    def searchable(cls) -> tuple[str, ...]:
+        """The parameters a study may search (``[design.bounds]``, :mod:`workbench.space`)."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
     def describe(self) -> str:
         return f"{self.law}(" + ", ".join(f"{n}={_short(getattr(self, n))}" for n in self.parameters
                                          if getattr(self, n) is not None) + ")"
@@ -127,6 +132,12 @@ class SemiActive(Controller):
             object.__setattr__(self, name, require_nonnegative(f"{self.law}.{name}", getattr(self, name)))
 
     _gains: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def searchable(cls) -> tuple[str, ...]:
+        """The smallest damping, the lag and the law's gains: in a study each axle's largest damping is the
+        design's c_front or c_rear (:mod:`workbench.space`)."""
+        return ("c_min", "c_min_front", "c_min_rear", "tau") + cls._gains
 
     def damping_range(self, axle: str) -> tuple[float, float]:
         """(c_min, c_max) of an axle ('front' or 'rear'), N s/m."""

@@ -82,11 +82,12 @@ def analyse_designs_of_interest(study: Study, interest: dict) -> dict:
     vehicle = study.vehicle if first is None else first.vehicle(study.vehicle)
     parts = []
     for idx, Xg, vg in study.space.groups(X, vehicle):  # one batch unless the linear model is searched
-        if all(v.is_linear for v in ([vg] if isinstance(vg, Vehicle) else vg)):
+        controller = study.space.controllers(X[idx])
+        if controller is None and all(v.is_linear for v in ([vg] if isinstance(vg, Vehicle) else vg)):
             parts.append(simulate(Xg, vehicle=vg if isinstance(vg, Vehicle) else vg[0], **kwargs))
         else:
-            from workbench.nonlinear import simulate_nonlinear  # numba: imported only for the nonlinear car
-            parts.append(simulate_nonlinear(Xg, vehicle=vg, **kwargs)[0])
+            from workbench.nonlinear import simulate_nonlinear  # numba: only for the nonlinear or controlled car
+            parts.append(simulate_nonlinear(Xg, vehicle=vg, controller=controller, **kwargs)[0])
     response = parts[0] if len(parts) == 1 else _join_responses(parts)
     headline = paper_data()["paper_headline"]
     return {"natural_frequencies": natural_frequencies, "ride_figures": figures,

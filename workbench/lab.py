@@ -146,7 +146,7 @@ class FrontExplorer:
             figures.append(Image(data=self._spectrum.png()))
         seed = study.designs_of_interest["seed"]
         response = simulate(X6, road=road, vehicle=per if isinstance(vehicles, list) else vehicles, seed=seed,
-                            realizations=[0]).window(self.history_seconds)
+                            realizations=[0], controller=study.space.controllers(X)).window(self.history_seconds)
         if self._history is None:  # drawn in full once; later picks copy their lines onto it
             self._history = plotting.FigureView(plotting.seat_history_figure)
         figures.append(Image(data=self._history.update(response, labels, seed=seed)))

@@ -298,6 +298,7 @@ def _summary(result) -> dict:
                       **({"timing_s": dict(result.counter.timing)} if study.surrogate_mode != "off" else {}),
                       **({"decision": result.surrogate_decision} if result.surrogate_decision else {})},
         "units": {**OBJECTIVE_UNITS, "design": dict(zip(study.space.names, study.space.units))},
+        **({"controller": study.settings["controller"]} if "controller" in study.settings else {}),
     }
 
 

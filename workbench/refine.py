@@ -144,6 +144,10 @@ class EpsilonConstraint:
         if study.comfort != "a_w":
             raise InputError("objectives.comfort", study.comfort, "'a_w' for Ipopt refinement (the CasADi objectives "
                              "carry the band-method F1 only)")
+        if study.space.controller is not None:
+            raise InputError("controller", study.space.controller.law, "no [controller] for Ipopt refinement (its "
+                             "CasADi objectives are the passive car's; the bound, 'workbench bound', is the "
+                             "controlled car's optimum)")
         space = study.space
         self.equivalent = not study.vehicle.is_linear or space.has_vehicle_variables
         if self.equivalent and not space.elements_only:

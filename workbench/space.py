@@ -7,6 +7,13 @@ vector then has ``6 + m`` entries, in :attr:`DesignSpace.names` order: the six o
 stands for a suspension :class:`~workbench.vehicle.Design` on the study's vehicle with those
 fields replaced. The reference value of a vehicle variable is the study's ``[vehicle]`` value.
 
+With a controller (a study's ``[controller]``, :mod:`workbench.control`), its parameters may be design
+variables too (``c_sky = [1000, 8000]``): they follow the vehicle variables in the vector, and
+:meth:`DesignSpace.controllers` gives each design its controller. A semi-active damper replaces the
+corner damper, so the six's ``c_front`` and ``c_rear`` keep a meaning: each axle's largest damping, the
+damper's size (``c_max_front``, ``c_max_rear``); its smallest is the controller's ``c_min``. With an
+active suspension they stay the passive dampers beside the actuators.
+
 Vehicle variables among the nonlinear elements (damper ratio, knee, stops) keep designs in one
 batch: they share the linear model and the engines take per-design element parameters
 (:func:`workbench.vehicle.vehicle_batch`). A variable of the linear model (a mass, the tyre
@@ -21,6 +28,7 @@ from typing import Iterator
 
 import numpy as np
 
+from workbench.control import CONTROLLER_UNITS, Controller
 from workbench.errors import InputError, one_of
 from workbench.vehicle import (
     ALL_VEHICLE_FIELDS, DESIGN_NAMES, DESIGN_UNITS, ELEMENT_FIELDS, VEHICLE_FIELDS, Design, DesignBounds, Vehicle,
@@ -54,10 +62,14 @@ class DesignSpace:
     ----------
     bounds : DesignBounds; of the six suspension variables
     vehicle_variables : tuple of (name, lower, upper); the vehicle fields searched, in file order
+    controller : Controller or None; the study's controller at its reference parameters
+    controller_variables : tuple of (name, lower, upper); the controller's parameters searched, in file order
     """
 
     bounds: DesignBounds = DesignBounds()
     vehicle_variables: tuple[tuple[str, float, float], ...] = ()
+    controller: Controller | None = None
+    controller_variables: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self) -> None:
         seen = set()
@@ -68,26 +80,37 @@ class DesignSpace:
                 raise InputError("design variable", name, "each vehicle field once")
             seen.add(name)
             check_variable_bounds(name, lo, hi)
+        for name, lo, hi in self.controller_variables:
+            if self.controller is None:
+                raise InputError("design variable", name, "a controller's parameter, with a [controller]")
+            if name not in self.controller.searchable():
+                raise InputError("design variable", name, f"a searchable parameter of {self.controller.law}: "
+                                 + one_of(self.controller.searchable(), name))
+            if name in seen:
+                raise InputError("design variable", name, "each controller parameter once")
+            seen.add(name)
+            check_variable_bounds(name, lo, hi)
 
     @property
     def names(self) -> tuple[str, ...]:
-        return DESIGN_NAMES + tuple(v[0] for v in self.vehicle_variables)
+        return DESIGN_NAMES + tuple(v[0] for v in self.vehicle_variables + self.controller_variables)
 
     @property
     def units(self) -> tuple[str, ...]:
-        return DESIGN_UNITS + tuple(VEHICLE_UNITS[v[0]] for v in self.vehicle_variables)
+        return (DESIGN_UNITS + tuple(VEHICLE_UNITS[v[0]] for v in self.vehicle_variables)
+                + tuple(CONTROLLER_UNITS[v[0]] for v in self.controller_variables))
 
     @property
     def n_var(self) -> int:
-        return 6 + len(self.vehicle_variables)
+        return 6 + len(self.vehicle_variables) + len(self.controller_variables)
 
     @property
     def lower(self) -> np.ndarray:
-        return np.array(self.bounds.lower + tuple(v[1] for v in self.vehicle_variables))
+        return np.array(self.bounds.lower + tuple(v[1] for v in self.vehicle_variables + self.controller_variables))
 
     @property
     def upper(self) -> np.ndarray:
-        return np.array(self.bounds.upper + tuple(v[2] for v in self.vehicle_variables))
+        return np.array(self.bounds.upper + tuple(v[2] for v in self.vehicle_variables + self.controller_variables))
 
     @property
     def has_vehicle_variables(self) -> bool:
@@ -99,8 +122,10 @@ class DesignSpace:
         return all(v[0] in ELEMENT_FIELDS for v in self.vehicle_variables)
 
     def vector(self, design: Design, vehicle: Vehicle) -> np.ndarray:
-        """The design vector of a suspension design on a vehicle, shape (n_var,)."""
-        return np.concatenate([design.to_array(), [float(getattr(vehicle, v[0])) for v in self.vehicle_variables]])
+        """The design vector of a suspension design on a vehicle (and the controller's reference
+        parameters), shape (n_var,)."""
+        return np.concatenate([design.to_array(), [float(getattr(vehicle, v[0])) for v in self.vehicle_variables],
+                               [float(getattr(self.controller, v[0])) for v in self.controller_variables]])
 
     def check(self, X: np.ndarray) -> np.ndarray:
         """``X`` as an (n, n_var) array, or an error naming the shape expected."""
@@ -115,11 +140,29 @@ class DesignSpace:
             return vehicle
         return vehicle.replace(**{v[0]: float(value) for v, value in zip(self.vehicle_variables, x[6:])})
 
+    def controller_of(self, x: np.ndarray) -> Controller | None:
+        """The controller of one design vector: the study's with the searched parameters replaced and, for a
+        semi-active damper, each axle's largest damping the design's c_front and c_rear (module docstring)."""
+        if self.controller is None:
+            return None
+        x = np.asarray(x, dtype=float).ravel()
+        first = 6 + len(self.vehicle_variables)
+        changes = {v[0]: float(value) for v, value in zip(self.controller_variables, x[first:])}
+        if self.controller.semi_active:
+            changes.update(c_max_front=float(x[3]), c_max_rear=float(x[5]))
+        return self.controller.replace(**changes)
+
+    def controllers(self, X: np.ndarray) -> "tuple[Controller, ...] | None":
+        """One controller per design vector of X (n, n_var); None for a passive study."""
+        if self.controller is None:
+            return None
+        return tuple(self.controller_of(x) for x in self.check(X))
+
     def split(self, X: np.ndarray, vehicle: Vehicle) -> tuple[np.ndarray, "Vehicle | list[Vehicle]"]:
         """Suspension designs (n, 6) and the vehicle: one, or one per design (vehicle variables)."""
         X = self.check(X)
         if not self.vehicle_variables:
-            return X, vehicle
+            return X[:, :6], vehicle
         return X[:, :6], [self.vehicle_of(x, vehicle) for x in X]
 
     def groups(self, X: np.ndarray, vehicle: Vehicle) -> Iterator[tuple[np.ndarray, np.ndarray, "Vehicle | list[Vehicle]"]]:

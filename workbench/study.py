@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from workbench.conditions import Condition, Mission
+from workbench.control import Controller, controller_from_mapping
 from workbench.errors import InputError, one_of, require_fits
 from workbench.road import Road, RoadEvent
 import numpy as np
@@ -82,7 +83,7 @@ class Study:
         """The paper's objectives on a random road with the paper's (linear) car and design variables
         (its F1, Eq. 25's F2, no events): only then do the paper's changes of x_TP compare."""
         return (self.comfort == "a_w" and not self.conventions.absolute_f2 and self.road.stationary
-                and self.vehicle.is_linear and not self.space.has_vehicle_variables)
+                and self.vehicle.is_linear and not self.space.has_vehicle_variables and self.space.controller is None)
 
     def fidelity_key(self) -> dict:
         """What an optimisation evaluation depends on, besides the design."""
@@ -95,6 +96,8 @@ class Study:
             key["comfort"] = self.comfort
         if self.constraints:  # their quantities are part of each record
             key["constraint_quantities"] = sorted({c.quantity for c in self.constraints})
+        if "controller" in self.settings:  # absent for a passive car: the keys of older archives stay
+            key["controller"] = self.settings["controller"]
         if self.mission is not None:  # absent without conditions: the keys of older archives stay
             key["conditions"] = self.settings["condition"]
             key["over_conditions"] = dict(self.mission.over)
@@ -168,8 +171,9 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
             raise StudyError(path, _key_path(key, exc.parameter), exc.value, exc.accepted) from None
 
     vehicle = build("vehicle", lambda: Vehicle(**settings["vehicle"]))
-    reference, bounds, given_bounds, corners = _design_box(path, settings["design"], vehicle, build)
-    space = _design_space(path, bounds, given_bounds, vehicle)
+    controller = _controller(path, raw.get("controller"), settings, vehicle, build)
+    reference, bounds, given_bounds, corners = _design_box(path, settings["design"], vehicle, build, controller)
+    space = _design_space(path, bounds, given_bounds, vehicle, controller)
     road = _road(path, "road", settings["road"], set(given_all["road"]), build)
     mission = _mission(path, raw.get("condition"), settings, set(given_all["road"]), build)
     _check_roads(path, settings, road, mission, corners, build)
@@ -203,8 +207,9 @@ def _settings(path: Path, raw: dict) -> tuple[dict[str, dict], dict[str, dict]]:
     """The keys given, checked against :data:`SCHEMA`, and every section's settings with the defaults
     of the keys that apply (fidelity.method and surrogate.enabled decide which do)."""
     for section in raw:
-        if section not in SCHEMA and section != "condition":
-            raise StudyError(path, section, "(unknown section)", "one of " + ", ".join(SCHEMA) + " or [[condition]]")
+        if section not in SCHEMA and section not in ("condition", "controller"):
+            raise StudyError(path, section, "(unknown section)", "one of " + ", ".join(SCHEMA)
+                             + ", [controller] or [[condition]]")
     for section in REQUIRED_SECTIONS:
         if section not in raw:
             raise StudyError(path, section, "(missing)", f"a [{section}] table")
@@ -241,7 +246,7 @@ def _settings(path: Path, raw: dict) -> tuple[dict[str, dict], dict[str, dict]]:
     return given_all, settings
 
 
-def _design_box(path: Path, design: dict, vehicle: Vehicle, build):
+def _design_box(path: Path, design: dict, vehicle: Vehicle, build, controller: Controller | None = None):
     """``[design]``'s reference design and bounds, checked: ``(reference, bounds, the bounds given, the
     box's softest and stiffest corners' system)``. Every design of the box must have usable dynamics."""
     for name in design.get("reference", {}) or {}:
@@ -250,9 +255,12 @@ def _design_box(path: Path, design: dict, vehicle: Vehicle, build):
                              f"no value here: the reference value of a vehicle variable is vehicle.{name}")
         if name not in DESIGN_NAMES:
             raise StudyError(path, f"design.reference.{name}", "(unknown key)", one_of(DESIGN_NAMES, name))
+    searchable = () if controller is None else controller.searchable()
     for name in design.get("bounds", {}) or {}:
-        if name not in DESIGN_NAMES + VARIABLE_FIELDS:
-            accepted = one_of(DESIGN_NAMES + VARIABLE_FIELDS, name) + " (a design variable or a numeric vehicle field)"
+        if name not in DESIGN_NAMES + VARIABLE_FIELDS + searchable:
+            accepted = (one_of(DESIGN_NAMES + VARIABLE_FIELDS + searchable, name) + " (a design variable, a numeric "
+                        "vehicle field" + (f" or a parameter of [controller] {controller.law})" if controller else
+                                           "; a controller's parameter with a [controller])"))
             raise StudyError(path, f"design.bounds.{name}", "(unknown key)", accepted)
     for name, value in (design.get("reference") or {}).items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -357,28 +365,88 @@ def _mission(path: Path, tables: Any, settings: dict, road_given: set, build: Ca
     return mission
 
 
-def _design_space(path: Path, bounds: DesignBounds, given: dict, vehicle: Vehicle) -> DesignSpace:
-    """The study's design space: the six suspension variables and the vehicle fields in ``[design.bounds]``."""
+def _design_space(path: Path, bounds: DesignBounds, given: dict, vehicle: Vehicle,
+                  controller: Controller | None = None) -> DesignSpace:
+    """The study's design space: the six suspension variables, and the vehicle fields and the controller's
+    parameters in ``[design.bounds]``."""
     extra = []
     for name, (lo, hi) in ((n, b) for n, b in given.items() if n in VARIABLE_FIELDS):
         key = f"design.bounds.{name}"
+        if controller is not None and controller.semi_active and name.startswith("damper_"):
+            raise StudyError(path, key, [lo, hi], f"no bounds here: the semi-active damper ({controller.law}) "
+                             "replaces the passive damper, its ratio and its knee")
         if getattr(vehicle, name) is None:
             raise StudyError(path, key, [lo, hi], f"a value of vehicle.{name} too (the reference design's; "
                              "the element it belongs to must be present)")
-        try:
-            check_variable_bounds(name, lo, hi)
-        except InputError as exc:
-            raise StudyError(path, key, [lo, hi], exc.accepted) from None
-        value = getattr(vehicle, name)
-        if not lo <= value <= hi:
-            raise StudyError(path, f"vehicle.{name}", value, f"a reference value inside design.bounds.{name} = {[lo, hi]}")
-        for end in (lo, hi):  # every vehicle of the box is valid (each check is a range)
-            try:
-                vehicle.replace(**{name: float(end)})
-            except InputError as exc:
-                raise StudyError(path, key, [lo, hi], f"bounds whose vehicles are valid ({exc})") from None
+        _check_ends(path, key, name, lo, hi, getattr(vehicle, name), f"vehicle.{name}", vehicle.replace)
         extra.append((name, float(lo), float(hi)))
-    return DesignSpace(bounds, tuple(extra))
+    searched = []
+    for name, (lo, hi) in ((n, b) for n, b in given.items() if controller and n in controller.searchable()):
+        value = getattr(controller, name)
+        if value is None:
+            raise StudyError(path, f"design.bounds.{name}", [lo, hi], f"a value of controller.{name} too (the "
+                             "reference design's)")
+        _check_ends(path, f"design.bounds.{name}", name, lo, hi, value, f"controller.{name}", controller.replace)
+        searched.append((name, float(lo), float(hi)))
+    if controller is not None and controller.semi_active:  # each axle's smallest damping below its largest
+        upper = {n: hi for n, _, hi in searched}
+        for axle, column in (("front", 3), ("rear", 5)):
+            own = f"c_min_{axle}"
+            name = own if own in upper or getattr(controller, own) is not None else "c_min"
+            largest = upper.get(name, getattr(controller, name))
+            if largest > bounds.lower[column]:
+                raise StudyError(path, f"design.bounds.{name}" if name in upper else f"controller.{name}", largest,
+                                 f"at most c_{axle}'s lower bound, {bounds.lower[column]:g} N s/m: in a study each "
+                                 f"axle's largest damping is its c_{axle}")
+    return DesignSpace(bounds, tuple(extra), controller, tuple(searched))
+
+
+def _check_ends(path: Path, key: str, name: str, lo: float, hi: float, value: float, where: str, replace) -> None:
+    """A searched vehicle field's or controller parameter's bounds: valid, about the reference value, and
+    valid at both ends (each of the owner's checks is a range)."""
+    try:
+        check_variable_bounds(name, lo, hi)
+    except InputError as exc:
+        raise StudyError(path, key, [lo, hi], exc.accepted) from None
+    if not lo <= value <= hi:
+        raise StudyError(path, where, value, f"a reference value inside {key} = {[lo, hi]}")
+    for end in (lo, hi):
+        try:
+            replace(**{name: float(end)})
+        except InputError as exc:
+            raise StudyError(path, key, [lo, hi], f"bounds whose values are valid ({exc})") from None
+
+
+def _controller(path: Path, given, settings: dict, vehicle: Vehicle, build) -> Controller | None:
+    """``[controller]``: the law and its parameters (SI units), refused where the study cannot use it."""
+    if given is None:
+        return None
+    if not isinstance(given, dict):
+        raise StudyError(path, "controller", given, "a table with law and the law's parameters")
+    for name, value in given.items():
+        if name != "law" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise StudyError(path, f"controller.{name}", value, "a number (SI units)")
+    controller = build("controller", lambda: controller_from_mapping(given))
+    if controller.semi_active:
+        for name in ("c_max", "c_max_front", "c_max_rear"):
+            if name in given:
+                raise StudyError(path, f"controller.{name}", given[name], "no value here: in a study each axle's "
+                                 "largest damping is the design's c_front or c_rear (design.bounds)")
+        if settings["fidelity"]["method"] == "frequency":
+            raise StudyError(path, "fidelity.method", "frequency", f"'time' with [controller] law = "
+                             f"'{controller.law}' (a semi-active damper has no transfer function; 'lqr' has)")
+        if settings["surrogate"].get("enabled") and settings["surrogate"].get("trend") == "frequency":
+            raise StudyError(path, "surrogate.trend", "frequency", f"'linear' (the passive car at each axle's "
+                             f"largest damping) or 'none' with [controller] law = '{controller.law}'")
+    elif not vehicle.is_linear:
+        why = "for an LQR on a car with nonlinear elements (the closed loop's transfer functions are the linear car's)"
+        if settings["fidelity"]["method"] == "frequency":
+            raise StudyError(path, "fidelity.method", "frequency", f"'time' {why}")
+        if settings["surrogate"].get("enabled") and settings["surrogate"].get("trend") == "frequency":
+            raise StudyError(path, "surrogate.trend", "frequency", f"'linear' or 'none' {why}")
+    own = ("c_max", "c_max_front", "c_max_rear") if controller.semi_active else ()  # each design's c_front, c_rear
+    settings["controller"] = {k: v for k, v in controller.to_dict().items() if v is not None and k not in own}
+    return controller
 
 
 def _comfort(path: Path, settings: dict) -> str:
@@ -463,11 +531,15 @@ def replace_settings(study: Study, **sections: dict) -> Study:
 
 def linear_counterpart(study: Study, *, name: str | None = None) -> Study:
     """The same study on the linear part of its vehicle: the nonlinear elements removed, their
-    design variables and the constraints only a nonlinear car has (lift-off, stop contact) dropped.
+    design variables and the constraints only a nonlinear car has (lift-off, stop contact) dropped; a
+    semi-active damper becomes the passive damper at each axle's largest damping (c_front, c_rear).
     Its front is the one linear theory would give on the same road."""
     raw = json.loads(json.dumps(study.settings))
     raw["vehicle"] = {k: v for k, v in raw["vehicle"].items() if k in VEHICLE_FIELDS}
-    raw["design"]["bounds"] = {k: v for k, v in raw["design"]["bounds"].items() if k in DESIGN_NAMES}
+    raw["design"]["bounds"] = {k: v for k, v in raw["design"]["bounds"].items() if k not in VARIABLE_FIELDS}
+    if study.space.controller is not None and study.space.controller.semi_active:  # the passive car at c_max
+        raw.pop("controller")
+        raw["design"]["bounds"] = {k: v for k, v in raw["design"]["bounds"].items() if k in DESIGN_NAMES}
     nonlinear_only = {"airborne_fraction", "bump_fraction", "rebound_fraction"}
     raw["constraints"] = {k: v for k, v in raw.get("constraints", {}).items() if k not in nonlinear_only}
     raw["study"]["name"] = name or f"{study.name}-linear"

@@ -39,7 +39,7 @@ def time_engine(study: Study, fidelity: dict | None = None) -> str:
     Newton kernel for a nonlinear one), never by the number of designs.
     """
     f = study.fidelity if fidelity is None else fidelity
-    return resolve_engine("auto", study.road, f["initial"], study.vehicle)
+    return resolve_engine("auto", study.road, f["initial"], study.vehicle, controlled=study.space.controller is not None)
 
 
 def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> Evaluator:
@@ -62,23 +62,24 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
     quantities = sorted({c.quantity for c in study.constraints})
     comfort = study.comfort != "a_w" or any(q in COMFORT_KEYS for q in quantities)
 
-    def run_group(X: np.ndarray, vehicle, road, seed) -> tuple[np.ndarray, np.ndarray | None, list[dict]]:
-        """One batch of suspension designs (n, 6) on one vehicle or one per design, on one road."""
+    def run_group(X: np.ndarray, vehicle, controller, road, seed) -> tuple[np.ndarray, np.ndarray | None, list[dict]]:
+        """One batch of suspension designs (n, 6) on one vehicle or one per design, with their controllers
+        (None: passive), on one road."""
         if fidelity["method"] == "frequency":
-            F, var, rms, value = _frequency_group(study, fidelity, X, vehicle, road)
+            F, var, rms, value = _frequency_group(study, fidelity, X, vehicle, controller, road)
         else:
-            F, var, rms, value = _time_group(study, fidelity, X, vehicle, road, seed, comfort)
+            F, var, rms, value = _time_group(study, fidelity, X, vehicle, controller, road, seed, comfort)
         if quantities:  # archived with the record: feasibility is read back, never recomputed
             for i, r in enumerate(rms):
                 r["constraints"] = {q: value(q, i) for q in quantities}
         return F, var, rms
 
-    def run_mission(X: np.ndarray, vehicle) -> tuple[np.ndarray, np.ndarray | None, list[dict]]:
+    def run_mission(X: np.ndarray, vehicle, controller) -> tuple[np.ndarray, np.ndarray | None, list[dict]]:
         """The batch over the study's conditions: each condition's objectives, constraints and contacts are
         kept in the records (``rms["conditions"]``); the objectives and constraints aggregate over them."""
         mission = study.mission
         seeds = mission.seeds(fidelity.get("seed", 0))
-        parts = [run_group(X, c.vehicle(vehicle), c.road, s) for c, s in zip(mission.conditions, seeds)]
+        parts = [run_group(X, c.vehicle(vehicle), controller, c.road, s) for c, s in zip(mission.conditions, seeds)]
         return aggregate_records(study, parts, seeds)
 
     def run(X: np.ndarray):
@@ -86,10 +87,11 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         X = study.space.check(X)
         F, var, rms = np.empty((len(X), 3)), None, [None] * len(X)
         for idx, X6, vehicle in study.space.groups(X, study.vehicle):
+            controller = study.space.controllers(X[idx])
             if study.mission is None:
-                Fg, vg, rg = run_group(X6, vehicle, study.road, fidelity.get("seed"))
+                Fg, vg, rg = run_group(X6, vehicle, controller, study.road, fidelity.get("seed"))
             else:
-                Fg, vg, rg = run_mission(X6, vehicle)
+                Fg, vg, rg = run_mission(X6, vehicle, controller)
             F[idx] = Fg
             if vg is not None:
                 var = np.empty((len(X), 3)) if var is None else var
@@ -101,10 +103,10 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
     return run
 
 
-def _frequency_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, road: Road):
+def _frequency_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, controller, road: Road):
     """A batch in the frequency domain: ``(F, None, rms dicts, value(quantity, i))``."""
     fe = frequency_evaluate(X, road=road, vehicle=vehicle, discretisation=fidelity["discretisation"],
-                            conventions=study.conventions)
+                            conventions=study.conventions, controller=controller)
     F = frequency_objectives(study, fe)
     rms = [{"z": fe.rms_z[i].tolist(), "zdot": fe.rms_zdot[i].tolist(), "zddot": fe.rms_zddot[i].tolist(),
             "stroke": fe.rms_stroke[i].tolist()} for i in range(len(X))]
@@ -118,11 +120,11 @@ def _frequency_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, road:
     return F, None, rms, value
 
 
-def _time_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, road: Road, seed, comfort: bool):
+def _time_group(study: Study, fidelity: dict, X: np.ndarray, vehicle, controller, road: Road, seed, comfort: bool):
     """A batch in the time domain: ``(F, variances, rms dicts, value(quantity, i))``."""
     ev = evaluate(X, road=road, vehicle=vehicle, fidelity=TimeFidelity(
         realizations=fidelity["realizations"], seed=seed, initial=fidelity["initial"],
-        engine=time_engine(study, fidelity)), conventions=study.conventions, comfort=comfort)
+        engine=time_engine(study, fidelity)), conventions=study.conventions, comfort=comfort, controller=controller)
     F, var = time_objectives(study, ev)
     lift = ev.wheel_lift()
     rms = [{"z": ev.mean("rms_z")[i].tolist(), "zdot": ev.mean("rms_zdot")[i].tolist(),
@@ -212,7 +214,7 @@ def study_frequency_objectives(study: Study, X: np.ndarray, *, line_step: int = 
         for idx, X6, vehicle in study.space.groups(X, study.vehicle):
             F[idx] = frequency_objectives(study, frequency_evaluate(
                 X6, road=road, vehicle=vehicle_of(vehicle), conventions=study.conventions,
-                outputs="objectives" if study.comfort == "a_w" else "all"))
+                outputs="objectives" if study.comfort == "a_w" else "all", controller=study.space.controllers(X[idx])))
         return F
     if study.mission is None:
         return on(study.road, lambda v: v)

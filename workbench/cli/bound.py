@@ -55,8 +55,12 @@ def cmd_bound(args) -> int:
     print(f"{'entry':<20} {'F1 m/s²':>9} {'change':>8} {'F2':>8} {'F3 mm':>8}  within limits")
     F1_passive = out["ladder"][0]["F1"]
     for e in out["ladder"]:
+        tuned = e.get("controller")
         print(f"{e['name']:<20} {e['F1']:9.4f} {100 * (e['F1'] / F1_passive - 1):7.1f}% {e['F2']:8.4f} "
-              f"{e['F3']:8.2f}  {'yes' if e['within_limits'] else 'no'}")
+              f"{e['F3']:8.2f}  {'yes' if e['within_limits'] else 'no'}"
+              + ("" if tuned is None else "  (" + ", ".join(f"{k}={v:g}" for k, v in tuned.items()
+                                                            if k in ("c_min_front", "c_max_front", "c_min_rear", "c_max_rear", "c_sky", "tyre", "stroke",
+                                                                     "force")) + ")"))
     for b in out["bound"]:
         print(f"{b['mode']} bound: Ipopt {b['status']}, {b['iterations']} iterations, {b['seconds']:.1f} s")
     return 0

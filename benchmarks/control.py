@@ -1,0 +1,73 @@
+"""Controlled suspensions (issue 36): what the controllers cost in the Newton stepper, and what the bound
+costs in Ipopt.
+
+* ``<law>_ratio``: ms per design-realization of the controlled stepper (16 designs × 4 realizations, class C
+  at 20 m/s, 20 s from rest) over the passive car's on the same stepper, the same batch and the same roads,
+  measured in this process (engine 'nonlinear'; target 1.5). ``..._periodic_ratio``: the same on a
+  periodic start, where the controlled car also steps its 5 s pre-roll.
+* ``bound_<mode>_s``: the wall time of one bound on a 10 s window at dt 0.01 (x_R, class C at 20 m/s,
+  seed 1; target 60 s), beside ``passive_window_ms``, the passive car's simulation of the same window.
+
+    python -m benchmarks --only control --json
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+#: The laws measured, by name (their defaults).
+LAWS = ("skyhook", "on-off", "hybrid", "add", "lqr")
+
+
+def _best(fn, repeat: int) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def stepper() -> dict:
+    import workbench as wb
+    from workbench.control import LAWS as CLASSES
+    from workbench.nonlinear import nonlinear_evaluation
+    X = wb.Design().to_array() * np.random.default_rng(0).uniform(0.8, 1.2, (16, 6))
+    road = wb.Road(road_class="C", speed=20.0, duration=20.0)
+    out: dict = {}
+    for initial in ("rest", "periodic"):
+        def run(controller):
+            return nonlinear_evaluation(X, road=road, realizations=4, initial=initial, controller=controller)
+        for law in (None,) + LAWS:  # compiled and warmed once
+            run(None if law is None else CLASSES[law]())
+        passive = _best(lambda: run(None), 7)
+        suffix = "" if initial == "rest" else "_periodic"
+        out[f"passive{suffix}_ms_per_design_realization"] = 1e3 * passive / 64
+        for law in LAWS:
+            controlled = _best(lambda: run(CLASSES[law]()), 7)
+            out[f"{law}{suffix}_ms_per_design_realization"] = 1e3 * controlled / 64
+            out[f"{law}{suffix}_ratio"] = controlled / passive
+    out["target_ratio"] = 1.5
+    return out
+
+
+def bound() -> dict:
+    import workbench as wb
+    from workbench.bound import road_window, simulate_window
+    road = wb.Road(road_class="C", speed=20.0)
+    window = road_window(wb.Design(), wb.Vehicle(), road, seed=1, realization=0, duration=10.0)
+    passive = _best(lambda: simulate_window(window, None), 5)
+    out: dict = {"passive_window_ms": 1e3 * passive, "target_s": 60.0}
+    for mode in ("active", "semi-active"):
+        t0 = time.perf_counter()
+        result = wb.optimal_bound(road=road, seed=1, duration=10.0, modes=(mode,))
+        out[f"bound_{mode}_s"] = time.perf_counter() - t0
+        out[f"bound_{mode}_F1"] = result.bounds[0].F1
+        out[f"bound_{mode}_iterations"] = result.bounds[0].iterations
+    return out
+
+
+def run() -> dict:
+    return {**stepper(), **bound()}
