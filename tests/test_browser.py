@@ -12,7 +12,7 @@ import pytest
 pytestmark = [pytest.mark.browser, pytest.mark.slow]  # slow too: -m "not slow" leaves it out
 
 NOTEBOOKS = ("01_reference_vehicle.ipynb", "02_time_vs_frequency.ipynb", "03_design_session.ipynb",
-             "04_what_if.ipynb", "05_nonlinear.ipynb", "06_mission.ipynb")
+             "04_what_if.ipynb", "05_nonlinear.ipynb", "06_mission.ipynb", "07_control.ipynb")
 
 
 @pytest.fixture(scope="module")

@@ -33,8 +33,8 @@ def clean_env() -> dict:
     return env
 
 
-def test_all_six_notebooks_are_there_with_a_parameters_cell():
-    assert [p.stem[:2] for p in NOTEBOOKS] == ["01", "02", "03", "04", "05", "06"]
+def test_all_seven_notebooks_are_there_with_a_parameters_cell():
+    assert [p.stem[:2] for p in NOTEBOOKS] == ["01", "02", "03", "04", "05", "06", "07"]
     for path in NOTEBOOKS:
         book = nbformat.read(path, as_version=4)
         params = [c for c in book.cells if "parameters" in c.metadata.get("tags", [])]

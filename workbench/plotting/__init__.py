@@ -26,8 +26,8 @@ from workbench.plotting.fronts import (
     worst_condition_front_figure,
 )
 from workbench.plotting.responses import (
-    TimeHistoryFigures, convergence_figure, discretisation_figure, mode_shape_figure, nonlinear_history_figure,
-    response_plot, road_psd_figure, seat_history_figure, time_history_figures, transmissibility_figure,
+    TimeHistoryFigures, control_histories_figure, convergence_figure, discretisation_figure, mode_shape_figure,
+    nonlinear_history_figure, response_plot, road_psd_figure, seat_history_figure, time_history_figures, transmissibility_figure,
     wheel_histories_figure,
 )
 from workbench.plotting.sweeps import (
@@ -37,9 +37,9 @@ from workbench.plotting.sweeps import (
 
 __all__ = [
     "FigureView", "NYQUIST_MARGIN", "SWEEP_MIN_SPAN", "TimeHistoryFigures", "WhatIfView",
-    "conditions_heatmap_figure", "convergence_figure", "discretisation_figure", "equivalent_sweep_figure",
-    "front_figures", "front_plot", "front_projections_figure", "ladder_figure", "mode_shape_figure",
-    "nonlinear_history_figure",
+    "conditions_heatmap_figure", "control_histories_figure", "convergence_figure", "discretisation_figure",
+    "equivalent_sweep_figure", "front_figures", "front_plot", "front_projections_figure", "ladder_figure",
+    "mode_shape_figure", "nonlinear_history_figure",
     "objectives_figure", "parameter_sweep_figure", "png", "refinement_figure", "response_plot",
     "road_psd_figure", "road_sweep_figure", "seat_history_figure", "sensitivity_bars", "sensitivity_figure",
     "static_positions_figure", "study_front_figures", "study_front_plot", "time_history_figures",

@@ -152,7 +152,8 @@ def two_fronts_figure(front_a: np.ndarray, front_b: np.ndarray, labels: tuple[st
         ax.set(xlabel=_OBJ_LABELS[0], ylabel=_OBJ_LABELS[j])
         ax.grid(True, alpha=0.3)
         ax.legend()
-    fig.suptitle("Pareto fronts (numbered: pairs with close objectives and the most different designs)")
+    fig.suptitle("Pareto fronts" + (" (numbered: pairs with close objectives and the most different designs)"
+                                     if len(marked) else ""))
     return fig
 
 

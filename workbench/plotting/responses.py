@@ -1,6 +1,6 @@
 """Responses: transmissibility, time histories (the paper's Figs. 4-7), the nonlinear car beside the
-linear one, mode shapes, a road realization, convergence with realizations and what the Newmark
-step costs.
+linear one, a controlled car's force against its stroke rate, mode shapes, a road realization, convergence
+with realizations and what the Newmark step costs.
 """
 
 from __future__ import annotations
@@ -239,4 +239,33 @@ def nonlinear_history_figure(linear, nonlinear, states: dict, *, corner: int = 0
     for ax in (ax1, ax2, ax3):
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")  # beside: covers no sample
+    return fig
+
+
+def control_histories_figure(result, names: Sequence[str], *, corner: int = 0, fig: Figure | None = None) -> Figure:
+    """Ladder entries of a bound (:class:`workbench.bound.BoundResult`) on its window: the seat's acceleration
+    against time, and a corner's force (the damper's, or the force replacing it) against its stroke rate, with
+    the semi-active damper's realizable region c_min·v ≤ F/sign ≤ c_max·v shaded (a force outside it needs an
+    actuator)."""
+    from workbench.control import controller_from_mapping
+    fig = _figure(fig, (12, 4.2))
+    seat_ax, force_ax = fig.subplots(1, 2)
+    dt = result.window["dt"]
+    for name in names:
+        h = result.histories[name]
+        t = dt * np.arange(h["seat"].size)
+        seat_ax.plot(t, h["seat"], lw=0.8, label=name)
+        force_ax.scatter(h["stroke_rate"][corner], h["force"][corner] / 1000.0, s=3, label=name)
+    lo, hi = controller_from_mapping(result.window["damper"]).damping_range("front" if corner < 2 else "rear")
+    v = np.array(force_ax.get_xlim())
+    force_ax.fill_between(v, lo * v / 1000.0, hi * v / 1000.0, color="0.85", zorder=0,
+                          label=f"semi-active, {lo:g}-{hi:g} N s/m")
+    force_ax.set_xlim(*v)
+    seat_ax.set(xlabel="time (s)", ylabel="seat acceleration (m/s²)", title="Seat")
+    force_ax.set(xlabel="stroke rate (m/s, > 0 in extension)", ylabel="force (kN, tension > 0)",
+                 title=f"Corner {('FR', 'FL', 'RL', 'RR')[corner]}: force against stroke rate")
+    for ax in (seat_ax, force_ax):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small", markerscale=3)
+    fig.suptitle(result.caption(), fontsize="small")
     return fig
