@@ -167,3 +167,39 @@ def test_a_semi_active_study_runs_from_the_command_line_and_reports_its_gains(tm
     front = np.array([[d["design"][n] for n in study.space.names] for d in summary["front"]])
     assert front.shape[1] == 10
     assert np.all((front >= study.space.lower) & (front <= study.space.upper))
+
+
+def test_a_screened_semi_active_study_runs_with_the_passive_trend(tmp_path):
+    """GP screening with trend = 'linear' (the passive car at each axle's largest damping): every simulated
+    design's archived objectives are the study evaluator's for that design (1e-12: the same engine, seeds and
+    controller), so the screening changed which designs were simulated, not what they gave."""
+    from workbench.archive import Archive
+    from workbench.optimize import run_study
+    path = shrunk_study("semi-active.toml", tmp_path, SMALL)
+    text = path.read_text()
+    for line in ("generations = 2\n", "stall_generations = 10\n", "tolerance = 1e-3\n"):  # plain NSGA-II's keys
+        text = text.replace(line, "")
+    path.write_text(text + "\n[surrogate]\nenabled = true\nbudget = 14\ninfill = 4\ncandidates = 12\n"
+                    "screening_generations = 2\ntrend = \"linear\"\ntrend_line_step = 10\n")
+    study = load_study(path)
+    result = run_study(study, out=tmp_path / "run", log=lambda message: None)
+    assert result.counter.surrogate_predictions > 0
+    records = Archive(tmp_path / "run" / "archive.sqlite", signature=study.signature(),
+                      study_name=study.name).records("optimisation")
+    X = np.array([r.design for r in records[:4]])
+    np.testing.assert_allclose(np.array([r.objectives for r in records[:4]]), make_evaluator(study)(X)[0],
+                               rtol=1e-12)
+
+
+def test_a_controlled_mission_aggregates_each_conditions_controlled_car(tmp_path):
+    """An LQR over two conditions (two speeds: two gains): the study's objectives are the mission's rules over
+    wb.evaluate with that LQR at each condition (1e-12: the same roads and gains)."""
+    path = shrunk_study("active.toml", tmp_path, SMALL)
+    path.write_text(path.read_text() + '\n[[condition]]\nname = "town"\nweight = 0.5\nclass = "D"\nspeed = 12.0\n'
+                    '\n[[condition]]\nname = "country"\nweight = 0.5\nclass = "C"\nspeed = 20.0\n')
+    study = load_study(path)
+    x = study.reference_vector
+    F = make_evaluator(study)(x[None])[0][0]
+    ev = wb.evaluate(wb.Design.from_array(x[:6]), vehicle=study.vehicle, conditions=study.mission,
+                     fidelity=wb.TimeFidelity(realizations=2, seed=1), controller=wb.LQR())
+    np.testing.assert_allclose(F, ev.objectives()[0], rtol=1e-12)
