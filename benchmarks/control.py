@@ -4,7 +4,9 @@ costs in Ipopt.
 * ``<law>_ratio``: ms per design-realization of the controlled stepper (16 designs × 4 realizations, class C
   at 20 m/s, 20 s from rest) over the passive car's on the same stepper, the same batch and the same roads,
   measured in this process (engine 'nonlinear'; target 1.5). ``..._periodic_ratio``: the same on a
-  periodic start, where the controlled car also steps its 5 s pre-roll.
+  periodic start, where the controlled car also steps its 5 s pre-roll. Each ratio is the median of 9 paired
+  ratios, the two calls back to back in alternating order: the best of 7 of each law, one law after the
+  other, moved the ratios by up to 2× between runs.
 * ``bound_<mode>_s``: the wall time of one bound on a 10 s window at dt 0.01 (x_R, class C at 20 m/s,
   seed 1; target 60 s), beside ``passive_window_ms``, the passive car's simulation of the same window.
 
@@ -30,6 +32,22 @@ def _best(fn, repeat: int) -> float:
     return best
 
 
+def _paired(passive, controlled, repeat: int) -> tuple[float, float, float]:
+    """(best passive s, best controlled s, median of the paired ratios): each repeat times the two back to
+    back, in alternating order, and their ratio; the median of the ratios is what a drift of the machine's
+    speed or the order of the calls moves least."""
+    times, ratios = {"p": np.inf, "c": np.inf}, []
+    for k in range(repeat):
+        pair = {}
+        for name in ("p", "c") if k % 2 == 0 else ("c", "p"):
+            t0 = time.perf_counter()
+            (passive if name == "p" else controlled)()
+            pair[name] = time.perf_counter() - t0
+            times[name] = min(times[name], pair[name])
+        ratios.append(pair["c"] / pair["p"])
+    return times["p"], times["c"], float(np.median(ratios))
+
+
 def stepper() -> dict:
     import workbench as wb
     from workbench.control import LAWS as CLASSES
@@ -40,15 +58,14 @@ def stepper() -> dict:
     for initial in ("rest", "periodic"):
         def run(controller):
             return nonlinear_evaluation(X, road=road, realizations=4, initial=initial, controller=controller)
-        for law in (None,) + LAWS:  # compiled and warmed once
-            run(None if law is None else CLASSES[law]())
-        passive = _best(lambda: run(None), 7)
         suffix = "" if initial == "rest" else "_periodic"
-        out[f"passive{suffix}_ms_per_design_realization"] = 1e3 * passive / 64
         for law in LAWS:
-            controlled = _best(lambda: run(CLASSES[law]()), 7)
+            run(None), run(CLASSES[law]())  # compiled and warmed
+            passive, controlled, ratio = _paired(lambda: run(None), lambda: run(CLASSES[law]()), 9)
+            out[f"passive{suffix}_ms_per_design_realization"] = min(
+                out.get(f"passive{suffix}_ms_per_design_realization", np.inf), 1e3 * passive / 64)
             out[f"{law}{suffix}_ms_per_design_realization"] = 1e3 * controlled / 64
-            out[f"{law}{suffix}_ratio"] = controlled / passive
+            out[f"{law}{suffix}_ratio"] = ratio
     out["target_ratio"] = 1.5
     return out
 

@@ -146,8 +146,10 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
 def _controlled_batch(designs, road, vehicle, seed, realizations, initial, controller):
     """:func:`workbench.compiled.prepare_batch`, with the controller's arrays and, on a periodic start, the
     controlled car's state at t = 0 (:func:`workbench.controlled.controlled_start`)."""
+    own_start = controller is not None and initial == "periodic" and (road or Road()).random
     road, vehicle, elements, system, profile, r, rd, s0, period = prepare_batch(designs, road, vehicle, seed,
-                                                                                realizations, initial)
+                                                                                realizations, initial,
+                                                                                start=not own_start)
     if controller is None:
         return road, vehicle, elements, system, profile, r, rd, s0, period, None
     from workbench.controlled import control_arrays, controlled_start

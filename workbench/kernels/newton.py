@@ -228,8 +228,9 @@ def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, 
         if not cubic:
             _state(z, v, a, zp, vn, ap, b0, dt)
             if _same_branches(z, v, ri, rdi, Sh, sw, kt, ct, Gd, qd, unilateral, codes):
-                if active:  # the tensions of the converged state
-                    active_forces(z, v, ri, gd, ctl[2], ctl[0], ctl[1])
+                if active:  # the tensions of the converged state: the clip's solution (linear in z within it)
+                    for i in range(4):
+                        ctl[0, i], ctl[1, i] = pl[3, 1, i], pl[2, 1, i]
                 for i in range(4):  # the tyre forces of the converged state
                     w = 4 + i
                     Ts[i] = tyre_force(ri[i] - z[w], rdi[i] - v[w], kt, ct, Gd[i], unilateral)[0]
