@@ -153,8 +153,8 @@ def test_ipopt_refinement_refuses_a_controlled_study(tmp_path):
 
 
 def test_a_semi_active_study_runs_from_the_command_line_and_reports_its_gains(tmp_path):
-    """The README-style command on the shipped study made small: the summary names the controller, and the
-    front's designs carry the gains, each inside its bounds."""
+    """The README-style command on the shipped study made small: the summary and the report name the
+    controller, and the front's designs carry the gains, each inside its bounds."""
     path = shrunk_study("semi-active.toml", tmp_path, SMALL)
     out = tmp_path / "run"
     proc = subprocess.run([sys.executable, "-m", "workbench", "optimize", str(path), "--out", str(out),
@@ -164,6 +164,9 @@ def test_a_semi_active_study_runs_from_the_command_line_and_reports_its_gains(tm
     study = load_study(path)
     assert summary["controller"] == {"law": "hybrid", "c_min": 500.0, "tau": 0.01, "c_sky": 4000.0,
                                      "c_ground": 2000.0, "alpha": 0.5}
+    report = (out / "report.md").read_text()
+    assert ("Controller: hybrid (tau = 0.01); searched: c_min, c_sky, c_ground, alpha; each axle's largest "
+            "damping is its design's c_front or c_rear") in report
     front = np.array([[d["design"][n] for n in study.space.names] for d in summary["front"]])
     assert front.shape[1] == 10
     assert np.all((front >= study.space.lower) & (front <= study.space.upper))

@@ -248,7 +248,8 @@ def _header_section(result) -> list[str]:
            f"Over {len(study.mission.conditions)} operating conditions (below).")
         + (" F2 in the absolute convention (the mean of |F_di/G_i|)." if study.conventions.absolute_f2 else "")
         + ({"a_v": " Comfort objective (the F1 column): the ISO 2631-1 total value a_v (m/s²).",
-            "vdv": " Comfort objective (the F1 column): the vibration dose value VDV (m/s^1.75)."}.get(study.comfort, "")),
+            "vdv": " Comfort objective (the F1 column): the vibration dose value VDV (m/s^1.75)."}.get(study.comfort, ""))
+        + _controller_text(study),
         "",
         f"Front: {len(result.front_F)} non-dominated designs of the final population (the paper's front; "
         f"`front.csv`), hypervolume {result.hypervolume['value']:.5f}. Every design the search evaluated: "
@@ -400,3 +401,18 @@ def refinement_section(refinement) -> str:
                   "nonlinear car's, the truth."]
     lines += [REPORT_END, ""]
     return "\n".join(lines)
+
+
+def _controller_text(study) -> str:
+    """The study's controller in one sentence (docs/studies.md, "Controlled suspensions"), or nothing."""
+    given = study.settings.get("controller")
+    if given is None:
+        return ""
+    searched = [v[0] for v in study.space.controller_variables]
+    fixed = ", ".join(f"{k} = {v:g}" for k, v in given.items() if k != "law" and k not in searched)
+    text = f" Controller: {given['law']}" + (f" ({fixed})" if fixed else "")
+    if searched:
+        text += "; searched: " + ", ".join(searched)
+    if study.space.controller.semi_active:
+        text += "; each axle's largest damping is its design's c_front or c_rear (the semi-active damper's size)"
+    return text + "."
