@@ -6,7 +6,9 @@ costs in Ipopt.
   measured in this process (engine 'nonlinear'; target 1.5). ``..._periodic_ratio``: the same on a
   periodic start, where the controlled car also steps its 5 s pre-roll. Each ratio is the median of 9 paired
   ratios, the two calls back to back in alternating order: the best of 7 of each law, one law after the
-  other, moved the ratios by up to 2× between runs.
+  other, moved the ratios by up to 2× between runs. ``<law>_stepper_only_ratio``: the kernel alone on the
+  same inputs, the controller's arrays made beforehand; ``<law>_synthesis_ms_per_design``: making them
+  (the LQR's Riccati solve, per design).
 * ``bound_<mode>_s``: the wall time of one bound on a 10 s window at dt 0.01 (x_R, class C at 20 m/s,
   seed 1; target 60 s), beside ``passive_window_ms``, the passive car's simulation of the same window.
 
@@ -50,8 +52,10 @@ def _paired(passive, controlled, repeat: int) -> tuple[float, float, float]:
 
 def stepper() -> dict:
     import workbench as wb
+    from workbench.compiled import prepare_batch
     from workbench.control import LAWS as CLASSES
-    from workbench.nonlinear import nonlinear_evaluation
+    from workbench.controlled import control_arrays
+    from workbench.nonlinear import nonlinear_evaluation, step_newton
     X = wb.Design().to_array() * np.random.default_rng(0).uniform(0.8, 1.2, (16, 6))
     road = wb.Road(road_class="C", speed=20.0, duration=20.0)
     out: dict = {}
@@ -66,6 +70,18 @@ def stepper() -> dict:
                 out.get(f"passive{suffix}_ms_per_design_realization", np.inf), 1e3 * passive / 64)
             out[f"{law}{suffix}_ms_per_design_realization"] = 1e3 * controlled / 64
             out[f"{law}{suffix}_ratio"] = ratio
+    # the stepper alone, from rest: the kernel on the same inputs with the controller's arrays made beforehand
+    _, vehicle, elements, system, _, r, rd, _, _ = prepare_batch(X, road, None, 1, 4, "rest")
+    for law in ("skyhook", "lqr"):
+        controls = control_arrays(CLASSES[law](), system, vehicle, road.dt, road.speed)
+        synthesis = _best(lambda: control_arrays(CLASSES[law](), system, vehicle, road.dt, road.speed), 5)
+
+        def kernel(c):
+            return step_newton(system, vehicle, r, rd, road.dt, None, None, elements, records=False,
+                               accelerations=True, controls=c)
+        _, _, ratio = _paired(lambda: kernel(None), lambda: kernel(controls), 9)
+        out[f"{law}_stepper_only_ratio"] = ratio
+        out[f"{law}_synthesis_ms_per_design"] = 1e3 * synthesis / len(X)
     out["target_ratio"] = 1.5
     return out
 

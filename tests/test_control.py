@@ -133,6 +133,23 @@ def test_the_lqr_gain_solves_the_cars_own_riccati_equation():
     assert np.linalg.eigvals(A - B @ K[:, :16]).real.max() < 0
 
 
+def test_the_lqr_road_block_is_the_full_riccati_equations():
+    """The whole gain, its road block included, equals scipy's solution of the 20-state Riccati equation of
+    the augmented model (which the workbench splits into the car's equation and a linear solve). 1e-8 of
+    the gain's largest entry: two solves of one well-conditioned problem (1e-10 and below seen)."""
+    from scipy.linalg import solve_continuous_are
+
+    from workbench.lqr import cost_weights, lqr_gains, road_pole, state_space
+    vehicle, system = wb.Vehicle(), system_matrices(X_R, wb.Vehicle())
+    for controller, speed in ((LQR(), 20.0), (LQR(tyre=100.0, stroke=0.1, road_wavenumber=0.05), 33.0)):
+        omega0 = road_pole(controller, speed)
+        A, B = state_space(system, omega0)
+        Q, R = cost_weights(system, vehicle, controller, omega0)
+        K_ref = np.linalg.solve(R, B[0].T @ solve_continuous_are(A[0], B[0], Q[0], R))
+        K = lqr_gains(system, vehicle, [controller], speed)[0]
+        np.testing.assert_allclose(K, K_ref, rtol=0, atol=1e-8 * np.abs(K_ref).max())
+
+
 def test_the_lqr_frequency_domain_equals_its_time_domain():
     """The unsaturated closed loop: the frequency method's F1-F3 within 4 standard errors + 1 % of the
     time domain's mean over 50 realizations (the time domain's noise, and Davenport's peak formula for F3

@@ -17,7 +17,8 @@ white part of ṙ adds a constant the gain cannot change. The seat's acceleratio
 (the seat hangs on the body), so there is no state-control cross weight, and the gain's car-state block
 solves the Riccati equation of the car alone, (A, B, Q_xx, R), whatever the road model
 (``tests/test_control.py``). The gain u = −K [z; ż; r] comes from scipy's continuous algebraic
-Riccati solver.
+Riccati solver on the car's 16 states; its road block, the road's dynamics being −ω₀ I, from one linear
+solve (the same gain as the 20-state Riccati equation's, to 1e-8 in the test).
 """
 
 from __future__ import annotations
@@ -91,14 +92,20 @@ def lqr_gains(system: SystemMatrices, vehicle: Vehicle, controllers, speed: floa
     gains = np.empty((D, 4, 20))
     for d, controller in enumerate(controllers):
         omega0 = road_pole(controller, speed)
-        A, B = state_space(system[d:d + 1], omega0)
+        A, B = (m[0] for m in state_space(system[d:d + 1], omega0))
         Q, R = cost_weights(system[d:d + 1], vehicle, controller, omega0)
-        try:
-            P = solve_continuous_are(A[0], B[0], Q[0], R)
+        Q = Q[0]
+        try:  # the car's own Riccati equation (16 states): the road's states cannot be controlled
+            P11 = solve_continuous_are(A[:16, :16], B[:16], Q[:16, :16], R)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise NumericalError(f"the LQR's Riccati equation has no stabilizing solution for design "
                                  f"{np.array2string(system.designs[d], separator=', ')}: {exc}") from None
-        gains[d] = np.linalg.solve(R, B[0].T @ P)
+        K_car = np.linalg.solve(R, B[:16].T @ P11)
+        # the road block of the Riccati equation, (A_cl − ω₀ I)ᵀ P₁₂ = −(P₁₁ A_xr + Q_xr): linear, the road's
+        # dynamics being −ω₀ I (one Riccati solve of 16 states and this, for half the time of the 20-state one)
+        A_cl = A[:16, :16] - B[:16] @ K_car
+        P12 = np.linalg.solve(A_cl.T - omega0 * np.eye(16), -(P11 @ A[:16, 16:] + Q[:16, 16:]))
+        gains[d] = np.linalg.solve(R, B[:16].T @ np.hstack([P11, P12]))
     return gains
 
 

@@ -1,7 +1,7 @@
 """The controllers in the kernels: the semi-active command of :func:`workbench.control.semi_active_command`
 (one source, compiled as the element laws are), the LQR's saturated force and the dense Newton update the
-full-state feedback needs (its force couples every DOF, so the corner-wise elimination of
-:func:`workbench.kernels.newton._newton_update` does not apply).
+full-state feedback needs (its force couples every DOF: the corner-wise elimination of
+:func:`workbench.kernels.newton._newton_update` solves the passive part, :func:`clip_update` the rest).
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ def _clipped_solve(P, q, f, pl, perm4):
 def _passive_tangent(kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, J, perm, vec, pl):
     """The LU factors of the passive car's 8 × 8 tangent J_p into J, perm (masses, the linear part, each
     corner's element tangent kappa on its stroke row s_i and the tyre's tau on its wheel), the columns
-    J_p⁻¹ s_iᵀ into vec[4 + i] and P = −G J_p⁻¹ Sᵀ into pl[1] (see :func:`dense_update`)."""
+    J_p⁻¹ s_iᵀ into vec[4 + i] and P = −G J_p⁻¹ Sᵀ into pl[1] (see :func:`clip_update`)."""
     for j in range(8):
         for m in range(8):
             J[j, m] = 0.0
@@ -132,19 +132,19 @@ def _passive_tangent(kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, J, perm, vec,
 
 
 @numba.njit(cache=True, inline="always")
-def dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, u, raw, f_max, J, perm, vec, pl):
-    """One Newton update of z with the LQR's clip solved exactly, not linearized: with J_p the passive car's
-    8 × 8 tangent (masses, the linear part, each corner's element tangent kappa on its stroke row s_i and
-    the tyre's tau on its wheel), the update is dz = −J_p⁻¹ (res − Σ s_iᵀ u_i + Σ s_iᵀ clip(y_i)), where
-    the tensions' arguments y = raw + G dz (G = ∂raw/∂z, ∂raw_i/∂z_m = −(K_im + b₁ K_i,8+m)) solve the
-    4-dimensional piecewise-linear y = q + P clip(y) (:func:`_clipped_solve`). A Newton step that
-    linearizes the clip cycles between the saturated regimes when the gain is stiff (the step then
-    ignores the gain); this one is exact for linear element laws. J_p's factors, J_p⁻¹ Sᵀ and P are kept
-    while the tangents are those they were built with (vec[1]: kappa, then tau; NaN: none yet). ``u``,
-    ``raw``: the tensions at the iterate and their arguments (:func:`active_forces`). Work arrays: vec (8, 8) rows 0-2 vectors, rows 3-7
-    J_p⁻¹ [res − Σ s_iᵀ u_i, s_0ᵀ, …, s_3ᵀ]; pl (4, 4, 4); perm (12): J_p's row order, then the regime's.
-    Returns whether the clip's equation was solved."""
-    cached, rhs, work = vec[1], vec[0], vec[2]
+def clip_update(z, start, raw, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, gq, f_max, J, perm, vec, pl):
+    """The LQR's part of one Newton update, exact for linear element laws. On entry z is ``start`` moved by
+    the passive car's update of the residual without the tensions, z = start − J_p⁻¹ (res − Σ s_iᵀ u_i)
+    (J_p the passive tangent: masses, the linear part, each corner's element tangent kappa on its stroke
+    row s_i and the tyre's tau on its wheel; the caller's Schur elimination). The tensions' arguments after
+    the update, y = raw + G dz (G = ∂raw/∂z, ``gq``: G_im = −(K_im + b₁ K_i,8+m)), then solve the
+    4-dimensional piecewise-linear y = q + P clip(y) with P = −G J_p⁻¹ Sᵀ (:func:`_clipped_solve`), and z
+    moves by −J_p⁻¹ Sᵀ clip(y). A Newton step that linearizes the clip cycles between the saturated
+    regimes when the gain is stiff (the step then ignores the gain). J_p's factors (J, perm), J_p⁻¹ Sᵀ
+    (vec[4:8]) and P (pl[1]) are rebuilt only when the tangents differ from those they were built with
+    (vec[1]: kappa, then tau; NaN: none yet). Work arrays: vec (8, 8), pl (4, 4, 4), perm (12): J_p's row
+    order, then the regime's. Returns whether the clip's equation was solved."""
+    cached = vec[1]
     same = True
     for i in range(4):
         same = same and kappa[i] == cached[i] and tau[i] == cached[4 + i]
@@ -152,21 +152,15 @@ def dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, u, raw, f
         _passive_tangent(kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, J, perm, vec, pl)
         for i in range(4):
             cached[i], cached[4 + i] = kappa[i], tau[i]
-    for j in range(8):
-        rhs[j] = res[j]
-    for i in range(4):
-        for j in range(4):
-            rhs[j] -= Sh[i, j] * u[i]
-        rhs[4 + i] -= sw[i] * u[i]
-    lu_solve8(J, perm, rhs, vec[3], work)
     P, q = pl[1], pl[2, 3]
-    for i in range(4):  # q = raw − G X₀, with G_im = −(K_im + b₁ K_i,8+m)
-        q[i] = raw[i]
+    for i in range(4):  # q = raw + G (z − start)
+        acc = raw[i]
         for m in range(8):
-            q[i] += (gd[i, m] + b1 * gd[i, 8 + m]) * vec[3, m]
+            acc += gq[i, m] * (z[m] - start[m])
+        q[i] = acc
     found = _clipped_solve(P, q, f_max, pl, perm[8:])
     for j in range(8):
-        acc = vec[3, j]
+        acc = 0.0
         for k in range(4):
             acc += vec[4 + k, j] * pl[3, 1, k]
         z[j] -= acc

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench._numba import in_chunks, numba, read_only
-from workbench.kernels.control import active_forces, dense_update, semi_active_update
+from workbench.kernels.control import active_forces, clip_update, semi_active_update
 from workbench.kernels.laws import branch_code, corner_stroke, stop_force, stroke_rows, suspension_force, tyre_force
 from workbench.kernels.linalg import factor4, lu_solve4
 from workbench.kernels.stack import KERNEL_MATH, stack_array
@@ -195,13 +195,13 @@ def _control_statistics(control, force_out, records, d, rr, step, z, v, Sh, sw, 
 
 @numba.njit(cache=True, inline="always")
 def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, pivots, inverse_wheel, tangents,
-                       ri, rdi, kt, ct, unilateral, b0, b1, dt, scale, active, gd, ctl, dense, dperm, dvec, pl):
+                       ri, rdi, kt, ct, unilateral, b0, b1, dt, scale, active, gd, gq, ctl, dense, dperm, dvec, pl):
     """One step's Newton iterations from the predictor in z (the work arrays are the caller's, on its stack;
     fewer than 30 arguments, numba's limit for inlining): ``(converged, iterations)``, with z, ż, z̈ and the
     tyre forces Ts of the converged state. With ``active`` (an LQR, gain gd), the actuator tensions ctl[0]
-    (clipped from their arguments ctl[1] at ±ctl[2]) join the residual and the update is
-    :func:`dense_update` (on the dense work arrays), which is exact, as the passive update is, within one
-    branch of piecewise-linear laws."""
+    (clipped from their arguments ctl[1] at ±ctl[2]) join the residual, and :func:`clip_update` (on the
+    dense work arrays) adds their part to the passive update, exact, as that is, within one branch of
+    piecewise-linear laws."""
     z, v, a, res, zp, ap, vn, Md = per_dof[0], per_dof[1], per_dof[2], per_dof[3], per_dof[4], per_dof[5], \
         per_dof[6], per_dof[7]
     kappa, tau, Ts, rhs, work, dz, kd, cd, Gd = per_corner[0], per_corner[1], per_corner[2], per_corner[3], \
@@ -215,14 +215,20 @@ def _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, 
                                  unilateral, res, kappa, tau, Ts, b1, codes, ctl[0])
         if it > 0 and worst <= scale:  # the residual of the laws at the iterate itself
             return True, it + 1
-        if active:  # the update solves the clip exactly (dense_update)
-            if not dense_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, ctl[0], ctl[1], ctl[2],
-                                dense, dperm, dvec, pl):
-                return False, it + 1
-        else:  # Newton (_newton_update), with the factors of the table entry of the corners' branches
-            slot = _factor_slot(codes)
-            _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, factors[slot], pivots[slot],
-                           inverse_wheel[slot], tangents[slot], rhs, dz, work)
+        if active:  # the passive update of the residual without the tensions; clip_update adds theirs
+            for i in range(4):
+                for j in range(4):
+                    res[j] -= Sh[i, j] * ctl[0, i]
+                res[4 + i] -= sw[i] * ctl[0, i]
+            for j in range(8):
+                dvec[3, j] = z[j]
+        # Newton (_newton_update), with the factors of the table entry of the corners' branches
+        slot = _factor_slot(codes)
+        _newton_update(z, res, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, factors[slot], pivots[slot],
+                       inverse_wheel[slot], tangents[slot], rhs, dz, work)
+        if active and not clip_update(z, dvec[3], ctl[1], kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, gq,
+                                      ctl[2], dense, dperm, dvec, pl):
+            return False, it + 1
         # Within one branch of piecewise-linear laws this Newton step is exact: if no element
         # changed branch, the step has converged (its residual is rounding).
         if not cubic:
@@ -300,18 +306,21 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
         cpd = numba.carray(stack_array(32, np.float64), (4, 8))
         gd = numba.carray(stack_array(80, np.float64), (4, 20))
         ctl = numba.carray(stack_array(12, np.float64), (3, 4))  # u, its argument before the clip, f_max
+        gq = numba.carray(stack_array(32, np.float64), (4, 8))  # ∂u_i/∂z_m before the clip, −(K_im + b₁ K_i,8+m)
         for i in range(4):
             for j in range(8):
                 cpd[i, j] = cp[d, i, j]
             for j in range(20):
                 gd[i, j] = gain[d, i, j] if active else 0.0
+            for j in range(8):
+                gq[i, j] = -(gd[i, j] + b1 * gd[i, 8 + j])
             ctl[0, i], ctl[1, i], ctl[2, i] = 0.0, 0.0, cpd[i, 6]
         dense = numba.carray(stack_array(64, np.float64), (8, 8))
         dperm = numba.carray(stack_array(12, np.int64), 12)
         dvec = numba.carray(stack_array(64, np.float64), (8, 8))
         pl = numba.carray(stack_array(64, np.float64), (4, 4, 4))
         for j in range(8):
-            dvec[1, j] = np.nan  # the tangents dense_update's factors were built with: none yet
+            dvec[1, j] = np.nan  # the tangents clip_update's factors were built with: none yet
         control = numba.carray(stack_array(3, np.float64), 3)  # violations, energy put in, energy dissipated
         for j in range(3):
             control[j] = 0.0
@@ -345,7 +354,7 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                     z[j] = zp[j] + BETA * dt * dt * a[j]
                 converged, used = _newton_iterations(per_dof, per_corner, square, sw, qd, Pd, codes, factors, pivots,
                                                      inverse_wheel, tangents, ri, rdi, kt, ct, unilateral, b0, b1, dt,
-                                                     scale, active, gd, ctl, dense, dperm, dvec, pl)
+                                                     scale, active, gd, gq, ctl, dense, dperm, dvec, pl)
                 total += used
                 if not converged:
                     fail[pair, 0] = step
