@@ -66,6 +66,19 @@ def _regime_solve(P, q, f, pattern, A4, perm4, rhs4, y, work4):
     return inside
 
 
+@numba.njit(cache=True)  # not inlined: rarely run, and a second copy of _regime_solve in the Newton kernel
+def _every_regime(P, q, f, pattern, A4, perm4, rhs4, y, work4):
+    """:func:`_regime_solve` over the 3⁴ regimes in turn, until one holds its solution: whether one does."""
+    for code in range(81):
+        rest = code
+        for i in range(4):
+            pattern[i] = float(rest % 3 - 1)
+            rest //= 3
+        if _regime_solve(P, q, f, pattern, A4, perm4, rhs4, y, work4):
+            return True
+    return False
+
+
 @numba.njit(cache=True, inline="always")
 def _clipped_solve(P, q, f, pl, perm4):
     """The solution y of the piecewise-linear y = q + P clip(y, ±f) into pl[2, 1], and clip(y) into pl[3, 1].
@@ -77,26 +90,20 @@ def _clipped_solve(P, q, f, pl, perm4):
     for i in range(4):
         pattern[i] = 0.0 if abs(q[i]) <= f[i] else (1.0 if q[i] > 0.0 else -1.0)
     found = False
-    for _ in range(4):
+    for _ in range(4):  # each guess the last solution's regime
         found = _regime_solve(P, q, f, pattern, A4, perm4, rhs4, y, work4)
         if found:
             break
         for i in range(4):
             pattern[i] = 0.0 if abs(y[i]) <= f[i] else (1.0 if y[i] > 0.0 else -1.0)
-    code = 0
-    while not found and code < 81:
-        rest = code
-        for i in range(4):
-            pattern[i] = float(rest % 3 - 1)
-            rest //= 3
-        found = _regime_solve(P, q, f, pattern, A4, perm4, rhs4, y, work4)
-        code += 1
+    if not found:  # the guesses cycle: every regime in turn
+        found = _every_regime(P, q, f, pattern, A4, perm4, rhs4, y, work4)
     for i in range(4):
         pl[3, 1, i] = f[i] if y[i] > f[i] else (-f[i] if y[i] < -f[i] else y[i])
     return found
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)  # not inlined: it runs when the tangents change (inlined: 23 s of compile time, not 17)
 def _passive_tangent(kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, J, perm, vec, pl):
     """The LU factors of the passive car's 8 × 8 tangent J_p into J, perm (masses, the linear part, each
     corner's element tangent kappa on its stroke row s_i and the tyre's tau on its wheel), the columns
@@ -131,7 +138,8 @@ def _passive_tangent(kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, J, perm, vec,
             P[i, k] = acc
 
 
-@numba.njit(cache=True, inline="always")
+# not inlined: inlined, the Newton kernel compiled in 17 s instead of 15 (and the LQR's step took a quarter less)
+@numba.njit(cache=True)
 def clip_update(z, start, raw, kappa, tau, Md, C0d, K0d, Sh, sw, b0, b1, gd, gq, f_max, J, perm, vec, pl):
     """The LQR's part of one Newton update, exact for linear element laws. On entry z is ``start`` moved by
     the passive car's update of the residual without the tensions, z = start − J_p⁻¹ (res − Σ s_iᵀ u_i)
