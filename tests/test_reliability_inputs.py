@@ -382,6 +382,26 @@ def test_a_finished_study_is_extended_from_its_archive(tmp_path):
         run_study(study, out=tmp_path / "out", progress=False, log=lambda m: None, generations=2)
 
 
+def test_an_extended_study_is_never_reverted_by_a_shorter_run(tmp_path, capsys):
+    """Issue 40, item 2: after --generations 5, a plain run (3 generations in its file) and --generations 4
+    are refused by name, pointing at --generations 5, and leave summary.json and front.csv byte-identical;
+    --generations 5 itself reports the same front again."""
+    from studyfiles import small_study_text
+    path = tmp_path / "s.toml"
+    path.write_text(small_study_text("s", generations=3, stall_generations=99))
+    out = tmp_path / "out"
+    base = ["optimize", str(path), "--out", str(out), "--no-progress", "--no-figures"]
+    assert cli(capsys, *base)[0] == 0
+    assert cli(capsys, *base, "--generations", "5")[0] == 0
+    kept = {name: (out / name).read_bytes() for name in ("summary.json", "front.csv")}
+    for extra in ((), ("--generations", "4")):
+        code, _, err = cli(capsys, *base, *extra)
+        assert code == 2 and "--generations 5 or more" in err and "generation 5" in err, err
+        assert {name: (out / name).read_bytes() for name in kept} == kept
+    assert cli(capsys, *base, "--generations", "5")[0] == 0
+    assert json.loads((out / "summary.json").read_text())["generations_run"] == 5
+
+
 def test_vehicle_by_its_overall_figures():
     v = Vehicle.from_overall(wheelbase=2.8, weight_distribution=0.55, total_mass=1500.0)
     assert v.l_f == pytest.approx(0.45 * 2.8, rel=1e-15) and v.l_r == pytest.approx(0.55 * 2.8, rel=1e-15)

@@ -337,8 +337,10 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
                                          make_evaluator(study, pool=pool), counter, len(study.roads))
         ideal, nadir = normalisation(study)
         reference_F = evaluate_opt(study.reference_vector, generation=None, purpose="reference")[0].objectives
+        furthest = max(archive.generations(), default=None)  # (generation, hypervolume, front size)
         (front_X, front_F, history, generation, stop_reason, model), decision = _search(
             study, evaluate_opt, archive, ideal, nadir, counter, progress=progress, generations=generations, log=log)
+        _refuse_going_back(furthest, generation, model, out_dir)
         interest, note, doi_fidelity, doi_key = designs_of_interest(study, archive, evaluate_opt, front_X, front_F,
                                                                     reference_F, counter, pool=pool, log=log)
         verified, verified_hv = verify_front(study, archive, front_X, counter, doi_fidelity, doi_key, ideal, nadir,
@@ -353,6 +355,20 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
                        history, counter, generation, stop_reason, records,
                        surrogate_json=None if model is None else model.to_json(), surrogate_decision=decision,
                        **verified, **archived, **analyse_designs_of_interest(study, interest))
+
+
+def _refuse_going_back(furthest, generation: int, model, out_dir) -> None:
+    """A plain NSGA-II run that ends before the archive's furthest generation (a study extended with
+    ``--generations``, then run again without it or with fewer) would write an older front over the
+    extended one: refused, naming the option that reports it. It has computed nothing: it replayed the
+    archive. (A screened study cannot be extended.)"""
+    if furthest is None or model is not None or generation >= furthest[0]:
+        return
+    last, hv, _ = furthest
+    raise InputError("--generations", f"(this run: {generation})",
+                     f"--generations {last} or more: {out_dir} holds a study run to generation {last} (hypervolume "
+                     f"{hv:.5f}), whose outputs a run ending at generation {generation} would replace with an older "
+                     "front; or another --out for this one")
 
 
 def _finish(bar, description: str) -> None:
