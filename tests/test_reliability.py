@@ -399,6 +399,35 @@ def test_a_second_process_on_the_same_study_is_refused(small):
     _archive_is_sound(out / "archive.sqlite")
 
 
+def test_force_never_takes_a_running_studys_folder_and_resumes_the_same_study(small):
+    """Issue 40, item 1: while a study runs, --force with another configuration on its folder is refused, naming
+    the holder's pid, and moves nothing; the first run finishes with the reference front. Afterwards --force
+    with the same study resumes its folder (nothing moved aside, nothing computed again)."""
+    folder, study, reference_front, _ = small
+    other = folder / "other.toml"
+    other.write_text(SMALL.replace("seed = 5", "seed = 6"))  # another configuration: the optimizer's seed
+    out, go = folder / "forced", folder / "forced-go"
+    first = subprocess.Popen(_cmd_through(HELD_AT_THE_FIRST_EVALUATION, study, out, "--json"), stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env={**os.environ, "WORKBENCH_TEST_GO": str(go)})
+    lock = out / "archive.sqlite.lock"
+    deadline = time.time() + 60
+    while time.time() < deadline and not (lock.exists() and lock.read_text().strip()):
+        time.sleep(0.02)
+    second = subprocess.run(_cmd(other, out, "--force"), capture_output=True, text=True, timeout=600)
+    go.touch()
+    out_first, err_first = first.communicate(timeout=600)
+    assert second.returncode == 2 and f"held by pid {first.pid}" in second.stderr, second.stderr
+    assert not [p for p in folder.iterdir() if p.name.startswith("forced.old-")]
+    assert first.returncode == 0, err_first
+    assert json.loads(out_first)["front"] == reference_front
+    again = subprocess.run(_cmd(study, out, "--force", "--json"), capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    summary = json.loads(again.stdout)
+    assert summary["front"] == reference_front and "moved the previous study folder" not in again.stderr
+    assert summary["evaluations"]["computed_this_run"]["time_realizations"] == 0
+    assert not [p for p in folder.iterdir() if p.name.startswith("forced.old-")]
+
+
 def test_a_folder_with_other_files_is_never_overwritten(tmp_path, small):
     _, study, _, _ = small
     out = tmp_path / "mine"

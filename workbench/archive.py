@@ -407,8 +407,31 @@ def salvage(folder: str | Path) -> dict:
 
 
 def move_aside(folder: Path) -> Path:
-    """Rename an existing study folder out of the way (``--force``); nothing is deleted."""
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    target = folder.with_name(f"{folder.name}.old-{stamp}-{os.getpid()}")
-    folder.rename(target)
+    """Rename an existing study folder out of the way (``--force``); nothing is deleted. A folder whose archive
+    another process holds is refused, as opening its archive would be: the lock is taken first and held
+    while the folder is renamed, so no running study loses its folder."""
+    lock = _exclusive_lock(folder / "archive.sqlite.lock") if folder.is_dir() else None
+    try:
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        target = folder.with_name(f"{folder.name}.old-{stamp}-{os.getpid()}")
+        folder.rename(target)
+    finally:
+        if lock is not None:
+            lock.close()
     return target
+
+
+def stored_signature(path: Path) -> str | None:
+    """The study signature an archive file was claimed with, read without writing; None for a missing,
+    empty or unreadable file."""
+    if not path.is_file() or path.stat().st_size == 0:
+        return None
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        try:
+            row = db.execute("SELECT value FROM meta WHERE key = 'signature'").fetchone()
+        finally:
+            db.close()
+    except sqlite3.DatabaseError:
+        return None
+    return None if row is None else row[0]

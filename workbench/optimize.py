@@ -29,7 +29,7 @@ from typing import Callable
 
 import numpy as np
 
-from workbench.archive import Archive, ArchiveError, Record, move_aside
+from workbench.archive import Archive, ArchiveError, Record, move_aside, stored_signature
 from workbench.indicators import hypervolume, non_dominated
 from workbench.nsga import PaperVariation, SuspensionProblem
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
@@ -159,9 +159,11 @@ class StudyResult:
 
 
 def prepare_output(study: Study, out: Path, *, force: bool) -> Path | None:
-    """Create the output folder; with ``force`` move an existing one aside (nothing is deleted)."""
+    """Create the output folder; with ``force`` move an existing one of another configuration aside (nothing
+    is deleted; a folder of the same study is resumed, and one that another process holds is refused)."""
     moved = None
-    if force and out.exists():
+    same = out.is_dir() and stored_signature(out / "archive.sqlite") == study.signature()
+    if force and out.exists() and not same:
         moved = move_aside(out)
     elif out.exists() and not out.is_dir():
         raise ArchiveError("--out", str(out), "a folder (this path is a file)")

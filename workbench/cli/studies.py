@@ -23,7 +23,8 @@ def add_parsers(sub) -> None:
     p.add_argument("study", metavar="STUDY.toml", help="study file (data only), e.g. studies/paper.toml")
     p.add_argument("--out", metavar="DIR", help="output folder (default: the study's [study] output)")
     p.add_argument("--force", action="store_true",
-                   help="move an existing output folder of a different configuration aside and start over")
+                   help="move an existing output folder of a different configuration aside and start over (a "
+                        "folder of the same study resumes; one another process is using is refused)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures and report.html")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _add_dask_options(p, "evaluate populations on a dask.distributed cluster (same front as serial): ")
