@@ -433,6 +433,31 @@ def test_report_html_refuses_a_damaged_summary_by_name(paper_run, tmp_path, caps
             (source / "report.html").read_bytes()  # nothing half written
 
 
+@pytest.mark.parametrize("key, tamper, words", [
+    ("front[0].objectives.F1", lambda d: d["front"][0]["objectives"].update(F1=-5.0), "a finite number >= 0"),
+    ("front[0].objectives.F1", lambda d: d["front"][0]["objectives"].update(F1=float("nan")), "a finite number"),
+    ("front[0].design.k_seat", lambda d: d["front"][0]["design"].update(k_seat=99999.0),
+     "design.bounds.k_seat = [7500.0, 22500.0]"),
+    ("hypervolume.value", lambda d: d["hypervolume"].update(value="big"), "a finite number >= 0"),
+    ("hypervolume.verified", lambda d: d["hypervolume"].update(verified=3.0), "in [0, 1]"),
+])
+def test_report_refuses_a_tampered_summary_by_name(paper_run, tmp_path, capsys, key, tamper, words):
+    """Issue 40, item 5: a hand-edited summary.json with values no study can write (a negative or NaN objective,
+    a design outside the study's box, a hypervolume that is not a number in the unit cube) is refused by
+    `report`, exit 2 naming the key, and report.html is not rewritten."""
+    import shutil
+    folder = tmp_path / "tampered"
+    shutil.copytree(paper_run[0], folder)
+    path = folder / "summary.json"
+    data = json.loads(path.read_text())
+    tamper(data)
+    path.write_text(json.dumps(data))  # NaN as JSON's NaN, as a hand edit of Python's output would give
+    before = (folder / "report.html").read_bytes()
+    code, _, err = cli(capsys, "report", str(folder), "--html")
+    assert code == 2 and key in err and words in err and "internal error" not in err, err
+    assert (folder / "report.html").read_bytes() == before
+
+
 def test_a_read_only_study_folder_is_refused_before_the_work(paper_run, tmp_path, capsys, monkeypatch):
     # refine ran 14 s of Ipopt and time-domain work, then failed writing refined.csv.tmp; report --html
     # failed on report.html. Both now refuse the folder first (the test runs as root, who may write anywhere:

@@ -214,7 +214,26 @@ def load_study_output(out_dir: str | Path) -> StudyOutput:
             raise InputError(str(path), type(data).__name__, "a JSON object, as 'workbench optimize' wrote it")
     study = study_from_mapping(settings, settings_path)
     front_X, front_F = _front(summary_path, summary, study.space.names)
+    for i, x in enumerate(front_X):  # NSGA-II keeps every design in the study's box
+        outside = study.space.out_of_bounds(x)
+        if outside:
+            name = outside[0]
+            raise InputError(f"{summary_path}: front[{i}].design.{name}", float(x[study.space.names.index(name)]),
+                             f"a value in the study's design.bounds.{name} = {study.space.bounds_dict()[name]}")
+    _hypervolumes(summary_path, summary)
     return StudyOutput(study, front_X, front_F, summary)
+
+
+def _hypervolumes(path: Path, summary: dict) -> None:
+    """The summary's hypervolumes: each a number in [0, 1] (the box is normalised to the unit cube)."""
+    hv = summary.get("hypervolume")
+    if not isinstance(hv, dict) or "value" not in hv:
+        raise InputError(f"{path}: hypervolume", hv, "a table with value (and verified, archive_value)")
+    for key in ("value", "verified", "archive_value"):
+        if key in hv and not (key != "value" and hv[key] is None):
+            value = _number(path, f"hypervolume.{key}", hv[key], positive=False)
+            if value > 1.0:
+                raise InputError(f"{path}: hypervolume.{key}", value, "a number in [0, 1] (the normalised box)")
 
 
 def load_refinement(out_dir: str | Path) -> dict:
