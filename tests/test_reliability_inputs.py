@@ -17,6 +17,7 @@ from workbench.errors import InputError
 from workbench.schema import StudyError
 from workbench.study import load_study, study_from_mapping
 from workbench.model import system_matrices
+from workbench.road import Road
 from workbench.vehicle import Design, Vehicle
 from workbench.settings import TimeFidelity
 
@@ -400,6 +401,20 @@ def test_an_extended_study_is_never_reverted_by_a_shorter_run(tmp_path, capsys):
         assert {name: (out / name).read_bytes() for name in kept} == kept
     assert cli(capsys, *base, "--generations", "5")[0] == 0
     assert json.loads((out / "summary.json").read_text())["generations_run"] == 5
+
+
+def test_a_speed_too_low_for_the_road_band_is_refused_by_name(capsys):
+    """Issue 40, item 9: at 1e-6 m/s the paper's 0.22-56.6 Hz band is 5.7e7 cycles/m, wavelengths no tyre follows.
+    evaluate (which gave F1 = 0.0001 and exit 0) and road (which named road.f_min and dt) refuse --speed with
+    its lowest value, f_max / 100 cycles/m; 0.6 m/s, just above it, runs."""
+    for command in ("evaluate", "road"):
+        code, _, err = cli(capsys, command, "--speed", "1e-6")
+        assert code == 2 and "--speed = 1e-06" in err and "at least 0.566 m/s" in err, err
+        assert "f_min" not in err and "dt" not in err.split("expected")[0], err
+    assert cli(capsys, "evaluate", "--speed", "0.6", "--realizations", "2", "--duration", "5")[0] == 0
+    with pytest.raises(InputError, match="road.speed"):
+        Road(speed=0.5)
+    assert Road(speed=0.5, f_max=40.0).f_max / 0.5 <= 100.0  # the limit is the band's, not the speed's
 
 
 def test_vehicle_by_its_overall_figures():

@@ -320,6 +320,12 @@ class Road:
         if self.speed > MAX_SPEED:
             raise InputError("road.speed", self.speed, f"a speed > 0 and at most {MAX_SPEED:g} m/s "
                              f"({3.6 * MAX_SPEED:g} km/h, beyond any passenger car's)")
+        finest = self.f_max / self.speed  # the band's shortest wavelength, in cycles/m
+        if self.random and finest > MAX_WAVENUMBER:
+            raise InputError("road.speed", self.speed, f"a speed of at least {self.f_max / MAX_WAVENUMBER:g} m/s for "
+                             f"the band up to road.f_max = {self.f_max:g} Hz: slower, the band reaches {finest:.3g} "
+                             f"cycles/m, wavelengths under {100.0 / MAX_WAVENUMBER:g} cm, which no tyre follows "
+                             "(ISO 8608 gives road profiles up to 2.83 cycles/m)")
         length = self.speed * self.duration
         for e in self.events:  # an event must lie on the record, so that it acts
             if e.at + e.length > length:
@@ -482,3 +488,7 @@ ROAD_DEFAULTS = types.MappingProxyType({f.name: f.default for f in dataclasses.f
 
 #: The highest speed a road accepts, m/s.
 MAX_SPEED = 100.0
+#: The finest road wavenumber a random road may reach, cycles/m: a wavelength of 1 cm, ten times shorter than
+#: a passenger tyre's contact patch (which envelops it) and 35 times ISO 8608's 2.83 cycles/m. The paper's
+#: band (56.6 Hz) reaches it at 0.57 m/s.
+MAX_WAVENUMBER = 100.0
