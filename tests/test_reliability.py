@@ -632,6 +632,23 @@ def test_seeded_damage_is_detected_or_salvaged_never_used(tiny_reference, tmp_pa
     assert outcomes["salvaged"] >= 5, outcomes  # the salvage path is exercised, not only refusals
 
 
+def test_salvaging_a_sound_archive_changes_nothing(tiny_reference, tmp_path, capsys):
+    """Issue 40, item 11: `archive salvage` on a healthy archive renamed it .damaged-... and called it the damaged
+    file. Now it says the archive is sound and leaves the folder byte for byte as it was."""
+    import shutil
+    capsys.readouterr()
+    out = tmp_path / "sound"
+    shutil.copytree(tiny_reference[1], out)
+    def files():  # SQLite's own lock and journal index files (-shm, -wal: made by any reader) aside
+        return {p.name: p.read_bytes() for p in out.iterdir()
+                if p.is_file() and not p.name.endswith((".lock", "-shm", "-wal"))}
+    before = files()
+    assert main(["archive", "salvage", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "is sound" in printed and "nothing changed" in printed, printed
+    assert files() == before and "archive.sqlite" in before
+
+
 def test_a_full_disk_ends_cleanly_and_the_study_resumes(tiny_reference, tmp_path, monkeypatch, capsys):
     import sqlite3
 

@@ -360,7 +360,8 @@ def _readable_rows(db) -> list[tuple]:
 
 
 def salvage(folder: str | Path) -> dict:
-    """Copy every intact record of a damaged archive into a fresh one; move the damaged file aside.
+    """Copy every intact record of a damaged archive into a fresh one; move the damaged file aside. A sound
+    archive (SQLite's integrity check and every record's checksum pass) is left as it is (``sound``).
 
     The study's identity (its signature) and the fidelities must still be readable; records that
     SQLite cannot read or that fail their checksum are left behind. Returns what was kept.
@@ -381,8 +382,11 @@ def salvage(folder: str | Path) -> dict:
         if "signature" not in meta:
             raise ArchiveError("archive", str(path), "an archive with its study signature; nothing can be salvaged")
         rows = _readable_rows(old)
+        sound = [r[0] for r in old.execute("PRAGMA integrity_check").fetchall()] == ["ok"]
         old.close()
         intact = [r for r in rows if _checksum(r[1:-2]) == r[-1]]
+        if sound and len(intact) == len(rows):  # nothing to salvage: the archive is left as it is
+            return {"archive": str(path), "kept": len(intact), "lost": 0, "damaged_file": None, "sound": True}
         fresh = path.with_name("archive.sqlite.salvaged")
         fresh.unlink(missing_ok=True)
         db = sqlite3.connect(fresh, isolation_level=None)
@@ -403,7 +407,8 @@ def salvage(folder: str | Path) -> dict:
         fresh.rename(path)
     finally:
         lock.close()
-    return {"archive": str(path), "kept": len(intact), "lost": len(rows) - len(intact), "damaged_file": str(aside)}
+    return {"archive": str(path), "kept": len(intact), "lost": len(rows) - len(intact), "damaged_file": str(aside),
+            "sound": False}
 
 
 def move_aside(folder: Path) -> Path:

@@ -227,6 +227,8 @@ def cmd_archive(args) -> int:
     kept = salvage(args.out_dir)
     if args.json:
         emit_json(kept)
+    elif kept["sound"]:
+        print(f"{kept['archive']} is sound: all {kept['kept']} records intact; nothing to salvage, nothing changed")
     else:
         print(f"kept {kept['kept']} intact records in {kept['archive']} ({kept['lost']} readable but damaged "
               f"left behind); the damaged file is {kept['damaged_file']}. Run the same 'workbench optimize' "
