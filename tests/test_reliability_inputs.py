@@ -417,6 +417,19 @@ def test_a_speed_too_low_for_the_road_band_is_refused_by_name(capsys):
     assert Road(speed=0.5, f_max=40.0).f_max / 0.5 <= 100.0  # the limit is the band's, not the speed's
 
 
+def test_messages_name_what_the_user_typed(tmp_path, capsys):
+    """Issue 40, item 10: --flat alone named road.random; --duration 0.5 reported "51 samples" as the value; a study
+    file with a UTF-8 byte-order mark (as Windows editors save) was "Invalid statement (at line 1, column 1)"."""
+    code, _, err = cli(capsys, "evaluate", "--flat")
+    assert code == 2 and "--flat" in err and "--event" in err and "road.random" not in err, err
+    code, _, err = cli(capsys, "evaluate", "--duration", "0.5")
+    assert code == 2 and "--duration = '0.5 s (51 samples)'" in err and "at least 1 s" in err, err
+    from studyfiles import ROOT
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + (ROOT / "studies" / "paper-frequency.toml").read_bytes())
+    assert load_study(path).signature() == load_study(ROOT / "studies" / "paper-frequency.toml").signature()
+
+
 def test_vehicle_by_its_overall_figures():
     v = Vehicle.from_overall(wheelbase=2.8, weight_distribution=0.55, total_mass=1500.0)
     assert v.l_f == pytest.approx(0.45 * 2.8, rel=1e-15) and v.l_r == pytest.approx(0.55 * 2.8, rel=1e-15)

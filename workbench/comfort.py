@@ -344,8 +344,10 @@ COMFORT_UNITS = {"a_w": "m/s^2", "a_roll": "rad/s^2", "a_pitch": "rad/s^2", "a_v
 def _check_record(x: np.ndarray, dt: float, need: float = 0.0) -> tuple[np.ndarray, float]:
     dt = require_positive("dt", dt)
     x = np.asarray(x, dtype=float)
-    if x.shape[-1] < 2 or (x.shape[-1] - 1) * dt < need - 1e-12:
-        raise InputError("signal length", x.shape[-1], f"at least 2 samples and {need:g} s at dt = {dt:g} s")
+    n = x.shape[-1]
+    if n < 2 or (n - 1) * dt < need - 1e-12:
+        raise InputError("signal length", f"{max(n - 1, 0) * dt:g} s ({n} samples)",
+                         f"a record of at least {need:g} s and 2 samples at dt = {dt:g} s")
     return x, dt
 
 

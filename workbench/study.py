@@ -125,7 +125,7 @@ def load_study(path: str | Path, *, surrogate: str | None = None) -> Study:
     study's ``surrogate.*`` with 'off'), the missing ones take their defaults."""
     path = Path(path)
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # utf-8-sig: a Windows editor's byte-order mark
     except FileNotFoundError:
         raise StudyError(path, "file", str(path), "an existing study file") from None
     except IsADirectoryError:
@@ -500,7 +500,7 @@ def load_conditions(path: str | Path) -> tuple[Mission, Vehicle]:
     """
     path = Path(path)
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # utf-8-sig: a Windows editor's byte-order mark
     except (FileNotFoundError, IsADirectoryError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
         load_study(path)  # raises the study loader's message
         raise

@@ -69,7 +69,7 @@ def run() -> None:
 
 #: The library's names of parameters that the command line takes as options, as the user typed them.
 CLI_NAMES = {"exposure_hours": "--exposure", "dt": "--dt", "road.dt": "--dt", "road.speed": "--speed",
-             "road.duration": "--duration", "signal length": "--duration (the record, in samples)",
+             "road.duration": "--duration", "signal length": "--duration",
              "road.roughness": "--iri", "road.iri": "--iri", "realizations": "--realizations", "seed": "--seed",
              "stroke": "--stroke", "load_factor": "--load-factor", "engine": "--engine",
              "contact_threshold": "--contact-threshold"}

@@ -128,6 +128,9 @@ def _road(args):
     if args.dt is not None:
         kwargs["dt"] = require_positive("--dt", args.dt)
     kwargs["velocity"] = args.road_velocity
+    if getattr(args, "flat", False) and not getattr(args, "event", None):
+        raise InputError("--flat", "(without --event)", "--flat with one or more --event (a flat road alone "
+                         "excites nothing)")
     if getattr(args, "event", None) or getattr(args, "flat", False):
         from workbench.road import parse_event
         kwargs["events"] = tuple(parse_event(text) for text in (args.event or []))
