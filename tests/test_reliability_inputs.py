@@ -418,10 +418,13 @@ def test_a_speed_too_low_for_the_road_band_is_refused_by_name(capsys):
 
 
 def test_messages_name_what_the_user_typed(tmp_path, capsys):
-    """Issue 40, item 10: --flat alone named road.random; --duration 0.5 reported "51 samples" as the value; a study
+    """Issue 40, item 10: --flat alone named road.random; --duration 1e9 blamed --dt; --duration 0.5 reported
+    "51 samples" as the value; a study
     file with a UTF-8 byte-order mark (as Windows editors save) was "Invalid statement (at line 1, column 1)"."""
     code, _, err = cli(capsys, "evaluate", "--flat")
     assert code == 2 and "--flat" in err and "--event" in err and "road.random" not in err, err
+    code, _, err = cli(capsys, "evaluate", "--duration", "1e9")  # it blamed --dt
+    assert code == 2 and "--duration = 1000000000.0" in err and "at most 100000 s" in err, err
     code, _, err = cli(capsys, "evaluate", "--duration", "0.5")
     assert code == 2 and "--duration = '0.5 s (51 samples)'" in err and "at least 1 s" in err, err
     from studyfiles import ROOT

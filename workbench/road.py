@@ -336,7 +336,8 @@ class Road:
             raise InputError("road.df", self.df, f"a step giving at most 200000 harmonics in "
                              f"[{self.f_min}, {self.f_max}] Hz")
         if not self.duration / self.dt < 10_000_000:
-            raise InputError("road.dt", self.dt, f"a step giving at most 1e7 samples over {self.duration} s")
+            raise InputError("road.duration", self.duration, f"a record of at most 1e7 samples: at most "
+                             f"{1e7 * self.dt:g} s at road.dt = {self.dt:g} s")
 
     # -- grids -------------------------------------------------------------------------------
     @property
