@@ -379,15 +379,22 @@ studyeval.evaluate = held
 """
 
 
-def test_a_second_process_on_the_same_study_is_refused(small):
-    folder, study, reference_front, _ = small
-    out, go = folder / "concurrent", folder / "concurrent-go"
+def _held_run(study: Path, out: Path, go: Path) -> subprocess.Popen:
+    """``workbench optimize --json`` held at its first evaluation until ``go`` exists, returned once it holds
+    its archive's lock."""
     first = subprocess.Popen(_cmd_through(HELD_AT_THE_FIRST_EVALUATION, study, out, "--json"), stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env={**os.environ, "WORKBENCH_TEST_GO": str(go)})
     lock = out / "archive.sqlite.lock"
     deadline = time.time() + 60
     while time.time() < deadline and not (lock.exists() and lock.read_text().strip()):
         time.sleep(0.02)
+    return first
+
+
+def test_a_second_process_on_the_same_study_is_refused(small):
+    folder, study, reference_front, _ = small
+    out, go = folder / "concurrent", folder / "concurrent-go"
+    first = _held_run(study, out, go)
     second = subprocess.run(_cmd(study, out), capture_output=True, text=True, timeout=600)
     go.touch()
     out_first, err_first = first.communicate(timeout=600)
@@ -407,12 +414,7 @@ def test_force_never_takes_a_running_studys_folder_and_resumes_the_same_study(sm
     other = folder / "other.toml"
     other.write_text(SMALL.replace("seed = 5", "seed = 6"))  # another configuration: the optimizer's seed
     out, go = folder / "forced", folder / "forced-go"
-    first = subprocess.Popen(_cmd_through(HELD_AT_THE_FIRST_EVALUATION, study, out, "--json"), stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, env={**os.environ, "WORKBENCH_TEST_GO": str(go)})
-    lock = out / "archive.sqlite.lock"
-    deadline = time.time() + 60
-    while time.time() < deadline and not (lock.exists() and lock.read_text().strip()):
-        time.sleep(0.02)
+    first = _held_run(study, out, go)
     second = subprocess.run(_cmd(other, out, "--force"), capture_output=True, text=True, timeout=600)
     go.touch()
     out_first, err_first = first.communicate(timeout=600)
