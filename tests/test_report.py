@@ -42,6 +42,14 @@ def test_markdown_prints_the_designs_of_interest_and_frequencies(small_result, n
     assert "`front_3d.png`" in listed and "time_strokes.png" not in listed
 
 
+def test_markdown_names_the_nadir_by_objective_with_units(small_result, no_engines):
+    """Issue 41: the report printed the hypervolume box's nadir as a raw numpy array."""
+    text = report.report_markdown(small_result)
+    F1, F2, F3 = small_result.hypervolume["nadir"]
+    assert f"nadir F1 = {F1:.4g} m/s², F2 = {F2:.4g}, F3 = {F3:.4g} mm, reference point (1, 1, 1)" in text
+    assert "nadir = [" not in text
+
+
 def test_output_writes_what_the_report_lists(small_result, tmp_path, no_engines):
     import dataclasses
     result = dataclasses.replace(small_result, out=tmp_path)

@@ -254,8 +254,8 @@ def _header_section(result) -> list[str]:
         f"Front: {len(result.front_F)} non-dominated designs of the final population (the paper's front; "
         f"`front.csv`), hypervolume {result.hypervolume['value']:.5f}. Every design the search evaluated: "
         f"{len(result.archive_front_F)} non-dominated (`archive_front.csv`), hypervolume "
-        f"{result.hypervolume['archive_value']:.5f}. Both in the normalised box from 0 to nadir = "
-        f"{np.array2string(np.array(result.hypervolume['nadir']), precision=4)}, reference point (1, 1, 1).",
+        f"{result.hypervolume['archive_value']:.5f}. Both in the normalised box from 0 to the nadir "
+        + _nadir_text(result.hypervolume["nadir"], study) + ", reference point (1, 1, 1).",
         "",
         f"Designs of interest were re-evaluated with {doi['realizations']} time-domain realizations (seed "
         f"{doi['seed']}, common random numbers); the tables below show those means.",
@@ -416,3 +416,10 @@ def _controller_text(study) -> str:
     if study.space.controller.semi_active:
         text += "; each axle's largest damping is its design's c_front or c_rear (the semi-active damper's size)"
     return text + "."
+
+
+def _nadir_text(nadir, study) -> str:
+    """The hypervolume box's nadir by objective, with units: 'F1 = 0.9766 m/s², F2 = 0.2024, F3 = 64.59 mm'."""
+    unit = {"vdv": " m/s^1.75"}.get(study.comfort, " m/s²")
+    F1, F2, F3 = (float(v) for v in nadir)
+    return f"F1 = {F1:.4g}{unit}, F2 = {F2:.4g}, F3 = {F3:.4g} mm"
