@@ -433,6 +433,26 @@ def test_messages_name_what_the_user_typed(tmp_path, capsys):
     assert load_study(path).signature() == load_study(ROOT / "studies" / "paper-frequency.toml").signature()
 
 
+def test_an_optimize_without_its_executor_leaves_no_empty_folder(tmp_path, capsys, monkeypatch):
+    """Issue 40, item 11: `optimize --dask local` without the dask extra left an empty output folder. The
+    executor's refusal (here the one parallel.executor gives without dask.distributed) now leaves none."""
+    import workbench.parallel as parallel
+    from studyfiles import small_study_text
+
+    def missing(*args, **kwargs):
+        raise InputError("--dask", "local", "an installed dask.distributed (pip install '.[dask]')")
+    monkeypatch.setattr(parallel, "executor", missing)
+    path = tmp_path / "s.toml"
+    path.write_text(small_study_text("s", generations=2))
+    out = tmp_path / "new"
+    code, _, err = cli(capsys, "optimize", str(path), "--out", str(out), "--dask", "local", "--no-progress")
+    assert code == 2 and "dask.distributed" in err and not out.exists(), err
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    code, _, _ = cli(capsys, "optimize", str(path), "--out", str(kept), "--dask", "local", "--no-progress")
+    assert code == 2 and kept.is_dir()  # a folder the user made stays
+
+
 def test_vehicle_by_its_overall_figures():
     v = Vehicle.from_overall(wheelbase=2.8, weight_distribution=0.55, total_mass=1500.0)
     assert v.l_f == pytest.approx(0.45 * 2.8, rel=1e-15) and v.l_r == pytest.approx(0.55 * 2.8, rel=1e-15)

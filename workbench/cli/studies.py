@@ -102,11 +102,20 @@ def cmd_optimize(args) -> int:
     from workbench.study import load_study
     study = load_study(args.study, surrogate=args.surrogate)
     out = Path(args.out) if args.out is not None else Path(study.output or Path("out") / study.name)
+    created = not out.exists()
     if out.is_dir() or not out.exists():  # a file there is the study driver's to refuse, or move aside (--force)
         from workbench.output import writable_folder
         writable_folder(out, "--out" if args.out is not None else f"{args.study}: study.output")
     print(f"workbench: {_study_estimate(study)}", file=sys.stderr)
-    pool = _pool(args)
+    try:
+        pool = _pool(args)
+    except BaseException:  # no executor (the dask extra missing, a scheduler out of reach): no empty folder left
+        if created:
+            try:
+                out.rmdir()  # only the empty folder this command made
+            except OSError:
+                pass
+        raise
     if args.dask:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
     try:
