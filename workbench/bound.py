@@ -349,7 +349,7 @@ def tuned_entries(window: Window, skyhook: Skyhook, lqr: LQR, within) -> dict:
     :data:`LQR_SWEEP`, the lowest F1 that meets the limits (``within``), each with its controller; an entry
     none of whose sweep meets them is left out."""
     out = {}
-    own = window.design.to_array()[[3, 5]]  # c_front, c_rear
+    own = np.array([window.design.c_front, window.design.c_rear])
     low, high = (np.array([skyhook.damping_range(a)[j] for a in ("front", "rear")]) for j in (0, 1))
     ranges = [{"c_min_front": f[0], "c_min_rear": f[1], "c_max_front": c[0], "c_max_rear": c[1]}
               for f in (own + a * (np.minimum(low, own) - own) for a in SKYHOOK_SHARES)

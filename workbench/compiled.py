@@ -232,9 +232,11 @@ def initial_states(system: SystemMatrices, vehicle: Vehicle, road: Road, initial
     return periodic_start(system, vehicle, random, period, road.dt)
 
 
-def prepare_batch(designs, road: Road | None, vehicle, seed: int, realizations, initial: str, *, start: bool = True):
-    """The batch, its system, the road inputs r, ṙ of the record and the initial states (None without
-    ``start``: the caller finds its own, as a controlled car does)."""
+def prepare_batch(designs, road: Road | None, vehicle, seed: int, realizations, initial: str, *,
+                  periodic_state=None):
+    """The batch, its system, the road inputs r, ṙ of the record and the initial states. ``periodic_state``
+    ``(system, vehicle, elements, random, period) -> (D, R, 16)``: the caller's own state at t = 0 on a
+    periodic start, in place of the linear part's (a controlled car's), from the same synthesized road."""
     road = road or Road()
     check_initial(initial)
     x = as_design_array(designs)
@@ -242,7 +244,10 @@ def prepare_batch(designs, road: Road | None, vehicle, seed: int, realizations, 
     system = system_matrices(x, vehicle, elements)
     sim_road = simulation_road(road, initial)
     profile, random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)
-    s0 = initial_states(system, vehicle, road, initial, random, sim_road.period_samples) if start else None
+    if periodic_state is not None and initial == "periodic" and road.random:
+        s0 = periodic_state(system, vehicle, elements, random, sim_road.period_samples)
+    else:
+        s0 = initial_states(system, vehicle, road, initial, random, sim_road.period_samples)
     period = sim_road.period_samples if initial == "periodic" and road.stationary else None
     n = road.n_samples  # the record (the synthesized road may be a period longer)
     return road, vehicle, elements, system, profile, profile.displacement[..., :n], profile.velocity[..., :n], s0, period

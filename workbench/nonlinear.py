@@ -24,8 +24,7 @@ from workbench.kernels.statistics import N_STATS
 from workbench.objectives import Metrics, PeakMetrics
 from workbench.road import Road
 from workbench.statics import corner_element_parameters
-from workbench.profiles import road_profile_parts
-from workbench.timedomain import InitialState, TimeResponse, simulation_road
+from workbench.timedomain import InitialState, TimeResponse
 from workbench.model import SystemMatrices, system_matrices
 from workbench.vehicle import Design, Vehicle
 
@@ -146,20 +145,22 @@ def simulate_nonlinear(designs: Design | Sequence[Design] | np.ndarray, *, road:
 def _controlled_batch(designs, road, vehicle, seed, realizations, initial, controller):
     """:func:`workbench.compiled.prepare_batch`, with the controller's arrays and, on a periodic start, the
     controlled car's state at t = 0 (:func:`workbench.controlled.controlled_start`)."""
-    own_start = controller is not None and initial == "periodic" and (road or Road()).random
-    road, vehicle, elements, system, profile, r, rd, s0, period = prepare_batch(designs, road, vehicle, seed,
-                                                                                realizations, initial,
-                                                                                start=not own_start)
     if controller is None:
-        return road, vehicle, elements, system, profile, r, rd, s0, period, None
+        return (*prepare_batch(designs, road, vehicle, seed, realizations, initial), None)
     from workbench.controlled import control_arrays, controlled_start
-    controls = control_arrays(controller, system, vehicle, road.dt, road.speed)
-    if initial == "periodic" and road.random:
-        sim_road = simulation_road(road, initial)
-        random = road_profile_parts(sim_road, wheelbase=vehicle.wheelbase, seed=seed, realizations=realizations)[1]
-        s0 = controlled_start(step_newton, system, vehicle, elements, random, sim_road.period_samples, road.dt,
-                              controls)
-    return road, vehicle, elements, system, profile, r, rd, s0, period, controls
+    road = road or Road()
+    made = {}
+
+    def arrays(system, vehicle):
+        if "controls" not in made:
+            made["controls"] = control_arrays(controller, system, vehicle, road.dt, road.speed)
+        return made["controls"]
+
+    def periodic_state(system, vehicle, elements, random, period):
+        return controlled_start(step_newton, system, vehicle, elements, random, period, road.dt,
+                                arrays(system, vehicle))
+    batch = prepare_batch(designs, road, vehicle, seed, realizations, initial, periodic_state=periodic_state)
+    return (*batch, arrays(batch[3], batch[1]))
 
 
 def nonlinear_evaluation(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | None = None,

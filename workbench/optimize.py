@@ -162,7 +162,7 @@ def prepare_output(study: Study, out: Path, *, force: bool) -> Path | None:
     """Create the output folder; with ``force`` move an existing one of another configuration aside (nothing
     is deleted; a folder of the same study is resumed, and one that another process holds is refused)."""
     moved = None
-    same = out.is_dir() and stored_signature(out / "archive.sqlite") == study.signature()
+    same = force and out.is_dir() and stored_signature(out / "archive.sqlite") == study.signature()
     if force and out.exists() and not same:
         moved = move_aside(out)
     elif out.exists() and not out.is_dir():

@@ -149,7 +149,8 @@ class DesignSpace:
         first = 6 + len(self.vehicle_variables)
         changes = {v[0]: float(value) for v, value in zip(self.controller_variables, x[first:])}
         if self.controller.semi_active:
-            changes.update(c_max_front=float(x[3]), c_max_rear=float(x[5]))
+            changes.update(c_max_front=float(x[DESIGN_NAMES.index("c_front")]),
+                           c_max_rear=float(x[DESIGN_NAMES.index("c_rear")]))
         return self.controller.replace(**changes)
 
     def controllers(self, X: np.ndarray) -> "tuple[Controller, ...] | None":

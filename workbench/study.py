@@ -390,7 +390,7 @@ def _design_space(path: Path, bounds: DesignBounds, given: dict, vehicle: Vehicl
         searched.append((name, float(lo), float(hi)))
     if controller is not None and controller.semi_active:  # each axle's smallest damping below its largest
         upper = {n: hi for n, _, hi in searched}
-        for axle, column in (("front", 3), ("rear", 5)):
+        for axle, column in (("front", DESIGN_NAMES.index("c_front")), ("rear", DESIGN_NAMES.index("c_rear"))):
             own = f"c_min_{axle}"
             name = own if own in upper or getattr(controller, own) is not None else "c_min"
             largest = upper.get(name, getattr(controller, name))
@@ -427,23 +427,19 @@ def _controller(path: Path, given, settings: dict, vehicle: Vehicle, build) -> C
         if name != "law" and (isinstance(value, bool) or not isinstance(value, (int, float))):
             raise StudyError(path, f"controller.{name}", value, "a number (SI units)")
     controller = build("controller", lambda: controller_from_mapping(given))
+    why = None  # why the study's frequency domain cannot hold the controller
     if controller.semi_active:
         for name in ("c_max", "c_max_front", "c_max_rear"):
             if name in given:
                 raise StudyError(path, f"controller.{name}", given[name], "no value here: in a study each axle's "
                                  "largest damping is the design's c_front or c_rear (design.bounds)")
-        if settings["fidelity"]["method"] == "frequency":
-            raise StudyError(path, "fidelity.method", "frequency", f"'time' with [controller] law = "
-                             f"'{controller.law}' (a semi-active damper has no transfer function; 'lqr' has)")
-        if settings["surrogate"].get("enabled") and settings["surrogate"].get("trend") == "frequency":
-            raise StudyError(path, "surrogate.trend", "frequency", f"'linear' (the passive car at each axle's "
-                             f"largest damping) or 'none' with [controller] law = '{controller.law}'")
+        why = f"with [controller] law = '{controller.law}' (a semi-active damper has no transfer function; 'lqr' has)"
     elif not vehicle.is_linear:
         why = "for an LQR on a car with nonlinear elements (the closed loop's transfer functions are the linear car's)"
-        if settings["fidelity"]["method"] == "frequency":
-            raise StudyError(path, "fidelity.method", "frequency", f"'time' {why}")
-        if settings["surrogate"].get("enabled") and settings["surrogate"].get("trend") == "frequency":
-            raise StudyError(path, "surrogate.trend", "frequency", f"'linear' or 'none' {why}")
+    if why and settings["fidelity"]["method"] == "frequency":
+        raise StudyError(path, "fidelity.method", "frequency", f"'time' {why}")
+    if why and settings["surrogate"].get("enabled") and settings["surrogate"].get("trend") == "frequency":
+        raise StudyError(path, "surrogate.trend", "frequency", f"'linear' (the passive linear car) or 'none' {why}")
     own = ("c_max", "c_max_front", "c_max_rear") if controller.semi_active else ()  # each design's c_front, c_rear
     settings["controller"] = {k: v for k, v in controller.to_dict().items() if v is not None and k not in own}
     return controller
