@@ -201,6 +201,13 @@ def test_warmup_runs_every_kernel(capsys):
 
 # 13. SIGTERM and SIGHUP --------------------------------------------------------------------
 
+def _default_stop_signals() -> None:
+    """The child's SIGTERM and SIGHUP at their defaults, as a user's shell gives them, whatever the suite
+    inherited (under nohup SIGHUP is ignored, and a child would inherit that)."""
+    for number in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(number, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("sig, status", [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
 def test_sigterm_and_sighup_stop_like_ctrl_c(tmp_path, kill_after_generations, sig, status):
     study = tmp_path / "s.toml"
@@ -209,7 +216,8 @@ def test_sigterm_and_sighup_stop_like_ctrl_c(tmp_path, kill_after_generations, s
                      '[designs_of_interest]\nrealizations = 2\n')
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "workbench", "optimize", str(study), "--out", str(out),
-                             "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_stop_signals)
     kill_after_generations(proc, out / "archive.sqlite", 2, signal_number=sig)
     assert proc.returncode == status
     err = proc.stderr.read()
@@ -237,7 +245,7 @@ def test_a_background_study_stops_on_sigterm_and_keeps_sigint_ignored(tmp_path, 
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-c", WITH_SIGINT_IGNORED, "-m", "workbench", "optimize", str(study),
                              "--out", str(out), "--no-progress", "--no-figures"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_default_stop_signals)
     kill_after_generations(proc, out / "archive.sqlite", 2, signal_number=sig)
     err = proc.stderr.read()
     assert proc.returncode == status, err
