@@ -14,6 +14,10 @@ from threadpoolctl import ThreadpoolController
 
 @functools.cache
 def _controller() -> ThreadpoolController:
+    """The controller of every BLAS loaded. It sees only the libraries loaded when it is made, and scipy
+    brings its own OpenBLAS beside numpy's: made before ``scipy.linalg`` was first imported, it left
+    scipy's BLAS on all threads, and a serial study's last bits depended on what ran first."""
+    import scipy.linalg  # noqa: F401  (loads scipy's BLAS)
     return ThreadpoolController()  # inspecting the loaded libraries once costs about 0.5 ms
 
 
