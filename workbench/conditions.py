@@ -18,6 +18,7 @@ share them (common random numbers across payloads), different roads take the nex
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -73,6 +74,18 @@ class Condition:
     def to_dict(self) -> dict:
         return {"name": self.name, "weight": self.weight, "road": self.road.to_dict(),
                 "payload": [p.to_dict() for p in self.payload]}
+
+    @contextlib.contextmanager
+    def named(self, source: str | None = None):
+        """Name this condition (and ``source``, its file) in a payload's refusal raised inside: a laden car
+        that would lift a wheel says where its payload was given."""
+        try:
+            yield
+        except InputError as exc:
+            if exc.parameter != "payload":
+                raise
+            where = f"{source}: " if source else ""
+            raise InputError(f"{where}condition '{self.name}'.payload", exc.value, exc.accepted) from None
 
 
 def check_rule(objective: str, rule: str) -> str:

@@ -43,6 +43,14 @@ class OutOfBoundsWarning(UserWarning):
     """A design lies outside the optimisation bounds; it is analysed, but flagged."""
 
 
+class PlausibilityWarning(UserWarning):
+    """An input, or the car's state at rest, lies outside a passenger car's range: computed, but flagged."""
+
+
+class StudyWarning(UserWarning):
+    """A study's result needs care to read (x_R outside the hypervolume box): computed, but flagged."""
+
+
 class TimeStepWarning(UserWarning):
     """The time step resolves the model's fastest mode coarsely: the numbers carry a period error."""
 

@@ -289,8 +289,11 @@ def evaluate(designs: Design | Sequence[Design] | np.ndarray, *, road: Road | No
         raise InputError("road", road, "none with conditions (each condition has its own road)")
     mission = Mission.of(conditions)
     seeds = (None,) * len(mission.conditions) if method == "frequency" else mission.seeds(fidelity.seed)
-    return MissionResult(mission, tuple(one(c.road, c.vehicle(vehicle), s) for c, s in zip(mission.conditions, seeds)),
-                         seeds)
+    parts = []
+    for c, s in zip(mission.conditions, seeds):
+        with c.named():
+            parts.append(one(c.road, c.vehicle(vehicle), s))
+    return MissionResult(mission, tuple(parts), seeds)
 
 
 _SERIAL = Execution()

@@ -10,19 +10,23 @@ verified front is re-evaluated on seeds the search never used (:func:`verificati
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 
 from workbench.defaults import INITIAL
+from workbench.errors import PlausibilityWarning, StudyWarning
 from workbench.indicators import hypervolume
 from workbench.modal import modal_analysis
+from workbench.model import laden_statics
 from workbench.objectives import OBJECTIVES
 from workbench.paper import paper_data
 from workbench.ridesummary import ride_figures
 from workbench.study import Study
 from workbench.studyeval import ArchivedEvaluator, constraint_violations, make_evaluator
 from workbench.timedomain import TimeResponse, simulate
-from workbench.vehicle import Design, Vehicle
+from workbench.statics import rest_notes
+from workbench.vehicle import CORNERS, Design, Vehicle
 
 
 #: Seconds of the time histories kept for the figures (paper Figs. 4-7).
@@ -56,6 +60,31 @@ def select_designs_of_interest(F: np.ndarray, F_ref: np.ndarray, *, comfort_limi
         note = f"no front point has F2 <= F2(x_R) and F3 < {stroke_limit:g} mm: x_TP does not exist"
     idx["x_TP"] = int(pool[np.argmin(F[pool, 0])]) if pool.size else None
     return idx, note
+
+
+def warn_at_rest(study: Study, names, X: np.ndarray, *, sag: bool) -> list[str]:
+    """Warn (:class:`~workbench.errors.PlausibilityWarning`) for each design of ``X`` (named ``names``) that rests
+    on a stop at rest, at each condition's payload, and (``sag``) that sags outside the plausible range."""
+    X6, vehicles = study.space.split(np.atleast_2d(X), study.vehicle)
+    per = [vehicles] * len(X6) if isinstance(vehicles, Vehicle) else vehicles
+    conditions = [None] if study.mission is None else list(study.mission.conditions)
+    notes = []
+    for name, x, v in zip(names, X6, per):
+        for c in conditions:
+            label = name if c is None else f"{name} at condition '{c.name}'"
+            notes += rest_notes(laden_statics(x[None], v if c is None else c.vehicle(v)), [label], CORNERS, sag=sag)
+    for note in notes:
+        warnings.warn(note, PlausibilityWarning, stacklevel=2)
+    return notes
+
+
+def warn_outside_box(reference_F: np.ndarray, nadir: np.ndarray) -> None:
+    """Warn (:class:`~workbench.errors.StudyWarning`) when x_R, as the study evaluates it, lies outside the
+    hypervolume box: hypervolumes then leave out the part of the front beyond it."""
+    out = [f"{n} = {f:.4g} (nadir {b:.4g})" for n, f, b in zip(OBJECTIVES, reference_F, nadir) if not f < b]
+    if out:
+        warnings.warn("x_R lies outside the hypervolume box, " + ", ".join(out) + ": the front beyond it adds no "
+                      "hypervolume; raise [hypervolume] nadir_factor", StudyWarning, stacklevel=2)
 
 
 #: The keys of a study's fidelity key that its search's fidelity sets (the designs of interest set their own).
@@ -127,6 +156,8 @@ def designs_of_interest(study: Study, archive, evaluate_opt, front_X: np.ndarray
                                      counter, len(study.roads))
     names = ["x_R"] + [n for n, i in picks.items() if i is not None]
     X_doi = np.stack([study.reference_vector] + [front_X[picks[n]] for n in names[1:]])
+    if len(names) > 1:
+        warn_at_rest(study, names[1:], X_doi[1:], sag=False)  # x_R's were given as the study started
     interest = {}
     for n, r in zip(names, evaluate_doi(X_doi, generation=None, purpose="interest")):
         interest[n] = {"design": study.space.to_dict(r.design), "objectives": r.objectives,

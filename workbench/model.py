@@ -11,14 +11,15 @@ from __future__ import annotations
 import dataclasses
 import functools
 import threading
+import warnings
 from dataclasses import dataclass, field
 from typing import Sequence
 
 import casadi as ca
 import numpy as np
 
-from workbench.errors import InputError
-from workbench.statics import Statics, centre_of_gravity, payload_force, static_equilibrium
+from workbench.errors import InputError, PlausibilityWarning
+from workbench.statics import Statics, centre_of_gravity, payload_force, rest_notes, static_equilibrium
 from workbench.vehicle import (
     CORNERS, DESIGN_NAMES, ELEMENT_DEFAULTS, ELEMENT_FIELDS, VEHICLE_FIELDS, Design, Vehicle, as_design_array,
 )
@@ -317,9 +318,16 @@ def _equilibrium(x: np.ndarray, vehicle: Vehicle, K: np.ndarray, stroke: np.ndar
     G0 = _evaluate_mapped("outputs", x[:1], unladen)[4][0, :, 0]  # Eqs. 30-33 of the unladen car
     springs = corner_rates(x)[0]
     q = np.tile(vehicle.element_array()[:8], (x.shape[0], 1)) if elements is None else elements[:, :8]
-    return static_equilibrium(K, stroke, springs, G0, payload_force(vehicle.payload, vehicle.body_mass, vehicle.g),
-                              np.ascontiguousarray(q, dtype=float), mass=vehicle.laden_mass,
-                              cg=centre_of_gravity(vehicle.body_mass, vehicle.payload), corners=CORNERS)
+    try:
+        return static_equilibrium(K, stroke, springs, G0, payload_force(vehicle.payload, vehicle.body_mass, vehicle.g),
+                                  np.ascontiguousarray(q, dtype=float), mass=vehicle.laden_mass,
+                                  cg=centre_of_gravity(vehicle.body_mass, vehicle.payload), corners=CORNERS)
+    except InputError as exc:  # name the design that would lift a wheel
+        if exc.parameter != "payload" or not hasattr(exc, "design_index"):
+            raise
+        design = ", ".join(f"{n}={v:g}" for n, v in zip(DESIGN_NAMES, x[exc.design_index]))
+        masses = ", ".join(f"{p.mass:g} kg at ({p.x:g}, {p.y:g}) m" for p in vehicle.payload)
+        raise InputError("payload", f"{masses}: {exc.value} of design {design}", exc.accepted) from None
 
 
 def laden_statics(designs: Design | Sequence[Design] | np.ndarray, vehicle: Vehicle | None = None,
@@ -332,6 +340,21 @@ def laden_statics(designs: Design | Sequence[Design] | np.ndarray, vehicle: Vehi
     stroke = _evaluate_mapped("outputs", x, vehicle)[0]
     check_dynamics(x, M, K)
     return _equilibrium(x, vehicle, K, stroke, elements)
+
+
+def warn_implausible(designs: Design | Sequence[Design] | np.ndarray, vehicle: Vehicle | None = None,
+                     labels: Sequence[str] | None = None, *, sag: bool = True) -> list[str]:
+    """Warn (:class:`~workbench.errors.PlausibilityWarning`, one line each) where the vehicle leaves a passenger
+    car's range (:meth:`Vehicle.plausibility`) or a design rests on a stop or sags implausibly at rest
+    (:func:`workbench.statics.rest_notes`; ``sag=False``: the stops only); return the lines."""
+    vehicle = vehicle or Vehicle()
+    x = as_design_array(designs)
+    labels = list(labels) if labels is not None else (["the design"] if len(x) == 1 else
+                                                      [f"design {i + 1}" for i in range(len(x))])
+    notes = vehicle.plausibility() + rest_notes(laden_statics(x, vehicle), labels, CORNERS, sag=sag)
+    for note in notes:
+        warnings.warn(note, PlausibilityWarning, stacklevel=2)
+    return notes
 
 
 #: Natural frequencies outside this band (Hz) mean a vanishing or absurd mass or spring: refused.

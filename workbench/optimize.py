@@ -36,7 +36,9 @@ from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.study import Study
 from workbench.timedomain import TimeResponse
 from workbench.errors import InputError
-from workbench.interest import analyse_designs_of_interest, designs_of_interest, verify_front
+from workbench.interest import (
+    analyse_designs_of_interest, designs_of_interest, verify_front, warn_at_rest, warn_outside_box,
+)
 from workbench.screened import surrogate_choice, surrogate_loop
 from workbench.studyeval import (
     ArchivedEvaluator, EvaluationCounter, constraint_violations, make_evaluator, normalisation,
@@ -338,7 +340,9 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         evaluate_opt = ArchivedEvaluator(archive, study.fidelity_key(), study.fidelity,
                                          make_evaluator(study, pool=pool), counter, len(study.roads))
         ideal, nadir = normalisation(study)
+        warn_at_rest(study, ["x_R"], study.reference_vector, sag=True)
         reference_F = evaluate_opt(study.reference_vector, generation=None, purpose="reference")[0].objectives
+        warn_outside_box(reference_F, nadir)
         furthest = max(archive.generations(), default=None)  # (generation, hypervolume, front size)
         (front_X, front_F, history, generation, stop_reason, model), decision = _search(
             study, evaluate_opt, archive, ideal, nadir, counter, progress=progress, generations=generations, log=log)
@@ -350,8 +354,7 @@ def run_study(study: Study, *, out: str | Path | None = None, force: bool = Fals
         records = archive.records()  # with the verification's records
     archived, archive_hv = _archive_front(study, records, front_X, ideal, nadir)
     hv = {"value": hypervolume(front_F, ideal, nadir), "reference_point": nadir.tolist(), "ideal": ideal.tolist(),
-          "nadir": nadir.tolist(), "normalisation": "(F - ideal) / (nadir - ideal); reference point (1, 1, 1); "
-                                                    "nadir = nadir_factor x frequency-domain F(x_R)"}
+          "nadir": nadir.tolist(), "normalisation": NORMALISATION}
     # built once, from what the search, the designs of interest, the verification and the archive returned
     return StudyResult(study, out_dir, front_X, front_F, reference_F, interest, note, {**hv, **verified_hv, **archive_hv},
                        history, counter, generation, stop_reason, records,
@@ -396,6 +399,11 @@ def _check_run(study: Study, out, force: bool, generations: int | None, archive)
     if not archive and (out is not None or force):
         raise InputError("out" if out is not None else "force", out if out is not None else force,
                          "no value with archive=None: a study in memory has no folder")
+
+
+#: How the hypervolume box is built (:func:`workbench.studyeval.normalisation`), in ``summary.json``.
+NORMALISATION = ("(F - ideal) / (nadir - ideal); reference point (1, 1, 1); nadir = nadir_factor x frequency-domain "
+                 "F(x_R) (a nonlinear car's equivalent-linear estimate)")
 
 
 def _search(study: Study, evaluate_opt: ArchivedEvaluator, archive: Archive, ideal, nadir, counter, *,

@@ -96,7 +96,7 @@ def write_study(result, *, figures: bool = True, warnings: "list[str] | tuple" =
     if result.surrogate_json is not None:
         texts["surrogate.json"] = result.surrogate_json
     pictures = study_pictures(result) if figures else {}
-    texts["report.md"] = report.report_markdown(result, list(pictures) if figures else None)
+    texts["report.md"] = report.report_markdown(result, list(pictures) if figures else None, warnings)
     previous = out / "report.md"  # a resumed study keeps what `workbench refine` added
     if previous.exists():
         old = previous.read_text(encoding="utf-8")

@@ -198,10 +198,14 @@ def _arrow(new: float, old: float) -> str:
     return "↑" if new > old else "↓"
 
 
-def report_markdown(result, figures: list[str] | None = None) -> str:
-    """``report.md`` of a study; ``figures`` names the PNG files written beside it (None: none)."""
+def report_markdown(result, figures: list[str] | None = None, warnings: "list[str] | tuple" = ()) -> str:
+    """``report.md`` of a study; ``figures`` names the PNG files written beside it (None: none), ``warnings``
+    the run's warnings (a section of their own, after the header)."""
     names = [n for n in INTEREST_ORDER if n in result.interest]
-    lines = _header_section(result) + _constraints_section(result) + _interest_section(result, names)
+    lines = _header_section(result)
+    if warnings:
+        lines += ["## Warnings", "", *[f"- {w}" for w in warnings], ""]
+    lines += _constraints_section(result) + _interest_section(result, names)
     lines += _conditions_section(result, names) + _contacts_section(result, names) + _tp_section(result)
     lines += _ride_section(result.ride_figures)
     if figures:
@@ -250,6 +254,8 @@ def _header_section(result) -> list[str]:
         + ({"a_v": " Comfort objective (the F1 column): the ISO 2631-1 total value a_v (m/s²).",
             "vdv": " Comfort objective (the F1 column): the vibration dose value VDV (m/s^1.75)."}.get(study.comfort, ""))
         + _controller_text(study),
+        "",
+        f"Vehicle: {study.vehicle.describe()}.",
         "",
         f"Front: {len(result.front_F)} non-dominated designs of the final population (the paper's front; "
         f"`front.csv`), hypervolume {result.hypervolume['value']:.5f}. Every design the search evaluated: "

@@ -159,6 +159,8 @@ class Statics:
     stop_force : N; the stops' share of the element law at rest, in the law's sign (the dynamics
         about the laden position subtract it)
     stop_stiffness : N/m; the stops' tangent stiffness at rest (the linearised car about the laden position)
+    static_sag : m; each corner spring's static compression from its free length, laden (the unladen
+        load over the spring, Eqs. 30-33, plus ``deflection_change``)
     displacement : shape (D, 8); the DOFs' laden static position from the unladen one (m, rad)
     mass : kg; the sprung (body) mass with the payloads
     cg : (x, y), m; the laden centre of gravity from the unladen one (ahead, left)
@@ -171,6 +173,7 @@ class Statics:
     static_stroke: np.ndarray
     stop_force: np.ndarray
     stop_stiffness: np.ndarray
+    static_sag: np.ndarray
     displacement: np.ndarray
     mass: float
     cg: tuple[float, float]
@@ -181,9 +184,11 @@ class Statics:
         return {"corner_loads": self.corner_loads[index].tolist(),
                 "deflection_change": self.deflection_change[index].tolist(),
                 "stop_preload": self.stop_preload[index].tolist(),
-                "stop_stiffness": self.stop_stiffness[index].tolist(), "mass": self.mass, "cg": list(self.cg),
+                "stop_stiffness": self.stop_stiffness[index].tolist(),
+                "static_sag": self.static_sag[index].tolist(), "mass": self.mass, "cg": list(self.cg),
                 "units": {"corner_loads": "N (FR, FL, RL, RR)", "deflection_change": "m (compression > 0)",
-                          "stop_preload": "N (bump > 0, rebound < 0)", "stop_stiffness": "N/m", "mass": "kg",
+                          "stop_preload": "N (bump > 0, rebound < 0)", "stop_stiffness": "N/m",
+                          "static_sag": "m (the spring's compression from free length)", "mass": "kg",
                           "cg": "m (ahead, left)"}}
 
 
@@ -216,15 +221,24 @@ def static_equilibrium(K: np.ndarray, stroke: np.ndarray, springs: np.ndarray, u
     iterations = np.ones(D, dtype=int)
     scale = max(1.0, float(np.abs(force).max()))
     if has_stops:
+        # Each design iterates until its own residual is small, then stops: its numbers do not depend on
+        # the other designs of the batch (a batch's design once took Newton steps until the worst converged,
+        # which moved its last bits: a study's designs then differed serial and on Dask, chunked otherwise).
+        active = np.ones(D, dtype=bool)
         for it in range(MAX_ITERATIONS):
-            f = np.einsum("dij,dj->di", stroke, dz)
-            S, dS = _stop_law(f, q)
-            residual = np.einsum("djk,dk->dj", K, dz) + np.einsum("dij,di->dj", stroke, S) - force
-            if np.abs(residual).max() <= 1e-12 * scale:
+            s_a, z_a = stroke[active], dz[active]
+            S, dS = _stop_law(np.einsum("dij,dj->di", s_a, z_a), q[active])
+            residual = np.einsum("djk,dk->dj", K[active], z_a) + np.einsum("dij,di->dj", s_a, S) - force
+            done = np.abs(residual).max(axis=1) <= 1e-12 * scale
+            rows = np.flatnonzero(active)
+            active[rows[done]] = False
+            if not active.any():
                 break
-            J = K + np.einsum("di,dij,dik->djk", dS, stroke, stroke)
-            dz = dz - np.linalg.solve(J, residual[..., None])[..., 0]
-            iterations[:] = it + 2
+            keep = ~done
+            s_a = stroke[active]
+            J = K[active] + np.einsum("di,dij,dik->djk", dS[keep], s_a, s_a)
+            dz[active] = dz[active] - np.linalg.solve(J, residual[keep][..., None])[..., 0]
+            iterations[active] = it + 2
         else:
             raise NumericalError(f"the laden static equilibrium did not converge in {MAX_ITERATIONS} Newton "
                                  f"iterations (residual {np.abs(residual).max():.3g} N)")
@@ -233,9 +247,43 @@ def static_equilibrium(K: np.ndarray, stroke: np.ndarray, springs: np.ndarray, u
     loads = unladen_loads[None, :] - springs * f - S  # compression positive: the element pushes the body up
     if np.any(loads <= 0.0):
         d, i = np.argwhere(loads <= 0.0)[0]
-        raise InputError("payload", f"a static load of {loads[d, i]:.4g} N at the {corners[i]} corner",
-                         "payloads that leave every corner loaded at rest (the wheel would lift off)")
-    return Statics(loads, 0.0 - f, 0.0 - S, f, S, dS, dz, mass, cg, iterations)  # 0.0 - x: no -0.0 printed
+        error = InputError("payload", f"a static load of {loads[d, i]:.4g} N at the {corners[i]} corner",
+                           "payloads that leave every corner loaded at rest (the wheel would lift off)")
+        error.design_index = int(d)
+        raise error
+    sag = unladen_loads[None, :] / springs - f
+    return Statics(loads, 0.0 - f, 0.0 - S, f, S, dS, sag, dz, mass, cg, iterations)  # 0.0 - x: no -0.0 printed
+
+
+#: A corner spring's plausible static sag, m: a corner ride frequency √(g/δ)/2π from 2.9 Hz (a race car's
+#: stiffest) to 0.79 Hz (below a soft limousine's 0.9-1 Hz; Gillespie, Fundamentals of Vehicle Dynamics,
+#: 1992, ch. 5: passenger cars 1-1.5 Hz).
+SAG_RANGE = (0.03, 0.40)
+
+
+def rest_notes(statics: Statics, labels, corners: tuple[str, ...] = ("FR", "FL", "RL", "RR"), *,
+               sag: bool = True) -> list[str]:
+    """One line for each design (``labels``, one per row of ``statics``) that rests on a stop or sags outside
+    :data:`SAG_RANGE` at rest: every figure of such a design is about its stops or an implausible spring."""
+    notes = []
+    for label, preload, deflection in zip(labels, statics.stop_preload, statics.static_sag):
+        for kind, on in (("bump", preload > 0), ("rebound", preload < 0)):
+            if on.any():
+                where = ", ".join(f"{c} (preload {abs(p):.4g} N)" for c, p, o in zip(corners, preload, on) if o)
+                notes.append(f"{label} rests on its {kind} stop at {where}: at rest the stop carries load, so "
+                             "every figure of it is about the stop, not the spring (a payload, or a gap too small)")
+        lo, hi = SAG_RANGE
+        out = [(c, d) for c, d in zip(corners, deflection) if not lo <= d <= hi]
+        if sag and out:
+            where = ", ".join(f"{c} {1e3 * d:.0f} mm" for c, d in out)
+            notes.append(f"{label}'s static sag is {where}, outside {1e3 * lo:.0f} to {1e3 * hi:.0f} mm (a corner "
+                         f"ride frequency from {_frequency(lo):.2g} down to {_frequency(hi):.2g} Hz): check the "
+                         "springs and the payload")
+    return notes
+
+
+def _frequency(sag: float, g: float = 9.807) -> float:
+    return math.sqrt(g / sag) / (2 * math.pi)
 
 
 def corner_element_parameters(q: np.ndarray, static_stroke: np.ndarray) -> np.ndarray:

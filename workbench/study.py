@@ -10,13 +10,14 @@ from __future__ import annotations
 import hashlib
 import json
 import tomllib
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from workbench.conditions import Condition, Mission
 from workbench.control import Controller, controller_from_mapping
-from workbench.errors import InputError, one_of, require_fits
+from workbench.errors import InputError, PlausibilityWarning, one_of, require_fits
 from workbench.road import Road, RoadEvent
 import numpy as np
 
@@ -24,7 +25,7 @@ from workbench.settings import Conventions
 from workbench.space import VARIABLE_FIELDS, DesignSpace, check_variable_bounds
 from workbench.newmark import check_time_step
 from workbench.statics import as_payloads
-from workbench.model import system_matrices
+from workbench.model import laden_statics, system_matrices
 from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
 from workbench.constraints import Constraint, TIME_ONLY_QUANTITIES, parse_constraint
 from workbench.schema import APPLIES, CONDITION_SCHEMA, MAX_NESTING, REQUIRED, REQUIRED_SECTIONS, SCHEMA, StudyError, _CONDITIONS, _check, _check_nesting
@@ -180,6 +181,11 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     _check_sizes(path, settings)
     settings["design"] = {"reference": reference.to_dict(), "bounds": space.bounds_dict()}
     settings["vehicle"] = {k: v for k, v in vehicle.to_dict().items() if v is not None}
+    cars = [("vehicle", vehicle)] + ([] if mission is None else
+                                     [(f"condition '{c.name}'", c.vehicle(vehicle)) for c in mission.conditions])
+    for where, car in cars:
+        for note in car.plausibility():
+            warnings.warn(f"{path}: {where}: {note}", PlausibilityWarning, stacklevel=2)
     study = settings["study"]
     return Study(str(path), study["name"], study.get("description", ""), study.get("output"), vehicle, reference,
                  bounds, road, _conventions(settings["objectives"], bounds), _comfort(path, settings),
@@ -273,8 +279,13 @@ def _design_box(path: Path, design: dict, vehicle: Vehicle, build, controller: C
     given_bounds = design.get("bounds") or {}
     bounds = build("design.bounds", lambda: DesignBounds.from_mapping(
         {n: b for n, b in given_bounds.items() if n in DESIGN_NAMES}))
-    corners = build("design.bounds", lambda: system_matrices(
-        [Design.from_array(bounds.lower), Design.from_array(bounds.upper)], vehicle))
+    try:
+        corners = build("design.bounds", lambda: system_matrices(
+            [Design.from_array(bounds.lower), Design.from_array(bounds.upper)], vehicle))
+    except StudyError as exc:
+        if not exc.parameter.endswith("(payload)"):
+            raise
+        raise StudyError(path, "vehicle.payload", exc.value, exc.accepted + " (at the box's corners)") from None
     outside = reference.out_of_bounds(bounds)
     if outside:
         raise StudyError(path, f"design.reference.{outside[0]}", getattr(reference, outside[0]),
@@ -355,11 +366,14 @@ def _mission(path: Path, tables: Any, settings: dict, road_given: set, build: Ca
         conditions.append(build(where, lambda g=given, r=road, p=payload: Condition(g["name"], g["weight"], r, p)))
         normalised.append(given)
     mission = build("condition", lambda: Mission(tuple(conditions), over or {}))
+    base = Vehicle(**settings["vehicle"])
+    reference = Design.from_mapping(settings["design"].get("reference") or {})
     try:
-        for c in mission.conditions:  # every laden car must stand on its wheels
-            c.vehicle(Vehicle(**settings["vehicle"]))
+        for c in mission.conditions:  # every laden car must stand on its wheels, at x_R
+            laden_statics(reference, c.vehicle(base))
     except InputError as exc:
-        raise StudyError(path, f"condition '{c.name}'.payload ({exc.parameter})", exc.value, exc.accepted) from None
+        where = f"condition '{c.name}'.payload" + ("" if exc.parameter == "payload" else f" ({exc.parameter})")
+        raise StudyError(path, where, exc.value, exc.accepted) from None
     settings["condition"] = normalised
     settings["objectives"]["over_conditions"] = dict(mission.over)
     return mission

@@ -6,6 +6,7 @@ in one batch and stored in one transaction), counted by :class:`EvaluationCounte
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from dataclasses import dataclass, field
@@ -79,7 +80,10 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         kept in the records (``rms["conditions"]``); the objectives and constraints aggregate over them."""
         mission = study.mission
         seeds = mission.seeds(fidelity.get("seed", 0))
-        parts = [run_group(X, c.vehicle(vehicle), controller, c.road, s) for c, s in zip(mission.conditions, seeds)]
+        parts = []
+        for c, s in zip(mission.conditions, seeds):
+            with c.named(study.path):
+                parts.append(run_group(X, c.vehicle(vehicle), controller, c.road, s))
         return aggregate_records(study, parts, seeds)
 
     def run(X: np.ndarray):
@@ -89,7 +93,8 @@ def make_evaluator(study: Study, *, fidelity: dict | None = None, pool=None) -> 
         for idx, X6, vehicle in study.space.groups(X, study.vehicle):
             controller = study.space.controllers(X[idx])
             if study.mission is None:
-                Fg, vg, rg = run_group(X6, vehicle, controller, study.road, fidelity.get("seed"))
+                with _payload_named(study.path):
+                    Fg, vg, rg = run_group(X6, vehicle, controller, study.road, fidelity.get("seed"))
             else:
                 Fg, vg, rg = run_mission(X6, vehicle, controller)
             F[idx] = Fg
@@ -284,15 +289,29 @@ class ArchivedEvaluator:
         return found  # type: ignore[return-value]
 
 
+@contextlib.contextmanager
+def _payload_named(path: str):
+    """Name the study file's [vehicle] payload in a refusal of a laden design that would lift a wheel."""
+    try:
+        yield
+    except InputError as exc:
+        if exc.parameter != "payload":
+            raise
+        raise InputError(f"{path}: vehicle.payload", exc.value, exc.accepted) from None
+
+
 def normalisation(study: Study) -> tuple[np.ndarray, np.ndarray]:
     """Fixed HV box: ideal 0, nadir = nadir_factor × the frequency-domain objectives of x_R.
 
-    Deterministic and independent of the run, so two studies of the same problem share it. (It
-    takes the exact road velocity, whatever the study's, and the linear part of the vehicle.)
+    Deterministic and independent of the run, so two studies of the same problem share it. It takes
+    the exact road velocity, whatever the study's, and the study's own car: a nonlinear car's
+    equivalent linearization (its stops, damper asymmetry and payload included), so that the box
+    holds x_R as the study evaluates it (a car resting on its bump stops rides twice as harshly as
+    its linear part, whose box would leave x_R outside).
     """
     def reference(road: Road, vehicle: Vehicle) -> np.ndarray:
         road = dataclasses.replace(road, velocity="analytic", events=(), random=True)  # the random road's scale
-        fe = frequency_evaluate(study.reference, road=road, vehicle=vehicle.linear_part(),
+        fe = frequency_evaluate(study.reference, road=road, vehicle=vehicle,
                                 conventions=study.conventions,
                                 outputs="objectives" if study.comfort == "a_w" else "all")
         ref = fe.objectives()[0]

@@ -127,6 +127,47 @@ class Vehicle:
                              "1 unless damper_knee_velocity is given (the slope applies above the knee)")
         if self.payload:
             laden_fields({n: getattr(self, n) for n in LADEN_FIELDS}, self.payload)  # refuses a CG off the car
+        self._refuse_tipping()
+
+    def _refuse_tipping(self) -> None:
+        """Refuse a seat placed so far out that one axle or one side would carry the body and seat's weight
+        upwards (the car tips: no static equilibrium on four wheels)."""
+        mb, ms = self.body_mass, self.seat_mass
+        L, T = (mb + ms) * self.wheelbase, (mb + ms) * self.track  # the shares' moments, about the other axle or side
+        shares = {"rear axle": (mb * self.l_f + ms * (self.l_f - self.l_s)) / L,
+                  "front axle": (mb * self.l_r + ms * (self.l_r + self.l_s)) / L,
+                  "right wheels": (mb * self.b_l + ms * (self.b_l - self.b_s)) / T,
+                  "left wheels": (mb * self.b_r + ms * (self.b_r + self.b_s)) / T}
+        for where, share in shares.items():
+            if not share > 0:
+                what = (f"seat l_s = {self.l_s:g} m with l_f = {self.l_f:.4g} m, l_r = {self.l_r:.4g} m" if "axle" in where
+                        else f"seat b_s = {self.b_s:g} m with b_l = {self.b_l:.4g} m, b_r = {self.b_r:.4g} m")
+                raise InputError("vehicle geometry", what,
+                                 f"a seat and axles that leave the {where} loaded ({100 * share:.3g} % of the body and "
+                                 f"seat's weight here: the car would tip; wheelbase {self.wheelbase:g} m, track "
+                                 f"{self.track:g} m)")
+
+    def plausibility(self) -> list[str]:
+        """One line for each figure outside a passenger car's range (:data:`PLAUSIBLE`; empty if none):
+        the geometry, the masses and the pitch dynamic index. The workbench computes them all the same;
+        a line more often means a typing slip (mm for m, a digit too many) than a car."""
+        figures = {"wheelbase": (self.wheelbase, "m"), "track": (self.track, "m"),
+                   "total_mass": (self.total_mass, "kg"), "seat_mass": (self.seat_mass, "kg"),
+                   "wheel_mass_front": (self.wheel_mass_front, "kg"), "wheel_mass_rear": (self.wheel_mass_rear, "kg"),
+                   "dynamic_index": (self.pitch_inertia / (self.body_mass * self.l_f * self.l_r), "")}
+        notes = []
+        for name, (value, unit) in figures.items():
+            lo, hi, why = PLAUSIBLE[name]
+            if not lo <= value <= hi:
+                u = f" {unit}" if unit else ""
+                notes.append(f"vehicle {name} = {value:.4g}{u} is outside {lo:g} to {hi:g}{u}, {why}")
+        if not -self.l_r <= self.l_s <= self.l_f:
+            notes.append(f"vehicle.l_s = {self.l_s:g} m puts the seat outside the wheelbase (front axle "
+                         f"{self.l_f:g} m ahead of the CG, rear axle {self.l_r:g} m behind)")
+        if not -self.b_r <= self.b_s <= self.b_l:
+            notes.append(f"vehicle.b_s = {self.b_s:g} m puts the seat outside the track (left wheels {self.b_l:g} m "
+                         f"left of the CG, right wheels {self.b_r:g} m right)")
+        return notes
 
     @property
     def is_linear(self) -> bool:
@@ -154,6 +195,16 @@ class Vehicle:
     def wheelbase(self) -> float:
         """``l_f + l_r``, m."""
         return self.l_f + self.l_r
+
+    @property
+    def track(self) -> float:
+        """``b_l + b_r``, m (the model's one track, front and rear alike)."""
+        return self.b_l + self.b_r
+
+    @property
+    def total_mass(self) -> float:
+        """The car with seat, driver, wheels and payloads, kg."""
+        return self.seat_mass + self.laden_mass + 2 * (self.wheel_mass_front + self.wheel_mass_rear)
 
     def to_array(self) -> np.ndarray:
         """The linear model's parameter vector in :data:`VEHICLE_FIELDS` order, shape (15): the laden
@@ -244,6 +295,20 @@ class Vehicle:
             name = sorted(unknown)[0]
             raise InputError("vehicle parameter", name, one_of(ALL_VEHICLE_FIELDS, name))
         return dataclasses.replace(self, **changes)
+
+
+#: A passenger car's range of each figure :meth:`Vehicle.plausibility` checks: (low, high, why).
+PLAUSIBLE: dict[str, tuple[float, float, str]] = {
+    "wheelbase": (1.8, 3.8, "a passenger car's (from a Smart Fortwo's 1.87 m to a long limousine's 3.8 m)"),
+    "track": (1.1, 2.0, "a passenger car's (the paper's car: 1.5 m)"),
+    "total_mass": (500.0, 3500.0, "a passenger car's (3500 kg is the EU's limit of a category B licence, "
+                                  "Directive 2006/126/EC; the paper's car: 1330 kg)"),
+    "seat_mass": (40.0, 250.0, "a seat with its occupant (the paper's: 90 kg)"),
+    "wheel_mass_front": (8.0, 120.0, "one wheel's unsprung mass (the paper's: 25 kg)"),
+    "wheel_mass_rear": (8.0, 120.0, "one wheel's unsprung mass (the paper's: 45 kg)"),
+    "dynamic_index": (0.5, 1.5, "the pitch inertia over body mass x l_f x l_r, near 1 on passenger cars "
+                                "(Gillespie, Fundamentals of Vehicle Dynamics, 1992, ch. 5; the paper's: 1.00)"),
+}
 
 
 #: The overall figures :meth:`Vehicle.from_overall` maps onto the fields (``--vehicle wheelbase=2.7``).

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sys
 
-from workbench.cli.options import _add_design_options, _design, _vehicle
+from workbench.cli.options import _add_design_options, _checked, _design, _vehicle
 from workbench.cli.render import emit_json
 from workbench.errors import InputError, require_int, require_positive
 
@@ -41,6 +41,7 @@ def cmd_bound(args) -> int:
     road = Road(road_class=args.road_class, speed=require_positive("--speed", args.speed),
                 duration=max(50.0, duration), **({} if args.dt is None else {"dt": require_positive("--dt", args.dt)}))
     design, vehicle = _design(args), _vehicle(args)
+    _checked(design, vehicle)
     modes = MODES if args.mode == "both" else (args.mode,)
     print(f"workbench: solving the bound{'s' if len(modes) > 1 else ''} on a {duration:g} s window "
           f"(Ipopt, about a minute each) ...", file=sys.stderr)

@@ -31,6 +31,29 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 3600:.3g} h"
 
 
+#: Work estimated at more than this (s) is announced before it starts; at more than LONG_WORK_CONFIRM it
+#: starts only with --yes.
+LONG_WORK_NOTICE, LONG_WORK_CONFIRM = 600.0, 3600.0
+
+
+def _add_yes_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--yes", action="store_true", help="start work estimated at more than an hour (without it, "
+                                                      "such work is refused with its estimate)")
+
+
+def _long_work(args, seconds: float, what: str, option: str, value) -> None:
+    """Announce work estimated at over 10 minutes, and refuse work over an hour without ``--yes``, naming the
+    option that sized it (``option`` = ``value``) and the estimate."""
+    import sys
+    if seconds <= LONG_WORK_NOTICE:
+        return
+    if seconds > LONG_WORK_CONFIRM and not getattr(args, "yes", False):
+        raise InputError(option, value, f"work of at most an hour, or --yes to start it: {what}, about "
+                                        f"{_duration(seconds)} on one core by the workbench's measured rates")
+    print(f"workbench: long work ahead: {what}, about {_duration(seconds)} on one core (measured rates; "
+          "progress below)", file=sys.stderr)
+
+
 def parse_assignments(text: str, *, option: str, prefix: str, names: Sequence[str], example: str,
                       kind: str, strings: Sequence[str] = ()) -> dict[str, float | str]:
     """Parse ``"name=value,name=value"`` (a CLI override) into floats (``strings``: kept as text),
@@ -118,6 +141,16 @@ def _vehicle(args, base=None):
         vehicle = Vehicle.from_overall(base=vehicle, **overall, **values)
     payloads = [Payload.parse(text) for text in (getattr(args, "payload", None) or [])]
     return vehicle.with_payload(*payloads) if payloads else vehicle
+
+
+def _checked(designs, vehicle, labels=None) -> None:
+    """Flag (warnings, listed in the JSON) designs outside the paper's box, a vehicle outside a passenger
+    car's range, and designs that rest on a stop or sag implausibly on it."""
+    from workbench.model import warn_implausible
+    from workbench.vehicle import Design
+    for design in [designs] if isinstance(designs, Design) else designs:
+        design.warn_if_out_of_bounds()
+    warn_implausible(designs, vehicle, labels)
 
 
 def _road(args):

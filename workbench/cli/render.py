@@ -58,7 +58,8 @@ _PREVIOUS_SHOWWARNING: list = []
 
 
 def emit_json(obj: dict) -> None:
-    if _WARNINGS and isinstance(obj, dict):
+    """Write one strict JSON object; a command's object always has ``warnings`` (empty: none)."""
+    if isinstance(obj, dict):
         obj = {**obj, "warnings": list(dict.fromkeys([*obj.get("warnings", []), *_WARNINGS]))}
     sys.stdout.write(json.dumps(_finite_json(obj), default=_json_default, allow_nan=False) + "\n")
 
