@@ -189,3 +189,16 @@ def test_no_assertion_call_is_hidden_in_a_boolean_expression():
             if isinstance(node, ast.BoolOp) and any(is_assertion(v) for v in node.values):
                 hidden.append(f"{path.name}:{node.lineno}")
     assert not hidden, hidden
+
+
+def test_no_test_is_shadowed_by_another_of_its_name():
+    # A second def of the same name in a module replaces the first, which pytest then never runs.
+    shadowed = []
+    for path in sorted((ROOT / "tests").glob("test_*.py")):
+        seen = set()
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.FunctionDef) and node.name.startswith("test_"):
+                if node.name in seen:
+                    shadowed.append(f"{path.name}:{node.lineno} {node.name}")
+                seen.add(node.name)
+    assert not shadowed, shadowed

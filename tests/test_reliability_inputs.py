@@ -425,7 +425,7 @@ def test_a_speed_too_low_for_the_road_band_is_refused_by_name(capsys):
     assert Road(speed=0.5, f_max=40.0).f_max / 0.5 <= 100.0  # the limit is the band's, not the speed's
 
 
-def test_messages_name_what_the_user_typed(tmp_path, capsys):
+def test_messages_name_the_option_and_the_file_as_typed(tmp_path, capsys):
     """Issue 40, item 10: --flat alone named road.random; --duration 1e9 blamed --dt; --duration 0.5 reported
     "51 samples" as the value; a study
     file with a UTF-8 byte-order mark (as Windows editors save) was "Invalid statement (at line 1, column 1)"."""
@@ -541,3 +541,101 @@ def test_report_answers_json_and_a_sweep_needs_a_range(paper_run, capsys):
     assert code == 0 and json.loads(out) == json.loads((folder / "summary.json").read_text())
     code, _, err = cli(capsys, "sweep", "k_seat", "--from", "12000", "--to", "12000")
     assert code == 2 and "--to = 12000.0" in err and "a range" in err
+
+
+# Issue 40, item 7: long work -----------------------------------------------------------------------
+
+def test_work_over_an_hour_needs_yes_and_says_its_estimate(capsys, tmp_path):
+    """The issue's sensitivity run: 65536 × (7 + 2) = 589824 time evaluations of the mission, each 6 conditions
+    × 8 realizations at the nonlinear engine's measured 1.5 ms: 11.8 h. Refused at once without --yes, with
+    the estimate, before any work or folder."""
+    code, _, err = cli(capsys, "sensitivity", str(ROOT / "studies" / "mission.toml"), "--samples", "65536",
+                       "--method", "time")
+    assert code == 2 and "--samples = 65536" in err and "--yes" in err and "589824 time evaluations, about 11.8 h" in err
+    code, _, err = cli(capsys, "evaluate", "--realizations", "4000000")  # 4e6 × 2 ms (simulation and ISO 2631-1)
+    assert code == 2 and "--realizations = 4000000" in err and "about 2.22 h" in err, err
+    out = tmp_path / "big"
+    code, _, err = cli(capsys, "optimize", str(ROOT / "studies" / "paper.toml"), "--out", str(out),
+                       "--generations", "400000")  # 8e6 designs × 1 ms
+    assert code == 2 and "--generations = 400000" in err and "about 2.22 h" in err and not out.exists(), err
+
+
+def test_work_over_ten_minutes_is_announced_and_yes_lets_an_hours_work_start(capsys):
+    from workbench.cli.options import _long_work
+
+    class Args:
+        yes = False
+    _long_work(Args, 599.0, "some work", "--n", 1)
+    assert capsys.readouterr().err == ""
+    _long_work(Args, 601.0, "some work", "--n", 1)
+    assert "long work ahead: some work, about 10 min" in capsys.readouterr().err
+    with pytest.raises(InputError, match="--n = 1 .* --yes to start it: some work, about 60 min"):
+        _long_work(Args, 3601.0, "some work", "--n", 1)
+    Args.yes = True
+    _long_work(Args, 3601.0, "some work", "--n", 1)
+    assert "long work ahead: some work, about 60 min" in capsys.readouterr().err
+
+
+def test_the_sensitivitys_progress_counts_every_sample_and_changes_no_number():
+    """Evaluated in blocks of SOBOL_BLOCK for the bar, the samples give the indices of one call over them all."""
+    import math
+    from workbench.sobol import SOBOL_BLOCK, sobol_indices
+
+    def ishigami(X):
+        return np.sin(X[:, 0]) + 7 * np.sin(X[:, 1]) ** 2 + 0.1 * X[:, 2] ** 4 * np.sin(X[:, 0])
+    steps = []
+    blocked = sobol_indices(ishigami, ("x1", "x2", "x3"), [-math.pi] * 3, [math.pi] * 3, outputs=("y",),
+                            samples=256, progress=steps.append)
+    assert steps == [SOBOL_BLOCK] * (256 * 5 // SOBOL_BLOCK) and sum(steps) == blocked.evaluations
+    whole = sobol_indices(ishigami, ("x1", "x2", "x3"), [-math.pi] * 3, [math.pi] * 3, outputs=("y",), samples=256)
+    np.testing.assert_array_equal(blocked.S1, whole.S1)  # the same samples and function: bit for bit
+
+
+# Issue 40, item 11: smaller ones ------------------------------------------------------------------
+
+def test_archive_check_reads_a_read_only_folders_archive(paper_run, tmp_path, monkeypatch, capsys):
+    """As a user without write access sees it (this suite runs as root, so SQLite is made to fail as it does
+    there): a reader of a WAL archive cannot make its -shm file in a read-only folder."""
+    import shutil
+    import sqlite3
+
+    import workbench.archive as archive
+    folder = tmp_path / "ro"
+    shutil.copytree(paper_run[0], folder)
+    real = sqlite3.connect
+
+    def read_only_folder(database, *args, **kwargs):
+        db = real(database, *args, **kwargs)
+        if str(folder) in str(database) and "immutable=1" not in str(database):
+            db.close()
+            return real(f"file:{folder}/no-such-dir/x?mode=ro", uri=True)  # raises "unable to open database file"
+        return db
+    monkeypatch.setattr(archive.sqlite3, "connect", read_only_folder)
+    code, out, err = cli(capsys, "archive", "check", str(folder), "--json")
+    assert out, err
+    report = json.loads(out)
+    assert code == 0 and report["ok"] and report["read_only"] and report["intact"] == report["records"] > 0, err
+
+
+def test_a_ten_million_row_profile_is_refused_while_it_is_read(tmp_path, capsys):
+    """It was read whole first (8.5 s, 1 GB); now line by line, refused at point 1 000 001."""
+    import tracemalloc
+    from workbench.profiles import PROFILE_MAX_POINTS, read_profile_csv
+    path = tmp_path / "long.csv"
+    with path.open("w") as f:
+        f.write("x,y\n" + "".join(f"{0.01 * i:.2f},0\n" for i in range(PROFILE_MAX_POINTS + 5)))
+    tracemalloc.start()
+    with pytest.raises(InputError, match="at most 1000000 points"):
+        read_profile_csv(path)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 200e6  # two lists of 1e6 floats (~60 MB); the whole file's lines took over 1 GB
+
+
+def test_conditions_json_records_the_vehicle_by_its_changes_and_hash(capsys):
+    code, out, _ = cli(capsys, "evaluate", "--conditions", str(ROOT / "studies" / "mission.toml"),
+                       "--method", "frequency", "--json")
+    vehicle = json.loads(out)["vehicle"]
+    assert code == 0 and set(vehicle) == {"changed", "payload", "sha256"} and vehicle["changed"]["bump_gap"] == 0.06
+    code, out, _ = cli(capsys, "compare-designs", "x_R", "k_seat=9000", "--method", "frequency", "--json")
+    assert json.loads(out)["units"]["F1"] == "m/s^2"

@@ -147,7 +147,7 @@ os.register_at_fork(after_in_child=_pool.cache_clear)  # a forked child has none
 
 #: What the first use of a kernel on a machine costs (seconds of compilation, measured on two cores;
 #: docs/method.md), for the notice printed when a first call takes longer than COMPILE_NOTICE_AFTER_S.
-COMPILE_SECONDS = {"_newton_pairs": ("the nonlinear car's Newton kernel", 8), "_linear_pairs": ("the linear "
+COMPILE_SECONDS = {"_newton_pairs": ("the nonlinear car's Newton kernel", 15), "_linear_pairs": ("the linear "
                    "recurrence kernel", 2)}
 COMPILE_NOTICE_AFTER_S = 1.5
 
@@ -158,12 +158,23 @@ def _compile_notice(kernel) -> "threading.Timer | None":
     if getattr(kernel, "signatures", True):  # compiled or loaded already in this process
         return None
     what, seconds = COMPILE_SECONDS.get(kernel.__name__, (f"the kernel {kernel.__name__}", 1))
-    timer = threading.Timer(COMPILE_NOTICE_AFTER_S, lambda: print(
-        f"workbench: compiling {what} (its first use on this machine; about {seconds} s on two cores, "
-        "then cached; 'workbench warmup' compiles every kernel at once) ...", file=sys.stderr, flush=True))
+    text = (f"workbench: loading {what} from the kernel cache (slower than usual: the machine is busy) ..."
+            if _in_cache(kernel) else
+            f"workbench: compiling {what} (its first use on this machine; about {seconds} s on two cores, "
+            "then cached; 'workbench warmup' compiles every kernel at once) ...")
+    timer = threading.Timer(COMPILE_NOTICE_AFTER_S, lambda: print(text, file=sys.stderr, flush=True))
     timer.daemon = True
     timer.start()
     return timer
+
+
+def _in_cache(kernel) -> bool:
+    """Whether numba's cache holds this kernel (its index file exists; numba's layout, read defensively: False
+    when it cannot tell). The cache folder is keyed by the kernels' sources, so an entry there is current."""
+    try:
+        return os.path.exists(kernel._cache._cache_file._index_path)
+    except (AttributeError, TypeError):
+        return False
 
 
 def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:

@@ -321,7 +321,7 @@ def check(folder: str | Path) -> dict:
         raise ArchiveError("STUDY_OUT_DIR", str(folder), "a study folder with an archive.sqlite")
     report = {"archive": str(path), "sqlite": "unreadable", "records": 0, "intact": 0, "damaged": []}
     try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        db, report["read_only"] = _open_for_check(path)
         report["sqlite"] = "; ".join(r[0] for r in db.execute("PRAGMA integrity_check").fetchall()[:3])
         rows = _readable_rows(db)
         db.close()
@@ -335,6 +335,27 @@ def check(folder: str | Path) -> dict:
         else:
             report["damaged"].append(row[0])
     return report
+
+
+def _open_for_check(path: Path) -> tuple[sqlite3.Connection, bool]:
+    """The archive opened read-only, and whether its folder is read-only. A reader of a WAL archive makes
+    its -shm file beside it; in a read-only folder it cannot ("unable to open database file"). With no
+    write-ahead log left (a finished study's), the file alone is the archive: it is read immutable."""
+    db = None
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        db.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        return db, False
+    except sqlite3.OperationalError as exc:
+        if db is not None:
+            db.close()
+        if "unable to open" not in str(exc):
+            raise
+    wal = Path(f"{path}-wal")
+    if wal.exists() and wal.stat().st_size:
+        raise ArchiveError("STUDY_OUT_DIR", str(path.parent), "a writable folder: its archive's write-ahead log "
+                           f"({wal.name}) holds records not yet in the file, and SQLite cannot read them here")
+    return sqlite3.connect(f"file:{path}?mode=ro&immutable=1", uri=True), True
 
 
 def _readable_rows(db) -> list[tuple]:

@@ -22,7 +22,7 @@ from workbench.errors import InputError
 from workbench.evaluation import Evaluation, evaluate, mean_confidence
 from workbench.frequency import FrequencyEvaluation, frequency_evaluate
 from workbench.road import Road
-from workbench.settings import Conventions, TimeFidelity
+from workbench.settings import Conventions, Execution, TimeFidelity
 from workbench.vehicle import CORNERS, DOF_NAMES, Design, Vehicle
 
 QUANTITIES: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
@@ -138,10 +138,12 @@ def require_interval(fidelity: TimeFidelity) -> TimeFidelity:
 
 
 def compare(design: Design | None = None, *, road: Road | None = None, vehicle: Vehicle | None = None,
-            fidelity: TimeFidelity = TimeFidelity(), conventions: Conventions = Conventions()) -> Comparison:
+            fidelity: TimeFidelity = TimeFidelity(), conventions: Conventions = Conventions(),
+            execution: Execution = Execution()) -> Comparison:
     """Time-domain statistics beside the frequency-domain values for one design.
 
     ``fidelity``: the time method's realizations, seed, start and engine (:func:`workbench.evaluation.evaluate`);
+    ``execution``: its pool and progress (:class:`~workbench.settings.Execution`);
     ``conventions``: those of the F2 and F3 rows (the frequency domain's absolute F2 is its exact
     Gaussian value, its absolute F3 Davenport's peak of |f_di|).
     """
@@ -150,7 +152,8 @@ def compare(design: Design | None = None, *, road: Road | None = None, vehicle: 
     road = road or Road()
     road.require_stationary("in compare (beside the frequency domain)")
     vehicle = vehicle or Vehicle()
-    time = evaluate(design, road=road, vehicle=vehicle, fidelity=fidelity, conventions=conventions, comfort=True)
+    time = evaluate(design, road=road, vehicle=vehicle, fidelity=fidelity, conventions=conventions, comfort=True,
+                    execution=execution)
     freq, exact = (frequency_evaluate(design, road=road, vehicle=vehicle, discretisation=d, conventions=conventions)
                    for d in ("newmark", "exact"))
     rows = []

@@ -340,14 +340,20 @@ def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
 
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        with path.open(encoding="utf-8-sig") as lines:  # read line by line: a huge file is refused early, small
+            return _parse_profile(path, lines)
     except FileNotFoundError:
         raise InputError("profile", str(path), "an existing CSV file") from None
     except (IsADirectoryError, UnicodeDecodeError):
         raise InputError("profile", str(path), "a UTF-8 CSV file of distance, elevation") from None
+
+
+def _parse_profile(path, lines) -> tuple[np.ndarray, np.ndarray]:
+    """The points of a profile file's lines (:func:`read_profile_csv`), each line checked as it is read."""
     x, y = [], []
     header_allowed = True  # only the first non-empty line may be a header
     for number, line in enumerate(lines, start=1):
+        line = line.rstrip("\r\n")
         text = line.split("#", 1)[0].strip()
         if not text:
             continue

@@ -107,10 +107,17 @@ def check_samples(samples: int) -> int:
     return n
 
 
+#: Samples per call of the function: the progress steps. A multiple of the engines' design batches (4, and the
+#: equivalent linearization's 64), so the numbers are those of one call over all samples.
+SOBOL_BLOCK = 256
+
+
 def sobol_indices(function: Callable[[np.ndarray], np.ndarray], inputs: Sequence[str], lower, upper, *,
                   outputs: Sequence[str], samples: int = 512, seed: int = SEED, method: str = "function",
-                  study: str | None = None, conditions: Sequence[str] = ()) -> SensitivityResult:
-    """Sobol indices of ``function`` (X (n, k) -> Y (n, m)) over the box [lower, upper] by SALib."""
+                  study: str | None = None, conditions: Sequence[str] = (),
+                  progress: Callable[[int], None] | None = None) -> SensitivityResult:
+    """Sobol indices of ``function`` (X (n, k) -> Y (n, m)) over the box [lower, upper] by SALib; ``progress``
+    is called with the number of samples evaluated, block by block (:data:`SOBOL_BLOCK`)."""
     from SALib.analyze import sobol as analyze
     from SALib.sample import sobol as sample
 
@@ -120,7 +127,12 @@ def sobol_indices(function: Callable[[np.ndarray], np.ndarray], inputs: Sequence
     problem = {"num_vars": len(inputs), "names": list(inputs), "bounds": np.stack([lower, upper], -1).tolist()}
     X = sample.sample(problem, n, calc_second_order=False, scramble=True, seed=seed)
     t0 = time.perf_counter()
-    Y = np.asarray(function(X), dtype=float).reshape(len(X), len(outputs))
+    blocks = []
+    for i in range(0, len(X), SOBOL_BLOCK):
+        blocks.append(np.asarray(function(X[i:i + SOBOL_BLOCK]), dtype=float).reshape(-1, len(outputs)))
+        if progress is not None:
+            progress(len(blocks[-1]))
+    Y = np.concatenate(blocks)
     t1 = time.perf_counter()
     if not np.all(np.isfinite(Y)):
         raise InputError("outputs", "NaN or Inf", "finite values at every sample")
@@ -147,10 +159,10 @@ def sobol_indices(function: Callable[[np.ndarray], np.ndarray], inputs: Sequence
 
 
 def sensitivity(study: Study, *, samples: int = 512, method: str = "frequency", seed: int = SEED,
-                surrogate: str | Path | None = None) -> SensitivityResult:
+                surrogate: str | Path | None = None, progress: Callable[[int], None] | None = None) -> SensitivityResult:
     """Sobol indices of a study's objectives and constrained quantities over its design space and
     conditions (module docstring). ``surrogate``: the ``surrogate.json`` of a screened study, for
-    ``method='surrogate'``."""
+    ``method='surrogate'``; ``progress``: called with the samples evaluated, block by block."""
     from workbench.studyeval import make_evaluator
 
     if method not in METHODS:
@@ -178,7 +190,7 @@ def sensitivity(study: Study, *, samples: int = 512, method: str = "frequency", 
             F, _, records, _ = evaluator(X)
             return np.column_stack([F] + [[r["constraints"][q] for r in records] for q in quantities])
     return sobol_indices(function, space.names, space.lower, space.upper, outputs=outputs, samples=samples,
-                         seed=seed, method=method, study=study.name, conditions=conditions)
+                         seed=seed, method=method, study=study.name, conditions=conditions, progress=progress)
 
 
 def _surrogate_function(study: Study, path: str | Path | None):

@@ -225,10 +225,11 @@ def sweep_road(design: Design, *, classes: Sequence[str] = tuple(ROAD_CLASSES), 
 
 def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road: Road | None = None,
                     vehicle: Vehicle | None = None, method: str = "frequency", realizations: int = WHATIF_REALIZATIONS,
-                    seed: int = SEED) -> ParameterSweep:
+                    seed: int = SEED, execution: Execution | None = None) -> ParameterSweep:
     """Objectives with one design variable swept (the others fixed; :class:`ParameterSweep`, ``objectives``
     of shape (n, 3)), in one batch: the frequency-domain estimate, or (``method='time'``) the time-domain
-    means over ``realizations`` with common random numbers (every value on the same roads)."""
+    means over ``realizations`` with common random numbers (every value on the same roads); ``execution``: the
+    time domain's pool and progress (:class:`~workbench.settings.Execution`)."""
     if name not in DESIGN_NAMES:
         raise InputError("parameter", name, one_of(DESIGN_NAMES, name))
     if method not in ("frequency", "time"):
@@ -238,7 +239,7 @@ def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road:
     X[:, DESIGN_NAMES.index(name)] = values
     if method == "time":
         fidelity = TimeFidelity(realizations=realizations, seed=seed)
-        F = evaluate(X, road=road, vehicle=vehicle, fidelity=fidelity).objectives()
+        F = evaluate(X, road=road, vehicle=vehicle, fidelity=fidelity, execution=execution or Execution()).objectives()
         return ParameterSweep(design, name, _frozen(values), _frozen(F), method, fidelity.realizations, fidelity.seed)
     F = frequency_evaluate(X, road=road, vehicle=vehicle, outputs="objectives").objectives()
     return ParameterSweep(design, name, _frozen(values), _frozen(F), method)

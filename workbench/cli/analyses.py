@@ -10,7 +10,7 @@ from pathlib import Path
 from workbench.cli.options import (
     _add_conventions_options, _add_dask_options, _add_design_options, _add_engine_option, _add_road_options,
     _add_statistics_options, _conventions, _design, _design_argument, _duration, _method_options, _pool, _road,
-    _time_fidelity, _vehicle, _with_contact_threshold,
+    _add_yes_option, _checked, _long_work, _time_fidelity, _vehicle, _with_contact_threshold,
 )
 from workbench.cli.render import (
     _design_text, _print_equivalent, _print_evaluation, _print_ride, _print_rms_table, _with_range_notes,
@@ -53,6 +53,7 @@ def add_evaluate_parser(sub) -> None:
                          "as serial): ")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar on stderr (shown for work estimated above a second)")
+    _add_yes_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
@@ -86,6 +87,7 @@ def add_parsers(sub) -> None:
     _add_conventions_options(p)
     _add_engine_option(p)
     p.add_argument("--plot", metavar="DIR", help="also write transmissibility and seat-PSD figures (PNG) to DIR")
+    _add_yes_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("compare-designs", help="two or more designs side by side on one road (common random numbers)")
@@ -97,6 +99,7 @@ def add_parsers(sub) -> None:
     _add_road_options(p)
     _add_statistics_options(p, realizations=20)
     p.add_argument("--method", choices=METHODS, default="time", help="time (default) or frequency")
+    _add_yes_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("sweep", help="F1, F2, F3 with one design variable swept, the others at x_R or --design")
@@ -109,6 +112,7 @@ def add_parsers(sub) -> None:
     _add_statistics_options(p, realizations=WHATIF_REALIZATIONS)
     p.add_argument("--method", choices=("frequency", "time"), default="frequency",
                    help="frequency (default, noise-free) or time (common random numbers over the values)")
+    _add_yes_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("road", help="an ISO 8608 road: class limits, profile statistics and its IRI")
@@ -130,7 +134,7 @@ def cmd_modal(args) -> int:
     from workbench.ridesummary import modal_report
     from workbench.vehicle import DOF_LABELS, DOF_NAMES
     design = _design(args)
-    design.warn_if_out_of_bounds()
+    _checked(design, _vehicle(args))
     report = modal_report(design, _vehicle(args), speed=require_positive("--speed", args.speed))
     result, ride = report.modes, report.flat_ride
     if args.json:
@@ -176,7 +180,7 @@ def _analysis_inputs(args):
     vehicle = _vehicle(args)
     road = _road(args)
     fidelity = _time_fidelity(args)
-    design.warn_if_out_of_bounds()
+    _checked(design, vehicle)
     return design, vehicle, road, fidelity
 
 
@@ -191,7 +195,7 @@ def _evaluate_profile(args):
                          + (", ".join(given) if given else "road-realization options") + " with a measured profile "
                          "(one run from rest over it)")
     design, vehicle = _design(args), _vehicle(args)
-    design.warn_if_out_of_bounds()
+    _checked(design, vehicle)
     from workbench.road import ROAD_DEFAULTS
     dt = ROAD_DEFAULTS["dt"] if args.dt is None else require_positive("--dt", args.dt)
     x, y = read_profile_csv(args.profile)
@@ -219,7 +223,7 @@ def cmd_evaluate(args) -> int:
         return _evaluate_conditions(args)
     if args.method == "frequency":
         design, vehicle, road = _design(args), _vehicle(args), _road(args)
-        design.warn_if_out_of_bounds()
+        _checked(design, vehicle)
         return _evaluate_frequency(args, design, vehicle, road, controller)
     design, vehicle, road, fidelity = _analysis_inputs(args)
     realizations, seed = fidelity.realizations, fidelity.seed
@@ -230,6 +234,7 @@ def cmd_evaluate(args) -> int:
     seconds = estimate_seconds(engine, 1, realizations, comfort=True)
     print(f"workbench: simulating {realizations} realization(s) of {road.n_samples} samples "
           f"(about {_duration(seconds)}) ...", file=sys.stderr)
+    _long_work(args, seconds, f"{realizations} realizations", "--realizations", realizations)
     pool = _pool(args)
     if args.dask:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
@@ -257,14 +262,20 @@ def _evaluate_conditions(args) -> int:
                          + ") with --conditions: each condition has its own road")
     mission, base = load_conditions(args.conditions)
     design, vehicle = _design(args), _vehicle(args, base)
-    design.warn_if_out_of_bounds()
+    for c in mission.conditions:
+        _checked(design, c.vehicle(vehicle), [f"the design at condition '{c.name}' ({args.conditions})"])
     if args.method == "frequency":
         result = evaluate(design, vehicle=vehicle, fidelity=FrequencyFidelity(args.discretisation),
                           conventions=_conventions(args), conditions=mission, comfort=args.ride_bands or False)
     else:
         fidelity = _time_fidelity(args)
+        from workbench.evaluation import estimate_seconds, resolve_engine
+        seconds = sum(estimate_seconds(resolve_engine(args.engine or "auto", c.road, fidelity.initial, c.vehicle(vehicle)), 1,
+                                       fidelity.realizations, comfort=True) for c in mission.conditions)
         print(f"workbench: simulating {fidelity.realizations} realization(s) at each of {len(mission.conditions)} "
-              "conditions ...", file=sys.stderr)
+              f"conditions (about {_duration(seconds)}) ...", file=sys.stderr)
+        _long_work(args, seconds, f"{fidelity.realizations} realizations at {len(mission.conditions)} conditions",
+                   "--realizations", fidelity.realizations)
         pool = _pool(args)
         try:
             result = evaluate(design, vehicle=vehicle, fidelity=fidelity,
@@ -272,7 +283,7 @@ def _evaluate_conditions(args) -> int:
                               execution=Execution(pool=pool if args.dask else None))
         finally:
             pool.close()
-    out = {**result.to_dict(), "vehicle": vehicle.to_dict(), "conditions_file": str(args.conditions)}
+    out = {**result.to_dict(), "vehicle": vehicle.record(), "conditions_file": str(args.conditions)}
     if args.json:
         emit_json(out)
         return 0
@@ -331,8 +342,15 @@ def cmd_compare(args) -> int:
     if args.plot is not None:
         from workbench.output import writable_folder
         writable_folder(args.plot, "--plot")  # before the work, not after it
-    print(f"workbench: simulating {realizations} realization(s) and the frequency-domain estimate ...", file=sys.stderr)
-    comp = compare(design, road=road, vehicle=vehicle, fidelity=fidelity, conventions=_conventions(args))
+    from workbench.evaluation import estimate_seconds, resolve_engine
+    seconds = estimate_seconds(resolve_engine(args.engine, road, fidelity.initial, vehicle), 1, realizations)
+    print(f"workbench: simulating {realizations} realization(s) (about {_duration(seconds)}) and the "
+          "frequency-domain estimate ...", file=sys.stderr)
+    _long_work(args, seconds, f"{realizations} realizations", "--realizations", realizations)
+    from tqdm import tqdm
+    with tqdm(total=realizations, desc="compare", unit="realization", file=sys.stderr, disable=seconds < 1.0) as bar:
+        comp = compare(design, road=road, vehicle=vehicle, fidelity=fidelity, conventions=_conventions(args),
+                       execution=Execution(progress=bar.update))
     if args.plot:
         for path in _write_frequency_figures(design, Path(args.plot), road=road, vehicle=vehicle):
             print(f"workbench: wrote {path}", file=sys.stderr)
@@ -401,13 +419,25 @@ def cmd_compare_designs(args) -> int:
     if len(designs) < 2:
         raise InputError("DESIGN", args.designs, "two or more designs to compare")
     vehicle, road = _vehicle(args), _road(args)
+    _checked(designs, vehicle)
     if args.method == "time":
-        result = evaluate(designs, road=road, vehicle=vehicle, fidelity=_time_fidelity(args))
+        from workbench.evaluation import estimate_seconds, resolve_engine
+        fidelity = _time_fidelity(args)
+        seconds = estimate_seconds(resolve_engine("auto", road, fidelity.initial, vehicle), len(designs),
+                                   fidelity.realizations)
+        _long_work(args, seconds, f"{len(designs)} designs × {fidelity.realizations} realizations", "--realizations",
+                   fidelity.realizations)
+        from tqdm import tqdm
+        with tqdm(total=len(designs) * fidelity.realizations, desc="compare-designs", unit="realization",
+                  file=sys.stderr, disable=seconds < 1.0) as bar:
+            result = evaluate(designs, road=road, vehicle=vehicle, fidelity=fidelity,
+                              execution=Execution(progress=bar.update))
     else:
         result = evaluate(designs, road=road, vehicle=vehicle, method="frequency")
     rows = [result.to_dict(i) for i in range(len(designs))]
     if args.json:
-        emit_json({"designs": rows, "vehicle": vehicle.record(), "road": road.to_dict(), "method": args.method})
+        emit_json({"designs": rows, "vehicle": vehicle.record(), "road": road.to_dict(), "method": args.method,
+                   "units": rows[0]["units"]})
         return 0
     what = (f"{args.method} domain" + (f", {rows[0]['realizations']} realizations (seed {rows[0]['seed']}, the same "
                                        "roads for every design)" if args.method == "time" else ""))
@@ -435,12 +465,20 @@ def cmd_sweep(args) -> int:
     if n > 1000:
         raise InputError("--n", n, "at most 1000 values")
     design, vehicle, road = _design(args), _vehicle(args), _road(args)
+    _checked(design, vehicle, ["the base design"])
     values = np.linspace(start, stop, n)
-    kwargs = {}
+    kwargs, seconds = {}, 0.0
     if args.method == "time":
+        from workbench.evaluation import estimate_seconds, resolve_engine
         fidelity = _time_fidelity(args)
         kwargs = {"realizations": fidelity.realizations, "seed": fidelity.seed}
-    sweep = sweep_parameter(design, args.parameter, values, road=road, vehicle=vehicle, method=args.method, **kwargs)
+        seconds = estimate_seconds(resolve_engine("auto", road, fidelity.initial, vehicle), n, fidelity.realizations)
+        _long_work(args, seconds, f"{n} values × {fidelity.realizations} realizations", "--n", n)
+    from tqdm import tqdm
+    with tqdm(total=n * kwargs.get("realizations", 0), desc="sweep", unit="realization", file=sys.stderr,
+              disable=args.method != "time" or seconds < 1.0) as bar:
+        sweep = sweep_parameter(design, args.parameter, values, road=road, vehicle=vehicle, method=args.method,
+                                execution=Execution(progress=bar.update), **kwargs)
     F = sweep.objectives
     if args.json:
         emit_json({**sweep.to_dict(), "vehicle": vehicle.record(), "road": road.to_dict()})
@@ -456,7 +494,7 @@ def cmd_sweep(args) -> int:
 def cmd_warmup(args) -> int:
     from workbench.evaluation import warm_up
     print("workbench: running every compiled kernel once (a first use on this machine compiles them: about "
-          "11 s; later runs load them from numba's cache) ...", file=sys.stderr)
+          "18 s; later runs load them from numba's cache) ...", file=sys.stderr)
     seconds = warm_up()
     if args.json:
         emit_json({"seconds": seconds})

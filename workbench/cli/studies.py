@@ -9,8 +9,8 @@ from pathlib import Path
 
 from workbench.cli.interrupt import _interrupted
 from workbench.cli.options import (
-    _add_conventions_options, _add_dask_options, _add_statistics_options, _conventions, _duration, _pool,
-    _time_fidelity,
+    _add_conventions_options, _add_dask_options, _add_statistics_options, _add_yes_option, _conventions, _duration,
+    _long_work, _pool, _time_fidelity,
 )
 from workbench.cli.render import _WARNINGS, _print_study, emit_json, refined_cells
 from workbench.defaults import SEED
@@ -34,6 +34,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--surrogate", choices=("auto", "on", "off"), default=None,
                    help="override surrogate.enabled: on (GP screening), off (plain NSGA-II) or auto (measure the "
                         "first population and screening round, predict both wall times, run the faster)")
+    _add_yes_option(p)
     p.add_argument("--json", action="store_true", help="print summary.json on stdout")
 
     p = sub.add_parser("sensitivity", help="Sobol first-order and total indices of a study's objectives and "
@@ -48,6 +49,8 @@ def add_parsers(sub) -> None:
                    help="with --method surrogate: the surrogate.json in a screened study's output folder")
     p.add_argument("--seed", default=str(SEED), metavar="SEED", help=f"seed of the sample and of the bootstrap (default {SEED})")
     p.add_argument("--plot", default=None, metavar="DIR", help="write the bar chart sensitivity.png into DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    _add_yes_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("refine", help="refine front points of a finished study by Ipopt (epsilon constraints)")
@@ -78,22 +81,29 @@ def add_parsers(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
-def _study_estimate(study) -> str:
-    """At most how many designs a study evaluates, and about how long that takes (serially)."""
+def _seconds_per_design(study, fidelity: dict) -> float:
+    """About how long one design of ``study`` takes at ``fidelity`` (serially, every road), by the measured rates."""
     from workbench.evaluation import estimate_seconds
     from workbench.studyeval import time_engine
-    opt, fid = study.optimizer, study.fidelity
-    designs = study.surrogate["budget"] if study.surrogate_mode == "on" else opt["population"] * opt["generations"]
-    if fid["method"] == "time":
-        seconds = estimate_seconds(time_engine(study), designs, fid["realizations"]) * len(study.roads)
-    else:
-        seconds = 1.2e-3 * designs * len(study.roads)  # the frequency-domain objectives, per design and road
+    if fidelity["method"] == "time":
+        return estimate_seconds(time_engine(study), 1, fidelity["realizations"]) * len(study.roads)
+    per = 3.1e-3 if not study.vehicle.is_linear else 1.2e-3  # the equivalent linearization, or the linear car
+    return per * len(study.roads)
+
+
+def _study_estimate(study, generations: int | None = None) -> tuple[float, str]:
+    """At most how many designs a study evaluates (to ``generations``, default its file's), and about how long
+    that takes (serially): (seconds, text)."""
+    opt = study.optimizer
+    designs = (study.surrogate["budget"] if study.surrogate_mode == "on" else
+               opt["population"] * (generations or opt["generations"]))
+    seconds = _seconds_per_design(study, study.fidelity) * designs
     mode = study.surrogate_mode
     note = ("plus the Gaussian-process screening, about 2 s per iteration" if mode == "on" else
             "the stall criterion may stop it sooner" if mode == "off" else
             f"plain NSGA-II; {study.surrogate['budget']} with GP screening, which surrogate.enabled = 'auto' "
             "chooses if it predicts it faster")
-    return f"at most {designs} designs to evaluate, about {_duration(seconds)} of simulation ({note})"
+    return seconds, f"at most {designs} designs to evaluate, about {_duration(seconds)} of simulation ({note})"
 
 
 def cmd_optimize(args) -> int:
@@ -102,11 +112,15 @@ def cmd_optimize(args) -> int:
     from workbench.study import load_study
     study = load_study(args.study, surrogate=args.surrogate)
     out = Path(args.out) if args.out is not None else Path(study.output or Path("out") / study.name)
+    generations = None if args.generations is None else require_int("--generations", args.generations, 1)
+    seconds, estimate = _study_estimate(study, generations)
+    _long_work(args, seconds, f"the study {study.name}", "--generations" if generations else "STUDY",
+               generations or str(args.study))  # before the folder is made
     created = not out.exists()
     if out.is_dir() or not out.exists():  # a file there is the study driver's to refuse, or move aside (--force)
         from workbench.output import writable_folder
         writable_folder(out, "--out" if args.out is not None else f"{args.study}: study.output")
-    print(f"workbench: {_study_estimate(study)}", file=sys.stderr)
+    print(f"workbench: {estimate}", file=sys.stderr)
     try:
         pool = _pool(args)
     except BaseException:  # no executor (the dask extra missing, a scheduler out of reach): no empty folder left
@@ -119,7 +133,6 @@ def cmd_optimize(args) -> int:
     if args.dask:
         print(f"workbench: evaluating on Dask at {pool.address} ({pool.n_workers} workers)", file=sys.stderr)
     try:
-        generations = None if args.generations is None else require_int("--generations", args.generations, 1)
         result = run_study(study, out=out, force=args.force, progress=not args.no_progress, pool=pool,
                            generations=generations)
         try:
@@ -273,8 +286,18 @@ def cmd_sensitivity(args) -> int:
         from workbench.output import writable_folder
         writable_folder(args.plot, "--plot")  # before the work, not after it
     n = samples * (study.space.n_var + 2)
-    print(f"workbench: {n} {args.method} evaluations of {study.name} for the Sobol indices ...", file=sys.stderr)
-    result = sensitivity(study, samples=samples, method=args.method, seed=seed, surrogate=args.surrogate)
+    fidelity = (study.fidelity if args.method == "time" and study.fidelity["method"] == "time" else
+                {"method": "time", "realizations": study.designs_of_interest["realizations"]} if args.method == "time"
+                else {"method": "frequency"})
+    seconds = 0.0 if args.method == "surrogate" else n * _seconds_per_design(study, fidelity)
+    print(f"workbench: {n} {args.method} evaluations of {study.name} for the Sobol indices"
+          + (f", about {_duration(seconds)}" if seconds else "") + " ...", file=sys.stderr)
+    _long_work(args, seconds, f"{n} {args.method} evaluations", "--samples", samples)
+    from tqdm import tqdm
+    with tqdm(total=n, desc="sensitivity", unit="sample", file=sys.stderr,
+              disable=args.no_progress or seconds < 1.0) as bar:
+        result = sensitivity(study, samples=samples, method=args.method, seed=seed, surrogate=args.surrogate,
+                             progress=bar.update)
     out = result.to_dict()
     if args.plot is not None:
         from workbench import plotting
