@@ -51,3 +51,30 @@ def test_the_explorer_shows_the_picked_point_beside_x_r(small_result):
     assert marker.color[k] == "orange" and marker.size[k] > marker.size[0 if k else 1]
     with pytest.raises(InputError, match=f"index = {len(small_result.front_F)} .* an integer in"):
         in_memory.select(len(small_result.front_F))
+
+
+def test_the_copy_text_is_the_command_lines_design_of_the_point(small_result, capsys):
+    """Issue 41, item 2: the picked design, taken away in the form `workbench evaluate` reads back, is the
+    point's exact values (repr round-trips a float); a controlled study's text carries its controller."""
+    import shlex
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    from workbench.cli.analyses import _controller
+    from workbench.cli.main import build_parser
+    from workbench.cli.options import _design
+    from workbench.study import load_study
+    explorer = FrontExplorer(small_result)
+    for k in range(len(explorer.data.X)):
+        args = build_parser().parse_args(["evaluate", *shlex.split(explorer.copy_text(k))])
+        np.testing.assert_array_equal(_design(args).to_array(), explorer.data.X[k])
+    explorer.select(2)
+    np.testing.assert_array_equal(explorer.selected_design.to_array(), explorer.data.X[2])
+    assert "workbench evaluate --design k_seat=" in explorer.views(2)[0].caption
+    study = load_study(Path(__file__).resolve().parents[1] / "studies" / "semi-active.toml")
+    x = (study.space.lower + study.space.upper) / 2
+    controlled = FrontExplorer.__new__(FrontExplorer)
+    controlled.study, controlled.data, controlled.selected = study, SimpleNamespace(X=x[None]), 0
+    args = build_parser().parse_args(["evaluate", *shlex.split(controlled.copy_text())])
+    np.testing.assert_array_equal(_design(args).to_array(), x[:6])
+    assert _controller(args) == study.space.controller_of(x)

@@ -299,3 +299,27 @@ def test_a_stalled_study_s_bar_ends_complete_and_says_why(tmp_path, capsys):
     assert result.stop_reason.startswith("stalled") and result.generations_run < 30
     last = capsys.readouterr().err.replace("\r", "\n").strip().splitlines()[-1]
     assert f"{result.generations_run}/{result.generations_run}" in last and "stalled at generation" in last, last
+
+
+def test_a_notebooks_kept_results_are_replayed_only_for_the_same_study(tmp_path):
+    """Issue 41, item 7: notebooks 03, 05 and 06 reused out/summary.json whenever it existed, so an edited
+    study file showed the old study's results. kept_study replays a folder only when its archive was made by
+    this very study (its signature), recomputing nothing; after an edit it moves the folder aside and runs."""
+    from workbench.output import kept_study
+    path = tmp_path / "study.toml"
+    path.write_text(small_text("time", 3))
+    said = []
+    first = kept_study(load_study(path), tmp_path / "out", progress=False, say=said.append)
+    assert said[0].startswith("small: no results kept yet") and (tmp_path / "out" / "summary.json").exists()
+    again = kept_study(load_study(path), tmp_path / "out", progress=False, say=said.append)
+    assert "replayed from its archive, nothing recomputed" in said[-1]
+    assert again.counter.computed_time_realizations == 0 and np.array_equal(again.front_F, first.front_F)
+    path.write_text(small_text("time", 3).replace("population = 8", "population = 6"))  # the file edited
+    assert small_text("time", 3) != path.read_text()
+    before = len(said)
+    edited = kept_study(load_study(path), tmp_path / "out", progress=False, say=said.append)
+    assert "the study changed since the results" in said[before] and edited.counter.computed_time_realizations > 0
+    moved = [p for p in tmp_path.iterdir() if p.name.startswith("out.old-")]
+    assert len(moved) == 1 and (moved[0] / "summary.json").exists()  # the old results are kept, not lost
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["optimizer"]["population"] == 6

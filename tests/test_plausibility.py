@@ -159,3 +159,23 @@ def test_evaluate_names_the_condition_whose_payload_lifts_a_wheel():
         warnings.simplefilter("ignore")
         with pytest.raises(InputError, match=r"^condition 'laden'.payload = '2500 kg at \(1.5, 0.9\) m: a static"):
             evaluate(Design.reference(), conditions=[laden], method="frequency")
+
+
+# Issue 41, item 6: the designs of interest's engineering flags ------------------------------------------
+
+def test_the_report_shows_each_design_of_interests_sag_and_bounds(paper_run):
+    """x_R's front-right sag is Eqs. 30-33's corner load over its spring (W l_r/L · b_l/(b_l + b_r) / k_front,
+    to 1e-12: a division); a variable is on a bound exactly where it equals the study's bound (the search
+    clips onto the box)."""
+    folder, summary = paper_run
+    ref = summary["reference"]
+    fr = 1100.0 * 9.807 * 1.4 / 2.6 * 1.0 / 1.5 / ref["design"]["k_front"]
+    np.testing.assert_allclose(ref["static_sag_mm"]["FR"], 1e3 * fr, rtol=1e-12, atol=0)
+    bounds = load_study(ROOT / "studies" / "paper.toml").space.bounds_dict()
+    for name, doi in summary["designs_of_interest"].items():
+        expected = {k: "lower" if v == bounds[k][0] else "upper" for k, v in doi["design"].items()
+                    if v in bounds[k]}
+        assert doi["at_bounds"] == expected, name
+    assert len(summary["designs_of_interest"]["x_T1"]["at_bounds"]) == 4  # the issue's "4 of 6 bounds"
+    report = (folder / "report.md").read_text()
+    assert "7500.0 (lower bound)" in report and "| x_R | 258 | 129 | 98 | 195 |" in report

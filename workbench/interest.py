@@ -159,12 +159,22 @@ def designs_of_interest(study: Study, archive, evaluate_opt, front_X: np.ndarray
     if len(names) > 1:
         warn_at_rest(study, names[1:], X_doi[1:], sag=False)  # x_R's were given as the study started
     interest = {}
-    for n, r in zip(names, evaluate_doi(X_doi, generation=None, purpose="interest")):
+    sags = static_sags(study, X_doi)
+    for n, r, x, sag in zip(names, evaluate_doi(X_doi, generation=None, purpose="interest"), X_doi, sags):
         interest[n] = {"design": study.space.to_dict(r.design), "objectives": r.objectives,
                        "variance": r.variances, "rms": r.rms,
                        "front_index": None if n == "x_R" else picks[n],
-                       "front_objectives": reference_F if n == "x_R" else front_F[picks[n]]}
+                       "front_objectives": reference_F if n == "x_R" else front_F[picks[n]],
+                       "static_sag": sag, "at_bounds": study.space.at_bounds(x)}
     return interest, note, doi_fidelity, doi_key
+
+
+def static_sags(study: Study, X: np.ndarray) -> np.ndarray:
+    """Each design's static sag at each corner (m, FR, FL, RL, RR; shape (n, 4)), on the study's car with its
+    [vehicle] payload (a mission's conditions add theirs: see the warnings for stops at rest)."""
+    X6, vehicles = study.space.split(np.atleast_2d(X), study.vehicle)
+    per = [vehicles] * len(X6) if isinstance(vehicles, Vehicle) else vehicles
+    return np.stack([laden_statics(x[None], v).static_sag[0] for x, v in zip(X6, per)])
 
 
 def verify_front(study: Study, archive, front_X: np.ndarray, counter, doi_fidelity: dict, doi_key: dict,

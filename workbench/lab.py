@@ -82,6 +82,34 @@ class FrontExplorer:
         # x_R's spectrum, the spectrum's and the time history's views: made at the first pick
         self._reference = self._spectrum = self._history = None
 
+    @property
+    def selected_design(self):
+        """The selected front point as a :class:`~workbench.vehicle.Design` (its six suspension variables)."""
+        from workbench.vehicle import Design
+        return Design.from_array(self.study.space.split(self.data.X[self.selected][None], self.study.vehicle)[0][0])
+
+    @property
+    def selected_vehicle(self):
+        """The study's car with the selected point's searched vehicle fields (the study's car if it searches none)."""
+        return self.study.space.vehicle_of(self.data.X[self.selected], self.study.vehicle)
+
+    def copy_text(self, index: int | None = None) -> str:
+        """Front point ``index`` (default the selected one) as the options ``workbench evaluate`` accepts back:
+        ``--design NAME=VALUE,...``, the searched vehicle fields as ``--vehicle NAME=VALUE,...`` and a controlled
+        study's controller as ``--controller LAW:NAME=VALUE,...``; every value printed to round-trip exactly."""
+        from workbench.vehicle import DESIGN_NAMES
+        space = self.study.space
+        x = self.data.X[self.selected if index is None else index]
+        text = "--design " + ",".join(f"{n}={float(v)!r}" for n, v in zip(DESIGN_NAMES, x[:6]))
+        if space.vehicle_variables:
+            text += " --vehicle " + ",".join(f"{v[0]}={float(value)!r}"
+                                             for v, value in zip(space.vehicle_variables, x[6:]))
+        controller = space.controller_of(x)
+        if controller is not None:
+            values = {k: v for k, v in controller.to_dict().items() if k != "law" and v is not None}
+            text += f" --controller {controller.law}:" + ",".join(f"{k}={float(v)!r}" for k, v in values.items())
+        return text
+
     def _ipython_display_(self) -> None:
         display(self.figure)
         self.panel = Panel(4)
@@ -127,7 +155,8 @@ class FrontExplorer:
             rows[f"point {index}"] |= dict(zip(verified, data.verified[index]))
         table = (pd.DataFrame(rows).T[[*data.names, *search, *verified]]
                  .style.format("{:.5g}", na_rep="—")  # five significant digits: the objectives' noise is larger
-                 .set_caption("F1 in m/s², F3 in mm; the spectrum below is the frequency-domain estimate"))
+                 .set_caption("F1 in m/s², F3 in mm; the spectrum below is the frequency-domain estimate. "
+                              f"Point {index} for the command line: workbench evaluate {self.copy_text(index)}"))
         X = np.array([[ref_design[k] for k in data.names], data.X[index]])
         first = None if study.mission is None else study.mission.conditions[0]
         road = study.road if first is None else first.road

@@ -35,6 +35,7 @@ from workbench.nsga import PaperVariation, SuspensionProblem
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.study import Study
 from workbench.timedomain import TimeResponse
+from workbench.vehicle import CORNERS
 from workbench.errors import InputError
 from workbench.interest import (
     analyse_designs_of_interest, designs_of_interest, verify_front, warn_at_rest, warn_outside_box,
@@ -239,6 +240,15 @@ def _obj(values) -> dict:
     return {n: float(v) for n, v in zip(OBJECTIVES, values)}
 
 
+def _flags(entry: dict) -> dict:
+    """A design of interest's engineering flags for summary.json: its static sag by corner (mm) and the variables
+    on a bound of the box (an archive resumed from before they were kept has neither)."""
+    if "static_sag" not in entry:
+        return {}
+    return {"static_sag_mm": {c: 1e3 * float(s) for c, s in zip(CORNERS, entry["static_sag"])},
+            "at_bounds": dict(entry["at_bounds"])}
+
+
 def _summary(result) -> dict:
     """The JSON of a StudyResult (summary.json)."""
     study = result.study
@@ -247,7 +257,7 @@ def _summary(result) -> dict:
     frequency = sum(1 for r in records if r.method == "frequency")
     interest = {n: {"design": v["design"], "objectives": _obj(v["objectives"]),
                     "variance": None if v["variance"] is None else _obj(v["variance"]),
-                    "front_objectives": _obj(v["front_objectives"]),
+                    "front_objectives": _obj(v["front_objectives"]), **_flags(v),
                     **({"conditions": _conditions_json(v["rms"]["conditions"])} if "conditions" in v["rms"] else {})}
                 for n, v in result.interest.items() if n != "x_R"}
     ref = result.interest["x_R"]
@@ -263,7 +273,7 @@ def _summary(result) -> dict:
                       "variance": None if ref["variance"] is None else _obj(ref["variance"]),
                       **({"conditions": _conditions_json(ref["rms"]["conditions"])} if "conditions" in ref["rms"]
                          else {}),
-                      "front_fidelity_objectives": _obj(result.reference_F)},
+                      "front_fidelity_objectives": _obj(result.reference_F), **_flags(ref)},
         "front": [{"design": study.space.to_dict(x), "objectives": _obj(f),
                    **({} if result.verified_F is None else {"verified_objectives": _obj(result.verified_F[i])}),
                    **({} if result.front_feasible is None else

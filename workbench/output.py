@@ -280,3 +280,28 @@ def load_refinement(out_dir: str | Path) -> dict:
                                         and math.isfinite(value)):
                 raise InputError(f"{path}: {key}.trade_off.{name}", value, "a finite number")
     return data
+
+
+def kept_study(study: Study, out: str | Path, *, progress: bool = True, say=print):
+    """The :class:`~workbench.optimize.StudyResult` of ``study`` kept in ``out`` for the next visit (a notebook's
+    results): replayed from its archive when the archive was made by this very study (its signature, a hash
+    of every setting the numbers depend on), which recomputes nothing; otherwise run there, with a progress
+    bar, a stale folder first moved aside (``out.old-...``: never lost). Its outputs are written (no figures),
+    and ``say`` is told which of the three it was."""
+    from workbench.archive import stored_signature
+    from workbench.optimize import run_study
+    out = Path(out)
+    kept = stored_signature(out / "archive.sqlite")
+    signature = study.signature()
+    if kept == signature:
+        say(f"{study.name}: the results kept in {out} are this study's (signature {signature[:12]}): replayed "
+            "from its archive, nothing recomputed")
+        result = run_study(study, out=out, progress=False, log=lambda message: None)
+    else:
+        say(f"{study.name}: " + ("no results kept yet" if kept is None else
+                                 f"the study changed since the results in {out} were made (signature "
+                                 f"{kept[:12]}, now {signature[:12]}): they are moved aside") +
+            f"; running it, kept in {out} for the next visit ...")
+        result = run_study(study, out=out, progress=progress, force=kept is not None, log=say)
+    write_study(result, figures=False)
+    return result

@@ -190,3 +190,11 @@ class DesignSpace:
     def out_of_bounds(self, x: np.ndarray) -> tuple[str, ...]:
         x = np.asarray(x, dtype=float).ravel()
         return tuple(n for n, v, lo, hi in zip(self.names, x, self.lower, self.upper) if not lo <= v <= hi)
+
+    def at_bounds(self, x: np.ndarray) -> dict[str, str]:
+        """The variables of design vector ``x`` on a bound of the box ('lower' or 'upper'; within 1e-9 of the
+        range, the search's clipping puts a design exactly there): where the search wanted to go further."""
+        x = np.asarray(x, dtype=float).ravel()
+        tol = 1e-9 * (self.upper - self.lower)
+        return {n: "lower" if v <= lo + t else "upper" for n, v, lo, hi, t in
+                zip(self.names, x, self.lower, self.upper, tol) if v <= lo + t or v >= hi - t}
