@@ -166,7 +166,7 @@ def test_compare_json(tmp_path):
     data = json.loads(out.stdout)
     names = {(r["group"], r["name"]) for r in data["rows"]}
     assert ("objective", "F1") in names and ("rms zddot", "z5") in names and ("iso 2631", "vdv") in names
-    assert len(data["rows"]) == 31 + 8  # 3 objectives, 3 × 8 DOF, 4 strokes; 8 ISO 2631-1 quantities
+    assert len(data["rows"]) == 31 + 9  # 3 objectives, 3 × 8 DOF, 4 strokes; 9 ISO 2631-1 quantities (absorbed power)
     for r in data["rows"]:
         lo, hi = r["time_ci95"]
         assert lo <= r["time_mean"] <= hi

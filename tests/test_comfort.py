@@ -1,6 +1,8 @@
 """ISO 2631-1 comfort: the Wk table and filter, the band and filter methods, the comfort scale, VDV, MTVV,
 crest factor, We and the total value, and the health guidance."""
 
+import json
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -12,6 +14,7 @@ from workbench.comfort import (
     vibration_dose_value, weighted_rms_bands, weighted_rms_filter, weighting_response, wk_filter, wk_response,
 )
 from workbench.settings import TimeFidelity
+from workbench.vehicle import Design
 
 DT = 0.01
 T = np.arange(5001) * DT
@@ -211,3 +214,66 @@ def test_periodic_records_are_weighted_exactly_line_by_line():
     we = weighted_periodic(x, DT, "We")
     assert_allclose(record_rms(we, DT), np.sqrt(sum((a * abs(weighting_response(f, "We"))) ** 2 / 2
                                                     for f, a in zip(freqs, amps))), rtol=1e-12)
+
+
+# Absorbed power (issue 37, item 6; ../shared/spec/absorbed_power.md, values in docs/method.md) ------------
+
+def test_absorbed_powers_gain_is_the_specs_table():
+    """K(f) = 10.7639 |H(j 2π f)|² at the spec's four frequencies, given there to 4-5 significant digits
+    (rtol 1e-4: their rounding is at most 6e-5 relative)."""
+    from workbench.comfort import absorbed_power_gain
+    assert_allclose(absorbed_power_gain(np.array([1.0, 4.46, 5.0, 20.0])), [0.08346, 2.2427, 2.1090, 0.13623],
+                    rtol=1e-4, atol=0)
+
+
+def test_a_5_hz_sinusoid_absorbs_2_109_w_in_both_methods_and_by_chronos_own_filter():
+    """1 m/s² RMS at 5 Hz: K(5) = 2.1090 W (the frequency domain's line); the time domain's periodic record
+    (60 s at 100 Hz, weighted line by line) the same to 1e-9 (a DFT of whole periods); Chrono's discrete filter,
+    the bilinear transform at 1 kHz from rest (scipy.signal.bilinear, an independent path), 2.1088 W after
+    its transient as the spec says (1e-4: the bilinear transform's warping at 5 Hz and 1 kHz is 3e-5); the
+    workbench's filter method from rest at 100 Hz within its interpolation's 0.25 % (resample_poly's
+    passband ripple at 5 Hz, the same in a_w², measured 0.22 %)."""
+    import scipy.signal
+    from workbench.comfort import ABSORBED_POWER_FILTER as A, FOOT, absorbed_power_gain
+    assert_allclose(absorbed_power_gain(np.array([5.0]))[0], 2.1090, rtol=1e-4)
+    dt = 0.01
+    t = np.arange(0.0, 60.0 + dt / 2, dt)
+    seat = np.sqrt(2.0) * np.sin(2 * np.pi * 5.0 * t)
+    zero = np.zeros_like(seat)
+    periodic = ComfortMetrics.from_records(seat[None], zero[None], zero[None], dt, periodic=True)
+    assert_allclose(periodic.absorbed_power[0], absorbed_power_gain(np.array([5.0]))[0], rtol=1e-9)
+    rest = ComfortMetrics.from_records(seat[None], zero[None], zero[None], dt, periodic=False)
+    assert_allclose(rest.absorbed_power[0], 2.1090, rtol=2.5e-3)
+    fine = np.arange(0.0, 60.0, 1e-3)
+    b, a = scipy.signal.bilinear(A["gain"] * np.polymul([1, A["zero"], 0], 1),
+                                 np.polymul([1, A["pole"]], [1, A["s1"], A["s0"]]), fs=1000.0)
+    y = scipy.signal.lfilter(b, a, np.sqrt(2.0) * np.sin(2 * np.pi * 5.0 * fine) / FOOT)
+    assert_allclose(np.mean(y[5000:] ** 2), 2.1088, rtol=1e-4)
+
+
+def test_absorbed_power_agrees_between_the_methods_for_x_r():
+    """x_R on class C at 20 m/s: the time domain's mean over 50 realizations against the frequency domain's
+    ∫ K S_a df, within 4 standard errors + 1 % (the spec's acceptance: the 1 % for the Newmark grid's aliasing
+    above 50 Hz, where K is 0.06 of its peak)."""
+    from workbench.evaluation import evaluate
+    ev = evaluate(Design(), fidelity=TimeFidelity(realizations=50, seed=11), comfort=True)
+    fe = evaluate(Design(), method="frequency")
+    p = ev.comfort.absorbed_power[0]
+    se = p.std(ddof=1) / np.sqrt(p.size)
+    assert abs(p.mean() - fe.comfort.absorbed_power[0, 0]) <= 4 * se + 0.01 * fe.comfort.absorbed_power[0, 0]
+    assert 0.2 < fe.comfort.absorbed_power[0, 0] < 0.6  # x_R absorbs about 0.36 W: far below the 6 W criterion
+
+
+def test_absorbed_power_is_a_constraint_and_reported(tmp_path, capsys):
+    from studyfiles import small_study_text
+    from workbench.cli import main
+    from workbench.study import load_study
+    path = tmp_path / "ap.toml"
+    path.write_text(small_study_text("ap", method="frequency", generations=2) + '[constraints]\nabsorbed_power = "<= 0.3"\n')
+    assert load_study(path).constraints[0].quantity == "absorbed_power"
+    assert main(["optimize", str(path), "--out", str(tmp_path / "o"), "--json", "--no-progress", "--no-figures"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    values = [p["constraints"]["absorbed_power"] for p in summary["front"]]
+    assert all(0.0 < v < 6.0 for v in values)
+    assert [p["feasible"] for p in summary["front"]] == [v <= 0.3 for v in values]
+    assert "absorbed power at the seat (W" in (tmp_path / "o" / "report.md").read_text()

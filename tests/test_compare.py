@@ -40,7 +40,7 @@ def test_rows_are_the_evaluations_numbers(comparison):
     fe = frequency_evaluate(Design(k_front=12000), road=ROAD)
     exact = frequency_evaluate(Design(k_front=12000), road=ROAD, discretisation="exact")
     rows = {(r.group, r.name): r for r in comparison.rows}
-    assert len(rows) == 3 + 3 * 8 + 4 + 8  # objectives, DOFs, strokes and the ISO 2631-1 quantities
+    assert len(rows) == 3 + 3 * 8 + 4 + 9  # objectives, DOFs, strokes and the ISO 2631-1 quantities (absorbed power)
     r = rows[("rms zddot", "z5")]
     mean, half = mean_confidence(ev.metrics.rms_zddot[0, :, 4])
     assert (r.time_mean, r.ci_low, r.ci_high) == pytest.approx((mean, mean - half, mean + half), rel=1e-12)
@@ -50,11 +50,12 @@ def test_rows_are_the_evaluations_numbers(comparison):
     assert f1.relative_difference == pytest.approx((ev.mean("F1")[0] - fe.F1[0]) / fe.F1[0], rel=1e-10)
     iso = evaluate(Design(k_front=12000), road=ROAD, fidelity=TimeFidelity(realizations=6, seed=2),
                    comfort=True).comfort
-    for key in ("a_w", "a_v", "vdv"):
+    for key in ("a_w", "a_v", "vdv", "absorbed_power"):
         mean, half = mean_confidence(getattr(iso, key)[0])
         r = rows[("iso 2631", key)]
         assert (r.time_mean, r.ci_low, r.ci_high) == pytest.approx((mean, mean - half, mean + half), rel=1e-12)
     assert rows[("iso 2631", "a_w")].frequency == pytest.approx(fe.comfort.a_w[0, 0], rel=1e-12)
+    assert rows[("iso 2631", "absorbed_power")].frequency == pytest.approx(fe.comfort.absorbed_power[0, 0], rel=1e-12)
     assert np.isnan(rows[("iso 2631", "vdv")].frequency)  # no frequency-domain estimate
 
 

@@ -153,5 +153,6 @@ def test_ride_figures_are_a_frozen_result_whose_record_is_the_summarys():
     with pytest.raises(ValueError):
         figures.contact_probability[0] = 0.5  # read-only
     record = figures.to_dict()
-    assert set(record) == {"flat_ride", "ride", "contact_probability", "road"}
+    assert set(record) == {"flat_ride", "ride", "contact_probability", "road", "absorbed_power"}
+    assert record["absorbed_power"]["value"] == figures.absorbed_power and record["absorbed_power"]["unit"] == "W"
     assert list(record["contact_probability"]["mean"].values()) == figures.contact_probability.tolist()

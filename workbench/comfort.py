@@ -41,6 +41,14 @@ WK_FILTER = dict(f1=0.4, f2=100.0, f3=12.5, f4=12.5, Q4=0.63, f5=2.37, Q5=0.91, 
 #: The same for We (rotational vibration at the seat): no upward step.
 WE_FILTER = dict(f1=0.4, f2=100.0, f3=1.0, f4=1.0, Q4=0.63)
 WEIGHTINGS = {"Wk": WK_FILTER, "We": WE_FILTER}
+#: Absorbed power's filter (Pradko and Lee, SAE 660139, 1966; the US Army's "6 W" criterion) as Project Chrono
+#: codes it (src/chrono/utils/ChFilters.cpp, ChAbsorbed_Power_Vertical, BSD-3; a de-facto fit, not standard
+#: text): H(s) = 14.5 s (s + 44) / ((s + 63)(s² + 24 s + 750)) on the seat's vertical acceleration in ft/s²,
+#: P = mean(y²) in W. Its coefficients: gain, zero, real pole, and the quadratic's s and constant terms.
+ABSORBED_POWER_FILTER = dict(gain=14.5, zero=44.0, pole=63.0, s1=24.0, s0=750.0)
+FOOT = 0.3048  # m: the filter takes ft/s²
+#: The US Army's tolerance limit of absorbed power at the driver's seat, W.
+ABSORBED_POWER_LIMIT = 6.0
 
 #: Comfort reactions of ISO 2631-1 Annex C (paper Table 3): (lower, upper, label), m/s².
 COMFORT_SCALE: tuple[tuple[float, float, str], ...] = (
@@ -94,9 +102,14 @@ def wk_response(f: np.ndarray) -> np.ndarray:
 
 
 def _sections(weighting: str) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The analog second-order sections of a weighting as (num, den) in s (rad/s), highest power first."""
+    """The analog sections of a weighting as (num, den) in s (rad/s), highest power first: Wk and We
+    (ISO 2631-1 Annex A), and absorbed power's filter ``'AP'`` (:data:`ABSORBED_POWER_FILTER`, taking m/s²)."""
+    if weighting == "AP":
+        a = ABSORBED_POWER_FILTER
+        return [(np.array([1.0, a["zero"], 0.0]), np.array([1.0, a["s1"], a["s0"]])),
+                (np.array([0.0, a["gain"] / FOOT]), np.array([1.0, a["pole"]]))]
     if weighting not in WEIGHTINGS:
-        raise InputError("weighting", weighting, "'Wk' or 'We'")
+        raise InputError("weighting", weighting, "'Wk', 'We' or 'AP'")
     p = WEIGHTINGS[weighting]
     w = {k: 2 * np.pi * v for k, v in p.items() if k.startswith("f")}
     q = 1 / np.sqrt(2.0)
@@ -129,7 +142,7 @@ def wk_sos(dt: float, weighting: str = "Wk") -> np.ndarray:
     rows = []
     for num, den in _sections(weighting):
         numd, dend, _ = scipy.signal.cont2discrete((np.trim_zeros(num, "f"), den), dt, method="foh")
-        numd = np.ravel(numd)
+        numd, dend = (np.pad(np.ravel(c), (0, 3 - np.size(c))) for c in (numd, dend))  # a first-order section
         rows.append(np.concatenate([numd / dend[0], dend / dend[0]]))
     return np.array(rows)
 
@@ -300,6 +313,12 @@ def weighted_periodic(x: np.ndarray, dt: float, weighting: str = "Wk") -> np.nda
     return np.concatenate([y, y[..., :1]], axis=-1)
 
 
+def absorbed_power_gain(f: np.ndarray) -> np.ndarray:
+    """K(f) = |H(j 2π f)|² / 0.3048², W per (m/s² RMS)²: the absorbed power of a sinusoid of 1 m/s² RMS at
+    ``f`` (Hz); P = ∫ K(f) S_a(f) df for a seat acceleration of one-sided PSD S_a."""
+    return np.abs(weighting_response(f, "AP")) ** 2
+
+
 def weighted_rms_filter(x: np.ndarray, dt: float, *, periodic: bool = True) -> np.ndarray:
     """Wk-weighted RMS by the filter method: RMS of :func:`wk_filter` output, m/s²."""
     y = wk_filter(x, dt, periodic=periodic)
@@ -336,9 +355,9 @@ K_FACTORS = {"vertical": 1.0, "roll": 0.63, "pitch": 0.40}
 A8_ACTION, A8_LIMIT = 0.5, 1.15
 VDV_ACTION, VDV_LIMIT = 9.1, 21.0
 #: The keys of :class:`ComfortMetrics` that are per-record statistics (units in COMFORT_UNITS).
-COMFORT_KEYS = ("a_w", "a_roll", "a_pitch", "a_v", "vdv", "mtvv", "crest_factor", "peak")
+COMFORT_KEYS = ("a_w", "a_roll", "a_pitch", "a_v", "vdv", "mtvv", "crest_factor", "peak", "absorbed_power")
 COMFORT_UNITS = {"a_w": "m/s^2", "a_roll": "rad/s^2", "a_pitch": "rad/s^2", "a_v": "m/s^2",
-                 "vdv": "m/s^1.75", "mtvv": "m/s^2", "crest_factor": "1", "peak": "m/s^2"}
+                 "vdv": "m/s^1.75", "mtvv": "m/s^2", "crest_factor": "1", "peak": "m/s^2", "absorbed_power": "W"}
 
 
 def _check_record(x: np.ndarray, dt: float, need: float = 0.0) -> tuple[np.ndarray, float]:
@@ -423,6 +442,8 @@ class ComfortMetrics:
     mtvv : maximum transient vibration value (1 s running RMS), m/s²
     crest_factor : max |a_w| / a_w
     peak : max |a_w|, m/s²
+    absorbed_power : the seat's vertical absorbed power (:data:`ABSORBED_POWER_FILTER`), W; beside F1, never in
+        its place (docs/method.md)
     duration : the record's duration T, s
     ride : the primary- and secondary-ride band RMS (:mod:`workbench.ride`), when the heave record is given
     """
@@ -435,6 +456,7 @@ class ComfortMetrics:
     mtvv: np.ndarray
     crest_factor: np.ndarray
     peak: np.ndarray
+    absorbed_power: np.ndarray
     duration: float
     ride: RideMetrics | None = None
 
@@ -469,7 +491,8 @@ class ComfortMetrics:
             np.stack([aw, heave, pitch, roll], axis=-2), dt, bands or RideBands())
         return cls(a_w=a_w, a_roll=a_roll, a_pitch=a_pitch, a_v=total_value(a_w, a_roll, a_pitch),
                    vdv=vibration_dose_value(aw, dt), mtvv=mtvv(aw, dt), crest_factor=crest, peak=peak,
-                   duration=(seat.shape[-1] - 1) * dt, ride=ride)
+                   absorbed_power=record_rms(weigh(seat, "AP"), dt) ** 2, duration=(seat.shape[-1] - 1) * dt,
+                   ride=ride)
 
     @classmethod
     def concatenate(cls, parts: "list[ComfortMetrics]", *, axis: int) -> "ComfortMetrics":
@@ -484,7 +507,16 @@ class ComfortMetrics:
         out["verdicts"] = assessment(out["a_w"]["mean"], out["a_v"]["mean"], out["vdv"]["mean"],
                                      out["mtvv"]["mean"], float(np.nan_to_num(self.crest_factor[index]).max()),
                                      self.duration, exposure_hours)
+        out["verdicts"]["absorbed_power"] = absorbed_power_verdict(out["absorbed_power"]["mean"])
         return out
+
+
+def absorbed_power_verdict(watts: float) -> str:
+    """The absorbed power against the US Army's 6 W, with the caveat that goes with it."""
+    side = "above" if watts > ABSORBED_POWER_LIMIT else "below"
+    return (f"{watts:.3g} W, {side} the {ABSORBED_POWER_LIMIT:g} W tolerance limit (US Army ride practice). A de-facto "
+            "filter fit (Project Chrono's), a weaker predictor of discomfort than ISO 2631-1's Wk (Mansfield and "
+            "Griffin): read it beside F1, never in its place")
 
 
 def assessment(a_w: float, a_v: float, vdv: float, mtvv_value: float, crest: float, duration: float,

@@ -37,7 +37,8 @@ QUANTITIES: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
 )
 #: ISO 2631-1 rows (workbench.comfort.ComfortMetrics); the VDV and the MTVV have no frequency-domain
 #: estimate (they need the record), so their frequency columns are empty.
-COMFORT_ROWS: tuple[str, ...] = ("a_w", "a_roll", "a_pitch", "a_v", "peak", "crest_factor", "vdv", "mtvv")
+COMFORT_ROWS: tuple[str, ...] = ("a_w", "a_roll", "a_pitch", "a_v", "peak", "crest_factor", "vdv", "mtvv",
+                                  "absorbed_power")
 
 
 def _number(x: float) -> float | None:

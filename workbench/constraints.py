@@ -26,6 +26,7 @@ CONSTRAINT_QUANTITIES: dict[str, str] = {
     "a_w": "ISO 2631-1 Wk filter-method RMS, m/s²", "a_v": "ISO 2631-1 total value, m/s²",
     "vdv": "vibration dose value, m/s^1.75", "mtvv": "maximum transient vibration value, m/s²",
     "crest_factor": "crest factor of the weighted seat acceleration", "peak": "peak |a_w|, m/s²",
+    "absorbed_power": "absorbed power at the seat (vertical), W: the US Army's 6 W criterion (docs/method.md)",
     "airborne_fraction": "fraction of the time a wheel is airborne (the worst wheel)",
     "bump_fraction": "fraction of the time a bump stop is in contact (the worst wheel)",
     "rebound_fraction": "fraction of the time a rebound stop is in contact (the worst wheel)",

@@ -24,7 +24,8 @@ import numpy as np
 
 from workbench.blas import serial_blas
 from workbench.comfort import (
-    COMFORT_KEYS, COMFORT_UNITS, ComfortMetrics, comfort_reaction, total_value, weighting_response,
+    COMFORT_KEYS, COMFORT_UNITS, ComfortMetrics, absorbed_power_gain, absorbed_power_verdict, comfort_reaction,
+    total_value, weighting_response,
 )
 from workbench.equivalent import equivalent_linearization
 from workbench.errors import InputError, NumericalError
@@ -187,7 +188,8 @@ class FrequencyEvaluation(ResultTable):
         values = {k: float(getattr(self.comfort, k)[index, 0]) for k in COMFORT_KEYS}
         out = {k: ({"mean": v, "var": 0.0} if np.isfinite(v) else None) for k, v in values.items()}
         out["units"] = dict(COMFORT_UNITS)
-        out["verdicts"] = {"comfort": comfort_reaction(values["a_v"])}
+        out["verdicts"] = {"comfort": comfort_reaction(values["a_v"]),
+                           "absorbed_power": absorbed_power_verdict(values["absorbed_power"])}
         out["note"] = ("stationary Gaussian estimates; the VDV and the MTVV have no frequency-domain estimate "
                        "(they need the record: use the time method)")
         return out
@@ -353,8 +355,9 @@ def _comfort_estimates(Y2: np.ndarray, rows: dict, lines: RoadLines, G: np.ndarr
     m0, m2 = seat @ wk2, seat @ (wk2 * omega2)
     peak, _ = davenport_peak(m0, m2, duration, two_sided=True)
     a_w, a_pitch, a_roll = np.sqrt(m0), np.sqrt(zddot[:, 2] @ we2), np.sqrt(zddot[:, 3] @ we2)
+    absorbed = seat @ (np.tile(absorbed_power_gain(lines.f), 2) * G * lines.df)  # ∫ K(f) S_a(f) df
     return {"a_w": a_w, "a_roll": a_roll, "a_pitch": a_pitch, "a_v": total_value(a_w, a_roll, a_pitch),
-            "peak": peak, "crest_factor": peak / a_w}
+            "peak": peak, "crest_factor": peak / a_w, "absorbed_power": absorbed}
 
 
 def _ride_bands(Y2: np.ndarray, rows: dict, lines: RoadLines, G: np.ndarray, masks: np.ndarray) -> np.ndarray:

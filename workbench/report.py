@@ -14,6 +14,7 @@ import numpy as np
 
 from workbench.objectives import OBJECTIVE_UNITS, OBJECTIVES
 from workbench.constraints import is_feasible
+from workbench.statics import SAG_RANGE
 from workbench.vehicle import DESIGN_NAMES, DOF_LABELS, DOF_NAMES
 
 INTEREST_ORDER = ("x_R", "x_T1", "x_T2", "x_T3", "x_TP")
@@ -176,6 +177,9 @@ def _ride_section(figures: dict) -> list[str]:
     threshold = first["contact_probability"]["threshold"]
     rows.append((f"worst wheel P(contact force <= {threshold:g} G)",
                  lambda f: max(f["contact_probability"]["mean"].values())))
+    if all("absorbed_power" in figures[n] for n in names):  # summaries written before it was kept have none
+        rows.append(("absorbed power at the seat (W; US Army limit 6 W, beside F1 only)",
+                     lambda f: f["absorbed_power"]["value"]))
     lines = ["## What a ride engineer reads first", "",
              f"Frequency domain on the random part of the road ({first['road']}); the flat-ride figures at "
              f"{first['flat_ride']['wheelbase_filter']['speed_m_per_s']:g} m/s (docs/method.md).", "",
@@ -301,9 +305,21 @@ def _interest_section(result, names: list[str]) -> list[str]:
               "|---|---|" + "---|" * (space.n_var + 3)]
     for n in names:
         d, f = interest[n]["design"], interest[n]["objectives"]
-        lines.append(f"| {n} | {INTEREST_MEANING[n]} | " + " | ".join(_value(d[k]) for k in space.names)
+        bounds = interest[n].get("at_bounds", {})
+        lines.append(f"| {n} | {INTEREST_MEANING[n]} | " + " | ".join(
+            _value(d[k]) + (f" ({bounds[k]} bound)" if k in bounds else "") for k in space.names)
                      + f" | {f[0]:.4f} | {f[1]:.5f} | {f[2]:.2f} |")
     lines.append("")
+    if all("static_sag" in interest[n] for n in names):
+        lines += ["Static sag of each corner spring at rest (mm; the car of the study, with its [vehicle] payload): "
+                  f"plausible from {1e3 * SAG_RANGE[0]:.0f} to {1e3 * SAG_RANGE[1]:.0f} mm. A value on a bound "
+                  "of the box is marked in the table above: the search wanted to go further.", "",
+                  "| design | FR | FL | RL | RR |", "|---|---|---|---|---|"]
+        lo, hi = SAG_RANGE
+        for n in names:
+            lines.append(f"| {n} | " + " | ".join(
+                f"{1e3 * s:.0f}" + ("" if lo <= s <= hi else " (implausible)") for s in interest[n]["static_sag"]) + " |")
+        lines.append("")
     return lines
 
 

@@ -15,6 +15,7 @@ import dataclasses
 
 import numpy as np
 
+from workbench.comfort import absorbed_power_verdict
 from workbench.frequency import frequency_evaluate
 from workbench.modal import FlatRide, ModalResult, flat_ride, modal_analysis
 from workbench.objectives import DEFAULT_CONTACT_THRESHOLD
@@ -39,6 +40,8 @@ class RideFigures:
         That probability per wheel (FR, FL, RL, RR), Gaussian (frequency domain).
     road : str
         The road in words (its random, analytic part).
+    absorbed_power : float
+        The seat's vertical absorbed power, W (frequency domain; :data:`workbench.comfort.ABSORBED_POWER_FILTER`).
     """
 
     flat_ride: FlatRide
@@ -46,6 +49,7 @@ class RideFigures:
     contact_threshold: float
     contact_probability: np.ndarray
     road: str
+    absorbed_power: float
 
     def to_frame(self):
         """The ride bands' RMS values (index band; a column per signal; m/s², pitch and roll rad/s²)."""
@@ -69,11 +73,12 @@ class RideFigures:
                 f"{contact}</p>")
 
     def to_dict(self) -> dict:
-        """``{"flat_ride", "ride", "contact_probability", "road"}``, as ``summary.json`` keeps them."""
+        """``{"flat_ride", "ride", "contact_probability", "road", "absorbed_power"}``, as ``summary.json`` keeps them."""
         return {"flat_ride": self.flat_ride.to_dict(), "ride": self.ride.to_dict(0),
                 "contact_probability": {"threshold": self.contact_threshold, "method": "Gaussian (frequency domain)",
                                         "mean": dict(zip(CORNERS, self.contact_probability.tolist()))},
-                "road": self.road}
+                "road": self.road, "absorbed_power": {"value": self.absorbed_power, "unit": "W",
+                                                      "verdict": absorbed_power_verdict(self.absorbed_power)}}
 
 
 def ride_figures(design: Design, vehicle: Vehicle, road: Road, *,
@@ -84,7 +89,7 @@ def ride_figures(design: Design, vehicle: Vehicle, road: Road, *,
     probability = fe.contact_probability(contact_threshold)[0]
     probability.setflags(write=False)
     return RideFigures(flat_ride(design, vehicle, speed=road.speed), fe.ride, contact_threshold, probability,
-                       random_part.label)
+                       random_part.label, float(fe.comfort.absorbed_power[0, 0]))
 
 
 @dataclasses.dataclass(frozen=True)

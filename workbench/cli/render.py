@@ -149,7 +149,7 @@ def _print_iso2631(comfort: dict) -> None:
     """The ISO 2631-1 block of ``evaluate``: every quantity with its unit, then the verdicts."""
     labels = {"a_w": "a_w, Wk filter method", "a_roll": "roll, We", "a_pitch": "pitch, We",
               "a_v": "total value a_v", "vdv": "VDV", "mtvv": "MTVV (1 s)", "crest_factor": "crest factor",
-              "peak": "peak |a_w|"}
+              "peak": "peak |a_w|", "absorbed_power": "absorbed power"}
     print()
     print(f"{'ISO 2631-1 at the seat':<28} {'mean':>12} {'variance':>12}")
     for key, label in labels.items():
@@ -161,6 +161,7 @@ def _print_iso2631(comfort: dict) -> None:
     print(f"method: {v['method']}")
     print(f"comfort (total value, Annex C): {v['comfort']}")
     print(f"health, {v['exposure_hours']:g} h a day: {v['health']}")
+    print(f"absorbed power: {v['absorbed_power']}")
 
 
 def _print_equivalent(eq: dict) -> None:
