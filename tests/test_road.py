@@ -358,3 +358,92 @@ def test_the_roads_rules_name_what_they_refuse():
     assert Road().require_period("initial", "periodic", "'rest'") == 5000  # 1 / (0.02 Hz × 0.01 s)
     with pytest.raises(InputError, match=r"initial = 'periodic' .* 'rest' on a road grid that is not periodic"):
         Road(df=0.03).require_period("initial", "periodic", "'rest'")
+
+
+def test_a_two_track_profile_with_identical_tracks_is_the_one_column_file_bit_for_bit(tmp_path, capsys):
+    """Issue 37, item 3: distance, left, right. Identical columns are the one-line profile exactly (each
+    track's inputs the same interpolation of the same numbers); the CLI prints the same JSON objectives."""
+    import json
+
+    from workbench.cli import main
+    from workbench.profiles import profile_inputs, read_profile_csv
+    x = np.arange(0.0, 300.0, 0.05)
+    y = 0.01 * np.sin(2 * np.pi * x / 7.3) + 0.004 * np.sin(2 * np.pi * x / 1.9)
+    one, two = tmp_path / "one.csv", tmp_path / "two.csv"
+    one.write_text("distance,elevation\n" + "".join(f"{a!r},{b!r}\n" for a, b in zip(x.tolist(), y.tolist())))
+    two.write_text("distance,left,right\n" + "".join(f"{a!r},{b!r},{b!r}\n" for a, b in zip(x.tolist(), y.tolist())))
+    p1 = profile_inputs(*read_profile_csv(one), speed=15.0, dt=0.01, wheelbase=2.6)
+    p2 = profile_inputs(*read_profile_csv(two), speed=15.0, dt=0.01, wheelbase=2.6)
+    assert np.array_equal(p1.displacement, p2.displacement) and np.array_equal(p1.velocity, p2.velocity)
+    outs = []
+    for path in (one, two):
+        assert main(["evaluate", "--profile", str(path), "--speed", "15", "--json"]) == 0
+        outs.append(json.loads(capsys.readouterr().out))
+    assert outs[0]["objectives"] == outs[1]["objectives"] and outs[0]["rms"] == outs[1]["rms"]
+
+
+def test_swapped_tracks_mirror_roll_and_the_corners_of_a_symmetric_car(tmp_path):
+    """On a car symmetric left to right (b_l = b_r, the seat 1 nm off the centre line: the model takes b_s > 0),
+    the left and right tracks swapped give the same heave, pitch and roll RMS and each corner's figures on the
+    other side (to 1e-7: the seat's 1 nm against the 0.75 m
+    half-track, and the rounding of the same operations in another order)."""
+    from workbench.evaluation import evaluate_profile
+    from workbench.profiles import profile_inputs, read_profile_csv
+    from workbench.vehicle import Design, Vehicle
+    x = np.arange(0.0, 200.0, 0.05)
+    left, right = 0.01 * np.sin(2 * np.pi * x / 6.1), 0.006 * np.sin(2 * np.pi * x / 2.3 + 0.4)
+    car = Vehicle(b_l=0.75, b_r=0.75, b_s=1e-9)
+    runs = []
+    for a, b in ((left, right), (right, left)):
+        path = tmp_path / "track.csv"
+        path.write_text("".join(f"{u!r},{v!r},{w!r}\n" for u, v, w in zip(x.tolist(), a.tolist(), b.tolist())))
+        profile = profile_inputs(*read_profile_csv(path), speed=20.0, dt=0.01, wheelbase=car.wheelbase)
+        runs.append(evaluate_profile(Design(), profile, dt=0.01, speed=20.0, vehicle=car))
+    z, zs = runs[0].mean("rms_z")[0], runs[1].mean("rms_z")[0]
+    np.testing.assert_allclose(zs, z[[0, 1, 2, 3, 5, 4, 7, 6]], rtol=1e-7, atol=0)  # FR <-> FL, RL <-> RR
+    stroke, swapped = runs[0].mean("rms_stroke")[0], runs[1].mean("rms_stroke")[0]
+    np.testing.assert_allclose(swapped, stroke[[1, 0, 3, 2]], rtol=1e-7, atol=0)
+    assert z[3] > 1e-4  # the tracks differ: the body rolls
+
+
+def test_a_rig_replay_of_rig_out_is_the_road_evaluation_of_that_seed(tmp_path, capsys):
+    """Issue 37, item 4: the four wheel inputs of realization 0 of seed 7 written by 'road --rig-out' and
+    replayed by 'evaluate --rig' give the road evaluation of seed 7 from rest (the road's velocity by the same
+    differences) to 1e-9: the samples are the engine's own, only the engines differ (the recurrence against
+    the compiled stepper), and their rounding is about 1e-12."""
+    import dataclasses
+    import json
+
+    from workbench.cli import main
+    from workbench.evaluation import evaluate
+    from workbench.settings import TimeFidelity
+    from workbench.vehicle import Design
+    rig = tmp_path / "rig.csv"
+    assert main(["road", "--rig-out", str(rig), "--seed", "7", "--rig-duration", "20"]) == 0
+    capsys.readouterr()
+    assert main(["evaluate", "--rig", str(rig), "--json"]) == 0
+    replay = json.loads(capsys.readouterr().out)
+    road = dataclasses.replace(Road.at_speed("C", 20.0, base=Road()), duration=20.0, dt=0.01, velocity="difference")
+    ev = evaluate(Design(), road=road, fidelity=TimeFidelity(realizations=1, seed=7, initial="rest"))
+    np.testing.assert_allclose([replay["objectives"][k]["mean"] for k in ("F1", "F2", "F3")], ev.objectives()[0],
+                               rtol=1e-9, atol=0)
+    assert replay["road"]["profile"] == f"rig {rig}"
+
+
+def test_a_rig_file_off_the_grid_is_interpolated_and_a_bad_one_named_by_line(tmp_path):
+    from workbench.profiles import read_rig_csv, rig_inputs
+    t = np.arange(0.0, 2.0 + 1e-9, 0.005)  # 200 Hz, onto the 100 Hz grid: every other sample, exactly
+    z = np.stack([np.sin(t), np.cos(t), t, -t])
+    fine = rig_inputs(t, z, dt=0.01)
+    np.testing.assert_allclose(fine.displacement[0], z[:, ::2], rtol=0, atol=1e-15)  # interpolation at the knots
+    np.testing.assert_array_equal(fine.time, 0.01 * np.arange(201))
+    path = tmp_path / "rig.csv"
+    for text, line, words in (("time,FR,FL,RL,RR\n0,0,0,0,0\n0.01,0,0,0\n", "line 3", "five finite numbers"),
+                              ("0,0,0,0,0\n0.01,0,0,0,0\n0.01,0,0,0,0\n", "line 3", "a time after the previous"),
+                              ("0,0,0,0,0\n0.01,0,0,nan,0\n", "line 2", "five finite numbers")):
+        path.write_text(text)
+        with pytest.raises(InputError, match=line + ".*" + words):
+            read_rig_csv(path)
+    path.write_text("0,0,0,0,0\n0.01,0,0,0,0\n")
+    with pytest.raises(InputError, match="at least 3 samples"):
+        read_rig_csv(path)

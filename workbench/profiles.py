@@ -329,12 +329,18 @@ def profile_spatial_psd(road: Road, profile: RoadProfile, *, realization: int = 
 PROFILE_MAX_POINTS = 1_000_000
 
 
+#: What a profile file's data line holds.
+PROFILE_COLUMNS = "distance (m), elevation (m); or distance, left track, right track (m)"
+
+
 def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
-    """A measured longitudinal profile from a two-column CSV: distance (m), elevation (m).
+    """A measured longitudinal profile from a CSV: distance (m) and elevation (m), one line under both tracks;
+    or distance, left track, right track (m), two lines: ``(x, y)`` with y of shape (n,) or (n, 2).
 
     A first line that is not numbers is taken as a header; '#' starts a comment. The file is
-    data only (read by numpy, nothing executed). Distances must increase strictly and both
-    columns be finite; the error names the file, the line and the value otherwise.
+    data only (read by numpy, nothing executed). Distances must increase strictly, every line have
+    the first data line's columns and every value be finite; the error names the file, the line and
+    the value otherwise.
     """
     from pathlib import Path
 
@@ -345,12 +351,14 @@ def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
     except FileNotFoundError:
         raise InputError("profile", str(path), "an existing CSV file") from None
     except (IsADirectoryError, UnicodeDecodeError):
-        raise InputError("profile", str(path), "a UTF-8 CSV file of distance, elevation") from None
+        raise InputError("profile", str(path), "a UTF-8 CSV file of distance, elevation (or distance, left, "
+                         "right)") from None
 
 
 def _parse_profile(path, lines) -> tuple[np.ndarray, np.ndarray]:
     """The points of a profile file's lines (:func:`read_profile_csv`), each line checked as it is read."""
     x, y = [], []
+    columns = None  # the first data line's: 2 (one line under both tracks) or 3 (left and right)
     header_allowed = True  # only the first non-empty line may be a header
     for number, line in enumerate(lines, start=1):
         line = line.rstrip("\r\n")
@@ -364,14 +372,16 @@ def _parse_profile(path, lines) -> tuple[np.ndarray, np.ndarray]:
             if header_allowed:
                 header_allowed = False
                 continue
-            raise InputError(f"{path}: line {number}", line, "two numbers: distance (m), elevation (m)") from None
+            raise InputError(f"{path}: line {number}", line, PROFILE_COLUMNS) from None
         header_allowed = False
-        if len(values) != 2 or not all(math.isfinite(v) for v in values):
-            raise InputError(f"{path}: line {number}", line, "two finite numbers: distance (m), elevation (m)")
+        columns = columns or (len(values) if len(values) in (2, 3) else None)
+        if len(values) != columns or not all(math.isfinite(v) for v in values):
+            raise InputError(f"{path}: line {number}", line, "finite numbers, " + (
+                PROFILE_COLUMNS if columns is None else f"{columns} as on the first data line ({PROFILE_COLUMNS})"))
         if x and values[0] <= x[-1]:
             raise InputError(f"{path}: line {number}", values[0], f"a distance above the previous {x[-1]:g} m")
         x.append(values[0])
-        y.append(values[1])
+        y.append(values[1:] if columns == 3 else values[1])
         if len(x) > PROFILE_MAX_POINTS:
             raise InputError("profile", str(path), f"at most {PROFILE_MAX_POINTS} points")
     if len(x) < 3:
@@ -380,27 +390,102 @@ def _parse_profile(path, lines) -> tuple[np.ndarray, np.ndarray]:
 
 
 def profile_inputs(x: np.ndarray, y: np.ndarray, *, speed: float, dt: float, wheelbase: float) -> RoadProfile:
-    """The wheel inputs of a measured profile driven at ``speed``: the same profile under both
-    tracks (a single measured line), the rear wheels on it a wheelbase behind the front.
+    """The wheel inputs of a measured profile driven at ``speed``: ``y`` of shape (n,), one line under both
+    tracks, or (n, 2), the left and the right track; the rear wheels on them a wheelbase behind the front.
 
     The car starts with its rear axle at the first point (front axle a wheelbase ahead) and
-    stops when the front axle reaches the last point; the elevation is taken relative to the
-    first point (a rigid offset, which changes no response). The profile is interpolated
-    linearly, and the road velocity is v dy/dx of that interpolation's central differences.
+    stops when the front axle reaches the last point; each track's elevation is taken relative to
+    its first point (one offset per track keeps the four contact points in a plane: a rigid motion
+    of the car, which changes no response). Each track is interpolated linearly, and the road
+    velocity is v dy/dx of that interpolation's central differences.
     """
     speed, dt, wheelbase = (require_positive(n, v) for n, v in (("speed", speed), ("dt", dt),
                                                                  ("wheelbase", wheelbase)))
     x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float) - float(y[0])
+    y = np.asarray(y, dtype=float)
+    if y.ndim not in (1, 2) or len(y) != len(x) or (y.ndim == 2 and y.shape[1] != 2):
+        raise InputError("profile elevations", f"shape {y.shape}", f"({len(x)},) or ({len(x)}, 2): one line, or "
+                         "the left and right tracks, at each distance")
+    left, right = (y, y) if y.ndim == 1 else (y[:, 0], y[:, 1])
     span = x[-1] - x[0] - wheelbase
     if span <= 10 * speed * dt:
         raise InputError("profile length", float(x[-1] - x[0]), f"more than the wheelbase {wheelbase:g} m plus ten steps")
     t = dt * np.arange(int(math.floor(span / (speed * dt) + 1e-9)) + 1)
     rear = x[0] + speed * t
     front = rear + wheelbase
-    slope = np.gradient(y, x)
-    zf, zr = np.interp(front, x, y), np.interp(rear, x, y)
-    vf, vr = speed * np.interp(front, x, slope), speed * np.interp(rear, x, slope)
-    disp = np.stack([zf, zf, zr, zr])[None]  # FR, FL, RL, RR
-    vel = np.stack([vf, vf, vr, vr])[None]
-    return RoadProfile(t, disp, vel, (0,))
+    disp, vel = [], []
+    for track, at in ((right, front), (left, front), (left, rear), (right, rear)):  # FR, FL, RL, RR
+        track = track - float(track[0])
+        disp.append(np.interp(at, x, track))
+        vel.append(speed * np.interp(at, x, np.gradient(track, x)))
+    return RoadProfile(t, np.stack(disp)[None], np.stack(vel)[None], (0,))
+
+
+#: A four-post rig file's columns: time (s), then each corner's input displacement (m), TRACKS order.
+RIG_HEADER = "time_s,FR_m,FL_m,RL_m,RR_m"
+
+
+def rig_csv(profile: RoadProfile, index: int = 0) -> str:
+    """The four wheel inputs of realization ``index`` of ``profile`` as a rig file (:data:`RIG_HEADER`), every
+    value printed to round-trip exactly."""
+    rows = np.column_stack([profile.time, profile.displacement[index].T]).tolist()
+    return RIG_HEADER + "\n" + "".join(",".join(repr(v) for v in row) + "\n" for row in rows)
+
+
+def read_rig_csv(path) -> tuple[np.ndarray, np.ndarray]:
+    """A four-post rig drive file: time (s) and the FR, FL, RL, RR displacements (m); ``(t, z)`` with z of shape
+    (4, n). A first line that is not numbers is a header; '#' starts a comment; data only. Times must
+    increase strictly and every value be finite; an error names the file, the line and the value."""
+    from pathlib import Path
+
+    path = Path(path)
+    rows: list[list[float]] = []
+    header_allowed = True  # only the first non-empty line may be a header
+    try:
+        with path.open(encoding="utf-8-sig") as lines:
+            for number, line in enumerate(lines, start=1):
+                text = line.split("#", 1)[0].strip()
+                if not text:
+                    continue
+                try:
+                    values = [float(c) for c in text.split(",")]
+                except ValueError:
+                    if header_allowed:
+                        header_allowed = False
+                        continue
+                    raise InputError(f"{path}: line {number}", line.rstrip("\r\n"), RIG_COLUMNS) from None
+                header_allowed = False
+                if len(values) != 5 or not all(math.isfinite(v) for v in values):
+                    raise InputError(f"{path}: line {number}", line.rstrip("\r\n"), "five finite numbers: " + RIG_COLUMNS)
+                if rows and values[0] <= rows[-1][0]:
+                    raise InputError(f"{path}: line {number}", values[0], f"a time after the previous {rows[-1][0]:g} s")
+                rows.append(values)
+                if len(rows) > PROFILE_MAX_POINTS:
+                    raise InputError("rig", str(path), f"at most {PROFILE_MAX_POINTS} samples")
+    except FileNotFoundError:
+        raise InputError("rig", str(path), "an existing CSV file") from None
+    except (IsADirectoryError, UnicodeDecodeError):
+        raise InputError("rig", str(path), "a UTF-8 CSV file of " + RIG_COLUMNS) from None
+    if len(rows) < 3:
+        raise InputError("rig", str(path), "at least 3 samples of " + RIG_COLUMNS)
+    data = np.array(rows)
+    return data[:, 0], data[:, 1:].T.copy()
+
+
+RIG_COLUMNS = "time (s), FR, FL, RL, RR displacement (m)"
+
+
+def rig_inputs(t: np.ndarray, z: np.ndarray, *, dt: float) -> RoadProfile:
+    """The wheel inputs of a rig file on the engines' grid t₀ + k dt, up to its last time: its own samples when
+    they lie on that grid (within 1e-9 dt), else linear interpolation of each corner; the velocity is the
+    second-order differences of the displacement (``numpy.gradient``, as a road of ``velocity = 'difference'``).
+    The car starts from rest while the posts are already displaced, as a road's rest start."""
+    dt = require_positive("dt", dt)
+    t, z = np.asarray(t, dtype=float), np.asarray(z, dtype=float)
+    n = int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
+    if n < 11:
+        raise InputError("rig duration", float(t[-1] - t[0]), f"at least ten steps of dt = {dt:g} s")
+    grid = t[0] + dt * np.arange(n)
+    on_grid = t.size == n and np.all(np.abs(t - grid) <= 1e-9 * dt)
+    disp = z.copy() if on_grid else np.stack([np.interp(grid, t, corner) for corner in z])
+    return RoadProfile(grid - t[0], disp[None], np.gradient(disp, dt, axis=-1, edge_order=2)[None], (0,))

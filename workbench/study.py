@@ -27,6 +27,7 @@ from workbench.newmark import check_time_step
 from workbench.statics import as_payloads
 from workbench.model import laden_statics, system_matrices
 from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
+from workbench.vehiclefile import with_vehicle_file
 from workbench.constraints import Constraint, TIME_ONLY_QUANTITIES, parse_constraint
 from workbench.schema import APPLIES, CONDITION_SCHEMA, MAX_NESTING, REQUIRED, REQUIRED_SECTIONS, SCHEMA, StudyError, _CONDITIONS, _check, _check_nesting
 
@@ -159,8 +160,11 @@ def _with_surrogate_mode(raw: dict, mode: str) -> dict:
 
 
 def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
-    """Validate a parsed study (the dict of a TOML file)."""
+    """Validate a parsed study (the dict of a TOML file); a ``[vehicle] file`` is read in first
+    (:func:`workbench.vehiclefile.with_vehicle_file`, relative to ``path``)."""
     path = Path(path)
+    if "vehicle" in raw:
+        raw = {**raw, "vehicle": with_vehicle_file(raw["vehicle"], path)}
     given_all, settings = _settings(path, raw)
 
     def build(key: str, fn: Callable[[], Any]) -> Any:

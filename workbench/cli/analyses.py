@@ -10,7 +10,7 @@ from pathlib import Path
 from workbench.cli.options import (
     _add_conventions_options, _add_dask_options, _add_design_options, _add_engine_option, _add_road_options,
     _add_statistics_options, _conventions, _design, _design_argument, _duration, _method_options, _pool, _road,
-    _add_yes_option, _checked, _long_work, _time_fidelity, _vehicle, _with_contact_threshold,
+    _add_vehicle_file_option, _add_yes_option, _checked, _long_work, _time_fidelity, _vehicle, _with_contact_threshold,
 )
 from workbench.cli.render import (
     _design_text, _print_equivalent, _print_evaluation, _print_ride, _print_rms_table, _with_range_notes,
@@ -45,8 +45,12 @@ def add_evaluate_parser(sub) -> None:
                         "speed, payload and seed; its [road] as their base, its [vehicle] as the car, its "
                         "[objectives] over_conditions): each condition's objectives and the aggregate")
     p.add_argument("--profile", default=None, metavar="FILE.csv",
-                   help="time method: drive a measured profile (CSV of distance m, elevation m; both tracks) from "
-                        "rest instead of a random road")
+                   help="time method: drive a measured profile from rest instead of a random road: a CSV of "
+                        "distance m, elevation m (one line under both tracks), or of distance, left, right m")
+    p.add_argument("--rig", default=None, metavar="FILE.csv",
+                   help="time method: replay a four-post rig drive file from rest instead of a road: a CSV of time s "
+                        "and the FR, FL, RL, RR displacements m (its own samples when on the --dt grid, else linearly "
+                        "interpolated; velocities by second-order differences); e.g. from 'workbench road --rig-out'")
     _add_engine_option(p, unset=True)
     add_controller_option(p)
     _add_dask_options(p, "time method: run the realization batches on a dask.distributed cluster (same numbers "
@@ -95,6 +99,7 @@ def add_parsers(sub) -> None:
                    help="'x_R' or NAME=VALUE,... overrides of x_R, e.g. k_seat=10000 k_front=12000,c_front=3000")
     p.add_argument("--vehicle", metavar="NAME=VALUE,...", action="append", default=None,
                    help="override vehicle parameters (as for evaluate)")
+    _add_vehicle_file_option(p)
     p.add_argument("--payload", action="append", default=None, metavar="MASS[@X,Y]", help="a payload (as for evaluate)")
     _add_road_options(p)
     _add_statistics_options(p, realizations=20)
@@ -124,6 +129,14 @@ def add_parsers(sub) -> None:
     p.add_argument("--length", type=float, default=1000.0, metavar="M",
                    help="length of the generated profile whose IRI is simulated (default 1000 m)")
     p.add_argument("--seed", default=str(SEED), metavar="S", help=f"seed of the generated profile (default {SEED})")
+    p.add_argument("--rig-out", default=None, metavar="FILE.csv",
+                   help="also write the four wheel inputs of realization 0 of this seed as a rig drive file (time s, "
+                        "FR, FL, RL, RR m; 'evaluate --rig' replays it), over --rig-duration s at --rig-dt s with "
+                        "the rear wheels --wheelbase m behind")
+    p.add_argument("--rig-duration", type=float, default=50.0, metavar="S", help="the rig file's duration (default 50 s)")
+    p.add_argument("--rig-dt", type=float, default=0.01, metavar="S", help="the rig file's time step (default 0.01 s)")
+    p.add_argument("--wheelbase", type=float, default=2.6, metavar="M",
+                   help="the rig file's wheelbase, the rear wheels' lag (default the paper's car, 2.6 m)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("warmup", help="compile (or load) every numba kernel now, instead of at their first use")
@@ -185,24 +198,34 @@ def _analysis_inputs(args):
 
 
 def _evaluate_profile(args):
-    """``evaluate --profile FILE``: the design from rest over a measured profile (one run)."""
+    """``evaluate --profile FILE`` or ``--rig FILE``: the design from rest over a measured profile, or under a
+    four-post rig's drive file (one run)."""
     from workbench.evaluation import evaluate_profile
-    from workbench.profiles import profile_inputs, read_profile_csv
+    from workbench.profiles import profile_inputs, read_profile_csv, read_rig_csv, rig_inputs
+    option, path = ("--rig", args.rig) if args.rig is not None else ("--profile", args.profile)
+    if args.rig is not None and args.profile is not None:
+        raise InputError("--rig", args.rig, "no --profile with it (the rig's posts replace the road)")
     given = [f"--{n.replace('_', '-')}" for n in ("realizations", "seed", "initial", "engine", "road_class", "iri",
                                                    "duration", "discretisation") if getattr(args, n) is not None]
     if args.method != "time" or args.dask or given:
-        raise InputError("--profile", args.profile, "no --method frequency, --dask or "
-                         + (", ".join(given) if given else "road-realization options") + " with a measured profile "
-                         "(one run from rest over it)")
+        raise InputError(option, path, "no --method frequency, --dask or " + (", ".join(given) if given else
+                         "road-realization options") + f" with {'a rig file' if args.rig else 'a measured profile'} "
+                         "(one run from rest)")
     design, vehicle = _design(args), _vehicle(args)
     _checked(design, vehicle)
     from workbench.road import ROAD_DEFAULTS
     dt = ROAD_DEFAULTS["dt"] if args.dt is None else require_positive("--dt", args.dt)
-    x, y = read_profile_csv(args.profile)
-    profile = profile_inputs(x, y, speed=require_positive("--speed", args.speed), dt=dt, wheelbase=vehicle.wheelbase)
-    print(f"workbench: driving {args.profile} ({x[-1] - x[0]:g} m) at {args.speed:g} m/s ...", file=sys.stderr)
-    ev = evaluate_profile(design, profile, dt=dt, speed=args.speed, vehicle=vehicle, conventions=_conventions(args),
-                          comfort=args.ride_bands, source=str(args.profile))
+    speed = require_positive("--speed", args.speed)
+    if args.rig is not None:
+        t, z = read_rig_csv(path)
+        profile = rig_inputs(t, z, dt=dt)
+        print(f"workbench: replaying {path} ({t[-1] - t[0]:g} s) on the posts ...", file=sys.stderr)
+    else:
+        x, y = read_profile_csv(path)
+        profile = profile_inputs(x, y, speed=speed, dt=dt, wheelbase=vehicle.wheelbase)
+        print(f"workbench: driving {path} ({x[-1] - x[0]:g} m) at {speed:g} m/s ...", file=sys.stderr)
+    ev = evaluate_profile(design, profile, dt=dt, speed=speed, vehicle=vehicle, conventions=_conventions(args),
+                          comfort=args.ride_bands, source=("rig " if args.rig is not None else "") + str(path))
     return design, ev
 
 
@@ -212,10 +235,10 @@ def cmd_evaluate(args) -> int:
     contact_threshold_index(args.contact_threshold)  # before any work
     args.ride_bands = RideBands.of(args.ride_bands)
     controller = _controller(args)
-    if controller is not None and (args.profile is not None or args.conditions is not None):
-        raise InputError("--controller", args.controller, "no --profile or --conditions with a controller (a "
+    if controller is not None and (args.profile is not None or args.rig is not None or args.conditions is not None):
+        raise InputError("--controller", args.controller, "no --profile, --rig or --conditions with a controller (a "
                          "controlled car runs on a random road: use 'workbench bound' for a known profile)")
-    if args.profile is not None:
+    if args.profile is not None or args.rig is not None:
         design, ev = _evaluate_profile(args)
         return _print_evaluation(args, design, ev, ev.road, 1, 0)
     _method_options(args)
@@ -395,8 +418,10 @@ def cmd_road(args) -> int:
     length = require_positive("--length", args.length)
     if length > 100_000:
         raise InputError("--length", length, "at most 100000 m")
-    summary = summarize_road(road, seed=require_int("--seed", args.seed, 0), length=length)
-    out = summary.to_dict()
+    seed = require_int("--seed", args.seed, 0)
+    rig = None if args.rig_out is None else _write_rig(args, road, seed)
+    summary = summarize_road(road, seed=seed, length=length)
+    out = {**summary.to_dict(), **({} if rig is None else {"rig_out": rig})}
     if args.json:
         emit_json(out)
         return 0
@@ -411,6 +436,25 @@ def cmd_road(args) -> int:
     print(f"IRI {summary.iri:.3f} m/km (closed form, Golden Car at 80 km/h); {summary.iri_simulated:.3f} m/km "
           f"simulated over {length:g} m of a generated profile (seed {args.seed})")
     return 0
+
+
+def _write_rig(args, road, seed: int) -> dict:
+    """``road --rig-out FILE``: realization 0 of ``seed`` at the four wheels, as a rig drive file."""
+    import dataclasses
+
+    from workbench.output import atomic_write, writable_folder
+    from workbench.profiles import rig_csv, road_profile
+    path = Path(args.rig_out)
+    writable_folder(path.parent if str(path.parent) else Path("."), "--rig-out")
+    rig_road = dataclasses.replace(road, duration=require_positive("--rig-duration", args.rig_duration),
+                                   dt=require_positive("--rig-dt", args.rig_dt), velocity="difference")
+    profile = road_profile(rig_road, wheelbase=require_positive("--wheelbase", args.wheelbase), seed=seed,
+                           realizations=[0])
+    atomic_write(path, rig_csv(profile))
+    print(f"workbench: wrote {path}: {profile.time.size} samples of the four wheel inputs (seed {seed}, "
+          f"realization 0, {rig_road.duration:g} s at {rig_road.dt:g} s)", file=sys.stderr)
+    return {"file": str(path), "samples": int(profile.time.size), "seed": seed, "realization": 0,
+            "duration_s": rig_road.duration, "dt_s": rig_road.dt, "wheelbase_m": float(args.wheelbase)}
 
 
 def cmd_compare_designs(args) -> int:

@@ -127,10 +127,17 @@ def _design(args):
 
 
 def _vehicle(args, base=None):
-    """The vehicle of ``--vehicle`` (fields of ``base``, default the paper's car) with the ``--payload`` masses."""
+    """The vehicle of ``--vehicle-file`` or ``base`` (default the paper's car), with ``--vehicle``'s fields on top and
+    the ``--payload`` masses."""
     from workbench.statics import Payload
     from workbench.vehicle import ALL_VEHICLE_FIELDS, OVERALL_FIELDS, Vehicle
     vehicle = base or Vehicle()
+    if getattr(args, "vehicle_file", None) is not None:
+        from workbench.vehiclefile import load_vehicle_file
+        if base is not None:
+            raise InputError("--vehicle-file", args.vehicle_file, "no vehicle file with --conditions (the conditions "
+                             "file's [vehicle] is the car: give it 'file = ...' there)")
+        vehicle = load_vehicle_file(args.vehicle_file)
     point = _point(args)[1]
     if args.vehicle is not None or point:
         values = {} if args.vehicle is None else parse_assignments(
@@ -173,6 +180,12 @@ def _road(args):
     return Road(road_class="C" if args.road_class is None else args.road_class, **kwargs)  # checked by Road
 
 
+def _add_vehicle_file_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--vehicle-file", default=None, metavar="CAR.toml",
+                   help="the car from a vehicle file (a [vehicle] table of every field, SI units, e.g. "
+                        "studies/vehicles/reference.toml); --vehicle and --payload apply on top")
+
+
 def _add_design_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--design", metavar="NAME=VALUE,...", action="append", default=None,
                    help="override entries of the reference design x_R, e.g. k_seat=12000,c_front=3000 (SI units); "
@@ -180,6 +193,7 @@ def _add_design_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", metavar="NAME=VALUE,...", action="append", default=None,
                    help="override vehicle parameters, e.g. b_r=0.25 (SI units; see workbench.Vehicle); repeatable, "
                         "merged in order (each name once)")
+    _add_vehicle_file_option(p)
     p.add_argument("--point", metavar="DESIGN", default=None,
                    help="a design point as the workbench prints it: the 'design' object of summary.json, "
                         "refined.json or a front explorer, as JSON ('{\"k_seat\": 12000, \"damper_ratio\": 2.5}') or "

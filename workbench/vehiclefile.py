@@ -1,0 +1,79 @@
+"""Vehicle files: a car kept under version control, read as data (``--vehicle-file car.toml``, a study's
+``[vehicle] file = "car.toml"``).
+
+A vehicle file is TOML with one ``[vehicle]`` table: the keys of a study file's ``[vehicle]`` section (every
+:class:`~workbench.vehicle.Vehicle` field, SI units, and ``payload``), each checked by the same schema, so
+that an error names the file and the key. Loading executes nothing. A key absent from the file keeps the
+paper's value; a study's own ``[vehicle]`` keys, and ``--vehicle`` on the command line, apply on top.
+``studies/vehicles/reference.toml`` is the paper's car with every field and its unit.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from workbench.schema import MAX_NESTING, SCHEMA, StudyError, _check, _check_nesting
+from workbench.errors import one_of
+
+#: The one table of a vehicle file.
+SECTION = "vehicle"
+
+
+def read_vehicle_table(path: str | Path) -> dict:
+    """The checked ``[vehicle]`` table of a vehicle file (the keys given, SI units); a :class:`StudyError`
+    naming the file and the key on any problem."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except FileNotFoundError:
+        raise StudyError(path, "file", str(path), "an existing vehicle file") from None
+    except IsADirectoryError:
+        raise StudyError(path, "file", str(path), "a vehicle file, not a folder") from None
+    except UnicodeDecodeError:
+        raise StudyError(path, "file", "(not UTF-8 text)", "a UTF-8 TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(path, "TOML syntax", str(exc), "valid TOML") from None
+    except RecursionError:
+        raise StudyError(path, "TOML nesting", "(deeper than the parser can read)",
+                         f"arrays and tables nested at most {MAX_NESTING} deep") from None
+    _check_nesting(path, raw)
+    for section in raw:
+        if section != SECTION:
+            raise StudyError(path, section, "(unknown section)", "one [vehicle] table")
+    table = raw.get(SECTION)
+    if not isinstance(table, dict):
+        raise StudyError(path, SECTION, "(missing)" if table is None else table, "a [vehicle] table")
+    keys = SCHEMA["vehicle"]
+    out = {}
+    for name, value in table.items():
+        if name == "file" or name not in keys:
+            accepted = "no file key inside a vehicle file" if name == "file" else one_of(tuple(keys), name)
+            raise StudyError(path, f"vehicle.{name}", "(unknown key)" if name != "file" else value, accepted)
+        out[name] = _check(path, SECTION, name, keys[name], value)
+    return out
+
+
+def with_vehicle_file(vehicle: dict, study: Path) -> dict:
+    """A study's ``[vehicle]`` table with its ``file`` (resolved relative to the study file ``study``) read
+    in: the file's keys, the table's own on top. Without ``file``, the table as it is."""
+    if not isinstance(vehicle, dict) or "file" not in vehicle:
+        return vehicle
+    given = vehicle["file"]
+    if not isinstance(given, str) or not given.strip():
+        raise StudyError(study, "vehicle.file", given, "the path of a vehicle file, relative to the study file")
+    path = Path(given) if Path(given).is_absolute() else Path(study).parent / given
+    return {**read_vehicle_table(path), **{k: v for k, v in vehicle.items() if k != "file"}}
+
+
+def load_vehicle_file(path: str | Path):
+    """The :class:`~workbench.vehicle.Vehicle` of a vehicle file; every refusal names the file and the key."""
+    from workbench.errors import InputError
+    from workbench.vehicle import Vehicle
+    table = read_vehicle_table(path)
+    try:
+        return Vehicle(**table)
+    except StudyError:
+        raise
+    except InputError as exc:
+        raise StudyError(path, exc.parameter, exc.value, exc.accepted) from None
