@@ -82,3 +82,22 @@ def test_a_resumed_study_keeps_its_refinement_section(small_result, tmp_path, no
     write_study(result, figures=False)  # the resume rewrites the report
     text = (tmp_path / "report.md").read_text()
     assert text.count("## Ipopt refinement") == 1 and "refined points" in text
+
+
+def test_each_design_of_interest_is_reported_as_a_command_line_that_reads_back_exactly(paper_run):
+    """Issue 41, item 2: report.md (and so report.html) links front.csv and gives each design of interest
+    in the `workbench evaluate` form; parsed by the real parser, each is the summary's design exactly."""
+    import re
+    import shlex
+
+    from workbench.cli.main import build_parser
+    from workbench.cli.options import _design
+    folder, summary = paper_run
+    report = (folder / "report.md").read_text()
+    assert "[front.csv](front.csv)" in report
+    lines = dict((m.group(2), m.group(1)) for m in re.finditer(r"^workbench evaluate (.+?)   # (\S+)$", report, re.M))
+    designs = {"x_R": summary["reference"]["design"], **{n: v["design"] for n, v in summary["designs_of_interest"].items()}}
+    assert set(lines) == set(designs)
+    for name, options in lines.items():
+        parsed = _design(build_parser().parse_args(["evaluate", *shlex.split(options)])).to_dict()
+        assert parsed == designs[name], name  # the floats exactly: repr round-trips

@@ -94,21 +94,9 @@ class FrontExplorer:
         return self.study.space.vehicle_of(self.data.X[self.selected], self.study.vehicle)
 
     def copy_text(self, index: int | None = None) -> str:
-        """Front point ``index`` (default the selected one) as the options ``workbench evaluate`` accepts back:
-        ``--design NAME=VALUE,...``, the searched vehicle fields as ``--vehicle NAME=VALUE,...`` and a controlled
-        study's controller as ``--controller LAW:NAME=VALUE,...``; every value printed to round-trip exactly."""
-        from workbench.vehicle import DESIGN_NAMES
-        space = self.study.space
-        x = self.data.X[self.selected if index is None else index]
-        text = "--design " + ",".join(f"{n}={float(v)!r}" for n, v in zip(DESIGN_NAMES, x[:6]))
-        if space.vehicle_variables:
-            text += " --vehicle " + ",".join(f"{v[0]}={float(value)!r}"
-                                             for v, value in zip(space.vehicle_variables, x[6:]))
-        controller = space.controller_of(x)
-        if controller is not None:
-            values = {k: v for k, v in controller.to_dict().items() if k != "law" and v is not None}
-            text += f" --controller {controller.law}:" + ",".join(f"{k}={float(v)!r}" for k, v in values.items())
-        return text
+        """Front point ``index`` (default the selected one) as the options ``workbench evaluate`` accepts back
+        (:meth:`workbench.space.DesignSpace.cli_options`): the six, the searched vehicle fields, the controller."""
+        return self.study.space.cli_options(self.data.X[self.selected if index is None else index])
 
     def _ipython_display_(self) -> None:
         display(self.figure)

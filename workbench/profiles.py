@@ -456,7 +456,8 @@ def read_rig_csv(path) -> tuple[np.ndarray, np.ndarray]:
                     raise InputError(f"{path}: line {number}", line.rstrip("\r\n"), RIG_COLUMNS) from None
                 header_allowed = False
                 if len(values) != 5 or not all(math.isfinite(v) for v in values):
-                    raise InputError(f"{path}: line {number}", line.rstrip("\r\n"), "five finite numbers: " + RIG_COLUMNS)
+                    raise InputError(f"{path}: line {number}", line.rstrip("\r\n"),
+                                     "five finite numbers: " + RIG_COLUMNS)
                 if rows and values[0] <= rows[-1][0]:
                     raise InputError(f"{path}: line {number}", values[0], f"a time after the previous {rows[-1][0]:g} s")
                 rows.append(values)

@@ -317,10 +317,15 @@ def _interest_section(result, names: list[str]) -> list[str]:
                   "| design | FR | FL | RL | RR |", "|---|---|---|---|---|"]
         lo, hi = SAG_RANGE
         for n in names:
-            lines.append(f"| {n} | " + " | ".join(
-                f"{1e3 * s:.0f}" + ("" if lo <= s <= hi else " (implausible)") for s in interest[n]["static_sag"]) + " |")
+            cells = [f"{1e3 * s:.0f}" + ("" if lo <= s <= hi else " (implausible)") for s in interest[n]["static_sag"]]
+            lines.append(f"| {n} | " + " | ".join(cells) + " |")
         lines.append("")
-    return lines
+    lines += ["To take a design away: the whole front is in [front.csv](front.csv), and each design of interest "
+              "reads back into the command line exactly (with this study's car, its vehicle file or "
+              "`--vehicle` fields):", "", "```sh"]
+    lines += [f"workbench evaluate {space.cli_options([interest[n]['design'][k] for k in space.names])}   # {n}"
+              for n in names]
+    return lines + ["```", ""]
 
 
 def _tp_section(result) -> list[str]:

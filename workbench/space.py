@@ -191,6 +191,22 @@ class DesignSpace:
         x = np.asarray(x, dtype=float).ravel()
         return tuple(n for n, v, lo, hi in zip(self.names, x, self.lower, self.upper) if not lo <= v <= hi)
 
+    def cli_options(self, x: np.ndarray) -> str:
+        """Design vector ``x`` as the options ``workbench evaluate`` reads back: ``--design NAME=VALUE,...``, the
+        searched vehicle fields as ``--vehicle NAME=VALUE,...`` and a controlled study's controller as
+        ``--controller LAW:NAME=VALUE,...``; every value printed to round-trip exactly (the study's fixed car is
+        its file's, not repeated here)."""
+        x = np.asarray(x, dtype=float).ravel()
+        text = "--design " + ",".join(f"{n}={float(v)!r}" for n, v in zip(DESIGN_NAMES, x[:6]))
+        if self.vehicle_variables:
+            text += " --vehicle " + ",".join(f"{v[0]}={float(value)!r}"
+                                             for v, value in zip(self.vehicle_variables, x[6:]))
+        controller = self.controller_of(x)
+        if controller is not None:
+            values = {k: v for k, v in controller.to_dict().items() if k != "law" and v is not None}
+            text += f" --controller {controller.law}:" + ",".join(f"{k}={float(v)!r}" for k, v in values.items())
+        return text
+
     def at_bounds(self, x: np.ndarray) -> dict[str, str]:
         """The variables of design vector ``x`` on a bound of the box ('lower' or 'upper'; within 1e-9 of the
         range, the search's clipping puts a design exactly there): where the search wanted to go further."""

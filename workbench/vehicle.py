@@ -140,8 +140,9 @@ class Vehicle:
                   "left wheels": (mb * self.b_r + ms * (self.b_r + self.b_s)) / T}
         for where, share in shares.items():
             if not share > 0:
-                what = (f"seat l_s = {self.l_s:g} m with l_f = {self.l_f:.4g} m, l_r = {self.l_r:.4g} m" if "axle" in where
-                        else f"seat b_s = {self.b_s:g} m with b_l = {self.b_l:.4g} m, b_r = {self.b_r:.4g} m")
+                what = (f"seat l_s = {self.l_s:g} m with l_f = {self.l_f:.4g} m, l_r = {self.l_r:.4g} m"
+                        if "axle" in where else
+                        f"seat b_s = {self.b_s:g} m with b_l = {self.b_l:.4g} m, b_r = {self.b_r:.4g} m")
                 raise InputError("vehicle geometry", what,
                                  f"a seat and axles that leave the {where} loaded ({100 * share:.3g} % of the body and "
                                  f"seat's weight here: the car would tip; wheelbase {self.wheelbase:g} m, track "

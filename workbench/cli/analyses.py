@@ -133,7 +133,8 @@ def add_parsers(sub) -> None:
                    help="also write the four wheel inputs of realization 0 of this seed as a rig drive file (time s, "
                         "FR, FL, RL, RR m; 'evaluate --rig' replays it), over --rig-duration s at --rig-dt s with "
                         "the rear wheels --wheelbase m behind")
-    p.add_argument("--rig-duration", type=float, default=50.0, metavar="S", help="the rig file's duration (default 50 s)")
+    p.add_argument("--rig-duration", type=float, default=50.0, metavar="S",
+                   help="the rig file's duration (default 50 s)")
     p.add_argument("--rig-dt", type=float, default=0.01, metavar="S", help="the rig file's time step (default 0.01 s)")
     p.add_argument("--wheelbase", type=float, default=2.6, metavar="M",
                    help="the rig file's wheelbase, the rear wheels' lag (default the paper's car, 2.6 m)")
@@ -293,8 +294,9 @@ def _evaluate_conditions(args) -> int:
     else:
         fidelity = _time_fidelity(args)
         from workbench.evaluation import estimate_seconds, resolve_engine
-        seconds = sum(estimate_seconds(resolve_engine(args.engine or "auto", c.road, fidelity.initial, c.vehicle(vehicle)), 1,
-                                       fidelity.realizations, comfort=True) for c in mission.conditions)
+        seconds = sum(estimate_seconds(resolve_engine(args.engine or "auto", c.road, fidelity.initial,
+                                                      c.vehicle(vehicle)), 1, fidelity.realizations, comfort=True)
+                      for c in mission.conditions)
         print(f"workbench: simulating {fidelity.realizations} realization(s) at each of {len(mission.conditions)} "
               f"conditions (about {_duration(seconds)}) ...", file=sys.stderr)
         _long_work(args, seconds, f"{fidelity.realizations} realizations at {len(mission.conditions)} conditions",
