@@ -34,7 +34,10 @@ def test_the_page_is_self_contained_and_shows_the_study(small_result):
     front = np.array([[p["objectives"][k] for k in ("F1", "F2", "F3")] for p in summary["front"]])
     np.testing.assert_array_equal(np.array([values(plotted[0][a]) for a in "xyz"]).T, front)  # bit for bit
     assert plotted[1]["name"].startswith("verified") and len(values(plotted[1]["x"])) == len(front)
-    assert {t["name"].split(" ")[0] for t in plotted[2:]} == {"x_R", *summary["designs_of_interest"]}
+    markers = [t for t in plotted[2:] if t.get("mode") == "markers" and not t["name"].startswith("selected")]
+    assert {t["name"].split(" ")[0] for t in markers} == {"x_R", *summary["designs_of_interest"]}
+    joins = [t["name"].split(":")[0] for t in plotted if t.get("mode") == "lines"]  # each on the front, joined
+    assert set(joins) <= set(summary["designs_of_interest"]) and joins
     # Every table of report.md, and every figure of the folder as its own bytes.
     markdown = (folder / "report.md").read_text()
     assert page.count("<table>") == len(re.findall(r"^\|[-| ]+\|$", markdown, flags=re.M))
@@ -43,7 +46,8 @@ def test_the_page_is_self_contained_and_shows_the_study(small_result):
     assert len(embedded) == len(pngs) == 5
     assert {base64.b64decode(e) for e in embedded} == {p.read_bytes() for p in pngs}
     data = front_data(folder)
-    assert "<b>front point 0</b>" in data.hover(0) and "verified: F1 = " in data.hover(0)
+    plain = next(i for i in range(len(data.F)) if i not in {v[0] for v in data.interest.values()})
+    assert f"<b>front point {plain}</b>" in data.hover(plain) and "verified: F1 = " in data.hover(plain)
 
 
 def test_the_report_command(small_result, tmp_path):

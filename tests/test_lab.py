@@ -78,3 +78,28 @@ def test_the_copy_text_is_the_command_lines_design_of_the_point(small_result, ca
     args = build_parser().parse_args(["evaluate", *shlex.split(controlled.copy_text())])
     np.testing.assert_array_equal(_design(args).to_array(), x[:6])
     assert _controller(args) == study.space.controller_of(x)
+
+
+def test_every_marker_answers_a_click_and_each_design_of_interest_is_joined_and_named(small_result):
+    """Issue 41, items 2 and 3: a click on a verified point or a diamond selects its front design; each design
+    of interest on the front has a dotted line through its search, verified and re-evaluated objectives; the
+    hover names it, with units; the selection's colour has a legend entry."""
+    from types import SimpleNamespace
+    explorer = FrontExplorer(small_result)
+    data, figure = explorer.data, explorer.figure
+    tp = data.interest["x_TP"][0]
+    diamond = next(t for t in figure.data if t.name.startswith("x_TP ("))
+    explorer._clicked(diamond, SimpleNamespace(point_inds=[0]), None)
+    assert explorer.selected == tp
+    verified = next(t for t in figure.data if t.name.startswith("verified"))
+    explorer._clicked(verified, SimpleNamespace(point_inds=[1]), None)
+    assert explorer.selected == 1
+    reference = next(t for t in figure.data if t.name == "x_R")
+    explorer._clicked(reference, SimpleNamespace(point_inds=[0]), None)
+    assert explorer.selected == 1  # x_R is not on the front: nothing to select
+    line = next(t for t in figure.data if t.name == "x_TP: search, verified, re-evaluated")
+    np.testing.assert_array_equal(np.column_stack([line.x, line.y, line.z]),
+                                  np.stack([data.F[tp], data.verified[tp], data.interest["x_TP"][2]]))
+    assert figure.data[0].text[tp].startswith("<b>x_TP (front point") and " N/m" in figure.data[0].text[tp]
+    assert "F3 = " in figure.data[0].text[tp] and " mm" in figure.data[0].text[tp]
+    assert any(t.name.startswith("selected point") for t in figure.data)

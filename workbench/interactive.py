@@ -48,13 +48,33 @@ class FrontData:
     fidelity: str
 
     def hover(self, i: int) -> str:
-        """Point ``i``'s design and objectives, for its hover label (HTML)."""
-        design = "<br>".join(f"{n} = {v:.5g}" for n, v in zip(self.names, self.X[i]))
-        text = f"<b>front point {i}</b><br>{design}<br>search: " + ", ".join(
-            f"F{j + 1} = {v:.4g}" for j, v in enumerate(self.F[i]))
+        """Point ``i``'s name (the designs of interest it is), design and objectives with units (HTML)."""
+        names = [n for n, (index, _, _) in self.interest.items() if index == i]
+        title = (" = ".join(names) + f" (front point {i})") if names else f"front point {i}"
+        design = "<br>".join(f"{n} = {_number(v)} {unit(n)}".rstrip() for n, v in zip(self.names, self.X[i]))
+        text = f"<b>{title}</b><br>{design}<br>search: {objectives_text(self.F[i])}"
         if self.verified is not None:
-            text += "<br>verified: " + ", ".join(f"F{j + 1} = {v:.4g}" for j, v in enumerate(self.verified[i]))
+            text += f"<br>verified: {objectives_text(self.verified[i])}"
         return text
+
+
+def _number(v: float) -> str:
+    """A design value for a label: whole numbers from 100 on (7546 N/m), four significant digits below."""
+    return f"{v:.0f}" if abs(v) >= 100 else f"{v:.4g}"
+
+
+def unit(name: str) -> str:
+    """The unit of a design variable or vehicle field, for labels ('' when it has none)."""
+    from workbench.space import VEHICLE_UNITS
+    from workbench.vehicle import DESIGN_NAMES, DESIGN_UNITS
+    units = {**dict(zip(DESIGN_NAMES, DESIGN_UNITS)), **VEHICLE_UNITS}
+    return "" if units.get(name, "-") in ("-", "1") else units[name]
+
+
+def objectives_text(f) -> str:
+    """F1, F2, F3 with their units, each to the digits its noise allows: 'F1 = 0.2813 m/s², F2 = 0.1047,
+    F3 = 38.00 mm'."""
+    return f"F1 = {f[0]:.4f} m/s², F2 = {f[1]:.4f}, F3 = {f[2]:.2f} mm"
 
 
 def result_front_data(result) -> FrontData:
@@ -103,25 +123,38 @@ PLOTLY_CONFIG = {"displaylogo": False, "showSendToCloud": False, "plotlyServerUR
 
 def front_figure(data: FrontData, *, widget: bool = False):
     """The 3-D front as a plotly figure (a ``FigureWidget`` with ``widget``): the search front, the
-    verified front hollow, the designs of interest at their re-evaluated objectives; trace 0 holds the
-    front points, in front order, so that a click's point index is the front index."""
+    verified front hollow, the designs of interest at their re-evaluated objectives, each joined by a dotted
+    line to its search and verified points, and a legend entry for the selection's colour. Each marker's
+    ``customdata`` is its front index (−1 for x_R, which is not on the front); trace 0 holds the front
+    points in front order."""
     import plotly.graph_objects as go
     F = data.F
+    every = list(range(len(F)))
     traces = [go.Scatter3d(x=F[:, 0], y=F[:, 1], z=F[:, 2], mode="markers", name=f"front ({data.fidelity})",
-                           marker=dict(color=FRONT_MARKER[0], size=FRONT_MARKER[1]), text=[data.hover(i) for i in range(len(F))],
-                           hoverinfo="text")]
+                           marker=dict(color=FRONT_MARKER[0], size=FRONT_MARKER[1]), customdata=every,
+                           text=[data.hover(i) for i in every], hoverinfo="text")]
     if data.verified is not None:
         V = data.verified
         traces.append(go.Scatter3d(x=V[:, 0], y=V[:, 1], z=V[:, 2], mode="markers", name="verified (unseen seeds)",
                                    marker=dict(size=4, color="rgba(0,0,0,0)", line=dict(color="royalblue", width=1)),
-                                   text=[data.hover(i) for i in range(len(V))], hoverinfo="text"))
+                                   customdata=every, text=[data.hover(i) for i in every], hoverinfo="text"))
     for name, (index, design, f) in data.interest.items():
         label = name + ("" if index is None else f" (front point {index})")
-        traces.append(go.Scatter3d(x=[f[0]], y=[f[1]], z=[f[2]], mode="markers", name=label,
-                                   marker=dict(size=7, color=INTEREST_COLOURS.get(name, "orange"), symbol="diamond"),
-                                   text=[f"<b>{label}</b><br>" + "<br>".join(f"{k} = {v:.5g}" for k, v in design.items())
-                                         + "<br>" + ", ".join(f"F{j + 1} = {v:.4g}" for j, v in enumerate(f))],
-                                   hoverinfo="text"))
+        colour = INTEREST_COLOURS.get(name, "orange")
+        traces.append(go.Scatter3d(x=[f[0]], y=[f[1]], z=[f[2]], mode="markers", name=label, legendgroup=name,
+                                   marker=dict(size=7, color=colour, symbol="diamond"),
+                                   customdata=[-1 if index is None else index],
+                                   text=[f"<b>{label}</b><br>" + "<br>".join(f"{k} = {_number(v)} {unit(k)}".rstrip()
+                                                                             for k, v in design.items())
+                                         + f"<br>re-evaluated: {objectives_text(f)}"], hoverinfo="text"))
+        if index is not None:  # one design in three places: search, verified, re-evaluated, joined
+            path = [F[index]] + ([] if data.verified is None else [data.verified[index]]) + [f]
+            P = np.array(path)
+            traces.append(go.Scatter3d(x=P[:, 0], y=P[:, 1], z=P[:, 2], mode="lines", legendgroup=name,
+                                       showlegend=False, line=dict(color=colour, width=3, dash="dot"),
+                                       hoverinfo="skip", name=f"{name}: search, verified, re-evaluated"))
+    traces.append(go.Scatter3d(x=[None], y=[None], z=[None], mode="markers", name="selected point (click one)",
+                               marker=dict(color=SELECTED_MARKER[0], size=SELECTED_MARKER[1]), hoverinfo="skip"))
     layout = go.Layout(title=f"Pareto front of {data.study}", margin=dict(l=0, r=0, t=40, b=0), height=560,
                        scene=dict(xaxis_title=OBJECTIVE_AXES[0], yaxis_title=OBJECTIVE_AXES[1],
                                   zaxis_title=OBJECTIVE_AXES[2]),

@@ -75,7 +75,9 @@ class FrontExplorer:
                                             folder / "study.json")
         self.history_seconds = float(history_seconds)
         self.figure = front_figure(self.data, widget=True)
-        self.figure.data[0].on_click(self._clicked)
+        for trace in self.figure.data:  # every marker answers a click: the front, the verified points, the diamonds
+            if trace.customdata is not None:
+                trace.on_click(self._clicked)
         tp = self.data.interest.get("x_TP", (None,))[0]
         self.selected = 0 if tp is None else tp
         self.panel: Panel | None = None
@@ -105,7 +107,9 @@ class FrontExplorer:
 
     def _clicked(self, trace, points, state) -> None:
         if points.point_inds:
-            self.select(points.point_inds[0])
+            index = int(trace.customdata[points.point_inds[0]])  # the front index (−1: x_R, not on the front)
+            if index >= 0:
+                self.select(index)
 
     def select(self, index: int) -> None:
         """Highlight front point ``index`` and show its panels."""
