@@ -103,3 +103,14 @@ def test_every_marker_answers_a_click_and_each_design_of_interest_is_joined_and_
     assert figure.data[0].text[tp].startswith("<b>x_TP (front point") and " N/m" in figure.data[0].text[tp]
     assert "F3 = " in figure.data[0].text[tp] and " mm" in figure.data[0].text[tp]
     assert any(t.name.startswith("selected point") for t in figure.data)
+
+
+def test_the_front_downloads_as_its_csv_from_the_page(small_result):
+    """Issue 41, item 2: the link carries front.csv itself (a data URI: nothing leaves the machine)."""
+    import base64
+    import re
+
+    from workbench.report import front_csv
+    link = FrontExplorer(small_result).download_link()
+    data = re.search(r'href="data:text/csv;base64,([^"]+)"', link).group(1)
+    assert base64.b64decode(data).decode("utf-8") == front_csv(small_result) and 'download="small-front.csv"' in link

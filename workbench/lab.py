@@ -67,9 +67,12 @@ class FrontExplorer:
         from workbench.interactive import front_data, front_figure, result_front_data  # plotly: at first use
         from workbench.study import study_from_mapping
         if hasattr(source, "front_F"):
+            from workbench.report import front_csv
             self.data, self.study = result_front_data(source), source.study
+            self._csv = front_csv(source)
         else:
             folder = Path(source)
+            self._csv = (folder / "front.csv").read_text(encoding="utf-8") if (folder / "front.csv").is_file() else None
             self.data = front_data(folder)
             self.study = study_from_mapping(json.loads((folder / "study.json").read_text(encoding="utf-8")),
                                             folder / "study.json")
@@ -100,8 +103,22 @@ class FrontExplorer:
         (:meth:`workbench.space.DesignSpace.cli_options`): the six, the searched vehicle fields, the controller."""
         return self.study.space.cli_options(self.data.X[self.selected if index is None else index])
 
+    def download_link(self) -> str:
+        """An HTML link that saves the study's ``front.csv`` from the page itself (a data URI: nothing is sent
+        anywhere); empty when the folder has no front.csv."""
+        import base64
+        import html
+        if self._csv is None:
+            return ""
+        data = base64.b64encode(self._csv.encode("utf-8")).decode("ascii")
+        return (f'<a download="{html.escape(self.data.study)}-front.csv" href="data:text/csv;base64,{data}">'
+                f"Download the front ({len(self.data.F)} designs, front.csv)</a>")
+
     def _ipython_display_(self) -> None:
+        from IPython.display import HTML
         display(self.figure)
+        if self._csv is not None:
+            display(HTML(self.download_link()))
         self.panel = Panel(4)
         self.select(self.selected)
 
