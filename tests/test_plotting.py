@@ -121,7 +121,11 @@ def test_what_if_view_updates_its_artists_and_redraws_in_full_on_a_new_road():
     assert view.png() != first and view.png()[:8] == b"\x89PNG\r\n\x1a\n"
     rough_ref, rough = what_if(Design(), road_class="D"), what_if(Design(k_seat=9000), road_class="D")
     view.update(rough, rough_ref)
-    assert view.full_draws == 2 and "Class D" in view.figure.axes[0].get_title()
+    assert view.full_draws == 2 and "class D" in view.figure.axes[0].get_title()
+    view.update(rough, rough_ref, label="point 3")  # a pick's name: in the title and both legends, blitted
+    assert view.full_draws == 2 and view.figure.axes[0].get_title().startswith("point 3, class D")
+    assert view.figure.axes[1].get_legend().get_texts()[1].get_text() == "point 3"
+    assert view.figure.axes[0].get_legend().get_texts()[1].get_text().startswith("point 3: F1 ")
 
 
 def test_results_plot_themselves_onto_given_axes(inputs, small_result):

@@ -178,9 +178,9 @@ class FrontExplorer:
                 self._reference = seat_spectrum(Design.from_array(X6[0]), road=road, vehicle=per[0])
             current = seat_spectrum(Design.from_array(X6[1]), road=road, vehicle=per[1])
             if self._spectrum is None:
-                self._spectrum = plotting.WhatIfView(current, self._reference)
+                self._spectrum = plotting.WhatIfView(current, self._reference, label=labels[1])
             else:
-                self._spectrum.update(current, self._reference)
+                self._spectrum.update(current, self._reference, label=labels[1])
             figures.append(Image(data=self._spectrum.png()))
         seed = study.designs_of_interest["seed"]
         response = simulate(X6, road=road, vehicle=per if isinstance(vehicles, list) else vehicles, seed=seed,

@@ -41,10 +41,11 @@ def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("desig
     ax1.set_ylim(low / 2, peak * 3)
     if current.f.max() >= NYQUIST_MARGIN * nyquist:
         ax1.vlines(nyquist, 0, 1, transform=ax1.get_xaxis_transform(), color="0.4", lw=0.8, ls=":")  # not a line
-        ax1.text(nyquist, low, f" Nyquist {nyquist:g} Hz:\n Newmark's zero ", rotation=90, ha="right", va="bottom",
+        # along the line from the top, where no spectrum reaches (they fall by decades towards the Nyquist line)
+        ax1.text(nyquist, peak * 2, f" Nyquist {nyquist:g} Hz: Newmark's zero ", rotation=90, ha="right", va="top",
                  fontsize="x-small", color="0.3")
     ax1.set(xlabel="frequency (Hz)", ylabel="seat acceleration PSD ((m/s²)²/Hz)",
-            title=f"Class {current.road.road_class} at {current.road.speed:g} m/s: {current.comfort}")
+            title=_verdict(labels[0], current))
     ax1.grid(True, which="both", alpha=0.3)
     wk = ax1.twinx()
     wk.semilogx(current.f, np.abs(wk_response(current.f)), "k--", lw=0.8)
@@ -61,27 +62,33 @@ def what_if_figure(current, reference=None, *, labels: tuple[str, str] = ("desig
     return fig
 
 
+def _verdict(label: str, w) -> str:
+    """The spectrum's title: which design, on which road, and its comfort reaction."""
+    return f"{label}, class {w.road.road_class} at {w.road.speed:g} m/s: {w.comfort}"
+
+
 class WhatIfView:
     """:func:`what_if_figure` for a slider: drawn in full once, then only what a design change moves
     (its spectrum, its bars, the legend and the title) is redrawn over the cached rest of the figure
     (blitting), and :meth:`png` encodes it. A change of road or reference, or bars outside the
     drawn range, redraws in full. The image is the same as :func:`what_if_figure` draws."""
 
-    def __init__(self, current, reference, *, dpi: int = 80) -> None:
+    def __init__(self, current, reference, *, dpi: int = 80, label: str = "design") -> None:
         self.dpi = dpi
+        self.label = label  # the design's name in the legend and the title
         self.full_draws = 0  # how often the whole figure was drawn (the first time included)
         self._full(current, reference)
 
     def _full(self, current, reference) -> None:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
-        self.figure = what_if_figure(current, reference, merge_identical=False)
+        self.figure = what_if_figure(current, reference, labels=(self.label, "x_R"), merge_identical=False)
         self.figure.set_dpi(self.dpi)
         self._canvas = FigureCanvasAgg(self.figure)
         ax1, ax2 = self.figure.axes[0], self.figure.axes[1]
         self._line = ax1.get_lines()[1]
         self._bars = ax2.patches[current.band_centre.size:]
-        self._legend, self._title = ax1.get_legend(), ax1.title
-        self._animated = [self._line, *self._bars, self._legend, self._title]
+        self._legend, self._title, self._bar_legend = ax1.get_legend(), ax1.title, ax2.get_legend()
+        self._animated = [self._line, *self._bars, self._legend, self._title, self._bar_legend]
         for artist in self._animated:
             artist.set_animated(True)
         self._canvas.draw()  # everything but the animated artists
@@ -94,16 +101,20 @@ class WhatIfView:
     def _blit(self, current) -> None:
         o = current.objectives
         self._line.set_ydata(current.seat_psd)
-        self._legend.get_texts()[1].set_text(f"design: F1 {o['F1']:.3f} m/s², F2 {o['F2']:.4f}, F3 {o['F3']:.1f} mm")
-        self._title.set_text(f"Class {current.road.road_class} at {current.road.speed:g} m/s: {current.comfort}")
+        self._legend.get_texts()[1].set_text(f"{self.label}: F1 {o['F1']:.3f} m/s², F2 {o['F2']:.4f}, "
+                                             f"F3 {o['F3']:.1f} mm")
+        self._title.set_text(_verdict(self.label, current))
+        self._bar_legend.get_texts()[1].set_text(self.label)
         for bar, height in zip(self._bars, current.weighted_band_rms):
             bar.set_height(height)
         self._canvas.restore_region(self._background)
         for artist in self._animated:
             self.figure.draw_artist(artist)
 
-    def update(self, current, reference) -> None:
-        """Show ``current`` beside ``reference`` (what-if results on one road)."""
+    def update(self, current, reference, *, label: str | None = None) -> None:
+        """Show ``current`` (named ``label``, default the last name) beside ``reference`` (what-if results on
+        one road)."""
+        self.label = self.label if label is None else label
         same = reference is self._reference and current.road == self._road
         if not same or current.weighted_band_rms.max() > self.figure.axes[1].get_ylim()[1]:
             self._full(current, reference)
