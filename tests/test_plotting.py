@@ -248,3 +248,23 @@ def test_a_figure_view_shows_what_its_builder_draws_and_lays_out_once(no_engines
     road.update(np.ones((2, 3, 3)), ["A", "B"], [10.0, 20.0, 30.0])
     road.update(np.ones((3, 3, 3)), ["A", "B", "C"], [10.0, 20.0, 30.0])
     assert road.full_draws == 2 and len(road.figure.axes[0].get_lines()) == 3
+
+
+def test_the_road_map_crosses_out_roads_beyond_the_linear_car_and_stars_the_current_one():
+    """Issue 41, item 6: F2 >= 0.5 means a Gaussian wheel load below zero more than 2.3 % of the time
+    (Φ(−2) = 0.0228), F3 > 250 mm more travel than any suspension has; x_R on class C at 20 m/s is inside."""
+    import math
+
+    from workbench.objectives import LIFT_OFF_F2, outside_linear_range
+    from workbench.road import ROAD_CLASSES
+    from workbench.whatif import sweep_road
+    assert 0.5 * math.erfc(1 / LIFT_OFF_F2 / math.sqrt(2)) == pytest.approx(0.0228, abs=1e-4)
+    classes, speeds = list(ROAD_CLASSES), [10.0, 20.0, 30.0]
+    F = sweep_road(Design(), classes=classes, speeds=speeds).objectives
+    out = outside_linear_range(F)
+    assert not out[:4].any() and out[-3:].all()  # A-D inside at every speed, F-H outside
+    fig = plotting.road_sweep_figure(F, classes, speeds, current=("C", 20.0))
+    crosses = next(line for line in fig.axes[1].get_lines() if line.get_label().startswith("outside"))
+    assert len(crosses.get_xdata()) == out.sum()
+    star = next(line for line in fig.axes[0].get_lines() if line.get_label() == "this road")
+    assert list(star.get_xdata()) == [20.0] and star.get_ydata()[0] == pytest.approx(F[2, 1, 0], rel=1e-12)

@@ -51,6 +51,18 @@ SPEED_LIMIT = 70.0
 STROKE_LIMIT = 250.0
 
 
+#: A road holding F2 at or above this leaves the linear car's range: the Gaussian wheel load then falls below zero
+#: (F_d/G < −1, a lift-off the bilateral tyre cannot make) more than 2.3 % of the time (P(z < −1/F2)).
+LIFT_OFF_F2 = 0.5
+
+
+def outside_linear_range(F: np.ndarray) -> np.ndarray:
+    """Where objectives (..., 3) leave the linear car's range: F2 >= :data:`LIFT_OFF_F2` (the tyre would lift off)
+    or F3 > :data:`STROKE_LIMIT` mm (beyond any suspension travel)."""
+    F = np.asarray(F, dtype=float)
+    return (F[..., 1] >= LIFT_OFF_F2) | (F[..., 2] > STROKE_LIMIT)
+
+
 def range_notes(speed: float, F3: float | None = None, *, bump_stops: bool = False) -> list[str]:
     """One line for each input or result outside the range the model is meant for (empty if none)."""
     notes = []

@@ -126,13 +126,26 @@ class WhatIfView:
         return _canvas_png(self._canvas)
 
 
-def road_sweep_figure(values: np.ndarray, classes, speeds, *, fig: Figure | None = None) -> Figure:
-    """Objectives over road class × speed (from :func:`workbench.whatif.sweep_road`)."""
+def road_sweep_figure(values: np.ndarray, classes, speeds, *, current: tuple[str, float] | None = None,
+                      fig: Figure | None = None) -> Figure:
+    """Objectives over road class × speed (from :func:`workbench.whatif.sweep_road`). Points outside the linear
+    car's range (:func:`workbench.objectives.outside_linear_range`) are crossed out, and the ``current`` road
+    (class, speed) is starred; both are lines, present even when empty, so that a slider redraws only data."""
+    from workbench.objectives import LIFT_OFF_F2, STROKE_LIMIT, outside_linear_range
     fig = _figure(fig, (13, 4))
     axes = fig.subplots(1, 3)
+    speeds = np.asarray(speeds, dtype=float)
+    out = outside_linear_range(values)  # (classes, speeds)
+    row = None if current is None or current[0] not in classes else list(classes).index(current[0])
     for k, ax in enumerate(axes):
         for i, c in enumerate(classes):
             ax.semilogy(speeds, values[i, :, k], marker="o", ms=3, label=f"class {c}")
+        i, j = np.nonzero(out)
+        ax.semilogy(speeds[j], values[i, j, k], ls="none", marker="x", ms=9, color="red",
+                    label=f"outside the linear car: F2 >= {LIFT_OFF_F2:g} (lift-off) or F3 > {STROKE_LIMIT:g} mm")
+        at = [] if row is None else [int(np.argmin(np.abs(speeds - current[1])))]
+        x, y = ([current[1]], [np.interp(current[1], speeds, values[row, :, k])]) if at else ([], [])
+        ax.semilogy(x, y, ls="none", marker="*", ms=14, color="black", label="this road")
         ax.set(xlabel="speed (m/s)", ylabel=_OBJ_LABELS[k], title=_OBJ_LABELS[k].split(" (")[0])
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize="x-small", ncol=2)
