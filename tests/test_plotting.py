@@ -247,7 +247,7 @@ def test_a_figure_view_shows_what_its_builder_draws_and_lays_out_once(no_engines
     road = plotting.FigureView(plotting.road_sweep_figure)
     road.update(np.ones((2, 3, 3)), ["A", "B"], [10.0, 20.0, 30.0])
     road.update(np.ones((3, 3, 3)), ["A", "B", "C"], [10.0, 20.0, 30.0])
-    assert road.full_draws == 2 and len(road.figure.axes[0].get_lines()) == 3
+    assert road.full_draws == 2 and len(road.figure.axes[0].get_lines()) == 3 + 2  # and the crosses and the star
 
 
 def test_the_road_map_crosses_out_roads_beyond_the_linear_car_and_stars_the_current_one():
