@@ -179,3 +179,15 @@ def test_the_report_shows_each_design_of_interests_sag_and_bounds(paper_run):
     assert len(summary["designs_of_interest"]["x_T1"]["at_bounds"]) == 4  # the issue's "4 of 6 bounds"
     report = (folder / "report.md").read_text()
     assert "7500.0 (lower bound)" in report and "| x_R | 258 | 129 | 98 | 195 |" in report
+
+
+def test_a_design_on_its_stop_at_several_conditions_is_one_warning_naming_them():
+    """The mission's laden conditions put x_R's rear right corner on its bump stop alike (the same payload):
+    one line naming the three, not three lines (notebook 06 showed three pink boxes)."""
+    from workbench.interest import warn_at_rest
+    study = load_study(ROOT / "studies" / "mission.toml")
+    with pytest.warns(PlausibilityWarning) as record:
+        notes = warn_at_rest(study, ["x_R"], study.reference_vector, sag=True)
+    assert len(notes) == len(record) == 1
+    assert notes[0].startswith("x_R at conditions 'town, full load', 'country road, full load', 'motorway, full load' "
+                               "rests on its bump stop at RR (preload 160.2 N)")

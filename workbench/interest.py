@@ -70,9 +70,14 @@ def warn_at_rest(study: Study, names, X: np.ndarray, *, sag: bool) -> list[str]:
     conditions = [None] if study.mission is None else list(study.mission.conditions)
     notes = []
     for name, x, v in zip(names, X6, per):
+        where: dict[str, list[str]] = {}  # each note's text after the name, and the conditions that give it
         for c in conditions:
-            label = name if c is None else f"{name} at condition '{c.name}'"
-            notes += rest_notes(laden_statics(x[None], v if c is None else c.vehicle(v)), [label], CORNERS, sag=sag)
+            for note in rest_notes(laden_statics(x[None], v if c is None else c.vehicle(v)), [name], CORNERS, sag=sag):
+                where.setdefault(note[len(name):], []).append("" if c is None else f"'{c.name}'")
+        for rest, at in where.items():  # one line for the conditions that put the design on its stop alike
+            named = [a for a in at if a]
+            notes.append(name + (f" at condition{'s' if len(named) > 1 else ''} {', '.join(named)}" if named else "")
+                         + rest)
     for note in notes:
         warnings.warn(note, PlausibilityWarning, stacklevel=2)
     return notes
