@@ -345,35 +345,9 @@ def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
     from pathlib import Path
 
     path = Path(path)
-    try:
-        with path.open(encoding="utf-8-sig") as lines:  # read line by line: a huge file is refused early, small
-            return _parse_profile(path, lines)
-    except FileNotFoundError:
-        raise InputError("profile", str(path), "an existing CSV file") from None
-    except (IsADirectoryError, UnicodeDecodeError):
-        raise InputError("profile", str(path), "a UTF-8 CSV file of distance, elevation (or distance, left, "
-                         "right)") from None
-
-
-def _parse_profile(path, lines) -> tuple[np.ndarray, np.ndarray]:
-    """The points of a profile file's lines (:func:`read_profile_csv`), each line checked as it is read."""
     x, y = [], []
     columns = None  # the first data line's: 2 (one line under both tracks) or 3 (left and right)
-    header_allowed = True  # only the first non-empty line may be a header
-    for number, line in enumerate(lines, start=1):
-        line = line.rstrip("\r\n")
-        text = line.split("#", 1)[0].strip()
-        if not text:
-            continue
-        cells = [c.strip() for c in text.split(",")]
-        try:
-            values = [float(c) for c in cells]
-        except ValueError:
-            if header_allowed:
-                header_allowed = False
-                continue
-            raise InputError(f"{path}: line {number}", line, PROFILE_COLUMNS) from None
-        header_allowed = False
+    for number, line, values in _csv_rows(path, "profile", PROFILE_COLUMNS):
         columns = columns or (len(values) if len(values) in (2, 3) else None)
         if len(values) != columns or not all(math.isfinite(v) for v in values):
             raise InputError(f"{path}: line {number}", line, "finite numbers, " + (
@@ -432,18 +406,16 @@ def rig_csv(profile: RoadProfile, index: int = 0) -> str:
     return RIG_HEADER + "\n" + "".join(",".join(repr(v) for v in row) + "\n" for row in rows)
 
 
-def read_rig_csv(path) -> tuple[np.ndarray, np.ndarray]:
-    """A four-post rig drive file: time (s) and the FR, FL, RL, RR displacements (m); ``(t, z)`` with z of shape
-    (4, n). A first line that is not numbers is a header; '#' starts a comment; data only. Times must
-    increase strictly and every value be finite; an error names the file, the line and the value."""
-    from pathlib import Path
-
-    path = Path(path)
-    rows: list[list[float]] = []
-    header_allowed = True  # only the first non-empty line may be a header
+def _csv_rows(path, option: str, words: str):
+    """The data lines of a workbench CSV file (a measured profile, a rig drive file) as ``(line number, line,
+    numbers)``, read one by one so that a huge file is refused early and small: '#' starts a comment and
+    only the first non-empty line may be a header. A missing or unreadable file is an InputError naming
+    ``option``, a line that is not numbers one naming the file, the line and ``words`` (the columns)."""
     try:
         with path.open(encoding="utf-8-sig") as lines:
+            header_allowed = True
             for number, line in enumerate(lines, start=1):
+                line = line.rstrip("\r\n")
                 text = line.split("#", 1)[0].strip()
                 if not text:
                     continue
@@ -453,20 +425,31 @@ def read_rig_csv(path) -> tuple[np.ndarray, np.ndarray]:
                     if header_allowed:
                         header_allowed = False
                         continue
-                    raise InputError(f"{path}: line {number}", line.rstrip("\r\n"), RIG_COLUMNS) from None
+                    raise InputError(f"{path}: line {number}", line, words) from None
                 header_allowed = False
-                if len(values) != 5 or not all(math.isfinite(v) for v in values):
-                    raise InputError(f"{path}: line {number}", line.rstrip("\r\n"),
-                                     "five finite numbers: " + RIG_COLUMNS)
-                if rows and values[0] <= rows[-1][0]:
-                    raise InputError(f"{path}: line {number}", values[0], f"a time after the previous {rows[-1][0]:g} s")
-                rows.append(values)
-                if len(rows) > PROFILE_MAX_POINTS:
-                    raise InputError("rig", str(path), f"at most {PROFILE_MAX_POINTS} samples")
+                yield number, line, values
     except FileNotFoundError:
-        raise InputError("rig", str(path), "an existing CSV file") from None
+        raise InputError(option, str(path), "an existing CSV file") from None
     except (IsADirectoryError, UnicodeDecodeError):
-        raise InputError("rig", str(path), "a UTF-8 CSV file of " + RIG_COLUMNS) from None
+        raise InputError(option, str(path), f"a UTF-8 CSV file of {words}") from None
+
+
+def read_rig_csv(path) -> tuple[np.ndarray, np.ndarray]:
+    """A four-post rig drive file: time (s) and the FR, FL, RL, RR displacements (m); ``(t, z)`` with z of shape
+    (4, n). A first line that is not numbers is a header; '#' starts a comment; data only. Times must
+    increase strictly and every value be finite; an error names the file, the line and the value."""
+    from pathlib import Path
+
+    path = Path(path)
+    rows: list[list[float]] = []
+    for number, line, values in _csv_rows(path, "rig", RIG_COLUMNS):
+        if len(values) != 5 or not all(math.isfinite(v) for v in values):
+            raise InputError(f"{path}: line {number}", line, "five finite numbers: " + RIG_COLUMNS)
+        if rows and values[0] <= rows[-1][0]:
+            raise InputError(f"{path}: line {number}", values[0], f"a time after the previous {rows[-1][0]:g} s")
+        rows.append(values)
+        if len(rows) > PROFILE_MAX_POINTS:
+            raise InputError("rig", str(path), f"at most {PROFILE_MAX_POINTS} samples")
     if len(rows) < 3:
         raise InputError("rig", str(path), "at least 3 samples of " + RIG_COLUMNS)
     data = np.array(rows)

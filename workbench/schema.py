@@ -230,6 +230,27 @@ def _type_words(spec: Key) -> str:
 MAX_NESTING = 16
 
 
+def read_toml(path: Path, kind: str) -> dict:
+    """A data file of the workbench (a ``kind`` file: 'study', 'vehicle') parsed by ``tomllib`` and its nesting
+    checked; every failure a :class:`StudyError` naming the file. A Windows editor's byte-order mark is read."""
+    import tomllib
+    try:
+        raw = tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))
+    except FileNotFoundError:
+        raise StudyError(path, "file", str(path), f"an existing {kind} file") from None
+    except IsADirectoryError:
+        raise StudyError(path, "file", str(path), f"a {kind} file, not a folder") from None
+    except UnicodeDecodeError:
+        raise StudyError(path, "file", "(not UTF-8 text)", "a UTF-8 TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(path, "TOML syntax", str(exc), "valid TOML") from None
+    except RecursionError:
+        raise StudyError(path, f"invalid {kind} file: TOML nesting", "(deeper than the parser can read)",
+                         f"arrays and tables nested at most {MAX_NESTING} deep") from None
+    _check_nesting(path, raw)
+    return raw
+
+
 def _check_nesting(path: Path, raw: Any) -> None:
     """Refuse arrays and tables nested deeper than :data:`MAX_NESTING` (iteratively: no recursion)."""
     stack = [(raw, 1)]

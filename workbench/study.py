@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import tomllib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,7 +28,9 @@ from workbench.model import laden_statics, system_matrices
 from workbench.vehicle import DESIGN_NAMES, VEHICLE_FIELDS, Design, DesignBounds, Vehicle
 from workbench.vehiclefile import with_vehicle_file
 from workbench.constraints import Constraint, TIME_ONLY_QUANTITIES, parse_constraint
-from workbench.schema import APPLIES, CONDITION_SCHEMA, MAX_NESTING, REQUIRED, REQUIRED_SECTIONS, SCHEMA, StudyError, _CONDITIONS, _check, _check_nesting
+from workbench.schema import (
+    APPLIES, CONDITION_SCHEMA, REQUIRED, REQUIRED_SECTIONS, SCHEMA, StudyError, _CONDITIONS, _check, read_toml,
+)
 
 
 @dataclass(frozen=True)
@@ -126,20 +127,7 @@ def load_study(path: str | Path, *, surrogate: str | None = None) -> Study:
     under the new mode are dropped (a plain study's ``optimizer.generations`` with 'on', a screened
     study's ``surrogate.*`` with 'off'), the missing ones take their defaults."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # utf-8-sig: a Windows editor's byte-order mark
-    except FileNotFoundError:
-        raise StudyError(path, "file", str(path), "an existing study file") from None
-    except IsADirectoryError:
-        raise StudyError(path, "file", str(path), "a study file, not a folder") from None
-    except UnicodeDecodeError:
-        raise StudyError(path, "file", "(not UTF-8 text)", "a UTF-8 TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(path, "TOML syntax", str(exc), "valid TOML") from None
-    except RecursionError:
-        raise StudyError(path, "invalid study file: TOML nesting", "(deeper than the parser can read)",
-                         f"arrays and tables nested at most {MAX_NESTING} deep") from None
-    _check_nesting(path, raw)
+    raw = read_toml(path, "study")
     if surrogate is not None:
         raw = _with_surrogate_mode(raw, surrogate)
     return study_from_mapping(raw, path)
@@ -180,7 +168,7 @@ def study_from_mapping(raw: dict, path: str | Path = "<study>") -> Study:
     reference, bounds, given_bounds, corners = _design_box(path, settings["design"], vehicle, build, controller)
     space = _design_space(path, bounds, given_bounds, vehicle, controller)
     road = _road(path, "road", settings["road"], set(given_all["road"]), build)
-    mission = _mission(path, raw.get("condition"), settings, set(given_all["road"]), build)
+    mission = _mission(path, raw.get("condition"), settings, set(given_all["road"]), build, vehicle, reference)
     _check_roads(path, settings, road, mission, corners, build)
     _check_sizes(path, settings)
     settings["design"] = {"reference": reference.to_dict(), "bounds": space.bounds_dict()}
@@ -340,9 +328,11 @@ def _road(path: Path, key: str, r: dict, given: set, build: Callable) -> Road:
     return build(key, lambda: Road(road_class=r["class"], **fields))
 
 
-def _mission(path: Path, tables: Any, settings: dict, road_given: set, build: Callable) -> Mission | None:
+def _mission(path: Path, tables: Any, settings: dict, road_given: set, build: Callable, vehicle: Vehicle,
+             reference: Design) -> Mission | None:
     """The study's operating conditions: each ``[[condition]]`` overrides keys of ``[road]`` and may carry a
-    payload. Without conditions, ``[objectives] over_conditions`` is refused (it would change nothing)."""
+    payload, which must leave ``vehicle`` standing on its wheels at ``reference``. Without conditions,
+    ``[objectives] over_conditions`` is refused (it would change nothing)."""
     over = settings["objectives"].pop("over_conditions", None)
     if tables is None:
         if over is not None:
@@ -370,11 +360,9 @@ def _mission(path: Path, tables: Any, settings: dict, road_given: set, build: Ca
         conditions.append(build(where, lambda g=given, r=road, p=payload: Condition(g["name"], g["weight"], r, p)))
         normalised.append(given)
     mission = build("condition", lambda: Mission(tuple(conditions), over or {}))
-    base = Vehicle(**settings["vehicle"])
-    reference = Design.from_mapping(settings["design"].get("reference") or {})
     try:
         for c in mission.conditions:  # every laden car must stand on its wheels, at x_R
-            laden_statics(reference, c.vehicle(base))
+            laden_statics(reference, c.vehicle(vehicle))
     except InputError as exc:
         where = f"condition '{c.name}'.payload" + ("" if exc.parameter == "payload" else f" ({exc.parameter})")
         raise StudyError(path, where, exc.value, exc.accepted) from None
@@ -513,12 +501,7 @@ def load_conditions(path: str | Path) -> tuple[Mission, Vehicle]:
     conditions taken. Every key is checked as in a study.
     """
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # utf-8-sig: a Windows editor's byte-order mark
-    except (FileNotFoundError, IsADirectoryError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
-        load_study(path)  # raises the study loader's message
-        raise
-    _check_nesting(path, raw)
+    raw = read_toml(path, "study")
     if "study" not in raw:
         for section in raw:
             if section not in CONDITIONS_FILE_SECTIONS:

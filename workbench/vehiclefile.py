@@ -10,10 +10,9 @@ paper's value; a study's own ``[vehicle]`` keys, and ``--vehicle`` on the comman
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
-from workbench.schema import MAX_NESTING, SCHEMA, StudyError, _check, _check_nesting
+from workbench.schema import SCHEMA, StudyError, _check, read_toml
 from workbench.errors import one_of
 
 #: The one table of a vehicle file.
@@ -24,20 +23,7 @@ def read_vehicle_table(path: str | Path) -> dict:
     """The checked ``[vehicle]`` table of a vehicle file (the keys given, SI units); a :class:`StudyError`
     naming the file and the key on any problem."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))
-    except FileNotFoundError:
-        raise StudyError(path, "file", str(path), "an existing vehicle file") from None
-    except IsADirectoryError:
-        raise StudyError(path, "file", str(path), "a vehicle file, not a folder") from None
-    except UnicodeDecodeError:
-        raise StudyError(path, "file", "(not UTF-8 text)", "a UTF-8 TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(path, "TOML syntax", str(exc), "valid TOML") from None
-    except RecursionError:
-        raise StudyError(path, "TOML nesting", "(deeper than the parser can read)",
-                         f"arrays and tables nested at most {MAX_NESTING} deep") from None
-    _check_nesting(path, raw)
+    raw = read_toml(path, "vehicle")
     for section in raw:
         if section != SECTION:
             raise StudyError(path, section, "(unknown section)", "one [vehicle] table")

@@ -147,15 +147,15 @@ def add_parsers(sub) -> None:
 def cmd_modal(args) -> int:
     from workbench.ridesummary import modal_report
     from workbench.vehicle import DOF_LABELS, DOF_NAMES
-    design = _design(args)
-    _checked(design, _vehicle(args))
-    report = modal_report(design, _vehicle(args), speed=require_positive("--speed", args.speed))
+    design, vehicle = _design(args), _vehicle(args)  # a vehicle file read once
+    _checked(design, vehicle)
+    report = modal_report(design, vehicle, speed=require_positive("--speed", args.speed))
     result, ride = report.modes, report.flat_ride
     if args.json:
-        emit_json({"design": design.to_dict(), "vehicle": _vehicle(args).record(), **report.to_dict()})
+        emit_json({"design": design.to_dict(), "vehicle": vehicle.record(), **report.to_dict()})
         return 0
     print(f"Natural frequencies and mass-normalised mode shapes of {_design_text(design)}")
-    print(f"vehicle: {_vehicle(args).describe()}")
+    print(f"vehicle: {vehicle.describe()}")
     print(f"{'mode':>4} {'f (Hz)':>9} {'zeta':>6}  " + " ".join(f"{n:>10}" for n in DOF_NAMES))
     for j in range(8):
         print(f"{j + 1:>4} {result.natural_frequencies[j]:9.4f} {result.damping_ratios[j]:6.3f}  "
@@ -176,7 +176,7 @@ def cmd_modal(args) -> int:
           f"heave from {w['first_cancel_hz']:.2f} Hz and add from {w['first_add_hz']:.2f} Hz")
     print(f"  (source: {r['verdicts'][0]['source']})")
     static = result.static.to_dict()
-    payload = _vehicle(args).payload
+    payload = vehicle.payload
     print()
     print(f"static equilibrium{' with ' + ', '.join(f'{p.mass:g} kg at ({p.x:g}, {p.y:g}) m' for p in payload) if payload else ''}: "
           f"sprung mass {static['mass']:g} kg, centre of gravity {static['cg'][0]:+.4f} m ahead, "
