@@ -23,7 +23,7 @@ ELEMENTS = Vehicle(damper_ratio=3.0, damper_knee_velocity=0.2, damper_knee_slope
 def test_gaussian_expectations_equal_quadrature_of_the_casadi_laws(mu_f, sigma_f, sigma_v):
     # Closed forms against numerical integration of the CasADi laws over the normal densities (f and
     # ḟ independent): 1e-7 relative is the quadrature's accuracy across the kinks (split points).
-    q = ELEMENTS.element_array()[:8]
+    q = ELEMENTS.corner_parameters()[0]  # a corner's parameters: the formula's, no curves
     k, c = 15000.0, 2500.0
     laws = element_laws()
     got = element_expectations(np.array([mu_f]), np.array([sigma_f]), np.array([sigma_v]), np.array([k]),

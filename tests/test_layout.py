@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # module that imports it back (no cycle, not even through a function-level import).
 LAYERS = {
     "definitions": ["errors", "defaults", "settings", "blas", "_numba", "realizations", "elements", "statics", "vehicle", "model", "newmark", "conditions", "space", "road", "profiles", "_synthesis", "iri", "ride", "comfort",
-                    "objectives", "results", "paper", "constraints", "schema", "vehiclefile", "study", "indicators", "control", "lqr"],
+                    "objectives", "results", "paper", "constraints", "schema", "curves", "vehiclefile", "study", "indicators", "control", "lqr"],
     "engines": ["timedomain", "transfer", "periodic", "kernels", "compiled", "controlled", "nonlinear", "equivalent", "frequency", "nlp", "modal"],
     "evaluation": ["evaluation", "parallel", "ridesummary", "roadsummary"],
     "surrogates": ["surrogates.gp", "surrogates.screening"],

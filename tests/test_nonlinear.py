@@ -21,7 +21,7 @@ from workbench.profiles import road_profile_parts
 from workbench.road import Road, RoadEvent
 from workbench.timedomain import newmark_recurrence, record_metrics, record_peaks, simulate
 from workbench.transfer import responses, road_lines
-from workbench.elements import element_laws, symbolic_laws
+from workbench.elements import CORNER_WIDTH, element_laws, symbolic_laws
 from workbench.model import system_matrices
 from workbench.vehicle import as_design_array
 from workbench.settings import TimeFidelity
@@ -37,15 +37,15 @@ def test_compiled_laws_equal_the_symbolic_laws():
     # relative: CasADi's virtual machine and LLVM may order or fuse the same operations differently.
     from workbench.elements import suspension_branch, suspension_law
     laws = element_laws()
-    q = FULL.element_array()
+    q = FULL.corner_parameters()[0]
     for f in np.linspace(-0.08, 0.08, 33) + 1e-4 * np.pi:
         for v in np.linspace(-1.2, 1.2, 25) + 1e-3 * np.e:
-            want = [float(x) for x in laws.suspension(f, v, 15000.0, 2500.0, q[:8])]
-            got = suspension_force(f, v, 15000.0, 2500.0, q[:8])
+            want = [float(x) for x in laws.suspension(f, v, 15000.0, 2500.0, q)]
+            got = suspension_force(f, v, 15000.0, 2500.0, q)
             assert_allclose(got, want, rtol=1e-12, atol=1e-9, err_msg=f"f={f}, v={v}")
-            assert branch_code(f, v, q[:8], False)[0] == suspension_branch(f, v, q[:8])  # compiled = as written
+            assert branch_code(f, v, q, False)[0] == suspension_branch(f, v, q)  # compiled = as written
             # as written, in Python: 1e-15, as Python's e_b ** 3 is libm's pow and numba's a product
-            assert_allclose(got, suspension_law(f, v, 15000.0, 2500.0, q[:8]), rtol=1e-15, atol=1e-12)
+            assert_allclose(got, suspension_law(f, v, 15000.0, 2500.0, q), rtol=1e-15, atol=1e-12)
     for d in np.linspace(-0.03, 0.03, 41) + 1e-5 * np.pi:
         for dd in (-0.5, 0.0, 0.7):
             want = [float(x) for x in laws.tyre(d, dd, 250e3, 150.0, 3000.0, 1.0)]
@@ -59,7 +59,7 @@ def test_the_laws_tangents_are_the_derivatives_of_their_forces():
     import casadi as ca
     symbolic = symbolic_laws()
     suspension_law, tyre_law = symbolic["suspension_law"], symbolic["tyre_law"]
-    f, v, k, c, q = ca.SX.sym("f"), ca.SX.sym("v"), ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("q", 8)
+    f, v, k, c, q = ca.SX.sym("f"), ca.SX.sym("v"), ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("q", CORNER_WIDTH)
     F, dF_df, dF_dv = suspension_law(f, v, k, c, q)
     check = ca.Function("check", [f, v, k, c, q], [dF_df, ca.jacobian(F, f), dF_dv, ca.jacobian(F, v)])
     d, dd, kt, ct, G, u = (ca.SX.sym(n) for n in ("d", "dd", "kt", "ct", "G", "u"))
@@ -67,7 +67,7 @@ def test_the_laws_tangents_are_the_derivatives_of_their_forces():
     check_tyre = ca.Function("check_tyre", [d, dd, kt, ct, G, u], [dT_dd, ca.jacobian(T, d), dT_ddd,
                                                                     ca.jacobian(T, dd)])
     engaged = set()
-    for q_values in (FULL.element_array()[:8], Vehicle().element_array()[:8]):
+    for q_values in (FULL.corner_parameters()[0], Vehicle().corner_parameters()[0]):
         for x in np.linspace(-0.08, 0.08, 33) + 1e-4 * np.pi:
             for rate in np.linspace(-1.2, 1.2, 25) + 1e-3 * np.e:
                 table_df, ad_df, table_dv, ad_dv = (float(a) for a in check(x, rate, 15000.0, 2500.0, q_values))
@@ -83,7 +83,7 @@ def test_the_laws_tangents_are_the_derivatives_of_their_forces():
 def test_an_absent_knee_or_stop_never_reaches_the_force():
     # An absent knee or stop is an infinite knee velocity or gap: its unselected branch is 0 × inf =
     # NaN, which the laws' select must drop (exactly: the default car is the paper's linear element).
-    q = Vehicle().element_array()[:8]
+    q = Vehicle().corner_parameters()[0]
     laws = element_laws()
     for f, v in ((0.03, 0.4), (-0.03, -0.4), (0.0, 0.0)):
         exact = 15000.0 * f + 2500.0 * v
@@ -92,10 +92,10 @@ def test_an_absent_knee_or_stop_never_reaches_the_force():
 
 
 def test_default_laws_are_the_linear_elements():
-    q = Vehicle().element_array()
-    F, df, dv = suspension_force(0.012, -0.3, 15000.0, 2500.0, q[:8])
+    q = Vehicle().corner_parameters()[0]
+    F, df, dv = suspension_force(0.012, -0.3, 15000.0, 2500.0, q)
     assert (F, df, dv) == pytest.approx((15000 * 0.012 - 2500 * 0.3, 15000, 2500), rel=1e-15)
-    assert branch_code(0.012, -0.3, q[:8], False) == (0, False)  # symmetric, no knee, no stop: one branch
+    assert branch_code(0.012, -0.3, q, False) == (0, False)  # symmetric, no knee, no stop: one branch
 
 
 def test_linear_car_equals_the_recurrence():
@@ -390,15 +390,22 @@ def test_element_parameters_are_validated(changes, key):
         Vehicle(**changes)
 
 
-def test_the_symbolic_reading_refuses_a_branch_it_cannot_select():
-    # An if block becomes one if_else per name it assigns: only plain assignments to names, each once,
-    # none reading another the block assigns (its value would depend on the order of the selects).
+def test_the_symbolic_reading_of_an_if_block_keeps_python_s_order():
+    # An if block becomes straight-line code on temporaries and one if_else per name it assigns: a
+    # statement reads the block's own earlier values, as Python does; only assignments to names (or
+    # tuples of names) can be selected. Exact: the same arithmetic on floats.
     import ast
 
+    import casadi as ca
+
     from workbench.elements import _Selectors
-    for body, words in (("  y = x\n  z = y\n", "reads nothing it assigns"), ("  y = x\n  y = 2 * x\n", "assigns y once"),
-                        ("  x.a = 1\n", "assignments to names only")):
-        with pytest.raises(TypeError, match=words):
-            _Selectors().visit(ast.parse(f"def law(x):\n z = y = 0.0\n if x > 0:\n{body} return z\n"))
-    ok = _Selectors().visit(ast.parse("def law(x):\n y = 0.0\n if x > 0:\n  y += x\n return y\n"))
-    assert "if_else(x > 0, y + x, y)" in ast.unparse(ok)
+    with pytest.raises(TypeError, match="assignments to names only"):
+        _Selectors().visit(ast.parse("def law(x):\n z = 0.0\n if x > 0:\n  x.a = 1\n return z\n"))
+    source = ("def law(x):\n y = 0.0\n z = 1.0\n if x > 0:\n  y = 2.0 * x\n  z = y + 1.0\n  y += z\n"
+              "  w, _ = x, 3.0\n else:\n  w = -x\n  if x < -1:\n   z = 5.0\n return y, z, w\n")
+    plain, symbolic = {}, {"if_else": ca.if_else, "logic_and": ca.logic_and}
+    exec(compile(source, "law", "exec"), plain)
+    tree = ast.fix_missing_locations(_Selectors().visit(ast.parse(source)))
+    exec(compile(tree, "law", "exec"), symbolic)
+    for x in (2.0, 0.5, -0.5, -2.0):
+        assert [float(v) for v in symbolic["law"](ca.DM(x))] == list(plain["law"](x))

@@ -30,7 +30,7 @@ from workbench.profiles import road_profile_parts
 from workbench.road import Road
 from workbench.timedomain import InitialState, check_initial, newmark_recurrence, simulation_road
 from workbench.model import SystemMatrices, corner_elements, system_matrices
-from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle_batch
+from workbench.vehicle import CORNERS, ELEMENT_WIDTH, Design, Vehicle, as_design_array, vehicle_batch
 
 
 @dataclass(frozen=True)
@@ -105,10 +105,10 @@ class Contacts:
 
 
 def element_rows(vehicle: Vehicle, elements: np.ndarray | None, n_designs: int) -> np.ndarray:
-    """The (D, 9) element parameters of a batch: ``elements`` or ``vehicle``'s for every design."""
+    """The (D, ELEMENT_WIDTH) element parameters of a batch: ``elements`` or ``vehicle``'s for every design."""
     if elements is None:
         return np.tile(vehicle.element_array(), (n_designs, 1))
-    if elements.shape != (n_designs, 9):
+    if elements.shape != (n_designs, ELEMENT_WIDTH):
         raise ValueError(f"elements of shape {elements.shape} for {n_designs} designs")
     return np.asarray(elements, dtype=float)
 

@@ -28,6 +28,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from workbench.elements import (
+    BUMP_CURVE, BUMP_TABLE, DAMPER_SCALE, DAMPER_TABLE, REBOUND_CURVE, REBOUND_TABLE, TABLE_KNOTS, TABLE_WIDTH,
+)
 from workbench.errors import NumericalError
 from workbench.road import Road
 from workbench.transfer import Discretisation, responses, road_lines
@@ -54,7 +57,7 @@ class _NumpyOps:
     """Array arithmetic for :func:`gaussian_element`: per-design presence masks select elementwise."""
 
     pdf, cdf, fmax = staticmethod(_pdf), staticmethod(_cdf), np.maximum
-    sel = staticmethod(np.where)
+    sel = blend = staticmethod(np.where)
 
 
 class _CasadiOps:
@@ -74,6 +77,12 @@ class _CasadiOps:
     def sel(mask: bool, a, b):
         return a if mask else b
 
+    @staticmethod
+    def blend(mask, a, b):
+        """a where ``mask`` (numbers: one a corner), else b."""
+        m = ca.DM(np.asarray(mask, dtype=float))
+        return m * a + (1.0 - m) * b
+
 
 def _ramp_moments(m, s, ops=_NumpyOps):
     """E[e], E[e²], E[e³] and P(e > 0) of e = max(0, u), u ~ N(m, s²) (s > 0)."""
@@ -85,15 +94,69 @@ def _ramp_moments(m, s, ops=_NumpyOps):
     return e1, e2, e3, P
 
 
+def _nonzero(w) -> bool:
+    return bool(np.any(np.asarray(w, dtype=float) != 0.0))
+
+
+def _curve_expectations(m, s, table, ops, damper: bool):
+    """Gaussian expectations of a measured curve's table (:func:`workbench.elements.table_law`; ``table`` its
+    TABLE_WIDTH columns): for a damper E[T(v)] and E[T'(v)] with v ~ N(0, s²); for a stop E[T(e); e > 0] and
+    E[T'(e); e > 0] with e = u, u ~ N(m, s²). Each hinge (t, w) adds w E[(x − t); beyond t] and w P(beyond t):
+    ramp moments (:func:`_ramp_moments`)."""
+    left, right = table[0], table[1]
+    if damper:  # E[v⁺] = −E[v⁻] = s/√(2π), P(v > 0) = 1/2
+        mean, slope = (right - left) * s / _SQRT2PI, 0.5 * (left + right)
+    else:
+        e1, _, _, P = _ramp_moments(m, s, ops)
+        mean, slope = right * e1, right * P
+    for j in range(TABLE_KNOTS):
+        t, w = table[2 + j], table[2 + TABLE_KNOTS + j]
+        if not _nonzero(w):
+            continue
+        if damper:  # a hinge at t > 0 acts above it, one at t < 0 below it: E[(v − t)⁻] = −E[(t − v)⁺]
+            up = np.asarray(t, dtype=float) > 0.0
+            e_up, _, _, p_up = _ramp_moments(-t, s, ops)
+            e_down, _, _, p_down = _ramp_moments(t, s, ops)
+            mean = mean + w * ops.blend(up, e_up, -e_down)
+            slope = slope + w * ops.blend(up, p_up, p_down)
+        else:
+            e1, _, _, P = _ramp_moments(m - t, s, ops)
+            mean, slope = mean + w * e1, slope + w * P
+    return mean, slope
+
+
+def _curves(mean_damper, c_eq, stops, c, q, mu_f, sigma_f, sigma_v, ops):
+    """The damper's and the stops' expectations with the measured curves where a corner has them (``q`` the
+    columns of a corner's parameters, :mod:`workbench.elements` layout), each in place of its formula's;
+    ``stops`` the bump and rebound stops' ``(E[force], E[tangent])``."""
+    scale = q[DAMPER_SCALE]
+    if _nonzero(scale):
+        mean, slope = _curve_expectations(0.0, sigma_v, q[DAMPER_TABLE:DAMPER_TABLE + TABLE_WIDTH], ops, True)
+        has = np.asarray(scale, dtype=float) > 0.0
+        mean_damper = ops.blend(has, c * scale * mean, mean_damper)
+        c_eq = ops.blend(has, c * scale * slope, c_eq)
+    out = []
+    for (force, tangent), flag, at, gap, sign in zip(stops, (q[BUMP_CURVE], q[REBOUND_CURVE]),
+                                                      (BUMP_TABLE, REBOUND_TABLE), (q[3], q[6]), (-1.0, 1.0)):
+        if _nonzero(flag):  # e = ∓f − gap: the force ∓T(e), its tangent T'(e)
+            has = np.asarray(flag, dtype=float) > 0.0
+            gap = ops.blend(has, gap, 0.0)  # a corner without the curve: finite numbers, not selected
+            mean, slope = _curve_expectations(sign * mu_f - gap, sigma_f, q[at:at + TABLE_WIDTH], ops, False)
+            force, tangent = ops.blend(has, sign * mean, force), ops.blend(has, slope, tangent)
+        out.append((force, tangent))
+    return mean_damper, c_eq, out
+
+
 def gaussian_element(mu_f, sigma_f, sigma_v, k, c, q, present, ops=_NumpyOps):
     """The Gaussian expectations of the suspension element law: the one set of formulas, for numpy
     arrays and for CasADi expressions (``ops``).
 
-    ``q``: the eight element parameters (each a number, an array broadcasting against ``mu_f``, or a
-    CasADi expression); ``present``: whether the knee, the bump stop and the rebound stop exist
-    (booleans, or boolean arrays for numpy). Returns E[F], E[∂F/∂f], E[∂F/∂ḟ], P(bump), P(rebound).
+    ``q``: a corner's parameters (:data:`workbench.elements.CORNER_WIDTH` columns, each a number, an array
+    broadcasting against ``mu_f``, or a CasADi expression; the curves' entries numbers or arrays);
+    ``present``: whether the knee, the bump stop and the rebound stop of the formula exist (booleans, or
+    boolean arrays for numpy). Returns E[F], E[∂F/∂f], E[∂F/∂ḟ], P(bump), P(rebound).
     """
-    r, v_k, p, g_b, k_b, k_b3, g_r, k_r = q
+    r, v_k, p, g_b, k_b, k_b3, g_r, k_r = q[:8]
     knee, bump, rebound = present
     sel = ops.sel
     c_comp, c_reb = 2 * c / (1 + r), 2 * r * c / (1 + r)
@@ -107,18 +170,18 @@ def gaussian_element(mu_f, sigma_f, sigma_v, k, c, q, present, ops=_NumpyOps):
     c_eq = 0.5 * (c_comp + c_reb) * ((1 - 2 * tail) + 2 * p * tail)
     mean_damper = (c_reb - c_comp) * half  # rebound minus compression: the jacking force
     sf = ops.fmax(sigma_f, 1e-300)
-    mean_force = k * mu_f + mean_damper
-    k_eq = k + 0.0 * mu_f
     # Stops (absent: no contribution): e = max(0, −f − g_b) with force −(k_b e + k_b3 e³), and
-    # e = max(0, f − g_r) with force k_r e.
+    # e = max(0, f − g_r) with force k_r e; the shares ``(E[force], E[tangent])`` of each.
     e1, e2, e3, P = _ramp_moments(-mu_f - sel(bump, g_b, 0.0), sf, ops)
     P_bump = sel(bump, P, 0.0 * mu_f)
-    mean_force = mean_force - sel(bump, k_b * e1 + k_b3 * e3, 0.0)
-    k_eq = k_eq + sel(bump, k_b * P + 3 * k_b3 * e2, 0.0)
+    stops = [(sel(bump, -(k_b * e1 + k_b3 * e3), 0.0), sel(bump, k_b * P + 3 * k_b3 * e2, 0.0))]
     e1, _, _, P = _ramp_moments(mu_f - sel(rebound, g_r, 0.0), sf, ops)
     P_reb = sel(rebound, P, 0.0 * mu_f)
-    mean_force = mean_force + sel(rebound, k_r * e1, 0.0)
-    k_eq = k_eq + sel(rebound, k_r * P, 0.0)
+    stops.append((sel(rebound, k_r * e1, 0.0), sel(rebound, k_r * P, 0.0)))
+    if len(q) > 8:  # the measured curves, where a corner has them
+        mean_damper, c_eq, stops = _curves(mean_damper, c_eq, stops, c, q, mu_f, sf, sv, ops)
+    mean_force = k * mu_f + mean_damper + stops[0][0] + stops[1][0]
+    k_eq = k + stops[0][1] + stops[1][1] + 0.0 * mu_f
     return mean_force, k_eq, c_eq + 0.0 * mu_f, P_bump, P_reb
 
 
@@ -130,7 +193,8 @@ def element_expectations(mu_f, sigma_f, sigma_v, k, c, q):
     mu_f, sigma_f : ndarray; mean and standard deviation of the stroke f_d, m
     sigma_v : ndarray; standard deviation of the stroke rate, m/s (its mean is zero)
     k, c : ndarray; the design's spring (N/m) and mean damping (N s/m)
-    q : ndarray, shape (8,), (D, 8) or (D, 4, 8); the element parameters (:meth:`Vehicle.element_array`),
+    q : ndarray, shape (W,), (D, W) or (D, 4, W); the element parameters (W = 8: the formula's; W = CORNER_WIDTH:
+        a corner's with its curves),
         one set for all, one per design (row d applies to row d of ``mu_f``, shape (D, 4)) or one per
         corner (:func:`workbench.statics.corner_element_parameters`); an absent knee or stop is an
         infinite knee velocity or gap
@@ -141,7 +205,7 @@ def element_expectations(mu_f, sigma_f, sigma_v, k, c, q):
     bump_probability, rebound_probability : ndarray; P(stop in contact)
     """
     q = np.asarray(q, dtype=float)
-    cols = [q[j] if q.ndim == 1 else q[:, j, None] if q.ndim == 2 else q[:, :, j] for j in range(8)]
+    cols = [q[j] if q.ndim == 1 else q[:, j, None] if q.ndim == 2 else q[:, :, j] for j in range(q.shape[-1])]
     present = tuple(np.isfinite(cols[j]) for j in (1, 3, 6))
     shape = np.shape(mu_f)
     with np.errstate(invalid="ignore", over="ignore"):  # the branches of absent elements are discarded
@@ -211,7 +275,7 @@ def equivalent_linearization(system: SystemMatrices, road: Road, vehicle: Vehicl
 
     The designs are iterated together, each to its own fixed point: a design leaves the batch when
     it has converged, so its result does not depend on the others in the batch. ``elements``
-    (D, 9): per-design element parameters (:func:`workbench.vehicle.vehicle_batch`) in place of
+    (D, ELEMENT_WIDTH): per-design element parameters (:func:`workbench.vehicle.vehicle_batch`) in place of
     ``vehicle``'s.
     """
     lines = road_lines(road, vehicle.linear_part(), discretisation)

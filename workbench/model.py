@@ -291,7 +291,7 @@ def system_matrices(designs: Design | Sequence[Design] | np.ndarray,
     vehicle : Vehicle, optional
         Fixed parameters; default :class:`Vehicle` (). With a payload, the model of the laden car
         about its laden rest position (:func:`laden_statics`).
-    elements : ndarray, shape (n, 9), optional
+    elements : ndarray, shape (n, ELEMENT_WIDTH), optional
         Per-design element parameters (:func:`vehicle_batch`), for the laden rest position on stops.
     """
     vehicle = vehicle or Vehicle()
@@ -317,7 +317,7 @@ def _equilibrium(x: np.ndarray, vehicle: Vehicle, K: np.ndarray, stroke: np.ndar
     unladen = vehicle.unladen()
     G0 = _evaluate_mapped("outputs", x[:1], unladen)[4][0, :, 0]  # Eqs. 30-33 of the unladen car
     springs = corner_rates(x)[0]
-    q = np.tile(vehicle.element_array()[:8], (x.shape[0], 1)) if elements is None else elements[:, :8]
+    q = np.tile(vehicle.element_array(), (x.shape[0], 1)) if elements is None else elements
     try:
         return static_equilibrium(K, stroke, springs, G0, payload_force(vehicle.payload, vehicle.body_mass, vehicle.g),
                                   np.ascontiguousarray(q, dtype=float), mass=vehicle.laden_mass,

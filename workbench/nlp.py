@@ -239,6 +239,8 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     stroke convention; F2 in the signed one only (:meth:`Conventions.require_zero_mean_f2`).
     """
     from workbench.equivalent import _CasadiOps, gaussian_element
+    from workbench.statics import corner_element_parameters
+    from workbench.curves import CURVE_FIELDS
     from workbench.vehicle import ELEMENT_FIELDS, ELEMENT_PARAMETERS
     conventions.require_zero_mean_f2("the equivalent-linear objectives of a nonlinear car (Ipopt refinement)")
     if jit is None:
@@ -246,7 +248,7 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     road = (road or Road()).require_analytic_velocity()
     vehicle = vehicle or Vehicle()
     for name in variables:
-        if name not in ELEMENT_FIELDS or name == "tyre_contact":
+        if name not in ELEMENT_FIELDS or name == "tyre_contact" or name in CURVE_FIELDS:
             raise InputError("design variable", name, "an element field of the vehicle for the equivalent-linear "
                              "objectives (damper_ratio, damper_knee_velocity, damper_knee_slope, the stops' gaps and "
                              "stiffnesses)")
@@ -265,6 +267,9 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     values = vehicle.element_array()
     q = [x[6 + variables.index(name)] if name in variables else float(values[j])
          for j, name in enumerate(ELEMENT_PARAMETERS[:8])]
+    if not vehicle.is_linear:  # the measured curves: numbers, one a corner
+        corners = corner_element_parameters(values[None, :], np.zeros((1, 4)))[0]
+        q += [ca.DM(corners[:, j]) for j in range(8, corners.shape[1])]
     present = (vehicle.damper_knee_velocity is not None, vehicle.bump_gap is not None, vehicle.rebound_gap is not None)
     model = symbolic_model()
     outputs = model.outputs(xd, p)

@@ -26,7 +26,8 @@ from workbench.road import Road
 from workbench.statics import corner_element_parameters
 from workbench.timedomain import InitialState, TimeResponse
 from workbench.model import SystemMatrices, system_matrices
-from workbench.vehicle import Design, Vehicle
+from workbench.elements import DAMPER_SCALE
+from workbench.vehicle import AXLE_WIDTH, Design, Vehicle
 
 
 def casadi_equation_of_motion(design: Design, vehicle: Vehicle):
@@ -78,7 +79,8 @@ def step_newton(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.
     controlled = bool(np.any(cp[:, :, 7] != 0))
     if controlled and np.any((cp[:, :, 7] >= 1) & (cp[:, :, 7] <= 3)):  # a semi-active damper replaces the damper
         q = q.copy()
-        q[:, 0], q[:, 1] = 1.0, np.inf  # its law is c(t)·v: symmetric, without a knee
+        q[:, 0], q[:, 1] = 1.0, np.inf  # its law is c(t)·v: symmetric, without a knee, and no damper curve
+        q[:, 9 + DAMPER_SCALE - 8] = q[:, 9 + AXLE_WIDTH + DAMPER_SCALE - 8] = 0.0
     force = np.empty((D, R, 4, n)) if records and controlled else empty
     ctl = np.zeros((D, R, 3))
     fail = newmark_newton(M, C0, K0, S, k, c, np.ascontiguousarray(system.static_load), vehicle.tyre_stiffness,

@@ -19,6 +19,7 @@ from workbench.road import ROAD_CLASSES, ROAD_DEFAULTS
 
 from workbench.newmark import DISCRETISATIONS, INITIAL_STATES
 from workbench.settings import CONVENTION_CHOICES
+from workbench.curves import CURVE_FIELDS, KINDS, Curve
 from workbench.vehicle import TYRE_CONTACTS, VEHICLE_FIELDS
 from workbench.constraints import COMFORT_OBJECTIVES, CONSTRAINT_QUANTITIES, _LIMIT_WORDS, _limit_ok
 
@@ -86,6 +87,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                    for name in ("bump_gap", "bump_stiffness", "bump_stiffness_cubic", "rebound_gap",
                                 "rebound_stiffness")},
                 "tyre_contact": _choice(None, TYRE_CONTACTS),
+                **{name: Key((str, dict, Curve), None, lambda v: not isinstance(v, str) or bool(v.strip()),
+                             f"the path of a CSV file ({KINDS[kind][0]}, force; relative to the file that names it) "
+                             f"or a table {{{KINDS[kind][0]} = [...], force = [...]}}")
+                   for name, kind in CURVE_FIELDS.items()},
                 "payload": PAYLOAD},
     "design": {
         "reference": Key((dict,), None),
@@ -220,7 +225,7 @@ def _check(path: Path, section: str, name: str, spec: Key, value: Any) -> Any:
 
 def _type_words(spec: Key) -> str:
     names = {int: "an integer", float: "a number", str: "a string", dict: "a table", bool: "true or false",
-             list: "an array"}
+             list: "an array", Curve: "a curve"}
     words = " or ".join(dict.fromkeys(names[t] for t in spec.types))
     return f"{words}" + (f" ({spec.accepted})" if spec.accepted else "")
 

@@ -29,13 +29,14 @@ from typing import Iterator
 import numpy as np
 
 from workbench.control import CONTROLLER_UNITS, Controller
+from workbench.curves import CURVE_FIELDS
 from workbench.errors import InputError, one_of
 from workbench.vehicle import (
     ALL_VEHICLE_FIELDS, DESIGN_NAMES, DESIGN_UNITS, ELEMENT_FIELDS, VEHICLE_FIELDS, Design, DesignBounds, Vehicle,
 )
 
-#: Vehicle fields that may be design variables: every numeric field (not ``tyre_contact``).
-VARIABLE_FIELDS: tuple[str, ...] = tuple(f for f in ALL_VEHICLE_FIELDS if f != "tyre_contact")
+#: Vehicle fields that may be design variables: every numeric field (not ``tyre_contact`` nor a curve).
+VARIABLE_FIELDS: tuple[str, ...] = tuple(f for f in ALL_VEHICLE_FIELDS if f != "tyre_contact" and f not in CURVE_FIELDS)
 #: Units of the vehicle fields, for tables and axes.
 VEHICLE_UNITS: dict[str, str] = {
     "seat_mass": "kg", "body_mass": "kg", "pitch_inertia": "kg m²", "roll_inertia": "kg m²",

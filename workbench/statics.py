@@ -26,7 +26,7 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from workbench.elements import element_laws
+from workbench.elements import CORNER_WIDTH, DAMPER_SCALE, element_laws
 from workbench.errors import InputError, NumericalError, keyword_checked, require_positive
 
 #: Largest payload (kg) and position (m) accepted: a passenger car's, with margin.
@@ -193,11 +193,12 @@ class Statics:
 
 
 def _stop_law(f: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The stops' force (law's sign) and its tangent at strokes f (D, 4), with parameters q (D, 8)."""
+    """The stops' force (law's sign) and its tangent at strokes f (D, 4), with each corner's parameters q
+    (D, 4, CORNER_WIDTH)."""
     D = f.shape[0]
     law = element_laws().suspension.map(4 * D)
     zeros = np.zeros((1, 4 * D))
-    F, dF, _ = law(f.reshape(1, -1), zeros, zeros, zeros, np.repeat(q, 4, axis=0).T)
+    F, dF, _ = law(f.reshape(1, -1), zeros, zeros, zeros, q.reshape(4 * D, -1).T)
     return np.asarray(F).reshape(D, 4), np.asarray(dF).reshape(D, 4)
 
 
@@ -213,11 +214,12 @@ def static_equilibrium(K: np.ndarray, stroke: np.ndarray, springs: np.ndarray, u
     springs : ndarray, shape (D, 4), the corner springs kᵢ, N/m
     unladen_loads : ndarray, shape (4,), the unladen static loads (Eqs. 30-33), N
     force : ndarray, shape (8,), the payloads' generalized weight ΔF (:func:`payload_force`)
-    q : ndarray, shape (D, 8), the element parameters (``Vehicle.element_array()[:8]``)
+    q : ndarray, shape (D, ELEMENT_WIDTH), the element parameters (``Vehicle.element_array()``)
     """
     D = K.shape[0]
+    q = corner_element_parameters(q, np.zeros((D, 4)))  # each corner's, about the unladen rest position
     dz = np.linalg.solve(K, np.broadcast_to(force, (D, 8))[..., None])[..., 0]
-    has_stops = bool(np.any(np.isfinite(q[:, 3]) | np.isfinite(q[:, 6])))
+    has_stops = bool(np.any(np.isfinite(q[:, :, 3]) | np.isfinite(q[:, :, 6])))
     iterations = np.ones(D, dtype=int)
     scale = max(1.0, float(np.abs(force).max()))
     if has_stops:
@@ -287,13 +289,20 @@ def _frequency(sag: float, g: float = 9.807) -> float:
 
 
 def corner_element_parameters(q: np.ndarray, static_stroke: np.ndarray) -> np.ndarray:
-    """Each corner's element parameters about the laden position, shape (D, 4, 8) from q (D, 8).
+    """Each corner's element parameters about the laden position, shape (D, 4, CORNER_WIDTH) from q
+    (D, ELEMENT_WIDTH), :meth:`Vehicle.element_array`: the formula's eight, then its axle's curves (the front
+    corners FR, FL the front's, RL, RR the rear's).
 
     The stroke about the laden position is f = f_total − f_s: the bump gap becomes g_b + f_s and the
     rebound gap g_r − f_s (an absent stop's infinite gap stays infinite); a gap below zero is a stop
     in contact at rest.
     """
-    out = np.repeat(np.asarray(q, dtype=float)[:, None, :8], 4, axis=1)
+    q = np.asarray(q, dtype=float)
+    width = CORNER_WIDTH - DAMPER_SCALE  # an axle's curves
+    out = np.empty((q.shape[0], 4, CORNER_WIDTH))
+    out[:, :, :8] = q[:, None, :8]
+    out[:, :2, 8:] = q[:, None, 9:9 + width]
+    out[:, 2:, 8:] = q[:, None, 9 + width:9 + 2 * width]
     out[:, :, 3] = out[:, :, 3] + static_stroke
     out[:, :, 6] = out[:, :, 6] - static_stroke
     return out

@@ -22,6 +22,10 @@ import numpy as np
 from workbench.errors import (
     InputError, OutOfBoundsWarning, keyword_checked, one_of, require_nonnegative, require_positive,
 )
+from workbench.curves import CURVE_FIELDS, Curve, as_curve
+from workbench.elements import (
+    BUMP_CURVE, BUMP_TABLE, CORNER_WIDTH, DAMPER_SCALE, DAMPER_TABLE, REBOUND_CURVE, REBOUND_TABLE, TABLE_WIDTH,
+)
 from workbench.statics import LADEN_FIELDS, Payload, as_payloads, laden_fields
 
 
@@ -71,6 +75,11 @@ class Vehicle:
     ``bump_stiffness_cubic`` (N/m³); a rebound stop ``rebound_gap`` (m of extension) with
     ``rebound_stiffness`` (N/m); ``tyre_contact`` ``"bilateral"`` (the paper: the tyre can pull)
     or ``"unilateral"`` (the total tyre force is clipped at zero: the wheel lifts off).
+
+    Measured curves (:class:`workbench.curves.Curve`, per axle; a CSV path or a table of arrays is read
+    into one) replace the formulas: ``damper_curve_front``/``_rear`` the damper (scaled by the design's
+    damping over the curve's slope at zero), ``bump_curve_*`` and ``rebound_curve_*`` the stops beyond
+    their gaps.
     """
 
     seat_mass: float = 90.0            # m1, kg (seat and driver)
@@ -97,6 +106,12 @@ class Vehicle:
     rebound_gap: float | None = None            # g_r, m of extension from static (None: no rebound stop)
     rebound_stiffness: float = 0.0              # k_r, N/m
     tyre_contact: str = "bilateral"             # 'bilateral' (the paper) or 'unilateral' (lift-off)
+    damper_curve_front: Curve | None = None     # measured damper, velocity m/s (> 0 rebound) -> force N
+    damper_curve_rear: Curve | None = None      # (workbench.curves; None: the formula damper above)
+    bump_curve_front: Curve | None = None       # measured bump stop, deflection beyond bump_gap m -> force N
+    bump_curve_rear: Curve | None = None        # (None: the linear + cubic stop above)
+    rebound_curve_front: Curve | None = None    # measured rebound stop, deflection beyond rebound_gap m -> N
+    rebound_curve_rear: Curve | None = None     # (None: the linear stop above)
     payload: tuple[Payload, ...] = ()           # point masses on the body (workbench.statics); the fields
                                                 # above stay the unladen car's
 
@@ -115,19 +130,34 @@ class Vehicle:
             set_(self, name, require_nonnegative(f"vehicle.{name}", getattr(self, name)))
         if self.tyre_contact not in TYRE_CONTACTS:
             raise InputError("vehicle.tyre_contact", self.tyre_contact, "'bilateral' or 'unilateral'")
-        # Every accepted parameter acts: a stop needs both its gap and a stiffness, a knee slope its knee.
-        if (self.bump_gap is None) != (self.bump_stiffness == 0 and self.bump_stiffness_cubic == 0):
-            raise InputError("vehicle.bump_gap", self.bump_gap, "a gap together with bump_stiffness or "
-                             "bump_stiffness_cubic > 0 (a bump stop needs both), or neither")
-        if (self.rebound_gap is None) != (self.rebound_stiffness == 0):
-            raise InputError("vehicle.rebound_gap", self.rebound_gap, "a gap together with rebound_stiffness > 0 "
-                             "(a rebound stop needs both), or neither")
-        if self.damper_knee_velocity is None and self.damper_knee_slope != 1.0:
-            raise InputError("vehicle.damper_knee_slope", self.damper_knee_slope,
-                             "1 unless damper_knee_velocity is given (the slope applies above the knee)")
+        for name in CURVE_FIELDS:
+            set_(self, name, as_curve(getattr(self, name), name))
+        self._refuse_idle_parameters()
         if self.payload:
             laden_fields({n: getattr(self, n) for n in LADEN_FIELDS}, self.payload)  # refuses a CG off the car
         self._refuse_tipping()
+
+    def _refuse_idle_parameters(self) -> None:
+        """Every accepted parameter acts: a stop needs its gap and a stiffness or a curve at each axle, a knee
+        slope its knee, and a formula no axle uses is refused (both axles' curves replace it)."""
+        for stop, formula in (("bump", ("bump_stiffness", "bump_stiffness_cubic")), ("rebound", ("rebound_stiffness",))):
+            curves = [getattr(self, f"{stop}_curve_{axle}") is not None for axle in ("front", "rear")]
+            stiff = any(getattr(self, n) != 0 for n in formula)
+            gap = getattr(self, f"{stop}_gap")
+            if (gap is None) == (stiff or any(curves)) or (gap is not None and not stiff and not all(curves)):
+                raise InputError(f"vehicle.{stop}_gap", gap, f"a gap together with {' or '.join(formula)} > 0 or a "
+                                 f"{stop}_curve at each axle without one (a {stop} stop needs both), or neither")
+            if all(curves) and stiff:
+                raise InputError(f"vehicle.{formula[0]}", getattr(self, formula[0]), f"0 with {stop}_curve_front and "
+                                 f"{stop}_curve_rear (the curves replace the formula at both axles)")
+        if self.damper_knee_velocity is None and self.damper_knee_slope != 1.0:
+            raise InputError("vehicle.damper_knee_slope", self.damper_knee_slope,
+                             "1 unless damper_knee_velocity is given (the slope applies above the knee)")
+        if self.damper_curve_front is not None and self.damper_curve_rear is not None:
+            for name in ("damper_ratio", "damper_knee_velocity", "damper_knee_slope"):
+                if getattr(self, name) != ELEMENT_DEFAULTS[name]:
+                    raise InputError(f"vehicle.{name}", getattr(self, name), f"{ELEMENT_DEFAULTS[name]} with "
+                                     "damper_curve_front and damper_curve_rear (the curves replace the formula)")
 
     def _refuse_tipping(self) -> None:
         """Refuse a seat placed so far out that one axle or one side would carry the body and seat's weight
@@ -174,19 +204,39 @@ class Vehicle:
     def is_linear(self) -> bool:
         """True for the paper's linear car: no nonlinear element active."""
         return (self.damper_ratio == 1.0 and self.damper_knee_velocity is None and self.bump_gap is None
-                and self.rebound_gap is None and self.tyre_contact == "bilateral")
+                and self.rebound_gap is None and self.tyre_contact == "bilateral"
+                and all(getattr(self, n) is None for n in CURVE_FIELDS))
 
     def element_array(self) -> np.ndarray:
-        """Parameters of the nonlinear element laws in :data:`ELEMENT_PARAMETERS` order, shape (9,).
+        """Parameters of the nonlinear element laws, shape (:data:`ELEMENT_WIDTH`,): the nine of
+        :data:`ELEMENT_PARAMETERS`, then the front and the rear axle's curves (each a corner's entries from
+        :data:`workbench.elements.DAMPER_SCALE` on; :func:`workbench.statics.corner_element_parameters`).
 
         An absent knee or stop is an infinite knee velocity or gap; ``unilateral`` is 1 or 0.
         """
         inf = np.inf
-        return np.array([self.damper_ratio, inf if self.damper_knee_velocity is None else self.damper_knee_velocity,
-                         self.damper_knee_slope, inf if self.bump_gap is None else self.bump_gap,
-                         self.bump_stiffness, self.bump_stiffness_cubic,
-                         inf if self.rebound_gap is None else self.rebound_gap, self.rebound_stiffness,
-                         1.0 if self.tyre_contact == "unilateral" else 0.0])
+        formula = [self.damper_ratio, inf if self.damper_knee_velocity is None else self.damper_knee_velocity,
+                   self.damper_knee_slope, inf if self.bump_gap is None else self.bump_gap,
+                   self.bump_stiffness, self.bump_stiffness_cubic,
+                   inf if self.rebound_gap is None else self.rebound_gap, self.rebound_stiffness,
+                   1.0 if self.tyre_contact == "unilateral" else 0.0]
+        out = np.zeros(ELEMENT_WIDTH)
+        out[:9] = formula
+        for a, axle in enumerate(("front", "rear")):
+            block = out[9 + a * AXLE_WIDTH: 9 + (a + 1) * AXLE_WIDTH]  # a corner's q from DAMPER_SCALE on
+            damper, bump, pull = (getattr(self, f"{kind}_curve_{axle}") for kind in ("damper", "bump", "rebound"))
+            for flag, at, curve in ((DAMPER_SCALE, DAMPER_TABLE, damper), (BUMP_CURVE, BUMP_TABLE, bump),
+                                    (REBOUND_CURVE, REBOUND_TABLE, pull)):
+                if curve is not None:
+                    block[flag - 8] = 1.0 / curve.slope_at_zero if flag == DAMPER_SCALE else 1.0
+                    block[at - 8: at - 8 + TABLE_WIDTH] = curve.table()
+        return out
+
+    def corner_parameters(self) -> np.ndarray:
+        """Each corner's element parameters at the unladen rest position, shape (4, CORNER_WIDTH): what the
+        laws of :mod:`workbench.elements` read (:func:`workbench.statics.corner_element_parameters`)."""
+        from workbench.statics import corner_element_parameters
+        return corner_element_parameters(self.element_array()[None, :], np.zeros((1, 4)))[0]
 
     def linear_part(self) -> "Vehicle":
         """The same vehicle with every nonlinear element removed (the paper's linear car)."""
@@ -217,7 +267,8 @@ class Vehicle:
 
     def to_dict(self) -> dict:
         """Every field, the nonlinear elements included; ``payload`` (a list of tables) only when there is one."""
-        out = {n: getattr(self, n) for n in ALL_VEHICLE_FIELDS}
+        out = {n: getattr(self, n) for n in ALL_VEHICLE_FIELDS if n not in CURVE_FIELDS}
+        out.update({n: getattr(self, n).to_dict() for n in CURVE_FIELDS if getattr(self, n) is not None})
         if self.payload:
             out["payload"] = [p.to_dict() for p in self.payload]
         return out
@@ -266,13 +317,17 @@ class Vehicle:
         payloads, and a stable hash of every field (``sha256``, of the sorted JSON of :meth:`to_dict`)."""
         default = Vehicle()
         changed = {n: getattr(self, n) for n in ALL_VEHICLE_FIELDS if getattr(self, n) != getattr(default, n)}
+        for name in CURVE_FIELDS:  # a curve's points, and where they came from (not part of the hash)
+            if name in changed:
+                changed[name] = {**changed[name].to_dict(), "source": changed[name].source}
         digest = hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
         return {"changed": changed, "payload": [p.to_dict() for p in self.payload], "sha256": digest}
 
     def describe(self) -> str:
         """One line for a text header: the paper's car, or what differs from it."""
         rec = self.record()
-        parts = [f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in rec["changed"].items()]
+        parts = [f"{k}={v:g}" if isinstance(v, float) else f"{k}: {getattr(self, k).describe()}" if k in CURVE_FIELDS
+                 else f"{k}={v}" for k, v in rec["changed"].items()]
         parts += [f"payload {p.mass:g} kg at ({p.x:g}, {p.y:g}) m" for p in self.payload]
         return ("the paper's car" if not parts else "the paper's car with " + ", ".join(parts)) + \
             f" (vehicle sha256 {rec['sha256'][:12]})"
@@ -330,10 +385,18 @@ ELEMENT_DEFAULTS: dict = {f.name: f.default for f in dataclasses.fields(Vehicle)
 VEHICLE_FIELDS: tuple[str, ...] = ALL_VEHICLE_FIELDS[:ALL_VEHICLE_FIELDS.index("damper_ratio")]
 
 
-#: Order of :meth:`Vehicle.element_array`.
+#: Order of the first nine entries of :meth:`Vehicle.element_array`.
 ELEMENT_PARAMETERS: tuple[str, ...] = ("damper_ratio", "damper_knee_velocity", "damper_knee_slope", "bump_gap",
                                        "bump_stiffness", "bump_stiffness_cubic", "rebound_gap", "rebound_stiffness",
                                        "unilateral")
+
+
+#: An axle's curves in :meth:`Vehicle.element_array`: a corner's parameters from DAMPER_SCALE on.
+AXLE_WIDTH = CORNER_WIDTH - DAMPER_SCALE
+
+
+#: The length of :meth:`Vehicle.element_array`: the nine, then the front and the rear axle's curves.
+ELEMENT_WIDTH = 9 + 2 * AXLE_WIDTH
 
 
 def vehicle_batch(vehicle: "Vehicle | Sequence[Vehicle] | None", n_designs: int) -> tuple["Vehicle", np.ndarray | None]:
@@ -341,7 +404,7 @@ def vehicle_batch(vehicle: "Vehicle | Sequence[Vehicle] | None", n_designs: int)
 
     Per-design vehicles (a study whose design variables include vehicle fields) must share the
     linear model (:data:`VEHICLE_FIELDS`) and the tyre contact: the engines batch them with one
-    linear part and per-design element parameters ``elements`` (n, 9), :meth:`Vehicle.element_array`
+    linear part and per-design element parameters ``elements`` (n, ELEMENT_WIDTH), :meth:`Vehicle.element_array`
     order. ``base`` is a nonlinear member when there is one, so that the batch runs on the
     nonlinear engines; ``elements`` is None when every design has the same vehicle.
     """

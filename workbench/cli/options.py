@@ -129,6 +129,7 @@ def _design(args):
 def _vehicle(args, base=None):
     """The vehicle of ``--vehicle-file`` or ``base`` (default the paper's car), with ``--vehicle``'s fields on top and
     the ``--payload`` masses."""
+    from workbench.curves import CURVE_FIELDS
     from workbench.statics import Payload
     from workbench.vehicle import ALL_VEHICLE_FIELDS, OVERALL_FIELDS, Vehicle
     vehicle = base or Vehicle()
@@ -142,7 +143,7 @@ def _vehicle(args, base=None):
     if args.vehicle is not None or point:
         values = {} if args.vehicle is None else parse_assignments(
             ",".join(args.vehicle), option="--vehicle", prefix="vehicle", names=ALL_VEHICLE_FIELDS + OVERALL_FIELDS,
-            example="b_r=0.25", kind="vehicle parameter", strings=("tyre_contact",))
+            example="b_r=0.25", kind="vehicle parameter", strings=("tyre_contact", *CURVE_FIELDS))
         values = {**values, **point}  # the point's searched fields over the car of --vehicle
         overall = {k: values.pop(k) for k in OVERALL_FIELDS if k in values}
         vehicle = Vehicle.from_overall(base=vehicle, **overall, **values)

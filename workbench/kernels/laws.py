@@ -18,13 +18,20 @@ def sign(x):
 
 
 fabs = abs
+globals().update(elements.LAW_CONSTANTS)  # the constants the laws read: compile-time constants for numba
+
+
+#: Laws compiled as functions of their own, called rather than inlined: a curve's table is a loop, and inlined
+#: at each of the kernels' calls it multiplied the Newton kernel's compile time (15 s to 78 s on two cores).
+_CALLED = ("table_law", "curve_segments")
 
 
 def _compile_laws() -> dict:
     """Each law of :data:`workbench.elements.LAWS`, in its order, compiled: its own code object bound to this
     module's globals, where it finds ``fabs``, ``sign`` and the laws compiled before it by their names."""
     for name, law in elements.LAWS.items():
-        globals()[name] = numba.njit(cache=True, inline="always")(types.FunctionType(law.__code__, globals(), name))
+        inline = "never" if name in _CALLED else "always"
+        globals()[name] = numba.njit(cache=True, inline=inline)(types.FunctionType(law.__code__, globals(), name))
     return {name: globals()[name] for name in elements.LAWS}
 
 
@@ -48,7 +55,7 @@ def branch_code(f, fd, q, lifted):
     (:func:`workbench.elements.suspension_branch`) and a bit for lift-off (16); and whether a cubic bump
     stop is engaged (the law is then not linear within its branch)."""
     branch = _suspension_branch(f, fd, q)
-    return branch + (16 if lifted else 0), (branch & 4) != 0 and q[5] != 0.0
+    return branch + (16 if lifted else 0), (branch & 4) != 0 and q[5] != 0.0 and q[BUMP_CURVE] <= 0.0
 
 
 @numba.njit(cache=True, inline="always")

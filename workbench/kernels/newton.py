@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench._numba import in_chunks, numba, read_only
+from workbench.elements import CORNER_WIDTH
 from workbench.kernels.control import active_forces, clip_update, semi_active_update
 from workbench.kernels.laws import branch_code, corner_stroke, stop_force, stroke_rows, suspension_force, tyre_force
 from workbench.kernels.linalg import factor4, lu_solve4
@@ -115,10 +116,15 @@ _SLOT_BITS = FACTOR_SLOTS.bit_length() - 1
 _SLOTS_4, _SLOTS_8, _SLOTS_16 = 4 * FACTOR_SLOTS, 8 * FACTOR_SLOTS, 16 * FACTOR_SLOTS  # the table's sizes, as literals
 
 
+_Q_SIZE = 4 * CORNER_WIDTH  # the corners' element parameters, as a literal
+
+
 @numba.njit(cache=True, inline="always")
 def _factor_slot(codes):
-    """The table entry of the four corners' branch codes (5 bits each): a multiplicative hash."""
-    key = codes[0] | (codes[1] << 5) | (codes[2] << 10) | (codes[3] << 15)
+    """The table entry of the four corners' branch codes: a multiplicative hash (the formula's 5 bits a
+    corner, and its curves' segments above them, folded in)."""
+    key = codes[0] ^ (codes[1] << 5) ^ (codes[2] << 10) ^ (codes[3] << 15)
+    key ^= (codes[0] >> 5) * 40503 + (codes[1] >> 5) * 50929 + (codes[2] >> 5) * 62791 + (codes[3] >> 5) * 65497
     return ((key * 2654435761) & 0xFFFFFFFF) >> (32 - _SLOT_BITS)  # the top bits of a 32-bit product
 
 
@@ -274,11 +280,11 @@ def _newton_pairs(lo, hi, fail, M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral,
                 per_corner[j, i] = 0.0
         for i in range(4):
             kd[i], cd[i], Gd[i] = k[d, i], c[d, i], G[d, i]
-        qd = numba.carray(stack_array(32, np.float64), (4, 8))  # each corner's element parameters
+        qd = numba.carray(stack_array(_Q_SIZE, np.float64), (4, CORNER_WIDTH))  # each corner's element parameters
         Pd = numba.carray(stack_array(4, np.float64), 4)  # and its stops' force at rest
         for i in range(4):
             Pd[i] = P[d, i]
-            for j in range(8):
+            for j in range(CORNER_WIDTH):
                 qd[i, j] = q[d, i, j]
         square = numba.carray(stack_array(48, np.float64), (3, 4, 4))  # C₀, K₀ on DOFs 0-3, stroke rows
         C0d, K0d, Sh = square[0], square[1], square[2]
@@ -381,7 +387,7 @@ def newmark_newton(M, C0, K0, S, k, c, G, kt, ct, q, P, unilateral, r, rd, z0, v
     """Step D designs × R realizations (in parallel over the pairs).
 
     M (D, 8) diagonal masses; C0, K0 (D, 8, 8) the linear part (non-zero on DOFs 0-3 only); S (D, 4, 8)
-    stroke rows; k, c (D, 4); G (D, 4); q (D, 4, 8) each corner's element parameters and P (D, 4) its
+    stroke rows; k, c (D, 4); G (D, 4); q (D, 4, CORNER_WIDTH) each corner's element parameters and P (D, 4) its
     stops' force at rest (:func:`workbench.statics.corner_element_parameters`); r, rd (R, n, 4) road; z0, v0
     (D, R, 8). Outputs, always: ``stats`` (D, R, N_STATS), the state (z, ż) after the last step
     ``final`` (D, R, 16), Newton ``iterations`` (D, R); with ``accelerations``: z̈ of the seat, pitch
