@@ -38,6 +38,9 @@ coldstart
 control
     the controlled Newton stepper (each law) over the passive one on the same batch, and the bound's
     wall time on a 10 s window (benchmarks/control.py; about 3 min).
+curves
+    the nonlinear car on measured curves (the formula's sampled, and the dyno example) over the formula car
+    on the same batch (benchmarks/curves.py).
 surrogate
     plain against surrogate-assisted NSGA-II over 5 seeds (minutes; run only when named).
 what_if
@@ -454,6 +457,12 @@ def bench_control() -> dict:
     return run()
 
 
+def bench_curves() -> dict:
+    """Measured curves against the formulas they replace, in the Newton stepper (benchmarks/curves.py)."""
+    from benchmarks.curves import bench_curves as run
+    return run()
+
+
 def bench_surrogate() -> dict:
     """Plain against surrogate-assisted NSGA-II over 5 seeds (several minutes; see benchmarks/surrogate.py)."""
     from benchmarks.surrogate import run
@@ -473,6 +482,7 @@ SECTIONS: dict[str, Callable[[], dict]] = {
     "sensitivity": bench_sensitivity,
     "coldstart": bench_coldstart,
     "control": bench_control,
+    "curves": bench_curves,
     "surrogate": bench_surrogate,
 }
 

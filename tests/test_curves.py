@@ -256,7 +256,7 @@ def test_the_dyno_example_runs_in_evaluate_modal_optimize_and_refine(tmp_path):
         assert run.returncode == 0, run.stderr
     study = tmp_path / "dyno.toml"
     study.write_text(f"[study]\nname = \"dyno\"\n[vehicle]\nfile = \"{DYNO}\"\n[fidelity]\nmethod = \"frequency\"\n"
-                     "[optimizer]\npopulation = 8\ngenerations = 2\n")
+                     "[optimizer]\npopulation = 8\ngenerations = 2\n[designs_of_interest]\nrealizations = 2\n")
     for args in (["optimize", str(study), "--out", str(tmp_path / "out")],
                  ["refine", str(tmp_path / "out"), "--points", "1"]):
         run = subprocess.run(workbench + args, capture_output=True, text=True, cwd=tmp_path)
