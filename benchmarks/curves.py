@@ -3,10 +3,11 @@
 Three cars on the same road, designs and seeds, in one process: the formula car (an asymmetric digressive
 damper, linear bump and rebound stops, unilateral tyres), the same car with its damper and stops sampled
 into curves at their knees and at zero (the same physics: ``tests/test_curves.py`` finds its objectives
-equal to 1e-12), and the shipped dyno example (``studies/vehicles/dyno-example.toml``: 11-point damper
-sheets, 7-point stops) with unilateral tyres. Reported: ms per design-realization of each, and the ratios
-of the curve cars to the formula car (the cost of reading a table: its hinges are a loop of
-``TABLE_KNOTS`` in the law, and each hinge crossed is a branch of the factor table).
+equal to 1e-12), and the shipped dyno example (``studies/vehicles/dyno-example.toml``: 9-point damper
+sheets, a 9-point bump stop, a 5-point rebound stop) with unilateral tyres. Reported: ms per
+design-realization of each, and the ratios of the curve cars to the formula car (the cost of reading a
+table: its hinges are a loop of ``TABLE_KNOTS`` in the law, and each hinge crossed is a branch of the
+factor table).
 
     python -m benchmarks --only curves
 """
