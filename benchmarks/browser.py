@@ -62,6 +62,13 @@ _SCROLL = """const w = window.jupyterapp.shell.currentWidget; window.jupyterapp.
 _PANEL = """return Array.from(document.querySelectorAll('.jp-OutputArea-output img'))
   .filter(i => !i.closest('.jupyter-widgets')).map(i => i.src.length + ':' + i.src.slice(-64)).join('|');"""
 
+#: Where the first linked figure of the explorer's panel (its spectrum) stands on screen: its top and height, the
+#: viewport's height and the 3-D front's top, px.
+_PANEL_PLACE = """const gd = document.querySelector('.js-plotly-plot'); const cell = gd && gd.closest('.jp-Cell');
+  const img = cell && Array.from(cell.querySelectorAll('.jp-OutputArea-output img')).find(i => !i.closest('.jupyter-widgets'));
+  if (!img) return null; const r = img.getBoundingClientRect();
+  return {top: r.top, height: r.height, viewport: window.innerHeight, front_top: gd.getBoundingClientRect().top};"""
+
 
 class Lab:
     """JupyterLab on loopback with a headless Chromium attached (a context manager)."""
@@ -149,6 +156,11 @@ class Lab:
             self._wait(lambda: self.driver.execute_script(_PANEL) != before, "the front point's panel", timeout=30)
             times.append(time.perf_counter() - t0)
         return times
+
+    def panel_place(self) -> dict | None:
+        """Where the explorer's first linked figure stands after :meth:`click_to_panel` (the front scrolled to
+        the top of the screen): ``top``, ``height``, ``viewport`` and ``front_top``, px."""
+        return self.driver.execute_script(_PANEL_PLACE)
 
     def modebar(self) -> list[str]:
         """What the toolbars of the page's plotly figures offer, after a hover over each (plotly.js draws a

@@ -41,6 +41,11 @@ def test_every_cell_runs_without_error_and_widgets_render(lab, name, tmp_path):
         # the FrontExplorer's 3-D front renders (click_to_panel waits for it), and a click on a front point
         # redraws the linked panel (its display handles) in place, on screen
         assert len(lab.click_to_panel(points=(1, 2))) == 2
+        # and the user sees it change: with the front at the top of the screen, the panel's first figure (the
+        # spectrum) starts on screen with at least 150 px of it shown (its title, axes and the two curves'
+        # peaks; it started at 786 px of 857 before, issue 41)
+        place = lab.panel_place()
+        assert place is not None and 0 <= place["top"] <= place["viewport"] - 150, place
         _assert_nothing_leaves_the_machine(lab.modebar())
     if name == "04_what_if.ipynb":
         assert state["widgets"] >= 2, state  # rendered as controls, not as text

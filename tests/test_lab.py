@@ -33,7 +33,7 @@ def test_the_explorer_shows_the_picked_point_beside_x_r(small_result):
     np.testing.assert_array_equal(from_folder.data.X, in_memory.data.X)
     assert from_folder.data.interest.keys() == in_memory.data.interest.keys()
     k = 1
-    table, spectrum, history, conditions = in_memory.views(k)
+    spectrum, table, history, conditions = in_memory.views(k)  # the spectrum first: in view after a click
     frame = table.data
     assert list(frame.index) == ["x_R", f"point {k}"]
     np.testing.assert_array_equal(frame.loc[f"point {k}", list(in_memory.data.names)].to_numpy(float),
@@ -70,7 +70,7 @@ def test_the_copy_text_is_the_command_lines_design_of_the_point(small_result, ca
         np.testing.assert_array_equal(_design(args).to_array(), explorer.data.X[k])
     explorer.select(2)
     np.testing.assert_array_equal(explorer.selected_design.to_array(), explorer.data.X[2])
-    assert "workbench evaluate --design k_seat=" in explorer.views(2)[0].caption
+    assert "workbench evaluate --design k_seat=" in explorer.views(2)[1].caption
     study = load_study(Path(__file__).resolve().parents[1] / "studies" / "semi-active.toml")
     x = (study.space.lower + study.space.upper) / 2
     controlled = FrontExplorer.__new__(FrontExplorer)

@@ -117,6 +117,9 @@ def front_data(folder: str | Path) -> FrontData:
 #: this machine. plotly.js offers "Share chart..." (an upload to Plotly Cloud) when ``showSendToCloud`` is on, as
 #: plotly.py turns it on; its logo links to plotly's site. Both are off, the buttons removed, no server named
 #: (plotly.py 7 knows no other sharing option: showLink and showEditInChartStudio are refused as unknown).
+#: The height of the explorer's 3-D front, px: with its panel's first figure below it on one laptop screen.
+EXPLORER_HEIGHT = 470
+
 PLOTLY_CONFIG = {"displaylogo": False, "showSendToCloud": False, "plotlyServerURL": "",
                  "modeBarButtonsToRemove": ["sendChartToCloud", "sendDataToCloud"]}
 
@@ -155,7 +158,10 @@ def front_figure(data: FrontData, *, widget: bool = False):
                                        hoverinfo="skip", name=f"{name}: search, verified, re-evaluated"))
     traces.append(go.Scatter3d(x=[None], y=[None], z=[None], mode="markers", name="selected point (click one)",
                                marker=dict(color=SELECTED_MARKER[0], size=SELECTED_MARKER[1]), hoverinfo="skip"))
-    layout = go.Layout(title=f"Pareto front of {data.study}", margin=dict(l=0, r=0, t=40, b=0), height=560,
+    # The explorer's figure leaves its linked panel room below it: a click's spectrum then starts within an
+    # 857 px browser viewport scrolled to the figure (the report's page has no panel).
+    layout = go.Layout(title=f"Pareto front of {data.study}", margin=dict(l=0, r=0, t=40, b=0),
+                       height=EXPLORER_HEIGHT if widget else 560,
                        scene=dict(xaxis_title=OBJECTIVE_AXES[0], yaxis_title=OBJECTIVE_AXES[1],
                                   zaxis_title=OBJECTIVE_AXES[2]),
                        legend=dict(x=0, y=1, font=dict(size=11)))

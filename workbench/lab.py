@@ -55,7 +55,7 @@ class FrontExplorer:
     folder written by ``workbench optimize``. Shown in a notebook (the last expression of a cell),
     it draws the front as a plotly ``FigureWidget``: drag to rotate, hover a point for its design
     and objectives. A click on a front point (or :meth:`select`) highlights it and fills the panels:
-    the design beside x_R as a table, its seat-acceleration spectrum and time history beside x_R,
+    its seat-acceleration spectrum beside x_R's, the design beside x_R as a table, its time history,
     and with conditions its objectives at each one. The study's first condition's road and vehicle
     are used for the spectrum and the history.
     """
@@ -117,9 +117,9 @@ class FrontExplorer:
     def _ipython_display_(self) -> None:
         from IPython.display import HTML
         display(self.figure)
+        self.panel = Panel(4)  # right below the figure: a click's spectrum in view (the link after it)
         if self._csv is not None:
             display(HTML(self.download_link()))
-        self.panel = Panel(4)
         self.select(self.selected)
 
     def _clicked(self, trace, points, state) -> None:
@@ -143,8 +143,9 @@ class FrontExplorer:
             self.panel.show(*self.views(self.selected))
 
     def views(self, index: int) -> list:
-        """The panels of front point ``index``: its table beside x_R, the spectrum and time-history
-        figures, and its per-condition objectives (or a line saying there are none)."""
+        """The panels of front point ``index``: its seat-acceleration spectrum beside x_R's (first: in view
+        under the front after a click), its table beside x_R with the copy text, its time history, and its
+        per-condition objectives (or a line saying there are none)."""
         import pandas as pd
 
         from workbench import plotting
@@ -164,7 +165,7 @@ class FrontExplorer:
             rows[f"point {index}"] |= dict(zip(verified, data.verified[index]))
         table = (pd.DataFrame(rows).T[[*data.names, *search, *verified]]
                  .style.format("{:.5g}", na_rep="—")  # five significant digits: the objectives' noise is larger
-                 .set_caption("F1 in m/s², F3 in mm; the spectrum below is the frequency-domain estimate. "
+                 .set_caption("F1 in m/s², F3 in mm; the spectrum above is the frequency-domain estimate. "
                               f"Point {index} for the command line: workbench evaluate {self.copy_text(index)}"))
         X = np.array([[ref_design[k] for k in data.names], data.X[index]])
         first = None if study.mission is None else study.mission.conditions[0]
@@ -192,4 +193,4 @@ class FrontExplorer:
             conditions = pd.DataFrame({c["name"]: c["objectives"] for c in data.conditions[index]}).T
         else:
             conditions = Markdown("*One operating point: no per-condition objectives.*")
-        return [table, *figures, conditions]
+        return [*figures[:-1], table, figures[-1], conditions]  # spectrum (stationary roads), table, history
