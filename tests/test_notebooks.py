@@ -92,8 +92,14 @@ def _nbconvert(copies: list[Path], folder: Path) -> None:
         capture_output=True, text=True, cwd=copies[0].parent, env=clean_env(), timeout=CELL_TIMEOUT * 20)
     assert proc.returncode == 0, proc.stderr[-2000:]
     for copy in copies:
-        errors, images = outputs(nbformat.read(out / copy.name, as_version=4))
+        book = nbformat.read(out / copy.name, as_version=4)
+        errors, images = outputs(book)
         assert not errors and images >= 1, copy.name
+        # progress is a widget (tqdm.auto) or stdout, never a red stderr box; the Nyquist warning is said once, in
+        # prose, where a notebook uses the paper's grid (issue 41, item 8)
+        stderr = [o["text"] for cell in book.cells if cell.cell_type == "code" for o in cell.get("outputs", [])
+                  if o.get("output_type") == "stream" and o.get("name") == "stderr"]
+        assert not [t for t in stderr if "%|" in t or "NyquistWarning" in t], (copy.name, stderr)
 
 
 @pytest.mark.slow
