@@ -114,3 +114,22 @@ def test_the_front_downloads_as_its_csv_from_the_page(small_result):
     link = FrontExplorer(small_result).download_link()
     data = re.search(r'href="data:text/csv;base64,([^"]+)"', link).group(1)
     assert base64.b64decode(data).decode("utf-8") == front_csv(small_result) and 'download="small-front.csv"' in link
+
+
+def test_the_live_readout_gives_each_objective_beside_x_r_and_its_change():
+    # Issue 41, item 9: notebook 04's readout beside the sliders. Its numbers are the what-if's own objectives,
+    # printed to the tables' digits, and the change is (F - F_xR) / F_xR in % to 0.1 %.
+    import re
+
+    from workbench import Design
+    from workbench.lab import readout
+    from workbench.whatif import what_if
+    reference, current = what_if(Design()), what_if(Design(k_seat=10000, c_front=3500))
+    text = readout(current, reference)
+    for name, digits in (("F1", 4), ("F2", 4), ("F3", 2)):
+        value, base = current.objectives[name], reference.objectives[name]
+        cells = re.search(rf"<td[^>]*>{name}</td><td>([^<]+)</td><td>([^<]+)</td><td[^>]*>([^<]+)</td>", text)
+        assert cells.groups() == (f"{value:.{digits}f}", f"{base:.{digits}f}", f"{100 * (value / base - 1):+.1f} %")
+    assert "class C at 20 m/s" in text and current.comfort in text
+    with pytest.raises(InputError, match="reference.road = 'class D at 20 m/s'"):
+        readout(current, what_if(Design(), road_class="D"))

@@ -48,6 +48,36 @@ class Panel:
         self.handles[slot].update(obj)
 
 
+#: The live readout's objectives: name, unit and digits (the frequency-domain estimates are noise-free; F1 and
+#: F2 to four decimals, F3 to 0.01 mm, as the tables print them).
+READOUT = (("F1", "m/s²", 4), ("F2", "", 4), ("F3", "mm", 2))
+
+
+def readout(current, reference) -> str:
+    """The what-if's live readout, HTML: F1, F2 and F3 of the design on the sliders beside x_R's on the same
+    road, and each change against x_R in % (green when lower, the better; red when higher). ``current`` and
+    ``reference``: :class:`~workbench.whatif.WhatIf` answers on one road."""
+    import html
+    if current.road != reference.road:
+        raise InputError("reference.road", _road_text(reference.road), f"the current design's road, "
+                         f"{_road_text(current.road)} (a change against x_R on another road means nothing)")
+    rows = []
+    for name, units, digits in READOUT:
+        value, base = current.objectives[name], reference.objectives[name]
+        change = 100.0 * (value / base - 1.0)
+        colour = "#1a7f37" if change < -0.05 else ("#cf222e" if change > 0.05 else "inherit")
+        rows.append(f"<tr><td style='text-align:left'>{name}</td><td>{value:.{digits}f}</td><td>{base:.{digits}f}</td>"
+                    f"<td style='color:{colour}'>{change:+.1f} %</td><td style='text-align:left'>{units}</td></tr>")
+    return ("<table style='font-variant-numeric: tabular-nums'><tr><th></th><th>sliders</th><th>x_R</th>"
+            "<th>change</th><th></th></tr>" + "".join(rows) + "</table>"
+            f"<div>{html.escape(_road_text(current.road))}, frequency domain: "
+            f"<i>{html.escape(current.comfort)}</i></div>")
+
+
+def _road_text(road) -> str:
+    return f"{road.label} at {road.speed:g} m/s"
+
+
 class FrontExplorer:
     """A finished study's three-objective front that rotates and tells each point, with linked panels.
 

@@ -245,12 +245,16 @@ def sweep_parameter(design: Design, name: str, values: Sequence[float], *, road:
     return ParameterSweep(design, name, _frozen(values), _frozen(F), method)
 
 
-def time_check(design: Design, *, road: Road | None = None, vehicle: Vehicle | None = None,
+def time_check(design: Design | Sequence[Design], *, road: Road | None = None, vehicle: Vehicle | None = None,
                realizations: int = REALIZATIONS, seed: int = SEED, progress: bool = True,
                callback: Callable[[int], None] | None = None) -> Evaluation:
-    """The full time-domain evaluation of ``design`` (R realizations), with a tqdm progress bar."""
+    """The full time-domain evaluation of ``design`` (R realizations; several designs on the same roads, common
+    random numbers, as x_R beside the sliders' design), with a tqdm progress bar; ``callback`` is told the
+    design-realizations finished, chunk by chunk."""
     from tqdm.auto import tqdm
-    bar = tqdm(total=realizations, desc="time domain", unit="realization", disable=not progress)
+    n = 1 if isinstance(design, Design) else len(design)
+    bar = tqdm(total=realizations * n, desc="time domain", unit="realization" if n == 1 else "design-realization",
+               disable=not progress)
 
     def step(n: int) -> None:
         bar.update(n)
