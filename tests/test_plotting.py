@@ -268,3 +268,19 @@ def test_the_road_map_crosses_out_roads_beyond_the_linear_car_and_stars_the_curr
     assert len(crosses.get_xdata()) == out.sum()
     star = next(line for line in fig.axes[0].get_lines() if line.get_label() == "this road")
     assert list(star.get_xdata()) == [20.0] and star.get_ydata()[0] == pytest.approx(F[2, 1, 0], rel=1e-12)
+
+
+def test_the_conditions_heat_map_runs_by_the_missions_f1_and_frames_the_designs_of_interest():
+    # Issue 41, item 9 (notebook 06): the rows by the aggregate F1, best first, the conditions named along the
+    # top, and each design of interest's row named at the left and framed.
+    from workbench.plotting import conditions_heatmap_figure
+    rng = np.random.default_rng(3)
+    per = rng.uniform(0.2, 0.6, (5, 2, 3))
+    front_conditions = [[{"objectives": per[i, c].tolist()} for c in range(2)] for i in range(5)]
+    front_F = np.array([[0.5, 0, 0], [0.3, 0, 0], [0.4, 0, 0], [0.2, 0, 0], [0.6, 0, 0]])
+    fig = conditions_heatmap_figure(front_conditions, ["town", "motorway"], front_F=front_F, marked={"x_TP": 2})
+    ax = fig.axes[0]
+    np.testing.assert_array_equal(ax.images[0].get_array(), per[[3, 1, 2, 0, 4], :, 0])  # exact: a reordering
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["x_TP"] and list(ax.get_yticks()) == [2]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["town", "motorway"] and ax.xaxis.get_ticks_position() == "top"
+    assert len(ax.patches) == 1  # the frame of x_TP's row

@@ -283,3 +283,16 @@ def test_every_result_speaks_the_protocol(small_result):
             plt.close("all")
         if name in statistics:
             assert np.asarray(result.mean("F1")).shape == (1,) and result.var("F1") is not None, name
+
+
+def test_the_95_percent_intervals_are_student_t_on_the_realizations():
+    # objective_intervals against mean_confidence on the per-realization objectives themselves (t with R - 1
+    # degrees of freedom, ddof 1): two paths to one number, 1e-12 relative (rounding of a sum of squares).
+    from workbench import Design, evaluate
+    from workbench.evaluation import mean_confidence
+    from workbench.settings import TimeFidelity
+    ev = evaluate([Design(), Design(k_seat=9000)], fidelity=TimeFidelity(realizations=5))
+    want = np.stack([mean_confidence(getattr(ev.metrics, n).T)[1] for n in ("F1", "F2", "F3")], axis=-1)
+    np.testing.assert_allclose(ev.objective_intervals(), want, rtol=1e-12)
+    assert evaluate(Design(), fidelity=TimeFidelity(realizations=1)).objective_intervals() is None
+    assert not evaluate(Design(), method="frequency").objective_intervals().any()  # noise-free: zero

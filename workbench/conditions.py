@@ -250,6 +250,12 @@ class MissionResult(ResultTable):
         v = [getattr(r, "objective_variances", lambda: None)() for r in self.results]
         return None if any(x is None for x in v) else np.stack(v, axis=1)
 
+    def per_condition_intervals(self) -> np.ndarray | None:
+        """Half-widths of the 95 % confidence intervals of each condition's mean objectives, (D, C, 3)
+        (:meth:`~workbench.results.ResultTable.objective_intervals` of each condition's result)."""
+        v = [r.objective_intervals() for r in self.results]
+        return None if any(x is None for x in v) else np.stack(v, axis=1)
+
     def objectives(self) -> np.ndarray:
         """The aggregate objectives, shape (D, 3), by the mission's rules (:meth:`Mission.aggregate`)."""
         return self.mission.aggregate(self.per_condition())[0]

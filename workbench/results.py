@@ -54,6 +54,15 @@ class ResultTable:
         V = self.objective_variances()
         return None if V is None else np.sqrt(V / self.samples())
 
+    def objective_intervals(self) -> np.ndarray | None:
+        """Half-widths of the 95 % confidence intervals of the mean objectives, (D, 3): Student's t with R − 1
+        degrees of freedom on the standard errors (zero for a noise-free estimate, None for one realization)."""
+        se = self.objective_standard_errors()
+        if se is None or self.samples() < 2:
+            return None if se is None else np.zeros_like(se)
+        import scipy.stats  # a few hundred ms of import time, for this quantile only
+        return scipy.stats.t.ppf(0.975, self.samples() - 1) * se
+
     def samples(self) -> int:
         """Realizations behind each mean (1 for a noise-free estimate)."""
         return 1

@@ -5,10 +5,11 @@ and an evaluation's objectives.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from workbench.report import search_fidelity
 from workbench.vehicle import CORNERS
@@ -183,25 +184,39 @@ def worst_condition_front_figure(front_F: np.ndarray, front_conditions, names: S
     return fig
 
 
-def conditions_heatmap_figure(front_conditions, names: Sequence[str], *, fig: Figure | None = None) -> Figure:
-    """Front designs (rows, in front order) × conditions (columns) of F1, F2 and F3, one panel each,
-    with a colour bar per panel (no numbers drawn over the cells)."""
+def conditions_heatmap_figure(front_conditions, names: Sequence[str], *, front_F: np.ndarray | None = None,
+                              marked: Mapping[str, int] | None = None, fig: Figure | None = None) -> Figure:
+    """Front designs (rows) × conditions (columns, named along the top) of F1, F2 and F3, one panel each, with
+    a colour bar per panel (no numbers drawn over the cells). With ``front_F`` (the aggregates) the rows run by
+    the mission's F1, best first; ``marked`` names front indices (the designs of interest), labelled at the
+    left and framed."""
     per = _condition_objectives(front_conditions)
-    fig = _figure(fig, (4.2 * 3 + 1, 0.9 + 0.16 * per.shape[0] + 1.4))
+    order = np.arange(per.shape[0]) if front_F is None else np.argsort(np.asarray(front_F)[:, 0], kind="stable")
+    row = {int(k): r for r, k in enumerate(order)}
+    marks = {name: row[int(k)] for name, k in (marked or {}).items() if k is not None and int(k) in row}
+    fig = _figure(fig, (4.2 * 3 + 1.4, 1.6 + 0.16 * per.shape[0] + 0.6))
     axes = fig.subplots(1, 3)
     for j, ax in enumerate(axes):
-        im = ax.imshow(per[:, :, j], aspect="auto", cmap="viridis", interpolation="nearest")
-        ax.set_xticks(range(len(names)), names, rotation=40, ha="right", fontsize="x-small")
-        ax.set(ylabel="front design", title=_OBJ_LABELS[j])
+        im = ax.imshow(per[order, :, j], aspect="auto", cmap="viridis", interpolation="nearest")
+        ax.set_xticks(range(len(names)), names, rotation=40, ha="left", fontsize="x-small")
+        ax.xaxis.tick_top()
+        ax.set_xlabel(_OBJ_LABELS[j])  # the panel's name under it: the conditions' names are along the top
+        ax.set_yticks(sorted(marks.values()), [n for n, _ in sorted(marks.items(), key=lambda m: m[1])],
+                      fontsize="x-small")
+        for r in marks.values():
+            ax.add_patch(Rectangle((-0.5, r - 0.5), len(names), 1.0, fill=False, edgecolor="red", linewidth=1.4))
         fig.colorbar(im, ax=ax, shrink=0.8)
+    axes[0].set_ylabel("front designs, " + ("by the mission's F1, best first" if front_F is not None else
+                                            "in front order"))
     fig.suptitle("Each front design at each condition")
     return fig
 
 
-def static_positions_figure(labels: Sequence[str], statics, *, fig: Figure | None = None) -> Figure:
+def static_positions_figure(labels: Sequence[str], statics, *, bump_gap: float | None = None,
+                            fig: Figure | None = None) -> Figure:
     """Each corner's laden spring compression from the unladen static position (mm) and the stops'
     preload (N), one bar group per corner and one bar per condition (:class:`workbench.statics.Statics`
-    of one design each)."""
+    of one design each); ``bump_gap`` (m, from the unladen static position) draws where the bump stop begins."""
     fig = _figure(fig, (11, 3.8))
     axes = fig.subplots(1, 2)
     x = np.arange(len(CORNERS))
@@ -209,6 +224,10 @@ def static_positions_figure(labels: Sequence[str], statics, *, fig: Figure | Non
     for i, (label, s) in enumerate(zip(labels, statics)):
         axes[0].bar(x + (i - (len(labels) - 1) / 2) * width, 1000.0 * s.deflection_change[0], width, label=label)
         axes[1].bar(x + (i - (len(labels) - 1) / 2) * width, s.stop_preload[0], width, label=label)
+    if bump_gap is not None:
+        axes[0].axhline(1000.0 * bump_gap, color="red", linestyle="--", linewidth=1.0,
+                        label=f"bump stop ({1000.0 * bump_gap:g} mm)")
+        axes[0].legend(fontsize="x-small", loc="upper left")
     for ax, ylabel in zip(axes, ("laden compression from unladen (mm)", "stop preload at rest (N)")):
         ax.set_xticks(x, CORNERS)
         ax.set(ylabel=ylabel)
