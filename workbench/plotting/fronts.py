@@ -139,6 +139,10 @@ def refinement_figure(front_F: np.ndarray, points, *, fig: Figure | None = None)
     return fig
 
 
+#: Where a pair's number sits from its point, points: above right, below right, above left, below left.
+_PAIR_OFFSETS = ((14, 12), (14, -14), (-14, 12), (-14, -14))
+
+
 def two_fronts_figure(front_a: np.ndarray, front_b: np.ndarray, labels: tuple[str, str],
                       marked: Sequence[tuple[int, int]] = (), *, fig: Figure | None = None) -> Figure:
     """Two fronts in the F1-F2 and F1-F3 planes; ``marked`` pairs (index in a, index in b) are joined."""
@@ -149,7 +153,12 @@ def two_fronts_figure(front_a: np.ndarray, front_b: np.ndarray, labels: tuple[st
         ax.scatter(front_b[:, 0], front_b[:, j], s=14, marker="^", label=labels[1])
         for n, (ia, ib) in enumerate(marked):
             ax.plot([front_a[ia, 0], front_b[ib, 0]], [front_a[ia, j], front_b[ib, j]], color="k", lw=0.8)
-            ax.annotate(str(n + 1), (front_b[ib, 0], front_b[ib, j]), fontsize="small")
+            # a boxed number beside the pair's nonlinear end, offset in turn to four sides so that close pairs
+            # do not print over each other
+            ax.annotate(str(n + 1), (front_b[ib, 0], front_b[ib, j]), xytext=_PAIR_OFFSETS[n % 4],
+                        textcoords="offset points", fontsize="medium", fontweight="bold", ha="center", va="center",
+                        bbox=dict(boxstyle="circle,pad=0.2", facecolor="white", edgecolor="k", linewidth=0.6),
+                        arrowprops=dict(arrowstyle="-", color="k", linewidth=0.5))
         ax.set(xlabel=_OBJ_LABELS[0], ylabel=_OBJ_LABELS[j])
         ax.grid(True, alpha=0.3)
         ax.legend()
