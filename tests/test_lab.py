@@ -133,3 +133,17 @@ def test_the_live_readout_gives_each_objective_beside_x_r_and_its_change():
     assert "class C at 20 m/s" in text and current.comfort in text
     with pytest.raises(InputError, match="reference.road = 'class D at 20 m/s'"):
         readout(current, what_if(Design(), road_class="D"))
+
+
+def test_the_3d_front_says_which_designs_of_interest_lie_on_a_bound(small_result):
+    # Issue 41, item 6: the legend counts the variables on a bound of the search box, the hover names them.
+    from workbench.interactive import front_figure, result_front_data
+    data = result_front_data(small_result)
+    traces = {t.name.split(" ")[0]: t for t in front_figure(data).data
+              if t.mode == "markers" and t.name and t.name.startswith("x_")}
+    assert any(small_result.interest[n]["at_bounds"] for n in traces)  # the fixture has one: the test bites
+    for name, trace in traces.items():
+        bounds = small_result.interest[name]["at_bounds"]
+        assert trace.name.endswith(f", {len(bounds)} on a bound") == bool(bounds), trace.name
+        for variable, side in bounds.items():
+            assert f"{variable} ({side})" in trace.text[0]

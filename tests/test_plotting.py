@@ -101,7 +101,12 @@ def test_study_figures_from_a_result(small_result, no_engines):
     assert proj.get_xlabel() == "F1 comfort (m/s²)" and proj.get_ylabel() == "F2 road holding (-)"
     # every marker set names the fidelity it was computed at (search: 1 realization; designs of interest: 4)
     labels = [c.get_label() for c in proj.collections]
-    assert labels[0] == "Pareto front (1-realization means)" and "x_TP (4-realization means)" in labels
+    assert labels[0] == "Pareto front (1-realization means)"
+    # and a design with variables on a bound of the box says how many (issue 41, item 6)
+    for name in ("x_TP", "x_T3"):
+        n = len(small_result.interest[name]["at_bounds"])
+        want = f"{name} (4-realization means" + (f"; {n} on a bound)" if n else ")")
+        assert any(label == want or label.endswith(f"= {want}") for label in labels), (want, labels)
     # two close designs: one y-range for the four wheels, one legend, and their difference drawn
     loads = figs["time_load_factors.png"]
     assert len({ax.get_ylim() for ax in loads.axes}) == 1 and len(loads.legends) == 1

@@ -7,7 +7,7 @@ JupyterLab explorer show the same points with the same hover text. Computes noth
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +36,7 @@ class FrontData:
     conditions : list or None; each front design's per-condition figures (a mission study)
     study : str; the study's name
     fidelity : str; how the search objectives were computed, in words
+    at_bounds : dict; design of interest -> {variable: 'lower' or 'upper'}, its variables on a bound of the box
     """
 
     names: tuple[str, ...]
@@ -46,6 +47,7 @@ class FrontData:
     conditions: list | None
     study: str
     fidelity: str
+    at_bounds: dict = field(default_factory=dict)
 
     def hover(self, i: int) -> str:
         """Point ``i``'s name (the designs of interest it is), design and objectives with units (HTML)."""
@@ -77,6 +79,16 @@ def objectives_text(f) -> str:
     return f"F1 = {f[0]:.4f} m/s², F2 = {f[1]:.4f}, F3 = {f[2]:.2f} mm"
 
 
+def bounds_text(at_bounds: dict, *, short: bool = False) -> str:
+    """A design's variables on a bound of the search box, for a label (``short``: ', 4 on a bound') or a
+    hover line ('<br>on a bound: k_front (lower), c_rear (upper)'); '' when none is."""
+    if not at_bounds:
+        return ""
+    if short:
+        return f", {len(at_bounds)} on a bound"
+    return "<br>on a bound: " + ", ".join(f"{n} ({side})" for n, side in at_bounds.items())
+
+
 def result_front_data(result) -> FrontData:
     """The front of a :class:`~workbench.optimize.StudyResult` in memory, as :func:`front_data` reads it."""
     study = result.study
@@ -86,7 +98,8 @@ def result_front_data(result) -> FrontData:
     conditions = None if result.front_conditions is None else [  # objectives by name, as summary.json has them
         [{**c, "objectives": dict(zip(OBJECTIVES, c["objectives"]))} for c in per] for per in result.front_conditions]
     return FrontData(tuple(study.space.names), np.asarray(result.front_X), np.asarray(result.front_F),
-                     result.verified_F, interest, conditions, study.name, search_fidelity(study.fidelity))
+                     result.verified_F, interest, conditions, study.name, search_fidelity(study.fidelity),
+                     {n: dict(v.get("at_bounds") or {}) for n, v in result.interest.items()})
 
 
 def front_data(folder: str | Path) -> FrontData:
@@ -110,18 +123,19 @@ def front_data(folder: str | Path) -> FrontData:
                        np.array([v["objectives"][k] for k in OBJECTIVES]))
     conditions = [p["conditions"] for p in front] if all("conditions" in p for p in front) else None
     return FrontData(names, X, F, verified, interest, conditions, summary["study"],
-                     search_fidelity(summary["fidelity"]))
+                     search_fidelity(summary["fidelity"]),
+                     {n: dict(v.get("at_bounds") or {}) for n, v in summary["designs_of_interest"].items()})
 
 
 #: plotly's configuration for every figure the workbench makes: nothing in it can send the user's designs off
 #: this machine. plotly.js offers "Share chart..." (an upload to Plotly Cloud) when ``showSendToCloud`` is on, as
 #: plotly.py turns it on; its logo links to plotly's site. Both are off, the buttons removed, no server named
 #: (plotly.py 7 knows no other sharing option: showLink and showEditInChartStudio are refused as unknown).
-#: The height of the explorer's 3-D front, px: with its panel's first figure below it on one laptop screen.
-EXPLORER_HEIGHT = 470
-
 PLOTLY_CONFIG = {"displaylogo": False, "showSendToCloud": False, "plotlyServerURL": "",
                  "modeBarButtonsToRemove": ["sendChartToCloud", "sendDataToCloud"]}
+
+#: The height of the explorer's 3-D front, px: with its panel's first figure below it on one laptop screen.
+EXPLORER_HEIGHT = 470
 
 
 def front_figure(data: FrontData, *, widget: bool = False):
@@ -142,14 +156,16 @@ def front_figure(data: FrontData, *, widget: bool = False):
                                    marker=dict(size=4, color="rgba(0,0,0,0)", line=dict(color="royalblue", width=1)),
                                    customdata=every, text=[data.hover(i) for i in every], hoverinfo="text"))
     for name, (index, design, f) in data.interest.items():
-        label = name + ("" if index is None else f" (front point {index})")
+        bounds = data.at_bounds.get(name) or {}
+        label = name + ("" if index is None else f" (front point {index})") + bounds_text(bounds, short=True)
         colour = INTEREST_COLOURS.get(name, "orange")
         traces.append(go.Scatter3d(x=[f[0]], y=[f[1]], z=[f[2]], mode="markers", name=label, legendgroup=name,
                                    marker=dict(size=7, color=colour, symbol="diamond"),
                                    customdata=[-1 if index is None else index],
                                    text=[f"<b>{label}</b><br>" + "<br>".join(f"{k} = {_number(v)} {unit(k)}".rstrip()
                                                                              for k, v in design.items())
-                                         + f"<br>re-evaluated: {objectives_text(f)}"], hoverinfo="text"))
+                                         + f"<br>re-evaluated: {objectives_text(f)}" + bounds_text(bounds)],
+                                   hoverinfo="text"))
         if index is not None:  # one design in three places: search, verified, re-evaluated, joined
             path = [F[index]] + ([] if data.verified is None else [data.verified[index]]) + [f]
             P = np.array(path)

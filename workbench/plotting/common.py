@@ -41,17 +41,27 @@ _INTEREST_STYLE = {"x_R": ("k", "*"), "x_T1": ("tab:blue", "s"), "x_T2": ("tab:g
 
 
 def _merged_interest(interest: dict) -> list[tuple[str, str, str, np.ndarray]]:
-    """(label, colour, marker, objectives) of the designs of interest, one marker for designs at the same
-    objectives (x_T1 = x_TP), so that none hides another unnamed."""
+    """(label, colour, marker, objectives, variables on a bound) of the designs of interest, one marker for
+    designs at the same objectives (x_T1 = x_TP), so that none hides another unnamed."""
     groups: list[list] = []
     for name, item in interest.items():
         f = np.asarray(item["objectives"], dtype=float)
         same = next((g for g in groups if np.array_equal(g[1], f)), None)
         if same is None:
-            groups.append([[name], f])
+            groups.append([[name], f, len(item.get("at_bounds") or {})])
         else:
             same[0].append(name)
-    return [(" = ".join(names), *_INTEREST_STYLE.get(names[-1], ("tab:orange", "o")), f) for names, f in groups]
+    return [(" = ".join(names), *_INTEREST_STYLE.get(names[-1], ("tab:orange", "o")), f, n) for names, f, n in groups]
+
+
+def _interest_label(label: str, fidelity: str, on_bounds: int) -> str:
+    """A design of interest's legend entry: its name, the fidelity of its marker (' (4-realization means)'), and
+    how many of its variables lie on a bound of the search box (the optimum may lie beyond the box)."""
+    if not on_bounds:
+        return label + fidelity
+    if fidelity.endswith(")"):
+        return f"{label}{fidelity[:-1]}; {on_bounds} on a bound)"
+    return f"{label}{fidelity} ({on_bounds} on a bound)"
 
 
 def png(fig: Figure, *, dpi: float | None = None) -> bytes:

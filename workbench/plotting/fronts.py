@@ -13,7 +13,7 @@ from matplotlib.patches import Rectangle
 
 from workbench.report import search_fidelity
 from workbench.vehicle import CORNERS
-from workbench.plotting.common import _OBJ_LABELS, _figure, _merged_interest
+from workbench.plotting.common import _OBJ_LABELS, _figure, _interest_label, _merged_interest
 
 
 def front_plot(front_F: np.ndarray, interest: dict | None = None, *, ax=None, front_label: str = "Pareto front",
@@ -26,8 +26,9 @@ def front_plot(front_F: np.ndarray, interest: dict | None = None, *, ax=None, fr
     if bad.any():
         ax.scatter(front_F[bad, 0], front_F[bad, 1], front_F[bad, 2], c="tab:red", marker="x", s=30,
                    label="infeasible (violates the constraints)")
-    for label, colour, marker, f in _merged_interest(interest or {}):
-        ax.scatter([f[0]], [f[1]], [f[2]], c=colour, marker=marker, s=80, label=f"{label}{interest_label}",
+    for label, colour, marker, f, on_bounds in _merged_interest(interest or {}):
+        ax.scatter([f[0]], [f[1]], [f[2]], c=colour, marker=marker, s=80,
+                   label=_interest_label(label, interest_label, on_bounds),
                    depthshade=False)
     ax.set_xlabel(_OBJ_LABELS[0])
     ax.set_ylabel(_OBJ_LABELS[1])
@@ -58,8 +59,9 @@ def front_projections_figure(front_F: np.ndarray, interest: dict | None = None, 
                        label=verified_label)
             for a, b in zip(front_F, verified_F):
                 ax.plot([a[i], b[i]], [a[j], b[j]], color="tab:blue", lw=0.4, alpha=0.5)
-        for label, colour, marker, f in _merged_interest(interest or {}):
-            ax.scatter(f[i], f[j], c=colour, marker=marker, s=70, label=f"{label}{interest_label}")
+        for label, colour, marker, f, on_bounds in _merged_interest(interest or {}):
+            ax.scatter(f[i], f[j], c=colour, marker=marker, s=70,
+                       label=_interest_label(label, interest_label, on_bounds))
         ax.set(xlabel=_OBJ_LABELS[i], ylabel=_OBJ_LABELS[j], title=f"{_OBJ_LABELS[i].split()[0]} against "
                f"{_OBJ_LABELS[j].split()[0]}")
         ax.grid(True, alpha=0.3)
