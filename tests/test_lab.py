@@ -147,3 +147,23 @@ def test_the_3d_front_says_which_designs_of_interest_lie_on_a_bound(small_result
         assert trace.name.endswith(f", {len(bounds)} on a bound") == bool(bounds), trace.name
         for variable, side in bounds.items():
             assert f"{variable} ({side})" in trace.text[0]
+
+
+def test_a_debounced_callback_runs_once_with_the_last_change():
+    # Issue 41, item 10: a burst of changes (calls with no await between, as a held key's events queue) leaves
+    # one pending redraw, of the last change; outside an event loop the callback runs at once.
+    import asyncio
+
+    from workbench.lab import debounce
+    calls = []
+    later = debounce(calls.append, wait=0.05)
+
+    async def burst():
+        for value in range(5):
+            later(value)
+        assert calls == []  # nothing yet: the kernel is free
+        await asyncio.sleep(0.5)  # ten times the wait: the one pending call has run
+    asyncio.run(burst())
+    assert calls == [4]
+    later(7)
+    assert calls == [4, 7]

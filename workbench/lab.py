@@ -48,6 +48,30 @@ class Panel:
         self.handles[slot].update(obj)
 
 
+#: How long a control must rest before a debounced callback runs, s: longer than the gap between the key
+#: presses or drag events of one move, short enough to read as an answer to it.
+DEBOUNCE_S = 0.3
+
+
+def debounce(callback, wait: float = DEBOUNCE_S):
+    """``callback`` run once, ``wait`` s after the last of a burst of calls (a slider dragged, a key held), on the
+    kernel's event loop: the kernel is idle in between, so the control's own answer (the what-if) comes at once
+    and the slower figures follow when the control rests. Called outside an event loop, it runs at once."""
+    import asyncio
+    pending = []
+
+    def call(*args, **kwargs):
+        for handle in pending:
+            handle.cancel()
+        pending.clear()
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:  # a script, or a test: no loop to wait on
+            return callback(*args, **kwargs)
+        pending.append(loop.call_later(wait, lambda: callback(*args, **kwargs)))
+    return call
+
+
 #: The live readout's objectives: name, unit and digits (the frequency-domain estimates are noise-free; F1 and
 #: F2 to four decimals, F3 to 0.01 mm, as the tables print them).
 READOUT = (("F1", "m/s²", 4), ("F2", "", 4), ("F3", "mm", 2))
