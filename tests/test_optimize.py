@@ -323,3 +323,21 @@ def test_a_notebooks_kept_results_are_replayed_only_for_the_same_study(tmp_path)
     assert len(moved) == 1 and (moved[0] / "summary.json").exists()  # the old results are kept, not lost
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["optimizer"]["population"] == 6
+
+
+def test_a_kept_summary_is_read_only_when_it_and_the_archive_are_this_studys(tmp_path):
+    """Issue 41, item 10: notebook 05 reads only the summaries, and a screened study's replay repeats its GP
+    fits (24 s of notebook 05's 29 s second visit). kept_summary reads summary.json when it and the archive
+    carry the study's signature; a summary from another study, or none, is made again from the archive."""
+    from workbench.output import kept_summary
+    path = tmp_path / "study.toml"
+    path.write_text(small_text("time", 3))
+    study, said = load_study(path), []
+    first = kept_summary(study, tmp_path / "out", progress=False, say=said.append)
+    assert first["signature"] == study.signature() and said[0].startswith("small: no results kept yet")
+    again = kept_summary(study, tmp_path / "out", progress=False, say=said.append)
+    assert again == first and said[-1].endswith("read, nothing recomputed")
+    stale = dict(first, signature="0" * 64, front=[])  # a summary left by another study beside this archive
+    (tmp_path / "out" / "summary.json").write_text(json.dumps(stale))
+    remade = kept_summary(study, tmp_path / "out", progress=False, say=said.append)
+    assert "replayed from its archive" in said[-1] and remade["front"] == first["front"]

@@ -269,6 +269,7 @@ def _summary(result) -> dict:
     return {
         "study": study.name,
         "description": study.description,
+        "signature": study.signature(),  # of every setting the numbers depend on: kept results know their study
         "reference": {"design": ref["design"], "objectives": _obj(ref["objectives"]),
                       "variance": None if ref["variance"] is None else _obj(ref["variance"]),
                       **({"conditions": _conditions_json(ref["rms"]["conditions"])} if "conditions" in ref["rms"]

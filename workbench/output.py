@@ -282,6 +282,27 @@ def load_refinement(out_dir: str | Path) -> dict:
     return data
 
 
+def kept_summary(study: Study, out: str | Path, *, progress: bool = True, say=print) -> dict:
+    """``study``'s ``summary.json`` kept in ``out``, for a notebook that reads only the summary: read as it is
+    when both it and the archive carry this very study's signature (nothing runs, not even the replay, whose GP
+    fits a screened study repeats); otherwise :func:`kept_study` (replayed or run, and written), then read."""
+    from workbench.archive import stored_signature
+    out = Path(out)
+    path = out / "summary.json"
+    signature = study.signature()
+    if stored_signature(out / "archive.sqlite") == signature and path.is_file():
+        try:
+            summary = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):  # unreadable: made again from the archive below
+            summary = None
+        if isinstance(summary, dict) and summary.get("signature") == signature:
+            say(f"{study.name}: the summary kept in {out} is this study's (signature {signature[:12]}): read, "
+                "nothing recomputed")
+            return summary
+    kept_study(study, out, progress=progress, say=say)
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
 def kept_study(study: Study, out: str | Path, *, progress: bool = True, say=print):
     """The :class:`~workbench.optimize.StudyResult` of ``study`` kept in ``out`` for the next visit (a notebook's
     results): replayed from its archive when the archive was made by this very study (its signature, a hash
