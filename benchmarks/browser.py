@@ -5,8 +5,8 @@ notebooks and studies, a random token), opens each notebook in headless Chromium
 selenium, runs all its cells, and reports what a user sees: whether any cell shows an error,
 how many widgets rendered as controls, for ``03_design_session`` the time from a click on a
 front point of its FrontExplorer to the linked panel changing on screen, and for ``04_what_if``
-the time from a slider key press to the what-if image changing and to the kernel being idle again
-(the kernel idle before each); with ``--screenshots DIR`` each notebook's screens after run-all.
+the time from a slider key press to the what-if image changing, to the kernel being idle again and to
+the sweeps redrawn (the notebook settled before each); with ``--screenshots DIR`` each notebook's screens after run-all.
 
 Needs Debian's ``chromium`` and ``chromium-driver`` (``apt-get install chromium chromium-driver``)
 and ``pip install selenium``; run on demand, never as a timed test.
@@ -46,7 +46,8 @@ _STATE = """const w = window.jupyterapp && window.jupyterapp.shell.currentWidget
                    .filter(i => i.naturalWidth > 0 && i.getBoundingClientRect().width === 0).length,
           broken: document.body.innerText.includes('Error displaying widget')
                   || document.body.innerText.includes('could not be displayed')};"""
-_IMAGE = "const i = document.querySelector('.widget-image'); return i ? i.src : null;"
+#: Every image widget's picture, in page order (04_what_if: the what-if, the road sweep, the parameter sweep).
+_IMAGES = "return Array.from(document.querySelectorAll('.widget-image')).map(i => i.src);"
 _FRONT_READY = "const gd = document.querySelector('.js-plotly-plot'); return !!(gd && gd._fullData && gd._fullData.length);"
 _CLICK = """const gd = document.querySelector('.js-plotly-plot'); if (!gd || !gd._fullData) return false;
   const k = arguments[0], t = gd._fullData[0];
@@ -177,24 +178,34 @@ class Lab:
             ".concat(Array.from(document.querySelectorAll('.modebar a[href]')).map(a => 'link ' + a.href))")
 
     def slider_to_image(self, presses: int = 10) -> dict[str, list[float]]:
-        """Seconds from a key press on the first slider of 04_what_if to the what-if image changing
-        (``image``) and to the kernel being idle again (``idle``: the what-if figure and both sweeps,
-        which follow the sliders, redrawn)."""
+        """Seconds from a key press on the first slider of 04_what_if, the notebook settled before it, to the
+        what-if image changing (``image``), to the kernel being idle again (``idle``: free for the next change),
+        and to every image that follows the sliders redrawn and the kernel idle (``settled``: the sweeps, which
+        redraw when the controls rest, ``workbench.lab.debounce``)."""
         from selenium.webdriver.common.by import By
         from selenium.webdriver.common.keys import Keys
+
+        from workbench.lab import DEBOUNCE_S
         handle = self.driver.find_elements(By.CSS_SELECTOR, ".widget-slider .noUi-handle")[0]
         self.driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", handle)
-        times = {"image": [], "idle": []}
+        idle = lambda: self.driver.execute_script(_READY) == "idle"  # noqa: E731
+        times = {"image": [], "idle": [], "settled": []}
         for _ in range(presses):
             self._wait(lambda: self.driver.execute_script(_STATE)["idle"], "the kernel to be idle")
+            time.sleep(DEBOUNCE_S + 0.3)  # the last press's pending redraws have started ...
+            self._wait(idle, "the kernel to be idle")  # ... and finished: the notebook is settled
             time.sleep(0.3)
-            before = self.driver.execute_script(_IMAGE)
+            before = self.driver.execute_script(_IMAGES)
             t0 = time.perf_counter()
             handle.send_keys(Keys.ARROW_RIGHT)
-            self._wait(lambda: self.driver.execute_script(_IMAGE) != before, "the what-if image", timeout=30)
+            self._wait(lambda: self.driver.execute_script(_IMAGES)[0] != before[0], "the what-if image", timeout=30)
             times["image"].append(time.perf_counter() - t0)
-            self._wait(lambda: self.driver.execute_script(_READY) == "idle", "the kernel to be idle", timeout=30)
+            self._wait(idle, "the kernel to be idle", timeout=30)
             times["idle"].append(time.perf_counter() - t0)
+            self._wait(lambda: all(a != b for a, b in zip(self.driver.execute_script(_IMAGES), before)),
+                       "every image that follows the sliders", timeout=30)
+            self._wait(idle, "the kernel to be idle", timeout=30)
+            times["settled"].append(time.perf_counter() - t0)
         return times
 
     def screenshots(self, folder: Path, stem: str, *, pages: int = 12) -> list[Path]:
@@ -231,7 +242,9 @@ def run(presses: int = 10, screenshots: Path | None = None) -> dict:
                 out["slider_to_image_s"] = {"median": float(np.median(t["image"])), "min": min(t["image"]),
                                             "max": max(t["image"]), "presses": t["image"], "target": 0.25}
                 out["slider_to_idle_s"] = {"median": float(np.median(t["idle"])), "min": min(t["idle"]),
-                                           "max": max(t["idle"]), "presses": t["idle"]}
+                                           "max": max(t["idle"]), "presses": t["idle"], "target": 0.5}
+                out["slider_to_settled_s"] = {"median": float(np.median(t["settled"])), "min": min(t["settled"]),
+                                              "max": max(t["settled"]), "presses": t["settled"]}
     return out
 
 
