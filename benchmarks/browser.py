@@ -236,11 +236,11 @@ def run(presses: int = 10, screenshots: Path | None = None) -> dict:
             if name == "03_design_session.ipynb":
                 t = lab.click_to_panel(points=tuple(range(1, 11)))
                 out["click_to_panel_s"] = {"median": float(np.median(t)), "min": min(t), "max": max(t),
-                                           "clicks": t, "target": 0.5}
+                                           "clicks": t, "target": 0.4}
             if name == "04_what_if.ipynb":
                 t = lab.slider_to_image(presses)
                 out["slider_to_image_s"] = {"median": float(np.median(t["image"])), "min": min(t["image"]),
-                                            "max": max(t["image"]), "presses": t["image"], "target": 0.25}
+                                            "max": max(t["image"]), "presses": t["image"], "target": 0.2}
                 out["slider_to_idle_s"] = {"median": float(np.median(t["idle"])), "min": min(t["idle"]),
                                            "max": max(t["idle"]), "presses": t["idle"], "target": 0.5}
                 out["slider_to_settled_s"] = {"median": float(np.median(t["settled"])), "min": min(t["settled"]),

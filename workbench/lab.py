@@ -193,13 +193,21 @@ class FrontExplorer:
         with self.figure.batch_update():
             self.figure.data[0].marker.color = colour
             self.figure.data[0].marker.size = size
-        if self.panel is not None:
-            self.panel.show(*self.views(self.selected))
+        if self.panel is not None:  # each panel shown as soon as it is made: the spectrum first, on screen
+            shown = 0
+            for shown, part in enumerate(self._parts(self.selected), start=1):
+                self.panel.update(shown - 1, part)
+            for slot in range(shown, len(self.panel.handles)):
+                self.panel.update(slot, Markdown(""))
 
     def views(self, index: int) -> list:
-        """The panels of front point ``index``: its seat-acceleration spectrum beside x_R's (first: in view
-        under the front after a click), its table beside x_R with the copy text, its time history, and its
-        per-condition objectives (or a line saying there are none)."""
+        """The panels of front point ``index``, as :meth:`_parts` makes them, in a list."""
+        return list(self._parts(index))
+
+    def _parts(self, index: int):
+        """The panels of front point ``index``, made one by one: its seat-acceleration spectrum beside x_R's
+        (first: in view under the front after a click; stationary roads), its table beside x_R with the copy
+        text, its time history, and its per-condition objectives (or a line saying there are none)."""
         import pandas as pd
 
         from workbench import plotting
@@ -227,7 +235,6 @@ class FrontExplorer:
         X6, vehicles = study.space.split(X, study.vehicle if first is None else first.vehicle(study.vehicle))
         per = [vehicles] * 2 if not isinstance(vehicles, list) else vehicles
         labels = ["x_R", f"point {index}"]
-        figures = []
         if road.stationary:  # the spectrum redrawn in place over x_R's (cached): only the design's part moves
             if self._reference is None:
                 self._reference = seat_spectrum(Design.from_array(X6[0]), road=road, vehicle=per[0])
@@ -236,15 +243,15 @@ class FrontExplorer:
                 self._spectrum = plotting.WhatIfView(current, self._reference, label=labels[1])
             else:
                 self._spectrum.update(current, self._reference, label=labels[1])
-            figures.append(Image(data=self._spectrum.png()))
+            yield Image(data=self._spectrum.png())
+        yield table
         seed = study.designs_of_interest["seed"]
         response = simulate(X6, road=road, vehicle=per if isinstance(vehicles, list) else vehicles, seed=seed,
                             realizations=[0], controller=study.space.controllers(X)).window(self.history_seconds)
         if self._history is None:  # drawn in full once; later picks copy their lines onto it
             self._history = plotting.FigureView(plotting.seat_history_figure)
-        figures.append(Image(data=self._history.update(response, labels, seed=seed)))
+        yield Image(data=self._history.update(response, labels, seed=seed))
         if data.conditions is not None:
-            conditions = pd.DataFrame({c["name"]: c["objectives"] for c in data.conditions[index]}).T
+            yield pd.DataFrame({c["name"]: c["objectives"] for c in data.conditions[index]}).T
         else:
-            conditions = Markdown("*One operating point: no per-condition objectives.*")
-        return [*figures[:-1], table, figures[-1], conditions]  # spectrum (stationary roads), table, history
+            yield Markdown("*One operating point: no per-condition objectives.*")
