@@ -30,7 +30,8 @@ from workbench.profiles import road_profile_parts
 from workbench.road import Road
 from workbench.timedomain import InitialState, check_initial, newmark_recurrence, simulation_road
 from workbench.model import SystemMatrices, corner_elements, system_matrices
-from workbench.vehicle import CORNERS, ELEMENT_WIDTH, Design, Vehicle, as_design_array, vehicle_batch
+from workbench.elements import ELEMENT_WIDTH
+from workbench.vehicle import CORNERS, Design, Vehicle, as_design_array, vehicle_batch
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,12 @@ BUMP_TABLE = DAMPER_TABLE + TABLE_WIDTH
 REBOUND_TABLE = BUMP_TABLE + TABLE_WIDTH
 CORNER_WIDTH = REBOUND_TABLE + TABLE_WIDTH
 
+#: :meth:`workbench.vehicle.Vehicle.element_array`'s layout: the formula's eight and the tyre's contact flag,
+#: then each axle's curves, front then rear (an axle's block: a corner's parameters from DAMPER_SCALE on).
+AXLE_WIDTH = CORNER_WIDTH - DAMPER_SCALE
+AXLE_STARTS = (9, 9 + AXLE_WIDTH)
+ELEMENT_WIDTH = 9 + 2 * AXLE_WIDTH
+
 #: The constants the laws read, bound in each evaluation's namespace.
 LAW_CONSTANTS = {"TABLE_KNOTS": TABLE_KNOTS, "TABLE_WIDTH": TABLE_WIDTH, "DAMPER_SCALE": DAMPER_SCALE,
                  "BUMP_CURVE": BUMP_CURVE, "REBOUND_CURVE": REBOUND_CURVE, "DAMPER_TABLE": DAMPER_TABLE,

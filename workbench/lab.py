@@ -38,8 +38,18 @@ class Panel:
         """Show ``objects`` in the slots, in order; slots beyond them are emptied."""
         if len(objects) > len(self.handles):
             raise InputError("objects", len(objects), f"at most {len(self.handles)} (this panel's slots)")
-        for handle, obj in zip(self.handles, [*objects, *[Markdown("")] * (len(self.handles) - len(objects))]):
-            handle.update(obj)
+        self.fill(objects)
+
+    def fill(self, objects) -> None:
+        """Show the items of ``objects`` in the slots, in order, each as soon as it is made (an iterator's items
+        appear one by one); slots beyond them are emptied."""
+        shown = 0
+        for shown, obj in enumerate(objects, start=1):
+            if shown > len(self.handles):
+                raise InputError("objects", shown, f"at most {len(self.handles)} (this panel's slots)")
+            self.handles[shown - 1].update(obj)
+        for handle in self.handles[shown:]:
+            handle.update(Markdown(""))
 
     def update(self, slot: int, obj) -> None:
         """Show ``obj`` in one slot (0-based), leaving the others as they are."""
@@ -194,11 +204,7 @@ class FrontExplorer:
             self.figure.data[0].marker.color = colour
             self.figure.data[0].marker.size = size
         if self.panel is not None:  # each panel shown as soon as it is made: the spectrum first, on screen
-            shown = 0
-            for shown, part in enumerate(self._parts(self.selected), start=1):
-                self.panel.update(shown - 1, part)
-            for slot in range(shown, len(self.panel.handles)):
-                self.panel.update(slot, Markdown(""))
+            self.panel.fill(self._parts(self.selected))
 
     def views(self, index: int) -> list:
         """The panels of front point ``index``, as :meth:`_parts` makes them, in a list."""

@@ -239,7 +239,6 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     stroke convention; F2 in the signed one only (:meth:`Conventions.require_zero_mean_f2`).
     """
     from workbench.equivalent import _CasadiOps, gaussian_element
-    from workbench.statics import corner_element_parameters
     from workbench.curves import CURVE_FIELDS
     from workbench.vehicle import ELEMENT_FIELDS, ELEMENT_PARAMETERS
     conventions.require_zero_mean_f2("the equivalent-linear objectives of a nonlinear car (Ipopt refinement)")
@@ -268,7 +267,7 @@ def casadi_equivalent_objectives(road: Road | None = None, vehicle: Vehicle | No
     q = [x[6 + variables.index(name)] if name in variables else float(values[j])
          for j, name in enumerate(ELEMENT_PARAMETERS[:8])]
     if not vehicle.is_linear:  # the measured curves: numbers, one a corner
-        corners = corner_element_parameters(values[None, :], np.zeros((1, 4)))[0]
+        corners = vehicle.corner_parameters()
         q += [ca.DM(corners[:, j]) for j in range(8, corners.shape[1])]
     present = (vehicle.damper_knee_velocity is not None, vehicle.bump_gap is not None, vehicle.rebound_gap is not None)
     model = symbolic_model()

@@ -26,8 +26,8 @@ from workbench.road import Road
 from workbench.statics import corner_element_parameters
 from workbench.timedomain import InitialState, TimeResponse
 from workbench.model import SystemMatrices, system_matrices
-from workbench.elements import DAMPER_SCALE
-from workbench.vehicle import AXLE_WIDTH, Design, Vehicle
+from workbench.elements import AXLE_STARTS
+from workbench.vehicle import Design, Vehicle
 
 
 def casadi_equation_of_motion(design: Design, vehicle: Vehicle):
@@ -80,7 +80,7 @@ def step_newton(system: SystemMatrices, vehicle: Vehicle, r: np.ndarray, rd: np.
     if controlled and np.any((cp[:, :, 7] >= 1) & (cp[:, :, 7] <= 3)):  # a semi-active damper replaces the damper
         q = q.copy()
         q[:, 0], q[:, 1] = 1.0, np.inf  # its law is c(t)·v: symmetric, without a knee, and no damper curve
-        q[:, 9 + DAMPER_SCALE - 8] = q[:, 9 + AXLE_WIDTH + DAMPER_SCALE - 8] = 0.0
+        q[:, list(AXLE_STARTS)] = 0.0  # each axle's block starts with its DAMPER_SCALE
     force = np.empty((D, R, 4, n)) if records and controlled else empty
     ctl = np.zeros((D, R, 3))
     fail = newmark_newton(M, C0, K0, S, k, c, np.ascontiguousarray(system.static_load), vehicle.tyre_stiffness,

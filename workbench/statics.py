@@ -26,7 +26,7 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from workbench.elements import CORNER_WIDTH, DAMPER_SCALE, element_laws
+from workbench.elements import AXLE_STARTS, AXLE_WIDTH, CORNER_WIDTH, DAMPER_SCALE, element_laws
 from workbench.errors import InputError, NumericalError, keyword_checked, require_positive
 
 #: Largest payload (kg) and position (m) accepted: a passenger car's, with margin.
@@ -298,11 +298,11 @@ def corner_element_parameters(q: np.ndarray, static_stroke: np.ndarray) -> np.nd
     in contact at rest.
     """
     q = np.asarray(q, dtype=float)
-    width = CORNER_WIDTH - DAMPER_SCALE  # an axle's curves
+    front, rear = AXLE_STARTS
     out = np.empty((q.shape[0], 4, CORNER_WIDTH))
     out[:, :, :8] = q[:, None, :8]
-    out[:, :2, 8:] = q[:, None, 9:9 + width]
-    out[:, 2:, 8:] = q[:, None, 9 + width:9 + 2 * width]
+    out[:, :2, DAMPER_SCALE:] = q[:, None, front:front + AXLE_WIDTH]
+    out[:, 2:, DAMPER_SCALE:] = q[:, None, rear:rear + AXLE_WIDTH]
     out[:, :, 3] = out[:, :, 3] + static_stroke
     out[:, :, 6] = out[:, :, 6] - static_stroke
     return out

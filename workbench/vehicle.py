@@ -24,7 +24,8 @@ from workbench.errors import (
 )
 from workbench.curves import CURVE_FIELDS, Curve, as_curve
 from workbench.elements import (
-    BUMP_CURVE, BUMP_TABLE, CORNER_WIDTH, DAMPER_SCALE, DAMPER_TABLE, REBOUND_CURVE, REBOUND_TABLE, TABLE_WIDTH,
+    AXLE_STARTS, AXLE_WIDTH, BUMP_CURVE, BUMP_TABLE, DAMPER_SCALE, DAMPER_TABLE, ELEMENT_WIDTH, REBOUND_CURVE,
+    REBOUND_TABLE, TABLE_WIDTH,
 )
 from workbench.statics import LADEN_FIELDS, Payload, as_payloads, laden_fields
 
@@ -222,8 +223,8 @@ class Vehicle:
                    1.0 if self.tyre_contact == "unilateral" else 0.0]
         out = np.zeros(ELEMENT_WIDTH)
         out[:9] = formula
-        for a, axle in enumerate(("front", "rear")):
-            block = out[9 + a * AXLE_WIDTH: 9 + (a + 1) * AXLE_WIDTH]  # a corner's q from DAMPER_SCALE on
+        for start, axle in zip(AXLE_STARTS, ("front", "rear")):
+            block = out[start:start + AXLE_WIDTH]  # a corner's q from DAMPER_SCALE on
             damper, bump, pull = (getattr(self, f"{kind}_curve_{axle}") for kind in ("damper", "bump", "rebound"))
             for flag, at, curve in ((DAMPER_SCALE, DAMPER_TABLE, damper), (BUMP_CURVE, BUMP_TABLE, bump),
                                     (REBOUND_CURVE, REBOUND_TABLE, pull)):
@@ -389,14 +390,6 @@ VEHICLE_FIELDS: tuple[str, ...] = ALL_VEHICLE_FIELDS[:ALL_VEHICLE_FIELDS.index("
 ELEMENT_PARAMETERS: tuple[str, ...] = ("damper_ratio", "damper_knee_velocity", "damper_knee_slope", "bump_gap",
                                        "bump_stiffness", "bump_stiffness_cubic", "rebound_gap", "rebound_stiffness",
                                        "unilateral")
-
-
-#: An axle's curves in :meth:`Vehicle.element_array`: a corner's parameters from DAMPER_SCALE on.
-AXLE_WIDTH = CORNER_WIDTH - DAMPER_SCALE
-
-
-#: The length of :meth:`Vehicle.element_array`: the nine, then the front and the rear axle's curves.
-ELEMENT_WIDTH = 9 + 2 * AXLE_WIDTH
 
 
 def vehicle_batch(vehicle: "Vehicle | Sequence[Vehicle] | None", n_designs: int) -> tuple["Vehicle", np.ndarray | None]:

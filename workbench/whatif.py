@@ -252,9 +252,9 @@ def time_check(design: Design | Sequence[Design], *, road: Road | None = None, v
     random numbers, as x_R beside the sliders' design), with a tqdm progress bar; ``callback`` is told the
     design-realizations finished, chunk by chunk."""
     from tqdm.auto import tqdm
-    n = 1 if isinstance(design, Design) else len(design)
-    bar = tqdm(total=realizations * n, desc="time domain", unit="realization" if n == 1 else "design-realization",
-               disable=not progress)
+    designs = 1 if isinstance(design, Design) else len(design)
+    bar = tqdm(total=realizations * designs, desc="time domain",
+               unit="realization" if designs == 1 else "design-realization", disable=not progress)
 
     def step(n: int) -> None:
         bar.update(n)
